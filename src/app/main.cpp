@@ -1,0 +1,46 @@
+// terracut: the command-line front end. Errors from the library arrive as exceptions; they
+// are printed here and turned into a non-zero exit code.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "app/commands.h"
+#include "core/error.h"
+
+namespace {
+
+void usage(std::FILE* out) {
+  std::fprintf(out,
+               "usage: terracut <command> [options]\n"
+               "\n"
+               "commands:\n"
+               "  run SCENE.json --out DIR [--set key.path=value ...] [--no-render] [--slices]\n"
+               "                     step a scene; writes forces.json, summary.json,\n"
+               "                     scene.resolved.json, timings.json and frames/\n"
+               "  fee --rho_deg R --alpha_deg A ... evaluate the 2D FEE model (see fee --help)\n"
+               "  compare A.png B.png [--tol T] [--max-fraction F] [--diff OUT.png]\n"
+               "  keys [--markdown]  list every scene key with its unit and default\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+    usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string cmd = argv[1];
+  try {
+    if (cmd == "run") return terracut::app::cmdRun(argc - 1, argv + 1);
+    if (cmd == "fee") return terracut::app::cmdFee(argc - 1, argv + 1);
+    if (cmd == "compare") return terracut::app::cmdCompare(argc - 1, argv + 1);
+    if (cmd == "keys") return terracut::app::cmdKeys(argc - 1, argv + 1);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "terracut %s: error: %s\n", cmd.c_str(), e.what());
+    return 2;
+  }
+  std::fprintf(stderr, "terracut: unknown command '%s'\n\n", cmd.c_str());
+  usage(stderr);
+  return 2;
+}

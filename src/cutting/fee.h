@@ -1,0 +1,60 @@
+// The Fundamental Equation of Earthmoving (Reece 1964) with trial wedges (McKyes 1985) as
+// the paper writes it (Eq. 1-3), per unit tool width, for one 2D slice. Geometry and signs:
+// SPEC sections 3 and 5.
+#pragma once
+
+#include "core/types.h"
+
+namespace terracut {
+
+/// Soil strength and model parameters (SPEC section 4). Angles in radians.
+struct SoilParams {
+  double gamma = 17658.0;       ///< specific weight gamma [N/m^3]
+  double phi = 0.6108652;       ///< internal friction angle phi [rad] (35 deg)
+  double c = 0.0;               ///< cohesion c [Pa]
+  double delta = 0.3490659;     ///< tool/soil friction angle delta [rad] (20 deg)
+  double ca = 0.0;              ///< tool/soil adhesion c_a [Pa]
+  double c1 = 100.0;            ///< velocity smoothing c_1 of Eq. 3 [s/m]
+  double k_sing = 1.0e6;        ///< singular resistance at the nominal depth [N/m]
+  double nominal_depth = 1.0;   ///< depth at which the singular resistance is k_sing [m]
+};
+
+/// Geometric inputs of one wedge (SPEC section 3).
+struct WedgeInput {
+  double alpha = 0.0;   ///< soil slope inclination alpha [rad], positive when rising away from the tool
+  double rho = 0.0;     ///< tool/soil angle rho [rad], measured inside the soil
+  double depth = 0.0;   ///< tool penetration d [m], perpendicular to the slope line
+  double Q = 0.0;       ///< surcharge per unit width Q [N/m]
+};
+
+struct FeeResult {
+  double beta = 0.0;             ///< failure plane angle from the slope line [rad]
+  double N_gamma = 0.0, N_c = 0.0, N_Q = 0.0, N_a = 0.0;  ///< Eq. 2a/2b at beta
+  double force_per_width = 0.0;  ///< F [N/m] after the cap and the clamp
+  double normal_per_width = 0.0;      ///< F cos(delta') [N/m], resisting the cut
+  double tangential_per_width = 0.0;  ///< (force on tool) . i_b [N/m], positive up the tool
+  double delta_eff = 0.0;        ///< delta' of Eq. 3 [rad]
+  double ca_eff = 0.0;           ///< c_a' of Eq. 3 [Pa]
+  double v_bw = 0.0;             ///< v_bw . i_b used for Eq. 3 [m/s]
+  bool singular = false;         ///< the cap F_sing was used (delta'+rho+phi >= pi or F > cap)
+  bool clamped_negative = false; ///< the model gave F < 0 (strong adhesion) and it was clamped to 0
+  bool active = false;           ///< depth > 0
+};
+
+/// Solve one wedge with a given blade/wedge relative speed v_bw . i_b [m/s] (Eq. 3 applied
+/// directly; `terracut fee --v_bw`).
+FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot_ib);
+
+/// Solve one wedge for a slice velocity v_b given in slice coordinates (h, u) [m/s]: the
+/// velocity is decomposed on (i_w(beta), i_b) by the reciprocal basis (Eq. 3) and beta and
+/// delta' are made consistent by the fixed-point iteration documented in fee.cpp, started
+/// at `beta_guess` [rad] (the slice's previous beta, or <= 0 for none).
+FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
+                               double beta_guess);
+
+/// Unit vectors of the slice (SPEC section 3) in (h, u) coordinates.
+Vec2 toolLineUp(double alpha, double rho);            ///< i_b
+Vec2 toolFrontNormal(double alpha, double rho);       ///< n, into the soil
+Vec2 failurePlaneUp(double alpha, double beta);       ///< i_w
+
+}  // namespace terracut

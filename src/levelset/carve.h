@@ -1,0 +1,59 @@
+// Carving the tool out of the soil: CSG difference f_s <- max(f_s, -f_t) (paper Eq. 6) over
+// the vertices near the tool, with the removed volume per vertex (from Eq. 4 or the centred
+// estimator) and the tool-surface samples s_t of the vertices that lost soil (SPEC section 2,
+// steps 2-4).
+#pragma once
+
+#include <vector>
+
+#include "core/types.h"
+#include "levelset/sparse_grid.h"
+#include "levelset/tool_shape.h"
+#include "levelset/volume.h"
+
+namespace terracut {
+
+/// One vertex that lost soil in a step.
+struct RemovedSample {
+  Vec3i vertex;        ///< grid indices
+  Vec3 position;       ///< world position of the vertex [m]
+  Vec3 tool_point;     ///< closest point on the tool surface s_t, world [m] (at the last sub-step that changed it)
+  double volume;       ///< dV = V(f_old) - V(f_new) > 0 [m^3]
+};
+
+struct CarveOptions {
+  VolumeEstimator estimator = VolumeEstimator::Centered;
+  /// Largest displacement of any tool point between two sub-steps, as a fraction of dx.
+  /// Sub-stepping carves the swept volume, so the removed volume does not depend on dt.
+  double max_substep_fraction = 0.25;
+  /// Re-distance air vertices inside the swept region so that f stays a true distance near
+  /// the new surface (needed by the centred estimator for tools thinner than dx).
+  bool redistance = true;
+};
+
+struct CarveResult {
+  double removed_volume = 0.0;          ///< total dV this step [m^3]
+  std::vector<RemovedSample> removed;   ///< vertices with dV > 0, in a deterministic order
+  int substeps = 0;                     ///< sub-steps used
+  long vertices_visited = 0;            ///< vertices whose tool SDF was evaluated
+  long vertices_changed = 0;            ///< vertices whose f_s value changed
+};
+
+/// Carve the tool moving from pose `from` to pose `to` in this step out of the grid.
+CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
+                  const CarveOptions& options);
+
+/// Least-squares plane through the tool points P_t of a carve result (SPEC section 2, step 4).
+struct ToolPlaneFit {
+  bool valid = false;        ///< false with fewer than 3 points or a degenerate spread
+  Vec3 point = Vec3::Zero();   ///< p_t, centroid of P_t [m]
+  Vec3 normal = Vec3::Zero();  ///< n_t, oriented like `reference_normal`
+  Vec3 width_axis = Vec3::Zero();  ///< w = normalize(n_t x g); falls back to reference_width when n_t || g
+  double width_min = 0.0;    ///< extent of P_t along w, relative to p_t [m]
+  double width_max = 0.0;
+  int count = 0;
+};
+ToolPlaneFit fitToolPlane(const std::vector<RemovedSample>& removed, const Vec3& gravity,
+                          const Vec3& reference_normal, const Vec3& reference_width);
+
+}  // namespace terracut

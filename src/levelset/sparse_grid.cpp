@@ -1,0 +1,138 @@
+#include "levelset/sparse_grid.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace terracut {
+
+namespace {
+constexpr int32_t kAir = -1;
+constexpr int32_t kSoil = -2;
+}  // namespace
+
+SparseGrid::SparseGrid(const Vec3& min, const Vec3& max, double dx) : dx_(dx), fdx_(float(dx)), origin_(min) {
+  if (!(dx > 0.0) || !std::isfinite(dx)) throw Error("grid: dx must be positive, got " + std::to_string(dx));
+  for (int a = 0; a < 3; ++a) {
+    if (!(max[a] > min[a])) throw Error("grid: max must exceed min on every axis");
+    const double n = std::floor((max[a] - min[a]) / dx + 1e-9) + 1.0;
+    if (n > 2.0e6) throw Error("grid: too many vertices along one axis");
+    dims_[a] = int(n);
+    block_dims_[a] = (dims_[a] + kBlock - 1) / kBlock;
+  }
+  const size_t nb = size_t(block_dims_.x()) * block_dims_.y() * block_dims_.z();
+  if (nb > (size_t(1) << 31)) throw Error("grid: too many blocks (" + std::to_string(nb) + ")");
+  block_index_.assign(nb, kAir);
+  block_version_.assign(nb, 0u);
+}
+
+static inline size_t blockId(const Vec3i& bd, int bi, int bj, int bk) {
+  return (size_t(bk) * bd.y() + bj) * bd.x() + bi;
+}
+
+float SparseGrid::get(int i, int j, int k) const {
+  if (!inside(i, j, k)) return fdx_;
+  const int32_t s = block_index_[blockId(block_dims_, i / kBlock, j / kBlock, k / kBlock)];
+  if (s == kAir) return fdx_;
+  if (s == kSoil) return -fdx_;
+  const int li = i % kBlock, lj = j % kBlock, lk = k % kBlock;
+  return dense_[size_t(s) * kBlockVolume + (lk * kBlock + lj) * kBlock + li];
+}
+
+float SparseGrid::set(int i, int j, int k, float value) {
+  if (!inside(i, j, k)) return fdx_;
+  value = std::clamp(value, -fdx_, fdx_);
+  const int bi = i / kBlock, bj = j / kBlock, bk = k / kBlock;
+  const size_t b = blockId(block_dims_, bi, bj, bk);
+  int32_t s = block_index_[b];
+  const int local = ((k % kBlock) * kBlock + (j % kBlock)) * kBlock + (i % kBlock);
+  if (s < 0) {
+    const float u = (s == kAir) ? fdx_ : -fdx_;
+    if (value == u) return u;
+    denseBlock(bi, bj, bk);
+    s = block_index_[b];
+  }
+  float& slot = dense_[size_t(s) * kBlockVolume + local];
+  const float old = slot;
+  if (old != value) {
+    slot = value;
+    ++block_version_[b];
+    ++version_;
+  }
+  return old;
+}
+
+void SparseGrid::setBlockUniform(int bi, int bj, int bk, BlockState state) {
+  if (state == BlockState::Dense) throw Error("setBlockUniform: state must be Air or Soil");
+  const size_t b = blockId(block_dims_, bi, bj, bk);
+  const int32_t want = state == BlockState::Air ? kAir : kSoil;
+  const int32_t s = block_index_[b];
+  if (s == want) return;
+  if (s >= 0) free_slots_.push_back(s);
+  block_index_[b] = want;
+  ++block_version_[b];
+  ++version_;
+}
+
+SparseGrid::BlockState SparseGrid::blockState(int bi, int bj, int bk) const {
+  const int32_t s = block_index_[blockId(block_dims_, bi, bj, bk)];
+  return s == kAir ? BlockState::Air : (s == kSoil ? BlockState::Soil : BlockState::Dense);
+}
+
+const float* SparseGrid::blockData(int bi, int bj, int bk) const {
+  const int32_t s = block_index_[blockId(block_dims_, bi, bj, bk)];
+  return s >= 0 ? dense_.data() + size_t(s) * kBlockVolume : nullptr;
+}
+
+float* SparseGrid::denseBlock(int bi, int bj, int bk) {
+  const size_t b = blockId(block_dims_, bi, bj, bk);
+  int32_t s = block_index_[b];
+  if (s >= 0) return dense_.data() + size_t(s) * kBlockVolume;
+  const float u = (s == kAir) ? fdx_ : -fdx_;
+  int32_t slot;
+  if (!free_slots_.empty()) {
+    slot = free_slots_.back();
+    free_slots_.pop_back();
+  } else {
+    slot = int32_t(dense_.size() / kBlockVolume);
+    dense_.resize(dense_.size() + kBlockVolume);
+  }
+  std::fill_n(dense_.data() + size_t(slot) * kBlockVolume, kBlockVolume, u);
+  block_index_[b] = slot;
+  return dense_.data() + size_t(slot) * kBlockVolume;
+}
+
+void SparseGrid::touchBlock(int bi, int bj, int bk) {
+  ++block_version_[blockId(block_dims_, bi, bj, bk)];
+  ++version_;
+}
+
+uint32_t SparseGrid::blockVersion(int bi, int bj, int bk) const {
+  return block_version_[blockId(block_dims_, bi, bj, bk)];
+}
+
+void SparseGrid::compact() {
+  for (size_t b = 0; b < block_index_.size(); ++b) {
+    const int32_t s = block_index_[b];
+    if (s < 0) continue;
+    const float* d = dense_.data() + size_t(s) * kBlockVolume;
+    const float first = d[0];
+    if (first != fdx_ && first != -fdx_) continue;
+    if (!std::all_of(d, d + kBlockVolume, [&](float v) { return v == first; })) continue;
+    // Vertices of partial blocks beyond the grid hold the fill value too, so this is exact.
+    free_slots_.push_back(s);
+    block_index_[b] = first > 0 ? kAir : kSoil;
+  }
+}
+
+size_t SparseGrid::denseBlockCount() const {
+  return dense_.size() / kBlockVolume - free_slots_.size();
+}
+
+size_t SparseGrid::memoryBytes() const {
+  return block_index_.capacity() * sizeof(int32_t) + block_version_.capacity() * sizeof(uint32_t) +
+         dense_.capacity() * sizeof(float) + free_slots_.capacity() * sizeof(int32_t);
+}
+
+}  // namespace terracut

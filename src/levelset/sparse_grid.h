@@ -1,0 +1,85 @@
+// Sparse storage of the soil signed distance field f_s on a uniform grid (paper, section
+// "Modeling Terrain Deformations"). Values are clamped to the band [-dx, dx], so almost all
+// of a site is exactly -dx (soil) or +dx (air): the grid is tiled into blocks of
+// kBlock^3 vertices, and a block is either uniform (one flag, no storage) or dense (kBlock^3
+// floats). Storage therefore scales with the surface area, not with the box volume.
+//
+// Conventions (SPEC section 1): negative inside soil, positive in air. Vertex (i, j, k) sits
+// at origin + dx * (i, j, k); vertices outside the grid read as air (+dx).
+//
+// Change tracking: every block carries a version number that is bumped whenever one of its
+// values changes; consumers (the mesher, the particle terrain) remember the versions they
+// have seen and rebuild only what changed.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/types.h"
+
+namespace terracut {
+
+class SparseGrid {
+ public:
+  static constexpr int kBlock = 8;  ///< vertices per block edge
+  static constexpr int kBlockVolume = kBlock * kBlock * kBlock;
+
+  enum class BlockState : uint8_t { Air, Soil, Dense };
+
+  /// Grid covering [min, max] with spacing dx [m]; the vertex count per axis is
+  /// floor((max - min) / dx + 1e-9) + 1. Every block starts as uniform air.
+  SparseGrid(const Vec3& min, const Vec3& max, double dx);
+
+  double dx() const { return dx_; }                 ///< grid spacing [m]
+  const Vec3& origin() const { return origin_; }     ///< position of vertex (0,0,0) [m]
+  const Vec3i& dims() const { return dims_; }        ///< vertex count per axis
+  const Vec3i& blockDims() const { return block_dims_; }  ///< block count per axis
+
+  Vec3 position(int i, int j, int k) const { return origin_ + dx_ * Vec3(i, j, k); }
+  bool inside(int i, int j, int k) const {
+    return i >= 0 && j >= 0 && k >= 0 && i < dims_.x() && j < dims_.y() && k < dims_.z();
+  }
+
+  /// Value at a vertex [m]; +dx outside the grid.
+  float get(int i, int j, int k) const;
+  /// Store a value [m], clamped to [-dx, dx]. Densifies a uniform block only when the value
+  /// differs from the block's uniform value; bumps the block version when the value changes.
+  /// Returns the previous value.
+  float set(int i, int j, int k, float value);
+
+  /// Set a whole block to uniform air or soil (releases its dense storage).
+  void setBlockUniform(int bi, int bj, int bk, BlockState state);
+  BlockState blockState(int bi, int bj, int bk) const;
+  /// Dense values of a block (x fastest, then y, then z), nullptr when uniform.
+  const float* blockData(int bi, int bj, int bk) const;
+  /// Mutable dense values; densifies the block first. The caller must call touchBlock().
+  float* denseBlock(int bi, int bj, int bk);
+  /// Bump the version of a block after writing to denseBlock().
+  void touchBlock(int bi, int bj, int bk);
+  uint32_t blockVersion(int bi, int bj, int bk) const;
+  /// Incremented whenever any block changes.
+  uint64_t version() const { return version_; }
+
+  /// Convert dense blocks whose values are all exactly -dx or all exactly +dx back to
+  /// uniform blocks (frees memory after large cuts). Does not change any value.
+  void compact();
+
+  size_t denseBlockCount() const;
+  /// Bytes held by the grid (block table + dense storage).
+  size_t memoryBytes() const;
+
+ private:
+  // implementation detail: see sparse_grid.cpp
+  double dx_;
+  float fdx_;
+  Vec3 origin_;
+  Vec3i dims_;
+  Vec3i block_dims_;
+  std::vector<int32_t> block_index_;   ///< per block: >= 0 dense slot, -1 air, -2 soil
+  std::vector<uint32_t> block_version_;
+  std::vector<float> dense_;           ///< dense slots, kBlockVolume floats each
+  std::vector<int32_t> free_slots_;
+  uint64_t version_ = 0;
+};
+
+}  // namespace terracut

@@ -1,0 +1,35 @@
+// Implicit tool geometry f_t in the tool's local frame (SPEC section 10): origin at the
+// centre of the cutting edge, +x along the width, +y up the tool, +z the front normal.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/types.h"
+
+namespace terracut {
+
+class ToolShape {
+ public:
+  virtual ~ToolShape() = default;
+  /// Signed distance [m] from a local point to the tool surface (negative inside); the
+  /// closest surface point (local) is written to *closest when non-null.
+  virtual double sdf(const Vec3& p_local, Vec3* closest) const = 0;
+  /// Local bounding box of the solid [m].
+  virtual Aabb localBounds() const = 0;
+  /// Convex solids that are an oriented box can be scan-converted column by column.
+  virtual bool isBox() const { return false; }
+  /// Triangles (local coordinates) for rendering and Bullet collision.
+  virtual void triangles(std::vector<Vec3>& vertices, std::vector<int>& indices) const = 0;
+};
+
+/// Axis-aligned box in the local frame: [lo, hi] [m]. A plate of SPEC section 10 is the box
+/// x in [-w/2, w/2], y in [0, length], z in [-thickness, 0].
+std::unique_ptr<ToolShape> makeBoxTool(const Vec3& lo, const Vec3& hi);
+std::unique_ptr<ToolShape> makePlateTool(double width, double length, double thickness);
+/// Closed triangle mesh from an OBJ file (local coordinates), signed distance with
+/// angle-weighted pseudonormals (Baerentzen & Aanaes 2002).
+std::unique_ptr<ToolShape> makeMeshTool(const std::string& obj_path);
+
+}  // namespace terracut

@@ -1,0 +1,30 @@
+// Kinematic tool motion scripts (SPEC section 10): linear, keyframes (position lerp,
+// rotation slerp) and a chain of revolute joints with rate schedules.
+#pragma once
+
+#include <memory>
+
+#include "core/types.h"
+#include "scene/scene.h"
+
+namespace terracut {
+
+struct ToolState {
+  Pose pose;
+  Vec3 velocity = Vec3::Zero();          ///< of the tool origin [m/s]
+  Vec3 angular_velocity = Vec3::Zero();  ///< [rad/s]
+};
+
+class Motion {
+ public:
+  virtual ~Motion() = default;
+  virtual ToolState state(double t) const = 0;
+};
+
+/// The motion of a scene's tool; `initial` is the scene's tool pose at t = 0.
+std::unique_ptr<Motion> makeMotion(const MotionConfig& config, const Pose& initial);
+
+/// Pose of joint j's frame at time t for a joint chain (for rendering the arm parts).
+std::vector<Pose> jointPoses(const MotionConfig& config, double t);
+
+}  // namespace terracut
