@@ -119,12 +119,27 @@ void SparseGrid::compact() {
     const float* d = dense_.data() + size_t(s) * kBlockVolume;
     const float first = d[0];
     if (first != fdx_ && first != -fdx_) continue;
-    if (!std::all_of(d, d + kBlockVolume, [&](float v) { return v == first; })) continue;
-    // Vertices of partial blocks beyond the grid hold the fill value too, so this is exact.
+    // Only vertices inside the grid count: in partial blocks on the far faces the padding
+    // beyond dims is never read through get() (which returns air there) and may hold
+    // anything (the densify fill value, or what a bulk writer put there).
+    const int bi = int(b % size_t(block_dims_.x()));
+    const int bj = int((b / size_t(block_dims_.x())) % size_t(block_dims_.y()));
+    const int bk = int(b / (size_t(block_dims_.x()) * block_dims_.y()));
+    const int ni = std::min(kBlock, dims_.x() - bi * kBlock);
+    const int nj = std::min(kBlock, dims_.y() - bj * kBlock);
+    const int nk = std::min(kBlock, dims_.z() - bk * kBlock);
+    bool uniform = true;
+    for (int k = 0; k < nk && uniform; ++k)
+      for (int j = 0; j < nj && uniform; ++j)
+        uniform = std::all_of(d + (k * kBlock + j) * kBlock, d + (k * kBlock + j) * kBlock + ni,
+                              [&](float v) { return v == first; });
+    if (!uniform) continue;
     free_slots_.push_back(s);
     block_index_[b] = first > 0 ? kAir : kSoil;
   }
 }
+
+void SparseGrid::reserveDenseBlocks(size_t n) { dense_.reserve(n * kBlockVolume); }
 
 size_t SparseGrid::denseBlockCount() const {
   return dense_.size() / kBlockVolume - free_slots_.size();

@@ -64,6 +64,10 @@ class SparseGrid {
   /// uniform blocks (frees memory after large cuts). Does not change any value.
   void compact();
 
+  /// Reserve storage for n dense blocks in total, so that a bulk fill (fillGrid) allocates
+  /// once instead of growing geometrically (which can leave up to 2x unused capacity).
+  void reserveDenseBlocks(size_t n);
+
   size_t denseBlockCount() const;
   /// Bytes held by the grid (block table + dense storage).
   size_t memoryBytes() const;

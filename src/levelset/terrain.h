@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/types.h"
 #include "levelset/sparse_grid.h"
@@ -17,6 +18,12 @@ class Terrain {
   /// lower bound on |distance| with the right sign (1-Lipschitz): the grid fill relies on it
   /// to classify whole blocks as uniform.
   virtual double sdf(const Vec3& p) const = 0;
+  /// sdf() at the n points (x, y, z[k]), written to out[k]; must be bit-identical to n calls
+  /// of sdf(). Heightfield terrains override it to evaluate the height once per column
+  /// (fillGrid fills blocks column by column).
+  virtual void sdfColumn(double x, double y, const double* z, int n, double* out) const {
+    for (int k = 0; k < n; ++k) out[k] = sdf(Vec3(x, y, z[k]));
+  }
 };
 
 /// Soil below z = height.
@@ -34,7 +41,22 @@ std::unique_ptr<Terrain> makeHeightmapTerrain(const std::string& path, const Vec
 /// below it.
 std::unique_ptr<Terrain> makeMeshTerrain(const std::string& obj_path);
 
-/// Fill the grid with the clamped signed distance of the terrain.
+/// One plane wave of relief: amplitude * cos(k . (x, y) + phase).
+struct SineWave {
+  double amplitude = 0.0;          ///< [m]
+  Vec2 wavevector = Vec2::Zero();  ///< k = 2 pi / wavelength * direction [rad/m]
+  double phase = 0.0;              ///< [rad]
+};
+/// Soil below z = height + sum_i a_i cos(k_i . (x, y) + phase_i): smooth analytic relief for
+/// benchmarks and tests (the site of bench/bench_site.cpp). The SDF is a rigorous lower
+/// bound on |distance| with the exact sign, first-order accurate near the surface
+/// ((z - h) / sqrt(1 + |grad h|^2) up to a curvature term, see terrain.cpp).
+std::unique_ptr<Terrain> makeSineTerrain(double height, std::vector<SineWave> waves);
+
+/// Fill the grid with the clamped signed distance of the terrain, on 2 threads (the result
+/// does not depend on the thread count: every block is computed independently).
 void fillGrid(SparseGrid& grid, const Terrain& terrain);
+/// Same with an explicit thread count (>= 1).
+void fillGrid(SparseGrid& grid, const Terrain& terrain, int threads);
 
 }  // namespace terracut

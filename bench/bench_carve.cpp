@@ -1,0 +1,113 @@
+// Carving benchmark (SPEC section 2, steps 2-3). Prints JSON lines:
+//  (a) "trench": a 5 m x 2.5 m x 0.05 m plate at 60 deg (normal (0.866, 0, 0.5), width axis
+//      (0, 1, 0)), edge 0.5 m below flat ground, cutting 2 m along +x at 1 m/s with 60 steps
+//      per second, for dx in {0.2, 0.1, 0.05, 0.025} and both volume estimators: removed volume
+//      against the analytic swept volume, and the carving time per step;
+//  (b) "target": the same cut at dx = 0.05 (centred estimator, re-distancing on): median and
+//      max time per step and the vertices visited / changed per step.
+// Single thread; times are wall clock of carve() alone.
+#include <algorithm>
+#include <chrono>
+#include <ctime>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "../tests/levelset/carve_helpers.h"
+#include "levelset/carve.h"
+
+using namespace terracut;
+
+namespace {
+
+double cpuMs() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * double(ts.tv_sec) + 1e-6 * double(ts.tv_nsec);
+}
+
+struct Run {
+  double removed = 0.0, expected = 0.0;
+  std::vector<double> ms;   ///< wall clock per step [ms]
+  std::vector<double> cpu;  ///< thread CPU time per step [ms] (robust when the machine is shared)
+  std::vector<long> visited, changed;
+  int substeps = 0;
+  size_t dense_blocks = 0;
+};
+
+Run trench(double dx, VolumeEstimator e) {
+  const double width = 5.0, length = 2.5, thickness = 0.05, depth = 0.5, travel = 2.0, h = 0.0;
+  const double v = 1.0, dt = 1.0 / 60.0;
+  const Vec3 n = Vec3(0.866, 0.0, 0.5).normalized();
+  SparseGrid grid(Vec3(-1.6, -2.8, -1.0), Vec3(2.6, 2.8, 0.6), dx);
+  testing::fillFlat(grid, h);
+  auto plate = makePlateTool(width, length, thickness);
+  CarveOptions opt;
+  opt.estimator = e;
+  Pose pose;
+  pose.rotation = toolFrame(n, Vec3::UnitY());
+  pose.position = Vec3(0.0, 0.0, h - depth);
+  Run r;
+  const int steps = int(std::lround(travel / (v * dt)));
+  for (int s = 0; s < steps; ++s) {
+    Pose next = pose;
+    next.position.x() = travel * (s + 1) / steps;
+    const double c0 = cpuMs();
+    const auto t0 = std::chrono::steady_clock::now();
+    const CarveResult c = carve(grid, *plate, pose, next, opt);
+    const auto t1 = std::chrono::steady_clock::now();
+    r.cpu.push_back(cpuMs() - c0);
+    r.ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    r.visited.push_back(c.vertices_visited);
+    r.changed.push_back(c.vertices_changed);
+    r.removed += c.removed_volume;
+    r.substeps = c.substeps;
+    pose = next;
+  }
+  r.dense_blocks = grid.denseBlockCount();
+  const Vec2 n2(n.x(), n.z());
+  r.expected = width * testing::area(testing::sweptSection(0.0, h - depth, n2, length, thickness, travel, h));
+  return r;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+template <class T>
+double mean(const std::vector<T>& v) {
+  double s = 0.0;
+  for (T x : v) s += double(x);
+  return v.empty() ? 0.0 : s / double(v.size());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // "--target" runs only case (b) (for profiling).
+  const bool only_target = argc > 1 && std::string(argv[1]) == "--target";
+  for (double dx : {0.2, 0.1, 0.05, 0.025}) {
+    if (only_target) break;
+    for (VolumeEstimator e : {VolumeEstimator::Centered, VolumeEstimator::Paper}) {
+      const Run r = trench(dx, e);
+      std::printf(
+          "{\"case\": \"trench\", \"dx\": %g, \"estimator\": \"%s\", \"removed_m3\": %.6f, \"analytic_m3\": %.6f, "
+          "\"rel_error\": %.5f, \"median_ms_per_step\": %.4f, \"median_cpu_ms_per_step\": %.4f, \"max_ms_per_step\": %.4f, "
+          "\"substeps\": %d}\n",
+          dx, e == VolumeEstimator::Centered ? "centered" : "paper", r.removed, r.expected,
+          r.removed / r.expected - 1.0, median(r.ms), median(r.cpu), *std::max_element(r.ms.begin(), r.ms.end()), r.substeps);
+      std::fflush(stdout);
+    }
+  }
+  const Run t = trench(0.05, VolumeEstimator::Centered);
+  std::printf(
+      "{\"case\": \"target\", \"dx\": 0.05, \"steps\": %zu, \"median_ms_per_step\": %.4f, \"median_cpu_ms_per_step\": %.4f, "
+      "\"max_ms_per_step\": %.4f, \"max_cpu_ms_per_step\": %.4f, "
+      "\"target_ms\": 0.3, \"visited_per_step\": %.0f, \"changed_per_step\": %.0f, \"substeps\": %d, "
+      "\"dense_blocks\": %zu}\n",
+      t.ms.size(), median(t.ms), median(t.cpu), *std::max_element(t.ms.begin(), t.ms.end()),
+      *std::max_element(t.cpu.begin(), t.cpu.end()), mean(t.visited), mean(t.changed),
+      t.substeps, t.dense_blocks);
+  return 0;
+}

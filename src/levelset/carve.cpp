@@ -1,0 +1,485 @@
+// Carving (paper, "Modeling Terrain Deformations", Eq. 5-6; SPEC section 2, steps 2-4).
+//
+// One call carves the volume swept by the tool between two poses:
+//  1. Sub-steps. The pose is interpolated (position lerp, rotation slerp) at u = s / n,
+//     s = 0..n. A local point c moves at most (theta |c| + |dp|) along the whole path (theta
+//     the rotation angle, dp the translation), so with r = the largest |corner| of the local
+//     bounds, n = ceil((theta r + |dp|) / limit) keeps every tool point within `limit` of
+//     its position at the neighbouring sub-step. limit = min(max_substep_fraction dx,
+//     thinnest local extent / 2): the second bound keeps a tool thinner than a sub-step
+//     from stepping over a vertex (every vertex the tool sweeps is then strictly inside the
+//     tool, by at least a quarter of its thickness, at some sub-step).
+//  2. CSG (Eq. 6). f_s <- max(f_s, -f_t) for all sub-steps at once: max over s of -f_t,s is
+//     the same as applying the sub-steps in sequence, and each vertex is read and written
+//     once. The sub-step that "last changed" a vertex in sequential order is the first one
+//     reaching the largest -f_t; its closest tool point is s_t.
+//     Only vertices with f_s < dx and f_t < dx can change (f_s >= dx: -f_t <= dx; f_t >= dx:
+//     -f_t <= -dx <= f_s). Box tools are scan-converted: per grid column, the vertical line
+//     is clipped against the box grown by dx (three slabs in local coordinates) at every
+//     sub-step; uniform-air blocks are skipped whole.
+//  3. Re-distancing (see redistance() below), then dV = V(f_start) - V(f_final) per vertex.
+#include "levelset/carve.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/error.h"
+#include "levelset/carve_detail.h"
+
+namespace terracut {
+
+namespace {
+
+constexpr int kB = SparseGrid::kBlock;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct SubPose {
+  Pose pose;
+  Mat3 rt;  ///< world -> local rotation
+};
+
+// A vertex the tool came within dx of (some f_t < dx) while it held soil or thin air.
+struct Touched {
+  int i, j, k;
+  float f_start;   ///< value before this step [m]
+  float f_now;     ///< value after the CSG, then after the re-distancing [m]
+  int16_t sub;     ///< sub-step with the smallest f_t (s_t comes from it)
+  bool inside;     ///< f_t < 0 at some sub-step
+  bool changed;    ///< value changed by the CSG or the re-distancing
+};
+
+int substepCount(const ToolShape& tool, const Pose& from, const Pose& to, double dx,
+                 const CarveOptions& options) {
+  if (!(options.max_substep_fraction > 0.0) || !std::isfinite(options.max_substep_fraction))
+    throw Error("carve: max_substep_fraction must be positive, got " +
+                std::to_string(options.max_substep_fraction));
+  const Aabb b = tool.localBounds();
+  double r = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 p(c & 1 ? b.hi.x() : b.lo.x(), c & 2 ? b.hi.y() : b.lo.y(), c & 4 ? b.hi.z() : b.lo.z());
+    r = std::max(r, p.norm());
+  }
+  const double dot = std::min(1.0, std::abs(from.rotation.normalized().dot(to.rotation.normalized())));
+  const double theta = 2.0 * std::acos(dot);  // rotation angle between the poses [rad]
+  const double path = theta * r + (to.position - from.position).norm();
+  const double thinnest = (b.hi - b.lo).minCoeff();
+  const double limit = std::min(options.max_substep_fraction * dx, 0.5 * thinnest);
+  if (!(limit > 0.0)) throw Error("carve: the tool has an empty local bounding box");
+  const double n = std::ceil(path / limit);
+  if (!std::isfinite(n) || n > 1.0e5)
+    throw Error("carve: the tool moves too far in one step (" + std::to_string(path) + " m)");
+  return std::max(1, int(n));
+}
+
+// Clip the vertical grid line b + k c (local coordinates, k the vertex index) against a local
+// box [lo, hi]: returns the k range (possibly empty: klo > khi). inv_c = 1 / c per axis, 0
+// where the line is parallel to the slab.
+void clipColumn(const Vec3& b, const Vec3& inv_c, const Vec3& lo, const Vec3& hi, int& klo, int& khi) {
+  double t0 = -1e300, t1 = 1e300;
+  for (int a = 0; a < 3; ++a) {
+    if (inv_c[a] == 0.0) {
+      if (b[a] < lo[a] || b[a] > hi[a]) { klo = 1; khi = 0; return; }
+      continue;
+    }
+    double ta = (lo[a] - b[a]) * inv_c[a], tb = (hi[a] - b[a]) * inv_c[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  if (t0 > t1 || t1 < -1e9 || t0 > 1e9) { klo = 1; khi = 0; return; }
+  klo = int(std::ceil(t0));
+  khi = int(std::floor(t1));
+}
+
+// Read access to the 3x3x3 blocks around one block, for the 26-neighbourhood of its vertices.
+// Blocks are looked up lazily: most vertices only reach into the centre block and one or two
+// of its neighbours.
+class BlockNeighbourhood {
+ public:
+  explicit BlockNeighbourhood(const SparseGrid& g) : g_(g), fdx_(float(g.dx())) {}
+  void centre(int bi, int bj, int bk) {
+    if (bi == bi_ && bj == bj_ && bk == bk_) return;
+    bi_ = bi; bj_ = bj; bk_ = bk;
+    resolved_ = 0;
+  }
+  const float* centreData() { return block(13); }
+  // Value at local offset (lx, ly, lz) in [-1, kB] relative to the centre block; the caller
+  // has checked that the vertex lies inside the grid.
+  float at(int lx, int ly, int lz) {
+    const int bx = lx < 0 ? 0 : (lx >= kB ? 2 : 1);
+    const int by = ly < 0 ? 0 : (ly >= kB ? 2 : 1);
+    const int bz = lz < 0 ? 0 : (lz >= kB ? 2 : 1);
+    const int id = (bz * 3 + by) * 3 + bx;
+    const float* p = block(id);
+    if (!p) return uni_[id];
+    lx -= (bx - 1) * kB; ly -= (by - 1) * kB; lz -= (bz - 1) * kB;
+    return p[(lz * kB + ly) * kB + lx];
+  }
+
+ private:
+  const float* block(int id) {
+    if (resolved_ & (1u << id)) return ptr_[id];
+    resolved_ |= 1u << id;
+    const Vec3i& bd = g_.blockDims();
+    const int x = bi_ + id % 3 - 1, y = bj_ + (id / 3) % 3 - 1, z = bk_ + id / 9 - 1;
+    if (x < 0 || y < 0 || z < 0 || x >= bd.x() || y >= bd.y() || z >= bd.z()) {
+      ptr_[id] = nullptr;
+      uni_[id] = fdx_;
+    } else {
+      ptr_[id] = g_.blockData(x, y, z);
+      uni_[id] = ptr_[id] || g_.blockState(x, y, z) == SparseGrid::BlockState::Air ? fdx_ : -fdx_;
+    }
+    return ptr_[id];
+  }
+  const SparseGrid& g_;
+  float fdx_;
+  int bi_ = -1, bj_ = -1, bk_ = -1;
+  uint32_t resolved_ = 0;  ///< bit id set: ptr_[id], uni_[id] are valid
+  std::array<const float*, 27> ptr_{};
+  std::array<float, 27> uni_{};
+};
+
+struct Offset { int di, dj, dk; double len; int block_offset; };  // len in units of dx
+std::array<Offset, 26> neighbourOffsets() {
+  std::array<Offset, 26> o{};
+  int n = 0;
+  for (int dk = -1; dk <= 1; ++dk)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di)
+        if (di || dj || dk) o[n++] = {di, dj, dk, std::sqrt(double(di * di + dj * dj + dk * dk)), (dk * kB + dj) * kB + di};
+  return o;
+}
+
+// Re-distancing of the air side.
+//
+// After the CSG the soil side is exact: for a soil vertex q the distance to the new surface is
+// min(distance to the old surface, distance to the swept tool), and max(f_old, -f_t) is exactly
+// minus that. The air side is not: for p in air, max(f_old, -f_t) is only a LOWER bound L on
+// its distance to the new soil (the new soil lies outside the old air and outside every tool
+// pose). Inside a trench cut by a plate, L is at most half the plate's thickness whereas the
+// trench walls may be a full dx away; with the centred estimator V = (1/2 - f/dx) dx^3 such a
+// vertex keeps (1/2 - t/(2 dx)) dx^3 of phantom soil (half a cell for a thin plate).
+//
+// A soil neighbour q gives an UPPER bound: its value is a lower bound on its depth, so the
+// ball of radius |f(q)| around q is soil and dist(p, soil) <= |p - q| + f(q) =: U_q. The
+// true distance D lies in [L, min_q U_q]. Which end to take?
+//  - For a plane surface with exact soil values, U_q = D + |p - q| (1 - cos angle(p - q, n)):
+//    exact for the neighbour along the normal (axis-aligned trench bottoms and walls), within
+//    0.05 dx to 0.13 dx for an inclined face (the best of 26 directions is within 15-30 deg).
+//  - L misses the wall entirely wherever the nearest tool face borders air (the back face of
+//    a plate inside its own trench): errors up to dx - t/2, half a cell of volume.
+// So the estimate is f = max(L, min(U, dx)): U where it is informative, never below the
+// valid lower bound. When no neighbour is soil, every cell around p has non-negative corners,
+// so the discrete (trilinear) zero level set lies outside the 2dx cube around p and its
+// distance is at least dx: f = dx, the clamp value, which min(U = inf, dx) gives.
+// U uses only soil neighbours, whose values this pass never changes, so the result does not
+// depend on the visiting order.
+//
+// Which vertices: the touched air vertices (0 < f < dx) that changed in this step or have a
+// neighbour that changed. A vertex none of whose 26 neighbours changed has the same U as in
+// the previous step, so recomputing it would only replace an exact old value on an untouched
+// inclined surface by the looser U; a vertex whose soil neighbour was carved away (a thin
+// plate leaves f ~ t/2 behind its back face, then removes the soil in front) is revisited.
+void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& map_lo,
+                const Vec3i& map_dims, const std::vector<uint8_t>& changed_map) {
+  static const std::array<Offset, 26> kOff = neighbourOffsets();
+  const double dx = grid.dx();
+  const float fdx = float(dx);
+  const Vec3i& dims = grid.dims();
+  BlockNeighbourhood nb(grid);
+  const auto mapIndex = [&](int i, int j, int k) {
+    return (size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() + (i - map_lo.x());
+  };
+  for (Touched& t : touched) {
+    const int bi = t.i / kB, bj = t.j / kB, bk = t.k / kB;
+    nb.centre(bi, bj, bk);
+    const int li = t.i - bi * kB, lj = t.j - bj * kB, lk = t.k - bk * kB;
+    const float f = t.f_now;
+    if (!(f > 0.0f) || !(f < fdx)) continue;
+    // The map spans the visited box grown by one vertex, so every neighbour has an entry.
+    bool near_change = t.changed;
+    if (!near_change) {
+      const size_t c = mapIndex(t.i, t.j, t.k);
+      const size_t sy = size_t(map_dims.x()), sz = sy * size_t(map_dims.y());
+      for (int dk = -1; dk <= 1 && !near_change; ++dk)
+        for (int dj = -1; dj <= 1 && !near_change; ++dj) {
+          const uint8_t* row = &changed_map[c + dk * sz + dj * sy - 1];
+          near_change = (row[0] | row[1] | row[2]) != 0;
+        }
+      if (!near_change) continue;
+    }
+    const bool interior = t.i > 0 && t.j > 0 && t.k > 0 && t.i + 1 < dims.x() && t.j + 1 < dims.y() &&
+                          t.k + 1 < dims.z();
+    double u = kInf;
+    if (li > 0 && lj > 0 && lk > 0 && li + 1 < kB && lj + 1 < kB && lk + 1 < kB) {
+      // Whole neighbourhood inside the (dense) centre block: direct offsets.
+      const float* d = nb.centreData() + (lk * kB + lj) * kB + li;
+      for (const Offset& o : kOff) {
+        const float fq = d[o.block_offset];
+        if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+      }
+    } else {
+      for (const Offset& o : kOff) {
+        if (!interior) {
+          const int i = t.i + o.di, j = t.j + o.dj, k = t.k + o.dk;
+          if (i < 0 || j < 0 || k < 0 || i >= dims.x() || j >= dims.y() || k >= dims.z()) continue;
+        }
+        const float fq = nb.at(li + o.di, lj + o.dj, lk + o.dk);
+        if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+      }
+    }
+    const float fn = float(std::max(double(f), std::min(u, dx)));
+    if (fn > f) {
+      float* data = grid.denseBlock(bi, bj, bk);  // dense already: 0 < f < dx
+      data[(lk * kB + lj) * kB + li] = fn;
+      grid.touchBlock(bi, bj, bk);
+      t.changed = true;
+      t.f_now = fn;
+    }
+  }
+}
+
+}  // namespace
+
+CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
+                  const CarveOptions& options) {
+  CarveResult result;
+  const double dx = grid.dx();
+  const float fdx = float(dx);
+  const double dx2 = dx * dx;
+  const Vec3& origin = grid.origin();
+  const Vec3i& dims = grid.dims();
+
+  const int n = substepCount(tool, from, to, dx, options);
+  result.substeps = n;
+  std::vector<SubPose> sub(size_t(n) + 1);
+  for (int s = 0; s <= n; ++s) {
+    const double u = double(s) / n;
+    sub[s].pose.position = (1.0 - u) * from.position + u * to.position;
+    sub[s].pose.rotation = from.rotation.normalized().slerp(u, to.rotation.normalized()).normalized();
+    sub[s].rt = sub[s].pose.rotation.toRotationMatrix().transpose();
+  }
+
+  // Local box grown by dx: outside it f_t >= dx and nothing changes.
+  const Aabb lb = tool.localBounds();
+  const Vec3 glo = lb.lo - Vec3::Constant(dx), ghi = lb.hi + Vec3::Constant(dx);
+  const bool box = tool.isBox();
+  std::vector<Aabb> sub_world(sub.size());
+  Aabb world;
+  for (size_t s = 0; s < sub.size(); ++s) {
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 p(c & 1 ? ghi.x() : glo.x(), c & 2 ? ghi.y() : glo.y(), c & 4 ? ghi.z() : glo.z());
+      sub_world[s].extend(sub[s].pose.toWorld(p));
+    }
+    world.extend(sub_world[s].lo);
+    world.extend(sub_world[s].hi);
+  }
+  const auto lowIndex = [&](double w, int a) {
+    return std::max(0, int(std::ceil((w - origin[a]) / dx - 1e-9)));
+  };
+  const auto highIndex = [&](double w, int a) {
+    return std::min(dims[a] - 1, int(std::floor((w - origin[a]) / dx + 1e-9)));
+  };
+  const Vec3i ilo(lowIndex(world.lo.x(), 0), lowIndex(world.lo.y(), 1), lowIndex(world.lo.z(), 2));
+  const Vec3i ihi(highIndex(world.hi.x(), 0), highIndex(world.hi.y(), 1), highIndex(world.hi.z(), 2));
+  if ((ilo.array() > ihi.array()).any()) return result;
+
+  // Changed flags over the visited box grown by one vertex (for the re-distancing).
+  const Vec3i map_lo = ilo - Vec3i::Ones();
+  const Vec3i map_dims = ihi - ilo + Vec3i::Constant(3);
+  thread_local std::vector<uint8_t> changed_map;
+  thread_local std::vector<Touched> touched;
+  thread_local std::vector<int> col_lo, col_hi;
+  touched.clear();
+  if (options.redistance) changed_map.assign(size_t(map_dims.x()) * map_dims.y() * map_dims.z(), 0);
+
+  const size_t ns = sub.size();
+  col_lo.resize(ns);
+  col_hi.resize(ns);
+  std::vector<Vec3> base(ns), step(ns), inv_step(ns);
+  for (size_t s = 0; s < ns; ++s) {
+    step[s] = dx * sub[s].rt.col(2);
+    for (int a = 0; a < 3; ++a) inv_step[s][a] = std::abs(step[s][a]) < 1e-14 * dx ? 0.0 : 1.0 / step[s][a];
+  }
+
+  for (int i = ilo.x(); i <= ihi.x(); ++i) {
+    const int bi = i / kB, li = i - bi * kB;
+    for (int j = ilo.y(); j <= ihi.y(); ++j) {
+      const int bj = j / kB, lj = j - bj * kB;
+      const Vec3 w0(origin.x() + dx * i, origin.y() + dx * j, origin.z());
+      int klo = std::numeric_limits<int>::max(), khi = -1;
+      for (size_t s = 0; s < ns; ++s) {
+        base[s] = sub[s].rt * (w0 - sub[s].pose.position);
+        int a, b;
+        if (box) {
+          clipColumn(base[s], inv_step[s], glo, ghi, a, b);
+        } else if (w0.x() >= sub_world[s].lo.x() && w0.x() <= sub_world[s].hi.x() &&
+                   w0.y() >= sub_world[s].lo.y() && w0.y() <= sub_world[s].hi.y()) {
+          a = lowIndex(sub_world[s].lo.z(), 2);
+          b = highIndex(sub_world[s].hi.z(), 2);
+        } else {
+          a = 1; b = 0;
+        }
+        a = std::max(a, ilo.z());
+        b = std::min(b, ihi.z());
+        col_lo[s] = a;
+        col_hi[s] = b;
+        if (a <= b) { klo = std::min(klo, a); khi = std::max(khi, b); }
+      }
+      for (int k = klo; k <= khi;) {
+        const int bk = k / kB;
+        const int kend = std::min(khi, bk * kB + kB - 1);
+        const SparseGrid::BlockState state = grid.blockState(bi, bj, bk);
+        if (state == SparseGrid::BlockState::Air) { k = kend + 1; continue; }
+        float* data = state == SparseGrid::BlockState::Dense ? grid.denseBlock(bi, bj, bk) : nullptr;
+        bool wrote = false;
+        for (; k <= kend; ++k) {
+          const int local = ((k - bk * kB) * kB + lj) * kB + li;
+          const float f = data ? data[local] : -fdx;
+          if (f >= fdx) continue;  // air beyond the band: max(dx, -f_t) = dx
+          ++result.vertices_visited;
+          double best = kInf;
+          int best_s = -1;
+          if (box) {
+            // Compare squared outside distances and take one square root at the end.
+            double best_in = 0.0, best_out2 = dx2;
+            int in_s = -1, out_s = -1;
+            for (size_t s = 0; s < ns; ++s) {
+              if (k < col_lo[s] || k > col_hi[s]) continue;
+              const Vec3 p = base[s] + double(k) * step[s];
+              const double qx = std::max(lb.lo.x() - p.x(), p.x() - lb.hi.x());
+              const double qy = std::max(lb.lo.y() - p.y(), p.y() - lb.hi.y());
+              const double qz = std::max(lb.lo.z() - p.z(), p.z() - lb.hi.z());
+              const double qm = std::max(qx, std::max(qy, qz));
+              if (qm <= 0.0) {
+                if (qm < best_in || in_s < 0) { best_in = qm; in_s = int(s); }
+              } else if (in_s < 0) {
+                const double ox = std::max(qx, 0.0), oy = std::max(qy, 0.0), oz = std::max(qz, 0.0);
+                const double d2 = ox * ox + oy * oy + oz * oz;
+                if (d2 < best_out2) { best_out2 = d2; out_s = int(s); }
+              }
+            }
+            if (in_s >= 0) { best = best_in; best_s = in_s; }
+            else if (out_s >= 0) { best = std::sqrt(best_out2); best_s = out_s; }
+          } else {
+            for (size_t s = 0; s < ns; ++s) {
+              if (k < col_lo[s] || k > col_hi[s]) continue;
+              const double d = tool.sdf(base[s] + double(k) * step[s], nullptr);
+              if (d < best) { best = d; best_s = int(s); }
+            }
+          }
+          if (best_s < 0 || !(best < dx)) continue;
+          const float fn = float(std::min(dx, std::max(double(f), -best)));
+          const bool changed = fn > f;
+          touched.push_back({i, j, k, f, changed ? fn : f, int16_t(best_s), best < 0.0, changed});
+          if (changed) {
+            if (!data) data = grid.denseBlock(bi, bj, bk);
+            data[local] = fn;
+            wrote = true;
+            if (options.redistance)
+              changed_map[(size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() +
+                          (i - map_lo.x())] = 1;
+          }
+        }
+        if (wrote) grid.touchBlock(bi, bj, bk);
+      }
+    }
+  }
+
+  if (options.redistance) redistance(grid, touched, map_lo, map_dims, changed_map);
+
+  // Removed volume after re-distancing; touched is in (i, j, k) order, k fastest.
+  result.removed.reserve(touched.size());
+  for (const Touched& t : touched) {
+    if (!t.changed) continue;
+    ++result.vertices_changed;
+    const double f_new = t.f_now;
+    const double dv = vertexVolume(t.f_start, dx, options.estimator) - vertexVolume(f_new, dx, options.estimator);
+    if (!(dv > 0.0)) continue;
+    RemovedSample r;
+    r.vertex = Vec3i(t.i, t.j, t.k);
+    r.position = grid.position(t.i, t.j, t.k);
+    const SubPose& sp = sub[size_t(t.sub)];
+    Vec3 closest;
+    const Vec3 local = sp.rt * (r.position - sp.pose.position);
+    if (box) detail::boxSdfClosest(lb.lo, lb.hi, local, &closest);
+    else tool.sdf(local, &closest);
+    r.tool_point = sp.pose.toWorld(closest);
+    r.volume = dv;
+    result.removed_volume += dv;
+    result.removed.push_back(r);
+  }
+  return result;
+}
+
+// Plane through P_t by weighted least squares, each s_t weighted by the volume dV its vertex
+// lost. Why weights: a plate's P_t also holds the samples of its tip face (the soil under the
+// edge) and of its back face (air inside its own trench), which tilt an unweighted fit
+// towards the vertical: for the 60 deg, 5 cm plate at dx = 0.05 the unweighted normal is off
+// by 3.6 deg at 0.3 m depth and 1.9 deg at 0.5 m; weighted by dV, 1.3 and 0.5 deg, because
+// the cutting face removes most of the soil. The width extent is that of all points.
+ToolPlaneFit fitToolPlane(const std::vector<RemovedSample>& removed, const Vec3& gravity,
+                          const Vec3& reference_normal, const Vec3& reference_width) {
+  ToolPlaneFit fit;
+  fit.count = int(removed.size());
+  if (removed.size() < 3) return fit;
+  double wsum = 0.0;
+  for (const RemovedSample& r : removed) wsum += std::max(r.volume, 0.0);
+  const bool weighted = wsum > 0.0;
+  const auto weight = [&](const RemovedSample& r) { return weighted ? std::max(r.volume, 0.0) / wsum : 1.0 / double(removed.size()); };
+  Vec3 c = Vec3::Zero();
+  for (const RemovedSample& r : removed) c += weight(r) * r.tool_point;
+  Mat3 cov = Mat3::Zero();
+  for (const RemovedSample& r : removed) {
+    const Vec3 d = r.tool_point - c;
+    cov += weight(r) * d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);  // eigenvalues ascending
+  const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);
+  // Spread scale: sqrt of the largest eigenvalue [m]. All points (nearly) coincident: no plane.
+  const double spread = std::sqrt(ev(2));
+  if (!(spread > 1e-9)) return fit;
+  fit.valid = true;
+  fit.point = c;
+  Vec3 n;
+  // Collinear points (a plate touching soil only along its tip edge): the plane through them
+  // is undefined, so keep the reference normal (the tool's own front normal). Threshold: the
+  // second spread below 1e-6 of the first.
+  if (std::sqrt(ev(1)) < 1e-6 * spread) {
+    n = reference_normal.normalized();
+  } else {
+    n = eig.eigenvectors().col(0).normalized();
+    if (n.dot(reference_normal) < 0.0) n = -n;
+  }
+  fit.normal = n;
+  Vec3 w = n.cross(gravity);
+  if (w.norm() < 1e-6 * gravity.norm()) {
+    // n parallel to g (a horizontal tool plane): w is undefined; take the reference width
+    // axis projected into the tool plane.
+    w = reference_width - reference_width.dot(n) * n;
+  }
+  if (!(w.norm() > 0.0)) {
+    fit.valid = false;
+    return fit;
+  }
+  w.normalize();
+  if (w.dot(reference_width) < 0.0) w = -w;
+  fit.width_axis = w;
+  double lo = kInf, hi = -kInf;
+  for (const RemovedSample& r : removed) {
+    const double s = (r.tool_point - c).dot(w);
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  fit.width_min = lo;
+  fit.width_max = hi;
+  return fit;
+}
+
+}  // namespace terracut

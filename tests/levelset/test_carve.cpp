@@ -1,0 +1,297 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "core/error.h"
+#include "levelset/carve.h"
+#include "levelset/carve_helpers.h"
+
+using namespace terracut;
+using namespace terracut::testing;
+
+namespace {
+
+// A plate (SPEC frame) at 60 deg to flat ground z = h, its edge at `depth` below the ground,
+// translated by L along +x in steps of `step` [m].
+struct Cut {
+  double dx = 0.05;
+  double h = 0.013;          ///< ground height, off the vertex layers on purpose [m]
+  double width = 1.0, length = 1.0, thickness = 0.05;
+  double depth = 0.3;        ///< edge origin below the ground [m]
+  double L = 1.0;            ///< travel [m]
+  double step = 1.0 / 60.0;  ///< travel per carve() call [m]
+  double y0 = 0.02;          ///< plate centre, off the vertex columns [m]
+  VolumeEstimator estimator = VolumeEstimator::Centered;
+  bool redistance = true;
+};
+
+struct Outcome {
+  double removed = 0.0;    ///< sum of dV over all steps [m^3]
+  double before = 0.0, after = 0.0;  ///< soil volume by summing vertexVolume [m^3]
+  double expected = 0.0;   ///< analytic swept volume [m^3]
+  double area_change = 0.0;  ///< analytic change of the soil surface area [m^2]
+  CarveResult last;
+  int steps = 0;
+};
+
+const Vec3 kNormal = Vec3(0.866, 0.0, 0.5).normalized();
+
+Pose platePose(const Cut& c, double x) {
+  Pose p;
+  p.rotation = toolFrame(kNormal, Vec3::UnitY());
+  p.position = Vec3(x, c.y0, c.h - c.depth);
+  return p;
+}
+
+Outcome runCut(const Cut& c) {
+  SparseGrid grid(Vec3(-0.8, -0.75, -0.8), Vec3(c.L + 0.5, 0.75, 0.3), c.dx);
+  fillFlat(grid, c.h);
+  auto plate = makePlateTool(c.width, c.length, c.thickness);
+  CarveOptions opt;
+  opt.estimator = c.estimator;
+  opt.redistance = c.redistance;
+  Outcome o;
+  o.before = sumVolume(grid, c.estimator);
+  o.steps = int(std::lround(c.L / c.step));
+  for (int s = 0; s < o.steps; ++s) {
+    const double x0 = c.L * s / o.steps, x1 = c.L * (s + 1) / o.steps;
+    o.last = carve(grid, *plate, platePose(c, x0), platePose(c, x1), opt);
+    o.removed += o.last.removed_volume;
+  }
+  o.after = sumVolume(grid, c.estimator);
+  const Vec2 n2(kNormal.x(), kNormal.z());
+  const Poly swept = sweptSection(0.0, c.h - c.depth, n2, c.length, c.thickness, c.L, c.h);
+  o.expected = c.width * area(swept);
+  // Top opening (the hull's edge on z = h) leaves, floor + ends + two side walls appear.
+  double top = 0.0;
+  for (size_t i = 0; i < swept.size(); ++i) {
+    const Vec2& a = swept[i];
+    const Vec2& b = swept[(i + 1) % swept.size()];
+    if (std::abs(a.y() - c.h) < 1e-12 && std::abs(b.y() - c.h) < 1e-12) top += (b - a).norm();
+  }
+  o.area_change = c.width * (perimeter(swept) - 2.0 * top) + 2.0 * area(swept);
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("analytic swept section: hull area = insertion section + L x lowest depth") {
+  const Cut c;
+  const Vec2 n2(kNormal.x(), kNormal.z());
+  const Poly start = clipBelow(plateSection(0.0, c.h - c.depth, n2, c.length, c.thickness), c.h);
+  const double lowest = c.depth + c.thickness * n2.y();  // back edge sits t n_z lower
+  const Poly swept = sweptSection(0.0, c.h - c.depth, n2, c.length, c.thickness, c.L, c.h);
+  CHECK(area(swept) == doctest::Approx(area(start) + c.L * lowest).epsilon(1e-12));
+  // Submerged section of a thin inclined slab: thickness x submerged length along the plate.
+  CHECK(area(start) == doctest::Approx(c.thickness * (c.depth + 0.5 * c.thickness * n2.y()) / n2.x())
+                           .epsilon(1e-12));
+}
+
+TEST_CASE("centred estimator: a 5 cm plate removes its swept volume within 1%") {
+  const Outcome o = runCut(Cut{});
+  INFO("removed " << o.removed << " expected " << o.expected);
+  CHECK(std::abs(o.removed / o.expected - 1.0) < 0.01);
+  CHECK(o.last.substeps == 2);
+  CHECK(o.last.vertices_changed > 0);
+}
+
+TEST_CASE("centred estimator: a 1 cm plate (thinner than dx) removes its swept volume within 1%") {
+  Cut c;
+  c.thickness = 0.01;
+  const Outcome o = runCut(c);
+  INFO("removed " << o.removed << " expected " << o.expected);
+  CHECK(std::abs(o.removed / o.expected - 1.0) < 0.01);
+  // The sub-step is capped at half the thickness so that no vertex is stepped over.
+  CHECK(o.last.substeps == 4);
+  // Without re-distancing the trench keeps phantom soil (f ~ t/2 inside it): the error is large.
+  c.redistance = false;
+  const Outcome raw = runCut(c);
+  INFO("without re-distancing " << raw.removed);
+  CHECK(raw.removed < 0.8 * o.expected);
+}
+
+TEST_CASE("removed volume does not depend on the step length (0.2 dx, 1/60 m, 4 dx per step)") {
+  Cut c;
+  const double ref = runCut(c).removed;
+  c.step = 0.2 * c.dx;
+  const Outcome fine = runCut(c);
+  c.step = 4.0 * c.dx;
+  const Outcome coarse = runCut(c);
+  CHECK(fine.steps == 100);
+  CHECK(coarse.steps == 5);
+  CHECK(coarse.last.substeps == 16);
+  INFO("ref " << ref << " fine " << fine.removed << " coarse " << coarse.removed);
+  CHECK(std::abs(fine.removed / ref - 1.0) < 0.005);
+  CHECK(std::abs(coarse.removed / ref - 1.0) < 0.005);
+  CHECK(std::abs(coarse.removed / fine.removed - 1.0) < 0.005);
+}
+
+TEST_CASE("volume budget: soil after + removed == soil before, both estimators") {
+  for (VolumeEstimator e : {VolumeEstimator::Centered, VolumeEstimator::Paper}) {
+    for (double t : {0.05, 0.01}) {
+      Cut c;
+      c.estimator = e;
+      c.thickness = t;
+      c.L = 0.5;
+      const Outcome o = runCut(c);
+      INFO("estimator " << int(e) << " thickness " << t);
+      CHECK(o.removed > 0.0);
+      CHECK(std::abs(o.after + o.removed - o.before) < 1e-9 * o.before);
+    }
+  }
+}
+
+TEST_CASE("paper estimator (Eq. 4): removed volume over-counts by about dx/2 x the new surface area") {
+  Cut c;
+  const Outcome centred = runCut(c);
+  c.estimator = VolumeEstimator::Paper;
+  const Outcome paper = runCut(c);
+  const double bias = paper.removed - centred.removed;
+  const double predicted = 0.5 * c.dx * paper.area_change;
+  INFO("paper " << paper.removed << " centred " << centred.removed << " bias " << bias << " predicted "
+                << predicted << " area change " << paper.area_change);
+  CHECK(paper.area_change > 0.0);
+  CHECK(bias > 0.0);
+  CHECK(bias / predicted > 0.8);
+  CHECK(bias / predicted < 1.2);
+  // And it is a first-order error: several percent at this resolution.
+  CHECK(paper.removed / paper.expected - 1.0 > 0.05);
+}
+
+TEST_CASE("removed samples: unique vertices in (i, j, k) order with tool points on the plate") {
+  Cut c;
+  c.L = 0.25;
+  const Outcome o = runCut(c);
+  const auto& r = o.last.removed;
+  REQUIRE(r.size() > 10);
+  auto plate = makePlateTool(c.width, c.length, c.thickness);
+  const Pose end = platePose(c, c.L);
+  double sum = 0.0;
+  for (size_t a = 0; a < r.size(); ++a) {
+    CHECK(r[a].volume > 0.0);
+    sum += r[a].volume;
+    if (a > 0) {
+      const Vec3i& p = r[a - 1].vertex;
+      const Vec3i& q = r[a].vertex;
+      const bool ordered = p.x() < q.x() || (p.x() == q.x() && (p.y() < q.y() || (p.y() == q.y() && p.z() < q.z())));
+      CHECK(ordered);
+    }
+    // s_t lies on the surface of the plate at one of this step's sub-step poses: within one
+    // step's travel of the final pose's surface.
+    const double d = plate->sdf(end.toLocal(r[a].tool_point), nullptr);
+    CHECK(std::abs(d) < c.step + 1e-9);
+  }
+  CHECK(sum == doctest::Approx(o.last.removed_volume).epsilon(1e-12));
+}
+
+TEST_CASE("fitToolPlane recovers the 60 deg plate's normal and width") {
+  Cut c;
+  c.L = 0.5;
+  c.depth = 0.5;  // the tip face's samples bias the plane by about t / (2 x submerged length)
+  const Outcome o = runCut(c);
+  const Vec3 g(0, 0, -9.81);
+  const ToolPlaneFit fit = fitToolPlane(o.last.removed, g, kNormal, Vec3::UnitY());
+  REQUIRE(fit.valid);
+  CHECK(fit.count == int(o.last.removed.size()));
+  INFO("normal " << fit.normal.transpose() << " width axis " << fit.width_axis.transpose());
+  CHECK(std::acos(std::min(1.0, fit.normal.dot(kNormal))) < 0.015);
+  CHECK(std::acos(std::min(1.0, fit.width_axis.dot(Vec3::UnitY()))) < 0.02);
+  CHECK(fit.width_max - fit.width_min == doctest::Approx(c.width).epsilon(0.01));
+  // The centroid lies near the plate (within its thickness of the front-face plane).
+  const Pose end = platePose(c, c.L);
+  CHECK(std::abs((fit.point - end.position).dot(kNormal)) < c.thickness);
+}
+
+TEST_CASE("fitToolPlane degenerate cases") {
+  const Vec3 g(0, 0, -9.81);
+  const Vec3 nref = kNormal, wref = Vec3::UnitY();
+  auto sample = [](const Vec3& p) {
+    RemovedSample s;
+    s.vertex = Vec3i::Zero();
+    s.position = p;
+    s.tool_point = p;
+    s.volume = 1e-6;
+    return s;
+  };
+  std::vector<RemovedSample> pts;
+  CHECK_FALSE(fitToolPlane(pts, g, nref, wref).valid);
+  pts = {sample(Vec3(0, 0, 0)), sample(Vec3(1, 0, 0))};
+  CHECK_FALSE(fitToolPlane(pts, g, nref, wref).valid);
+  pts = {sample(Vec3(1, 2, 3)), sample(Vec3(1, 2, 3)), sample(Vec3(1, 2, 3))};
+  CHECK_FALSE(fitToolPlane(pts, g, nref, wref).valid);
+  // Collinear along the tip edge (world y): the plane is undefined, the reference normal is kept.
+  pts.clear();
+  for (int i = 0; i < 5; ++i) pts.push_back(sample(Vec3(0.3, -0.5 + 0.25 * i, -0.2)));
+  ToolPlaneFit f = fitToolPlane(pts, g, nref, wref);
+  CHECK(f.valid);
+  CHECK((f.normal - nref).norm() < 1e-12);
+  CHECK((f.width_axis - wref).norm() < 1e-9);
+  CHECK(f.width_min == doctest::Approx(-0.5));
+  CHECK(f.width_max == doctest::Approx(0.5));
+  CHECK(f.point.y() == doctest::Approx(0.0));
+  // A horizontal plate (normal along -g): w falls back to the reference width, projected.
+  pts.clear();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) pts.push_back(sample(Vec3(0.1 * i, 0.2 * j, 0.5)));
+  f = fitToolPlane(pts, g, Vec3(0, 0.1, 1), Vec3(0.2, 1, 0.3));
+  CHECK(f.valid);
+  CHECK((f.normal - Vec3::UnitZ()).norm() < 1e-12);
+  CHECK((f.width_axis - Vec3(0.2, 1, 0).normalized()).norm() < 1e-12);
+  // Orientation follows the references.
+  f = fitToolPlane(pts, g, Vec3(0, 0, -1), Vec3(0, -1, 0));
+  CHECK((f.normal + Vec3::UnitZ()).norm() < 1e-12);
+  CHECK(f.width_axis.y() < 0.0);
+}
+
+TEST_CASE("rotation: sub-steps bound the motion of the farthest corner") {
+  SparseGrid grid(Vec3(-1, -1, -1), Vec3(1, 1, 0.5), 0.05);
+  fillFlat(grid, 0.0);
+  auto box = makeBoxTool(Vec3(-0.2, -0.2, -0.2), Vec3(0.2, 0.2, 0.2));
+  Pose a, b;
+  b.rotation = Quat(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
+  CarveOptions opt;
+  const CarveResult r = carve(grid, *box, a, b, opt);
+  // theta r / (0.25 dx) with r = |(0.2, 0.2, 0.2)|.
+  CHECK(r.substeps == int(std::ceil(0.5 * std::sqrt(3 * 0.04) / (0.25 * 0.05))));
+  // The cube centred on the ground removes its lower half (rotation about z changes nothing):
+  // the swept volume is the union of the rotated cubes' lower halves.
+  CHECK(r.removed_volume > 0.4 * 0.4 * 0.2 * 0.99);
+  opt.max_substep_fraction = 0.0;
+  CHECK_THROWS_AS(carve(grid, *box, a, b, opt), Error);
+}
+
+TEST_CASE("mesh tools take the generic path and carve like the equivalent box") {
+  const std::string path = "/tmp/terracut_test_carve_cube.obj";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    REQUIRE(f != nullptr);
+    std::fputs(
+        "v -0.2 -0.2 -0.2\nv 0.2 -0.2 -0.2\nv -0.2 0.2 -0.2\nv 0.2 0.2 -0.2\n"
+        "v -0.2 -0.2 0.2\nv 0.2 -0.2 0.2\nv -0.2 0.2 0.2\nv 0.2 0.2 0.2\n"
+        "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
+        f);
+    std::fclose(f);
+  }
+  auto mesh = makeMeshTool(path);
+  auto box = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
+  std::remove(path.c_str());
+  Pose a, b;
+  a.position = Vec3(-0.3, 0.013, 0.05);
+  a.rotation = Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()));
+  b.position = Vec3(0.3, -0.02, -0.04);
+  b.rotation = Quat(Eigen::AngleAxisd(0.5, Vec3(-1, 2, 1).normalized()));
+  double removed[2];
+  long changed[2];
+  for (int m = 0; m < 2; ++m) {
+    SparseGrid grid(Vec3(-1, -1, -1), Vec3(1, 1, 0.5), 0.05);
+    fillFlat(grid, 0.0);
+    const CarveResult r = carve(grid, m == 0 ? *box : *mesh, a, b, CarveOptions{});
+    removed[m] = r.removed_volume;
+    changed[m] = r.vertices_changed;
+  }
+  CHECK(removed[0] > 0.01);
+  CHECK(removed[1] == doctest::Approx(removed[0]).epsilon(1e-6));
+  CHECK(changed[1] == changed[0]);
+}

@@ -1,0 +1,128 @@
+// SparseGrid: storage, clamping, versions, compaction, memory (src/levelset/sparse_grid.*).
+#include <doctest/doctest.h>
+
+#include "core/error.h"
+#include "levelset/sparse_grid.h"
+
+using namespace terracut;
+using BS = SparseGrid::BlockState;
+
+TEST_CASE("sparse grid: dimensions follow floor((max - min) / dx) + 1") {
+  SparseGrid g(Vec3(-1, 0, 0), Vec3(1, 0.5, 0.3), 0.1);
+  CHECK(g.dims() == Vec3i(21, 6, 4));
+  CHECK(g.blockDims() == Vec3i(3, 1, 1));
+  CHECK(g.position(20, 5, 3).isApprox(Vec3(1, 0.5, 0.3), 1e-12));
+  CHECK_THROWS_AS(SparseGrid(Vec3(0, 0, 0), Vec3(1, 1, 1), 0.0), Error);
+  CHECK_THROWS_AS(SparseGrid(Vec3(0, 0, 0), Vec3(1, -1, 1), 0.1), Error);
+}
+
+TEST_CASE("sparse grid: starts as air; out-of-grid reads are air") {
+  SparseGrid g(Vec3(0, 0, 0), Vec3(1, 1, 1), 0.1);
+  const float fdx = float(g.dx());
+  CHECK(g.get(0, 0, 0) == fdx);
+  CHECK(g.get(10, 10, 10) == fdx);
+  CHECK(g.get(-1, 0, 0) == fdx);
+  CHECK(g.get(0, 11, 0) == fdx);
+  CHECK(g.get(0, 0, 1000) == fdx);
+  CHECK(g.denseBlockCount() == 0);
+  // Writes outside the grid are ignored.
+  CHECK(g.set(11, 0, 0, -1.0f) == fdx);
+  CHECK(g.get(11, 0, 0) == fdx);
+  CHECK(g.denseBlockCount() == 0);
+}
+
+TEST_CASE("sparse grid: set clamps to the band, returns the previous value, densifies lazily") {
+  SparseGrid g(Vec3(0, 0, 0), Vec3(1, 1, 1), 0.1);
+  const float fdx = float(g.dx());
+  // Writing the block's uniform value keeps it uniform.
+  CHECK(g.set(3, 3, 3, 5.0f) == fdx);
+  CHECK(g.blockState(0, 0, 0) == BS::Air);
+  CHECK(g.denseBlockCount() == 0);
+  CHECK(g.set(3, 3, 3, 0.02f) == fdx);
+  CHECK(g.blockState(0, 0, 0) == BS::Dense);
+  CHECK(g.get(3, 3, 3) == 0.02f);
+  CHECK(g.get(3, 3, 4) == fdx);  // the rest of the block keeps the uniform value
+  CHECK(g.set(3, 3, 3, -7.0f) == 0.02f);
+  CHECK(g.get(3, 3, 3) == -fdx);
+  // Partial block on the far face (vertex 10 lives in block 1, which holds 3 vertices).
+  g.set(10, 10, 10, -0.03f);
+  CHECK(g.get(10, 10, 10) == -0.03f);
+  CHECK(g.blockState(1, 1, 1) == BS::Dense);
+  CHECK(g.denseBlockCount() == 2);
+}
+
+TEST_CASE("sparse grid: versions change exactly when a value changes") {
+  SparseGrid g(Vec3(0, 0, 0), Vec3(1, 1, 1), 0.1);
+  const uint32_t v0 = g.blockVersion(0, 0, 0);
+  const uint64_t g0 = g.version();
+  g.set(1, 1, 1, 0.1f);  // equals the uniform air value: no change
+  CHECK(g.blockVersion(0, 0, 0) == v0);
+  CHECK(g.version() == g0);
+  g.set(1, 1, 1, 0.01f);
+  const uint32_t v1 = g.blockVersion(0, 0, 0);
+  CHECK(v1 != v0);
+  CHECK(g.version() != g0);
+  g.set(1, 1, 1, 0.01f);  // same value again
+  CHECK(g.blockVersion(0, 0, 0) == v1);
+  CHECK(g.blockVersion(1, 0, 0) == 0u);  // other blocks untouched
+  g.setBlockUniform(1, 0, 0, BS::Soil);
+  CHECK(g.blockVersion(1, 0, 0) != 0u);
+  CHECK(g.get(9, 0, 0) == -float(g.dx()));
+  float* d = g.denseBlock(1, 1, 0);
+  const uint32_t before = g.blockVersion(1, 1, 0);
+  d[0] = -0.05f;
+  g.touchBlock(1, 1, 0);
+  CHECK(g.blockVersion(1, 1, 0) != before);
+  CHECK(g.get(8, 8, 0) == -0.05f);
+  CHECK_THROWS_AS(g.setBlockUniform(0, 0, 0, BS::Dense), Error);
+}
+
+TEST_CASE("sparse grid: compact turns uniform dense blocks back into flags, values unchanged") {
+  SparseGrid g(Vec3(0, 0, 0), Vec3(2, 2, 2), 0.1);  // 21^3 vertices, 3^3 blocks
+  const float fdx = float(g.dx());
+  // Block (0,0,0): all soil through set(); block (1,0,0): one surface value; block (2,2,2)
+  // (partial, 5^3 vertices in grid): all soil.
+  for (int k = 0; k < 8; ++k)
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i) g.set(i, j, k, -1.0f);
+  g.set(9, 1, 1, 0.0f);
+  for (int k = 16; k < 21; ++k)
+    for (int j = 16; j < 21; ++j)
+      for (int i = 16; i < 21; ++i) g.set(i, j, k, -fdx);
+  // Block (0,1,0): dense but all air again.
+  g.set(0, 8, 0, 0.05f);
+  g.set(0, 8, 0, fdx);
+  CHECK(g.denseBlockCount() == 4);
+  const uint32_t ver = g.blockVersion(0, 0, 0);
+  g.compact();
+  CHECK(g.blockState(0, 0, 0) == BS::Soil);
+  CHECK(g.blockState(1, 0, 0) == BS::Dense);
+  CHECK(g.blockState(0, 1, 0) == BS::Air);
+  CHECK(g.denseBlockCount() == 1);
+  CHECK(g.blockVersion(0, 0, 0) == ver);  // compaction changes no value
+  CHECK(g.get(7, 7, 7) == -fdx);
+  CHECK(g.get(9, 1, 1) == 0.0f);
+  CHECK(g.get(20, 20, 20) == -fdx);
+  CHECK(g.get(21, 20, 20) == fdx);  // still air outside
+  // Freed slots are reused before the storage grows.
+  const size_t mem = g.memoryBytes();
+  g.set(0, 0, 0, 0.0f);
+  g.set(0, 8, 0, 0.0f);
+  CHECK(g.denseBlockCount() == 3);
+  CHECK(g.memoryBytes() == mem);
+}
+
+TEST_CASE("sparse grid: memory scales with the dense block count, not the box") {
+  SparseGrid g(Vec3(0, 0, 0), Vec3(6.35, 6.35, 6.35), 0.05);  // 128^3 vertices, 16^3 blocks
+  const size_t base = g.memoryBytes();
+  // Block table only: index + version per block, well under the dense storage of one slab.
+  CHECK(base <= size_t(16 * 16 * 16) * 8 + 64);
+  g.reserveDenseBlocks(100);
+  for (int b = 0; b < 100; ++b) g.set((b % 16) * 8, ((b / 16) % 16) * 8, 0, 0.0f);
+  CHECK(g.denseBlockCount() == 100);
+  const size_t block_bytes = SparseGrid::kBlockVolume * sizeof(float);
+  CHECK(g.memoryBytes() >= base + 100 * block_bytes);
+  CHECK(g.memoryBytes() <= base + 100 * block_bytes + 64);  // reserved exactly
+  CHECK(g.get(0, 0, 0) == 0.0f);
+  CHECK(g.get(1, 0, 0) == float(g.dx()));
+}

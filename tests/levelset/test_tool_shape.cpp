@@ -1,0 +1,128 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "core/error.h"
+#include "core/types.h"
+#include "levelset/tool_shape.h"
+
+using namespace terracut;
+
+namespace {
+void checkSdf(const ToolShape& t, const Vec3& p, double d, const Vec3& c) {
+  Vec3 got;
+  const double v = t.sdf(p, &got);
+  INFO("p = " << p.transpose());
+  CHECK(v == doctest::Approx(d).epsilon(1e-12));
+  CHECK((got - c).norm() < 1e-12);
+  CHECK(t.sdf(p, nullptr) == doctest::Approx(d).epsilon(1e-12));
+}
+}  // namespace
+
+TEST_CASE("box SDF is exact inside, outside, at edges and corners") {
+  auto box = makeBoxTool(Vec3(-1, -2, -0.5), Vec3(1, 2, 0.5));
+  CHECK(box->isBox());
+  // Inside: nearest face.
+  checkSdf(*box, Vec3(0.2, 0.1, 0.3), -0.2, Vec3(0.2, 0.1, 0.5));
+  checkSdf(*box, Vec3(0.9, 0.0, 0.0), -0.1, Vec3(1.0, 0.0, 0.0));
+  checkSdf(*box, Vec3(0.0, -1.75, -0.1), -0.25, Vec3(0.0, -2.0, -0.1));
+  // Outside a face, an edge, a corner.
+  checkSdf(*box, Vec3(3, 0, 0), 2.0, Vec3(1, 0, 0));
+  checkSdf(*box, Vec3(2, 3, 0), std::sqrt(2.0), Vec3(1, 2, 0));
+  checkSdf(*box, Vec3(2, 3, 1.5), std::sqrt(3.0), Vec3(1, 2, 0.5));
+  checkSdf(*box, Vec3(-1.3, -2.4, 0.0), 0.5, Vec3(-1, -2, 0));
+  // On the surface.
+  checkSdf(*box, Vec3(1, 0.3, 0.2), 0.0, Vec3(1, 0.3, 0.2));
+  const Aabb b = box->localBounds();
+  CHECK((b.lo - Vec3(-1, -2, -0.5)).norm() == 0.0);
+  CHECK((b.hi - Vec3(1, 2, 0.5)).norm() == 0.0);
+}
+
+TEST_CASE("plate follows the SPEC frame and meshes into 12 outward triangles") {
+  auto plate = makePlateTool(5.0, 2.5, 0.05);
+  const Aabb b = plate->localBounds();
+  CHECK((b.lo - Vec3(-2.5, 0.0, -0.05)).norm() < 1e-15);
+  CHECK((b.hi - Vec3(2.5, 2.5, 0.0)).norm() < 1e-15);
+  // Front face z = 0: a point 0.1 in front of the face centre.
+  checkSdf(*plate, Vec3(0.0, 1.0, 0.1), 0.1, Vec3(0.0, 1.0, 0.0));
+  // Below the edge.
+  checkSdf(*plate, Vec3(0.0, -0.2, -0.02), 0.2, Vec3(0.0, 0.0, -0.02));
+
+  std::vector<Vec3> v;
+  std::vector<int> idx;
+  plate->triangles(v, idx);
+  REQUIRE(v.size() == 8);
+  REQUIRE(idx.size() == 36);
+  const Vec3 centre(0.0, 1.25, -0.025);
+  double volume = 0.0;  // divergence theorem: sum of signed tetrahedra = box volume
+  for (size_t t = 0; t < 12; ++t) {
+    const Vec3& a = v[idx[3 * t]];
+    const Vec3& bb = v[idx[3 * t + 1]];
+    const Vec3& c = v[idx[3 * t + 2]];
+    const Vec3 n = (bb - a).cross(c - a);
+    CHECK(n.norm() > 0.0);
+    CHECK(n.dot((a + bb + c) / 3.0 - centre) > 0.0);  // outward
+    volume += a.dot(bb.cross(c)) / 6.0;
+  }
+  CHECK(volume == doctest::Approx(5.0 * 2.5 * 0.05).epsilon(1e-12));
+}
+
+TEST_CASE("tool pose: SPEC example frame and world/local round trip") {
+  const Quat q = toolFrame(Vec3(0.866, 0, 0.5), Vec3(0, 1, 0));
+  Pose pose;
+  pose.rotation = q;
+  pose.position = Vec3(1.0, 2.0, -0.5);
+  const Vec3 n = Vec3(0.866, 0, 0.5).normalized();
+  CHECK((pose.dirToWorld(Vec3::UnitZ()) - n).norm() < 1e-12);
+  CHECK((pose.dirToWorld(Vec3::UnitX()) - Vec3::UnitY()).norm() < 1e-12);
+  CHECK((pose.dirToWorld(Vec3::UnitY()) - n.cross(Vec3::UnitY())).norm() < 1e-12);
+  // +y runs up and back: the top leans towards -x.
+  CHECK(pose.dirToWorld(Vec3::UnitY()).z() > 0.0);
+  CHECK(pose.dirToWorld(Vec3::UnitY()).x() < 0.0);
+  const Vec3 p(0.3, -0.7, 2.0);
+  CHECK((pose.toLocal(pose.toWorld(p)) - p).norm() < 1e-12);
+  // A world point 0.1 in front of the cutting face, 1 m up the tool.
+  auto plate = makePlateTool(5.0, 2.5, 0.05);
+  const Vec3 w = pose.toWorld(Vec3(0, 1, 0)) + 0.1 * n;
+  CHECK(plate->sdf(pose.toLocal(w), nullptr) == doctest::Approx(0.1).epsilon(1e-12));
+}
+
+TEST_CASE("tool shapes reject bad input") {
+  CHECK_THROWS_AS(makePlateTool(0.0, 1.0, 0.1), Error);
+  CHECK_THROWS_AS(makePlateTool(1.0, -1.0, 0.1), Error);
+  CHECK_THROWS_AS(makeBoxTool(Vec3(0, 0, 0), Vec3(1, 0, 1)), Error);
+  CHECK_THROWS_AS(makeMeshTool("/nonexistent/tool.obj"), Error);
+}
+
+TEST_CASE("mesh tool: a closed OBJ cube has the box's signed distance") {
+  const std::string path = "/tmp/terracut_test_tool_cube.obj";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    REQUIRE(f != nullptr);
+    // Unit cube [0,1]^3, quads counter-clockwise seen from outside.
+    std::fputs(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n"
+        "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
+        f);
+    std::fclose(f);
+  }
+  auto mesh = makeMeshTool(path);
+  auto box = makeBoxTool(Vec3(0, 0, 0), Vec3(1, 1, 1));
+  CHECK_FALSE(mesh->isBox());
+  const Vec3 pts[] = {Vec3(0.5, 0.5, 0.5), Vec3(0.2, 0.6, 0.9), Vec3(1.5, 0.5, 0.5),
+                      Vec3(1.5, 1.5, 0.5), Vec3(-0.3, 1.4, 1.2), Vec3(0.95, 0.1, 0.4)};
+  for (const Vec3& p : pts) {
+    INFO("p = " << p.transpose());
+    Vec3 cm, cb;
+    CHECK(mesh->sdf(p, &cm) == doctest::Approx(box->sdf(p, &cb)).epsilon(1e-9));
+    CHECK(std::abs(mesh->sdf(p, nullptr) - box->sdf(p, nullptr)) < 1e-9);
+    CHECK((cm - p).norm() == doctest::Approx((cb - p).norm()).epsilon(1e-9));
+  }
+  std::vector<Vec3> v;
+  std::vector<int> idx;
+  mesh->triangles(v, idx);
+  CHECK(idx.size() == 36);
+  std::remove(path.c_str());
+}
