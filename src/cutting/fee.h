@@ -39,6 +39,9 @@ struct FeeResult {
   bool singular = false;         ///< the cap F_sing was used (delta'+rho+phi >= pi or F > cap)
   bool clamped_negative = false; ///< the model gave F < 0 (strong adhesion) and it was clamped to 0
   bool active = false;           ///< depth > 0
+  // Added by the fee implementation (solveFeeWithVelocity only; solveFee leaves the defaults).
+  int velocity_iterations = 0;   ///< wedge solves spent on the beta / delta' fixed point
+  bool velocity_converged = true;  ///< the fixed point was met to 1e-9 rad (see fee.cpp)
 };
 
 /// Solve one wedge with a given blade/wedge relative speed v_bw . i_b [m/s] (Eq. 3 applied
@@ -56,5 +59,24 @@ FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, con
 Vec2 toolLineUp(double alpha, double rho);            ///< i_b
 Vec2 toolFrontNormal(double alpha, double rho);       ///< n, into the soil
 Vec2 failurePlaneUp(double alpha, double beta);       ///< i_w
+
+// ---- added by the fee implementation ------------------------------------------------------
+
+/// b of v_b = a i_w + b i_b (reciprocal basis of (i_w(beta), i_b), Eq. 3) [m/s], i.e.
+/// v_bw . i_b. Where i_w is parallel to i_b (|sin(rho + beta)| < 1e-12) the basis does not
+/// exist and the orthogonal projection v_b . i_b is returned instead.
+double bladeWedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta);
+
+/// The force on the tool per unit width in slice coordinates (h, u) [N/m] (SPEC 5):
+/// -(F (cos delta' n - sin delta' i_b) - (c_a' d / sin rho) i_b)
+///   = -normal_per_width n + tangential_per_width i_b.
+/// Multiply by the slice width w_s for the slice force. Zero for an inactive slice.
+Vec2 toolForcePerWidth(const FeeResult& r, const WedgeInput& in);
+
+/// Application point convention for the 3D caller: the force acts at the middle of the
+/// submerged tool segment, i.e. at tip + 0.5 * submergedToolLength(in) * i_b [m]
+/// (the resultant of a pressure that is uniform along the blade; the paper does not say
+/// where its slice force acts). d / sin(rho) for d > 0, else 0.
+double submergedToolLength(const WedgeInput& in);
 
 }  // namespace terracut

@@ -1,0 +1,354 @@
+// The Fundamental Equation of Earthmoving (Reece 1964) with McKyes' (1985) trial wedges as
+// the paper writes it (section "Terrain Reactions on the Tool", Eq. 1-2a/2b) and its
+// velocity effect (section "Velocity Effect", Eq. 3). SPEC sections 3-5.
+//
+// Numerics, and why:
+// - F(beta) = A(beta) / sin(delta'+rho+phi+beta) has poles at both ends of the open interval
+//   (0, beta_max), beta_max = pi - (delta'+rho+phi). The denominator is evaluated as
+//   sin(beta_max - beta), which stays > 0 on the interval even where the sum form would be
+//   lost in round-off. The search runs over [eta, 1-eta] beta_max (eta = 1e-9).
+// - The trial wedge is found by sampling F at 48 points, then solving dF/dbeta = 0 in the best
+//   bracket with Brent's root finder on the analytic slope A'D - AD' (beta to ~1e-14 rad,
+//   which the fixed point below needs: a minimiser on values alone is limited to
+//   sqrt(machine eps) ~ 1e-8 in beta). Golden section is the fallback where the slope does
+//   not change sign in the bracket; boundary minima (e.g. surcharge only) return the end.
+// - Singular configurations (delta'+rho+phi >= pi - 1e-9, i.e. no interval, or F above the
+//   cap) give F_sing = k_sing d / nominal_depth; F = min(F_fee, F_sing) keeps the force
+//   continuous into the singularity. beta and the N-factors are reported as 0 when there is
+//   no interval (no wedge exists). A negative F_fee (adhesion or an unstable slope driving
+//   the wedge) is clamped to 0 and flagged.
+// - The adhesion term of the tangential force, c_a' d / sin rho, is capped in magnitude at
+//   F_sing as well: for rho -> 0 the submerged length d / sin rho is unbounded.
+#include "cutting/fee.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/error.h"
+#include "cutting/fee_detail.h"
+
+namespace terracut {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+void require(bool ok, const char* what, double value) {
+  if (ok) return;
+  std::ostringstream os;
+  os << "fee: " << what << " (got " << value << ")";
+  throw Error(os.str());
+}
+
+void validate(const SoilParams& s, const WedgeInput& in) {
+  require(std::isfinite(s.gamma) && s.gamma >= 0.0, "gamma must be finite and >= 0 [N/m^3]", s.gamma);
+  require(std::isfinite(s.phi) && s.phi >= 0.0 && s.phi < 0.5 * kPi, "phi must be in [0, pi/2) [rad]", s.phi);
+  require(std::isfinite(s.c) && s.c >= 0.0, "c must be finite and >= 0 [Pa]", s.c);
+  require(std::isfinite(s.delta) && s.delta >= 0.0 && s.delta < 0.5 * kPi,
+          "delta must be in [0, pi/2) [rad]", s.delta);
+  require(std::isfinite(s.ca) && s.ca >= 0.0, "ca must be finite and >= 0 [Pa]", s.ca);
+  require(std::isfinite(s.c1) && s.c1 >= 0.0, "c1 must be finite and >= 0 [s/m]", s.c1);
+  require(std::isfinite(s.k_sing) && s.k_sing >= 0.0, "k_sing must be finite and >= 0 [N/m]", s.k_sing);
+  require(std::isfinite(s.nominal_depth) && s.nominal_depth > 0.0,
+          "nominal_depth must be finite and > 0 [m]", s.nominal_depth);
+  require(std::isfinite(in.alpha), "alpha must be finite [rad]", in.alpha);
+  require(std::isfinite(in.depth), "depth must be finite [m]", in.depth);
+  require(std::isfinite(in.Q), "Q must be finite [N/m]", in.Q);
+  require(std::isfinite(in.rho), "rho must be finite [rad]", in.rho);
+  // The tool line crosses L inside the soil only for rho in (0, pi); a caller with a depth
+  // but no crossing has a geometry bug, not a singular wedge.
+  if (in.depth > 0.0) require(in.rho > 0.0 && in.rho < kPi, "rho must be in (0, pi) [rad]", in.rho);
+}
+
+/// One wedge with a given Eq. 3 factor s = tanh(-c1 b) in [-1, 1] (s = 1 is the paper's
+/// static assumption: the wedge slides up the blade).
+FeeResult solveWithFactor(const SoilParams& soil, const WedgeInput& in, double s, double b) {
+  FeeResult r;
+  r.v_bw = b;
+  r.delta_eff = s * soil.delta;  // Eq. 3
+  r.ca_eff = s * soil.ca;        // Eq. 3
+  if (!(in.depth > 0.0)) return r;
+  r.active = true;
+
+  const double d = in.depth;
+  const double rho = std::max(in.rho, detail::kMinRho);
+  const double F_sing = soil.k_sing * d / soil.nominal_depth;
+  const double beta_max = kPi - (r.delta_eff + rho + soil.phi);
+
+  double F = F_sing;
+  if (beta_max < detail::kMinInterval) {
+    r.singular = true;  // no trial wedge can be in equilibrium (paper, Figure 1-b-bottom)
+  } else {
+    const detail::Wedge w = detail::makeWedge(soil, in, rho, r.delta_eff, r.ca_eff);
+    const double beta = detail::minimizeWedge(w);
+    r.beta = beta;
+    // Eq. 2a/2b at beta with the denominator in its round-off-safe form.
+    const double D = std::sin(beta_max - beta);
+    const double s_apb = std::sin(in.alpha + soil.phi + beta);
+    const double sin_rho = std::sin(rho);
+    r.N_gamma = (std::cos(rho) / sin_rho + std::cos(beta) / std::sin(beta)) * s_apb / (2.0 * D);
+    r.N_Q = s_apb / D;
+    r.N_c = std::cos(soil.phi) / (std::sin(beta) * D);
+    r.N_a = -std::cos(rho + soil.phi + beta) / (sin_rho * D);
+    double F_fee = soil.gamma * d * d * r.N_gamma + soil.c * d * r.N_c + in.Q * r.N_Q +
+                   r.ca_eff * d * r.N_a;  // Eq. 1
+    if (std::isnan(F_fee)) F_fee = std::numeric_limits<double>::infinity();  // inf - inf: a pole
+    if (F_fee < 0.0) {
+      F_fee = 0.0;
+      r.clamped_negative = true;
+    }
+    if (F_fee > F_sing) {
+      r.singular = true;
+    } else {
+      F = F_fee;
+    }
+  }
+  r.force_per_width = F;
+  r.normal_per_width = F * std::cos(r.delta_eff);
+  const double adhesion = std::clamp(r.ca_eff * d / std::sin(rho), -F_sing, F_sing);
+  r.tangential_per_width = F * std::sin(r.delta_eff) + adhesion;
+  return r;
+}
+
+}  // namespace
+
+namespace detail {
+
+NFactors paperNFactors(double alpha, double rho, double phi, double delta, double beta) {
+  NFactors n;
+  const double den = std::sin(delta + rho + phi + beta);
+  n.N_gamma = (1.0 / std::tan(rho) + 1.0 / std::tan(beta)) * std::sin(alpha + phi + beta) / (2.0 * den);
+  n.N_Q = std::sin(alpha + phi + beta) / den;
+  n.N_c = std::cos(phi) / (std::sin(beta) * den);
+  n.N_a = -std::cos(rho + phi + beta) / (std::sin(rho) * den);
+  return n;
+}
+
+Wedge makeWedge(const SoilParams& soil, const WedgeInput& in, double rho, double delta_eff,
+                double ca_eff) {
+  Wedge w;
+  const double d = in.depth;
+  w.beta_max = kPi - (delta_eff + rho + soil.phi);
+  w.g2 = 0.5 * soil.gamma * d * d;
+  w.cdcos = soil.c * d * std::cos(soil.phi);
+  w.Q = in.Q;
+  w.ka = ca_eff * d / std::sin(rho);
+  w.cot_rho = std::cos(rho) / std::sin(rho);
+  w.s_ap = std::sin(in.alpha + soil.phi);
+  w.c_ap = std::cos(in.alpha + soil.phi);
+  w.s_rp = std::sin(rho + soil.phi);
+  w.c_rp = std::cos(rho + soil.phi);
+  return w;
+}
+
+double wedgeForce(const Wedge& w, double beta) {
+  const double sb = std::sin(beta), cb = std::cos(beta);
+  const double D = std::sin(w.beta_max - beta);
+  const double s_apb = w.s_ap * cb + w.c_ap * sb;  // sin(alpha + phi + beta)
+  const double c_rpb = w.c_rp * cb - w.s_rp * sb;  // cos(rho + phi + beta)
+  const double A = (w.g2 * (w.cot_rho + cb / sb) + w.Q) * s_apb + w.cdcos / sb - w.ka * c_rpb;
+  return A / D;
+}
+
+double wedgeSlope(const Wedge& w, double beta) {
+  const double sb = std::sin(beta), cb = std::cos(beta);
+  const double x = w.beta_max - beta;
+  const double sx = std::sin(x), cx = std::cos(x);
+  const double s_apb = w.s_ap * cb + w.c_ap * sb, c_apb = w.c_ap * cb - w.s_ap * sb;
+  const double c_rpb = w.c_rp * cb - w.s_rp * sb, s_rpb = w.s_rp * cb + w.c_rp * sb;
+  const double cot_sum = w.cot_rho + cb / sb;
+  const double A = (w.g2 * cot_sum + w.Q) * s_apb + w.cdcos / sb - w.ka * c_rpb;
+  const double dA = w.g2 * (cot_sum * c_apb - s_apb / (sb * sb)) + w.Q * c_apb -
+                    w.cdcos * cb / (sb * sb) + w.ka * s_rpb;
+  // D = sin(x), dD/dbeta = -cos(x): A'D - AD' = A' sx + A cx.
+  return dA * sx + A * cx;
+}
+
+namespace {
+
+double goldenSection(const Wedge& w, double a, double b) {
+  constexpr double r = 0.6180339887498949;
+  double x1 = b - r * (b - a), x2 = a + r * (b - a);
+  double f1 = wedgeForce(w, x1), f2 = wedgeForce(w, x2);
+  for (int it = 0; it < 80 && b - a > 1e-13 * (1.0 + std::fabs(a)); ++it) {
+    if (f1 <= f2) {
+      b = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = b - r * (b - a);
+      f1 = wedgeForce(w, x1);
+    } else {
+      a = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = a + r * (b - a);
+      f2 = wedgeForce(w, x2);
+    }
+  }
+  return f1 <= f2 ? x1 : x2;
+}
+
+/// Minimum of F in [a, m] (side < 0) or [m, b] (side > 0) given the slope signs.
+double refineSide(const Wedge& w, double lo, double hi, double glo, double ghi) {
+  if (glo < 0.0 && ghi > 0.0) {
+    auto g = [&w](double x) { return wedgeSlope(w, x); };
+    return brentZero(g, lo, hi, glo, ghi, 1e-15, 100);
+  }
+  return goldenSection(w, lo, hi);
+}
+
+}  // namespace
+
+double minimizeWedge(const Wedge& w) {
+  const int K = kBetaSamples;
+  const double lo = w.beta_max * kEndMargin, hi = w.beta_max * (1.0 - kEndMargin);
+  const double step = (hi - lo) / (K - 1);
+  int best = -1;
+  double f_best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < K; ++k) {
+    const double f = wedgeForce(w, k == K - 1 ? hi : lo + step * k);
+    if (f < f_best) {  // NaN never wins; ties keep the first (deterministic)
+      f_best = f;
+      best = k;
+    }
+  }
+  if (best < 0) return 0.5 * (lo + hi);  // every sample NaN: cannot happen for finite input
+  auto at = [&](int k) { return k == K - 1 ? hi : lo + step * k; };
+  const double m = at(best);
+  const double gm = wedgeSlope(w, m);
+  double cand = m;
+  if (gm > 0.0 && best > 0) {
+    const double a = at(best - 1);
+    cand = refineSide(w, a, m, wedgeSlope(w, a), gm);
+  } else if (gm < 0.0 && best < K - 1) {
+    const double b = at(best + 1);
+    cand = refineSide(w, m, b, gm, wedgeSlope(w, b));
+  }
+  // A root of the slope that is not below the best sample (a maximum found in a bracket
+  // holding a max and a min) is rejected: the result is never worse than the sampling.
+  return wedgeForce(w, cand) <= f_best ? cand : m;
+}
+
+}  // namespace detail
+
+// ---- slice geometry (SPEC 3) -----------------------------------------------------------------
+
+Vec2 toolLineUp(double alpha, double rho) {
+  const double a = alpha - rho + kPi;
+  return Vec2(std::cos(a), std::sin(a));
+}
+
+Vec2 toolFrontNormal(double alpha, double rho) {
+  const double a = alpha - rho + 0.5 * kPi;
+  return Vec2(std::cos(a), std::sin(a));
+}
+
+Vec2 failurePlaneUp(double alpha, double beta) {
+  const double a = alpha + beta;
+  return Vec2(std::cos(a), std::sin(a));
+}
+
+double bladeWedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta) {
+  const Vec2 ib = toolLineUp(alpha, rho), iw = failurePlaneUp(alpha, beta);
+  // v = a i_w + b i_b; crossing with i_w removes a: v x i_w = b (i_b x i_w).
+  const double det = ib.x() * iw.y() - ib.y() * iw.x();
+  if (std::fabs(det) < detail::kDegenerateBasis) return v_b.dot(ib);
+  return (v_b.x() * iw.y() - v_b.y() * iw.x()) / det;
+}
+
+Vec2 toolForcePerWidth(const FeeResult& r, const WedgeInput& in) {
+  if (!r.active) return Vec2::Zero();
+  return -r.normal_per_width * toolFrontNormal(in.alpha, in.rho) +
+         r.tangential_per_width * toolLineUp(in.alpha, in.rho);
+}
+
+double submergedToolLength(const WedgeInput& in) {
+  if (!(in.depth > 0.0)) return 0.0;
+  return in.depth / std::sin(std::max(in.rho, detail::kMinRho));
+}
+
+// ---- Eq. 1-3 -----------------------------------------------------------------------------------
+
+FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot_ib) {
+  validate(soil, in);
+  require(std::isfinite(v_bw_dot_ib), "v_bw . i_b must be finite [m/s]", v_bw_dot_ib);
+  return solveWithFactor(soil, in, std::tanh(-soil.c1 * v_bw_dot_ib), v_bw_dot_ib);
+}
+
+// The velocity effect needs b = v_bw . i_b, which depends on i_w(beta), while beta depends on
+// delta'(b). We look for the fixed point beta* = B(b(beta*)), B = the trial-wedge argmin:
+// 1. plain iteration beta <- B(b(beta)) from beta_guess (or from the static solution,
+//    delta' = delta, when beta_guess <= 0), stopping at |delta beta| < 1e-9 rad. Where tanh
+//    saturates (|c1 b| > ~3) delta' hardly depends on beta and this converges in 2-3 solves.
+// 2. near b = 0 the map's gain is ~ c1 |v| delta and the iteration can oscillate (it is
+//    abandoned as soon as |g| shrinks by less than half with iterates of both signs); then the
+//    root of g(beta) = B(b(beta)) - beta is found by Brent's method, bracketed by iterates of
+//    opposite g or else by [0, pi - (rho + phi - delta)] (g(0) >= 0 and g < 0 at the upper end,
+//    since B < its interval end; B = 0 for a singular wedge keeps g continuous).
+// If g has a jump instead of a root (B can jump where F has two equal minima), the result is
+// the solve at the final bracket point and velocity_converged = false: deterministic.
+FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
+                               double beta_guess) {
+  validate(soil, in);
+  require(v_b.allFinite(), "slice velocity v_b must be finite [m/s]", v_b.norm());
+  auto solveAt = [&](double beta) {
+    const double b = bladeWedgeSpeed(v_b, in.alpha, in.rho, beta);
+    return solveWithFactor(soil, in, std::tanh(-soil.c1 * b), b);
+  };
+  const bool have_guess = std::isfinite(beta_guess) && beta_guess > 0.0;
+  if (!(in.depth > 0.0)) return solveAt(have_guess ? beta_guess : 0.0);
+
+  int solves = 0;
+  double beta = beta_guess;
+  if (!have_guess) {
+    beta = solveWithFactor(soil, in, 1.0, 0.0).beta;
+    ++solves;
+  }
+  double b_pos = 0.0, g_pos = std::numeric_limits<double>::quiet_NaN();  // an iterate with g > 0
+  double b_neg = 0.0, g_neg = std::numeric_limits<double>::quiet_NaN();  // an iterate with g < 0
+  FeeResult r;
+  double g_prev = std::numeric_limits<double>::infinity();
+  for (int it = 0; it < detail::kFixedPointMaxIter; ++it) {
+    r = solveAt(beta);
+    ++solves;
+    const double g = r.beta - beta;
+    if (std::fabs(g) < detail::kFixedPointTol) {
+      r.velocity_iterations = solves;
+      return r;
+    }
+    if (g > 0.0) {
+      b_pos = beta;
+      g_pos = g;
+    } else {
+      b_neg = beta;
+      g_neg = g;
+    }
+    // Not contracting (gain of the map > 1/2) and already bracketed: go to the root finder.
+    if (std::fabs(g) > 0.5 * std::fabs(g_prev) && !std::isnan(g_pos) && !std::isnan(g_neg)) break;
+    g_prev = g;
+    beta = r.beta;
+  }
+  auto g = [&](double x) {
+    ++solves;
+    return solveAt(x).beta - x;
+  };
+  if (std::isnan(g_pos)) {
+    b_pos = 0.0;
+    g_pos = g(0.0);
+  }
+  if (std::isnan(g_neg)) {
+    b_neg = std::max(kPi - (std::max(in.rho, detail::kMinRho) + soil.phi - soil.delta), 0.0);
+    g_neg = g(b_neg);
+  }
+  double root = b_pos;
+  if (g_pos * g_neg <= 0.0) root = detail::brentZero(g, b_pos, b_neg, g_pos, g_neg, 1e-15, 200);
+  r = solveAt(root);
+  ++solves;
+  r.velocity_iterations = solves;
+  r.velocity_converged = std::fabs(r.beta - root) < detail::kFixedPointTol;
+  return r;
+}
+
+}  // namespace terracut

@@ -1,0 +1,120 @@
+// `terracut fee` (SPEC 9): runs the built binary and parses its JSON.
+#include <doctest/doctest.h>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cutting/fee.h"
+
+using namespace terracut;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+struct Run {
+  int code = -1;
+  std::string out;  ///< stdout and stderr together
+};
+
+Run run(const std::string& args) {
+  const std::string cmd = std::string("\"") + TERRACUT_BINARY + "\" fee " + args + " 2>&1";
+  Run r;
+  FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("terracut fee prints the library's solution as JSON") {
+  const Run r = run("--rho_deg 55 --alpha_deg 10 --phi_deg 32 --delta_deg 18 --depth 0.4 --gamma 16000 "
+                    "--c 3000 --ca 1500 --Q 250 --v_bw -0.004 --c1 80 --k_sing 5e5 --nominal_depth 0.5");
+  REQUIRE(r.code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  SoilParams soil;
+  soil.phi = 32 * kDeg;
+  soil.delta = 18 * kDeg;
+  soil.gamma = 16000;
+  soil.c = 3000;
+  soil.ca = 1500;
+  soil.c1 = 80;
+  soil.k_sing = 5e5;
+  soil.nominal_depth = 0.5;
+  WedgeInput in;
+  in.alpha = 10 * kDeg;
+  in.rho = 55 * kDeg;
+  in.depth = 0.4;
+  in.Q = 250;
+  const FeeResult e = solveFee(soil, in, -0.004);
+  // Printed with 17 significant digits, so agreement is to round-off of the degree conversion.
+  CHECK(j.at("beta_deg").get<double>() == doctest::Approx(e.beta / kDeg).epsilon(1e-14));
+  CHECK(j.at("N_gamma").get<double>() == doctest::Approx(e.N_gamma).epsilon(1e-14));
+  CHECK(j.at("N_c").get<double>() == doctest::Approx(e.N_c).epsilon(1e-14));
+  CHECK(j.at("N_Q").get<double>() == doctest::Approx(e.N_Q).epsilon(1e-14));
+  CHECK(j.at("N_a").get<double>() == doctest::Approx(e.N_a).epsilon(1e-14));
+  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(e.force_per_width).epsilon(1e-14));
+  CHECK(j.at("normal_per_width").get<double>() == doctest::Approx(e.normal_per_width).epsilon(1e-14));
+  CHECK(j.at("tangential_per_width").get<double>() == doctest::Approx(e.tangential_per_width).epsilon(1e-14));
+  CHECK(j.at("delta_eff_deg").get<double>() == doctest::Approx(std::tanh(0.32) * 18).epsilon(1e-13));
+  CHECK(j.at("ca_eff").get<double>() == doctest::Approx(std::tanh(0.32) * 1500).epsilon(1e-13));
+  CHECK(j.at("singular").get<bool>() == false);
+  CHECK(j.at("clamped_negative").get<bool>() == false);
+  CHECK(j.at("inputs").at("rho_deg").get<double>() == 55.0);
+  CHECK(j.at("inputs").at("Q").get<double>() == 250.0);
+  CHECK(j.at("inputs").at("nominal_depth").get<double>() == 0.5);
+}
+
+TEST_CASE("terracut fee defaults, Rankine and the singular flag") {
+  // delta 0 makes v_bw irrelevant: Rankine passive, phi = 30: Kp = 3, N_gamma = 1.5.
+  Run r = run("--rho_deg 90 --depth 1 --phi_deg 30 --delta_deg 0");
+  REQUIRE(r.code == 0);
+  auto j = nlohmann::json::parse(r.out);
+  CHECK(j.at("beta_deg").get<double>() == doctest::Approx(30.0).epsilon(1e-12));
+  CHECK(j.at("N_gamma").get<double>() == doctest::Approx(1.5).epsilon(1e-12));
+  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(17658 * 1.5).epsilon(1e-12));
+  // Default v_bw = 0: tanh(0) = 0, delta' = 0 (Eq. 3).
+  CHECK(j.at("delta_eff_deg").get<double>() == 0.0);
+  CHECK(j.at("inputs").at("gamma").get<double>() == 17658.0);
+  r = run("--rho_deg 140 --depth 0.3 --v_bw -1");
+  REQUIRE(r.code == 0);
+  j = nlohmann::json::parse(r.out);
+  CHECK(j.at("singular").get<bool>() == true);
+  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(3e5).epsilon(1e-15));
+  // Slice velocity instead of v_bw: horizontal motion is the static case.
+  r = run("--rho_deg 60 --depth 0.5 --v_h 1 --v_u 0");
+  REQUIRE(r.code == 0);
+  j = nlohmann::json::parse(r.out);
+  CHECK(j.at("delta_eff_deg").get<double>() == doctest::Approx(20.0).epsilon(1e-12));
+  CHECK(j.at("velocity_converged").get<bool>() == true);
+}
+
+TEST_CASE("terracut fee rejects bad flags with exit code 2 and names them") {
+  struct Bad {
+    const char* args;
+    const char* names;
+  };
+  for (const Bad& b : {Bad{"--rho_deg 60 --depth", "--depth"}, Bad{"--rho_deg sixty --depth 1", "--rho_deg"},
+                       Bad{"--rho_deg 60 --depth 1 --gama 3", "--gama"}, Bad{"--depth 1", "--rho_deg"},
+                       Bad{"--rho_deg 60 --depth 1 --c 1e999", "--c"}, Bad{"--rho_deg 60 --depth 1x", "--depth"},
+                       Bad{"--rho_deg 60 --depth 1 --v_bw 1 --v_h 1", "--v_bw"}}) {
+    CAPTURE(b.args);
+    const Run r = run(b.args);
+    CHECK(r.code == 2);
+    CHECK(r.out.find(b.names) != std::string::npos);
+  }
+  const Run h = run("--help");
+  CHECK(h.code == 0);
+  CHECK(h.out.find("--nominal_depth") != std::string::npos);
+  CHECK(h.out.find("tanh") != std::string::npos);
+}
