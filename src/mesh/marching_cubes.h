@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include "core/types.h"
 
@@ -24,5 +25,16 @@ inline int cellMask(const std::array<float, 8>& v) {
   for (int c = 0; c < 8; ++c) m |= (v[c] < 0.0f) << c;
   return m;
 }
+
+namespace detail {
+// Case tables (generated at compile time in marching_cubes.cpp, see the comment there).
+// Edge e joins corners kMcEdgeCorners[e][0] (the lower one) and kMcEdgeCorners[e][1]; it runs
+// along axis e / 4 (edges 0-3 along x, 4-7 along y, 8-11 along z).
+extern const std::array<std::array<uint8_t, 2>, 12> kMcEdgeCorners;
+/// Per corner mask: bit e set when edge e changes sign.
+extern const std::array<uint16_t, 256> kMcEdgeMask;
+/// Per corner mask: up to 5 triangles as edge indices, -1 terminated (at most 15 entries).
+extern const std::array<std::array<int8_t, 16>, 256> kMcTriangles;
+}  // namespace detail
 
 }  // namespace terracut
