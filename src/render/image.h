@@ -1,0 +1,41 @@
+// RGB8 raster image and its PNG input/output (stb_image / stb_image_write).
+//
+// Rows are stored top to bottom (the PNG order); the renderer flips OpenGL's bottom-up
+// buffer when it reads it back, so nothing downstream has to think about orientation.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace terracut {
+
+struct Image {
+  int width = 0;             ///< [px]
+  int height = 0;            ///< [px]
+  std::vector<uint8_t> rgb;  ///< 3 bytes (R, G, B) per pixel, rows top to bottom
+
+  Image() = default;
+  /// A width x height image filled with one colour.
+  Image(int w, int h, uint8_t r = 0, uint8_t g = 0, uint8_t b = 0);
+
+  bool empty() const { return width <= 0 || height <= 0; }
+  uint8_t* pixel(int x, int y) { return rgb.data() + 3 * (static_cast<size_t>(y) * width + x); }
+  const uint8_t* pixel(int x, int y) const {
+    return rgb.data() + 3 * (static_cast<size_t>(y) * width + x);
+  }
+  bool operator==(const Image& o) const {
+    return width == o.width && height == o.height && rgb == o.rgb;
+  }
+};
+
+/// Read a PNG (grey, grey+alpha, RGB or RGBA; alpha is dropped). Throws Error naming the
+/// path and stb's reason when the file is missing or not a readable image.
+Image readPng(const std::string& path);
+
+/// Write an image as an 8-bit RGB PNG. Atomic: the data goes to a temporary file in the
+/// same directory which is then renamed over `path`, so a crash or a full disk never
+/// leaves a half-written frame behind. Throws Error on failure (the temporary is removed).
+void writePng(const std::string& path, const Image& image);
+
+}  // namespace terracut

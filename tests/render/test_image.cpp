@@ -1,0 +1,115 @@
+// Tests for render/image.h: PNG round trip, atomic writes, error messages.
+#include <doctest/doctest.h>
+#include <stb_image_write.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
+
+#include "core/error.h"
+#include "render/image.h"
+
+namespace fs = std::filesystem;
+using terracut::Image;
+
+namespace {
+
+fs::path scratchDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("terracut_test_image_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+/// Every pixel distinct in at least one channel, so any swap or flip shows.
+Image pattern(int w, int h) {
+  Image img(w, h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      uint8_t* p = img.pixel(x, y);
+      p[0] = static_cast<uint8_t>(x * 7 + y);
+      p[1] = static_cast<uint8_t>(y * 11);
+      p[2] = static_cast<uint8_t>((x * y) ^ 0x5a);
+    }
+  return img;
+}
+
+}  // namespace
+
+TEST_CASE("image: constructor fills one colour and rejects empty sizes") {
+  Image img(3, 2, 10, 20, 30);
+  CHECK(img.rgb.size() == 18);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 3; ++x) {
+      CHECK(img.pixel(x, y)[0] == 10);
+      CHECK(img.pixel(x, y)[1] == 20);
+      CHECK(img.pixel(x, y)[2] == 30);
+    }
+  CHECK_THROWS_AS(Image(0, 5), terracut::Error);
+  CHECK(Image().empty());
+}
+
+TEST_CASE("image: PNG round trip is byte-identical and leaves no temporary behind") {
+  const fs::path dir = scratchDir("roundtrip");
+  const Image img = pattern(37, 23);
+  const std::string path = (dir / "a.png").string();
+  terracut::writePng(path, img);
+  const Image back = terracut::readPng(path);
+  CHECK(back.width == 37);
+  CHECK(back.height == 23);
+  CHECK(back == img);
+  // Top row first: pixel (5, 0) keeps its value.
+  CHECK(back.pixel(5, 0)[0] == 35);
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    ++files;
+    CHECK(e.path().filename() == "a.png");
+  }
+  CHECK(files == 1);
+  // Overwriting an existing file works (rename replaces it).
+  terracut::writePng(path, Image(4, 4, 1, 2, 3));
+  CHECK(terracut::readPng(path) == Image(4, 4, 1, 2, 3));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("image: RGBA and grey PNGs are read as RGB") {
+  const fs::path dir = scratchDir("channels");
+  const unsigned char rgba[] = {255, 0, 0, 10, 0, 255, 0, 200};
+  REQUIRE(stbi_write_png((dir / "rgba.png").c_str(), 2, 1, 4, rgba, 8));
+  const Image a = terracut::readPng((dir / "rgba.png").string());
+  REQUIRE(a.width == 2);
+  CHECK(a.pixel(0, 0)[0] == 255);
+  CHECK(a.pixel(0, 0)[1] == 0);
+  CHECK(a.pixel(1, 0)[1] == 255);
+  const unsigned char grey[] = {0, 128, 255};
+  REQUIRE(stbi_write_png((dir / "grey.png").c_str(), 3, 1, 1, grey, 3));
+  const Image g = terracut::readPng((dir / "grey.png").string());
+  for (int c = 0; c < 3; ++c) CHECK(g.pixel(1, 0)[c] == 128);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("image: errors name the path") {
+  const fs::path dir = scratchDir("errors");
+  const std::string missing = (dir / "nope.png").string();
+  try {
+    terracut::readPng(missing);
+    FAIL("readPng of a missing file did not throw");
+  } catch (const terracut::Error& e) {
+    CHECK(std::string(e.what()).find(missing) != std::string::npos);
+  }
+  // Not a PNG.
+  { std::FILE* f = std::fopen((dir / "text.png").c_str(), "w"); std::fputs("hello", f); std::fclose(f); }
+  CHECK_THROWS_AS(terracut::readPng((dir / "text.png").string()), terracut::Error);
+  // Unwritable target: the error names it and no temporary is left.
+  const std::string bad = (dir / "no_such_dir" / "x.png").string();
+  try {
+    terracut::writePng(bad, Image(2, 2));
+    FAIL("writePng into a missing directory did not throw");
+  } catch (const terracut::Error& e) {
+    CHECK(std::string(e.what()).find(bad) != std::string::npos);
+  }
+  CHECK_THROWS_AS(terracut::writePng((dir / "e.png").string(), Image()), terracut::Error);
+  CHECK_FALSE(fs::exists(dir / "e.png"));
+  fs::remove_all(dir);
+}
