@@ -25,6 +25,9 @@ class Motion {
 std::unique_ptr<Motion> makeMotion(const MotionConfig& config, const Pose& initial);
 
 /// Pose of joint j's frame at time t for a joint chain (for rendering the arm parts).
+/// position = joint j's pivot at t; rotation = the rotation of the link joint j drives
+/// (joints 0..j composed), so a point x0 fixed to that link at t = 0 is at
+/// position + rotation * (x0 - pivot_j(0)). Empty unless config.type is "joints".
 std::vector<Pose> jointPoses(const MotionConfig& config, double t);
 
 }  // namespace terracut

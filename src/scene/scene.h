@@ -72,7 +72,10 @@ struct MotionConfig {
   std::vector<JointConfig> joints;     ///< base first; the tool is fixed to the last
   // dynamic (SPEC section 8): filled by the dynamics work
   double mass = 2000.0;                ///< [kg]
-  Vec3 drive_force = Vec3(1e5, 0, 0);  ///< [N]
+  Vec3 drive_force = Vec3(1e5, 0, 0);  ///< constant drive on the centre of mass, world [N]
+  Vec3 drive_torque = Vec3::Zero();    ///< constant drive torque, world [N m]
+  bool hold_weight = true;             ///< the machine carries the tool's weight
+  bool lock_rotation = true;           ///< the machine holds the tool's orientation
 };
 
 struct ToolConfig {
@@ -97,6 +100,12 @@ struct ParticleConfig {
   double friction = 0.6;
   double rest_speed = 0.05;            ///< merge when slower than this [m/s] ...
   double rest_time = 0.5;              ///< ... for this long [s]
+  // Added by the particles module (particles/particle_system.h):
+  double rolling_friction = 0.02;      ///< rolling resistance lever arm of every contact [m]
+  double spawn_gap = 0.01;             ///< clearance of a new particle from tool, soil, others [m]
+  int spawn_layers = 4;                ///< layers of spawn spots stacked above a wedge
+  int solver_iterations = 10;          ///< Bullet sequential-impulse iterations per step
+  int substeps = 1;                    ///< Bullet steps of dt / substeps per simulation step
 };
 
 struct CameraConfig {

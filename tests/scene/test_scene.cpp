@@ -1,0 +1,502 @@
+// Scene loading (SPEC sections 1, 4, 10): the SPEC example loads as written, every kind of bad
+// input is rejected with its key path, --set overrides, and resolvedJson round-trips exactly.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+
+#include "core/error.h"
+#include "scene/scene.h"
+#include "scene/schema.h"
+
+using namespace terracut;
+using nlohmann::json;
+
+namespace {
+
+const std::string kScenes = std::string(TERRACUT_TEST_DATA) + "/scenes";
+constexpr double kPi = 3.14159265358979323846;
+
+// Bitwise equality of every field the loader sets (source_path aside).
+void requireSameScene(const Scene& a, const Scene& b) {
+  auto v = [](const auto& x, const auto& y) { return (x.array() == y.array()).all(); };
+  CHECK(a.name == b.name);
+  CHECK(a.description == b.description);
+  CHECK(a.dt == b.dt);
+  CHECK(a.duration == b.duration);
+  CHECK(v(a.gravity, b.gravity));
+  CHECK(a.grid.dx == b.grid.dx);
+  CHECK(v(a.grid.min, b.grid.min));
+  CHECK(v(a.grid.max, b.grid.max));
+  CHECK(a.grid.volume == b.grid.volume);
+  const TerrainConfig &ta = a.terrain, &tb = b.terrain;
+  CHECK(ta.type == tb.type);
+  CHECK(ta.height == tb.height);
+  CHECK(v(ta.center, tb.center));
+  CHECK(ta.radius == tb.radius);
+  CHECK(ta.dome_height == tb.dome_height);
+  CHECK(ta.path == tb.path);
+  CHECK(v(ta.size, tb.size));
+  CHECK(v(ta.height_range, tb.height_range));
+  CHECK(a.soil.gamma == b.soil.gamma);
+  CHECK(a.soil.phi == b.soil.phi);
+  CHECK(a.soil.c == b.soil.c);
+  CHECK(a.soil.delta == b.soil.delta);
+  CHECK(a.soil.ca == b.soil.ca);
+  CHECK(a.soil.c1 == b.soil.c1);
+  CHECK(a.soil.k_sing == b.soil.k_sing);
+  CHECK(a.soil.nominal_depth == b.soil.nominal_depth);
+  const ToolShapeConfig &sa = a.tool.shape, &sb = b.tool.shape;
+  CHECK(sa.type == sb.type);
+  CHECK(sa.width == sb.width);
+  CHECK(sa.length == sb.length);
+  CHECK(sa.thickness == sb.thickness);
+  CHECK(v(sa.box_min, sb.box_min));
+  CHECK(v(sa.box_max, sb.box_max));
+  CHECK(sa.path == sb.path);
+  CHECK(v(a.tool.pose.position, b.tool.pose.position));
+  CHECK(v(a.tool.pose.normal, b.tool.pose.normal));
+  CHECK(v(a.tool.pose.width_axis, b.tool.pose.width_axis));
+  const MotionConfig &ma = a.tool.motion, &mb = b.tool.motion;
+  CHECK(ma.type == mb.type);
+  CHECK(v(ma.velocity, mb.velocity));
+  CHECK(v(ma.angular_velocity, mb.angular_velocity));
+  REQUIRE(ma.keyframes.size() == mb.keyframes.size());
+  for (size_t i = 0; i < ma.keyframes.size(); ++i) {
+    CAPTURE(i);
+    CHECK(ma.keyframes[i].t == mb.keyframes[i].t);
+    CHECK(v(ma.keyframes[i].pose.position, mb.keyframes[i].pose.position));
+    CHECK(v(ma.keyframes[i].pose.rotation.coeffs(), mb.keyframes[i].pose.rotation.coeffs()));
+  }
+  REQUIRE(ma.joints.size() == mb.joints.size());
+  for (size_t i = 0; i < ma.joints.size(); ++i) {
+    CAPTURE(i);
+    CHECK(v(ma.joints[i].pivot, mb.joints[i].pivot));
+    CHECK(v(ma.joints[i].axis, mb.joints[i].axis));
+    CHECK(ma.joints[i].schedule_t == mb.joints[i].schedule_t);
+    CHECK(ma.joints[i].schedule_rate == mb.joints[i].schedule_rate);
+  }
+  CHECK(ma.mass == mb.mass);
+  CHECK(v(ma.drive_force, mb.drive_force));
+  CHECK(a.cutting.enabled == b.cutting.enabled);
+  CHECK(a.cutting.slice_width == b.cutting.slice_width);
+  CHECK(a.cutting.slope_decay == b.cutting.slope_decay);
+  CHECK(a.cutting.slope_march == b.cutting.slope_march);
+  CHECK(a.cutting.log_slices == b.cutting.log_slices);
+  const ParticleConfig &pa = a.particles, &pb = b.particles;
+  CHECK(pa.enabled == pb.enabled);
+  CHECK(pa.radius == pb.radius);
+  CHECK(pa.density == pb.density);
+  CHECK(pa.max_count == pb.max_count);
+  CHECK(pa.friction == pb.friction);
+  CHECK(pa.rest_speed == pb.rest_speed);
+  CHECK(pa.rest_time == pb.rest_time);
+  const RenderConfig &ra = a.render, &rb = b.render;
+  CHECK(ra.enabled == rb.enabled);
+  CHECK(ra.width == rb.width);
+  CHECK(ra.height == rb.height);
+  CHECK(ra.every == rb.every);
+  CHECK(ra.slope_lines == rb.slope_lines);
+  CHECK(ra.ground_grid == rb.ground_grid);
+  CHECK(v(ra.camera.eye, rb.camera.eye));
+  CHECK(v(ra.camera.target, rb.camera.target));
+  CHECK(v(ra.camera.up, rb.camera.up));
+  CHECK(ra.camera.fov_deg == rb.camera.fov_deg);
+}
+
+// The SceneError of loading `doc` with `overrides`; fails the test when it loads.
+SceneError errorOf(const json& doc, const std::vector<std::string>& overrides = {}) {
+  try {
+    loadSceneJson(doc, kScenes, overrides);
+  } catch (const SceneError& e) {
+    return e;
+  }
+  FAIL("expected a SceneError for " << doc.dump());
+  return SceneError("", "");
+}
+
+void checkError(const json& doc, const std::string& key_path, const std::string& fragment,
+                const std::vector<std::string>& overrides = {}) {
+  const SceneError e = errorOf(doc, overrides);
+  const std::string message = e.what();
+  CAPTURE(message);
+  CHECK(e.keyPath() == key_path);
+  CHECK(message.find(fragment) != std::string::npos);
+}
+
+// One scene per terrain / shape / motion type, with non-default values everywhere.
+std::vector<json> variants() {
+  std::vector<json> v;
+  v.push_back(json::object());
+  v.push_back(json::parse(R"({
+    "name": "dome_box_keyframes", "description": "every key", "dt": 0.02, "duration": 3.3,
+    "gravity": [0.1, 0, -9.7],
+    "grid": {"dx": 0.1, "min": [-1, -2, -3], "max": [4, 5, 6], "volume": "paper"},
+    "terrain": {"type": "dome", "height": -0.25, "center": [2.5, 0.5], "radius": 1.7, "dome_height": 0.9},
+    "soil": {"gamma": 16000, "phi_deg": 33.3, "c": 1200, "delta_deg": 17.7, "ca": 300, "c1": 50,
+             "k_sing": 2e6, "nominal_depth": 0.7},
+    "tool": {"shape": {"type": "box", "min": [-1, 0, -0.1], "max": [1, 1.5, 0]},
+             "pose": {"position": [0.5, 0.25, -0.3], "normal": [1, 0, 1], "width_axis": [0, 1, 0.1]},
+             "motion": {"type": "keyframes", "keyframes": [
+               {"t": 0},
+               {"t": 1.5, "pose": {"position": [2, 0, -0.4], "rpy_deg": [10, -50, 5]}},
+               {"t": 2.25, "pose": {"quat": [0.9, 0.1, -0.3, 0.2]}},
+               {"t": 3, "pose": {"normal": [0.7, 0.1, 0.7]}}]}},
+    "cutting": {"enabled": false, "slice_width": 0.05, "slope_decay": 0.3, "slope_march": 2, "log_slices": true},
+    "particles": {"enabled": true, "radius": 0.07, "density": 1700, "max_count": 123, "friction": 0.4,
+                  "rest_speed": 0.02, "rest_time": 0.7},
+    "render": {"enabled": true, "width": 640, "height": 480, "every": 2, "slope_lines": false,
+               "ground_grid": false,
+               "camera": {"eye": [1, 2, 3], "target": [0, 0, 0], "up": [0, 0.1, 1], "fov_deg": 30.5}}
+  })"));
+  v.push_back(json::parse(R"({
+    "terrain": {"type": "heightmap", "path": "assets/bump.pgm", "size": [3, 2], "height_range": [0.25, -0.5]},
+    "tool": {"shape": {"type": "mesh", "path": "assets/wedge.obj"},
+             "motion": {"type": "joints", "joints": [
+               {"pivot": [0, 0, 3], "axis": [1, 2, 3],
+                "rates": [{"t": 0, "rate_deg_s": -6.1}, {"t": 3.5, "rate_deg_s": 0}]},
+               {"pivot": [4.5, 0, 1.5], "rates": [{"t": 0.5, "rate_deg_s": 15.3}]}]}}
+  })"));
+  v.push_back(json::parse(R"({
+    "terrain": {"type": "mesh", "path": "assets/wedge.obj"},
+    "tool": {"pose": {"quat": [1, 0.2, 0, 0]},
+             "motion": {"type": "dynamic", "mass": 1500, "drive_force": [2e4, 0, -100]}}
+  })"));
+  v.push_back(json::parse(R"({
+    "tool": {"motion": {"type": "linear", "velocity": [0.5, 0.1, 0], "angular_velocity": [0, 0.2, 0]}}
+  })"));
+  return v;
+}
+
+json at(const json& doc, const std::string& dotted) {
+  const json* node = &doc;
+  size_t start = 0;
+  while (start <= dotted.size()) {
+    const size_t dot = dotted.find('.', start);
+    const std::string part = dotted.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (!node->contains(part)) return json();
+    node = &(*node)[part];
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  return *node;
+}
+
+}  // namespace
+
+TEST_CASE("the SPEC section 10 example loads with every key as written") {
+  const Scene s = loadScene(kScenes + "/flat_cut.json");
+  CHECK(s.name == "flat_cut");
+  CHECK(s.dt == 0.01);
+  CHECK(s.duration == 4.0);
+  CHECK(s.stepCount() == 400);
+  CHECK(s.gravity == Vec3(0, 0, -9.81));
+  CHECK(s.grid.dx == 0.05);
+  CHECK(s.grid.min == Vec3(-2, -4, -2));
+  CHECK(s.grid.max == Vec3(8, 4, 1));
+  CHECK(s.grid.volume == VolumeEstimator::Centered);
+  CHECK(s.terrain.type == "plane");
+  CHECK(s.terrain.height == 0.0);
+  CHECK(s.soil.gamma == 17658.0);
+  CHECK(s.soil.phi == doctest::Approx(35.0 * kPi / 180.0).epsilon(1e-15));
+  CHECK(s.soil.delta == doctest::Approx(20.0 * kPi / 180.0).epsilon(1e-15));
+  CHECK(s.soil.c == 0.0);
+  CHECK(s.soil.ca == 0.0);
+  CHECK(s.soil.c1 == 100.0);
+  CHECK(s.soil.k_sing == 1e6);
+  CHECK(s.soil.nominal_depth == 1.0);
+  CHECK(s.tool.shape.type == "plate");
+  CHECK(s.tool.shape.width == 5.0);
+  CHECK(s.tool.shape.length == 2.5);
+  CHECK(s.tool.shape.thickness == 0.05);
+  CHECK(s.tool.pose.position == Vec3(0, 0, -0.5));
+  CHECK(s.tool.pose.normal == Vec3(0.866, 0, 0.5));
+  CHECK(s.tool.pose.width_axis == Vec3(0, 1, 0));
+  CHECK(s.tool.motion.type == "linear");
+  CHECK(s.tool.motion.velocity == Vec3(1, 0, 0));
+  CHECK(s.tool.motion.angular_velocity == Vec3::Zero());
+  CHECK(s.cutting.slice_width == 0.1);
+  CHECK(!s.particles.enabled);
+  CHECK(!s.render.enabled);
+  CHECK(s.source_path.find("flat_cut.json") != std::string::npos);
+  // SPEC: the blade leans back towards -x, rho = 60 deg against flat ground.
+  const Pose p = s.tool.pose.pose();
+  const Vec3 up_tool = p.dirToWorld(Vec3::UnitY());
+  CHECK(up_tool.x() < 0);
+  CHECK(std::acos(up_tool.normalized().dot(Vec3(-1, 0, 0))) * 180 / kPi == doctest::Approx(60.0).epsilon(1e-4));
+}
+
+TEST_CASE("an empty scene gets the documented defaults, equal to the struct initialisers") {
+  const Scene loaded = loadSceneJson(json::object(), "");
+  Scene defaults;
+  // SoilParams holds 35 and 20 deg rounded to 7 decimals in radians: compare those to 1e-7.
+  CHECK(loaded.soil.phi == doctest::Approx(defaults.soil.phi).epsilon(1e-7));
+  CHECK(loaded.soil.delta == doctest::Approx(defaults.soil.delta).epsilon(1e-7));
+  defaults.soil.phi = loaded.soil.phi;
+  defaults.soil.delta = loaded.soil.delta;
+  requireSameScene(loaded, defaults);
+}
+
+TEST_CASE("every table default is what the loader produces") {
+  int checked = 0;
+  for (const json& doc : variants()) {
+    const json resolved = resolvedJson(loadSceneJson(doc, kScenes));
+    for (const schema::Key& k : schema::keys()) {
+      if (k.default_value.is_null() || k.path.find("[]") != std::string::npos) continue;
+      if (!at(doc, k.path).is_null()) continue;  // the variant sets it
+      const json pose = at(doc, "tool.pose");
+      if (k.parent() == "tool.pose" && (pose.contains("quat") || pose.contains("rpy_deg"))) continue;
+      const json r = at(resolved, k.path);
+      if (r.is_null()) continue;                 // not valid for this variant's types
+      CAPTURE(k.path);
+      CHECK(r == k.default_value);
+      ++checked;
+    }
+  }
+  CHECK(checked > 60);
+}
+
+TEST_CASE("every table key appears in the resolved scene of some variant") {
+  std::vector<json> resolved;
+  for (const json& doc : variants()) resolved.push_back(resolvedJson(loadSceneJson(doc, kScenes)));
+  for (const schema::Key& k : schema::keys()) {
+    // Pose alternatives resolve to normal/width_axis (tool.pose) or quat (keyframes).
+    if (k.name() == "rpy_deg" || (k.name() == "quat" && k.path == "tool.pose.quat")) continue;
+    if (k.path.find("[]") != std::string::npos) continue;  // element keys: checked by round trips
+    bool found = false;
+    for (const json& r : resolved) found = found || !at(r, k.path).is_null();
+    CAPTURE(k.path);
+    CHECK(found);
+  }
+}
+
+TEST_CASE("resolvedJson round-trips exactly, also through text") {
+  int i = 0;
+  for (const json& doc : variants()) {
+    CAPTURE(i++);
+    const Scene a = loadSceneJson(doc, kScenes);
+    const json r = resolvedJson(a);
+    requireSameScene(a, loadSceneJson(r, "/somewhere/else"));
+    requireSameScene(a, loadSceneJson(json::parse(r.dump(2)), ""));
+    CHECK(resolvedJson(loadSceneJson(r, "")) == r);
+  }
+  const Scene ex = loadScene(kScenes + "/excavator_joints.json");
+  requireSameScene(ex, loadSceneJson(json::parse(resolvedJson(ex).dump()), ""));
+}
+
+TEST_CASE("degrees in the file are radians in the structs") {
+  const Scene s = loadSceneJson(variants()[1], kScenes);
+  CHECK(s.soil.phi == 33.3 * (kPi / 180.0));
+  CHECK(s.soil.delta == 17.7 * (kPi / 180.0));
+  const json r = resolvedJson(s);
+  CHECK(r["soil"]["phi_deg"].get<double>() == 33.3);
+  CHECK(r["soil"]["delta_deg"].get<double>() == 17.7);
+  CHECK(s.render.camera.fov_deg == 30.5);  // RenderConfig keeps the field of view in degrees
+  const Scene j = loadSceneJson(variants()[2], kScenes);
+  CHECK(j.tool.motion.joints[0].schedule_rate[0] == -6.1 * (kPi / 180.0));
+  CHECK(j.tool.motion.joints[1].schedule_rate[0] == 15.3 * (kPi / 180.0));
+  CHECK(j.tool.motion.joints[0].axis.norm() == doctest::Approx(1.0).epsilon(1e-15));
+  CHECK(j.tool.motion.joints[1].axis == Vec3(0, 1, 0));
+}
+
+TEST_CASE("pose alternatives rpy_deg and quat give the same frame as normal/width_axis") {
+  // rpy [0, -60, 0] is Ry(a), a = -60 deg: local z -> (sin a, 0, cos a), x -> (cos a, 0, -sin a).
+  const Scene s = loadScene(kScenes + "/excavator_joints.json");
+  const double a = -60.0 * kPi / 180.0;
+  CHECK((s.tool.pose.normal - Vec3(std::sin(a), 0, std::cos(a))).norm() < 1e-15);
+  CHECK((s.tool.pose.width_axis - Vec3(std::cos(a), 0, -std::sin(a))).norm() < 1e-15);
+  const json q = json::parse(R"({"tool": {"pose": {"quat": [0, 0, 0, 2]}}})");  // 180 deg about z
+  const Scene sq = loadSceneJson(q, "");
+  CHECK((sq.tool.pose.normal - Vec3(0, 0, 1)).norm() < 1e-15);
+  CHECK((sq.tool.pose.width_axis - Vec3(-1, 0, 0)).norm() < 1e-15);
+  // rpy [90, 0, 0]: roll about x takes the normal (z) to -y.
+  const Scene sr = loadSceneJson(json::parse(R"({"tool": {"pose": {"rpy_deg": [90, 0, 0]}}})"), "");
+  CHECK((sr.tool.pose.normal - Vec3(0, -1, 0)).norm() < 1e-15);
+  CHECK((sr.tool.pose.width_axis - Vec3(1, 0, 0)).norm() < 1e-15);
+}
+
+TEST_CASE("unknown keys are rejected with the full key path and a suggestion") {
+  checkError(json::parse(R"({"tool": {"shape": {"widht": 3}}})"), "tool.shape.widht",
+             "unknown key (did you mean 'width'?)");
+  checkError(json::parse(R"({"soil": {"phi": 30}})"), "soil.phi", "did you mean 'phi_deg'?");
+  checkError(json::parse(R"({"sol": {}})"), "sol", "did you mean 'soil'?");
+  checkError(json::parse(R"({"zzzzzzzzzz": 1})"), "zzzzzzzzzz", "valid here: name, description");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "joints", "joints": [
+               {"pivot": [0, 0, 1], "rates": [{"t": 0, "rate_deg_s": 1}]},
+               {"pivot": [0, 0, 1], "rates": [{"t": 0, "rate": 1}]}]}}})"),
+             "tool.motion.joints[1].rates[0].rate", "did you mean 'rate_deg_s'?");
+}
+
+TEST_CASE("wrong JSON types are rejected") {
+  checkError(json::parse(R"({"grid": {"dx": "abc"}})"), "grid.dx", "expected a number, got \"abc\"");
+  checkError(json::parse(R"({"grid": {"min": [1, 2]}})"), "grid.min", "expected an array of 3 numbers, got [1,2]");
+  checkError(json::parse(R"({"grid": {"min": [1, 2, "x"]}})"), "grid.min", "expected an array of 3 numbers");
+  checkError(json::parse(R"({"grid": 3})"), "grid", "expected an object, got 3");
+  checkError(json::parse(R"({"particles": {"enabled": 1}})"), "particles.enabled", "expected true or false");
+  checkError(json::parse(R"({"particles": {"max_count": 10.5}})"), "particles.max_count", "expected an integer");
+  checkError(json::parse(R"({"name": 5})"), "name", "expected a string");
+  checkError(json::parse(R"({"grid": {"volume": "exact"}})"), "grid.volume",
+             "\"exact\" is not one of \"paper\", \"centered\"");
+  checkError(json::parse(R"({"terrain": {"type": "plate"}})"), "terrain.type", "is not one of");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "keyframes", "keyframes": {"t": 0}}}})"),
+             "tool.motion.keyframes", "expected an array of objects");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "keyframes", "keyframes": [3]}}})"),
+             "tool.motion.keyframes[0]", "expected an object");
+  checkError(json::parse("[1, 2]"), "", "must hold a JSON object");
+  // Integral floats are integers.
+  CHECK(loadSceneJson(json::parse(R"({"particles": {"max_count": 100.0}})"), "").particles.max_count == 100);
+}
+
+TEST_CASE("values out of range are rejected") {
+  checkError(json::parse(R"({"soil": {"phi_deg": 95}})"), "soil.phi_deg", "95 is outside [0, 89]");
+  checkError(json::parse(R"({"dt": 0})"), "dt", "0 is outside (0, inf)");
+  checkError(json::parse(R"({"duration": -1})"), "duration", "-1 is outside (0, inf)");
+  checkError(json::parse(R"({"grid": {"dx": -0.1}})"), "grid.dx", "outside (0, inf)");
+  checkError(json::parse(R"({"soil": {"gamma": -1}})"), "soil.gamma", "outside [0, inf)");
+  checkError(json::parse(R"({"render": {"camera": {"fov_deg": 180}}})"), "render.camera.fov_deg",
+             "180 is outside (0, 180)");
+  checkError(json::parse(R"({"render": {"width": 0}})"), "render.width", "0 is outside [1, 16384]");
+  checkError(json::parse(R"({"terrain": {"type": "heightmap", "path": "assets/bump.pgm", "size": [1, 0]}})"),
+             "terrain.size", "component 1 of [1,0] is outside (0, inf)");
+  // The bounds themselves are allowed where the interval is closed.
+  CHECK(loadSceneJson(json::parse(R"({"soil": {"phi_deg": 89, "delta_deg": 0}})"), "").soil.delta == 0.0);
+}
+
+TEST_CASE("keys of a type other than the chosen one are rejected") {
+  checkError(json::parse(R"({"terrain": {"type": "plane", "radius": 3}})"), "terrain.radius",
+             "only valid when terrain.type is \"dome\" (it is \"plane\")");
+  checkError(json::parse(R"({"terrain": {"center": [0, 0]}})"), "terrain.center", "(it is \"plane\")");
+  checkError(json::parse(R"({"terrain": {"type": "mesh", "path": "assets/wedge.obj", "height": 0}})"),
+             "terrain.height", "only valid when terrain.type is \"plane\" or \"dome\"");
+  checkError(json::parse(R"({"tool": {"shape": {"type": "box", "width": 1}}})"), "tool.shape.width",
+             "only valid when tool.shape.type is \"plate\"");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "joints", "velocity": [1, 0, 0]}}})"),
+             "tool.motion.velocity", "only valid when tool.motion.type is \"linear\" (it is \"joints\")");
+  checkError(json::parse(R"({"tool": {"motion": {"keyframes": []}}})"), "tool.motion.keyframes",
+             "only valid when tool.motion.type is \"keyframes\"");
+}
+
+TEST_CASE("missing required keys and files are rejected") {
+  checkError(json::parse(R"({"terrain": {"type": "heightmap"}})"), "terrain.path", "missing required key");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "keyframes"}}})"), "tool.motion.keyframes",
+             "missing required key");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "keyframes", "keyframes": []}}})"),
+             "tool.motion.keyframes", "needs at least 1 element");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "keyframes", "keyframes": [{"pose": {}}]}}})"),
+             "tool.motion.keyframes[0].t", "missing required key");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "joints", "joints": [{"rates": [{"t": 0, "rate_deg_s": 1}]}]}}})"),
+             "tool.motion.joints[0].pivot", "missing required key");
+  const SceneError e = errorOf(json::parse(R"({"terrain": {"type": "mesh", "path": "assets/nope.obj"}})"));
+  CHECK(e.keyPath() == "terrain.path");
+  CHECK(std::string(e.what()).find("file not found: " + kScenes + "/assets/nope.obj") != std::string::npos);
+  checkError(json::parse(R"({"tool": {"shape": {"type": "mesh", "path": "missing.obj"}}})"), "tool.shape.path",
+             "file not found");
+  checkError(json::parse(R"({"tool": {"shape": {"type": "mesh", "path": ""}}})"), "tool.shape.path",
+             "expected a file path");
+  // Paths are relative to the scene file's directory, absolute after loading.
+  const Scene s = loadScene(kScenes + "/heightmap.json");
+  CHECK(s.terrain.path == kScenes + "/assets/bump.pgm");
+  CHECK(s.tool.shape.path == kScenes + "/assets/wedge.obj");
+  CHECK(s.terrain.size == Vec2(4, 4));
+  CHECK(s.terrain.height_range == Vec2(-0.5, 0.5));
+}
+
+TEST_CASE("duplicate keys and syntax errors are rejected with their place") {
+  auto message = [](const std::string& file) {
+    try {
+      loadScene(kScenes + "/" + file);
+    } catch (const SceneError& e) {
+      return std::pair<std::string, std::string>(e.keyPath(), e.what());
+    }
+    return std::pair<std::string, std::string>("", "loaded");
+  };
+  auto [p1, m1] = message("duplicate_key.json");
+  CAPTURE(m1);
+  CHECK(p1 == "tool.motion.joints[1].rates[0].t");
+  CHECK(m1.find("duplicate key") != std::string::npos);
+  CHECK(m1.find("duplicate_key.json") != std::string::npos);
+  auto [p2, m2] = message("duplicate_top.json");
+  CHECK(p2 == "dt");
+  auto [p3, m3] = message("syntax_error.json");
+  CAPTURE(m3);
+  CHECK(m3.find("syntax_error.json") != std::string::npos);
+  CHECK(m3.find("line 4, column") != std::string::npos);
+  auto [p4, m4] = message("no_such_scene.json");
+  CHECK(m4.find("cannot open scene file") != std::string::npos);
+}
+
+TEST_CASE("cross-field checks") {
+  checkError(json::parse(R"({"grid": {"min": [0, 0, 0], "max": [1, 0, 1]}})"), "grid.max",
+             "component 1 (0) must exceed grid.min's (0)");
+  checkError(json::parse(R"({"tool": {"pose": {"normal": [0, 1, 0], "width_axis": [0, 2, 0]}}})"),
+             "tool.pose.width_axis", "parallel to the normal");
+  checkError(json::parse(R"({"tool": {"pose": {"normal": [0, 0, 0]}}})"), "tool.pose.normal", "must not be zero");
+  checkError(json::parse(R"({"tool": {"pose": {"normal": [0, 0, 1], "rpy_deg": [0, 0, 0]}}})"),
+             "tool.pose.rpy_deg", "give the orientation once");
+  checkError(json::parse(R"({"tool": {"pose": {"quat": [0, 0, 0, 0]}}})"), "tool.pose.quat", "zero length");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "keyframes", "keyframes": [{"t": 1}, {"t": 1}]}}})"),
+             "tool.motion.keyframes[1].t", "1 is not after the previous keyframe's t (1)");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "keyframes", "keyframes": [
+               {"t": 0}, {"t": 1, "pose": {"width_axis": [0.866, 0, 0.5]}}]}}})"),
+             "tool.motion.keyframes[1].pose.width_axis", "parallel to the normal");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "joints", "joints": [{"pivot": [0, 0, 0],
+               "rates": [{"t": 0, "rate_deg_s": 1}, {"t": -1, "rate_deg_s": 2}]}]}}})"),
+             "tool.motion.joints[0].rates[1].t", "is not after the previous entry's t (0)");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "joints", "joints": [{"pivot": [0, 0, 0],
+               "axis": [0, 0, 0], "rates": [{"t": 0, "rate_deg_s": 1}]}]}}})"),
+             "tool.motion.joints[0].axis", "must not be zero");
+  checkError(json::parse(R"({"tool": {"shape": {"type": "box", "min": [0, 0, 0], "max": [1, 1, 0]}}})"),
+             "tool.shape.max", "component 2 must exceed");
+  checkError(json::parse(R"({"gravity": [0, 0, 0]})"), "gravity", "must not be zero");
+  checkError(json::parse(R"({"render": {"camera": {"eye": [1, 1, 1], "target": [1, 1, 1]}}})"),
+             "render.camera.target", "must differ");
+  checkError(json::parse(R"({"render": {"camera": {"eye": [0, 0, 5], "target": [0, 0, 0]}}})"),
+             "render.camera.up", "parallel to the viewing direction");
+}
+
+TEST_CASE("keyframe poses inherit absent keys from tool.pose") {
+  const Scene s = loadSceneJson(variants()[1], kScenes);
+  const auto& k = s.tool.motion.keyframes;
+  REQUIRE(k.size() == 4);
+  const Pose tool = s.tool.pose.pose();
+  CHECK(k[0].pose.position == tool.position);
+  CHECK((k[0].pose.rotation.coeffs() - tool.rotation.coeffs()).norm() < 1e-15);
+  CHECK(k[2].pose.position == tool.position);
+  CHECK(k[1].pose.position == Vec3(2, 0, -0.4));
+  const Quat q2 = Quat(0.9, 0.1, -0.3, 0.2).normalized();
+  CHECK((k[2].pose.rotation.coeffs() - q2.coeffs()).norm() < 1e-15);
+  // Keyframe 3 keeps tool.pose's width axis with its own normal.
+  const Quat q3 = toolFrame(Vec3(0.7, 0.1, 0.7), s.tool.pose.width_axis);
+  CHECK((k[3].pose.rotation.coeffs() - q3.coeffs()).norm() < 1e-15);
+}
+
+TEST_CASE("--set overrides go through the same validation") {
+  const json base = json::parse(R"({"soil": {"phi_deg": 35}, "tool": {"motion": {"type": "joints", "joints": [
+      {"pivot": [0, 0, 1], "rates": [{"t": 0, "rate_deg_s": 1}]}]}}})");
+  const Scene s = loadSceneJson(base, "",
+                                {"soil.phi_deg=30", "grid.dx=0.1", "name=run 7", "render.camera.fov_deg=60",
+                                 "tool.motion.joints.0.pivot=[1,2,3]", "tool.motion.joints[0].rates.1={\"t\":2,\"rate_deg_s\":-1}",
+                                 "grid.min=[-1,-1,-1]", "grid.min.2=-3", "description=12", "particles.enabled=true"});
+  CHECK(s.soil.phi == 30.0 * (kPi / 180.0));
+  CHECK(s.grid.dx == 0.1);
+  CHECK(s.name == "run 7");
+  CHECK(s.description == "12");
+  CHECK(s.render.camera.fov_deg == 60.0);
+  CHECK(s.tool.motion.joints[0].pivot == Vec3(1, 2, 3));
+  CHECK(s.tool.motion.joints[0].schedule_t == std::vector<double>{0.0, 2.0});
+  CHECK(s.grid.min == Vec3(-1, -1, -3));
+  CHECK(s.particles.enabled);
+  // Enums and other strings need no quotes; a type switch enables that type's keys.
+  const Scene d = loadSceneJson(json::object(), "", {"terrain.type=dome", "terrain.radius=3"});
+  CHECK(d.terrain.type == "dome");
+  CHECK(d.terrain.radius == 3.0);
+  // The same errors as in a file.
+  checkError(json::object(), "soil.phi_deg", "95 is outside [0, 89]", {"soil.phi_deg=95"});
+  checkError(json::object(), "grid.dx", "expected a number, got \"abc\"", {"grid.dx=abc"});
+  checkError(json::object(), "terrain.radius", "only valid when terrain.type is \"dome\"", {"terrain.radius=3"});
+  checkError(json::object(), "soil.phii_deg", "unknown key (did you mean 'phi_deg'?)", {"soil.phii_deg=3"});
+  checkError(json::object(), "grid.dx.y", "has no keys inside it", {"grid.dx.y=3"});
+  checkError(base, "tool.motion.joints.3.pivot", "past the end", {"tool.motion.joints.3.pivot=[0,0,0]"});
+  checkError(json::object(), "", "expects key.path=value", {"grid.dx"});
+  checkError(json::object(), "", "expects key.path=value", {"=3"});
+}
