@@ -1,0 +1,502 @@
+#include "particles/particle_system.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+
+#include <btBulletDynamicsCommon.h>
+
+#include "core/error.h"
+#include "particles/merge.h"
+#include "particles/spawn.h"
+
+namespace terracut {
+
+namespace {
+
+// What a collision object is, in btCollisionObject::getUserIndex().
+constexpr int kTerrain = 1;
+constexpr int kTool = 2;
+constexpr int kParticle = 3;
+
+// A contact "touches" when its signed distance is below this fraction of the radius: a
+// geometric tolerance for Bullet's contact margins, not a physical parameter.
+constexpr double kTouchFraction = 0.05;
+// Largest union-sphere radius of a merge, in particle radii (merge.h): a particle resting
+// on the surface needs a sphere a little larger than itself; 4 r also covers a particle in a
+// small hollow. Beyond that the particle stays alive and is retried in the next step.
+constexpr double kMergeRadiusFactor = 4.0;
+
+btVector3 bt(const Vec3& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+Vec3 eig(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
+
+btTransform toBt(const Vec3& position, const Quat& rotation) {
+  const Quat q = rotation.normalized();
+  return btTransform(btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w())),
+                     bt(position));
+}
+
+/// The pose a body moving with (v, omega) had `h` seconds before `pose` (world-frame omega:
+/// R(t - h) = exp(-omega h) R(t)).
+void poseBefore(const ToolState& s, double h, Vec3& position, Quat& rotation) {
+  position = s.pose.position - s.velocity * h;
+  const double w = s.angular_velocity.norm();
+  rotation = s.pose.rotation;
+  if (w > 0.0) rotation = Quat(Eigen::AngleAxisd(-w * h, s.angular_velocity / w)) * s.pose.rotation;
+}
+
+}  // namespace
+
+// Bullet objects. Members are destroyed in reverse order: bodies before the world, the world
+// before the solver, broadphase, dispatcher and configuration it uses.
+struct ParticleSystem::Impl {
+  struct Chunk {
+    std::vector<btScalar> vertices;  ///< x, y, z per vertex [m]
+    std::vector<int> indices;        ///< 3 per triangle
+    std::unique_ptr<btTriangleIndexVertexArray> array;
+    std::unique_ptr<btBvhTriangleMeshShape> shape;
+    std::unique_ptr<btCollisionObject> object;
+  };
+
+  std::unique_ptr<btDefaultCollisionConfiguration> collision_config;
+  std::unique_ptr<btCollisionDispatcher> dispatcher;
+  std::unique_ptr<btDbvtBroadphase> broadphase;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
+  std::unique_ptr<btDiscreteDynamicsWorld> world;
+  std::unique_ptr<btSphereShape> sphere;
+  btVector3 inertia;
+  std::map<ChunkKey, Chunk> chunks;
+  bool terrain_synced = false;
+
+  // Tool: shape pieces and the kinematic body.
+  std::unique_ptr<btBoxShape> tool_box;
+  std::unique_ptr<btCompoundShape> tool_compound;
+  std::vector<btScalar> tool_vertices;
+  std::vector<int> tool_indices;
+  std::unique_ptr<btTriangleIndexVertexArray> tool_array;
+  std::unique_ptr<btBvhTriangleMeshShape> tool_mesh;
+  std::unique_ptr<btRigidBody> tool_body;
+
+  ~Impl() {
+    if (tool_body) world->removeRigidBody(tool_body.get());
+    for (auto& [key, c] : chunks) world->removeCollisionObject(c.object.get());
+    for (int n = world->getNumCollisionObjects() - 1; n >= 0; --n) {
+      btCollisionObject* o = world->getCollisionObjectArray()[n];
+      if (o->getUserIndex() != kParticle) continue;
+      world->removeCollisionObject(o);
+      delete o;
+    }
+  }
+
+  void removeChunk(std::map<ChunkKey, Chunk>::iterator it) {
+    world->removeCollisionObject(it->second.object.get());
+    chunks.erase(it);
+  }
+};
+
+ParticleSystem::ParticleSystem(const ParticleConfig& config, const Vec3& gravity,
+                               const SparseGrid& grid, VolumeEstimator estimator)
+    : config_(config), gravity_(gravity), estimator_(estimator) {
+  auto bad = [](const std::string& key, double v, const char* need) {
+    throw Error("particles." + key + ": must be " + need + ", got " + std::to_string(v));
+  };
+  if (!(config.radius > 0.0)) bad("radius", config.radius, "> 0");
+  if (!(config.density > 0.0)) bad("density", config.density, "> 0");
+  if (config.max_count < 0) bad("max_count", config.max_count, ">= 0");
+  if (!(config.friction >= 0.0)) bad("friction", config.friction, ">= 0");
+  if (!(config.rolling_friction >= 0.0)) bad("rolling_friction", config.rolling_friction, ">= 0");
+  if (!(config.rest_speed >= 0.0)) bad("rest_speed", config.rest_speed, ">= 0");
+  if (!(config.rest_time >= 0.0)) bad("rest_time", config.rest_time, ">= 0");
+  if (!(config.spawn_gap >= 0.0)) bad("spawn_gap", config.spawn_gap, ">= 0");
+  if (config.spawn_layers < 1) bad("spawn_layers", config.spawn_layers, ">= 1");
+  if (config.solver_iterations < 1) bad("solver_iterations", config.solver_iterations, ">= 1");
+  if (config.substeps < 1) bad("substeps", config.substeps, ">= 1");
+
+  const double r = config.radius;
+  particle_volume_ = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  mass_ = config.density * particle_volume_;
+  grid_box_.lo = grid.origin();
+  grid_box_.hi = grid.position(grid.dims().x() - 1, grid.dims().y() - 1, grid.dims().z() - 1);
+
+  impl_ = std::make_unique<Impl>();
+  Impl& m = *impl_;
+  m.collision_config = std::make_unique<btDefaultCollisionConfiguration>();
+  m.dispatcher = std::make_unique<btCollisionDispatcher>(m.collision_config.get());
+  m.broadphase = std::make_unique<btDbvtBroadphase>();
+  m.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+  m.world = std::make_unique<btDiscreteDynamicsWorld>(m.dispatcher.get(), m.broadphase.get(),
+                                                      m.solver.get(), m.collision_config.get());
+  m.world->setGravity(bt(gravity));
+  btContactSolverInfo& info = m.world->getSolverInfo();
+  info.m_numIterations = config.solver_iterations;
+  // Two friction directions per contact: both friction impulses are then recorded in the
+  // manifold points (m_appliedImpulseLateral1/2), which the force sums need.
+  info.m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
+  m.sphere = std::make_unique<btSphereShape>(btScalar(r));
+  m.inertia = btVector3(0, 0, 0);
+  m.sphere->calculateLocalInertia(btScalar(mass_), m.inertia);
+}
+
+ParticleSystem::~ParticleSystem() = default;
+
+// ---- friction per body (see the header: Bullet multiplies friction coefficients) ----
+static void setMaterial(btCollisionObject& o, const ParticleConfig& c) {
+  const double mu = std::sqrt(c.friction);
+  o.setFriction(btScalar(mu));
+  o.setRollingFriction(btScalar(mu > 0.0 ? c.rolling_friction / (2.0 * mu) : 0.0));
+  o.setRestitution(0);
+}
+
+// ---- terrain ----
+
+void ParticleSystem::setTerrainChunk(const ChunkKey& key, const TriangleMesh* mesh) {
+  Impl& m = *impl_;
+  auto it = m.chunks.find(key);
+  if (it != m.chunks.end()) m.removeChunk(it);
+  if (!mesh || mesh->triangleCount() == 0) return;
+  Impl::Chunk& c = m.chunks[key];
+  c.vertices.resize(mesh->positions.size() * 3);
+  for (size_t n = 0; n < mesh->positions.size(); ++n)
+    for (int a = 0; a < 3; ++a) c.vertices[3 * n + a] = btScalar(mesh->positions[n][a]);
+  c.indices.assign(mesh->indices.begin(), mesh->indices.end());
+  c.array = std::make_unique<btTriangleIndexVertexArray>(
+      int(mesh->triangleCount()), c.indices.data(), int(3 * sizeof(int)), int(mesh->positions.size()),
+      c.vertices.data(), int(3 * sizeof(btScalar)));
+  c.shape = std::make_unique<btBvhTriangleMeshShape>(c.array.get(), true);
+  c.object = std::make_unique<btCollisionObject>();
+  c.object->setCollisionShape(c.shape.get());
+  c.object->setUserIndex(kTerrain);
+  setMaterial(*c.object, config_);
+  m.world->addCollisionObject(c.object.get());
+}
+
+void ParticleSystem::syncTerrain(const ChunkedMesher& mesher) {
+  Impl& m = *impl_;
+  if (!m.terrain_synced) {
+    while (!m.chunks.empty()) m.removeChunk(m.chunks.begin());
+    for (const auto& [key, mesh] : mesher.chunks()) setTerrainChunk(key, &mesh);
+    m.terrain_synced = true;
+    return;
+  }
+  for (const ChunkKey& key : mesher.changedChunks()) setTerrainChunk(key, mesher.chunkMesh(key));
+}
+
+size_t ParticleSystem::terrainChunkCount() const { return impl_->chunks.size(); }
+
+// ---- tool ----
+
+void ParticleSystem::setTool(const ToolShape& shape, const ToolState& state) {
+  Impl& m = *impl_;
+  tool_state_ = state;
+  if (tool_shape_ == &shape && m.tool_body) return;
+  if (m.tool_body) {
+    m.world->removeRigidBody(m.tool_body.get());
+    m.tool_body.reset();
+  }
+  m.tool_compound.reset();
+  m.tool_box.reset();
+  m.tool_mesh.reset();
+  m.tool_array.reset();
+  tool_shape_ = &shape;
+  btCollisionShape* cs = nullptr;
+  if (shape.isBox()) {
+    const Aabb b = shape.localBounds();
+    const Vec3 half = 0.5 * (b.hi - b.lo);
+    m.tool_box = std::make_unique<btBoxShape>(bt(half));
+    // Bullet's default 0.04 m margin lies inside the box and must not exceed a thin plate's
+    // half thickness; the outer size stays exact whatever the margin.
+    m.tool_box->setMargin(btScalar(std::min(0.04, 0.2 * half.minCoeff())));
+    m.tool_compound = std::make_unique<btCompoundShape>();
+    btTransform child;
+    child.setIdentity();
+    child.setOrigin(bt(0.5 * (b.lo + b.hi)));
+    m.tool_compound->addChildShape(child, m.tool_box.get());
+    cs = m.tool_compound.get();
+  } else {
+    std::vector<Vec3> v;
+    std::vector<int> idx;
+    shape.triangles(v, idx);
+    if (idx.empty()) throw Error("ParticleSystem::setTool: the tool shape has no triangles");
+    m.tool_vertices.resize(v.size() * 3);
+    for (size_t n = 0; n < v.size(); ++n)
+      for (int a = 0; a < 3; ++a) m.tool_vertices[3 * n + a] = btScalar(v[n][a]);
+    m.tool_indices = idx;
+    m.tool_array = std::make_unique<btTriangleIndexVertexArray>(
+        int(idx.size() / 3), m.tool_indices.data(), int(3 * sizeof(int)), int(v.size()),
+        m.tool_vertices.data(), int(3 * sizeof(btScalar)));
+    m.tool_mesh = std::make_unique<btBvhTriangleMeshShape>(m.tool_array.get(), true);
+    cs = m.tool_mesh.get();
+  }
+  btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, cs, btVector3(0, 0, 0));
+  info.m_startWorldTransform = toBt(state.pose.position, state.pose.rotation);
+  m.tool_body = std::make_unique<btRigidBody>(info);
+  m.tool_body->setCollisionFlags(m.tool_body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
+  m.tool_body->setActivationState(DISABLE_DEACTIVATION);
+  m.tool_body->setUserIndex(kTool);
+  setMaterial(*m.tool_body, config_);
+  m.world->addRigidBody(m.tool_body.get());
+}
+
+// ---- spawning ----
+
+long ParticleSystem::addParticle(const Vec3& position, const Vec3& velocity) {
+  if (int(particles_.size()) >= config_.max_count) return -1;
+  Impl& m = *impl_;
+  btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass_), nullptr, m.sphere.get(), m.inertia);
+  info.m_startWorldTransform = toBt(position, Quat::Identity());
+  auto* body = new btRigidBody(info);
+  setMaterial(*body, config_);
+  body->setLinearVelocity(bt(velocity));
+  // Sleep only below the merge speed, so that sleeping never hides motion the rest test sees.
+  body->setSleepingThresholds(btScalar(config_.rest_speed), btScalar(config_.rest_speed / config_.radius));
+  // Continuous collision for fast particles (more than a radius per step).
+  body->setCcdMotionThreshold(btScalar(config_.radius));
+  body->setCcdSweptSphereRadius(btScalar(0.9 * config_.radius));
+  body->setUserIndex(kParticle);
+  const uint64_t id = next_id_++;
+  body->setUserIndex2(int(id & 0x7fffffff));
+  m.world->addRigidBody(body);
+  Particle p;
+  p.id = id;
+  p.body = body;
+  particles_.push_back(p);
+  volumes_.deposited += particle_volume_;
+  ++volumes_.spawned;
+  refreshVolumes();
+  return long(id);
+}
+
+int ParticleSystem::deposit(const std::vector<SliceRecord>& slices, const std::map<int, double>& removed,
+                            const SparseGrid& grid) {
+  for (const auto& [index, v] : removed) {
+    if (!(v >= 0.0))
+      throw Error("ParticleSystem::deposit: negative removed volume " + std::to_string(v) + " for slice " +
+                  std::to_string(index));
+    reservoir_[index] += v;
+    volumes_.deposited += v;
+  }
+  const double r = config_.radius, gap = config_.spawn_gap;
+  const double clear = 2.0 * r + gap;  // centre distance between two particles
+  const Vec3 up = -gravity_.normalized();
+  // Spatial hash of particle centres (cell = clear), for lookups only: the spawn order does
+  // not depend on the hash's iteration order.
+  auto cellKey = [&](const Vec3& p) {
+    const int64_t i = int64_t(std::floor(p.x() / clear)) & 0x1fffff;
+    const int64_t j = int64_t(std::floor(p.y() / clear)) & 0x1fffff;
+    const int64_t k = int64_t(std::floor(p.z() / clear)) & 0x1fffff;
+    return uint64_t((i << 42) | (j << 21) | k);
+  };
+  std::unordered_map<uint64_t, std::vector<Vec3>> hash;
+  for (const Particle& p : particles_) {
+    const Vec3 c = eig(p.body->getCenterOfMassPosition());
+    hash[cellKey(c)].push_back(c);
+  }
+  auto freeOfParticles = [&](const Vec3& c) {
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int dk = -1; dk <= 1; ++dk) {
+          auto it = hash.find(cellKey(c + clear * Vec3(di, dj, dk)));
+          if (it == hash.end()) continue;
+          for (const Vec3& q : it->second)
+            if ((q - c).squaredNorm() < clear * clear) return false;
+        }
+    return true;
+  };
+  auto freeOfTool = [&](const Vec3& c) {
+    if (!tool_shape_) return true;
+    return tool_shape_->sdf(tool_state_.pose.toLocal(c), nullptr) > r + gap;
+  };
+
+  int spawned = 0;
+  for (const SliceRecord& s : slices) {
+    if (!s.active) continue;
+    auto it = reservoir_.find(s.index);
+    if (it == reservoir_.end()) continue;
+    if (it->second < particle_volume_ || int(particles_.size()) >= config_.max_count) continue;
+    const std::vector<Vec3> cand = spawnCandidates(s, r, gap, config_.spawn_layers, up);
+    size_t next = 0;
+    while (it->second >= particle_volume_ && int(particles_.size()) < config_.max_count) {
+      bool found = false;
+      for (; next < cand.size(); ++next) {
+        const Vec3& c = cand[next];
+        if (freeOfParticles(c) && freeOfTool(c) && clearOfSoil(grid, c, r)) {
+          found = true;
+          break;
+        }
+      }
+      if (!found) break;
+      const Vec3 c = cand[next];
+      Vec3 v = Vec3::Zero();
+      if (tool_shape_) v = tool_state_.velocity + tool_state_.angular_velocity.cross(c - tool_state_.pose.position);
+      addParticle(c, v);
+      volumes_.deposited -= particle_volume_;  // addParticle counts it; it came from the reservoir
+      it->second -= particle_volume_;
+      hash[cellKey(c)].push_back(c);
+      ++spawned;
+    }
+  }
+  refreshVolumes();
+  return spawned;
+}
+
+// ---- stepping ----
+
+void ParticleSystem::gatherContacts(double dt, bool first_substep) {
+  Impl& m = *impl_;
+  if (first_substep) {
+    terrain_contacts_.clear();
+    tool_contacts_.clear();
+    tool_force_ = Vec3::Zero();
+  }
+  for (Particle& p : particles_) p.touches_terrain = p.touches_tool = false;
+  const double touch = kTouchFraction * config_.radius;
+  auto particleOf = [&](const btCollisionObject* o) -> Particle* {
+    const uint64_t low = uint64_t(o->getUserIndex2());
+    // Particles are sorted by id; ids are unique in their low 31 bits among live ones
+    // unless 2^31 particles were created, which max_count rules out in practice.
+    auto it = std::lower_bound(particles_.begin(), particles_.end(), low,
+                               [](const Particle& a, uint64_t v) { return (a.id & 0x7fffffff) < v; });
+    if (it != particles_.end() && (it->id & 0x7fffffff) == low) return &*it;
+    for (Particle& q : particles_)
+      if (q.body == o) return &q;
+    return nullptr;
+  };
+  const int nm = m.dispatcher->getNumManifolds();
+  for (int n = 0; n < nm; ++n) {
+    const btPersistentManifold* man = m.dispatcher->getManifoldByIndexInternal(n);
+    const int nc = man->getNumContacts();
+    if (nc == 0) continue;
+    const btCollisionObject* a = man->getBody0();
+    const btCollisionObject* b = man->getBody1();
+    const int ka = a->getUserIndex(), kb = b->getUserIndex();
+    if (ka != kParticle && kb != kParticle) continue;
+    const bool particle_is_a = ka == kParticle;
+    const int other = particle_is_a ? kb : ka;
+    if (other != kTerrain && other != kTool) {
+      continue;  // particle-particle: their load reaches the terrain through the bottom layer
+    }
+    Particle* p = particleOf(particle_is_a ? a : b);
+    for (int c = 0; c < nc; ++c) {
+      const btManifoldPoint& pt = man->getContactPoint(c);
+      // Impulse on body A over this (sub-)step: normal along m_normalWorldOnB (from B to A)
+      // plus the two friction impulses along their recorded directions.
+      const btVector3 j = pt.m_normalWorldOnB * pt.getAppliedImpulse() +
+                          pt.m_lateralFrictionDir1 * pt.m_appliedImpulseLateral1 +
+                          pt.m_lateralFrictionDir2 * pt.m_appliedImpulseLateral2;
+      // Force on the non-particle body: it is -j when it is B, +j when it is A.
+      const Vec3 f = (particle_is_a ? -1.0 : 1.0) * eig(j) / dt;
+      const Vec3 at = eig(particle_is_a ? pt.getPositionWorldOnB() : pt.getPositionWorldOnA());
+      const bool touching = pt.getDistance() <= touch;
+      if (other == kTerrain) {
+        terrain_contacts_.push_back({at, f});
+        if (p && touching) p->touches_terrain = true;
+      } else {
+        tool_contacts_.emplace_back(at, f);
+        tool_force_ += f;
+        if (p && touching) p->touches_tool = true;
+      }
+    }
+  }
+}
+
+void ParticleSystem::step(double dt, SparseGrid& grid) {
+  if (!(dt > 0.0)) throw Error("ParticleSystem::step: dt must be > 0, got " + std::to_string(dt));
+  Impl& m = *impl_;
+  const int ns = config_.substeps;
+  const double h = dt / ns;
+  for (int s = 0; s < ns; ++s) {
+    if (m.tool_body) {
+      // Sub-step s ends (ns - 1 - s) h before the step's end pose.
+      Vec3 p1, p0;
+      Quat q1, q0;
+      poseBefore(tool_state_, (ns - 1 - s) * h, p1, q1);
+      poseBefore(tool_state_, (ns - s) * h, p0, q0);
+      m.tool_body->setWorldTransform(toBt(p1, q1));
+      m.tool_body->setInterpolationWorldTransform(toBt(p0, q0));
+    }
+    m.world->stepSimulation(btScalar(h), 0);
+    gatherContacts(dt, s == 0);
+  }
+
+  // Rest timers, leavers and merging, in creation order.
+  std::vector<size_t> remove;
+  for (size_t n = 0; n < particles_.size(); ++n) {
+    Particle& p = particles_[n];
+    const Vec3 c = eig(p.body->getCenterOfMassPosition());
+    const double speed = eig(p.body->getLinearVelocity()).norm();
+    p.rest_time = speed < config_.rest_speed ? p.rest_time + dt : 0.0;
+    if (c.z() < grid_box_.lo.z() || c.x() < grid_box_.lo.x() || c.x() > grid_box_.hi.x() ||
+        c.y() < grid_box_.lo.y() || c.y() > grid_box_.hi.y()) {
+      volumes_.lost += particle_volume_;
+      ++volumes_.lost_count;
+      remove.push_back(n);
+      continue;
+    }
+    if (p.rest_time >= config_.rest_time && p.touches_terrain && !p.touches_tool) {
+      const MergeResult r = mergeSphereVolume(grid, estimator_, c, particle_volume_ + merge_carry_,
+                                              kMergeRadiusFactor * config_.radius);
+      if (!r.merged) continue;
+      volumes_.merged += r.added;
+      merge_carry_ = r.residual;
+      ++volumes_.merged_count;
+      remove.push_back(n);
+    }
+  }
+  for (auto it = remove.rbegin(); it != remove.rend(); ++it) removeParticle(*it);
+  refreshVolumes();
+}
+
+void ParticleSystem::removeParticle(size_t n) {
+  btRigidBody* body = particles_[n].body;
+  impl_->world->removeRigidBody(body);
+  delete body;
+  particles_.erase(particles_.begin() + long(n));
+}
+
+void ParticleSystem::refreshVolumes() {
+  volumes_.count = int(particles_.size());
+  volumes_.peak = std::max(volumes_.peak, volumes_.count);
+  volumes_.live = particle_volume_ * double(particles_.size());
+  double pending = merge_carry_;
+  for (const auto& [index, v] : reservoir_) pending += v;
+  volumes_.pending = pending;
+}
+
+// ---- forces ----
+
+std::map<int, double> ParticleSystem::surcharge(const std::vector<SliceRecord>& slices,
+                                                double slice_width) const {
+  return surchargePerSlice(terrain_contacts_, slices, slice_width, gravity_);
+}
+
+Vec3 ParticleSystem::terrainForce() const {
+  Vec3 f = Vec3::Zero();
+  for (const TerrainContact& c : terrain_contacts_) f += c.force;
+  return f;
+}
+
+Vec3 ParticleSystem::toolTorque(const Vec3& origin) const {
+  Vec3 t = Vec3::Zero();
+  for (const auto& [at, f] : tool_contacts_) t += (at - origin).cross(f);
+  return t;
+}
+
+std::vector<ParticleState> ParticleSystem::particles() const {
+  std::vector<ParticleState> out;
+  out.reserve(particles_.size());
+  for (const Particle& p : particles_) {
+    ParticleState s;
+    s.id = p.id;
+    s.position = eig(p.body->getCenterOfMassPosition());
+    s.velocity = eig(p.body->getLinearVelocity());
+    s.rest_time = p.rest_time;
+    s.touches_terrain = p.touches_terrain;
+    s.touches_tool = p.touches_tool;
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace terracut

@@ -1,0 +1,273 @@
+// particles/particle_system.*: Bullet particles on a chunked terrain mesh, contact forces,
+// surcharge, spawning, merging, the volume budget and determinism.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "levelset/tool_shape.h"
+#include "levelset/volume.h"
+#include "particles/particle_system.h"
+#include "particle_helpers.h"
+
+using namespace terracut;
+
+namespace {
+
+const Vec3 kGravity(0, 0, -9.81);
+
+struct World {
+  std::unique_ptr<SparseGrid> grid;
+  ChunkedMesher mesher;
+  std::unique_ptr<ParticleSystem> ps;
+  double height;
+  World(const ParticleConfig& cfg, double h = 0.013, VolumeEstimator e = VolumeEstimator::Centered)
+      : height(h) {
+    grid = test::flatGrid(Vec3(-1, -1, -0.5), Vec3(2, 1, 0.6), 0.05, h);
+    mesher.update(*grid);
+    ps = std::make_unique<ParticleSystem>(cfg, kGravity, *grid, e);
+    ps->syncTerrain(mesher);
+  }
+  void run(int steps, double dt = 0.01) {
+    for (int s = 0; s < steps; ++s) {
+      ps->step(dt, *grid);
+      mesher.update(*grid);
+      ps->syncTerrain(mesher);
+    }
+  }
+};
+
+ParticleConfig noMerge() {
+  ParticleConfig c;
+  c.enabled = true;
+  c.rest_time = 1e9;  // never merge
+  return c;
+}
+
+double budgetError(const ParticleVolumes& v) {
+  return std::abs(v.deposited - (v.live + v.pending + v.merged + v.lost));
+}
+
+}  // namespace
+
+TEST_CASE("particles: one sphere resting on the flat terrain mesh presses with its weight") {
+  World w(noMerge());
+  REQUIRE(w.ps->terrainChunkCount() > 0);
+  const double r = w.ps->radius();
+  REQUIRE(w.ps->addParticle(Vec3(0.3, 0.1, w.height + r + 0.002)) == 0);
+  w.run(150);
+  const double weight = 1800.0 * w.ps->particleVolume() * 9.81;
+  const Vec3 f = w.ps->terrainForce();
+  CHECK(f.z() == doctest::Approx(-weight).epsilon(0.01));
+  CHECK(std::abs(f.x()) < 0.01 * weight);
+  CHECK(std::abs(f.y()) < 0.01 * weight);
+  const auto p = w.ps->particles();
+  REQUIRE(p.size() == 1);
+  CHECK(p[0].position.z() == doctest::Approx(w.height + r).epsilon(0.01));
+  CHECK(p[0].touches_terrain);
+  CHECK_FALSE(p[0].touches_tool);
+  CHECK(w.ps->toolForce().norm() == 0.0);
+}
+
+TEST_CASE("particles: surcharge of a resting two-layer pile equals its weight per slice width") {
+  World w(noMerge());
+  const double r = w.ps->radius(), s = 2 * r + 0.005, z0 = w.height + r + 0.002;
+  int n = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j, ++n) w.ps->addParticle(Vec3(0.2 + i * s, (j - 1) * s, z0));
+  // Second layer in the four hollows of the first.
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j, ++n)
+      w.ps->addParticle(Vec3(0.2 + (i + 0.5) * s, (j - 0.5) * s, z0 + 1.45 * r));
+  w.run(300);
+  const double weight = n * 1800.0 * w.ps->particleVolume() * 9.81;
+  // A slice whose footprint holds every bottom contact, and one beside it that holds none.
+  const double ws = 0.7;
+  std::vector<SliceRecord> slices = {
+      test::sliceAlong(3, Vec3(0.0, 0.0, w.height), Vec3(0.9, 0.0, w.height)),
+      test::sliceAlong(4, Vec3(0.0, ws, w.height), Vec3(0.9, ws, w.height)),
+  };
+  const auto q = w.ps->surcharge(slices, ws);
+  REQUIRE(q.count(3) == 1);
+  REQUIRE(q.count(4) == 1);
+  CHECK(q.at(3) == doctest::Approx(weight / ws).epsilon(0.02));
+  CHECK(q.at(4) == 0.0);
+  for (const ParticleState& p : w.ps->particles()) CHECK(p.position.z() > w.height + 0.95 * r);
+}
+
+TEST_CASE("particles: a pile dropped onto the terrain ends above it") {
+  World w(noMerge());
+  const double r = w.ps->radius();
+  // Five loose layers, 180 spheres, dropped from up to 1.1 m above the ground.
+  for (int k = 0; k < 5; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 6; ++i)
+        w.ps->addParticle(Vec3(0.1 + 0.21 * i + 0.01 * k, -0.5 + 0.21 * j, w.height + r + 0.05 + 0.25 * k));
+  REQUIRE(w.ps->count() == 180);
+  double lowest_transient = 1e9;
+  for (int s = 0; s < 60; ++s) {
+    w.run(5);
+    for (const ParticleState& p : w.ps->particles())
+      lowest_transient = std::min(lowest_transient, p.position.z() - w.height);
+  }
+  double lowest = 1e9;
+  for (const ParticleState& p : w.ps->particles()) lowest = std::min(lowest, p.position.z() - w.height);
+  MESSAGE("pile: lowest centre above the surface at the end " << lowest / r << " r, during the fall "
+          << lowest_transient / r << " r; lost " << w.ps->volumes().lost_count);
+  // The SPEC bound is "never more than its radius below the surface" (centre above the
+  // surface); at rest they are within 5 % of resting contact.
+  CHECK(lowest_transient > 0.0);
+  CHECK(lowest > 0.95 * r);
+  CHECK(budgetError(w.ps->volumes()) <= 1e-12 * w.ps->volumes().deposited);
+}
+
+TEST_CASE("particles: rolling friction stops a rolling sphere") {
+  World w(noMerge());
+  const double r = w.ps->radius();
+  w.ps->addParticle(Vec3(0.0, 0.0, w.height + r + 0.001), Vec3(1.0, 0, 0));
+  double stop_t = -1;
+  for (int s = 0; s < 300; ++s) {
+    w.run(1);
+    if (stop_t < 0 && w.ps->particles()[0].velocity.norm() < 0.01) stop_t = (s + 1) * 0.01;
+  }
+  MESSAGE("rolling: stopped at t = " << stop_t << " s, x = " << w.ps->particles()[0].position.x());
+  // Analytic for a resisting torque mu_r N (mu_r = 0.02 m): ~0.05 s of slip, then
+  // a = -mu_r g / (1.4 r) = -1.4 m/s^2 from 5/7 m/s: stops near t = 0.56 s after ~0.22 m.
+  // Bullet's rolling-friction constraint acts on the angular velocity directly, so allow
+  // 40 %; without it the sphere would roll on for the whole 3 s.
+  CHECK(stop_t > 0.3);
+  CHECK(stop_t < 0.8);
+  CHECK(w.ps->particles()[0].position.x() > 0.13);
+  CHECK(w.ps->particles()[0].position.x() < 0.31);
+}
+
+TEST_CASE("particles: the same call sequence gives bit-identical states") {
+  auto simulate = [] {
+    World w(noMerge());
+    std::vector<Vec3> out;
+    for (int s = 0; s < 60; ++s) {
+      if (s % 3 == 0) w.ps->addParticle(Vec3(0.3 + 0.01 * s, 0.02 * (s % 7), w.height + 0.5));
+      w.run(1);
+    }
+    for (const ParticleState& p : w.ps->particles()) {
+      out.push_back(p.position);
+      out.push_back(p.velocity);
+    }
+    out.push_back(w.ps->terrainForce());
+    return out;
+  };
+  const auto a = simulate();
+  const auto b = simulate();
+  REQUIRE(a.size() == b.size());
+  for (size_t n = 0; n < a.size(); ++n)
+    for (int c = 0; c < 3; ++c) CHECK(a[n][c] == b[n][c]);
+}
+
+TEST_CASE("particles: resting particles merge back with their exact volume (both estimators)") {
+  for (VolumeEstimator e : {VolumeEstimator::Centered, VolumeEstimator::Paper}) {
+    ParticleConfig cfg;
+    cfg.enabled = true;
+    cfg.rest_time = 0.3;
+    World w(cfg, 0.013, e);
+    const double v0 = totalVolume(*w.grid, e);
+    const double r = w.ps->radius();
+    for (int i = 0; i < 4; ++i) w.ps->addParticle(Vec3(0.2 + 0.3 * i, 0.0, w.height + r + 0.002));
+    w.run(150);
+    const ParticleVolumes& v = w.ps->volumes();
+    CHECK(v.merged_count == 4);
+    CHECK(v.count == 0);
+    const double vp = w.ps->particleVolume();
+    CHECK(std::abs(v.merged - 4 * vp) <= 1e-10 * 4 * vp);
+    CHECK(std::abs(v.merged + v.pending - 4 * vp) <= 1e-15);  // the round-off is carried
+    const double grown = totalVolume(*w.grid, e) - v0;
+    CHECK(std::abs(grown - 4 * vp) <= 1e-9 * 4 * vp);
+    CHECK(budgetError(v) <= 1e-15);
+  }
+}
+
+TEST_CASE("particles: deposit spawns over the wedge, clear of tool, soil and each other") {
+  ParticleConfig cfg = noMerge();
+  World w(cfg);
+  auto tool = makePlateTool(1.0, 0.8, 0.05);
+  ToolState ts;
+  // A vertical blade facing +x at x = 0, its edge 0.1 below the surface.
+  ts.pose.position = Vec3(0.0, 0.0, w.height - 0.1);
+  ts.pose.rotation = toolFrame(Vec3(1, 0, 0), Vec3(0, 1, 0));
+  ts.velocity = Vec3(0.5, 0, 0);
+  w.ps->setTool(*tool, ts);
+  const double vp = w.ps->particleVolume();
+  std::vector<SliceRecord> slices;
+  std::map<int, double> removed;
+  for (int k = -2; k < 2; ++k) {
+    const double y = (k + 0.5) * 0.2;
+    slices.push_back(test::sliceAlong(k, Vec3(0.0, y, w.height), Vec3(0.3, y, w.height)));
+    removed[k] = 3.5 * vp;
+  }
+  slices[3].active = false;  // this slice keeps its volume
+  const int spawned = w.ps->deposit(slices, removed, *w.grid);
+  CHECK(spawned == 9);
+  CHECK(w.ps->reservoirs().at(1) == doctest::Approx(3.5 * vp));
+  CHECK(w.ps->reservoirs().at(-2) == doctest::Approx(0.5 * vp));
+  const auto ps = w.ps->particles();
+  const double r = w.ps->radius();
+  for (size_t a = 0; a < ps.size(); ++a) {
+    CHECK(ps[a].position.z() >= w.height + r + cfg.spawn_gap - 1e-9);
+    CHECK(tool->sdf(ts.pose.toLocal(ps[a].position), nullptr) > r);
+    CHECK(ps[a].velocity.x() == doctest::Approx(0.5));
+    for (size_t b = a + 1; b < ps.size(); ++b) CHECK((ps[a].position - ps[b].position).norm() >= 2 * r);
+  }
+  CHECK(budgetError(w.ps->volumes()) <= 1e-15);
+  CHECK(w.ps->volumes().particles() == doctest::Approx(4 * 3.5 * vp));
+}
+
+TEST_CASE("particles: max_count keeps the rest of the volume pending") {
+  ParticleConfig cfg = noMerge();
+  cfg.max_count = 5;
+  World w(cfg);
+  const double vp = w.ps->particleVolume();
+  std::vector<SliceRecord> slices = {test::sliceAlong(0, Vec3(0.0, 0.0, w.height), Vec3(1.5, 0.0, w.height))};
+  w.ps->deposit(slices, {{0, 10.25 * vp}}, *w.grid);
+  CHECK(w.ps->count() == 5);
+  CHECK(w.ps->addParticle(Vec3(0, 0, 1)) == -1);
+  const ParticleVolumes& v = w.ps->volumes();
+  CHECK(v.live == doctest::Approx(5 * vp));
+  CHECK(v.pending == doctest::Approx(5.25 * vp));
+  CHECK(v.particles() == doctest::Approx(10.25 * vp));
+  CHECK(budgetError(v) <= 1e-15);
+}
+
+TEST_CASE("particles: a particle falling off the grid is counted as lost") {
+  World w(noMerge());
+  w.ps->addParticle(Vec3(-1.3, 0.0, 0.3));  // outside the grid's x extent, above nothing
+  w.ps->addParticle(Vec3(0.5, 0.0, w.height + 0.2));
+  w.run(5);
+  const ParticleVolumes& v = w.ps->volumes();
+  CHECK(v.lost_count == 1);
+  CHECK(v.lost == doctest::Approx(w.ps->particleVolume()));
+  CHECK(v.count == 1);
+  CHECK(budgetError(v) <= 1e-15);
+}
+
+TEST_CASE("particles: a blade pushing a row of particles feels them, and they move with it") {
+  World w(noMerge());
+  auto tool = makePlateTool(1.0, 0.6, 0.05);
+  ToolState ts;
+  ts.pose.rotation = toolFrame(Vec3(1, 0, 0), Vec3(0, 1, 0));
+  ts.velocity = Vec3(0.5, 0, 0);
+  const double r = w.ps->radius();
+  for (int j = -2; j <= 2; ++j) w.ps->addParticle(Vec3(0.3, 0.21 * j, w.height + r + 0.002));
+  double fx_min = 0.0;
+  for (int s = 0; s < 100; ++s) {
+    const double t = (s + 1) * 0.01;
+    ts.pose.position = Vec3(-0.2 + 0.5 * t, 0.0, w.height + 0.01);
+    w.ps->setTool(*tool, ts);
+    w.run(1);
+    fx_min = std::min(fx_min, w.ps->toolForce().x());
+  }
+  // The particles resist the blade (force on the tool along -x), and they were pushed ahead.
+  CHECK(fx_min < 0.0);
+  // The blade's face ends at x = 0.3: the particles sit just ahead of it, moving with it.
+  for (const ParticleState& p : w.ps->particles()) {
+    CHECK(p.position.x() > 0.3 + r - 0.01);
+    CHECK(p.velocity.x() == doctest::Approx(0.5).epsilon(0.05));
+  }
+}
