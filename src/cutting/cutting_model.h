@@ -1,0 +1,98 @@
+// The paper's discretised 3D model ("Discretisation of the Model", "Terrain Slope
+// Estimation"; SPEC section 2 steps 4-7): from one step's carve result to per-slice 2D
+// wedges, the FEE force of each (cutting/fee.h), and the total force and moment on the tool.
+#pragma once
+
+#include <map>
+#include <vector>
+
+#include "core/types.h"
+#include "cutting/fee.h"
+#include "levelset/carve.h"
+#include "levelset/sparse_grid.h"
+#include "levelset/tool_shape.h"
+#include "scene/scene.h"
+
+namespace terracut {
+
+/// One slice's wedge and force (SPEC sections 3, 5, 9).
+struct SliceRecord {
+  int index = 0;                 ///< stable slice index: floor(s / w_s), s along w from the tool origin
+  Vec3 centre = Vec3::Zero();    ///< centre of the slice on the tool line, world [m]
+  Vec3 h_axis = Vec3::Zero();    ///< slice frame: horizontal, from the tool into the soil
+  Vec3 u_axis = Vec3::Zero();    ///< slice frame: up (against gravity)
+  double alpha = 0.0;            ///< slope inclination [rad]
+  double rho = 0.0;              ///< tool/soil angle [rad]
+  double depth = 0.0;            ///< d, perpendicular to the slope line [m]
+  double submerged_length = 0.0; ///< length of the tool below the slope line [m]
+  double beta = 0.0;             ///< failure angle [rad]
+  double delta_eff = 0.0;        ///< delta' [rad]
+  double Q = 0.0;                ///< surcharge per width used [N/m]
+  double v_bw = 0.0;             ///< v_bw . i_b [m/s]
+  Vec3 velocity = Vec3::Zero();  ///< slice velocity projected on the slicing plane [m/s]
+  Vec3 force = Vec3::Zero();     ///< force on the tool from this slice [N]
+  Vec3 application_point = Vec3::Zero();  ///< middle of the submerged tool segment [m]
+  double normal = 0.0;           ///< w_s F cos delta' [N]
+  double tangential = 0.0;       ///< force . i_b [N]
+  Vec3 line_a = Vec3::Zero();    ///< slope-line segment drawn as the white line: from the
+  Vec3 line_b = Vec3::Zero();    ///< tool along L, length d (cot rho + cot beta) [m]
+  int samples = 0;               ///< terrain surface samples used for L
+  double width = 0.0;            ///< width the force uses: w_s clipped to the submerged width [m]
+  Vec3 tip = Vec3::Zero();       ///< tool tip in the slice (lowest P_t on the tool line) [m]
+  double alpha_raw = 0.0;        ///< slope inclination before the +-alpha_max clamp [rad]
+  bool parallel = false;         ///< L (nearly) parallel to the tool line: nearest-sample fallback
+  bool probed = false;           ///< buried tool: L from the surface probed above the tool
+  bool active = false;           ///< d > 0: the slice cuts
+  bool singular = false;         ///< the FEE cap was used
+  bool clamped_negative = false; ///< negative FEE force clamped to 0
+};
+
+/// Totals of one step (the `fee` block of forces.json).
+struct CuttingResult {
+  Vec3 force = Vec3::Zero();     ///< sum of slice forces on the tool [N]
+  Vec3 torque = Vec3::Zero();    ///< about the tool origin [N m]
+  double normal = 0.0;           ///< sum of slice normals [N]
+  double tangential = 0.0;       ///< sum of slice tangentials [N]
+  double depth_mean = 0.0;       ///< over active slices [m]
+  double rho_mean = 0.0;         ///< [rad]
+  double alpha_mean = 0.0;       ///< [rad]
+  double delta_eff_mean = 0.0;   ///< [rad]
+  int slices_active = 0;
+  int slices_singular = 0;
+  ToolPlaneFit plane;
+  Vec3 plane_point = Vec3::Zero();   ///< tool plane used for slicing (after refineToolPlane) [m]
+  Vec3 plane_normal = Vec3::Zero();  ///< its front normal n_t
+  Vec3 width_axis = Vec3::Zero();  ///< w used for slicing (slicing.h)
+  bool width_fallback = false;     ///< w from the pose: tool normal nearly parallel to gravity
+  long cells_evaluated = 0;        ///< slope estimation: cells whose corners were read
+  std::vector<SliceRecord> slices;  ///< ordered by index
+  double ms_overlap = 0.0, ms_slope = 0.0, ms_fee = 0.0;  ///< wall time of the phases [ms] (timings only)
+};
+
+/// Per-step inputs besides the grid and carve result.
+struct CuttingStepInput {
+  Pose pose;                       ///< tool pose at the end of the step
+  Vec3 velocity = Vec3::Zero();    ///< tool origin velocity [m/s]
+  Vec3 angular_velocity = Vec3::Zero();  ///< [rad/s]
+  Vec3 gravity = Vec3(0, 0, -9.81);      ///< [m/s^2]
+  const std::map<int, double>* surcharge = nullptr;  ///< Q per slice index [N/m], from particles
+};
+
+/// Keeps what must persist between steps (each slice's previous beta).
+class CuttingModel {
+ public:
+  CuttingModel(const SoilParams& soil, const CuttingConfig& config, const ToolShape& tool);
+  CuttingResult evaluate(const SparseGrid& grid, const CarveResult& carve,
+                         const CuttingStepInput& input);
+
+ private:
+  SoilParams soil_;
+  CuttingConfig config_;
+  const ToolShape* tool_;
+  std::map<int, double> previous_beta_;  ///< [rad] per slice index
+ public:
+  /// Forget the per-slice history (a new run).
+  void reset() { previous_beta_.clear(); }
+};
+
+}  // namespace terracut

@@ -1,0 +1,158 @@
+#include "cutting/slicing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/error.h"
+
+namespace terracut {
+
+namespace {
+/// Unit vector of `v` with its component along the unit `axis` removed; zero when that is tiny.
+Vec3 orthogonalUnit(const Vec3& v, const Vec3& axis, double min_norm) {
+  const Vec3 r = v - v.dot(axis) * axis;
+  const double n = r.norm();
+  return n > min_norm ? Vec3(r / n) : Vec3(Vec3::Zero());
+}
+}  // namespace
+
+Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& pose_width_axis,
+                      bool* fallback) {
+  const double gn = gravity.norm();
+  if (!(gn > 0.0) || !std::isfinite(gn)) throw Error("slicing: gravity must be a non-zero vector");
+  const Vec3 g = gravity / gn;
+  const double nn = tool_normal.norm();
+  const Vec3 c = nn > 0.0 ? Vec3(tool_normal.cross(g) / nn) : Vec3(Vec3::Zero());
+  if (c.norm() >= kParallelSin) {
+    if (fallback) *fallback = false;
+    return c.normalized();
+  }
+  if (fallback) *fallback = true;
+  for (const Vec3& candidate : {pose_width_axis, Vec3(Vec3::UnitY()), Vec3(Vec3::UnitX())}) {
+    const Vec3 w = orthogonalUnit(candidate, g, 1e-3);
+    if (w.squaredNorm() > 0.0) return w;
+  }
+  return Vec3::UnitY();  // unreachable: UnitX and UnitY cannot both be parallel to g
+}
+
+bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid& grid, Vec3& point,
+                     Vec3& normal) {
+  const double nn = normal.norm();
+  if (!(nn > 0.0)) return false;
+  const Vec3 n0 = normal / nn;
+  constexpr double kCos45 = 0.70710678118654752;
+  std::vector<char> keep(removed.size(), 0);
+  Vec3 c = Vec3::Zero();
+  int count = 0;
+  for (size_t q = 0; q < removed.size(); ++q) {
+    const RemovedSample& r = removed[q];
+    const Vec3 o = r.position - r.tool_point;
+    const double on = o.norm();
+    if (!(on > 0.0) || o.dot(n0) < kCos45 * on) continue;
+    if (!(grid.get(r.vertex.x(), r.vertex.y(), r.vertex.z()) < 0.0f)) continue;
+    keep[q] = 1;
+    c += r.tool_point;
+    ++count;
+  }
+  if (count < 3) return false;
+  c /= double(count);
+  Mat3 cov = Mat3::Zero();
+  for (size_t q = 0; q < removed.size(); ++q) {
+    if (!keep[q]) continue;
+    const Vec3 d = removed[q].tool_point - c;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);  // ascending eigenvalues
+  const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);
+  // The plane needs two directions of spread (a line of points, e.g. the cutting edge alone,
+  // leaves the normal free).
+  if (!(std::sqrt(ev(1)) > 1e-6 * std::sqrt(ev(2))) || !(ev(2) > 0.0)) return false;
+  Vec3 n = eig.eigenvectors().col(0).normalized();
+  if (n.dot(n0) < 0.0) n = -n;
+  point = c;
+  normal = n;
+  return true;
+}
+
+int SlicingFrame::sliceIndex(double s) const { return int(std::floor(s / slice_width)); }
+
+double SlicingFrame::overlapWidth(int index) const {
+  const double lo = std::max(index * slice_width, width_min);
+  const double hi = std::min((index + 1) * slice_width, width_max);
+  return std::max(0.0, hi - lo);
+}
+
+SlicingFrame makeSlicingFrame(const Vec3& plane_point, const Vec3& plane_normal, const Pose& pose,
+                              const Vec3& gravity, double slice_width,
+                              const std::vector<RemovedSample>& removed) {
+  if (!(slice_width > 0.0) || !std::isfinite(slice_width))
+    throw Error("slicing: cutting.slice_width must be positive, got " + std::to_string(slice_width));
+  SlicingFrame f;
+  f.origin = pose.position;
+  f.slice_width = slice_width;
+  f.plane_point = plane_point;
+  const double nn = plane_normal.norm();
+  f.plane_normal = nn > 0.0 ? Vec3(plane_normal / nn) : pose.dirToWorld(Vec3::UnitZ());
+  f.width_axis = slicingWidthAxis(f.plane_normal, gravity, pose.dirToWorld(Vec3::UnitX()),
+                                  &f.width_fallback);
+  f.up = -gravity.normalized();
+
+  // h = +-(w x u): horizontal and in the slicing plane; into the soil the tool faces.
+  f.h_axis = f.width_axis.cross(f.up).normalized();
+  if (f.h_axis.dot(f.plane_normal) < 0.0) f.h_axis = -f.h_axis;
+
+  // The tool line of every slice: the tool plane cut by the slicing plane, direction w x n_t.
+  Vec3 b = f.width_axis.cross(f.plane_normal);
+  const double bn = b.norm();
+  b = bn > 1e-12 ? Vec3(b / bn) : f.up;  // n_t || w cannot happen: w is built orthogonal to n_t
+  const double bu = b.dot(f.up);
+  if (bu < -1e-12 || (std::abs(bu) <= 1e-12 && b.dot(f.h_axis) > 0.0)) b = -b;
+  f.tool_up = b;
+
+  if (removed.empty()) return f;  // count() == 0
+  double lo = 1e300, hi = -1e300;
+  for (const RemovedSample& r : removed) {
+    const double s = f.sCoordinate(r.tool_point);
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  f.width_min = lo;
+  f.width_max = hi;
+  f.index_min = f.sliceIndex(lo);
+  f.index_max = f.sliceIndex(hi);
+  // A slice whose overlap with [lo, hi] is only round-off (the blade's side on a slice
+  // boundary) is dropped rather than carried as a zero-width slice.
+  const double eps = 1e-6 * slice_width;
+  while (f.index_max > f.index_min && f.overlapWidth(f.index_max) <= eps) --f.index_max;
+  while (f.index_min < f.index_max && f.overlapWidth(f.index_min) <= eps) ++f.index_min;
+  return f;
+}
+
+std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
+                                             const std::vector<RemovedSample>& removed) {
+  std::vector<SliceToolPoints> out(size_t(frame.count()));
+  for (const RemovedSample& r : removed) {
+    const int k = frame.sliceIndex(frame.sCoordinate(r.tool_point));
+    if (k < frame.index_min || k > frame.index_max) continue;  // a dropped round-off strip
+    SliceToolPoints& p = out[size_t(k - frame.index_min)];
+    const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
+    if (p.count == 0 || t < p.tip_t) {
+      p.tip_t = t;
+      p.tip_point = r.tool_point;
+    }
+    p.top_t = p.count == 0 ? t : std::max(p.top_t, t);
+    ++p.count;
+  }
+  return out;
+}
+
+Vec3 sliceVelocity(const Vec3& v, const Vec3& omega, const Vec3& origin, const Vec3& at,
+                   const Vec3& width_axis) {
+  const Vec3 full = v + omega.cross(at - origin);
+  return full - full.dot(width_axis) * width_axis;
+}
+
+}  // namespace terracut

@@ -1,0 +1,95 @@
+// Test and benchmark helper: a plate carved through a terrain for a few steps, then the
+// cutting model evaluated on the last step (tests/cutting/*, bench/bench_cutting.cpp).
+#pragma once
+
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "cutting/cutting_model.h"
+#include "levelset/carve.h"
+#include "levelset/sparse_grid.h"
+#include "levelset/terrain.h"
+#include "levelset/tool_shape.h"
+
+namespace terracut::test {
+
+inline double deg(double d) { return d * std::numbers::pi / 180.0; }
+
+/// Soil below the plane through (0, 0, height) rising at `slope` [rad] along +x (an inclined
+/// plane; exact signed distance).
+class InclinedPlane : public Terrain {
+ public:
+  InclinedPlane(double slope, double height) : n_(-std::sin(slope), 0.0, std::cos(slope)), h_(height) {}
+  double sdf(const Vec3& p) const override { return n_.dot(p - Vec3(0, 0, h_)); }
+
+ private:
+  Vec3 n_;
+  double h_;
+};
+
+/// Soil in the block x > x0, z < top (a vertical face at x0 looking towards -x).
+class Cliff : public Terrain {
+ public:
+  Cliff(double x0, double top) : x0_(x0), top_(top) {}
+  double sdf(const Vec3& p) const override {
+    const double a = x0_ - p.x(), b = p.z() - top_;  // both < 0 inside
+    if (a <= 0.0 && b <= 0.0) return std::max(a, b);
+    return std::hypot(std::max(a, 0.0), std::max(b, 0.0));
+  }
+
+ private:
+  double x0_, top_;
+};
+
+/// Pose of a plate whose face leans back at `rake` [rad] from the horizontal and looks along
+/// `heading` (+1: +x, -1: -x), with its cutting-edge centre at `tip`.
+inline Pose platePose(double rake, const Vec3& tip, double heading = 1.0) {
+  const Vec3 normal(heading * std::sin(rake), 0.0, std::cos(rake));
+  Pose p;
+  p.position = tip;
+  p.rotation = toolFrame(normal, Vec3(0, heading, 0));
+  return p;
+}
+
+/// A grid holding `terrain`, a plate tool, and a carve history.
+struct PlateCut {
+  std::unique_ptr<SparseGrid> grid;
+  std::unique_ptr<ToolShape> tool;
+  Pose pose;
+  CarveResult last;
+  CarveOptions options;
+
+  PlateCut(const Terrain& terrain, const Vec3& lo, const Vec3& hi, double dx, double width,
+           double length, double thickness)
+      : grid(std::make_unique<SparseGrid>(lo, hi, dx)),
+        tool(makePlateTool(width, length, thickness)) {
+    fillGrid(*grid, terrain);
+  }
+
+  /// Place the tool (carving what it occupies) without treating it as a step.
+  void place(const Pose& p) {
+    pose = p;
+    last = carve(*grid, *tool, p, p, options);
+  }
+  /// Move by `displacement` and `rotation` (about the tool origin) over `steps` equal steps.
+  void move(const Vec3& displacement, int steps, const Quat& turn = Quat::Identity()) {
+    for (int s = 0; s < steps; ++s) {
+      Pose next = pose;
+      next.position += displacement / steps;
+      next.rotation = Quat::Identity().slerp(1.0 / steps, turn) * pose.rotation;
+      next.rotation.normalize();
+      last = carve(*grid, *tool, pose, next, options);
+      pose = next;
+    }
+  }
+  CuttingStepInput input(const Vec3& velocity, const Vec3& omega = Vec3::Zero()) const {
+    CuttingStepInput in;
+    in.pose = pose;
+    in.velocity = velocity;
+    in.angular_velocity = omega;
+    return in;
+  }
+};
+
+}  // namespace terracut::test

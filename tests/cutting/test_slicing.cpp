@@ -1,0 +1,150 @@
+// Slicing: width axis (and its fallback), slice frame, stable indices, clipped widths, the
+// per-slice tool points and velocities (src/cutting/slicing.h).
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "cutting/cutting_scenario.h"
+#include "core/error.h"
+#include "cutting/slicing.h"
+
+using namespace terracut;
+using namespace terracut::test;
+
+namespace {
+const Vec3 kG(0, 0, -9.81);
+
+RemovedSample pt(const Vec3& tool_point) {
+  RemovedSample r;
+  r.vertex = Vec3i::Zero();
+  r.position = tool_point;
+  r.tool_point = tool_point;
+  r.volume = 1e-6;
+  return r;
+}
+}  // namespace
+
+TEST_CASE("width axis: w = normalize(n x g), rotated with the tool heading") {
+  for (double heading_deg : {0.0, 30.0, 90.0, 200.0}) {
+    const double h = deg(heading_deg);
+    const Vec3 n(0.866 * std::cos(h), 0.866 * std::sin(h), 0.5);
+    bool fallback = true;
+    const Vec3 w = slicingWidthAxis(n, kG, Vec3(0, 1, 0), &fallback);
+    CAPTURE(heading_deg);
+    CHECK_FALSE(fallback);
+    CHECK(w.norm() == doctest::Approx(1.0).epsilon(1e-14));
+    // n x g for g = -z: (-n_y, n_x, 0) * 9.81, normalised: the horizontal perpendicular of n.
+    CHECK(w.x() == doctest::Approx(-std::sin(h)).epsilon(1e-12));
+    CHECK(w.y() == doctest::Approx(std::cos(h)).epsilon(1e-12));
+    CHECK(std::abs(w.z()) < 1e-15);
+  }
+}
+
+TEST_CASE("width axis fallback: a tool face (nearly) parallel to the ground uses the pose width axis") {
+  const Vec3 pose_w = Vec3(1, 1, 0.2).normalized();
+  for (const Vec3& n : {Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(std::sin(deg(0.5)), 0, std::cos(deg(0.5)))}) {
+    bool fallback = false;
+    const Vec3 w = slicingWidthAxis(n, kG, pose_w, &fallback);
+    CHECK(fallback);
+    CHECK(w.norm() == doctest::Approx(1.0));
+    CHECK(std::abs(w.z()) < 1e-12);  // in the horizontal plane: the slicing plane contains g
+    CHECK(w.x() == doctest::Approx(std::sqrt(0.5)).epsilon(1e-12));
+    CHECK(w.y() == doctest::Approx(std::sqrt(0.5)).epsilon(1e-12));
+  }
+  // Just beyond the threshold (sin 2 deg > 0.02): the regular axis.
+  bool fallback = true;
+  const Vec3 w = slicingWidthAxis(Vec3(std::sin(deg(2.0)), 0, std::cos(deg(2.0))), kG, pose_w, &fallback);
+  CHECK_FALSE(fallback);
+  CHECK(w.y() == doctest::Approx(1.0));
+  CHECK_THROWS_AS(slicingWidthAxis(Vec3(1, 0, 0), Vec3::Zero(), pose_w), Error);
+}
+
+TEST_CASE("slice frame of a 60 deg plate: h, u, b and the tool line") {
+  const Pose pose = platePose(deg(60), Vec3(0.3, 0.2, -0.5));
+  const Vec3 n = pose.dirToWorld(Vec3::UnitZ());
+  const std::vector<RemovedSample> removed = {pt(Vec3(0.3, -0.3, -0.5)), pt(Vec3(0.3, 0.7, -0.5))};
+  const SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+  CHECK((f.width_axis - Vec3(0, 1, 0)).norm() < 1e-12);
+  CHECK((f.up - Vec3(0, 0, 1)).norm() < 1e-15);
+  CHECK((f.h_axis - Vec3(1, 0, 0)).norm() < 1e-12);
+  CHECK((f.tool_up - Vec3(-0.5, 0, std::sqrt(0.75))).norm() < 1e-12);
+  CHECK(std::abs(f.tool_up.dot(f.plane_normal)) < 1e-12);
+  // The FEE's own i_b for (alpha = 0, rho = 60 deg) is this tool line in (h, u).
+  CHECK((f.dirTo2D(f.tool_up) - toolLineUp(0.0, deg(60))).norm() < 1e-12);
+  CHECK((f.dirTo2D(f.plane_normal) - toolFrontNormal(0.0, deg(60))).norm() < 1e-12);
+  // 2D <-> 3D on the mid-plane.
+  const Vec3 x(1.0, 0.25, -0.2);
+  const int k = f.sliceIndex(f.sCoordinate(x));
+  const Vec3 back = f.to3D(k, f.to2D(k, x));
+  CHECK(std::abs(back.x() - x.x()) < 1e-12);
+  CHECK(std::abs(back.z() - x.z()) < 1e-12);
+  CHECK(std::abs(f.sCoordinate(back) - f.midS(k)) < 1e-12);
+}
+
+TEST_CASE("slice indices are floor(s / w_s) from the tool origin; widths clip to the submerged width") {
+  const Pose pose = platePose(deg(90), Vec3(0, 0, -0.5));
+  const Vec3 n = pose.dirToWorld(Vec3::UnitZ());
+  SUBCASE("blade sides on slice boundaries: 10 full slices, no round-off strip") {
+    std::vector<RemovedSample> removed;
+    for (int i = 0; i <= 20; ++i) removed.push_back(pt(Vec3(0, -0.5 + 0.05 * i, -0.5 + 0.01 * (i % 3))));
+    const SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+    CHECK(f.index_min == -5);
+    CHECK(f.index_max == 4);
+    double total = 0.0;
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      CHECK(f.overlapWidth(k) == doctest::Approx(0.1).epsilon(1e-9));
+      total += f.overlapWidth(k);
+    }
+    CHECK(total == doctest::Approx(1.0).epsilon(1e-12));
+  }
+  SUBCASE("unaligned extent: edge slices count their overlap") {
+    const std::vector<RemovedSample> removed = {pt(Vec3(0, -0.43, -0.5)), pt(Vec3(0, 0.37, -0.3))};
+    const SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+    CHECK(f.index_min == -5);
+    CHECK(f.index_max == 3);
+    CHECK(f.overlapWidth(-5) == doctest::Approx(0.03));
+    CHECK(f.overlapWidth(3) == doctest::Approx(0.07));
+    double total = 0.0;
+    for (int k = f.index_min; k <= f.index_max; ++k) total += f.overlapWidth(k);
+    CHECK(total == doctest::Approx(0.8).epsilon(1e-12));
+  }
+  SUBCASE("indices follow the tool: the same points relative to a moved tool keep their index") {
+    const std::vector<RemovedSample> a = {pt(Vec3(0, -0.43, -0.5)), pt(Vec3(0, 0.37, -0.3))};
+    Pose moved = pose;
+    moved.position += Vec3(2.0, 0.0, 0.0);
+    const std::vector<RemovedSample> b = {pt(Vec3(2.0, -0.43, -0.5)), pt(Vec3(2.0, 0.37, -0.3))};
+    const SlicingFrame fa = makeSlicingFrame(pose.position, n, pose, kG, 0.1, a);
+    const SlicingFrame fb = makeSlicingFrame(moved.position, n, moved, kG, 0.1, b);
+    CHECK(fa.index_min == fb.index_min);
+    CHECK(fa.index_max == fb.index_max);
+  }
+  CHECK_THROWS_AS(makeSlicingFrame(pose.position, n, pose, kG, 0.0, {}), Error);
+  const SlicingFrame empty = makeSlicingFrame(pose.position, n, pose, kG, 0.1, {});
+  CHECK(empty.count() == 0);
+}
+
+TEST_CASE("tool points per slice: tip and top along the tool line") {
+  const Pose pose = platePose(deg(90), Vec3(0, 0, -0.5));
+  const Vec3 n = pose.dirToWorld(Vec3::UnitZ());
+  const std::vector<RemovedSample> removed = {pt(Vec3(0, 0.05, -0.5)), pt(Vec3(0, 0.02, -0.1)),
+                                              pt(Vec3(0, 0.15, -0.45)), pt(Vec3(0, 0.12, 0.0)),
+                                              pt(Vec3(0, 0.18, -0.2))};
+  const SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+  REQUIRE(f.count() == 2);
+  const std::vector<SliceToolPoints> p = sliceToolPoints(f, removed);
+  CHECK(p[0].count == 2);
+  CHECK(p[0].tip_t == doctest::Approx(0.0));
+  CHECK(p[0].top_t == doctest::Approx(0.4));
+  CHECK(p[1].count == 3);
+  CHECK(p[1].tip_t == doctest::Approx(0.05));
+  CHECK(p[1].top_t == doctest::Approx(0.5));
+}
+
+TEST_CASE("slice velocity: v + omega x r, projected on the slicing plane") {
+  const Vec3 v(1.0, 0.3, -0.2), omega(0.1, -0.5, 0.7), origin(1, 2, 3), at(1.5, 2.2, 2.0);
+  const Vec3 w = Vec3(0.2, 1.0, 0.0).normalized();
+  const Vec3 got = sliceVelocity(v, omega, origin, at, w);
+  const Vec3 full = v + omega.cross(at - origin);
+  CHECK(std::abs(got.dot(w)) < 1e-14);
+  CHECK((got - (full - full.dot(w) * w)).norm() < 1e-14);
+}
