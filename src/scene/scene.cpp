@@ -300,6 +300,9 @@ void readMotion(const json& j, Scene& s) {
   } else {  // dynamic
     m.mass = j["mass"].get<double>();
     m.drive_force = vec3(j["drive_force"]);
+    m.drive_torque = vec3(j["drive_torque"]);
+    m.hold_weight = j["hold_weight"].get<bool>();
+    m.lock_rotation = j["lock_rotation"].get<bool>();
   }
 }
 
@@ -390,6 +393,11 @@ Scene fromJson(const json& j, const std::string& base_dir) {
   s.particles.friction = pa["friction"].get<double>();
   s.particles.rest_speed = pa["rest_speed"].get<double>();
   s.particles.rest_time = pa["rest_time"].get<double>();
+  s.particles.rolling_friction = pa["rolling_friction"].get<double>();
+  s.particles.spawn_gap = pa["spawn_gap"].get<double>();
+  s.particles.spawn_layers = static_cast<int>(pa["spawn_layers"].get<double>());
+  s.particles.solver_iterations = static_cast<int>(pa["solver_iterations"].get<double>());
+  s.particles.substeps = static_cast<int>(pa["substeps"].get<double>());
 
   const json& re = j["render"];
   RenderConfig& r = s.render;
@@ -544,6 +552,9 @@ nlohmann::json resolvedJson(const Scene& s) {
   } else {
     motion["mass"] = m.mass;
     motion["drive_force"] = arr(m.drive_force);
+    motion["drive_torque"] = arr(m.drive_torque);
+    motion["hold_weight"] = m.hold_weight;
+    motion["lock_rotation"] = m.lock_rotation;
   }
   j["tool"] = {{"shape", shape}, {"pose", pose}, {"motion", motion}};
 
@@ -557,7 +568,9 @@ nlohmann::json resolvedJson(const Scene& s) {
   j["particles"] = {{"enabled", pa.enabled},   {"radius", pa.radius},
                     {"density", pa.density},   {"max_count", pa.max_count},
                     {"friction", pa.friction}, {"rest_speed", pa.rest_speed},
-                    {"rest_time", pa.rest_time}};
+                    {"rest_time", pa.rest_time}, {"rolling_friction", pa.rolling_friction},
+                    {"spawn_gap", pa.spawn_gap}, {"spawn_layers", pa.spawn_layers},
+                    {"solver_iterations", pa.solver_iterations}, {"substeps", pa.substeps}};
   const RenderConfig& r = s.render;
   j["render"] = {{"enabled", r.enabled},
                  {"width", r.width},

@@ -228,7 +228,17 @@ std::vector<Key> build() {
       .when("tool.motion.type", {"dynamic"}).desc("Mass of the dynamic tool body.");
   add("tool.motion.drive_force", Kind::Vec3).unit("N").def({1.0e5, 0.0, 0.0})
       .when("tool.motion.type", {"dynamic"})
-      .desc("Constant driving force (world) applied at the tool origin.");
+      .desc("Constant driving force (world) applied at the tool's centre of mass; the soil "
+            "failure constraint resists it up to the FEE force (SPEC section 8).");
+  add("tool.motion.drive_torque", Kind::Vec3).unit("N m").def({0.0, 0.0, 0.0})
+      .when("tool.motion.type", {"dynamic"})
+      .desc("Constant driving torque (world) about the tool's centre of mass.");
+  add("tool.motion.hold_weight", Kind::Boolean).def(true)
+      .when("tool.motion.type", {"dynamic"})
+      .desc("The machine carries the tool's weight (no gravity on the tool body).");
+  add("tool.motion.lock_rotation", Kind::Boolean).def(true)
+      .when("tool.motion.type", {"dynamic"})
+      .desc("The machine holds the tool's orientation (only translation is free).");
 
   // ---- cutting ----
   add("cutting", Kind::Object).desc("Slicing, slope estimation and FEE forces.");
@@ -259,6 +269,16 @@ std::vector<Key> build() {
       .desc("A particle slower than this ...");
   add("particles.rest_time", Kind::Number).unit("s").def(0.5).nonNegative()
       .desc("... for this long, touching terrain and not the tool, merges back into the soil.");
+  add("particles.rolling_friction", Kind::Number).unit("m").def(0.02).nonNegative()
+      .desc("Rolling-resistance lever arm of each contact pair.");
+  add("particles.spawn_gap", Kind::Number).unit("m").def(0.01).nonNegative()
+      .desc("Clearance of a new particle from the tool, the soil and other particles.");
+  add("particles.spawn_layers", Kind::Integer).def(4).range(1, 1000)
+      .desc("Layers of spawn spots stacked above a wedge.");
+  add("particles.solver_iterations", Kind::Integer).def(10).range(1, 1000)
+      .desc("Bullet sequential-impulse solver iterations per step.");
+  add("particles.substeps", Kind::Integer).def(1).range(1, 1000)
+      .desc("Bullet steps of dt / substeps per simulation step (forces are averaged over dt).");
 
   // ---- render ----
   add("render", Kind::Object).desc("PNG frames (SPEC section 7).");

@@ -1,0 +1,68 @@
+// A dynamic tool held back by the soil failure constraint (SPEC section 8; paper,
+// Introduction: "We model this soil failure force via a 6-DOF constraint ... The maximum
+// force and torque that the constraint can add to the tool, i.e. the force required to fail
+// the soil, are computed through ... the FEE").
+//
+// The tool is a Bullet rigid body driven by a constant force and torque (the machine). The
+// soil is a btGeneric6DofSpring2Constraint between the tool and the fixed world, re-anchored
+// at the tool's pose every step, with all six axes free and a velocity motor on each axis
+// (target velocity 0) whose maximum force is the FEE bound on that axis: |F . e_i| for the
+// three tool axes e_i, and |M_com . e_i| for the torques about the centre of mass. The motor
+// can therefore push back with at most the failure force: when the drive is weaker the
+// constraint stops the tool (it halts), when it is stronger the tool accelerates with the
+// difference, as the paper describes.
+//
+// The bounds come from the FEE result of the last step in which the tool cut (a halted tool
+// carves nothing, but the soil in front of it is still there and still needs the same force
+// to fail); they drop to zero when the tool moves without touching soil. At the very start
+// the bounds are zero, so the first step moves freely by drive/mass * dt^2 at most before the
+// first FEE force is known (documented one-step latency).
+#pragma once
+
+#include <memory>
+
+#include "core/types.h"
+#include "levelset/tool_shape.h"
+#include "scene/motion.h"
+#include "scene/scene.h"
+
+class btDiscreteDynamicsWorld;
+class btRigidBody;
+class btGeneric6DofSpring2Constraint;
+struct btJointFeedback;
+
+namespace terracut {
+
+class DynamicTool {
+ public:
+  DynamicTool(const MotionConfig& config, const ToolShape& shape, const Pose& initial, const Vec3& gravity);
+  ~DynamicTool();
+  DynamicTool(const DynamicTool&) = delete;
+  DynamicTool& operator=(const DynamicTool&) = delete;
+
+  /// Soil failure bounds for the next step: the FEE force [N] on the tool and its moment
+  /// about the tool origin [N m], world frame.
+  void setResistance(const Vec3& force, const Vec3& torque_about_origin);
+  /// Other loads on the tool for the next step (particle contacts) [N], [N m] about the origin.
+  void setExternalLoad(const Vec3& force, const Vec3& torque_about_origin);
+  /// Integrate one step of dt [s]; returns the new state of the tool origin.
+  ToolState step(double dt);
+
+  const ToolState& state() const { return state_; }
+  /// Force [N] and torque about the origin [N m] that the constraint applied in the last step.
+  Vec3 constraintForce() const;
+  Vec3 constraintTorque() const;
+  /// Speed of the origin below 1e-4 m/s and angular speed below 1e-4 rad/s.
+  bool halted() const;
+
+ private:
+  MotionConfig config_;
+  Vec3 com_local_;                 ///< centre of mass in the tool frame [m]
+  ToolState state_;
+  Vec3 resist_force_ = Vec3::Zero(), resist_torque_ = Vec3::Zero();
+  Vec3 ext_force_ = Vec3::Zero(), ext_torque_ = Vec3::Zero();
+  struct Bullet;
+  std::unique_ptr<Bullet> bt_;
+};
+
+}  // namespace terracut

@@ -1,0 +1,15 @@
+// Builds the models a scene asks for: the terrain, the tool shape.
+#pragma once
+
+#include <memory>
+
+#include "levelset/terrain.h"
+#include "levelset/tool_shape.h"
+#include "scene/scene.h"
+
+namespace terracut {
+
+std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& config);
+std::unique_ptr<ToolShape> makeTool(const ToolShapeConfig& config);
+
+}  // namespace terracut

@@ -1,0 +1,116 @@
+// The step loop of SPEC section 2: tool pose, carving, overlap analysis and slicing, slope
+// estimation, FEE, particles, meshing; and the records of each step that become
+// forces.json, timings.json and summary.json. Rendering is not here (the core library has no
+// OpenGL): the command asks for the state it needs after each step.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cutting/cutting_model.h"
+#include "levelset/carve.h"
+#include "levelset/sparse_grid.h"
+#include "levelset/terrain.h"
+#include "levelset/tool_shape.h"
+#include "levelset/volume_tracker.h"
+#include "mesh/chunked_mesher.h"
+#include "scene/motion.h"
+#include "scene/scene.h"
+#include "sim/timing.h"
+
+namespace terracut {
+
+class ParticleSystem;
+class DynamicTool;
+
+struct SimulationOptions {
+  bool log_slices = false;   ///< per-slice records in every step (also scene cutting.log_slices)
+  bool need_mesh = false;    ///< keep the marching-cubes mesh up to date (rendering)
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const Scene& scene, const SimulationOptions& options = {});
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  bool done() const { return step_ >= step_count_; }
+  /// Advance one time step dt (SPEC section 2) and append its record to the log.
+  void step();
+
+  int stepIndex() const { return step_; }     ///< steps taken
+  int stepCount() const { return step_count_; }
+  double time() const { return step_ * scene_.dt; }  ///< [s]
+  const Scene& scene() const { return scene_; }
+  const SparseGrid& grid() const { return *grid_; }
+  const ToolShape& tool() const { return *tool_; }
+  const ToolState& toolState() const { return tool_state_; }
+  const CuttingResult& cutting() const { return cutting_; }
+  const CarveResult& lastCarve() const { return carve_; }
+  /// The marching-cubes mesh (null unless options.need_mesh or particles are on).
+  ChunkedMesher* mesher() { return mesher_.get(); }
+  /// Revision of a chunk's mesh: bumped whenever the mesher rebuilt it (render caches).
+  uint64_t chunkRevision(const ChunkKey& key) const {
+    auto it = chunk_revision_.find(key);
+    return it == chunk_revision_.end() ? 0 : it->second;
+  }
+  /// The dynamic tool (null unless tool.motion.type is "dynamic").
+  const DynamicTool* dynamicTool() const { return dynamic_.get(); }
+  /// The particle world (null unless particles.enabled).
+  const ParticleSystem* particles() const { return particles_.get(); }
+
+  /// forces.json document (SPEC section 9); no wall-clock figures.
+  nlohmann::json forcesJson() const;
+  /// timings.json: per-step wall times of each phase [ms].
+  nlohmann::json timingsJson() const;
+  /// summary.json: wall time per phase (median and max per step), step count, volume budget.
+  nlohmann::json summaryJson() const;
+
+  /// Record wall time spent outside the core (rendering, writing) for this step [ms].
+  void addExternalTime(const char* phase, double ms) { timings_.add(phase, ms); }
+
+  double initialVolume() const { return initial_volume_; }   ///< [m^3]
+  double maxBudgetError() const { return max_budget_error_; }  ///< relative
+
+ private:
+  nlohmann::json stepRecord() const;
+  double budgetTotal() const;  ///< soil + particles + carried + lost (+ discarded) [m^3]
+
+  Scene scene_;
+  SimulationOptions options_;
+  int step_ = 0;
+  int step_count_ = 0;
+  std::unique_ptr<SparseGrid> grid_;
+  std::unique_ptr<ToolShape> tool_;
+  std::unique_ptr<Motion> motion_;
+  std::unique_ptr<DynamicTool> dynamic_;     ///< motion type "dynamic" (SPEC section 8)
+  Vec3 resist_force_ = Vec3::Zero();          ///< soil failure bound for the next step [N]
+  Vec3 resist_torque_ = Vec3::Zero();         ///< [N m] about the tool origin
+  std::unique_ptr<VolumeTracker> volume_;
+  std::unique_ptr<CuttingModel> cutting_model_;
+  std::unique_ptr<ChunkedMesher> mesher_;
+  std::unique_ptr<ParticleSystem> particles_;
+  ToolState tool_state_;
+  CarveResult carve_;
+  CuttingResult cutting_;
+  std::map<ChunkKey, uint64_t> chunk_revision_;
+  uint64_t revision_counter_ = 0;
+  std::map<int, double> surcharge_;     ///< Q per slice for the next step [N/m]
+  double initial_volume_ = 0.0;         ///< [m^3]
+  double removed_total_ = 0.0;          ///< [m^3]
+  double initial_carve_volume_ = 0.0;   ///< soil under the tool at t = 0 [m^3]
+  double soil_volume_ = 0.0;            ///< [m^3] measured
+  double particle_volume_ = 0.0;        ///< [m^3]
+  double carried_volume_ = 0.0;         ///< [m^3]
+  double lost_volume_ = 0.0;            ///< particles that left the grid [m^3]
+  double pending_initial_ = 0.0;        ///< initial tool footprint not yet deposited [m^3]
+  double max_budget_error_ = 0.0;
+  int particle_peak_ = 0;
+  PhaseTimings timings_;
+  nlohmann::json steps_ = nlohmann::json::array();
+};
+
+}  // namespace terracut
