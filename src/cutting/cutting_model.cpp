@@ -5,8 +5,9 @@
 // Choices (also in docs/cutting.md):
 // - Tool plane: the least-squares fit of P_t (fitToolPlane); with fewer than 3 points or a
 //   degenerate spread (a blade touching along a line) the pose's front normal through the
-//   centroid of P_t. Then refit to the points on the pushing faces (refineToolPlane): the
-//   plate's edge faces would tilt it.
+//   centroid of P_t. Then refit to the points on the pushing face (refineToolPlane): the
+//   plate's edge and back faces would tilt it, and a shallow cut leaves it undetermined (the
+//   pose normal is used then).
 // - Tool tip per slice: the lowest P_t along the tool line, extended down to the tool's
 //   edge with the tool's SDF (edgeBelow: P_t lags the edge by up to a cell when the tool
 //   moves along its own line, e.g. 0.018 m at dx = 0.05 m cutting up a 30 deg slope).
@@ -88,14 +89,17 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     plane_point /= double(carve.removed.size());
     plane_normal = pose_normal;
   }
-  refineToolPlane(carve.removed, grid, plane_point, plane_normal);
+  // No point in front of a pushing face (all P_t from vertices carved to air): the fit of
+  // edge and back-face points is not the tool plane; the pose normal is.
+  if (!refineToolPlane(carve.removed, grid, pose_normal, plane_point, plane_normal)) plane_normal = pose_normal;
   const SlicingFrame frame = makeSlicingFrame(plane_point, plane_normal, input.pose, input.gravity,
                                               config_.slice_width, carve.removed);
   res.plane_point = frame.plane_point;
   res.plane_normal = frame.plane_normal;
   res.width_axis = frame.width_axis;
   res.width_fallback = frame.width_fallback;
-  const std::vector<SliceToolPoints> tool_points = sliceToolPoints(frame, carve.removed);
+  const std::vector<SliceToolPoints> tool_points =
+      sliceToolPoints(frame, carve.removed, 0.5 * (config_.slice_width + grid.dx()));
   res.ms_overlap = msSince(t_overlap);
 
   // ---- slope estimation (SPEC 2, step 6) -----------------------------------------------------
@@ -103,7 +107,8 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
   SlopeOptions options;
   options.decay = config_.slope_decay;
   options.march = config_.slope_march;
-  SlopeEstimator estimator(grid, frame, options);
+  SlopeEstimator& estimator = estimator_;
+  estimator.begin(grid, frame, options);
   estimator.seed(carve.removed);
   const int n = frame.count();
   const Vec2 tool_up2 = frame.dirTo2D(frame.tool_up);

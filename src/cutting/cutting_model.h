@@ -8,6 +8,7 @@
 
 #include "core/types.h"
 #include "cutting/fee.h"
+#include "cutting/slope_estimation.h"
 #include "levelset/carve.h"
 #include "levelset/sparse_grid.h"
 #include "levelset/tool_shape.h"
@@ -90,6 +91,7 @@ class CuttingModel {
   CuttingConfig config_;
   const ToolShape* tool_;
   std::map<int, double> previous_beta_;  ///< [rad] per slice index
+  SlopeEstimator estimator_;             ///< workspace reused between steps (no state carried)
  public:
   /// Forget the per-slice history (a new run).
   void reset() { previous_beta_.clear(); }

@@ -38,11 +38,11 @@ Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& 
   return Vec3::UnitY();  // unreachable: UnitX and UnitY cannot both be parallel to g
 }
 
-bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid& grid, Vec3& point,
-                     Vec3& normal) {
-  const double nn = normal.norm();
-  if (!(nn > 0.0)) return false;
-  const Vec3 n0 = normal / nn;
+bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid& grid,
+                     const Vec3& reference_normal, Vec3& point, Vec3& normal) {
+  const double rn = reference_normal.norm();
+  if (!(rn > 0.0)) return false;
+  const Vec3 n0 = reference_normal / rn;
   constexpr double kCos45 = 0.70710678118654752;
   std::vector<char> keep(removed.size(), 0);
   Vec3 c = Vec3::Zero();
@@ -57,7 +57,7 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid
     c += r.tool_point;
     ++count;
   }
-  if (count < 3) return false;
+  if (count == 0) return false;
   c /= double(count);
   Mat3 cov = Mat3::Zero();
   for (size_t q = 0; q < removed.size(); ++q) {
@@ -65,14 +65,18 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid
     const Vec3 d = removed[q].tool_point - c;
     cov += d * d.transpose();
   }
+  cov /= double(count);
   const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);  // ascending eigenvalues
   const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);
-  // The plane needs two directions of spread (a line of points, e.g. the cutting edge alone,
-  // leaves the normal free).
-  if (!(std::sqrt(ev(1)) > 1e-6 * std::sqrt(ev(2))) || !(ev(2) > 0.0)) return false;
+  point = c;
+  // The plane needs a spread (std dev) of a cell in a second direction: a shallow cut gives a
+  // strip of points across the width, one or two vertices high, whose normal is noise.
+  if (count < 3 || !(std::sqrt(ev(1)) >= grid.dx())) {
+    normal = n0;
+    return true;
+  }
   Vec3 n = eig.eigenvectors().col(0).normalized();
   if (n.dot(n0) < 0.0) n = -n;
-  point = c;
   normal = n;
   return true;
 }
@@ -132,21 +136,35 @@ SlicingFrame makeSlicingFrame(const Vec3& plane_point, const Vec3& plane_normal,
 }
 
 std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
-                                             const std::vector<RemovedSample>& removed) {
-  std::vector<SliceToolPoints> out(size_t(frame.count()));
-  for (const RemovedSample& r : removed) {
-    const int k = frame.sliceIndex(frame.sCoordinate(r.tool_point));
-    if (k < frame.index_min || k > frame.index_max) continue;  // a dropped round-off strip
-    SliceToolPoints& p = out[size_t(k - frame.index_min)];
-    const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
+                                             const std::vector<RemovedSample>& removed,
+                                             double window_half_width) {
+  const size_t n = size_t(frame.count());
+  std::vector<SliceToolPoints> strip(n), window(n);
+  auto add = [&](SliceToolPoints& p, const RemovedSample& r, double t) {
     if (p.count == 0 || t < p.tip_t) {
       p.tip_t = t;
       p.tip_point = r.tool_point;
     }
     p.top_t = p.count == 0 ? t : std::max(p.top_t, t);
     ++p.count;
+  };
+  for (const RemovedSample& r : removed) {
+    const double s = frame.sCoordinate(r.tool_point);
+    const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
+    const int k = frame.sliceIndex(s);
+    if (k >= frame.index_min && k <= frame.index_max) add(strip[size_t(k - frame.index_min)], r, t);
+    if (window_half_width <= 0.5 * frame.slice_width) continue;
+    const int k0 = std::max(frame.index_min, frame.sliceIndex(s - window_half_width));
+    const int k1 = std::min(frame.index_max, frame.sliceIndex(s + window_half_width));
+    for (int q = k0; q <= k1; ++q) {
+      if (std::abs(s - frame.midS(q)) < window_half_width) add(window[size_t(q - frame.index_min)], r, t);
+    }
   }
-  return out;
+  // A strip narrower than the vertex spacing may hold no point: use its window then.
+  for (size_t q = 0; q < n; ++q) {
+    if (strip[q].count == 0) strip[q] = window[q];
+  }
+  return strip;
 }
 
 Vec3 sliceVelocity(const Vec3& v, const Vec3& omega, const Vec3& origin, const Vec3& at,

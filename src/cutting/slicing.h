@@ -37,16 +37,19 @@ Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& 
 
 /// Refine the least-squares tool plane (SPEC 2 step 4) to the points P_t on the face that
 /// pushes the soil: a point is kept when its vertex is still soil after the carve (f < 0, so it
-/// lies outside the tool) and the offset from the point to the vertex is within 45 deg of the
-/// plane normal (the vertex is in front of that face). Vertices inside the tool (carved to air)
-/// take their closest point on whichever face is nearest, the back face of a plate thinner
-/// than dx included, and the plate's edge faces have offsets across the normal: both would
-/// tilt the plane, by about 2 deg for a 0.05 m plate at dx = 0.05 m.
-/// `point` and `normal` hold the first fit on entry and the refit on return (normal oriented
-/// like the first one). Returns false, leaving them unchanged, with fewer than 3 kept points or
-/// a degenerate spread (the points on a line).
-bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid& grid, Vec3& point,
-                     Vec3& normal);
+/// lies outside the tool) and the offset from the point to the vertex is within 45 deg of
+/// `reference_normal` (the pose's front normal: the vertex is in front of that face).
+/// Vertices inside the tool (carved to air) take their closest point on whichever face is
+/// nearest, the back face of a plate thinner than dx included, and the plate's edge faces have
+/// offsets across the normal: both would tilt the plane, by about 2 deg for a 0.05 m plate at
+/// dx = 0.05 m. On return `point` is the centroid of the kept points and `normal` their
+/// least-squares normal (oriented like the reference), or the reference itself when the kept
+/// points' standard deviation in their second direction is below dx (a face less than about
+/// 3.5 dx high, e.g. a shallow cut: a strip of a few vertices plus the edge, whose fitted
+/// normal is noise). Returns false, leaving both unchanged, when
+/// no point is kept.
+bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid& grid,
+                     const Vec3& reference_normal, Vec3& point, Vec3& normal);
 
 /// The frame shared by every slice of one step.
 struct SlicingFrame {
@@ -100,9 +103,13 @@ struct SliceToolPoints {
   Vec3 tip_point = Vec3::Zero();  ///< the P_t point with that projection [m]
   double top_t = 0.0;       ///< highest projection [m]
 };
-/// Per slice (index_min..index_max, in order) the P_t statistics.
+/// Per slice (index_min..index_max, in order) the P_t statistics of its strip. A strip with
+/// no point (w_s below the vertex spacing) takes those of the points within
+/// `window_half_width` of its mid-plane (the slope march's window, w_s/2 + dx/2; <= w_s/2
+/// disables the fallback).
 std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
-                                             const std::vector<RemovedSample>& removed);
+                                             const std::vector<RemovedSample>& removed,
+                                             double window_half_width = 0.0);
 
 /// Velocity of the tool point `at` (v + omega x r about `origin`), projected onto the slicing
 /// plane (w component removed) [m/s].

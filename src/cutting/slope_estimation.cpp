@@ -129,38 +129,59 @@ bool probeSurfaceAbove(const SparseGrid& grid, const Vec3& from, const Vec3& up,
   return false;
 }
 
-SlopeEstimator::SlopeEstimator(const SparseGrid& grid, const SlicingFrame& frame,
-                               const SlopeOptions& options)
-    : grid_(grid), frame_(frame), options_(options) {
+void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options) {
+  grid_ = &grid;
+  frame_ = &frame;
+  options_ = options;
   const double dx = grid.dx();
   half_window_ = 0.5 * frame.slice_width + 0.5 * dx;
   march_margin_ = 0.5 * dx * frame.plane_normal.lpNorm<1>();
   sample_margin_ = march_margin_ + dx;
+  if (keys_.empty()) {
+    keys_.assign(4096, -1);
+    slots_.assign(4096, 0);
+  } else {
+    std::fill(keys_.begin(), keys_.end(), int64_t(-1));
+  }
+  mask_ = keys_.size() - 1;
+  cells_.clear();
+  samples_.clear();
+  seeds_.clear();
+  queue_.clear();
+  visit_counter_ = 0;
 }
 
 bool SlopeEstimator::inWindow(int index, double s) const {
-  return std::abs(s - frame_.midS(index)) < half_window_;
+  return std::abs(s - frame_->midS(index)) < half_window_;
 }
 
 int SlopeEstimator::cellId(int i, int j, int k) {
-  const Vec3i& d = grid_.dims();
+  const Vec3i& d = grid_->dims();
   // Cells with a corner outside the grid are valid (outside reads as air) up to one layer.
   if (i < -1 || j < -1 || k < -1 || i >= d.x() || j >= d.y() || k >= d.z()) return -1;
   const int64_t key = (int64_t(k + 1) * (d.y() + 1) + (j + 1)) * int64_t(d.x() + 1) + (i + 1);
-  auto [it, inserted] = lookup_.try_emplace(key, int(cells_.size()));
-  if (!inserted) return it->second;
+  size_t h = size_t((uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
+  while (keys_[h] != -1) {
+    if (keys_[h] == key) return slots_[h];
+    h = (h + 1) & mask_;
+  }
+  keys_[h] = key;
+  slots_[h] = int32_t(cells_.size());
 
   Cell c;
   c.corner = Vec3i(i, j, k);
   std::array<float, 8> v;
-  for (int q = 0; q < 8; ++q) v[q] = grid_.get(i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1));
+  for (int q = 0; q < 8; ++q) v[q] = grid_->get(i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1));
   const int mask = cellMask(v);
   c.surface = mask != 0 && mask != 255;
   if (c.surface) {
-    const Vec3 centre = grid_.position(i, j, k) + Vec3::Constant(0.5 * grid_.dx());
-    c.s = frame_.sCoordinate(centre);
-    c.distance = frame_.planeDistance(centre);
-    c.marchable = c.distance > -march_margin_ && c.distance <= options_.march;
+    const Vec3 centre = grid_->position(i, j, k) + Vec3::Constant(0.5 * grid_->dx());
+    c.s = frame_->sCoordinate(centre);
+    c.distance = frame_->planeDistance(centre);
+    // Cells with a corner outside the grid are not marched: outside reads as air, so the
+    // grid's side faces would look like vertical soil faces.
+    const bool interior = i >= 0 && j >= 0 && k >= 0 && i + 1 < d.x() && j + 1 < d.y() && k + 1 < d.z();
+    c.marchable = interior && c.distance > -march_margin_ && c.distance <= options_.march;
     c.sampleable = c.marchable && c.distance > sample_margin_;
     // Edge (axis a, offsets o1 along a+1, o2 along a+2): corners with bit a = 0 and 1.
     for (int a = 0; a < 3; ++a) {
@@ -173,7 +194,24 @@ int SlopeEstimator::cellId(int i, int j, int k) {
     }
   }
   cells_.push_back(c);
+  if (2 * cells_.size() > keys_.size()) grow();
   return int(cells_.size()) - 1;
+}
+
+void SlopeEstimator::grow() {
+  const size_t capacity = keys_.size() * 2;
+  keys_.assign(capacity, -1);
+  slots_.assign(capacity, 0);
+  mask_ = capacity - 1;
+  const Vec3i& d = grid_->dims();
+  for (size_t id = 0; id < cells_.size(); ++id) {
+    const Vec3i& q = cells_[id].corner;
+    const int64_t key = (int64_t(q.z() + 1) * (d.y() + 1) + (q.y() + 1)) * int64_t(d.x() + 1) + (q.x() + 1);
+    size_t h = size_t((uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
+    while (keys_[h] != -1) h = (h + 1) & mask_;
+    keys_[h] = key;
+    slots_[h] = int32_t(id);
+  }
 }
 
 int SlopeEstimator::sampleOf(int cell_id) {
@@ -181,14 +219,14 @@ int SlopeEstimator::sampleOf(int cell_id) {
   if (c.sample >= 0) return c.sample;
   const Vec3i& q = c.corner;
   std::array<float, 8> v;
-  for (int m = 0; m < 8; ++m) v[m] = grid_.get(q.x() + (m & 1), q.y() + ((m >> 1) & 1), q.z() + ((m >> 2) & 1));
-  const double dx = grid_.dx();
+  for (int m = 0; m < 8; ++m) v[m] = grid_->get(q.x() + (m & 1), q.y() + ((m >> 1) & 1), q.z() + ((m >> 2) & 1));
+  const double dx = grid_->dx();
   std::array<std::array<Vec3, 3>, 5> tris;
-  const int n = polygonizeCell(v, grid_.position(q.x(), q.y(), q.z()), dx, tris);
+  const int n = polygonizeCell(v, grid_->position(q.x(), q.y(), q.z()), dx, tris);
   SurfaceSample s;
   Vec3 sum = Vec3::Zero();
   for (int t = 0; t < n; ++t) sum += (tris[t][0] + tris[t][1] + tris[t][2]) / 3.0;
-  s.position = n > 0 ? Vec3(sum / n) : Vec3(grid_.position(q.x(), q.y(), q.z()) + Vec3::Constant(0.5 * dx));
+  s.position = n > 0 ? Vec3(sum / n) : Vec3(grid_->position(q.x(), q.y(), q.z()) + Vec3::Constant(0.5 * dx));
   // Trilinear gradient at the centre: the mean of the four corner differences per axis.
   Vec3 grad = Vec3::Zero();
   for (int m = 0; m < 8; ++m) {
@@ -196,14 +234,15 @@ int SlopeEstimator::sampleOf(int cell_id) {
   }
   const double gn = grad.norm();
   s.normal = gn > 0.0 ? Vec3(grad / gn) : Vec3(Vec3::Zero());
-  s.distance = frame_.planeDistance(s.position);
+  s.distance = frame_->planeDistance(s.position);
   samples_.push_back(s);
   c.sample = int(samples_.size()) - 1;
   return c.sample;
 }
 
 void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
-  std::vector<char> is_seed;
+  std::vector<char>& is_seed = is_seed_;
+  is_seed.clear();
   for (const RemovedSample& r : removed) {
     for (int q = 0; q < 8; ++q) {
       const int id = cellId(r.vertex.x() - 1 + (q & 1), r.vertex.y() - 1 + ((q >> 1) & 1),
@@ -227,7 +266,7 @@ SlopeLine SlopeEstimator::estimate(int index, std::vector<int>* sample_ids) {
     queue_.push_back(id);
   }
   LineAccumulator acc;
-  const Vec3 mid = frame_.midOrigin(index);
+  const Vec3 mid = frame_->midOrigin(index);
   for (size_t head = 0; head < queue_.size(); ++head) {
     const int id = queue_[head];
     if (cells_[size_t(id)].sampleable) {
@@ -235,8 +274,8 @@ SlopeLine SlopeEstimator::estimate(int index, std::vector<int>* sample_ids) {
       const SurfaceSample& s = samples_[size_t(sid)];
       const Vec3 r = s.position - mid;
       const double weight = std::exp(-std::max(0.0, s.distance) / options_.decay);
-      acc.add(Vec2(r.dot(frame_.h_axis), r.dot(frame_.up)),
-              Vec2(s.normal.dot(frame_.h_axis), s.normal.dot(frame_.up)), weight);
+      acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
+              Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)), weight);
       if (sample_ids) sample_ids->push_back(sid);
     }
     // Neighbours across every sign-changing edge: the 3 other cells sharing it.

@@ -11,7 +11,9 @@
 //      - in front of the tool plane: the cell reaches into the front half-space, i.e. its
 //        centre's distance exceeds -0.5 dx |n_t|_1 (the cells the tool plane cuts are kept:
 //        the carved face joins the seeds to the ground through cells that straddle it), and
-//      - within cutting.slope_march of it: distance <= slope_march.
+//      - within cutting.slope_march of it: distance <= slope_march, and
+//      - inside the grid (all corners are grid vertices: the grid's sides, which read as air
+//        outside, are not terrain).
 // 3. One sample per visited cell: the mean of its marching-cubes triangle centroids
 //    (polygonizeCell, the mesher's own tables), taken only from cells clear of the tool: the
 //    centre's distance to the tool plane exceeds dx (0.5 |n_t|_1 + 1). The first term keeps
@@ -32,7 +34,6 @@
 #pragma once
 
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include "core/types.h"
@@ -114,7 +115,14 @@ double gridValueTrilinear(const SparseGrid& grid, const Vec3& p);
 /// signs, sample) between slices: no cell is polygonised twice.
 class SlopeEstimator {
  public:
-  SlopeEstimator(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options);
+  SlopeEstimator() = default;
+  SlopeEstimator(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options) {
+    begin(grid, frame, options);
+  }
+  /// Start a new step (drops every cell and sample but keeps the memory: a fresh allocation per
+  /// step costs more in page faults than the march itself). `grid` and `frame` must outlive
+  /// the step's estimate() calls.
+  void begin(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options);
 
   /// Collect the seed cells around the vertices of `removed` (call once per step).
   void seed(const std::vector<RemovedSample>& removed);
@@ -143,13 +151,19 @@ class SlopeEstimator {
   int sampleOf(int cell_id);
   bool inWindow(int index, double s) const;
 
-  const SparseGrid& grid_;
-  const SlicingFrame& frame_;
+  const SparseGrid* grid_ = nullptr;
+  const SlicingFrame* frame_ = nullptr;
   SlopeOptions options_;
-  double half_window_;     ///< w_s/2 + dx/2 [m]
-  double march_margin_;    ///< 0.5 dx |n_t|_1: a cell whose centre is closer to the plane is cut by it [m]
-  double sample_margin_;   ///< march_margin_ + dx [m]
-  std::unordered_map<int64_t, int> lookup_;
+  double half_window_ = 0.0;     ///< w_s/2 + dx/2 [m]
+  double march_margin_ = 0.0;    ///< 0.5 dx |n_t|_1: a cell whose centre is closer to the plane is cut by it [m]
+  double sample_margin_ = 0.0;   ///< march_margin_ + dx [m]
+  std::vector<char> is_seed_;
+  // Cell key -> index into cells_: open addressing with linear probing (the march does ~10
+  // lookups per visited cell; std::unordered_map made them 80 % of the step).
+  std::vector<int64_t> keys_;  ///< -1: empty slot
+  std::vector<int32_t> slots_;
+  size_t mask_ = 0;
+  void grow();
   std::vector<Cell> cells_;
   std::vector<SurfaceSample> samples_;
   std::vector<int> seeds_;  ///< marchable seed cells, first-seen order

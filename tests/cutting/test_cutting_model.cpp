@@ -1,6 +1,11 @@
+// The discretised 3D model end to end: a plate carved through a grid for a few steps, then
+// CuttingModel::evaluate, against the 2D FEE of the same inputs and the geometry's demands.
 #include <doctest/doctest.h>
 
+#include <array>
+#include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "cutting/cutting_model.h"
 #include "cutting/cutting_scenario.h"
@@ -8,31 +13,272 @@
 using namespace terracut;
 using namespace terracut::test;
 
-TEST_CASE("probe") {
-  const double dx = 0.05, rake = deg(60), depth = 0.5;
-  auto terrain = makePlaneTerrain(0.0);
-  PlateCut cut(*terrain, Vec3(-2.0, -0.7, -1.0), Vec3(2.0, 0.7, 0.4), dx, 1.0, (depth + 0.4) / std::sin(rake), 0.05);
-  cut.place(platePose(rake, Vec3(0, 0, -depth)));
-  cut.move(Vec3(0.1, 0, 0), 10);
-  int nz = 0, nb = 0;
-  for (auto& q : cut.last.removed) {
-    Vec3 l = cut.pose.toLocal(q.tool_point);
-    Vec3 o = cut.pose.dirToLocal(q.position - q.tool_point); if (std::abs(l.x()) < 0.01) std::printf("P x %.3f y %.4f z %.4f  off %.4f %.4f %.4f dV %.2e\n", l.x(), l.y(), l.z(), o.x(), o.y(), o.z(), q.volume);
-    if (l.z() < -1e-6) ++nb; else ++nz;
+namespace {
+constexpr double kDx = 0.05;
+
+bool finite(const Vec3& v) { return v.allFinite(); }
+
+void checkFinite(const CuttingResult& r) {
+  CHECK(finite(r.force));
+  CHECK(finite(r.torque));
+  CHECK(std::isfinite(r.normal));
+  CHECK(std::isfinite(r.tangential));
+  CHECK(std::isfinite(r.depth_mean));
+  CHECK(std::isfinite(r.rho_mean));
+  CHECK(std::isfinite(r.alpha_mean));
+  for (const SliceRecord& s : r.slices) {
+    CHECK(finite(s.force));
+    CHECK(finite(s.line_a));
+    CHECK(finite(s.line_b));
+    CHECK(finite(s.application_point));
+    CHECK(std::isfinite(s.depth));
+    CHECK(s.depth >= 0.0);
+    CHECK(std::isfinite(s.beta));
   }
-  std::printf("front %d back/bottom %d\n", nz, nb);
+}
+
+struct FlatCut {
+  PlateCut cut;
+  double width;
+  FlatCut(double rake, double depth, double width = 1.0, double march = 1.5, double height = 0.0)
+      : cut(*makePlaneTerrain(height),
+            Vec3(-0.3 - (depth + 0.4) / std::tan(std::max(rake, deg(30))), -0.5 * width - 0.2, -depth - 0.3),
+            Vec3(0.3 + march, 0.5 * width + 0.2, 0.45), kDx, width, (depth + 0.4) / std::sin(rake), 0.05),
+        width(width) {
+    cut.place(platePose(rake, Vec3(0, 0, height - depth)));
+    cut.move(Vec3(0.08, 0, 0), 8);  // 0.01 m per step: a 1 m/s cut at dt = 0.01 s
+  }
+};
+
+CuttingResult evaluateFlat(FlatCut& f, double march = 1.5, const Vec3& v = Vec3(1, 0, 0)) {
+  SoilParams soil;
+  CuttingConfig cfg;
+  cfg.slope_march = march;
+  CuttingModel model(soil, cfg, *f.cut.tool);
+  return model.evaluate(*f.cut.grid, f.cut.last, f.cut.input(v));
+}
+}  // namespace
+
+TEST_CASE("flat ground, rake 45/60/90 deg, depth 0.25/0.5/1.0 m: geometry and force against the 2D FEE") {
+  const SoilParams soil;
+  for (double rake_deg : {45.0, 60.0, 90.0}) {
+    for (double depth : {0.25, 0.5, 1.0}) {
+      CAPTURE(rake_deg);
+      CAPTURE(depth);
+      FlatCut f(deg(rake_deg), depth);
+      const CuttingResult r = evaluateFlat(f);
+      checkFinite(r);
+      REQUIRE(r.slices_active == 10);
+      for (const SliceRecord& s : r.slices) {
+        CAPTURE(s.index);
+        CHECK(s.active);
+        CHECK(std::abs(s.alpha) < deg(1.0));
+        CHECK(std::abs(s.rho - deg(rake_deg)) < deg(1.0));
+        CHECK(std::abs(s.depth - depth) < kDx / 4);
+        CHECK(s.width == doctest::Approx(0.1).epsilon(1e-9));
+      }
+      // The 2D reference with the exact inputs and the same slice velocity (1, 0) in (h, u).
+      const WedgeInput in{0.0, deg(rake_deg), depth, 0.0};
+      const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+      const Vec2 ref2 = f.width * toolForcePerWidth(ref, in);
+      const Vec3 ref3(ref2.x(), 0.0, ref2.y());
+      CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
+      CHECK(r.normal == doctest::Approx(f.width * ref.normal_per_width).epsilon(0.03));
+      CHECK(std::abs(r.force.y()) < 1e-9 * ref3.norm());
+      // Symmetric blade: no moment about the vertical axis or the cutting direction.
+      CHECK(std::abs(r.torque.z()) < 1e-6 * ref3.norm());
+      CHECK(std::abs(r.torque.x()) < 1e-6 * ref3.norm());
+      // Flat ground, horizontal cut: the horizontal resistance is F sin(rho + delta') + adhesion (0).
+      CHECK(-r.force.x() == doctest::Approx(f.width * ref.force_per_width * std::sin(deg(rake_deg) + ref.delta_eff)).epsilon(0.03));
+      CHECK(r.depth_mean == doctest::Approx(depth).epsilon(0.025));
+      // White line: along L (horizontal), length d (cot rho + cot beta).
+      const SliceRecord& s = r.slices[5];
+      CHECK(std::abs(s.line_a.z() - s.line_b.z()) < 1e-9);
+      CHECK((s.line_b - s.line_a).norm() ==
+            doctest::Approx(s.depth * (1.0 / std::tan(s.rho) + 1.0 / std::tan(s.beta))).epsilon(1e-9));
+    }
+  }
+}
+
+TEST_CASE("against `terracut fee` (the command's force_per_width for the same wedge)") {
+  FlatCut f(deg(60), 0.5);
+  const CuttingResult r = evaluateFlat(f);
+  REQUIRE(r.slices_active == 10);
+  const SliceRecord& s = r.slices[5];
+  char cmd[512];
+  std::snprintf(cmd, sizeof cmd,
+                "%s fee --rho_deg 60 --alpha_deg 0 --phi_deg 35 --delta_deg 20 --depth 0.5 --gamma 17658 "
+                "--c 0 --ca 0 --Q 0 --v_bw %.17g --c1 100",
+                TERRACUT_BINARY, s.v_bw);
+  FILE* p = popen(cmd, "r");
+  REQUIRE(p != nullptr);
+  std::string out;
+  std::array<char, 256> buf{};
+  while (fgets(buf.data(), int(buf.size()), p)) out += buf.data();
+  const int rc = pclose(p);
+  INFO("terracut fee said: " << out);
+  REQUIRE(rc == 0);
+  const auto at = out.find("\"force_per_width\"");
+  REQUIRE(at != std::string::npos);
+  const double fpw = std::stod(out.substr(out.find(':', at) + 1));
+  CHECK(r.normal / std::cos(s.delta_eff) == doctest::Approx(f.width * fpw).epsilon(0.03));
+}
+
+TEST_CASE("tool just touching the surface: the force falls continuously to 0") {
+  const SoilParams soil;
+  double previous = -1.0, first = 0.0, last = 0.0;
+  for (double depth : {0.0, 0.01, 0.02, 0.03, 0.04, 0.06, 0.1, 0.2}) {
+    CAPTURE(depth);
+    FlatCut f(deg(60), depth, 0.6, 0.8, 0.013);
+    const CuttingResult r = evaluateFlat(f, 0.8);
+    checkFinite(r);
+    const double F = r.force.norm();
+    const WedgeInput in{0.0, deg(60), depth, 0.0};
+    const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+    const double F2d = f.width * toolForcePerWidth(ref, in).norm();
+    // Either the model sees the cut (and then matches the 2D force within the 3% of the
+    // flat tests plus the depth resolution dx/4) or it sees none yet.
+    if (r.slices_active > 0) {
+      CHECK(std::abs(r.depth_mean - depth) < kDx / 4);
+    }
+    CHECK(F <= 1.03 * f.width * toolForcePerWidth(solveFeeWithVelocity(soil, WedgeInput{0.0, deg(60), depth + kDx / 4, 0.0}, Vec2(1, 0), -1.0), in).norm() + 1e-9);
+    CHECK(F >= previous);  // non-decreasing with depth
+    if (depth == 0.0) first = F;
+    last = F;
+    previous = F;
+    (void)F2d;
+  }
+  CHECK(first < 0.01 * last);  // touching (d = 0) against d = 0.2 m
+}
+
+TEST_CASE("fully buried tool: the wedge runs to the surface, the contact covers the blade only") {
+  // A vertical plate 0.4 m long, top 0.3 m below the ground.
+  PlateCut cut(*makePlaneTerrain(0.0), Vec3(-0.5, -0.5, -1.0), Vec3(1.6, 0.5, 0.3), kDx, 0.6, 0.4, 0.05);
+  cut.place(platePose(deg(90), Vec3(0, 0, -0.7)));
+  cut.move(Vec3(0.08, 0, 0), 8);
+  SoilParams soil;
+  CuttingConfig cfg;
+  cfg.slope_march = 1.2;
+  CuttingModel model(soil, cfg, *cut.tool);
+  const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+  checkFinite(r);
+  REQUIRE(r.slices_active > 0);
+  for (const SliceRecord& s : r.slices) {
+    if (!s.active) continue;
+    CAPTURE(s.index);
+    CHECK(s.probed);
+    CHECK(s.depth == doctest::Approx(0.7).epsilon(0.02));
+    CHECK(s.rho == doctest::Approx(deg(90)).epsilon(0.01));
+    CHECK(s.submerged_length == doctest::Approx(0.4).epsilon(0.1));
+    CHECK(s.application_point.z() == doctest::Approx(-0.5).epsilon(0.05));
+  }
+  CHECK(r.force.x() < 0.0);
+}
+
+TEST_CASE("vertical soil face in front of the tool: alpha clamped to 80 deg, singular cap, finite") {
+  Cliff cliff(0.3, 1.0);
+  PlateCut cut(cliff, Vec3(-1.8, -0.5, -1.0), Vec3(1.2, 0.5, 1.2), kDx, 0.6, 2.5, 0.05);
+  cut.place(platePose(deg(60), Vec3(0.38, 0, -0.5)));
+  cut.move(Vec3(0.04, 0, 0), 4);
+  SoilParams soil;
+  CuttingConfig cfg;
+  cfg.slope_march = 0.5;  // the march stays on the face: the cliff top is 0.7 m from the tool
+  CuttingModel model(soil, cfg, *cut.tool);
+  const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+  checkFinite(r);
+  REQUIRE(r.slices_active > 0);
+  for (const SliceRecord& s : r.slices) {
+    if (!s.active) continue;
+    CAPTURE(s.index);
+    CHECK(std::abs(s.alpha_raw - deg(90)) < deg(1.0));
+    CHECK(s.alpha == doctest::Approx(deg(80)));
+    CHECK(s.rho == doctest::Approx(deg(140)).epsilon(0.01));
+    // The tool line crosses the face x = 0.3 at 0.12 / cos 60 = 0.24 m above the tip.
+    CHECK(s.submerged_length == doctest::Approx(0.24).epsilon(0.08));
+    CHECK(s.singular);  // delta + rho + phi = 195 deg >= 180 deg
+  }
+  CHECK(r.slices_singular == r.slices_active);
+}
+
+TEST_CASE("tool leaving the soil: depth follows the tip up, then no force") {
+  FlatCut f(deg(60), 0.3, 0.6, 1.0, 0.013);
+  SoilParams soil;
+  CuttingConfig cfg;
+  cfg.slope_march = 1.0;
+  CuttingModel model(soil, cfg, *f.cut.tool);
+  double tip_depth = 0.3;
+  for (int step = 0; step < 40; ++step) {
+    f.cut.move(Vec3(0.01, 0, 0.01), 1);
+    tip_depth -= 0.01;
+    const CuttingResult r = model.evaluate(*f.cut.grid, f.cut.last, f.cut.input(Vec3(1, 0, 1)));
+    CAPTURE(step);
+    checkFinite(r);
+    if (tip_depth > 0.05) {
+      REQUIRE(r.slices_active > 0);
+      CHECK(std::abs(r.depth_mean - tip_depth) < kDx / 4);
+    }
+    if (tip_depth < -0.05) {
+      CHECK(r.slices_active == 0);
+      CHECK(r.force.norm() == 0.0);
+    }
+  }
+}
+
+TEST_CASE("blade reaching a dome's side: only the slices on that side cut, moment about z > 0") {
+  // Blade 3 m wide (y in [-1.5, 1.5]) with its edge 0.05 m above the plane, dome centred at y = 1.2.
+  auto dome = makeDomeTerrain(0.0, Vec2(1.4, 1.2), 1.0, 0.8);
+  PlateCut cut(*dome, Vec3(-1.8, -1.7, -0.3), Vec3(2.6, 1.7, 1.3), kDx, 3.0, 2.0, 0.05);
+  cut.place(platePose(deg(60), Vec3(0.55, 0, 0.05)));
+  cut.move(Vec3(0.1, 0, 0), 10);
+  SoilParams soil;
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+  checkFinite(r);
+  REQUIRE(r.slices_active > 0);
+  int active = 0;
+  for (const SliceRecord& s : r.slices) {
+    if (!s.active) continue;
+    ++active;
+    CHECK(s.centre.y() > 0.0);
+  }
+  CHECK(r.alpha_mean > 0.0);  // on the whole the dome rises in front of the blade
+  CHECK(active < 30);       // the blade has 30 slices; only part of it touches the dome
+  CHECK(r.force.x() < 0.0);
+  // Resistance (-x) acting at y > 0: tau_z = -y F_x > 0.
+  CHECK(r.torque.z() > 0.0);
+  // The moment is that of the slice forces at their application points.
+  Vec3 tau = Vec3::Zero();
+  for (const SliceRecord& s : r.slices) tau += (s.application_point - cut.pose.position).cross(s.force);
+  CHECK((tau - r.torque).norm() < 1e-9 * r.torque.norm());
+  MESSAGE("dome: active " << active << " of " << r.slices.size() << " slices, force " << r.force.transpose()
+          << " N, torque " << r.torque.transpose() << " N m");
+}
+
+TEST_CASE("rotating tool: v + omega x r per slice, v_bw and delta' change sign") {
+  FlatCut f(deg(60), 0.5);
   SoilParams soil;
   CuttingConfig cfg;
   cfg.slope_march = 1.5;
-  CuttingModel model(soil, cfg, *cut.tool);
-  CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
-  std::printf("removed %zu valid %d n %g %g %g active %d force %g %g %g\n", cut.last.removed.size(), r.plane.valid,
-              r.plane_normal.x(), r.plane_normal.y(), r.plane_normal.z(), r.slices_active, r.force.x(), r.force.y(), r.force.z());
-  for (auto& s : r.slices)
-    std::printf("k %d w %.3f act %d a %.4f rho %.4f d %.4f len %.4f samp %d F %.1f beta %.3f\n", s.index, s.width, s.active,
-                s.alpha * 180 / M_PI, s.rho * 180 / M_PI, s.depth, s.submerged_length, s.samples, s.force.x(), s.beta);
-  WedgeInput in{0.0, rake, depth, 0.0};
-  FeeResult f = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1);
-  Vec2 fw = toolForcePerWidth(f, in);
-  std::printf("ref F %g fx/width %g fz %g ms %g %g %g\n", f.force_per_width, fw.x(), fw.y(), r.ms_overlap, r.ms_slope, r.ms_fee);
+  CuttingModel model(soil, cfg, *f.cut.tool);
+  // Rotation about a boom pivot behind the tool at ground level, plus a forward drive.
+  const Vec3 pivot(-3.0, 0.0, 0.0);
+  int up = 0, down = 0;
+  for (double wy : {0.4, 0.2, 0.0, -0.4, -0.8}) {
+    CAPTURE(wy);
+    const Vec3 omega(0, wy, 0);
+    const Vec3 v = Vec3(1, 0, 0) + omega.cross(f.cut.pose.position - pivot);
+    const CuttingResult r = model.evaluate(*f.cut.grid, f.cut.last, f.cut.input(v, omega));
+    checkFinite(r);
+    REQUIRE(r.slices_active == 10);
+    const SliceRecord& s = r.slices[3];
+    const Vec3 expect = v + omega.cross(s.centre - f.cut.pose.position);
+    CHECK((s.velocity - expect).norm() < 1e-12);
+    CHECK(std::abs(s.v_bw) > 0.0);
+    CHECK(s.delta_eff * s.v_bw <= 0.0);        // Eq. 3: delta' = tanh(-c1 v_bw) delta
+    CHECK(s.tangential * s.v_bw <= 1e-9);      // friction opposes the slip along the blade
+    (s.v_bw > 0.0 ? up : down)++;
+  }
+  CHECK(up > 0);
+  CHECK(down > 0);
 }
