@@ -36,6 +36,8 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& options)
   tool_ = makeTool(scene_.tool.shape);
   if (scene_.tool.motion.type == "dynamic") {
     dynamic_ = std::make_unique<DynamicTool>(scene_.tool.motion, *tool_, scene_.tool.pose.pose(), scene_.gravity);
+    const Aabb b = tool_->localBounds();
+    tool_reach_ = b.lo.cwiseAbs().cwiseMax(b.hi.cwiseAbs()).norm();
     tool_state_ = dynamic_->state();
   } else {
     motion_ = makeMotion(scene_.tool.motion, scene_.tool.pose.pose());
@@ -87,6 +89,7 @@ void Simulation::step() {
   copt.estimator = scene_.grid.volume;
   carve_ = carve(*grid_, *tool_, tool_state_.pose, next.pose, copt);
   const Vec3 prev_position = tool_state_.pose.position;
+  const Quat prev_rotation = tool_state_.pose.rotation;
   tool_state_ = next;
   removed_total_ += carve_.removed_volume;
   timings_.add("carve", sw.ms());
@@ -106,13 +109,21 @@ void Simulation::step() {
   if (dynamic_) {
     // Soil failure bounds for the next step (sim/dynamic_tool.h): the FEE of the last step
     // that cut; zero once the tool moves without touching soil; kept while it is halted.
-    const double moved = (tool_state_.pose.position - prev_position).norm();
-    if (cutting_.slices_active > 0) {
-      resist_force_ = cutting_.force;
-      resist_torque_ = cutting_.torque;
-    } else if (moved > 1e-3 * scene_.grid.dx) {
-      resist_force_.setZero();
-      resist_torque_.setZero();
+    // "Moved" must be a real move (1e-3 dx, rotations counted at the tool's farthest
+    // point): a halted tool still jitters by Bullet's single-precision round-off (~1e-8 m),
+    // which changes a handful of vertices by float noise; the overlap analysis then sees a
+    // sliver of the wedge (2 of 10 slices) and a fraction of the force, and taking that as
+    // the bound let a halted tool lurch forward every other step.
+    const double moved = (tool_state_.pose.position - prev_position).norm() +
+                         prev_rotation.angularDistance(tool_state_.pose.rotation) * tool_reach_;
+    if (moved > 1e-3 * scene_.grid.dx) {
+      if (cutting_.slices_active > 0) {
+        resist_force_ = cutting_.force;
+        resist_torque_ = cutting_.torque;
+      } else {
+        resist_force_.setZero();
+        resist_torque_.setZero();
+      }
     }
   }
 

@@ -89,6 +89,7 @@ class Simulation {
   std::unique_ptr<DynamicTool> dynamic_;     ///< motion type "dynamic" (SPEC section 8)
   Vec3 resist_force_ = Vec3::Zero();          ///< soil failure bound for the next step [N]
   Vec3 resist_torque_ = Vec3::Zero();         ///< [N m] about the tool origin
+  double tool_reach_ = 0.0;                   ///< farthest tool point from its origin [m]
   std::unique_ptr<VolumeTracker> volume_;
   std::unique_ptr<CuttingModel> cutting_model_;
   std::unique_ptr<ChunkedMesher> mesher_;

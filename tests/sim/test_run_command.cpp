@@ -1,0 +1,198 @@
+// `terracut run` (SPEC section 9): the outputs and their schema, rerunning the resolved scene,
+// determinism, and bad input leaving nothing behind. Runs the built binary.
+#include <doctest/doctest.h>
+
+#include <set>
+
+#include "sim_helpers.h"
+
+using namespace terracut::simtest;
+using nlohmann::json;
+
+namespace {
+
+/// A 3-element array of finite numbers.
+bool isVec3(const json& v) {
+  if (!v.is_array() || v.size() != 3) return false;
+  for (const auto& x : v)
+    if (!x.is_number() || !std::isfinite(x.get<double>())) return false;
+  return true;
+}
+
+/// The SPEC section 9 schema of one forces.json step record; returns the first problem.
+std::string checkStepSchema(const json& s) {
+  for (const char* k : {"step", "t", "tool", "fee", "surcharge", "particles", "volume"})
+    if (!s.contains(k)) return std::string("missing ") + k;
+  if (!s["step"].is_number_integer()) return "step is not an integer";
+  if (!s["t"].is_number()) return "t is not a number";
+  for (const char* k : {"position", "velocity", "angular_velocity"})
+    if (!s["tool"].contains(k) || !isVec3(s["tool"][k])) return std::string("tool.") + k + " is not a 3-vector";
+  for (const char* k : {"force", "torque"})
+    if (!s["fee"].contains(k) || !isVec3(s["fee"][k])) return std::string("fee.") + k + " is not a 3-vector";
+  for (const char* k : {"normal", "tangential", "depth_mean", "rho_mean_deg", "alpha_mean_deg", "delta_eff_mean_deg"})
+    if (!s["fee"].contains(k) || !s["fee"][k].is_number()) return std::string("fee.") + k + " is not a number";
+  for (const char* k : {"slices_active", "slices_singular"})
+    if (!s["fee"].contains(k) || !s["fee"][k].is_number_integer()) return std::string("fee.") + k + " is not an integer";
+  if (!s["surcharge"].contains("Q_mean") || !s["surcharge"]["Q_mean"].is_number()) return "surcharge.Q_mean";
+  if (!s["surcharge"].contains("force") || !isVec3(s["surcharge"]["force"])) return "surcharge.force";
+  if (!s["particles"].contains("count") || !s["particles"]["count"].is_number_integer()) return "particles.count";
+  if (!s["particles"].contains("tool_force") || !isVec3(s["particles"]["tool_force"])) return "particles.tool_force";
+  for (const char* k : {"soil", "particles", "carried", "removed_total"})
+    if (!s["volume"].contains(k) || !s["volume"][k].is_number()) return std::string("volume.") + k;
+  if (s.contains("slices")) {
+    if (!s["slices"].is_array()) return "slices is not an array";
+    for (const auto& sl : s["slices"]) {
+      for (const char* k : {"force", "application_point", "centre"})
+        if (!sl.contains(k) || !isVec3(sl[k])) return std::string("slices[].") + k;
+      for (const char* k : {"alpha_deg", "rho_deg", "depth", "beta_deg", "delta_eff_deg", "Q", "normal", "tangential"})
+        if (!sl.contains(k) || !sl[k].is_number()) return std::string("slices[].") + k;
+    }
+  }
+  return "";
+}
+
+/// Write the tiny scene (with `patch` merged in) and return its path.
+fs::path writeScene(const fs::path& dir, const std::string& name, const json& patch = json::object()) {
+  json scene = tinyCutScene();
+  scene.merge_patch(patch);
+  const fs::path p = dir / name;
+  writeText(p, scene.dump(2));
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("terracut run writes forces, summary, resolved scene, timings and frames (SPEC 9)") {
+  const fs::path dir = scratchDir("run_outputs");
+  // 10 steps, a 160x90 frame every 10 steps: frames 0 (the initial state) and 10.
+  const fs::path scene = writeScene(dir, "scene.json", {{"render", {{"enabled", true}, {"width", 160}, {"height", 90}, {"every", 10}}}});
+  const CommandResult r = runTerracut("run \"" + scene.string() + "\" --out \"" + (dir / "out").string() + "\" --slices --quiet", dir);
+  REQUIRE_MESSAGE(r.code == 0, r.err);
+  for (const char* f : {"forces.json", "summary.json", "scene.resolved.json", "timings.json"})
+    CHECK_MESSAGE(fs::is_regular_file(dir / "out" / f), f);
+  CHECK(fs::is_regular_file(dir / "out" / "frames" / "frame_00000.png"));
+  CHECK(fs::is_regular_file(dir / "out" / "frames" / "frame_00001.png"));
+  CHECK(countEntriesStartingWith(dir / "out" / "frames", "frame_") == 2);
+  CHECK(countEntriesStartingWith(dir, ".out.partial-") == 0);
+
+  const json forces = readJson(dir / "out" / "forces.json");
+  REQUIRE(forces.contains("meta"));
+  REQUIRE(forces["meta"].is_object());
+  REQUIRE(forces.contains("steps"));
+  REQUIRE(forces["steps"].size() == 10);
+  for (size_t i = 0; i < forces["steps"].size(); ++i) {
+    const json& s = forces["steps"][i];
+    INFO("step record " << i);
+    CHECK(checkStepSchema(s) == "");
+    CHECK(s["step"].get<int>() == int(i) + 1);
+    CHECK(s["t"].get<double>() == doctest::Approx(0.02 * double(i + 1)).epsilon(1e-12));
+    CHECK(s.contains("slices"));  // --slices
+    // The plate cuts from the first step: 10 slices of 0.1 m over its 1 m width.
+    CHECK(s["fee"]["slices_active"].get<int>() == 10);
+  }
+  // The tool moves 1 m/s along x for 0.2 s: the log is the script.
+  CHECK(forces["steps"][9]["tool"]["position"][0].get<double>() == doctest::Approx(0.2).epsilon(1e-9));
+
+  std::string where;
+  CHECK_MESSAGE(allFinite(forces, &where), "forces.json: " << where);
+  const json summary = readJson(dir / "out" / "summary.json");
+  CHECK_MESSAGE(allFinite(summary, &where), "summary.json: " << where);
+  CHECK(summary["steps"].get<int>() == 10);
+  CHECK(summary["volume"].contains("budget_relative_error"));
+  CHECK(summary["particles"].contains("peak_count"));
+  CHECK(summary.contains("phases"));
+  const json timings = readJson(dir / "out" / "timings.json");
+  CHECK_MESSAGE(allFinite(timings, &where), "timings.json: " << where);
+
+  {  // scene.resolved.json reruns to a byte-identical forces.json
+    const CommandResult r2 = runTerracut("run \"" + (dir / "out" / "scene.resolved.json").string() + "\" --out \"" +
+                                             (dir / "out2").string() + "\" --slices --quiet --no-render",
+                                         dir);
+    REQUIRE_MESSAGE(r2.code == 0, r2.err);
+    CHECK(readText(dir / "out" / "forces.json") == readText(dir / "out2" / "forces.json"));
+    CHECK(readText(dir / "out" / "scene.resolved.json") == readText(dir / "out2" / "scene.resolved.json"));
+    CHECK_FALSE(fs::exists(dir / "out2" / "frames"));  // --no-render
+  }
+  {  // render.enabled false writes no frames
+    const CommandResult r3 = runTerracut("run \"" + scene.string() + "\" --out \"" + (dir / "out3").string() +
+                                             "\" --quiet --set render.enabled=false",
+                                         dir);
+    REQUIRE_MESSAGE(r3.code == 0, r3.err);
+    CHECK(fs::is_regular_file(dir / "out3" / "forces.json"));
+    CHECK_FALSE(fs::exists(dir / "out3" / "frames"));
+  }
+  removeScratch(dir);
+}
+
+TEST_CASE("terracut run is deterministic: byte-identical forces.json with particles on (SPEC 1)") {
+  const fs::path dir = scratchDir("run_determinism");
+  // Small particles (V_p = 5.2e-4 m^3, about one per slice per step) so that hundreds of
+  // Bullet bodies interact with the tool, the terrain and each other during the run.
+  const fs::path scene = writeScene(dir, "scene.json", {{"duration", 0.3}, {"particles", {{"enabled", true}, {"radius", 0.05}}}});
+  for (const char* out : {"a", "b"}) {
+    const CommandResult r = runTerracut("run \"" + scene.string() + "\" --out \"" + (dir / out).string() + "\" --slices --quiet", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+  }
+  const std::string a = readText(dir / "a" / "forces.json");
+  CHECK(a == readText(dir / "b" / "forces.json"));
+  // The run must have exercised the particles, or the comparison proves little.
+  const json forces = json::parse(a);
+  CHECK(forces["steps"].back()["particles"]["count"].get<int>() > 50);
+  double q_max = 0.0;
+  for (const auto& s : forces["steps"]) q_max = std::max(q_max, s["surcharge"]["Q_mean"].get<double>());
+  CHECK(q_max > 0.0);
+  removeScratch(dir);
+}
+
+TEST_CASE("terracut run rejects bad input, names the key, and leaves no output behind (SPEC 9, 10)") {
+  const fs::path dir = scratchDir("run_bad_input");
+  const fs::path good = writeScene(dir, "good.json");
+  struct Case {
+    std::string what;
+    std::string args;     ///< after "run"
+    std::string needle;   ///< must appear in the message
+  };
+  json unknown = tinyCutScene();
+  unknown["soil"]["gama"] = 17000;
+  writeText(dir / "unknown_key.json", unknown.dump());
+  json wrong_type = tinyCutScene();
+  wrong_type["grid"]["dx"] = "fine";
+  writeText(dir / "wrong_type.json", wrong_type.dump());
+  json wrong_vec = tinyCutScene();
+  wrong_vec["tool"]["pose"]["position"] = json::array({0, 0});
+  writeText(dir / "wrong_vec.json", wrong_vec.dump());
+  const std::string out = " --out \"" + (dir / "out").string() + "\" --quiet";
+  const std::vector<Case> cases = {
+      {"unknown key", "\"" + (dir / "unknown_key.json").string() + "\"" + out, "soil.gama: unknown key"},
+      {"wrong type", "\"" + (dir / "wrong_type.json").string() + "\"" + out, "grid.dx: expected a number"},
+      {"vector of the wrong length", "\"" + (dir / "wrong_vec.json").string() + "\"" + out, "tool.pose.position: expected an array of 3"},
+      {"missing scene file", "\"" + (dir / "no_such_scene.json").string() + "\"" + out, "no_such_scene.json"},
+      {"--set of a key that does not exist", "\"" + good.string() + "\"" + out + " --set soil.phi_degrees=30", "soil.phi_degrees"},
+      {"--set of a value of the wrong type", "\"" + good.string() + "\"" + out + " --set dt=\\\"slow\\\"", "dt: expected a number"},
+      {"unknown option", "\"" + good.string() + "\"" + out + " --frobnicate", "--frobnicate"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.what << ": terracut run " << c.args);
+    const CommandResult r = runTerracut("run " + c.args, dir);
+    CHECK(r.code != 0);
+    CHECK_MESSAGE(r.err.find(c.needle) != std::string::npos, "stderr: " << r.err);
+    CHECK_FALSE(fs::exists(dir / "out"));
+    CHECK(countEntriesStartingWith(dir, ".out.partial-") == 0);
+  }
+  {
+    // A failure after the run started (the outputs are staged, then --out turns out to be
+    // a file): the staging folder is removed and the file is left as it was.
+    writeText(dir / "occupied", "not a folder\n");
+    const CommandResult r = runTerracut("run \"" + good.string() + "\" --out \"" + (dir / "occupied").string() + "\" --quiet", dir);
+    CHECK(r.code != 0);
+    CHECK_MESSAGE(r.err.find("occupied") != std::string::npos, "stderr: " << r.err);
+    CHECK(readText(dir / "occupied") == "not a folder\n");
+    CHECK(countEntriesStartingWith(dir, ".occupied.partial-") == 0);
+  }
+  // The good scene does run (the failures above are the bad input, not the setup).
+  const CommandResult ok = runTerracut("run \"" + good.string() + "\"" + out, dir);
+  CHECK_MESSAGE(ok.code == 0, ok.err);
+  CHECK(fs::is_regular_file(dir / "out" / "forces.json"));
+  CHECK(countEntriesStartingWith(dir, ".out.partial-") == 0);
+  removeScratch(dir);
+}

@@ -1,0 +1,118 @@
+// Particles feed the FEE (SPEC sections 5 and 6; paper Eq. 1 and 2a): the surcharge Q that
+// the particles measure on each wedge raises the slice's FEE force by Q N_Q, the rest of
+// the wedge being the same as without particles.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "cutting/fee.h"
+#include "particles/particle_system.h"
+#include "scene/scene.h"
+#include "sim/simulation.h"
+#include "sim_helpers.h"
+
+using namespace terracut;
+using namespace terracut::simtest;
+using nlohmann::json;
+
+namespace {
+
+/// Run the tiny cut with and without particles of the given density [kg/m^3] in lockstep and
+/// compare every loaded slice; `point_tol` is the tolerance of the first-order formula
+/// w_s Q N_Q(beta_Q) cos delta' (see the bracket comment below).
+void compareWithAndWithoutParticles(double density, double point_tol) {
+  // The tiny 1 m plate cut, 0.4 s (shorter than particles.rest_time = 0.5 s, so no particle
+  // merges and the level set, hence every wedge's alpha, rho and d, is the same in both runs;
+  // checked below). Particles of radius 0.05 m (about one per slice per step) pile up in
+  // front of the plate and load the wedges.
+  json doc = tinyCutScene();
+  doc["duration"] = 0.4;
+  json with = doc;
+  with["particles"] = {{"enabled", true}, {"radius", 0.05}, {"density", density}};
+  const Scene scene_off = loadSceneJson(doc, TERRACUT_TEST_DATA);
+  const Scene scene_on = loadSceneJson(with, TERRACUT_TEST_DATA);
+  Simulation off(scene_off), on(scene_on);
+  const SoilParams& soil = scene_on.soil;
+
+  int loaded = 0;            // slices with Q > 0 compared
+  double sum_on = 0.0, sum_off = 0.0;
+  double worst_lo = 0.0;     // (delta - w Q N_Q(beta_Q) cos delta') / delta
+  double q_over_f_max = 0.0; // largest Q / F(0)
+  while (!on.done()) {
+    off.step();
+    on.step();
+    REQUIRE(on.particles()->volumes().merged_count == 0);
+    const CuttingResult& a = on.cutting();
+    const CuttingResult& b = off.cutting();
+    sum_on += a.normal;
+    sum_off += b.normal;
+    REQUIRE(a.slices.size() == b.slices.size());
+    for (size_t n = 0; n < a.slices.size(); ++n) {
+      const SliceRecord& s = a.slices[n];
+      const SliceRecord& z = b.slices[n];
+      INFO("step " << on.stepIndex() << " slice " << s.index << " Q = " << s.Q << " N/m");
+      REQUIRE(s.index == z.index);
+      // Same wedge geometry with and without particles.
+      CHECK(s.alpha == doctest::Approx(z.alpha).epsilon(1e-12));
+      CHECK(s.rho == doctest::Approx(z.rho).epsilon(1e-12));
+      CHECK(s.depth == doctest::Approx(z.depth).epsilon(1e-12));
+      CHECK(z.Q == 0.0);
+      if (!s.active || s.singular || z.singular || !(s.Q > 0.0)) continue;
+      ++loaded;
+      WedgeInput in;
+      in.alpha = s.alpha;
+      in.rho = s.rho;
+      in.depth = s.depth;
+      in.Q = s.Q;
+      // The logged slice is the 2D model at its logged inputs (v_bw fixes delta' by Eq. 3).
+      const FeeResult fq = solveFee(soil, in, s.v_bw);
+      CHECK(fq.beta == doctest::Approx(s.beta).epsilon(1e-6));
+      CHECK(s.width * fq.normal_per_width == doctest::Approx(s.normal).epsilon(1e-6));
+      // N_Q of Eq. 2a at the logged beta, rho, alpha and delta'.
+      const double nq = std::sin(s.alpha + soil.phi + s.beta) / std::sin(s.delta_eff + s.rho + soil.phi + s.beta);
+      CHECK(fq.N_Q == doctest::Approx(nq).epsilon(1e-9));
+      // Q = 0 at the same inputs reproduces the run without particles.
+      in.Q = 0.0;
+      const FeeResult f0 = solveFee(soil, in, s.v_bw);
+      CHECK(s.width * f0.normal_per_width == doctest::Approx(z.normal).epsilon(1e-6));
+      CHECK(s.delta_eff == doctest::Approx(z.delta_eff).epsilon(1e-9));
+      q_over_f_max = std::max(q_over_f_max, s.Q / f0.force_per_width);
+
+      // F(Q) = min over beta of [A(beta) + Q N_Q(beta)]. By the envelope theorem dF/dQ =
+      // N_Q(beta(Q)), and by minimality of each wedge
+      //   Q N_Q(beta_Q) <= F(Q) - F(0) <= Q N_Q(beta_0).
+      // The bracket is exact (slack 1e-9 relative for round-off). The logged formula
+      // w_s Q N_Q cos delta' at the logged beta (= beta_Q) is its lower end, first-order
+      // accurate in Q / F: how far it lies below the truth depends on how far Q moves beta.
+      const double delta = s.normal - z.normal;
+      const double c = s.width * s.Q * std::cos(s.delta_eff);
+      const double lo = c * fq.N_Q, hi = c * f0.N_Q;
+      CHECK(delta > 0.0);
+      CHECK(delta >= lo * (1 - 1e-9) - 1e-9);
+      CHECK(delta <= hi * (1 + 1e-9) + 1e-9);
+      CHECK(delta == doctest::Approx(lo).epsilon(point_tol));
+      worst_lo = std::max(worst_lo, (delta - lo) / delta);
+    }
+  }
+  MESSAGE("particle density " << density << " kg/m^3: loaded slices compared: " << loaded << ", largest Q / F(0) " << q_over_f_max
+          << ", worst (dN - w Q N_Q(beta_Q) cos d') / dN = " << worst_lo);
+  CHECK(loaded >= 50);
+  // Over the run the surcharge raises the total FEE normal force: by at least a tenth of
+  // the largest Q / F(0) seen (a loose lower bound: not every slice is loaded all the time).
+  CHECK(sum_on > sum_off * (1.0 + 0.1 * q_over_f_max));
+}
+
+}  // namespace
+
+TEST_CASE("particles raise the FEE normal force by w_s Q N_Q cos(delta') per slice") {
+  // Soil-weight particles (1800 kg/m^3): the pile loads the wedges with Q up to ~1.3 F(0)
+  // (the weight of the removed soil per slice width, plus the impacts of new particles
+  // landing), which moves beta by several degrees: the first-order formula is then up to
+  // 13% low (measured), so 15% here; the exact bracket above is the sharp check.
+  compareWithAndWithoutParticles(1800.0, 0.15);
+  // Light particles (1/20 of the weight, Q below ~0.06 F(0)): the first-order formula is
+  // within 3% (measured 2.4%). Its error is (Q / 2) N_Q'(beta)^2 / (F''(beta) N_Q) to
+  // leading order, not small even at small Q because F is flat about its minimum at
+  // rho = 60 deg (beta moves easily); the bracket stays exact.
+  compareWithAndWithoutParticles(90.0, 0.03);
+}
