@@ -57,8 +57,7 @@ float SparseGrid::set(int i, int j, int k, float value) {
   const float old = slot;
   if (old != value) {
     slot = value;
-    ++block_version_[b];
-    ++version_;
+    bump(b);
   }
   return old;
 }
@@ -71,8 +70,7 @@ void SparseGrid::setBlockUniform(int bi, int bj, int bk, BlockState state) {
   if (s == want) return;
   if (s >= 0) free_slots_.push_back(s);
   block_index_[b] = want;
-  ++block_version_[b];
-  ++version_;
+  bump(b);
 }
 
 SparseGrid::BlockState SparseGrid::blockState(int bi, int bj, int bk) const {
@@ -103,9 +101,30 @@ float* SparseGrid::denseBlock(int bi, int bj, int bk) {
   return dense_.data() + size_t(slot) * kBlockVolume;
 }
 
-void SparseGrid::touchBlock(int bi, int bj, int bk) {
-  ++block_version_[blockId(block_dims_, bi, bj, bk)];
+void SparseGrid::touchBlock(int bi, int bj, int bk) { bump(blockId(block_dims_, bi, bj, bk)); }
+
+void SparseGrid::bump(size_t b) {
+  ++block_version_[b];
   ++version_;
+  // Consecutive writes mostly hit the same block: log it once per run of writes.
+  if (change_log_.empty() || change_log_.back() != int32_t(b)) {
+    if (change_log_.size() >= kChangeLogCapacity) {
+      log_base_ += change_log_.size();
+      change_log_.clear();
+    }
+    change_log_.push_back(int32_t(b));
+  }
+}
+
+bool SparseGrid::changedBlocksSince(uint64_t cursor, std::vector<int32_t>& out) const {
+  out.clear();
+  if (cursor < log_base_) return false;
+  const size_t first = size_t(cursor - log_base_);
+  if (first > change_log_.size()) return false;
+  out.assign(change_log_.begin() + std::ptrdiff_t(first), change_log_.end());
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return true;
 }
 
 uint32_t SparseGrid::blockVersion(int bi, int bj, int bk) const {

@@ -60,6 +60,14 @@ class SparseGrid {
   /// Incremented whenever any block changes.
   uint64_t version() const { return version_; }
 
+  /// Change log, so that consumers need not scan every block of a large site each step:
+  /// changeCursor() marks the present; changedBlocksSince(cursor, out) fills `out` with the
+  /// linear ids (x fastest) of the blocks changed since, sorted and unique, and returns
+  /// false when the log no longer reaches back that far (the consumer then scans all
+  /// blocks by version).
+  uint64_t changeCursor() const { return log_base_ + change_log_.size(); }
+  bool changedBlocksSince(uint64_t cursor, std::vector<int32_t>& out) const;
+
   /// Convert dense blocks whose values are all exactly -dx or all exactly +dx back to
   /// uniform blocks (frees memory after large cuts). Does not change any value.
   void compact();
@@ -84,6 +92,10 @@ class SparseGrid {
   std::vector<float> dense_;           ///< dense slots, kBlockVolume floats each
   std::vector<int32_t> free_slots_;
   uint64_t version_ = 0;
+  static constexpr size_t kChangeLogCapacity = size_t(1) << 22;
+  std::vector<int32_t> change_log_;    ///< block ids in the order they changed
+  uint64_t log_base_ = 0;              ///< entries dropped from the front of the log
+  void bump(size_t block);
 };
 
 }  // namespace terracut

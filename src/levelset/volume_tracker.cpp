@@ -33,20 +33,30 @@ double VolumeTracker::update(const SparseGrid& grid) {
   if (grid.version() == seen_version_) return double(total_);
   seen_version_ = grid.version();
   const Vec3i bd = grid.blockDims();
-  size_t b = 0;
-  for (int bk = 0; bk < bd.z(); ++bk)
-    for (int bj = 0; bj < bd.y(); ++bj)
-      for (int bi = 0; bi < bd.x(); ++bi, ++b) {
-        const uint32_t ver = grid.blockVersion(bi, bj, bk);
-        const uint8_t st = uint8_t(grid.blockState(bi, bj, bk));
-        if (ver == block_version_[b] && st == block_state_[b]) continue;
-        block_version_[b] = ver;
-        block_state_[b] = st;
-        const double v = blockVolume(grid, bi, bj, bk);
-        // Incremental, in a fixed block order: deterministic for a given history.
-        total_ += static_cast<long double>(v) - block_volume_[b];
-        block_volume_[b] = v;
-      }
+  auto refresh = [&](size_t b, int bi, int bj, int bk) {
+    const uint32_t ver = grid.blockVersion(bi, bj, bk);
+    const uint8_t st = uint8_t(grid.blockState(bi, bj, bk));
+    if (ver == block_version_[b] && st == block_state_[b]) return;
+    block_version_[b] = ver;
+    block_state_[b] = st;
+    const double v = blockVolume(grid, bi, bj, bk);
+    // Incremental, in increasing block order: deterministic for a given history.
+    total_ += static_cast<long double>(v) - block_volume_[b];
+    block_volume_[b] = v;
+  };
+  if (cursor_valid_ && grid.changedBlocksSince(cursor_, changed_)) {
+    for (const int32_t id : changed_) {
+      const int bi = id % bd.x(), bj = (id / bd.x()) % bd.y(), bk = id / (bd.x() * bd.y());
+      refresh(size_t(id), bi, bj, bk);
+    }
+  } else {
+    size_t b = 0;
+    for (int bk = 0; bk < bd.z(); ++bk)
+      for (int bj = 0; bj < bd.y(); ++bj)
+        for (int bi = 0; bi < bd.x(); ++bi, ++b) refresh(b, bi, bj, bk);
+  }
+  cursor_ = grid.changeCursor();
+  cursor_valid_ = true;
   return double(total_);
 }
 

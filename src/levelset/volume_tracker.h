@@ -26,6 +26,9 @@ class VolumeTracker {
   std::vector<uint8_t> block_state_;
   long double total_ = 0.0;             ///< [m^3]
   uint64_t seen_version_ = ~uint64_t(0);
+  uint64_t cursor_ = 0;            ///< grid change-log position of the last update
+  bool cursor_valid_ = false;
+  std::vector<int32_t> changed_;   ///< scratch
 };
 
 }  // namespace terracut

@@ -100,6 +100,8 @@ void ChunkedMesher::reset(const SparseGrid& grid) {
         }
       }
   seen_grid_version_ = grid.version();
+  cursor_ = grid.changeCursor();
+  cursor_valid_ = true;
   dirty_.assign(size_t(chunk_dims_.x()) * chunk_dims_.y() * chunk_dims_.z(), 1);
   dirty_list_.clear();
   for (int z = 0; z < chunk_dims_.z(); ++z)
@@ -125,18 +127,28 @@ void ChunkedMesher::update(const SparseGrid& grid) {
   changed_.clear();
   stats_ = {};
   if (grid.version() != seen_grid_version_) {
-    size_t b = 0;
-    for (int bk = 0; bk < block_dims_.z(); ++bk)
-      for (int bj = 0; bj < block_dims_.y(); ++bj)
-        for (int bi = 0; bi < block_dims_.x(); ++bi, ++b) {
-          const uint32_t v = grid.blockVersion(bi, bj, bk);
-          if (v == seen_versions_[b]) continue;
-          seen_versions_[b] = v;
-          ++stats_.blocks_changed;
-          stats_.blocks_differing += diffBlock(grid, bi, bj, bk);
-        }
+    auto visit = [&](size_t b, int bi, int bj, int bk) {
+      const uint32_t v = grid.blockVersion(bi, bj, bk);
+      if (v == seen_versions_[b]) return;
+      seen_versions_[b] = v;
+      ++stats_.blocks_changed;
+      stats_.blocks_differing += diffBlock(grid, bi, bj, bk);
+    };
+    // The grid's change log names the blocks to look at; without it (first update, or a
+    // log that no longer reaches back) every block is compared by version.
+    if (cursor_valid_ && grid.changedBlocksSince(cursor_, changed_blocks_)) {
+      const int nx = block_dims_.x(), ny = block_dims_.y();
+      for (const int32_t id : changed_blocks_) visit(size_t(id), id % nx, (id / nx) % ny, id / (nx * ny));
+    } else {
+      size_t b = 0;
+      for (int bk = 0; bk < block_dims_.z(); ++bk)
+        for (int bj = 0; bj < block_dims_.y(); ++bj)
+          for (int bi = 0; bi < block_dims_.x(); ++bi, ++b) visit(b, bi, bj, bk);
+    }
     seen_grid_version_ = grid.version();
   }
+  cursor_ = grid.changeCursor();
+  cursor_valid_ = true;
   rebuildMarked(grid);
 }
 

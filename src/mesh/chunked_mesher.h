@@ -118,6 +118,9 @@ class ChunkedMesher {
   Vec3i block_dims_ = Vec3i::Zero();
   Vec3i chunk_dims_ = Vec3i::Zero();
   uint64_t seen_grid_version_ = 0;
+  uint64_t cursor_ = 0;                  ///< grid change-log position of the last update
+  bool cursor_valid_ = false;
+  std::vector<int32_t> changed_blocks_;  ///< scratch
   std::vector<uint32_t> seen_versions_;  ///< per block, x fastest
   std::vector<int32_t> seen_slot_;       ///< per block: copy slot >= 0, -1 air, -2 soil
   std::vector<float> seen_values_;       ///< copies of dense blocks, kBlockVolume floats each
