@@ -96,7 +96,7 @@ void FrameWriter::write(Simulation& sim) {
     for (size_t j = 0; j < joints.size(); ++j) {
       const Vec3 a = joints[j].position;
       const Vec3 b = j + 1 < joints.size() ? joints[j + 1].position : tool_top;
-      addLink(parts, a, b, 0.18, side);
+      addLink(parts, a, b, 0.3, side);
     }
     if (!parts.indices.empty()) {
       MeshDraw p;
