@@ -2,6 +2,7 @@
 //              [--quiet]
 // Steps a scene and writes forces.json, summary.json, scene.resolved.json, timings.json and
 // (unless --no-render or render.enabled is false) frames/frame_%05d.png into DIR.
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -112,13 +113,19 @@ int cmdRun(int argc, char** argv) {
   if (render) frames = std::make_unique<FrameWriter>(scene, out.staging() / "frames");
 
   Progress progress(sim.stepCount(), quiet);
-  if (frames) frames->write(sim);
+  std::vector<double> frame_ms;  // wall time per rendered frame [ms]
+  if (frames) {
+    Stopwatch sw;
+    frames->write(sim);
+    frame_ms.push_back(sw.ms());
+  }
   while (!sim.done()) {
     sim.step();
     if (frames && sim.stepIndex() % scene.render.every == 0) {
       Stopwatch sw;
       frames->write(sim);
-      sim.addExternalTime("render", sw.ms());
+      frame_ms.push_back(sw.ms());
+      sim.addExternalTime("render", frame_ms.back());
     }
     progress.update(sim.stepIndex(), sim.time());
   }
@@ -127,6 +134,14 @@ int cmdRun(int argc, char** argv) {
   out.writeJson("timings.json", sim.timingsJson(), -1);
   nlohmann::json summary = sim.summaryJson();
   summary["frames"] = frames ? frames->count() : 0;
+  if (!frame_ms.empty()) {
+    // Per frame, not per step: the first frame includes shader compilation and uploads.
+    summary["render_ms_per_frame"] = {{"median_ms", median(frame_ms)},
+                                      {"max_ms", *std::max_element(frame_ms.begin(), frame_ms.end())},
+                                      {"first_ms", frame_ms.front()},
+                                      {"width", scene.render.width},
+                                      {"height", scene.render.height}};
+  }
   out.writeJson("summary.json", summary, 2);
   out.commit();
   if (!quiet) {
