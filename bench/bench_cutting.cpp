@@ -5,7 +5,13 @@
 //  (b) convergence: total force error against width x the 2D FEE of the exact wedge, for
 //      dx = 0.2, 0.1, 0.05, 0.025 m and w_s = 0.1, 0.2 m, with the time per step beside it.
 // Each case carves 10 steps at 0.01 m/step (1 m/s, dt = 0.01 s) to a steady state, then times
-// `steps` further steps (carve not timed). Usage: bench_cutting [steps=40]
+// `steps` further steps (carve not timed). The machine is shared: the step time is the thread
+// CPU time (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), which other processes do not inflate; the
+// phase figures are CuttingResult's wall-clock ms_* (means). Usage:
+//   bench_cutting [steps=40] [repeat=1]   (repeat > 1: only (a) with the default march, run
+//                                          `repeat` times, for profiling)
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -19,8 +25,15 @@ using namespace terracut;
 using namespace terracut::test;
 
 namespace {
+/// CPU time of the calling thread [ms].
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * double(ts.tv_sec) + 1e-6 * double(ts.tv_nsec);
+}
+
 struct Figures {
-  double median_ms = 0, max_ms = 0, overlap_ms = 0, slope_ms = 0, fee_ms = 0;
+  double median_ms = 0, max_ms = 0, wall_median_ms = 0, overlap_ms = 0, slope_ms = 0, fee_ms = 0;
   double force_error = 0, depth = 0, rho_deg = 0, force = 0, reference = 0;
   int slices = 0;
   long cells = 0;
@@ -38,14 +51,17 @@ Figures run(double dx, double slice_width, double march, int steps) {
   cfg.slice_width = slice_width;
   cfg.slope_march = march;
   CuttingModel model(soil, cfg, *cut.tool);
-  std::vector<double> ms;
+  std::vector<double> ms, wall;
   Figures f;
   CuttingResult r;
   for (int s = 0; s < steps; ++s) {
     cut.move(Vec3(0.01, 0, 0), 1);
+    const CuttingStepInput input = cut.input(Vec3(1, 0, 0));
     const auto t0 = std::chrono::steady_clock::now();
-    r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    const double c0 = threadCpuMs();
+    r = model.evaluate(*cut.grid, cut.last, input);
+    ms.push_back(threadCpuMs() - c0);
+    wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     f.overlap_ms += r.ms_overlap / steps;
     f.slope_ms += r.ms_slope / steps;
     f.fee_ms += r.ms_fee / steps;
@@ -53,6 +69,8 @@ Figures run(double dx, double slice_width, double march, int steps) {
   std::sort(ms.begin(), ms.end());
   f.median_ms = ms[ms.size() / 2];
   f.max_ms = ms.back();
+  std::sort(wall.begin(), wall.end());
+  f.wall_median_ms = wall[wall.size() / 2];
   const WedgeInput in{0.0, rake, depth, 0.0};
   const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
   const Vec2 ref2 = width * toolForcePerWidth(ref, in);
@@ -69,10 +87,11 @@ Figures run(double dx, double slice_width, double march, int steps) {
 
 void print(const char* bench, double dx, double ws, double march, const Figures& f) {
   std::printf("{\"bench\": \"%s\", \"dx\": %g, \"slice_width\": %g, \"slope_march\": %g, \"slices_active\": %d, "
-              "\"cells\": %ld, \"ms_per_step_median\": %.4f, \"ms_per_step_max\": %.4f, \"ms_overlap\": %.4f, "
+              "\"cells\": %ld, \"cpu_ms_per_step_median\": %.4f, \"cpu_ms_per_step_max\": %.4f, "
+              "\"wall_ms_per_step_median\": %.4f, \"ms_overlap\": %.4f, "
               "\"ms_slope\": %.4f, \"ms_fee\": %.4f, \"force\": %.2f, \"force_reference\": %.2f, "
               "\"force_rel_error\": %.5f, \"depth_mean\": %.5f, \"rho_mean_deg\": %.4f}\n",
-              bench, dx, ws, march, f.slices, f.cells, f.median_ms, f.max_ms, f.overlap_ms, f.slope_ms, f.fee_ms,
+              bench, dx, ws, march, f.slices, f.cells, f.median_ms, f.max_ms, f.wall_median_ms, f.overlap_ms, f.slope_ms, f.fee_ms,
               f.force, f.reference, f.force_error, f.depth, f.rho_deg);
   std::fflush(stdout);
 }
@@ -80,6 +99,11 @@ void print(const char* bench, double dx, double ws, double march, const Figures&
 
 int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 40;
+  const int repeat = argc > 2 ? std::max(1, std::atoi(argv[2])) : 1;
+  if (repeat > 1) {
+    for (int q = 0; q < repeat; ++q) print("step_time_5m_blade", 0.05, 0.1, 3.0, run(0.05, 0.1, 3.0, steps));
+    return 0;
+  }
   for (double march : {3.0, 1.0}) print("step_time_5m_blade", 0.05, 0.1, march, run(0.05, 0.1, march, steps));
   for (double ws : {0.1, 0.2}) {
     for (double dx : {0.2, 0.1, 0.05, 0.025}) print("convergence", dx, ws, 3.0, run(dx, ws, 3.0, std::max(1, steps / 4)));

@@ -91,7 +91,7 @@ class CuttingModel {
   CuttingConfig config_;
   const ToolShape* tool_;
   std::map<int, double> previous_beta_;  ///< [rad] per slice index
-  SlopeEstimator estimator_;             ///< workspace reused between steps (no state carried)
+  SlopeEstimator estimator_;             ///< reused between steps: keeps its allocations and the grid-derived cell cache (results do not depend on it)
  public:
   /// Forget the per-slice history (a new run).
   void reset() { previous_beta_.clear(); }

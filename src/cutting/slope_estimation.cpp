@@ -129,177 +129,381 @@ bool probeSurfaceAbove(const SparseGrid& grid, const Vec3& from, const Vec3& up,
   return false;
 }
 
+namespace {
+/// Per marching-cubes corner mask: the distinct neighbour cells across the sign-changing edges,
+/// in the order the march first reaches them (edge axis a, edge o along the other two axes,
+/// then the 3 other cells sharing the edge), so that skipping repeats gives the same queue as
+/// probing all 4 cells of every edge. At most 18 (the face and edge neighbours).
+struct NeighbourTable {
+  std::array<uint8_t, 256> count{};
+  std::array<std::array<std::array<int8_t, 3>, 18>, 256> offset{};
+  std::array<std::array<int16_t, 18>, 256> delta{};  ///< the offset as a page-local index step
+  NeighbourTable() {
+    for (int mask = 0; mask < 256; ++mask) {
+      std::array<bool, 27> seen{};
+      int n = 0;
+      for (int a = 0; a < 3; ++a) {
+        const int b = (a + 1) % 3, e = (a + 2) % 3;
+        for (int o = 0; o < 4; ++o) {
+          const int c0 = ((o & 1) << b) | (((o >> 1) & 1) << e);
+          const int c1 = c0 | (1 << a);
+          if (((mask >> c0) & 1) == ((mask >> c1) & 1)) continue;  // no sign change
+          const int o1 = o & 1, o2 = (o >> 1) & 1;
+          for (int p = 0; p < 4; ++p) {
+            const int db = o1 - 1 + (p & 1), de = o2 - 1 + ((p >> 1) & 1);
+            if (db == 0 && de == 0) continue;
+            std::array<int8_t, 3> d{0, 0, 0};
+            d[size_t(b)] = int8_t(db);
+            d[size_t(e)] = int8_t(de);
+            const int code = (d[0] + 1) + 3 * (d[1] + 1) + 9 * (d[2] + 1);
+            if (seen[size_t(code)]) continue;
+            seen[size_t(code)] = true;
+            delta[size_t(mask)][size_t(n)] = int16_t(d[0] + 8 * d[1] + 64 * d[2]);
+            offset[size_t(mask)][size_t(n++)] = d;
+          }
+        }
+      }
+      count[size_t(mask)] = uint8_t(n);
+    }
+  }
+};
+const NeighbourTable& neighbourTable() {
+  static const NeighbourTable table;
+  return table;
+}
+
+/// Pages kept before the cache is dropped (each holds 8^3 cells of 32 bytes: 2048 pages are
+/// 32 MB); the flat 5 m cut of experiments/flat_cut.json touches about 500 in 4 m.
+constexpr size_t kMaxPages = 2048;
+}  // namespace
+
+void SlopeEstimator::clearCache() {
+  cache_grid_ = nullptr;
+  page_of_block_.clear();
+  pages_.clear();
+  last_block_ = size_t(-1);
+  last_page_ = -1;
+  slots_.clear();
+  step_ = 0;
+  visit_counter_ = 0;
+}
+
 void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options) {
+  // The cached cell data is valid for the grid it was read from only.
+  const bool same = cache_grid_ == &grid && cache_dims_ == grid.dims() && cache_origin_ == grid.origin() &&
+                    cache_dx_ == grid.dx() && grid.version() >= cache_version_;
+  if (!same || pages_.size() > kMaxPages || step_ > (1 << 30) || visit_counter_ > (1 << 30)) {
+    clearCache();
+    const Vec3i& b = grid.blockDims();
+    page_of_block_.assign(size_t(b.x()) * size_t(b.y()) * size_t(b.z()), -1);
+    cache_grid_ = &grid;
+    cache_dims_ = grid.dims();
+    cache_origin_ = grid.origin();
+    cache_dx_ = grid.dx();
+  }
+  cache_version_ = grid.version();
   grid_ = &grid;
   frame_ = &frame;
   options_ = options;
+  options_.march = std::min(options.march, kMarchDecayLengths * options.decay);  // see the header
   const double dx = grid.dx();
   half_window_ = 0.5 * frame.slice_width + 0.5 * dx;
   march_margin_ = 0.5 * dx * frame.plane_normal.lpNorm<1>();
   sample_margin_ = march_margin_ + dx;
-  if (keys_.empty()) {
-    keys_.assign(4096, -1);
-    slots_.assign(4096, 0);
-  } else {
-    std::fill(keys_.begin(), keys_.end(), int64_t(-1));
-  }
-  mask_ = keys_.size() - 1;
-  cells_.clear();
+  ++step_;
+  touched_ = 0;
   samples_.clear();
+  weights_.clear();
   seeds_.clear();
+  slice_seeds_built_ = false;
   queue_.clear();
-  visit_counter_ = 0;
 }
 
 bool SlopeEstimator::inWindow(int index, double s) const {
   return std::abs(s - frame_->midS(index)) < half_window_;
 }
 
-int SlopeEstimator::cellId(int i, int j, int k) {
-  const Vec3i& d = grid_->dims();
-  // Cells with a corner outside the grid are valid (outside reads as air) up to one layer.
-  if (i < -1 || j < -1 || k < -1 || i >= d.x() || j >= d.y() || k >= d.z()) return -1;
-  const int64_t key = (int64_t(k + 1) * (d.y() + 1) + (j + 1)) * int64_t(d.x() + 1) + (i + 1);
-  size_t h = size_t((uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
-  while (keys_[h] != -1) {
-    if (keys_[h] == key) return slots_[h];
-    h = (h + 1) & mask_;
+int SlopeEstimator::pageOf(int bi, int bj, int bk) {
+  const Vec3i& bd = grid_->blockDims();
+  const size_t b = (size_t(bk) * size_t(bd.y()) + size_t(bj)) * size_t(bd.x()) + size_t(bi);
+  int32_t id = page_of_block_[b];
+  if (id < 0) {
+    id = int32_t(pages_.size());
+    page_of_block_[b] = id;
+    pages_.emplace_back();
+    pages_.back().block = Vec3i(bi, bj, bk);
+    pages_.back().cells = std::make_unique<Cell[]>(kPageCells);  // generation 0: read on first touch
+    pages_.back().near.fill(-2);
   }
-  keys_[h] = key;
-  slots_[h] = int32_t(cells_.size());
-
-  Cell c;
-  c.corner = Vec3i(i, j, k);
-  std::array<float, 8> v;
-  for (int q = 0; q < 8; ++q) v[q] = grid_->get(i + (q & 1), j + ((q >> 1) & 1), k + ((q >> 2) & 1));
-  const int mask = cellMask(v);
-  c.surface = mask != 0 && mask != 255;
-  if (c.surface) {
-    const Vec3 centre = grid_->position(i, j, k) + Vec3::Constant(0.5 * grid_->dx());
-    c.s = frame_->sCoordinate(centre);
-    c.distance = frame_->planeDistance(centre);
-    // Cells with a corner outside the grid are not marched: outside reads as air, so the
-    // grid's side faces would look like vertical soil faces.
-    const bool interior = i >= 0 && j >= 0 && k >= 0 && i + 1 < d.x() && j + 1 < d.y() && k + 1 < d.z();
-    c.marchable = interior && c.distance > -march_margin_ && c.distance <= options_.march;
-    c.sampleable = c.marchable && c.distance > sample_margin_;
-    // Edge (axis a, offsets o1 along a+1, o2 along a+2): corners with bit a = 0 and 1.
-    for (int a = 0; a < 3; ++a) {
-      const int b = (a + 1) % 3, e = (a + 2) % 3;
-      for (int o = 0; o < 4; ++o) {
-        const int c0 = ((o & 1) << b) | (((o >> 1) & 1) << e);
-        const int c1 = c0 | (1 << a);
-        if ((v[c0] < 0.0f) != (v[c1] < 0.0f)) c.edges |= uint16_t(1u << (a * 4 + o));
+  Page& page = pages_[size_t(id)];
+  if (page.checked != step_) {
+    // Once per step: the 8 blocks the page's cells read (the cells of the last layer reach
+    // into the next block), their versions (a change invalidates the page's grid data) and
+    // their values for this step (the grid does not change until the next begin()).
+    page.checked = step_;
+    const float air = float(grid_->dx());
+    unsigned changed = 0;
+    for (int t = 0; t < 8; ++t) {
+      const int x = bi + (t & 1), y = bj + ((t >> 1) & 1), z = bk + ((t >> 2) & 1);
+      uint32_t version = 0;
+      page.data[size_t(t)] = nullptr;
+      page.uniform[size_t(t)] = air;
+      if (x < bd.x() && y < bd.y() && z < bd.z()) {
+        version = grid_->blockVersion(x, y, z);
+        page.data[size_t(t)] = grid_->blockData(x, y, z);
+        if (grid_->blockState(x, y, z) == SparseGrid::BlockState::Soil) page.uniform[size_t(t)] = -air;
+      }
+      if (version != page.versions[size_t(t)]) {
+        page.versions[size_t(t)] = version;
+        changed |= 1u << t;
+      }
+    }
+    if (changed) {
+      ++page.generation;
+      for (int t = 0; t < 8; ++t) {
+        if ((changed >> t) & 1) page.changed[size_t(t)] = page.generation;
       }
     }
   }
-  cells_.push_back(c);
-  if (2 * cells_.size() > keys_.size()) grow();
-  return int(cells_.size()) - 1;
+  return id;
 }
 
-void SlopeEstimator::grow() {
-  const size_t capacity = keys_.size() * 2;
-  keys_.assign(capacity, -1);
-  slots_.assign(capacity, 0);
-  mask_ = capacity - 1;
-  const Vec3i& d = grid_->dims();
-  for (size_t id = 0; id < cells_.size(); ++id) {
-    const Vec3i& q = cells_[id].corner;
-    const int64_t key = (int64_t(q.z() + 1) * (d.y() + 1) + (q.y() + 1)) * int64_t(d.x() + 1) + (q.x() + 1);
-    size_t h = size_t((uint64_t(key) * 0x9E3779B97F4A7C15ull) >> 20) & mask_;
-    while (keys_[h] != -1) h = (h + 1) & mask_;
-    keys_[h] = key;
-    slots_[h] = int32_t(id);
+void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
+  ++touched_;
+  c.step = step_;
+  c.sample = -1;
+  const int li = i & (kPage - 1), lj = j & (kPage - 1), lk = k & (kPage - 1);
+  // The grid data is stale when a block the cell reads changed after it was read: its own
+  // block, and the next one along each axis where the cell is in the page's last layer.
+  bool stale = c.generation == 0 || page.changed[0] > c.generation;
+  if (!stale && (li == kPage - 1 || lj == kPage - 1 || lk == kPage - 1)) {
+    const int ax = li == kPage - 1, ay = lj == kPage - 1, az = lk == kPage - 1;
+    for (int t = 1; t < 8 && !stale; ++t) {
+      if (((t & 1) && !ax) || ((t & 2) && !ay) || ((t & 4) && !az)) continue;
+      stale = page.changed[size_t(t)] > c.generation;
+    }
   }
+  if (stale) {
+    c.generation = page.generation;
+    const Vec3i& d = grid_->dims();
+    // Cells with a corner outside the grid are not marched: outside reads as air, so the
+    // grid's side faces would look like vertical soil faces.
+    const bool interior = i >= 0 && j >= 0 && k >= 0 && i + 1 < d.x() && j + 1 < d.y() && k + 1 < d.z();
+    c.mask = 0;
+    c.flags = 0;
+    if (interior) {
+      std::array<float, 8> v;
+      if (li < kPage - 1 && lj < kPage - 1 && lk < kPage - 1) {
+        // All corners in the page's own block (7/8 of the cells in each direction).
+        const float* data = page.data[0];
+        if (!data) return;  // uniform: no surface
+        const float* p = data + (lk * kPage + lj) * kPage + li;
+        for (int q = 0; q < 8; ++q) v[size_t(q)] = p[(q & 1) + ((q >> 1) & 1) * kPage + ((q >> 2) & 1) * kPage * kPage];
+      } else {
+        for (int q = 0; q < 8; ++q) {
+          const int x = li + (q & 1), y = lj + ((q >> 1) & 1), z = lk + ((q >> 2) & 1);
+          const int t = (x >> 3) | ((y >> 3) << 1) | ((z >> 3) << 2);
+          const float* data = page.data[size_t(t)];
+          v[size_t(q)] = data ? data[((z & 7) * kPage + (y & 7)) * kPage + (x & 7)] : page.uniform[size_t(t)];
+        }
+      }
+      const int mask = cellMask(v);
+      if (mask != 0 && mask != 255) {
+        c.mask = uint8_t(mask);
+        c.flags = kSurface;
+        if (c.slot < 0) {
+          c.slot = int32_t(slots_.size());
+          slots_.emplace_back();
+          slots_.back().corners = v;
+        } else if (slots_[size_t(c.slot)].corners != v) {
+          slots_[size_t(c.slot)].corners = v;
+          slots_[size_t(c.slot)].valid = false;
+        }
+      }
+    }
+  }
+  c.flags &= kSurface;
+  if (!c.flags) return;
+  const Vec3 centre = grid_->position(i, j, k) + Vec3::Constant(0.5 * grid_->dx());
+  c.s = frame_->sCoordinate(centre);
+  const double distance = frame_->planeDistance(centre);
+  if (distance > -march_margin_ && distance <= options_.march) {
+    c.flags |= kMarchable;
+    if (distance > sample_margin_) c.flags |= kSampleable;
+  }
+}
+
+int SlopeEstimator::cellId(int i, int j, int k) {
+  const Vec3i& d = grid_->dims();
+  // Only cells with every corner in the grid can be marched (see touch()).
+  if (i < 0 || j < 0 || k < 0 || i + 1 >= d.x() || j + 1 >= d.y() || k + 1 >= d.z()) return -1;
+  const Vec3i& bd = grid_->blockDims();
+  const size_t b = (size_t(k >> 3) * size_t(bd.y()) + size_t(j >> 3)) * size_t(bd.x()) + size_t(i >> 3);
+  int page = last_page_;
+  if (b != last_block_ || pages_[size_t(page)].checked != step_) {
+    page = pageOf(i >> 3, j >> 3, k >> 3);
+    last_block_ = b;
+    last_page_ = page;
+  }
+  const int local = ((k & 7) * kPage + (j & 7)) * kPage + (i & 7);
+  Page& p = pages_[size_t(page)];
+  Cell& c = p.cells[size_t(local)];
+  if (c.step != step_) touch(c, p, i, j, k);
+  return page * kPageCells + local;
 }
 
 int SlopeEstimator::sampleOf(int cell_id) {
-  Cell& c = cells_[size_t(cell_id)];
+  Cell& c = cell(cell_id);
   if (c.sample >= 0) return c.sample;
-  const Vec3i& q = c.corner;
-  std::array<float, 8> v;
-  for (int m = 0; m < 8; ++m) v[m] = grid_->get(q.x() + (m & 1), q.y() + ((m >> 1) & 1), q.z() + ((m >> 2) & 1));
-  const double dx = grid_->dx();
-  std::array<std::array<Vec3, 3>, 5> tris;
-  const int n = polygonizeCell(v, grid_->position(q.x(), q.y(), q.z()), dx, tris);
-  SurfaceSample s;
-  Vec3 sum = Vec3::Zero();
-  for (int t = 0; t < n; ++t) sum += (tris[t][0] + tris[t][1] + tris[t][2]) / 3.0;
-  s.position = n > 0 ? Vec3(sum / n) : Vec3(grid_->position(q.x(), q.y(), q.z()) + Vec3::Constant(0.5 * dx));
-  // Trilinear gradient at the centre: the mean of the four corner differences per axis.
-  Vec3 grad = Vec3::Zero();
-  for (int m = 0; m < 8; ++m) {
-    for (int a = 0; a < 3; ++a) grad[a] += ((m >> a) & 1 ? 1.0 : -1.0) * v[m];
+  const Page& page = pages_[size_t(cell_id / kPageCells)];
+  const int local = cell_id % kPageCells;
+  const Vec3i q(page.block.x() * kPage + (local & 7), page.block.y() * kPage + ((local >> 3) & 7),
+                page.block.z() * kPage + (local >> 6));
+  Slot& slot = slots_[size_t(c.slot)];
+  if (!slot.valid) {
+    const std::array<float, 8>& v = slot.corners;
+    const double dx = grid_->dx();
+    std::array<std::array<Vec3, 3>, 5> tris;
+    const int n = polygonizeCell(v, grid_->position(q.x(), q.y(), q.z()), dx, tris);
+    Vec3 sum = Vec3::Zero();
+    for (int t = 0; t < n; ++t) sum += (tris[t][0] + tris[t][1] + tris[t][2]) / 3.0;
+    slot.position = n > 0 ? Vec3(sum / n) : Vec3(grid_->position(q.x(), q.y(), q.z()) + Vec3::Constant(0.5 * dx));
+    // Trilinear gradient at the centre: the mean of the four corner differences per axis.
+    Vec3 grad = Vec3::Zero();
+    for (int m = 0; m < 8; ++m) {
+      for (int a = 0; a < 3; ++a) grad[a] += ((m >> a) & 1 ? 1.0 : -1.0) * v[size_t(m)];
+    }
+    const double gn = grad.norm();
+    slot.normal = gn > 0.0 ? Vec3(grad / gn) : Vec3(Vec3::Zero());
+    slot.valid = true;
   }
-  const double gn = grad.norm();
-  s.normal = gn > 0.0 ? Vec3(grad / gn) : Vec3(Vec3::Zero());
+  SurfaceSample s;
+  s.position = slot.position;
+  s.normal = slot.normal;
   s.distance = frame_->planeDistance(s.position);
   samples_.push_back(s);
+  weights_.push_back(std::exp(-std::max(0.0, s.distance) / options_.decay));
   c.sample = int(samples_.size()) - 1;
   return c.sample;
 }
 
 void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
-  std::vector<char>& is_seed = is_seed_;
-  is_seed.clear();
+  const int seeded = visit_counter_++;  // marks the seeds (estimate() uses later visit ids)
   for (const RemovedSample& r : removed) {
     for (int q = 0; q < 8; ++q) {
       const int id = cellId(r.vertex.x() - 1 + (q & 1), r.vertex.y() - 1 + ((q >> 1) & 1),
                             r.vertex.z() - 1 + ((q >> 2) & 1));
-      if (id < 0 || !cells_[size_t(id)].marchable) continue;
-      if (is_seed.size() < cells_.size()) is_seed.resize(cells_.size(), 0);
-      if (is_seed[size_t(id)]) continue;
-      is_seed[size_t(id)] = 1;
+      if (id < 0) continue;
+      Cell& c = cell(id);
+      if (!(c.flags & kMarchable) || c.visit == seeded) continue;
+      c.visit = seeded;
       seeds_.push_back(id);
+    }
+  }
+}
+
+void SlopeEstimator::bucketSeeds() {
+  slice_seeds_built_ = true;
+  const int n = frame_->count();
+  if (slice_seeds_.size() < size_t(n)) slice_seeds_.resize(size_t(n));
+  for (int q = 0; q < n; ++q) slice_seeds_[size_t(q)].clear();
+  const double ws = frame_->slice_width;
+  for (int id : seeds_) {
+    const double s = cell(id).s;
+    // Candidates around the window's reach, each confirmed with the exact window test.
+    const int k0 = std::max(frame_->index_min, int(std::floor((s - half_window_) / ws)) - 1);
+    const int k1 = std::min(frame_->index_max, int(std::floor((s + half_window_) / ws)) + 1);
+    for (int k = k0; k <= k1; ++k) {
+      if (inWindow(k, s)) slice_seeds_[size_t(k - frame_->index_min)].push_back(id);
     }
   }
 }
 
 SlopeLine SlopeEstimator::estimate(int index, std::vector<int>* sample_ids) {
   const int visit = visit_counter_++;
+  const double mid_s = frame_->midS(index);
   queue_.clear();
-  for (int id : seeds_) {
-    Cell& c = cells_[size_t(id)];
-    if (c.visit == visit || !inWindow(index, c.s)) continue;
+  if (!slice_seeds_built_) bucketSeeds();
+  const bool bucketed = index >= frame_->index_min && index <= frame_->index_max;
+  for (int id : bucketed ? slice_seeds_[size_t(index - frame_->index_min)] : seeds_) {
+    Cell& c = cell(id);
+    if (c.visit == visit || !(std::abs(c.s - mid_s) < half_window_)) continue;
     c.visit = visit;
     queue_.push_back(id);
   }
+  const NeighbourTable& table = neighbourTable();
   LineAccumulator acc;
   const Vec3 mid = frame_->midOrigin(index);
   for (size_t head = 0; head < queue_.size(); ++head) {
     const int id = queue_[head];
-    if (cells_[size_t(id)].sampleable) {
+    if (cell(id).flags & kSampleable) {
       const int sid = sampleOf(id);
       const SurfaceSample& s = samples_[size_t(sid)];
       const Vec3 r = s.position - mid;
-      const double weight = std::exp(-std::max(0.0, s.distance) / options_.decay);
       acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
-              Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)), weight);
+              Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)), weights_[size_t(sid)]);
       if (sample_ids) sample_ids->push_back(sid);
     }
-    // Neighbours across every sign-changing edge: the 3 other cells sharing it.
-    const Vec3i q = cells_[size_t(id)].corner;
-    const uint16_t edges = cells_[size_t(id)].edges;
-    for (int a = 0; a < 3; ++a) {
-      const int b = (a + 1) % 3, e = (a + 2) % 3;
-      for (int o = 0; o < 4; ++o) {
-        if (!((edges >> (a * 4 + o)) & 1)) continue;
-        const int o1 = o & 1, o2 = (o >> 1) & 1;
-        for (int p = 0; p < 4; ++p) {
-          const int db = o1 - 1 + (p & 1), de = o2 - 1 + ((p >> 1) & 1);
-          if (db == 0 && de == 0) continue;
-          Vec3i n = q;
-          n[b] += db;
-          n[e] += de;
-          const int nid = cellId(n.x(), n.y(), n.z());
-          if (nid < 0) continue;
-          Cell& nc = cells_[size_t(nid)];  // cellId may grow cells_: take the reference after
-          if (nc.visit == visit || !nc.marchable || !inWindow(index, nc.s)) continue;
-          nc.visit = visit;
-          queue_.push_back(nid);
+    // Neighbours across every sign-changing edge (the table lists the distinct ones in the
+    // order the edges reach them).
+    const int mask = cell(id).mask;
+    const int page = id / kPageCells, local = id % kPageCells;
+    const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
+    const int n = table.count[size_t(mask)];
+    if (li >= 1 && li <= kPage - 2 && lj >= 1 && lj <= kPage - 2 && lk >= 1 && lk <= kPage - 2) {
+      // Every neighbour is in the same page (validated this step with the current cell).
+      Page& p = pages_[size_t(page)];
+      for (int t = 0; t < n; ++t) {
+        const int nlocal = local + table.delta[size_t(mask)][size_t(t)];
+        Cell& nc = p.cells[size_t(nlocal)];
+        if (nc.step != step_) {
+          touch(nc, p, p.block.x() * kPage + (nlocal & 7), p.block.y() * kPage + ((nlocal >> 3) & 7),
+                p.block.z() * kPage + (nlocal >> 6));
         }
+        if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_)) continue;
+        nc.visit = visit;
+        queue_.push_back(page * kPageCells + nlocal);
       }
+      continue;
+    }
+    for (int t = 0; t < n; ++t) {
+      const std::array<int8_t, 3>& o = table.offset[size_t(mask)][size_t(t)];
+      const int x = li + o[0], y = lj + o[1], z = lk + o[2];
+      int nid;
+      if (((x | y | z) & ~7) == 0) {
+        // Same page (validated this step with the current cell).
+        nid = page * kPageCells + ((z * kPage + y) * kPage + x);
+        Page& p = pages_[size_t(page)];
+        Cell& same = p.cells[size_t(nid - page * kPageCells)];
+        if (same.step != step_) touch(same, p, p.block.x() * kPage + x, p.block.y() * kPage + y, p.block.z() * kPage + z);
+      } else {
+        // A neighbour page (blocks -1..1 along each axis): remembered per page.
+        const int bx = x >> 3, by = y >> 3, bz = z >> 3;  // arithmetic shift: -1, 0 or 1
+        const size_t code = size_t((bx + 1) + 3 * (by + 1) + 9 * (bz + 1));
+        int np = pages_[size_t(page)].near[code];
+        if (np == -2) {
+          const Vec3i nb = pages_[size_t(page)].block + Vec3i(bx, by, bz);
+          const Vec3i& bd = grid_->blockDims();
+          const bool in = nb.x() >= 0 && nb.y() >= 0 && nb.z() >= 0 && nb.x() < bd.x() && nb.y() < bd.y() && nb.z() < bd.z();
+          np = in ? pageOf(nb.x(), nb.y(), nb.z()) : -1;  // may grow pages_
+          pages_[size_t(page)].near[code] = np;
+        }
+        if (np < 0) continue;
+        if (pages_[size_t(np)].checked != step_) {
+          const Vec3i nb = pages_[size_t(np)].block;
+          pageOf(nb.x(), nb.y(), nb.z());  // revalidate for this step
+        }
+        Page& p = pages_[size_t(np)];
+        const int lx = x & 7, ly = y & 7, lz = z & 7;
+        const int nlocal = (lz * kPage + ly) * kPage + lx;
+        Cell& other = p.cells[size_t(nlocal)];
+        if (other.step != step_) touch(other, p, p.block.x() * kPage + lx, p.block.y() * kPage + ly, p.block.z() * kPage + lz);
+        nid = np * kPageCells + nlocal;
+      }
+      Cell& nc = cell(nid);
+      if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_)) continue;
+      nc.visit = visit;
+      queue_.push_back(nid);
     }
   }
   return fitSlopeLine(acc);

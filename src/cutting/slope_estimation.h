@@ -11,7 +11,11 @@
 //      - in front of the tool plane: the cell reaches into the front half-space, i.e. its
 //        centre's distance exceeds -0.5 dx |n_t|_1 (the cells the tool plane cuts are kept:
 //        the carved face joins the seeds to the ground through cells that straddle it), and
-//      - within cutting.slope_march of it: distance <= slope_march, and
+//      - within cutting.slope_march of it: distance <= slope_march, and no farther than
+//        kMarchDecayLengths = 6 decay lengths (cutting.slope_decay): all samples beyond hold
+//        e^-6 = 0.25 % of the weight of a flat surface's samples (the tail of the exponential),
+//        so marching them only costs time. The default (3 m, 0.5 m) is exactly 6 lengths, and
+//        every test's march is shorter, so neither changes; a longer march would.
 //      - inside the grid (all corners are grid vertices: the grid's sides, which read as air
 //        outside, are not terrain).
 // 3. One sample per visited cell: the mean of its marching-cubes triangle centroids
@@ -33,7 +37,9 @@
 // clamped, L turned about its intersection with the tool line (submerged length kept).
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/types.h"
@@ -42,6 +48,9 @@
 #include "levelset/sparse_grid.h"
 
 namespace terracut {
+
+/// The march stops at this many decay lengths even when cutting.slope_march is longer.
+inline constexpr double kMarchDecayLengths = 6.0;
 
 struct SlopeOptions {
   double decay = 0.5;         ///< cutting.slope_decay: weight exp(-distance / decay) [m]
@@ -113,15 +122,36 @@ double gridValueTrilinear(const SparseGrid& grid, const Vec3& p);
 
 /// Seeds and marches the surface for every slice of one step, sharing the cell data (corner
 /// signs, sample) between slices: no cell is polygonised twice.
+///
+/// Speed (bench/bench_cutting.cpp; 5 m blade, dx = 0.05 m: ~10^4 cells, ~10^5 neighbour probes
+/// per step), all without changing what is computed:
+/// - Cells live in pages of 8^3, one per grid block (page (bi, bj, bk) holds the cells whose
+///   corner 0 is in block (bi, bj, bk)), found by index arithmetic (each page remembers its
+///   26 neighbour pages) instead of hashing.
+/// - What depends on the grid values only (corner mask, marching-cubes sample position and
+///   normal) is kept across steps: once per step a page compares the versions of the 8 blocks
+///   its cells read (SparseGrid::blockVersion); a cell reads its corners again only when a
+///   block it reads changed, and recomputes its sample only when those values differ from the
+///   stored ones. The carve rewrites only the blocks around the tool, so most cells are reused.
+/// - What depends on the frame (s, distance to the tool plane, flags, weight) is computed once
+///   per step per cell touched, the weight once per sample (shared by overlapping windows).
+/// - The neighbours across the sign-changing edges come from a table per corner mask listing
+///   the distinct cells in first-reached order, and each slice starts from its own bucket of
+///   seeds, so the queue and the order of the sums are those of probing every edge: the
+///   result is bit-identical to the per-step recomputation (checked on flat, inclined, dome,
+///   cliff and buried scenes, and experiments/flat_cut.json's forces.json).
+/// The cache assumes that a grid object passed to begin() again is the same grid (same
+/// address, dims, origin and dx, version() not decreased); otherwise it is dropped, and it is
+/// dropped when it exceeds 2048 pages (32 MB).
 class SlopeEstimator {
  public:
   SlopeEstimator() = default;
   SlopeEstimator(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options) {
     begin(grid, frame, options);
   }
-  /// Start a new step (drops every cell and sample but keeps the memory: a fresh allocation per
-  /// step costs more in page faults than the march itself). `grid` and `frame` must outlive
-  /// the step's estimate() calls.
+  /// Start a new step (drops every sample of the previous step; keeps the grid-derived cell
+  /// cache, see above). `grid` and `frame` must outlive the step's estimate() calls, and the
+  /// grid must not change between begin() and the last estimate() of the step.
   void begin(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options);
 
   /// Collect the seed cells around the vertices of `removed` (call once per step).
@@ -131,23 +161,47 @@ class SlopeEstimator {
   SlopeLine estimate(int index, std::vector<int>* sample_ids = nullptr);
 
   const SurfaceSample& sample(int id) const { return samples_[size_t(id)]; }
-  long cellsEvaluated() const { return long(cells_.size()); }  ///< cells whose corners were read
+  long cellsEvaluated() const { return touched_; }  ///< cells examined this step (read or cached)
   long samplesComputed() const { return long(samples_.size()); }
   size_t seedCount() const { return seeds_.size(); }
+  /// Drop the grid-derived cache (begin() does so itself when the grid changes identity).
+  void clearCache();
 
  private:
-  struct Cell {
-    Vec3i corner;          ///< vertex indices of corner 0
-    double s = 0.0;        ///< centre along w [m]
-    double distance = 0.0; ///< centre to the tool plane [m]
-    uint16_t edges = 0;    ///< sign-changing edges (bit axis*4 + o1 + 2*o2)
-    bool surface = false;  ///< mask not 0/255
-    bool marchable = false;///< surface, in front, within the march distance
-    bool sampleable = false;  ///< marchable and clear of the tool
-    int sample = -1;       ///< index into samples_, computed on first use
-    int visit = -1;        ///< last estimate() call that visited it
+  static constexpr int kPage = SparseGrid::kBlock;          ///< cells per page edge
+  static constexpr int kPageCells = kPage * kPage * kPage;  ///< cells per page
+  struct Cell {  // 32 bytes: two per cache line
+    double s = 0.0;          ///< centre along w [m] (this step)
+    int32_t step = -1;       ///< step whose frame data (s, flags) this holds
+    int32_t visit = -1;      ///< last estimate() (or seed()) call that visited it (counts across steps)
+    int32_t sample = -1;     ///< index into samples_ (this step)
+    int32_t slot = -1;       ///< index into slots_ (grid-derived sample, kept across steps)
+    uint32_t generation = 0; ///< page generation its grid data was read in (0: never)
+    uint8_t mask = 0;        ///< marching-cubes corner mask (bit c: corner c in soil)
+    uint8_t flags = 0;       ///< kSurface | kMarchable | kSampleable
   };
-  int cellId(int i, int j, int k);  ///< creates the cell on first use; -1 outside the grid
+  static constexpr uint8_t kSurface = 1, kMarchable = 2, kSampleable = 4;
+  struct Page {
+    Vec3i block = Vec3i::Zero();        ///< grid block of its corner-0 vertices
+    std::array<uint32_t, 8> versions{}; ///< versions of blocks block + {0,1}^3 when last read
+    uint32_t generation = 1;            ///< bumped whenever one of those versions changed
+    std::array<uint32_t, 8> changed{};  ///< generation in which block t last changed (0: never)
+    int32_t checked = -1;               ///< step in which the versions were last compared
+    std::array<const float*, 8> data{}; ///< this step: dense values of the 8 blocks, or null
+    std::array<float, 8> uniform{};     ///< this step: the value of a uniform block
+    std::unique_ptr<Cell[]> cells;      ///< kPageCells, x fastest (own allocation: never moves)
+    std::array<int32_t, 27> near;       ///< pages of the 26 neighbour blocks: -1 none (outside), -2 not looked up
+  };
+  /// Grid-derived sample of a surface cell and the corner values it was computed from.
+  struct Slot {
+    std::array<float, 8> corners{};
+    Vec3 position = Vec3::Zero();
+    Vec3 normal = Vec3::Zero();
+    bool valid = false;
+  };
+  int cellId(int i, int j, int k);  ///< touches the cell for this step; -1 unless all corners are in the grid
+  int pageOf(int bi, int bj, int bk);
+  void touch(Cell& c, Page& page, int i, int j, int k);
   int sampleOf(int cell_id);
   bool inWindow(int index, double s) const;
 
@@ -157,18 +211,30 @@ class SlopeEstimator {
   double half_window_ = 0.0;     ///< w_s/2 + dx/2 [m]
   double march_margin_ = 0.0;    ///< 0.5 dx |n_t|_1: a cell whose centre is closer to the plane is cut by it [m]
   double sample_margin_ = 0.0;   ///< march_margin_ + dx [m]
-  std::vector<char> is_seed_;
-  // Cell key -> index into cells_: open addressing with linear probing (the march does ~10
-  // lookups per visited cell; std::unordered_map made them 80 % of the step).
-  std::vector<int64_t> keys_;  ///< -1: empty slot
-  std::vector<int32_t> slots_;
-  size_t mask_ = 0;
-  void grow();
-  std::vector<Cell> cells_;
+  // Cache identity: the grid it was built from.
+  const SparseGrid* cache_grid_ = nullptr;
+  Vec3i cache_dims_ = Vec3i::Zero();
+  Vec3 cache_origin_ = Vec3::Zero();
+  double cache_dx_ = 0.0;
+  uint64_t cache_version_ = 0;
+  std::vector<int32_t> page_of_block_;  ///< per grid block: index into pages_, -1 none
+  std::vector<Page> pages_;
+  Cell& cell(int id) { return pages_[size_t(id) / kPageCells].cells[size_t(id) % kPageCells]; }
+  size_t last_block_ = size_t(-1);      ///< cellId's last block and its page (neighbours share it)
+  int last_page_ = -1;
+  std::vector<Slot> slots_;
+  int32_t step_ = 0;
+  int32_t visit_counter_ = 0;
+  long touched_ = 0;
   std::vector<SurfaceSample> samples_;
-  std::vector<int> seeds_;  ///< marchable seed cells, first-seen order
+  std::vector<double> weights_;  ///< per sample: exp(-max(0, distance) / decay)
+  std::vector<int> seeds_;       ///< marchable seed cells, first-seen order
+  /// Per slice index_min..index_max of the frame: its seeds (those in its window), in seeds_
+  /// order, so a slice does not scan every seed of the blade. Built on the first estimate().
+  std::vector<std::vector<int>> slice_seeds_;
+  bool slice_seeds_built_ = false;
+  void bucketSeeds();
   std::vector<int> queue_;
-  int visit_counter_ = 0;
 };
 
 }  // namespace terracut
