@@ -4,7 +4,8 @@
 // Bullet step with contact gathering and the rest/merge scan (ParticleSystem::step), the
 // terrain sync, and the surcharge over 25 slices of 0.2 m. Prints one JSON object.
 //
-//   bench_particles [steps]      (default 100 timed steps after 100 settling steps)
+//   bench_particles [steps [count]]   (default 100 timed steps after 100 settling steps;
+//                                     count: run only that particle count, e.g. for profiling)
 #include <algorithm>
 #include <ctime>
 #include <cstdio>
@@ -28,7 +29,7 @@ struct Figures {
   int count = 0;
   double mean_ms = 0, median_ms = 0, max_ms = 0, surcharge_ms = 0, sync_ms = 0;
   double tool_force_x = 0, q_mean = 0;
-  size_t triangles = 0;
+  size_t triangles = 0, collision_triangles = 0;
 };
 
 Figures run(int n, int steps) {
@@ -79,6 +80,7 @@ Figures run(int n, int steps) {
   Figures f;
   f.count = ps.count();
   f.triangles = mesher.triangleCount();
+  f.collision_triangles = ps.terrainCollisionTriangles();
   std::vector<double> times;
   double sur = 0, syn = 0;
   for (int step = 0; step < 100 + steps; ++step) {
@@ -122,14 +124,16 @@ Figures run(int n, int steps) {
 int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 100;
   std::printf("{\n  \"bench\": \"particles\",\n  \"timed_steps\": %d,\n  \"dt\": 0.01,\n  \"results\": [\n", steps);
-  const int counts[] = {250, 500, 1000, 2000};
-  for (int c = 0; c < 4; ++c) {
+  std::vector<int> counts = {250, 500, 1000, 2000};
+  if (argc > 2) counts = {std::max(1, std::atoi(argv[2]))};
+  const int nc = int(counts.size());
+  for (int c = 0; c < nc; ++c) {
     const Figures f = run(counts[c], steps);
-    std::printf("    {\"particles\": %d, \"terrain_triangles\": %zu, \"step_ms_mean\": %.3f, \"step_ms_median\": %.3f, "
+    std::printf("    {\"particles\": %d, \"terrain_triangles\": %zu, \"collision_triangles\": %zu, \"step_ms_mean\": %.3f, \"step_ms_median\": %.3f, "
                 "\"step_ms_max\": %.3f, \"sync_ms_mean\": %.4f, \"surcharge_ms_mean\": %.4f, "
                 "\"tool_force_x_mean_N\": %.2f, \"Q_mean_N_per_m\": %.2f}%s\n",
-                f.count, f.triangles, f.mean_ms, f.median_ms, f.max_ms, f.sync_ms, f.surcharge_ms, f.tool_force_x,
-                f.q_mean, c < 3 ? "," : "");
+                f.count, f.triangles, f.collision_triangles, f.mean_ms, f.median_ms, f.max_ms, f.sync_ms, f.surcharge_ms, f.tool_force_x,
+                f.q_mean, c < nc - 1 ? "," : "");
     std::fflush(stdout);
   }
   std::printf("  ]\n}\n");

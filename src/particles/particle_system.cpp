@@ -9,6 +9,7 @@
 #include <btBulletDynamicsCommon.h>
 
 #include "core/error.h"
+#include "particles/collision_mesh.h"
 #include "particles/merge.h"
 #include "particles/spawn.h"
 
@@ -156,6 +157,10 @@ void ParticleSystem::setTerrainChunk(const ChunkKey& key, const TriangleMesh* me
   auto it = m.chunks.find(key);
   if (it != m.chunks.end()) m.removeChunk(it);
   if (!mesh || mesh->triangleCount() == 0) return;
+  // Planar chunks collide as a fan over their outline: the same surface in a few triangles
+  // (particles/collision_mesh.h), so a sphere tests ~1 triangle instead of ~50.
+  TriangleMesh simple;
+  if (simplifyPlanarChunk(*mesh, simple)) mesh = &simple;
   Impl::Chunk& c = m.chunks[key];
   c.vertices.resize(mesh->positions.size() * 3);
   for (size_t n = 0; n < mesh->positions.size(); ++n)
@@ -184,6 +189,12 @@ void ParticleSystem::syncTerrain(const ChunkedMesher& mesher) {
 }
 
 size_t ParticleSystem::terrainChunkCount() const { return impl_->chunks.size(); }
+
+size_t ParticleSystem::terrainCollisionTriangles() const {
+  size_t n = 0;
+  for (const auto& [key, c] : impl_->chunks) n += c.indices.size() / 3;
+  return n;
+}
 
 // ---- tool ----
 

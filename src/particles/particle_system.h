@@ -29,7 +29,9 @@
 //   Bullet derives a kinematic body's velocity from its previous and current transforms, so
 //   the previous transform is set to the pose extrapolated back by (velocity, angular
 //   velocity) * dt: the contacts then see exactly the scripted velocities.
-// - Terrain: one static btBvhTriangleMeshShape per non-empty mesher chunk.
+// - Terrain: one static btBvhTriangleMeshShape per non-empty mesher chunk; planar chunks are
+//   replaced by a fan over their outline, the same surface in far fewer triangles
+//   (particles/collision_mesh.h), which cuts the per-sphere narrowphase work.
 //
 // Volume: one particle holds V_p = 4/3 pi r^3 of soil (no packing correction: the spheres'
 // mass density * V_p is the weight of that soil when density = gamma / g, so the surcharge of
@@ -111,6 +113,9 @@ class ParticleSystem {
   /// mesh is copied. syncTerrain() is built on it; tests use it directly.
   void setTerrainChunk(const ChunkKey& key, const TriangleMesh* mesh);
   size_t terrainChunkCount() const;
+  /// Triangles of the terrain collision meshes (after the planar simplification of
+  /// particles/collision_mesh.h).
+  size_t terrainCollisionTriangles() const;
 
   // ---- tool ----
   /// The tool's shape and its state at the end of the coming step. The Bullet shape is built
