@@ -65,7 +65,7 @@ struct CuttingResult {
   Vec3 plane_normal = Vec3::Zero();  ///< its front normal n_t
   Vec3 width_axis = Vec3::Zero();  ///< w used for slicing (slicing.h)
   bool width_fallback = false;     ///< w from the pose: tool normal nearly parallel to gravity
-  long cells_evaluated = 0;        ///< slope estimation: cells whose corners were read
+  long cells_evaluated = 0;        ///< slope estimation: cells examined this step (read or taken from the cell cache)
   std::vector<SliceRecord> slices;  ///< ordered by index
   double ms_overlap = 0.0, ms_slope = 0.0, ms_fee = 0.0;  ///< wall time of the phases [ms] (timings only)
 };
