@@ -9,13 +9,14 @@
 #include "core/error.h"
 #include "cutting/fee.h"
 #include "cutting/fee_detail.h"
+#include "fee_test_helpers.h"
 
 using namespace terracut;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using test::kDeg;
+using test::kPi;
 
 double rel(double a, double b) { return std::fabs(a - b) / std::max(std::fabs(b), 1e-300); }
 
@@ -31,12 +32,7 @@ SoilParams soilWith(double phi_deg, double delta_deg, double gamma, double c, do
 }
 
 WedgeInput wedge(double alpha_deg, double rho_deg, double d, double Q) {
-  WedgeInput in;
-  in.alpha = alpha_deg * kDeg;
-  in.rho = rho_deg * kDeg;
-  in.depth = d;
-  in.Q = Q;
-  return in;
+  return test::wedgeDeg(alpha_deg, rho_deg, d, Q);
 }
 
 // v_bw . i_b = -1 m/s with c1 = 100: tanh(100) == 1 in double, so delta' = delta exactly.

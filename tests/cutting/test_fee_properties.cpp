@@ -10,13 +10,14 @@
 
 #include "cutting/fee.h"
 #include "cutting/fee_detail.h"
+#include "fee_test_helpers.h"
 
 using namespace terracut;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
+using test::kDeg;
+using test::kPi;
 
 struct Combo {
   double c, ca, Q;  ///< [Pa], [Pa], [N/m]
@@ -82,12 +83,7 @@ SoilParams soilOf(double phi_deg, double delta_deg, const Combo& k) {
 }
 
 WedgeInput wedgeOf(double alpha_deg, double rho_deg, double d, double Q) {
-  WedgeInput in;
-  in.alpha = alpha_deg * kDeg;
-  in.rho = rho_deg * kDeg;
-  in.depth = d;
-  in.Q = Q;
-  return in;
+  return test::wedgeDeg(alpha_deg, rho_deg, d, Q);
 }
 
 // The domain where F is a continuous function of every parameter: the numerator A of
