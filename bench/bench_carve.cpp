@@ -7,12 +7,12 @@
 //      max time per step and the vertices visited / changed per step.
 // Single thread; times are wall clock of carve() alone.
 #include <algorithm>
-#include <chrono>
 #include <ctime>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "core/stopwatch.h"
 #include "../tests/levelset/carve_helpers.h"
 #include "levelset/carve.h"
 
@@ -53,11 +53,11 @@ Run trench(double dx, VolumeEstimator e) {
     Pose next = pose;
     next.position.x() = travel * (s + 1) / steps;
     const double c0 = cpuMs();
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch watch;
     const CarveResult c = carve(grid, *plate, pose, next, opt);
-    const auto t1 = std::chrono::steady_clock::now();
+    const double wall_ms = watch.ms();
     r.cpu.push_back(cpuMs() - c0);
-    r.ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    r.ms.push_back(wall_ms);
     r.visited.push_back(c.vertices_visited);
     r.changed.push_back(c.vertices_changed);
     r.removed += c.removed_volume;
@@ -68,11 +68,6 @@ Run trench(double dx, VolumeEstimator e) {
   const Vec2 n2(n.x(), n.z());
   r.expected = width * testing::area(testing::sweptSection(0.0, h - depth, n2, length, thickness, travel, h));
   return r;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 template <class T>

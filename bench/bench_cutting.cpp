@@ -13,12 +13,12 @@
 #include <time.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <vector>
 
+#include "core/stopwatch.h"
 #include "../tests/cutting/cutting_scenario.h"
 
 using namespace terracut;
@@ -57,20 +57,18 @@ Figures run(double dx, double slice_width, double march, int steps) {
   for (int s = 0; s < steps; ++s) {
     cut.move(Vec3(0.01, 0, 0), 1);
     const CuttingStepInput input = cut.input(Vec3(1, 0, 0));
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch watch;
     const double c0 = threadCpuMs();
     r = model.evaluate(*cut.grid, cut.last, input);
     ms.push_back(threadCpuMs() - c0);
-    wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    wall.push_back(watch.ms());
     f.overlap_ms += r.ms_overlap / steps;
     f.slope_ms += r.ms_slope / steps;
     f.fee_ms += r.ms_fee / steps;
   }
-  std::sort(ms.begin(), ms.end());
-  f.median_ms = ms[ms.size() / 2];
-  f.max_ms = ms.back();
-  std::sort(wall.begin(), wall.end());
-  f.wall_median_ms = wall[wall.size() / 2];
+  f.median_ms = median(ms);
+  f.max_ms = *std::max_element(ms.begin(), ms.end());
+  f.wall_median_ms = median(wall);
   const WedgeInput in{0.0, rake, depth, 0.0};
   const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
   const Vec2 ref2 = width * toolForcePerWidth(ref, in);

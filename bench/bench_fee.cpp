@@ -1,6 +1,5 @@
 // Throughput of the FEE solver (cutting/fee.h): calls per second of solveFee and
 // solveFeeWithVelocity over a spread of inputs (fixed seed), printed as JSON.
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -9,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/stopwatch.h"
 #include "cutting/fee.h"
 
 using namespace terracut;
@@ -31,11 +31,11 @@ struct Rate {
 };
 template <class Fn>
 Rate callsPerSecond(int n, Fn&& fn, double& sink) {
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch watch;
   const std::clock_t c0 = std::clock();
   for (int i = 0; i < n; ++i) sink += fn(i);
   const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = watch.seconds();
   return {n / cpu, n / wall};
 }
 

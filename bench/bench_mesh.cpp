@@ -11,13 +11,13 @@
 // Both chunk sizes C = 8 and 16 are measured; ChunkedMesher::kDefaultChunkCells follows them.
 // Usage: bench_mesh [steps]   (default 200)
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <vector>
 
+#include "core/stopwatch.h"
 #include "levelset/sparse_grid.h"
 #include "mesh/chunked_mesher.h"
 
@@ -25,8 +25,6 @@ using namespace terracut;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 // CPU time of this thread [ms]: on a shared machine, wall time also counts other processes.
 double cpuMs() {
   timespec ts;
@@ -59,11 +57,6 @@ double boxSdf(const Vec3& p, const Vec3& lo, const Vec3& hi) {
   return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
-
 struct Sequence {
   std::vector<double> wall_ms, cpu_ms, carve_ms;  ///< per step
   std::vector<double> rebuilt, changed;
@@ -81,7 +74,7 @@ Sequence bladeSequence(SparseGrid& grid, ChunkedMesher& mesher, int steps) {
   for (int s = 0; s < steps; ++s) {
     const double front = 0.5 + 0.01 * s;  // [m]
     const Vec3 lo(front - 0.05, -2.5, -0.5), hi(front, 2.5, 0.5);
-    const auto t0 = Clock::now();
+    Stopwatch watch;
     const auto idx = [&](double x, int a) { return int(std::floor((x - grid.origin()[a]) / dx)); };
     for (int k = idx(-0.5 - dx, 2); k <= idx(0.1, 2); ++k)
       for (int j = idx(-2.5 - dx, 1); j <= idx(2.5 + dx, 1) + 1; ++j)
@@ -93,13 +86,12 @@ Sequence bladeSequence(SparseGrid& grid, ChunkedMesher& mesher, int steps) {
             ++changed_values;
           }
         }
-    const auto t1 = Clock::now();
+    out.carve_ms.push_back(watch.ms());
+    watch.restart();
     const double c1 = cpuMs();
     mesher.update(grid);
     const double c2 = cpuMs();
-    const auto t2 = Clock::now();
-    out.carve_ms.push_back(ms(t1 - t0));
-    out.wall_ms.push_back(ms(t2 - t1));
+    out.wall_ms.push_back(watch.ms());
     out.cpu_ms.push_back(c2 - c1);
     out.rebuilt.push_back(mesher.lastStats().chunks_rebuilt);
     out.changed.push_back(mesher.lastStats().chunks_changed);
@@ -124,11 +116,11 @@ int main(int argc, char** argv) {
     ChunkedMesher mesher(C);
     std::vector<double> full_ms, full_cpu;
     for (int rep = 0; rep < 5; ++rep) {
-      const auto t0 = Clock::now();
+      const Stopwatch watch;
       const double c0 = cpuMs();
       mesher.fullRebuild(ground);
       full_cpu.push_back(cpuMs() - c0);
-      full_ms.push_back(ms(Clock::now() - t0));
+      full_ms.push_back(watch.ms());
     }
     const double tf = *std::min_element(full_cpu.begin(), full_cpu.end());
     const MeshUpdateStats fs = mesher.lastStats();

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "core/stopwatch.h"
 #include "levelset/sparse_grid.h"
 #include "levelset/tool_shape.h"
 #include "mesh/chunked_mesher.h"
@@ -108,11 +109,9 @@ Figures run(int n, int steps) {
       f.q_mean += qm / steps;
     }
   }
-  std::vector<double> sorted = times;
-  std::sort(sorted.begin(), sorted.end());
   for (double v : times) f.mean_ms += v / times.size();
-  f.median_ms = sorted[sorted.size() / 2];
-  f.max_ms = sorted.back();
+  f.median_ms = median(times);
+  f.max_ms = *std::max_element(times.begin(), times.end());
   f.surcharge_ms = sur / steps;
   f.sync_ms = syn / steps;
   f.count = ps.count();

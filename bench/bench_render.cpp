@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "core/stopwatch.h"
 #include "render/frame_scene.h"
 #include "render/image.h"
 #include "render/renderer.h"
@@ -74,12 +75,6 @@ double cpuMs() {  // process CPU time (all llvmpipe threads) [ms]
   return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
-double wallMs() {
-  timespec t{};
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
-}
-
 /// Median wall and CPU ms per frame of `frames` renders of `scene` (after one warm-up).
 struct Timing {
   double wall_median, wall_min, cpu_median;
@@ -91,15 +86,14 @@ Timing timeFrames(Renderer& r, FrameScene& scene, int frames, Before before, Ima
   std::vector<double> wall, cpu;
   for (int f = 0; f < frames; ++f) {
     before(scene, f);
-    const double w0 = wallMs(), c0 = cpuMs();
+    const Stopwatch watch;
+    const double c0 = cpuMs();
     Image img = r.render(scene);
-    wall.push_back(wallMs() - w0);
+    wall.push_back(watch.ms());
     cpu.push_back(cpuMs() - c0);
     if (last) *last = std::move(img);
   }
-  std::sort(wall.begin(), wall.end());
-  std::sort(cpu.begin(), cpu.end());
-  return {wall[wall.size() / 2], wall.front(), cpu[cpu.size() / 2]};
+  return {median(wall), *std::min_element(wall.begin(), wall.end()), median(cpu)};
 }
 
 std::string json(const Timing& t) {
@@ -160,14 +154,15 @@ int main(int argc, char** argv) {
     scene.lines.push_back({Vector3f(1.0f, y, -0.1f), Vector3f(2.2f, y, 0.0f), kLineColour});
   }
 
-  const double t0 = wallMs();
+  Stopwatch watch;
   RendererOptions ropt;
   if (const char* d = std::getenv("BENCH_SHADER_DIR")) ropt.shader_dir = d;  // experiments
   if (const char* n = std::getenv("BENCH_SAMPLES")) ropt.samples = std::atoi(n);
   Renderer renderer(width, height_px, ropt);
-  const double t1 = wallMs();
+  const double init_ms = watch.ms();
+  watch.restart();
   renderer.render(scene);  // first frame: uploads every chunk
-  const double first_ms = wallMs() - t1;
+  const double first_ms = watch.ms();
   const long triangles = renderer.lastStats().triangles;
   auto nothing = [](FrameScene&, int) {};
 
@@ -199,7 +194,7 @@ int main(int argc, char** argv) {
       "\"no_particles_ms\": %s, \"empty_frame_ms\": %s, \"target_ms\": 150, "
       "\"meets_target\": %s}\n",
       width, height_px, renderer.glInfo().c_str(), lp ? lp : "default", load, chunks.size(),
-      triangles, scene.spheres.size(), scene.lines.size(), frames, t1 - t0, first_ms,
+      triangles, scene.spheres.size(), scene.lines.size(), frames, init_ms, first_ms,
       json(cached).c_str(), json(uploaded).c_str(), json(soil_tool_lines).c_str(),
       json(empty_frame).c_str(), cached.wall_median <= 150.0 ? "true" : "false");
   return 0;

@@ -6,7 +6,6 @@
 //   bench_site [--dx 0.05] [--threads 2] [--terrain sine|dome|plane|obj:PATH]
 //
 // buildSite() is the reusable part (a carving benchmark can start from the same site).
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -14,6 +13,7 @@
 #include <memory>
 #include <string>
 
+#include "core/stopwatch.h"
 #include "core/error.h"
 #include "levelset/sparse_grid.h"
 #include "levelset/terrain.h"
@@ -58,9 +58,9 @@ Site buildSite(const SiteOptions& o) {
   Site s;
   s.terrain = siteTerrain(o);
   s.grid = std::make_unique<SparseGrid>(Vec3(0, 0, -o.depth), Vec3(o.size, o.size, o.headroom), o.dx);
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch fill_watch;
   fillGrid(*s.grid, *s.terrain, o.threads);
-  s.fill_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.fill_seconds = fill_watch.seconds();
   return s;
 }
 
@@ -88,9 +88,9 @@ int main(int argc, char** argv) {
     }
     const Site s = buildSite(o);
     const SparseGrid& g = *s.grid;
-    const auto t1 = std::chrono::steady_clock::now();
+    const Stopwatch vol_watch;
     const double vol = totalVolume(g, VolumeEstimator::Centered);
-    const double vol_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    const double vol_s = vol_watch.seconds();
     const Vec3i d = g.dims(), b = g.blockDims();
     std::printf(
         "{\"bench\":\"site\",\"terrain\":\"%s\",\"dx\":%g,\"threads\":%d,\"dims\":[%d,%d,%d],"

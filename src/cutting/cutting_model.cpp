@@ -27,19 +27,15 @@
 #include "cutting/cutting_model.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
+#include "core/stopwatch.h"
 #include "cutting/slicing.h"
 #include "cutting/slope_estimation.h"
 
 namespace terracut {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 /// Smallest beta for the white line's cot beta [rad]: beta is at least this in any wedge the
 /// minimiser returns; it only guards an inactive or degenerate result.
 constexpr double kMinLineBeta = 1e-3;
@@ -78,7 +74,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
   if (!config_.enabled || carve.removed.empty()) return res;
 
   // ---- overlap analysis and slicing (SPEC 2, steps 4-5) -------------------------------------
-  const auto t_overlap = Clock::now();
+  const Stopwatch t_overlap;
   const Vec3 pose_normal = input.pose.dirToWorld(Vec3::UnitZ());
   const Vec3 pose_width = input.pose.dirToWorld(Vec3::UnitX());
   res.plane = fitToolPlane(carve.removed, input.gravity, pose_normal, pose_width);
@@ -100,10 +96,10 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
   res.width_fallback = frame.width_fallback;
   const std::vector<SliceToolPoints> tool_points =
       sliceToolPoints(frame, carve.removed, 0.5 * (config_.slice_width + grid.dx()));
-  res.ms_overlap = msSince(t_overlap);
+  res.ms_overlap = t_overlap.ms();
 
   // ---- slope estimation (SPEC 2, step 6) -----------------------------------------------------
-  const auto t_slope = Clock::now();
+  const Stopwatch t_slope;
   SlopeOptions options;
   options.decay = config_.slope_decay;
   options.march = config_.slope_march;
@@ -164,10 +160,10 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     rec.application_point = rec.centre;
   }
   res.cells_evaluated = estimator.cellsEvaluated();
-  res.ms_slope = msSince(t_slope);
+  res.ms_slope = t_slope.ms();
 
   // ---- FEE per slice, totals (SPEC 2 step 7, SPEC 5) ----------------------------------------
-  const auto t_fee = Clock::now();
+  const Stopwatch t_fee;
   double sum_depth = 0.0, sum_rho = 0.0, sum_alpha = 0.0, sum_delta = 0.0;
   for (int q = 0; q < n; ++q) {
     SliceRecord& rec = res.slices[size_t(q)];
@@ -221,7 +217,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     res.alpha_mean = sum_alpha / a;
     res.delta_eff_mean = sum_delta / a;
   }
-  res.ms_fee = msSince(t_fee);
+  res.ms_fee = t_fee.ms();
   return res;
 }
 

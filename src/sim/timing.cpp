@@ -4,13 +4,6 @@
 
 namespace terracut {
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 void PhaseTimings::beginStep() { rows_.emplace_back(); }
 
 void PhaseTimings::add(const std::string& phase, double ms) {

@@ -1,27 +1,16 @@
 // Wall-clock bookkeeping of the step phases. Only for timings.json / summary.json: nothing
-// in the physics reads a clock (SPEC section 1, determinism).
+// in the physics reads a clock (docs/model.md section 1, determinism).
 #pragma once
 
-#include <chrono>
 #include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "core/stopwatch.h"
+
 namespace terracut {
-
-class Stopwatch {
- public:
-  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  double ms() const {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
-  }
-  void restart() { start_ = std::chrono::steady_clock::now(); }
-
- private:
-  std::chrono::steady_clock::time_point start_;
-};
 
 /// Per-step times of named phases [ms]. beginStep() opens a new row; add() accumulates
 /// into the current row.
@@ -40,7 +29,5 @@ class PhaseTimings {
   std::vector<std::string> names_;
   std::vector<std::map<std::string, double>> rows_;
 };
-
-double median(std::vector<double> v);
 
 }  // namespace terracut
