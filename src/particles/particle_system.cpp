@@ -9,6 +9,7 @@
 #include <btBulletDynamicsCommon.h>
 
 #include "core/error.h"
+#include "particles/bullet_convert.h"
 #include "particles/collision_mesh.h"
 #include "particles/merge.h"
 #include "particles/spawn.h"
@@ -30,14 +31,8 @@ constexpr double kTouchFraction = 0.05;
 // small hollow. Beyond that the particle stays alive and is retried in the next step.
 constexpr double kMergeRadiusFactor = 4.0;
 
-btVector3 bt(const Vec3& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
-Vec3 eig(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
-
-btTransform toBt(const Vec3& position, const Quat& rotation) {
-  const Quat q = rotation.normalized();
-  return btTransform(btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w())),
-                     bt(position));
-}
+using bullet::bt;
+using bullet::eig;
 
 /// The pose a body moving with (v, omega) had `h` seconds before `pose` (world-frame omega:
 /// R(t - h) = exp(-omega h) R(t)).
@@ -241,7 +236,7 @@ void ParticleSystem::setTool(const ToolShape& shape, const ToolState& state) {
     cs = m.tool_mesh.get();
   }
   btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, cs, btVector3(0, 0, 0));
-  info.m_startWorldTransform = toBt(state.pose.position, state.pose.rotation);
+  info.m_startWorldTransform = bt(state.pose);
   m.tool_body = std::make_unique<btRigidBody>(info);
   m.tool_body->setCollisionFlags(m.tool_body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
   m.tool_body->setActivationState(DISABLE_DEACTIVATION);
@@ -256,7 +251,7 @@ long ParticleSystem::addParticle(const Vec3& position, const Vec3& velocity) {
   if (int(particles_.size()) >= config_.max_count) return -1;
   Impl& m = *impl_;
   btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass_), nullptr, m.sphere.get(), m.inertia);
-  info.m_startWorldTransform = toBt(position, Quat::Identity());
+  info.m_startWorldTransform = bt(Pose{position, Quat::Identity()});
   auto* body = new btRigidBody(info);
   setMaterial(*body, config_);
   body->setLinearVelocity(bt(velocity));
@@ -424,8 +419,8 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
       Quat q1, q0;
       poseBefore(tool_state_, (ns - 1 - s) * h, p1, q1);
       poseBefore(tool_state_, (ns - s) * h, p0, q0);
-      m.tool_body->setWorldTransform(toBt(p1, q1));
-      m.tool_body->setInterpolationWorldTransform(toBt(p0, q0));
+      m.tool_body->setWorldTransform(bt(Pose{p1, q1}));
+      m.tool_body->setInterpolationWorldTransform(bt(Pose{p0, q0}));
     }
     m.world->stepSimulation(btScalar(h), 0);
     gatherContacts(dt, s == 0);

@@ -4,15 +4,12 @@
 #include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
 
 #include "core/error.h"
+#include "particles/bullet_convert.h"
 
 namespace terracut {
 
-namespace {
-btVector3 bt(const Vec3& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
-Vec3 eig(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
-btQuaternion bt(const Quat& q) { return btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w())); }
-Quat eig(const btQuaternion& q) { return Quat(q.w(), q.x(), q.y(), q.z()).normalized(); }
-}  // namespace
+using bullet::bt;
+using bullet::eig;
 
 struct DynamicTool::Bullet {
   btDefaultCollisionConfiguration collision_config;
