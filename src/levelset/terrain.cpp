@@ -356,6 +356,164 @@ void parallelFor(long n, int threads, const F& body) {
     if (e) std::rethrow_exception(e);
 }
 
+// Shared state of one fillGrid() call, split by phase (the comment above fillGrid()).
+struct GridFill {
+  static constexpr int B = SparseGrid::kBlock;
+  static constexpr int S = 4;  // blocks per superblock edge
+
+  GridFill(SparseGrid& g, const Terrain& t, int n) : grid(g), terrain(t), threads(n) {}
+
+  SparseGrid& grid;
+  const Terrain& terrain;
+  int threads;
+  double dx = grid.dx();                 ///< grid spacing [m]
+  Vec3i dims = grid.dims();
+  Vec3i bd = grid.blockDims();
+  Vec3 origin = grid.origin();           ///< [m]
+  double sqrt3 = std::sqrt(3.0);
+  // Relative margin against round-off in the SDF evaluation (keeps the test conservative).
+  double margin = dx * (1.0 + 1e-6);     ///< [m]
+  float fdx = float(dx);                 ///< clamp bound [m]
+  std::vector<uint8_t> state;            ///< per block, x fastest
+
+  size_t blockIndex(int bi, int bj, int bk) const { return (size_t(bk) * bd.y() + bj) * bd.x() + bi; }
+
+  // Classifies the cube of n^3 vertices starting at vertex v0: Air/Soil when provably
+  // uniform, Near otherwise.
+  uint8_t classify(const Vec3i& v0, int n) const {
+    const double half = 0.5 * (n - 1);
+    const Vec3 c = origin + dx * (v0.cast<double>() + Vec3::Constant(half));
+    const double f = terrain.sdf(c);
+    if (std::abs(f) > sqrt3 * half * dx + margin) return f > 0 ? kAirBlock : kSoilBlock;
+    return kNearBlock;
+  }
+
+  // Clamped values of one vertex column (x, y fixed) of block b, in-grid vertices only.
+  void column(const Vec3i& v0, int i, int j, int nk, float* out) const {
+    double z[B], f[B];
+    for (int k = 0; k < nk; ++k) z[k] = grid.position(v0.x() + i, v0.y() + j, v0.z() + k).z();
+    const Vec3 p = grid.position(v0.x() + i, v0.y() + j, v0.z());
+    terrain.sdfColumn(p.x(), p.y(), z, nk, f);
+    for (int k = 0; k < nk; ++k) out[k] = std::clamp(float(f[k]), -fdx, fdx);
+  }
+
+  Vec3i extent(const Vec3i& v0) const {
+    return Vec3i(std::min(B, dims.x() - v0.x()), std::min(B, dims.y() - v0.y()), std::min(B, dims.z() - v0.z()));
+  }
+
+  // Block state from the distance bounds, coarse to fine: superblock, block, octants.
+  uint8_t classifyBlock(int bi, int bj, int bk, uint8_t coarse) const {
+    uint8_t st = coarse;
+    if (st == kNearBlock) st = classify(Vec3i(bi, bj, bk) * B, B);
+    if (st != kNearBlock) return st;
+    // Octants: uniform when all octants inside the grid are uniform alike.
+    int air = 0, soil = 0, count = 0;
+    for (int o = 0; o < 8; ++o) {
+      const Vec3i v0 = Vec3i(bi, bj, bk) * B + Vec3i(o & 1, (o >> 1) & 1, o >> 2) * (B / 2);
+      if (v0.x() >= dims.x() || v0.y() >= dims.y() || v0.z() >= dims.z()) continue;
+      ++count;
+      const uint8_t os = classify(v0, B / 2);
+      if (os == kNearBlock) break;
+      (os == kAirBlock ? air : soil)++;
+    }
+    if (air == count) return kAirBlock;
+    if (soil == count) return kSoilBlock;
+    return st;
+  }
+
+  void classifyByBounds() {
+    state.assign(size_t(long(bd.x()) * bd.y() * bd.z()), kNearBlock);
+    const Vec3i sd((bd.x() + S - 1) / S, (bd.y() + S - 1) / S, (bd.z() + S - 1) / S);
+    const long nsuper = long(sd.x()) * sd.y() * sd.z();
+    parallelFor(nsuper, threads, [&](long s) {
+      const Vec3i sb(int(s % sd.x()), int((s / sd.x()) % sd.y()), int(s / (long(sd.x()) * sd.y())));
+      const uint8_t coarse = classify(sb * (S * B), S * B);
+      for (int bk = sb.z() * S; bk < std::min(bd.z(), (sb.z() + 1) * S); ++bk)
+        for (int bj = sb.y() * S; bj < std::min(bd.y(), (sb.y() + 1) * S); ++bj)
+          for (int bi = sb.x() * S; bi < std::min(bd.x(), (sb.x() + 1) * S); ++bi)
+            state[blockIndex(bi, bj, bk)] = classifyBlock(bi, bj, bk, coarse);
+    });
+  }
+
+  // Exact test for the blocks the bounds could not settle, so that dense storage is
+  // reserved once and exactly: a block is uniform iff all its in-grid clamped values equal
+  // the same +-dx. Columns are visited in a scattered fixed order (23 is coprime with 64)
+  // and the scan stops at the first differing value, which a block crossed by the surface
+  // shows within a column or two.
+  void classifyExactly() {
+    std::vector<Vec3i> near;
+    for (int bk = 0; bk < bd.z(); ++bk)
+      for (int bj = 0; bj < bd.y(); ++bj)
+        for (int bi = 0; bi < bd.x(); ++bi)
+          if (state[blockIndex(bi, bj, bk)] == kNearBlock) near.emplace_back(bi, bj, bk);
+    parallelFor(long(near.size()), threads, [&](long n) {
+      const Vec3i b = near[size_t(n)];
+      const Vec3i v0 = b * B, e = extent(v0);
+      float first = 0.0f, col[B];
+      bool have = false, uniform = true;
+      for (int c = 0; c < B * B && uniform; ++c) {
+        const int q = (c * 23) % (B * B), i = q % B, j = q / B;
+        if (i >= e.x() || j >= e.y()) continue;
+        column(v0, i, j, e.z(), col);
+        if (!have) {
+          first = col[0];
+          have = true;
+          if (first != fdx && first != -fdx) uniform = false;
+        }
+        for (int k = 0; k < e.z() && uniform; ++k) uniform = col[k] == first;
+      }
+      state[blockIndex(b.x(), b.y(), b.z())] =
+          uniform ? (first > 0 ? kAirBlock : kSoilBlock) : kNearBlock;
+    });
+  }
+
+  // Serial: uniform blocks first (frees their slots), then allocate the dense ones at once.
+  // Returns the dense blocks.
+  std::vector<Vec3i> allocate() {
+    std::vector<Vec3i> dense;
+    for (int bk = 0; bk < bd.z(); ++bk)
+      for (int bj = 0; bj < bd.y(); ++bj)
+        for (int bi = 0; bi < bd.x(); ++bi) {
+          const uint8_t st = state[blockIndex(bi, bj, bk)];
+          if (st == kAirBlock) grid.setBlockUniform(bi, bj, bk, SparseGrid::BlockState::Air);
+          else if (st == kSoilBlock) grid.setBlockUniform(bi, bj, bk, SparseGrid::BlockState::Soil);
+          else dense.emplace_back(bi, bj, bk);
+        }
+    state = std::vector<uint8_t>();
+    size_t fresh = 0;
+    for (const Vec3i& b : dense)
+      if (grid.blockState(b.x(), b.y(), b.z()) != SparseGrid::BlockState::Dense) ++fresh;
+    grid.reserveDenseBlocks(grid.denseBlockCount() + fresh);
+    for (const Vec3i& b : dense) grid.denseBlock(b.x(), b.y(), b.z());
+    return dense;
+  }
+
+  void fillDense(const std::vector<Vec3i>& dense) {
+    std::vector<float*> data(dense.size());  // stable now: no further allocation
+    for (size_t i = 0; i < dense.size(); ++i) data[i] = grid.denseBlock(dense[i].x(), dense[i].y(), dense[i].z());
+    parallelFor(long(dense.size()), threads, [&](long n) {
+      const Vec3i v0 = dense[size_t(n)] * B, e = extent(v0);
+      float* d = data[size_t(n)];
+      float col[B];
+      for (int j = 0; j < e.y(); ++j)
+        for (int i = 0; i < e.x(); ++i) {
+          column(v0, i, j, e.z(), col);
+          for (int k = 0; k < e.z(); ++k) d[(k * B + j) * B + i] = col[k];
+        }
+      // Vertices beyond the grid (partial blocks on the far faces) copy their nearest in-grid
+      // vertex: a smooth extension for consumers of blockData(); get() reads them as air.
+      if (e != Vec3i::Constant(B)) {
+        for (int k = 0; k < B; ++k)
+          for (int j = 0; j < B; ++j)
+            for (int i = 0; i < B; ++i)
+              if (i >= e.x() || j >= e.y() || k >= e.z())
+                d[(k * B + j) * B + i] = d[(std::min(k, e.z() - 1) * B + std::min(j, e.y() - 1)) * B + std::min(i, e.x() - 1)];
+      }
+    });
+    for (const Vec3i& b : dense) grid.touchBlock(b.x(), b.y(), b.z());
+  }
+};
+
 }  // namespace
 
 // Block classification (SPEC section 1: values clamped to [-dx, dx]). The terrain SDF f is a
@@ -368,140 +526,10 @@ void parallelFor(long n, int threads, const F& body) {
 // strictly inside the band and its dense storage is reserved once, without slack.
 void fillGrid(SparseGrid& grid, const Terrain& terrain, int threads) {
   if (threads < 1) throw Error("fillGrid: thread count must be >= 1");
-  constexpr int B = SparseGrid::kBlock;
-  constexpr int S = 4;  // blocks per superblock edge
-  const double dx = grid.dx();
-  const Vec3i dims = grid.dims();
-  const Vec3i bd = grid.blockDims();
-  const Vec3 origin = grid.origin();
-  const double sqrt3 = std::sqrt(3.0);
-  // Relative margin against round-off in the SDF evaluation (keeps the test conservative).
-  const double margin = dx * (1.0 + 1e-6);
-
-  // Classifies the cube of n^3 vertices starting at vertex v0: Air/Soil when provably
-  // uniform, Near otherwise.
-  auto classify = [&](const Vec3i& v0, int n) -> uint8_t {
-    const double half = 0.5 * (n - 1);
-    const Vec3 c = origin + dx * (v0.cast<double>() + Vec3::Constant(half));
-    const double f = terrain.sdf(c);
-    if (std::abs(f) > sqrt3 * half * dx + margin) return f > 0 ? kAirBlock : kSoilBlock;
-    return kNearBlock;
-  };
-
-  const long nblocks = long(bd.x()) * bd.y() * bd.z();
-  std::vector<uint8_t> state(size_t(nblocks), kNearBlock);
-  const Vec3i sd((bd.x() + S - 1) / S, (bd.y() + S - 1) / S, (bd.z() + S - 1) / S);
-  const long nsuper = long(sd.x()) * sd.y() * sd.z();
-  parallelFor(nsuper, threads, [&](long s) {
-    const Vec3i sb(int(s % sd.x()), int((s / sd.x()) % sd.y()), int(s / (long(sd.x()) * sd.y())));
-    const uint8_t coarse = classify(sb * (S * B), S * B);
-    for (int bk = sb.z() * S; bk < std::min(bd.z(), (sb.z() + 1) * S); ++bk)
-      for (int bj = sb.y() * S; bj < std::min(bd.y(), (sb.y() + 1) * S); ++bj)
-        for (int bi = sb.x() * S; bi < std::min(bd.x(), (sb.x() + 1) * S); ++bi) {
-          uint8_t st = coarse;
-          if (st == kNearBlock) st = classify(Vec3i(bi, bj, bk) * B, B);
-          if (st == kNearBlock) {
-            // Octants: uniform when all octants inside the grid are uniform alike.
-            int air = 0, soil = 0, count = 0;
-            for (int o = 0; o < 8; ++o) {
-              const Vec3i v0 = Vec3i(bi, bj, bk) * B + Vec3i(o & 1, (o >> 1) & 1, o >> 2) * (B / 2);
-              if (v0.x() >= dims.x() || v0.y() >= dims.y() || v0.z() >= dims.z()) continue;
-              ++count;
-              const uint8_t os = classify(v0, B / 2);
-              if (os == kNearBlock) break;
-              (os == kAirBlock ? air : soil)++;
-            }
-            if (air == count) st = kAirBlock;
-            else if (soil == count) st = kSoilBlock;
-          }
-          state[(size_t(bk) * bd.y() + bj) * bd.x() + bi] = st;
-        }
-  });
-
-  std::vector<Vec3i> near;
-  for (int bk = 0; bk < bd.z(); ++bk)
-    for (int bj = 0; bj < bd.y(); ++bj)
-      for (int bi = 0; bi < bd.x(); ++bi)
-        if (state[(size_t(bk) * bd.y() + bj) * bd.x() + bi] == kNearBlock) near.emplace_back(bi, bj, bk);
-
-  const float fdx = float(dx);
-  // Clamped values of one vertex column (x, y fixed) of block b, in-grid vertices only.
-  auto column = [&](const Vec3i& v0, int i, int j, int nk, float* out) {
-    double z[B], f[B];
-    for (int k = 0; k < nk; ++k) z[k] = grid.position(v0.x() + i, v0.y() + j, v0.z() + k).z();
-    const Vec3 p = grid.position(v0.x() + i, v0.y() + j, v0.z());
-    terrain.sdfColumn(p.x(), p.y(), z, nk, f);
-    for (int k = 0; k < nk; ++k) out[k] = std::clamp(float(f[k]), -fdx, fdx);
-  };
-  auto extent = [&](const Vec3i& v0) {
-    return Vec3i(std::min(B, dims.x() - v0.x()), std::min(B, dims.y() - v0.y()), std::min(B, dims.z() - v0.z()));
-  };
-
-  // Exact test for the blocks the bounds could not settle, so that dense storage is
-  // reserved once and exactly: a block is uniform iff all its in-grid clamped values equal
-  // the same +-dx. Columns are visited in a scattered fixed order (23 is coprime with 64)
-  // and the scan stops at the first differing value, which a block crossed by the surface
-  // shows within a column or two.
-  parallelFor(long(near.size()), threads, [&](long n) {
-    const Vec3i b = near[size_t(n)];
-    const Vec3i v0 = b * B, e = extent(v0);
-    float first = 0.0f, col[B];
-    bool have = false, uniform = true;
-    for (int c = 0; c < B * B && uniform; ++c) {
-      const int q = (c * 23) % (B * B), i = q % B, j = q / B;
-      if (i >= e.x() || j >= e.y()) continue;
-      column(v0, i, j, e.z(), col);
-      if (!have) {
-        first = col[0];
-        have = true;
-        if (first != fdx && first != -fdx) uniform = false;
-      }
-      for (int k = 0; k < e.z() && uniform; ++k) uniform = col[k] == first;
-    }
-    state[(size_t(b.z()) * bd.y() + b.y()) * bd.x() + b.x()] =
-        uniform ? (first > 0 ? kAirBlock : kSoilBlock) : kNearBlock;
-  });
-
-  // Serial: uniform blocks first (frees their slots), then allocate the dense ones at once.
-  std::vector<Vec3i> dense;
-  for (int bk = 0; bk < bd.z(); ++bk)
-    for (int bj = 0; bj < bd.y(); ++bj)
-      for (int bi = 0; bi < bd.x(); ++bi) {
-        const uint8_t st = state[(size_t(bk) * bd.y() + bj) * bd.x() + bi];
-        if (st == kAirBlock) grid.setBlockUniform(bi, bj, bk, SparseGrid::BlockState::Air);
-        else if (st == kSoilBlock) grid.setBlockUniform(bi, bj, bk, SparseGrid::BlockState::Soil);
-        else dense.emplace_back(bi, bj, bk);
-      }
-  state = std::vector<uint8_t>();
-  near = std::vector<Vec3i>();
-  size_t fresh = 0;
-  for (const Vec3i& b : dense)
-    if (grid.blockState(b.x(), b.y(), b.z()) != SparseGrid::BlockState::Dense) ++fresh;
-  grid.reserveDenseBlocks(grid.denseBlockCount() + fresh);
-  for (const Vec3i& b : dense) grid.denseBlock(b.x(), b.y(), b.z());
-  std::vector<float*> data(dense.size());  // stable now: no further allocation
-  for (size_t i = 0; i < dense.size(); ++i) data[i] = grid.denseBlock(dense[i].x(), dense[i].y(), dense[i].z());
-
-  parallelFor(long(dense.size()), threads, [&](long n) {
-    const Vec3i v0 = dense[size_t(n)] * B, e = extent(v0);
-    float* d = data[size_t(n)];
-    float col[B];
-    for (int j = 0; j < e.y(); ++j)
-      for (int i = 0; i < e.x(); ++i) {
-        column(v0, i, j, e.z(), col);
-        for (int k = 0; k < e.z(); ++k) d[(k * B + j) * B + i] = col[k];
-      }
-    // Vertices beyond the grid (partial blocks on the far faces) copy their nearest in-grid
-    // vertex: a smooth extension for consumers of blockData(); get() reads them as air.
-    if (e != Vec3i::Constant(B)) {
-      for (int k = 0; k < B; ++k)
-        for (int j = 0; j < B; ++j)
-          for (int i = 0; i < B; ++i)
-            if (i >= e.x() || j >= e.y() || k >= e.z())
-              d[(k * B + j) * B + i] = d[(std::min(k, e.z() - 1) * B + std::min(j, e.y() - 1)) * B + std::min(i, e.x() - 1)];
-    }
-  });
-  for (const Vec3i& b : dense) grid.touchBlock(b.x(), b.y(), b.z());
+  GridFill fill(grid, terrain, threads);
+  fill.classifyByBounds();
+  fill.classifyExactly();
+  fill.fillDense(fill.allocate());
 }
 
 void fillGrid(SparseGrid& grid, const Terrain& terrain) { fillGrid(grid, terrain, 2); }

@@ -295,76 +295,79 @@ void ChunkedMesher::gather(const SparseGrid& grid, const Vec3i& first) {
   }
 }
 
-bool ChunkedMesher::meshChunk(const SparseGrid& grid, const ChunkKey& key, TriangleMesh& out) {
-  const int C = chunk_cells_;
-  const Vec3i first(C * key.x, C * key.y, C * key.z);  // first vertex of the chunk's cells
-  Vec3i cells;
-  for (int a = 0; a < 3; ++a) cells[a] = std::min(C, dims_[a] - 1 - first[a]);
+// True when all cells of the chunk lie in uniform blocks of one state: no surface to mesh.
+bool ChunkedMesher::uniformChunk(const SparseGrid& grid, const Vec3i& first,
+                                 const Vec3i& cells) const {
+  int state = -1;
+  const Vec3i b0 = first / kB, b1 = (first + cells) / kB;
+  for (int bk = b0.z(); bk <= b1.z(); ++bk)
+    for (int bj = b0.y(); bj <= b1.y(); ++bj)
+      for (int bi = b0.x(); bi <= b1.x(); ++bi) {
+        const auto s = grid.blockState(bi, bj, bk);
+        if (s == SparseGrid::BlockState::Dense || (state >= 0 && int(s) != state)) return false;
+        state = int(s);
+      }
+  return true;
+}
 
-  // All cells in uniform blocks of one state: no surface, no per-cell work.
-  {
-    bool uniform = true;
-    int state = -1;
-    const Vec3i b0 = first / kB, b1 = (first + cells) / kB;
-    for (int bk = b0.z(); bk <= b1.z() && uniform; ++bk)
-      for (int bj = b0.y(); bj <= b1.y() && uniform; ++bj)
-        for (int bi = b0.x(); bi <= b1.x() && uniform; ++bi) {
-          const auto s = grid.blockState(bi, bj, bk);
-          if (s == SparseGrid::BlockState::Dense || (state >= 0 && int(s) != state)) uniform = false;
-          state = int(s);
-        }
-    if (uniform) return false;
-  }
-
-  gather(grid, first);
-  const int n = C + 3;
+// The surface vertex on the grid edge from local vertex (vi, vj, vk) along `axis`, appended
+// to `out`: linear interpolation of the zero crossing, normal from the interpolated central
+// differences of values_ (one-sided at the grid boundary).
+uint32_t ChunkedMesher::edgeVertex(const Vec3i& first, int axis, int vi, int vj, int vk,
+                                   TriangleMesh& out) const {
+  const int n = chunk_cells_ + 3;
   const int stride[3] = {1, n, n * n};
-  const int m = C + 1;
-  const size_t m3 = size_t(m) * m * m;
   const float* L = values_.data();
-
   // Gradient scale per axis and local vertex: central differences span two cells, the
   // one-sided ones at the grid boundary one cell.
-  auto scale = [&](int axis, int g) { return (g == 0 || g == dims_[axis] - 1) ? 1.0 : 0.5; };
+  auto scale = [&](int a, int g) { return (g == 0 || g == dims_[a] - 1) ? 1.0 : 0.5; };
 
-  auto makeVertex = [&](int axis, int vi, int vj, int vk) -> uint32_t {
-    const int l0 = ((vk + 1) * n + (vj + 1)) * n + (vi + 1);
-    const int l1 = l0 + stride[axis];
-    const float v0 = L[l0], v1 = L[l1];
-    const double t = double(v0 / (v0 - v1));  // same expression as polygonizeCell()
-    const Vec3i g0 = first + Vec3i(vi, vj, vk);
-    Vec3i g1 = g0;
-    ++g1[axis];
-    Eigen::Vector3f p;
-    Vec3 normal;
-    for (int a = 0; a < 3; ++a) {
-      p[a] = float(origin_[a] + dx_ * (double(g0[a]) + (a == axis ? t : 0.0)));
-      const double d0 = double(L[l0 + stride[a]] - L[l0 - stride[a]]) * scale(a, g0[a]);
-      const double d1 = double(L[l1 + stride[a]] - L[l1 - stride[a]]) * scale(a, g1[a]);
-      normal[a] = (1.0 - t) * d0 + t * d1;
-    }
-    const double len = normal.norm();
-    if (len > 0.0 && std::isfinite(len)) {
-      normal /= len;
-    } else {
-      // Flat stencil (possible in the clamped band): fall back to the edge direction, soil to air.
-      normal = Vec3::Zero();
-      normal[axis] = v0 < 0.0f ? 1.0 : -1.0;
-    }
-    out.positions.push_back(p);
-    out.normals.push_back(normal.cast<float>());
-    return uint32_t(out.positions.size() - 1);
-  };
+  const int l0 = ((vk + 1) * n + (vj + 1)) * n + (vi + 1);
+  const int l1 = l0 + stride[axis];
+  const float v0 = L[l0], v1 = L[l1];
+  const double t = double(v0 / (v0 - v1));  // same expression as polygonizeCell()
+  const Vec3i g0 = first + Vec3i(vi, vj, vk);
+  Vec3i g1 = g0;
+  ++g1[axis];
+  Eigen::Vector3f p;
+  Vec3 normal;
+  for (int a = 0; a < 3; ++a) {
+    p[a] = float(origin_[a] + dx_ * (double(g0[a]) + (a == axis ? t : 0.0)));
+    const double d0 = double(L[l0 + stride[a]] - L[l0 - stride[a]]) * scale(a, g0[a]);
+    const double d1 = double(L[l1 + stride[a]] - L[l1 - stride[a]]) * scale(a, g1[a]);
+    normal[a] = (1.0 - t) * d0 + t * d1;
+  }
+  const double len = normal.norm();
+  if (len > 0.0 && std::isfinite(len)) {
+    normal /= len;
+  } else {
+    // Flat stencil (possible in the clamped band): fall back to the edge direction, soil to air.
+    normal = Vec3::Zero();
+    normal[axis] = v0 < 0.0f ? 1.0 : -1.0;
+  }
+  out.positions.push_back(p);
+  out.normals.push_back(normal.cast<float>());
+  return uint32_t(out.positions.size() - 1);
+}
 
-  // Corner signs, one byte per vertex of the chunk's cells (x fastest, m per axis).
-  signs_.resize(m3);
+// Corner signs, one byte per vertex of the chunk's cells (x fastest, m = C + 1 per axis).
+void ChunkedMesher::gatherSigns() {
+  const int n = chunk_cells_ + 3;
+  const int m = chunk_cells_ + 1;
+  const float* L = values_.data();
+  signs_.resize(size_t(m) * m * m);
   for (int k = 0, v = 0; k < m; ++k)
     for (int j = 0; j < m; ++j) {
       const float* src = L + ((k + 1) * n + (j + 1)) * n + 1;
       for (int i = 0; i < m; ++i, ++v) signs_[v] = uint8_t(src[i] < 0.0f);
     }
-  const uint8_t* S = signs_.data();
+}
 
+// Marching cubes over the chunk's cells from signs_, sharing one vertex per grid edge.
+void ChunkedMesher::polygonize(const Vec3i& first, const Vec3i& cells, TriangleMesh& out) {
+  const int m = chunk_cells_ + 1;
+  const size_t m3 = size_t(m) * m * m;
+  const uint8_t* S = signs_.data();
   for (int ck = 0; ck < cells.z(); ++ck) {
     for (int cj = 0; cj < cells.y(); ++cj) {
       // Per vertex column i of this row of cells, the signs of its four vertices in the
@@ -395,7 +398,7 @@ bool ChunkedMesher::meshChunk(const SparseGrid& grid, const ChunkKey& key, Trian
           const size_t s = axis * m3 + (size_t(vk) * m + vj) * m + vi;
           uint32_t& slot = edge_vertex_[s];
           if (slot == ~0u) {
-            slot = makeVertex(axis, vi, vj, vk);
+            slot = edgeVertex(first, axis, vi, vj, vk, out);
             used_edges_.push_back(uint32_t(s));
           }
           ids[e] = slot;
@@ -408,6 +411,17 @@ bool ChunkedMesher::meshChunk(const SparseGrid& grid, const ChunkKey& key, Trian
   // Leave the edge table all-empty for the next chunk (cheaper than clearing it whole).
   for (const uint32_t s : used_edges_) edge_vertex_[s] = ~0u;
   used_edges_.clear();
+}
+
+bool ChunkedMesher::meshChunk(const SparseGrid& grid, const ChunkKey& key, TriangleMesh& out) {
+  const int C = chunk_cells_;
+  const Vec3i first(C * key.x, C * key.y, C * key.z);  // first vertex of the chunk's cells
+  Vec3i cells;
+  for (int a = 0; a < 3; ++a) cells[a] = std::min(C, dims_[a] - 1 - first[a]);
+  if (uniformChunk(grid, first, cells)) return false;
+  gather(grid, first);
+  gatherSigns();
+  polygonize(first, cells, out);
   stats_.cells_visited += int64_t(cells.x()) * cells.y() * cells.z();
   return true;
 }

@@ -1,4 +1,4 @@
-// Chunked, incremental marching cubes of the soil surface (SPEC section 7): the zero level
+// Chunked, incremental marching cubes of the soil surface (docs/model.md section 7): the zero level
 // set of a SparseGrid is kept as one indexed TriangleMesh per chunk of C^3 cells, and
 // update() rebuilds only the chunks that a changed block can affect.
 //
@@ -108,7 +108,13 @@ class ChunkedMesher {
   void rebuildMarked(const SparseGrid& grid);
   /// Mesh one chunk into `out`; returns false (and leaves out empty) for uniform chunks.
   bool meshChunk(const SparseGrid& grid, const ChunkKey& key, TriangleMesh& out);
+  // The phases of meshChunk(), in order.
+  bool uniformChunk(const SparseGrid& grid, const Vec3i& first, const Vec3i& cells) const;
   void gather(const SparseGrid& grid, const Vec3i& first);
+  void gatherSigns();
+  void polygonize(const Vec3i& first, const Vec3i& cells, TriangleMesh& out);
+  uint32_t edgeVertex(const Vec3i& first, int axis, int vi, int vj, int vk,
+                      TriangleMesh& out) const;
 
   int chunk_cells_;
   bool initialised_ = false;
