@@ -153,9 +153,28 @@ struct Renderer::Impl {
     if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, width, height))
       throw Error("OSMesaMakeCurrent failed");
   }
+  /// Projection, view and light direction of one frame.
+  struct View {
+    Eigen::Matrix4f view, proj, view_proj;
+    Eigen::Vector3f light;  ///< unit vector towards the key light, world frame
+  };
+
   void init();
   void destroy();
   Image render(const FrameScene& scene);
+
+  // The phases of render(), in order.
+  static void checkCamera(const Camera& cam);
+  std::vector<const GpuMesh*> uploadMeshes(const FrameScene& scene,
+                                           std::vector<GpuMesh>& transient);
+  View fitView(const FrameScene& scene, const std::vector<const GpuMesh*>& gpu) const;
+  void drawBackground();
+  static void setShadingUniforms(GLuint prog, const FrameScene& scene, const View& v);
+  void drawMeshes(const FrameScene& scene, const std::vector<const GpuMesh*>& gpu, const View& v);
+  void drawSpheres(const FrameScene& scene, const View& v);
+  void drawLines(const FrameScene& scene, const View& v);
+  void evictStale();
+  Image readImage() const;
 };
 
 void Renderer::Impl::init() {
@@ -190,7 +209,10 @@ void Renderer::Impl::init() {
     throw Error("render: the " + std::to_string(samples) + "x multisampled framebuffer of " +
                 std::to_string(width) + "x" + std::to_string(height) + " is incomplete");
 
-  const std::string& dir = options.shader_dir;
+  const std::string dir = options.shader_dir.empty() ? defaultShaderDir() : options.shader_dir;
+  if (dir.empty())
+    throw Error("render: no shader directory: set TERRACUT_SHADER_DIR, or install terracut "
+                "(<prefix>/share/terracut/shaders) or run it from its build tree (<build>/shaders)");
   bg_prog = detail::buildProgram(dir, "background.vert", "background.frag");
   mesh_prog = detail::buildProgram(dir, "mesh.vert", "mesh.frag");
   sphere_prog = detail::buildProgram(dir, "sphere.vert", "mesh.frag");
@@ -251,19 +273,16 @@ void Renderer::Impl::destroy() {
   ctx = nullptr;
 }
 
-Image Renderer::Impl::render(const FrameScene& scene) {
-  makeCurrent();
-  ++frame;
-  stats = RenderStats();
-  const Camera& cam = scene.camera;
+void Renderer::Impl::checkCamera(const Camera& cam) {
   if (!((cam.target - cam.eye).norm() > 0.0f) || !(cam.up.norm() > 0.0f) ||
       (cam.target - cam.eye).normalized().cross(cam.up.normalized()).norm() < 1e-6f)
     throw Error("render: degenerate camera (eye == target, or up parallel to the view)");
   if (!(cam.fov_deg > 0.0f && cam.fov_deg < 180.0f))
     throw Error("render: camera fov_deg must be in (0, 180), got " + std::to_string(cam.fov_deg));
+}
 
-  // Upload what is new or changed first: the scene bounds need every mesh's bounds.
-  std::vector<GpuMesh> transient;
+std::vector<const GpuMesh*> Renderer::Impl::uploadMeshes(const FrameScene& scene,
+                                                         std::vector<GpuMesh>& transient) {
   std::vector<const GpuMesh*> gpu(scene.meshes.size(), nullptr);
   transient.reserve(scene.meshes.size());
   for (size_t i = 0; i < scene.meshes.size(); ++i) {
@@ -304,7 +323,12 @@ Image Renderer::Impl::render(const FrameScene& scene) {
     if (d.mesh->indices.empty()) continue;
     gpu[i] = d.cache_key == 0 ? &transient[t++] : &cache.at(d.cache_key);
   }
+  return gpu;
+}
 
+Renderer::Impl::View Renderer::Impl::fitView(const FrameScene& scene,
+                                             const std::vector<const GpuMesh*>& gpu) const {
+  const Camera& cam = scene.camera;
   // Near and far planes fitted to what is drawn, so the 24-bit depth buffer is spent where
   // the geometry is.
   const Eigen::Vector3f fwd = (cam.target - cam.eye).normalized();
@@ -332,10 +356,10 @@ Image Renderer::Impl::render(const FrameScene& scene) {
   float znear = std::max({dmin * 0.98f, zfar * 1e-4f, 1e-3f});
   if (znear >= zfar) znear = zfar * 1e-4f;
   const float aspect = float(width) / float(height);
-  const Eigen::Matrix4f view = lookAt(cam.eye, cam.target, cam.up);
-  const Eigen::Matrix4f proj =
-      perspective(cam.fov_deg * std::numbers::pi_v<float> / 180.0f, aspect, znear, zfar);
-  const Eigen::Matrix4f view_proj = proj * view;
+  View v;
+  v.view = lookAt(cam.eye, cam.target, cam.up);
+  v.proj = perspective(cam.fov_deg * std::numbers::pi_v<float> / 180.0f, aspect, znear, zfar);
+  v.view_proj = v.proj * v.view;
 
   // Key light from above, behind the viewer's left shoulder (camera-relative in azimuth, so
   // every view shows lit and shaded faces; a fixed elevation of about 47 deg, low enough for
@@ -345,9 +369,11 @@ Image Renderer::Impl::render(const FrameScene& scene) {
   if (fwd_h.norm() < 1e-3f) fwd_h = Eigen::Vector3f(1.0f, 0.0f, 0.0f);
   fwd_h.normalize();
   const Eigen::Vector3f right_h = fwd_h.cross(Eigen::Vector3f::UnitZ());
-  const Eigen::Vector3f light =
-      (-0.7f * right_h - 0.3f * fwd_h + 0.8f * Eigen::Vector3f::UnitZ()).normalized();
+  v.light = (-0.7f * right_h - 0.3f * fwd_h + 0.8f * Eigen::Vector3f::UnitZ()).normalized();
+  return v;
+}
 
+void Renderer::Impl::drawBackground() {
   glBindFramebuffer(GL_FRAMEBUFFER, fbo);
   glViewport(0, 0, width, height);
   glDisable(GL_CULL_FACE);  // soil is seen from both sides at the grid boundary and in cuts
@@ -366,18 +392,21 @@ Image Renderer::Impl::render(const FrameScene& scene) {
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDepthMask(GL_TRUE);
+}
 
-  auto setShadingUniforms = [&](GLuint prog) {
-    glUniformMatrix4fv(detail::uniform(prog, "u_view_proj"), 1, GL_FALSE, view_proj.data());
-    glUniform3fv(detail::uniform(prog, "u_eye"), 1, cam.eye.data());
-    glUniform3fv(detail::uniform(prog, "u_light_dir"), 1, light.data());
-    glUniform1f(detail::uniform(prog, "u_contour_spacing"), std::max(0.0f, scene.contour_spacing));
-    glUniform1f(detail::uniform(prog, "u_grid_spacing"),
-                scene.ground_grid ? std::max(0.0f, scene.grid_spacing) : 0.0f);
-  };
+void Renderer::Impl::setShadingUniforms(GLuint prog, const FrameScene& scene, const View& v) {
+  glUniformMatrix4fv(detail::uniform(prog, "u_view_proj"), 1, GL_FALSE, v.view_proj.data());
+  glUniform3fv(detail::uniform(prog, "u_eye"), 1, scene.camera.eye.data());
+  glUniform3fv(detail::uniform(prog, "u_light_dir"), 1, v.light.data());
+  glUniform1f(detail::uniform(prog, "u_contour_spacing"), std::max(0.0f, scene.contour_spacing));
+  glUniform1f(detail::uniform(prog, "u_grid_spacing"),
+              scene.ground_grid ? std::max(0.0f, scene.grid_spacing) : 0.0f);
+}
 
+void Renderer::Impl::drawMeshes(const FrameScene& scene, const std::vector<const GpuMesh*>& gpu,
+                                const View& v) {
   glUseProgram(mesh_prog);
-  setShadingUniforms(mesh_prog);
+  setShadingUniforms(mesh_prog, scene, v);
   const GLint u_model = detail::uniform(mesh_prog, "u_model");
   const GLint u_nmat = detail::uniform(mesh_prog, "u_normal_matrix");
   const GLint u_colour = detail::uniform(mesh_prog, "u_colour");
@@ -395,83 +424,77 @@ Image Renderer::Impl::render(const FrameScene& scene) {
     ++stats.meshes_drawn;
     stats.triangles += gpu[i]->index_count / 3;
   }
+}
 
-  if (!scene.spheres.empty()) {
-    std::vector<float> inst;
-    inst.reserve(scene.spheres.size() * 7);
-    for (const SphereDraw& s : scene.spheres) {
-      inst.insert(inst.end(), {s.centre.x(), s.centre.y(), s.centre.z(), s.radius});
-      inst.insert(inst.end(), {s.colour.x(), s.colour.y(), s.colour.z()});
-    }
-    glUseProgram(sphere_prog);
-    setShadingUniforms(sphere_prog);
-    glUniform1i(detail::uniform(sphere_prog, "u_kind"), 3);
-    glBindBuffer(GL_ARRAY_BUFFER, sphere_instances);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(inst.size() * sizeof(float)),
-                 inst.data(), GL_STREAM_DRAW);
-    glBindVertexArray(sphere_mesh.vao);
-    glDrawElementsInstanced(GL_TRIANGLES, sphere_mesh.index_count, GL_UNSIGNED_INT, nullptr,
-                            static_cast<GLsizei>(scene.spheres.size()));
-    stats.spheres = static_cast<int>(scene.spheres.size());
-    stats.triangles += long(sphere_mesh.index_count / 3) * stats.spheres;
+void Renderer::Impl::drawSpheres(const FrameScene& scene, const View& v) {
+  if (scene.spheres.empty()) return;
+  std::vector<float> inst;
+  inst.reserve(scene.spheres.size() * 7);
+  for (const SphereDraw& s : scene.spheres) {
+    inst.insert(inst.end(), {s.centre.x(), s.centre.y(), s.centre.z(), s.radius});
+    inst.insert(inst.end(), {s.colour.x(), s.colour.y(), s.colour.z()});
   }
+  glUseProgram(sphere_prog);
+  setShadingUniforms(sphere_prog, scene, v);
+  glUniform1i(detail::uniform(sphere_prog, "u_kind"), 3);
+  glBindBuffer(GL_ARRAY_BUFFER, sphere_instances);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(inst.size() * sizeof(float)),
+               inst.data(), GL_STREAM_DRAW);
+  glBindVertexArray(sphere_mesh.vao);
+  glDrawElementsInstanced(GL_TRIANGLES, sphere_mesh.index_count, GL_UNSIGNED_INT, nullptr,
+                          static_cast<GLsizei>(scene.spheres.size()));
+  stats.spheres = static_cast<int>(scene.spheres.size());
+  stats.triangles += long(sphere_mesh.index_count / 3) * stats.spheres;
+}
 
-  if (!scene.lines.empty()) {
-    std::vector<float> inst;
-    inst.reserve(scene.lines.size() * 9);
-    for (const LineDraw& l : scene.lines) {
-      inst.insert(inst.end(), {l.a.x(), l.a.y(), l.a.z(), l.b.x(), l.b.y(), l.b.z()});
-      inst.insert(inst.end(), {l.colour.x(), l.colour.y(), l.colour.z()});
-    }
-    const float width_px =
-        scene.line_width_px > 0.0f ? scene.line_width_px : std::max(1.5f, height / 300.0f);
-    glUseProgram(line_prog);
-    glUniformMatrix4fv(detail::uniform(line_prog, "u_view"), 1, GL_FALSE, view.data());
-    glUniformMatrix4fv(detail::uniform(line_prog, "u_proj"), 1, GL_FALSE, proj.data());
-    glUniform2f(detail::uniform(line_prog, "u_viewport"), float(width), float(height));
-    glUniform1f(detail::uniform(line_prog, "u_width_px"), width_px);
-    glUniform1f(detail::uniform(line_prog, "u_depth_bias"), std::clamp(scene.line_depth_bias, 0.0f, 0.5f));
-    glBindBuffer(GL_ARRAY_BUFFER, line_instances);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(inst.size() * sizeof(float)),
-                 inst.data(), GL_STREAM_DRAW);
-    glBindVertexArray(line_vao);
-    const GLint u_alpha = detail::uniform(line_prog, "u_alpha");
-    const GLsizei n_lines = static_cast<GLsizei>(scene.lines.size());
-    glUniform1f(u_alpha, 1.0f);
-    if (scene.lines_on_top) {
-      glDisable(GL_DEPTH_TEST);
-      glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, n_lines);
-      glEnable(GL_DEPTH_TEST);
-    } else {
-      // Pass 1: the visible parts, solid. Pass 2: the parts behind soil or tool, blended
-      // at hidden_line_opacity and without depth writes (hidden-line style of a figure).
-      glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, n_lines);
-      const float hidden = std::clamp(scene.hidden_line_opacity, 0.0f, 1.0f);
-      if (hidden > 0.0f) {
-        glDepthFunc(GL_GREATER);
-        glDepthMask(GL_FALSE);
-        glEnable(GL_BLEND);
-        glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-        glUniform1f(u_alpha, hidden);
-        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, n_lines);
-        glDisable(GL_BLEND);
-        glDepthMask(GL_TRUE);
-        glDepthFunc(GL_LESS);
-      }
-    }
-    stats.lines = static_cast<int>(scene.lines.size());
+void Renderer::Impl::drawLines(const FrameScene& scene, const View& v) {
+  if (scene.lines.empty()) return;
+  std::vector<float> inst;
+  inst.reserve(scene.lines.size() * 9);
+  for (const LineDraw& l : scene.lines) {
+    inst.insert(inst.end(), {l.a.x(), l.a.y(), l.a.z(), l.b.x(), l.b.y(), l.b.z()});
+    inst.insert(inst.end(), {l.colour.x(), l.colour.y(), l.colour.z()});
   }
-  glBindVertexArray(0);
+  const float width_px =
+      scene.line_width_px > 0.0f ? scene.line_width_px : std::max(1.5f, height / 300.0f);
+  glUseProgram(line_prog);
+  glUniformMatrix4fv(detail::uniform(line_prog, "u_view"), 1, GL_FALSE, v.view.data());
+  glUniformMatrix4fv(detail::uniform(line_prog, "u_proj"), 1, GL_FALSE, v.proj.data());
+  glUniform2f(detail::uniform(line_prog, "u_viewport"), float(width), float(height));
+  glUniform1f(detail::uniform(line_prog, "u_width_px"), width_px);
+  glUniform1f(detail::uniform(line_prog, "u_depth_bias"), std::clamp(scene.line_depth_bias, 0.0f, 0.5f));
+  glBindBuffer(GL_ARRAY_BUFFER, line_instances);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(inst.size() * sizeof(float)),
+               inst.data(), GL_STREAM_DRAW);
+  glBindVertexArray(line_vao);
+  const GLint u_alpha = detail::uniform(line_prog, "u_alpha");
+  const GLsizei n_lines = static_cast<GLsizei>(scene.lines.size());
+  glUniform1f(u_alpha, 1.0f);
+  if (scene.lines_on_top) {
+    glDisable(GL_DEPTH_TEST);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, n_lines);
+    glEnable(GL_DEPTH_TEST);
+  } else {
+    // Pass 1: the visible parts, solid. Pass 2: the parts behind soil or tool, blended
+    // at hidden_line_opacity and without depth writes (hidden-line style of a figure).
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, n_lines);
+    const float hidden = std::clamp(scene.hidden_line_opacity, 0.0f, 1.0f);
+    if (hidden > 0.0f) {
+      glDepthFunc(GL_GREATER);
+      glDepthMask(GL_FALSE);
+      glEnable(GL_BLEND);
+      glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+      glUniform1f(u_alpha, hidden);
+      glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, n_lines);
+      glDisable(GL_BLEND);
+      glDepthMask(GL_TRUE);
+      glDepthFunc(GL_LESS);
+    }
+  }
+  stats.lines = static_cast<int>(scene.lines.size());
+}
 
-  // Resolve the multisampled image into OSMesa's single-sampled buffer and read it.
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
-  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
-  glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-  glBindFramebuffer(GL_FRAMEBUFFER, 0);
-  glFinish();
-  releaseTransient(transient);
-  checkGl("Renderer::render");
-
+void Renderer::Impl::evictStale() {
   for (auto it = cache.begin(); it != cache.end();) {
     if (frame - it->second.last_used >= options.cache_evict_frames) {
       it->second.release();
@@ -481,7 +504,9 @@ Image Renderer::Impl::render(const FrameScene& scene) {
     }
   }
   stats.cache_entries = static_cast<int>(cache.size());
+}
 
+Image Renderer::Impl::readImage() const {
   // OSMesa's buffer is bottom-up RGBA; the image is top-down RGB.
   Image img(width, height);
   for (int y = 0; y < height; ++y) {
@@ -494,6 +519,38 @@ Image Renderer::Impl::render(const FrameScene& scene) {
     }
   }
   return img;
+}
+
+// One frame in phases: check the camera, upload new or changed meshes (the depth range needs
+// every mesh's bounds), fit the view, draw background / meshes / spheres / lines, resolve the
+// multisampled image, evict meshes not drawn for a while, read the pixels back.
+Image Renderer::Impl::render(const FrameScene& scene) {
+  makeCurrent();
+  ++frame;
+  stats = RenderStats();
+  checkCamera(scene.camera);
+
+  std::vector<GpuMesh> transient;
+  const std::vector<const GpuMesh*> gpu = uploadMeshes(scene, transient);
+  const View v = fitView(scene, gpu);
+
+  drawBackground();
+  drawMeshes(scene, gpu, v);
+  drawSpheres(scene, v);
+  drawLines(scene, v);
+  glBindVertexArray(0);
+
+  // Resolve the multisampled image into OSMesa's single-sampled buffer and read it.
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+  glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glFinish();
+  releaseTransient(transient);
+  checkGl("Renderer::render");
+
+  evictStale();
+  return readImage();
 }
 
 Renderer::Renderer(int width, int height, const RendererOptions& options)

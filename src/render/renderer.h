@@ -1,4 +1,4 @@
-// Offline renderer (SPEC section 7): OSMesa (llvmpipe, no display, no GPU), OpenGL 3.3
+// Offline renderer (docs/model.md section 7): OSMesa (llvmpipe, no display, no GPU), OpenGL 3.3
 // core, 4x MSAA, shaders loaded from files at run time.
 //
 //   Renderer r(1280, 720);               // throws Error if OSMesa or a shader fails
@@ -30,8 +30,14 @@
 
 namespace terracut {
 
+/// The directory the shaders are read from when RendererOptions::shader_dir is empty, the
+/// first of: $TERRACUT_SHADER_DIR; <executable dir>/../share/terracut/shaders (an install);
+/// <executable dir>/shaders (a build tree: the build copies shaders/ there). A candidate
+/// counts when it holds mesh.vert. Empty when none does.
+std::string defaultShaderDir();
+
 struct RendererOptions {
-  std::string shader_dir = TERRACUT_SHADER_DIR;  ///< where mesh.vert etc. are read from
+  std::string shader_dir;  ///< where mesh.vert etc. are read from; empty: defaultShaderDir()
   int samples = 4;                               ///< MSAA samples (llvmpipe's maximum is 4)
   int cache_evict_frames = 8;                    ///< free cache entries unused this many frames
   int sphere_subdivisions = 1;                   ///< icosphere level: 20 * 4^n triangles (80 at 1)

@@ -1,10 +1,28 @@
 #include "render/shader_program.h"
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "core/error.h"
+#include "render/renderer.h"
+
+namespace terracut {
+
+std::string defaultShaderDir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("TERRACUT_SHADER_DIR"); env && *env) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  const fs::path dir = exe.parent_path();
+  for (const fs::path& c : {dir / ".." / "share" / "terracut" / "shaders", dir / "shaders"})
+    if (fs::is_regular_file(c / "mesh.vert", ec)) return c.lexically_normal().string();
+  return "";
+}
+
+}  // namespace terracut
 
 namespace terracut::detail {
 
@@ -13,8 +31,9 @@ std::string readShaderFile(const std::string& dir, const std::string& name) {
   std::ifstream in(path, std::ios::binary);
   if (!in)
     throw Error("cannot read shader '" + path +
-                "' (shaders are loaded at run time from RendererOptions::shader_dir, "
-                "default TERRACUT_SHADER_DIR = '" TERRACUT_SHADER_DIR "')");
+                "' (shaders are loaded at run time from RendererOptions::shader_dir or, when "
+                "that is empty, from $TERRACUT_SHADER_DIR, <exe dir>/../share/terracut/shaders "
+                "or <exe dir>/shaders)");
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
