@@ -11,76 +11,265 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
+option(TERRACUT_BUILD_BENCH "Build the benchmarks in bench/ (figures, not tests)" ON)
+option(TERRACUT_BUILD_TESTS "Build the doctest executables in tests/ and register them with CTest" ON)
+
+include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 CONFIG REQUIRED)
 find_package(nlohmann_json 3.11 CONFIG REQUIRED)
-find_package(doctest CONFIG REQUIRED)
-# Bullet's own CONFIG file is broken on Debian (TOOLCHAIN.md): use pkg-config.
+# Bullet's own CONFIG file is broken on Debian (BulletConfig.cmake gives include and library
+# paths relative to an unset root and lists a BulletInverseDynamics library the package does
+# not ship): use Bullet's pkg-config file instead.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 set(TERRACUT_WARNINGS -Wall -Wextra)
 
-# ---- core library: every model, no OpenGL -----------------------------------
-file(GLOB_RECURSE TERRACUT_CORE_SOURCES CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/src/core/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/levelset/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/cutting/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/mesh/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/particles/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/scene/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
-add_library(terracut_core STATIC ${TERRACUT_CORE_SOURCES})
-target_include_directories(terracut_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_compile_options(terracut_core PRIVATE ${TERRACUT_WARNINGS})
-target_compile_definitions(terracut_core PUBLIC TERRACUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# ---- libraries: one per module of src/ -------------------------------------------------
+# Sources are listed explicitly (no globs): a new .cpp goes into its module's list below.
+# The link dependencies encode the layering (README "Layout"):
+#   core <- levelset <- mesh <- cutting <- particles     (the models; no OpenGL, no scene)
+#   levelset, mesh <- render                              (draws primitives; no model links it)
+#   cutting, levelset <- scene                            (composes the models' settings)
+#   scene, particles <- sim <- app (the terracut executable, with render)
+# terracut_check_layering() at the end fails the configure step if a model target reaches
+# scene, sim or render through its link closure.
+function(terracut_library name)
+  cmake_parse_arguments(PARSE_ARGV 1 ARG "" "" "SOURCES;PUBLIC_LIBS;PRIVATE_LIBS")
+  add_library(terracut_${name} STATIC ${ARG_SOURCES})
+  target_compile_options(terracut_${name} PRIVATE ${TERRACUT_WARNINGS})
+  target_link_libraries(terracut_${name} PUBLIC ${ARG_PUBLIC_LIBS} PRIVATE ${ARG_PRIVATE_LIBS})
+endfunction()
+
+terracut_library(core
+  SOURCES src/core/types.cpp src/core/stopwatch.cpp
+  PUBLIC_LIBS Eigen3::Eigen)
+target_include_directories(terracut_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
+
+terracut_library(levelset
+  SOURCES
+    src/levelset/carve.cpp
+    src/levelset/mesh_sdf.cpp
+    src/levelset/obj_loader.cpp
+    src/levelset/sparse_grid.cpp
+    src/levelset/terrain.cpp
+    src/levelset/tool_shape.cpp
+    src/levelset/volume.cpp
+    src/levelset/volume_tracker.cpp
+  PUBLIC_LIBS terracut_core
+  PRIVATE_LIBS PkgConfig::STB Threads::Threads)
+
+terracut_library(mesh
+  SOURCES src/mesh/chunked_mesher.cpp src/mesh/marching_cubes.cpp
+  PUBLIC_LIBS terracut_levelset)
+
+terracut_library(cutting
+  SOURCES
+    src/cutting/cutting_model.cpp
+    src/cutting/fee.cpp
+    src/cutting/slicing.cpp
+    src/cutting/slope_estimation.cpp
+  PUBLIC_LIBS terracut_levelset terracut_mesh)
+
+terracut_library(particles
+  SOURCES
+    src/particles/collision_mesh.cpp
+    src/particles/merge.cpp
+    src/particles/particle_system.cpp
+    src/particles/spawn.cpp
+    src/particles/surcharge.cpp
+  PUBLIC_LIBS terracut_cutting terracut_mesh terracut_levelset ${BULLET_LINK_LIBRARIES})
 # Bullet headers are not ours: include them as system headers so their warnings stay out.
-target_include_directories(terracut_core SYSTEM PUBLIC ${BULLET_INCLUDE_DIRS})
-target_link_libraries(terracut_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  ${BULLET_LINK_LIBRARIES} PkgConfig::STB)
+target_include_directories(terracut_particles SYSTEM PUBLIC ${BULLET_INCLUDE_DIRS})
 
-# ---- render library: OSMesa, shaders, PNG ------------------------------------
-file(GLOB_RECURSE TERRACUT_RENDER_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/render/*.cpp)
-add_library(terracut_render STATIC ${TERRACUT_RENDER_SOURCES})
-target_compile_options(terracut_render PRIVATE ${TERRACUT_WARNINGS})
-target_compile_definitions(terracut_render PUBLIC TERRACUT_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders")
-target_link_libraries(terracut_render PUBLIC terracut_core PkgConfig::OSMESA PkgConfig::STB)
+terracut_library(scene
+  SOURCES
+    src/scene/motion.cpp
+    src/scene/scene.cpp
+    src/scene/schema.cpp
+    src/scene/schema_table.cpp
+  PUBLIC_LIBS terracut_cutting terracut_levelset nlohmann_json::nlohmann_json)
 
-# ---- the command --------------------------------------------------------------
-file(GLOB_RECURSE TERRACUT_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/app/*.cpp)
-add_executable(terracut ${TERRACUT_APP_SOURCES})
+terracut_library(sim
+  SOURCES
+    src/sim/dynamic_tool.cpp
+    src/sim/scene_setup.cpp
+    src/sim/simulation.cpp
+    src/sim/timing.cpp
+  PUBLIC_LIBS terracut_scene terracut_particles terracut_cutting terracut_mesh
+    terracut_levelset nlohmann_json::nlohmann_json)
+
+terracut_library(render
+  SOURCES
+    src/render/frame_scene.cpp
+    src/render/icosphere.cpp
+    src/render/image.cpp
+    src/render/image_compare.cpp
+    src/render/reference_check.cpp
+    src/render/renderer.cpp
+    src/render/shader_program.cpp
+  PUBLIC_LIBS terracut_mesh terracut_levelset PkgConfig::OSMESA PkgConfig::STB
+  PRIVATE_LIBS nlohmann_json::nlohmann_json)
+
+# Shaders are read at run time (render/renderer.h, defaultShaderDir()): from
+# <exe dir>/../share/terracut/shaders in an install, from <build>/shaders in the build tree
+# (copied there at build time, so edits to shaders/ reach the next build), or from
+# $TERRACUT_SHADER_DIR.
+set(TERRACUT_SHADERS
+  background.frag background.vert line.frag line.vert mesh.frag mesh.vert sphere.vert)
+set(shader_copies)
+foreach(s ${TERRACUT_SHADERS})
+  add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/shaders/${s}
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${PROJECT_SOURCE_DIR}/shaders/${s}
+            ${PROJECT_BINARY_DIR}/shaders/${s}
+    DEPENDS ${PROJECT_SOURCE_DIR}/shaders/${s})
+  list(APPEND shader_copies ${PROJECT_BINARY_DIR}/shaders/${s})
+endforeach()
+add_custom_target(terracut_shaders ALL DEPENDS ${shader_copies})
+add_dependencies(terracut_render terracut_shaders)
+
+# ---- the command --------------------------------------------------------------------------
+add_executable(terracut
+  src/app/cmd_compare.cpp
+  src/app/cmd_fee.cpp
+  src/app/cmd_keys.cpp
+  src/app/cmd_run.cpp
+  src/app/frame_writer.cpp
+  src/app/main.cpp
+  src/app/output_dir.cpp)
 target_compile_options(terracut PRIVATE ${TERRACUT_WARNINGS})
-target_link_libraries(terracut PRIVATE terracut_core terracut_render)
+target_link_libraries(terracut PRIVATE terracut_sim terracut_render)
 
-# ---- benchmarks (not tests: they report figures) --------------------------------
-file(GLOB TERRACUT_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
-foreach(src ${TERRACUT_BENCH_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_compile_options(${name} PRIVATE ${TERRACUT_WARNINGS})
-  target_link_libraries(${name} PRIVATE terracut_core terracut_render)
-endforeach()
+install(TARGETS terracut RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY shaders/ DESTINATION ${CMAKE_INSTALL_DATADIR}/terracut/shaders)
 
-# ---- tests: one doctest executable per tests/<module>/ -------------------------
-enable_testing()
-include(doctest)
-file(GLOB TERRACUT_TEST_DIRS LIST_DIRECTORIES true ${PROJECT_SOURCE_DIR}/tests/*)
-foreach(dir ${TERRACUT_TEST_DIRS})
-  if(IS_DIRECTORY ${dir})
-    get_filename_component(module ${dir} NAME)
-    file(GLOB_RECURSE test_sources CONFIGURE_DEPENDS ${dir}/*.cpp)
-    if(test_sources)
-      add_executable(test_${module} ${PROJECT_SOURCE_DIR}/tests/test_main.cpp ${test_sources})
-      target_compile_options(test_${module} PRIVATE ${TERRACUT_WARNINGS})
-      target_include_directories(test_${module} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-      target_link_libraries(test_${module} PRIVATE terracut_core terracut_render doctest::doctest)
-      target_compile_definitions(test_${module} PRIVATE
-        TERRACUT_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
-        TERRACUT_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference"
-        TERRACUT_BINARY="$<TARGET_FILE:terracut>")
-      add_dependencies(test_${module} terracut)
-      doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+# ---- layering check -------------------------------------------------------------------------
+# The transitive link closure of a target (terracut_* targets only).
+function(terracut_link_closure target out)
+  set(seen)
+  set(todo ${target})
+  while(todo)
+    list(POP_FRONT todo t)
+    if(NOT TARGET ${t} OR t IN_LIST seen)
+      continue()
     endif()
-  endif()
-endforeach()
+    list(APPEND seen ${t})
+    get_target_property(libs ${t} LINK_LIBRARIES)
+    if(libs)
+      foreach(l ${libs})
+        if(l MATCHES "^terracut_")
+          list(APPEND todo ${l})
+        endif()
+      endforeach()
+    endif()
+  endwhile()
+  set(${out} ${seen} PARENT_SCOPE)
+endfunction()
+
+function(terracut_check_layering)
+  foreach(model core levelset mesh cutting particles)
+    terracut_link_closure(terracut_${model} closure)
+    foreach(forbidden terracut_scene terracut_sim terracut_render terracut)
+      if(forbidden IN_LIST closure)
+        message(FATAL_ERROR "layering: terracut_${model} links ${forbidden} (models must not "
+                            "depend on scene, sim, render or the app)")
+      endif()
+    endforeach()
+  endforeach()
+  terracut_link_closure(terracut_render closure)
+  foreach(forbidden terracut_cutting terracut_particles terracut_scene terracut_sim)
+    if(forbidden IN_LIST closure)
+      message(FATAL_ERROR "layering: terracut_render links ${forbidden} (the renderer draws primitives)")
+    endif()
+  endforeach()
+endfunction()
+terracut_check_layering()
+
+# ---- benchmarks (not tests: they report figures) ----------------------------------------------
+if(TERRACUT_BUILD_BENCH)
+  function(terracut_bench name)
+    add_executable(${name} bench/${name}.cpp)
+    target_compile_options(${name} PRIVATE ${TERRACUT_WARNINGS})
+    target_link_libraries(${name} PRIVATE ${ARGN})
+  endfunction()
+  terracut_bench(bench_carve terracut_levelset)
+  target_include_directories(bench_carve PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  terracut_bench(bench_cutting terracut_cutting)
+  target_include_directories(bench_cutting PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  terracut_bench(bench_fee terracut_cutting)
+  terracut_bench(bench_mesh terracut_mesh)
+  terracut_bench(bench_particles terracut_particles)
+  terracut_bench(bench_render terracut_render)
+  terracut_bench(bench_site terracut_sim)
+endif()
+
+# ---- tests: one doctest executable per tests/<module>/ ---------------------------------------
+# Sources listed explicitly; each executable links only the module it tests (and what that
+# module links). TERRACUT_SOURCE_DIR and the other paths are defined for the tests only.
+if(TERRACUT_BUILD_TESTS)
+  enable_testing()
+  find_package(doctest CONFIG REQUIRED)
+  include(doctest)
+  add_library(terracut_test_main OBJECT tests/test_main.cpp)
+  target_link_libraries(terracut_test_main PUBLIC doctest::doctest)
+
+  # terracut_test(<module> SOURCES <files in tests/<module>/> LIBS <targets> [USES_BINARY])
+  function(terracut_test module)
+    cmake_parse_arguments(PARSE_ARGV 1 ARG "USES_BINARY" "" "SOURCES;LIBS")
+    list(TRANSFORM ARG_SOURCES PREPEND tests/${module}/)
+    add_executable(test_${module} ${ARG_SOURCES})
+    target_compile_options(test_${module} PRIVATE ${TERRACUT_WARNINGS})
+    target_include_directories(test_${module} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    target_link_libraries(test_${module} PRIVATE terracut_test_main doctest::doctest ${ARG_LIBS})
+    target_compile_definitions(test_${module} PRIVATE
+      TERRACUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      TERRACUT_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
+      TERRACUT_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference"
+      TERRACUT_BINARY="$<TARGET_FILE:terracut>")
+    if(ARG_USES_BINARY)
+      add_dependencies(test_${module} terracut)
+    endif()
+    doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  endfunction()
+
+  terracut_test(cutting USES_BINARY
+    SOURCES test_cutting_model.cpp test_fee.cpp test_fee_cli.cpp test_fee_properties.cpp
+            test_slicing.cpp test_slope_estimation.cpp
+    LIBS terracut_cutting nlohmann_json::nlohmann_json)
+  terracut_test(experiments USES_BINARY
+    SOURCES test_experiments.cpp
+    LIBS terracut_core nlohmann_json::nlohmann_json PkgConfig::STB)
+  terracut_test(levelset
+    SOURCES test_carve.cpp test_mesh_sdf.cpp test_sparse_grid.cpp test_terrain.cpp
+            test_tool_shape.cpp test_volume.cpp
+    LIBS terracut_levelset PkgConfig::STB)
+  terracut_test(mesh
+    SOURCES test_chunked_mesher.cpp test_marching_cubes.cpp
+    LIBS terracut_mesh)
+  terracut_test(particles
+    SOURCES test_collision_mesh.cpp test_merge.cpp test_particle_system.cpp test_surcharge.cpp
+    LIBS terracut_particles)
+  terracut_test(render USES_BINARY
+    SOURCES test_compare.cpp test_image.cpp test_renderer.cpp
+    LIBS terracut_render nlohmann_json::nlohmann_json)
+  terracut_test(scene USES_BINARY
+    SOURCES test_motion.cpp test_scene.cpp test_scene_docs.cpp
+    LIBS terracut_scene)
+  terracut_test(sim USES_BINARY
+    SOURCES test_dynamic_tool.cpp test_run_command.cpp test_surcharge_fee.cpp
+            test_volume_budget.cpp
+    LIBS terracut_sim)
+
+  # The install works: install into the build tree and render one frame with the installed
+  # command, from outside the source and build trees' shader directories.
+  add_test(NAME install_renders_a_frame
+    COMMAND ${CMAKE_COMMAND}
+      -DBUILD_DIR=${PROJECT_BINARY_DIR}
+      -DPREFIX=${PROJECT_BINARY_DIR}/install_test
+      -DSCENE=${PROJECT_SOURCE_DIR}/tests/data/scenes/flat_cut.json
+      -P ${PROJECT_SOURCE_DIR}/tests/install_test.cmake)
+endif()
