@@ -1,5 +1,5 @@
 // What one frame shows: the camera, meshes (soil chunks, the tool, machine parts),
-// particles as spheres and the white slope-line overlay (SPEC section 7, paper Figure 3).
+// particles as spheres and the white slope-line overlay (docs/model.md section 7, paper Figure 3).
 // Plain data with no OpenGL in it, so the step loop can fill it without GL headers.
 #pragma once
 

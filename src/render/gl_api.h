@@ -1,5 +1,6 @@
 // Internal: the one place OpenGL is included. OSMesa exports the GL 3.3 core entry points
-// directly, so prototypes are enough (TOOLCHAIN.md); never link libGL beside OSMesa.
+// directly (libOSMesa.so defines glGenVertexArrays etc.), so prototypes are enough; never
+// link libGL beside OSMesa (two GL dispatch tables in one process).
 // Only src/render/*.cpp may include this header.
 #pragma once
 
