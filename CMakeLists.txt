@@ -80,6 +80,10 @@ foreach(dir ${TERRACUT_TEST_DIRS})
         TERRACUT_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference"
         TERRACUT_BINARY="$<TARGET_FILE:terracut>")
       add_dependencies(test_${module} terracut)
+      if(module STREQUAL "app")
+        # The command's own helpers (not in a library): compiled into their test.
+        target_sources(test_app PRIVATE ${PROJECT_SOURCE_DIR}/src/app/output_dir.cpp)
+      endif()
       doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
     endif()
   endif()

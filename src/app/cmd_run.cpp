@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "scene/scene.h"
 #include "sim/simulation.h"
+#include "sim/step_log.h"
 #include "sim/timing.h"
 
 namespace terracut::app {
@@ -107,11 +108,15 @@ int cmdRun(int argc, char** argv) {
   SimulationOptions opt;
   opt.log_slices = slices;
   opt.need_mesh = render;
+  opt.keep_records = false;  // streamed to forces.json below
   if (!quiet) std::fprintf(stderr, "terracut: %s, %d steps of %g s\n", scene.name.c_str(), scene.stepCount(), scene.dt);
   Simulation sim(scene, opt);
   std::unique_ptr<FrameWriter> frames;
   if (render) frames = std::make_unique<FrameWriter>(scene, out.staging() / "frames");
 
+  // forces.json step by step; the meta block's step count is the run's (an interrupted run
+  // leaves only the staging folder, which is discarded).
+  StepLogWriter forces(out.staging() / "forces.json", sim.forcesMeta(sim.stepCount()));
   Progress progress(sim.stepCount(), quiet);
   std::vector<double> frame_ms;  // wall time per rendered frame [ms]
   if (frames) {
@@ -121,6 +126,11 @@ int cmdRun(int argc, char** argv) {
   }
   while (!sim.done()) {
     sim.step();
+    {
+      Stopwatch sw;
+      forces.append(sim.lastRecord());
+      sim.addExternalTime("log", sw.ms());  // the record's build is timed in step()
+    }
     if (frames && sim.stepIndex() % scene.render.every == 0) {
       Stopwatch sw;
       frames->write(sim);
@@ -130,7 +140,7 @@ int cmdRun(int argc, char** argv) {
     progress.update(sim.stepIndex(), sim.time());
   }
 
-  out.writeJson("forces.json", sim.forcesJson(), 1);
+  forces.finish();
   out.writeJson("timings.json", sim.timingsJson(), -1);
   nlohmann::json summary = sim.summaryJson();
   summary["frames"] = frames ? frames->count() : 0;

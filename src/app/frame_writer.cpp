@@ -88,10 +88,11 @@ void FrameWriter::write(Simulation& sim) {
 
   // Machine parts: the links of a joint chain, from pivot to pivot and on to the tool top.
   TriangleMesh parts;
-  if (sc.tool.motion.type == "joints") {
+  if (sc.tool.motion.type == MotionType::Joints) {
     const auto joints = jointPoses(sc.tool.motion, sim.time());
     const Pose& tp = sim.toolState().pose;
-    const Vec3 tool_top = tp.toWorld(Vec3(0, sc.tool.shape.length, 0));
+    // The top of the tool: its farthest local extent up from the cutting edge (+y).
+    const Vec3 tool_top = tp.toWorld(Vec3(0, sim.tool().localBounds().hi.y(), 0));
     const Vec3 side = tp.dirToWorld(Vec3::UnitX());
     for (size_t j = 0; j < joints.size(); ++j) {
       const Vec3 a = joints[j].position;

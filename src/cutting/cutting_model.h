@@ -7,12 +7,12 @@
 #include <vector>
 
 #include "core/types.h"
+#include "cutting/cutting_config.h"
 #include "cutting/fee.h"
 #include "cutting/slope_estimation.h"
 #include "levelset/carve.h"
 #include "levelset/sparse_grid.h"
 #include "levelset/tool_shape.h"
-#include "scene/scene.h"
 
 namespace terracut {
 

@@ -4,20 +4,10 @@
 #pragma once
 
 #include "core/types.h"
+#include "cutting/soil_params.h"
 
 namespace terracut {
 
-/// Soil strength and model parameters (SPEC section 4). Angles in radians.
-struct SoilParams {
-  double gamma = 17658.0;       ///< specific weight gamma [N/m^3]
-  double phi = 0.6108652;       ///< internal friction angle phi [rad] (35 deg)
-  double c = 0.0;               ///< cohesion c [Pa]
-  double delta = 0.3490659;     ///< tool/soil friction angle delta [rad] (20 deg)
-  double ca = 0.0;              ///< tool/soil adhesion c_a [Pa]
-  double c1 = 100.0;            ///< velocity smoothing c_1 of Eq. 3 [s/m]
-  double k_sing = 1.0e6;        ///< singular resistance at the nominal depth [N/m]
-  double nominal_depth = 1.0;   ///< depth at which the singular resistance is k_sing [m]
-};
 
 /// Geometric inputs of one wedge (SPEC section 3).
 struct WedgeInput {

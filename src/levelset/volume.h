@@ -1,14 +1,11 @@
 // Soil volume carried by a grid vertex, from its signed distance value.
 #pragma once
 
+#include "levelset/grid_config.h"
 #include "levelset/sparse_grid.h"
 
 namespace terracut {
 
-enum class VolumeEstimator {
-  Paper,     ///< Eq. 4: V = -f/dx * dx^3 for f < 0, else 0 (under-counts ~dx/2 per unit area)
-  Centered,  ///< cell fraction V = clamp(1/2 - f/dx, 0, 1) * dx^3 (unbiased for a plane)
-};
 
 /// Volume [m^3] associated with a vertex whose signed distance is f [m] on a grid of spacing dx [m].
 inline double vertexVolume(double f, double dx, VolumeEstimator e) {

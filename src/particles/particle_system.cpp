@@ -1,6 +1,7 @@
 #include "particles/particle_system.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -100,20 +101,12 @@ struct ParticleSystem::Impl {
 ParticleSystem::ParticleSystem(const ParticleConfig& config, const Vec3& gravity,
                                const SparseGrid& grid, VolumeEstimator estimator)
     : config_(config), gravity_(gravity), estimator_(estimator) {
-  auto bad = [](const std::string& key, double v, const char* need) {
-    throw Error("particles." + key + ": must be " + need + ", got " + std::to_string(v));
-  };
-  if (!(config.radius > 0.0)) bad("radius", config.radius, "> 0");
-  if (!(config.density > 0.0)) bad("density", config.density, "> 0");
-  if (config.max_count < 0) bad("max_count", config.max_count, ">= 0");
-  if (!(config.friction >= 0.0)) bad("friction", config.friction, ">= 0");
-  if (!(config.rolling_friction >= 0.0)) bad("rolling_friction", config.rolling_friction, ">= 0");
-  if (!(config.rest_speed >= 0.0)) bad("rest_speed", config.rest_speed, ">= 0");
-  if (!(config.rest_time >= 0.0)) bad("rest_time", config.rest_time, ">= 0");
-  if (!(config.spawn_gap >= 0.0)) bad("spawn_gap", config.spawn_gap, ">= 0");
-  if (config.spawn_layers < 1) bad("spawn_layers", config.spawn_layers, ">= 1");
-  if (config.solver_iterations < 1) bad("solver_iterations", config.solver_iterations, ">= 1");
-  if (config.substeps < 1) bad("substeps", config.substeps, ">= 1");
+  // The ranges are guaranteed by the scene schema (particles.*, docs/scene_keys.md): asserted,
+  // not re-validated.
+  assert(config.radius > 0.0 && config.density > 0.0 && config.max_count >= 0);
+  assert(config.friction >= 0.0 && config.rolling_friction >= 0.0 && config.spawn_gap >= 0.0);
+  assert(config.rest_speed >= 0.0 && config.rest_time >= 0.0);
+  assert(config.spawn_layers >= 1 && config.solver_iterations >= 1 && config.substeps >= 1);
 
   const double r = config.radius;
   particle_volume_ = 4.0 / 3.0 * std::numbers::pi * r * r * r;

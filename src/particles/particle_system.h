@@ -53,6 +53,7 @@
 #include <memory>
 #include <vector>
 
+#include "core/tool_state.h"
 #include "core/types.h"
 #include "cutting/cutting_model.h"
 #include "levelset/sparse_grid.h"
@@ -61,8 +62,7 @@
 #include "mesh/chunked_mesher.h"
 #include "mesh/triangle_mesh.h"
 #include "particles/surcharge.h"
-#include "scene/motion.h"
-#include "scene/scene.h"
+#include "particles/particle_config.h"
 
 class btRigidBody;
 

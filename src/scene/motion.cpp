@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/error.h"
 
@@ -184,15 +185,17 @@ class RestMotion final : public Motion {
 }  // namespace
 
 std::unique_ptr<Motion> makeMotion(const MotionConfig& config, const Pose& initial) {
-  if (config.type == "linear") return std::make_unique<LinearMotion>(config, initial);
-  if (config.type == "keyframes") return std::make_unique<KeyframeMotion>(config);
-  if (config.type == "joints") return std::make_unique<JointMotion>(config, initial);
-  if (config.type == "dynamic") return std::make_unique<RestMotion>(initial);
-  throw Error("unknown motion type '" + config.type + "'");
+  switch (config.type) {
+    case MotionType::Linear: return std::make_unique<LinearMotion>(config, initial);
+    case MotionType::Keyframes: return std::make_unique<KeyframeMotion>(config);
+    case MotionType::Joints: return std::make_unique<JointMotion>(config, initial);
+    case MotionType::Dynamic: return std::make_unique<RestMotion>(initial);
+  }
+  throw Error("makeMotion: invalid motion type " + std::to_string(static_cast<int>(config.type)));
 }
 
 std::vector<Pose> jointPoses(const MotionConfig& config, double t) {
-  if (config.type != "joints") return {};
+  if (config.type != MotionType::Joints) return {};
   return evalChain(config.joints, t).joints;
 }
 

@@ -5,15 +5,11 @@
 #include <memory>
 
 #include "core/types.h"
-#include "scene/scene.h"
+#include "core/motion_config.h"
+#include "core/tool_state.h"
 
 namespace terracut {
 
-struct ToolState {
-  Pose pose;
-  Vec3 velocity = Vec3::Zero();          ///< of the tool origin [m/s]
-  Vec3 angular_velocity = Vec3::Zero();  ///< [rad/s]
-};
 
 class Motion {
  public:
@@ -27,7 +23,7 @@ std::unique_ptr<Motion> makeMotion(const MotionConfig& config, const Pose& initi
 /// Pose of joint j's frame at time t for a joint chain (for rendering the arm parts).
 /// position = joint j's pivot at t; rotation = the rotation of the link joint j drives
 /// (joints 0..j composed), so a point x0 fixed to that link at t = 0 is at
-/// position + rotation * (x0 - pivot_j(0)). Empty unless config.type is "joints".
+/// position + rotation * (x0 - pivot_j(0)). Empty unless config.type is MotionType::Joints.
 std::vector<Pose> jointPoses(const MotionConfig& config, double t);
 
 }  // namespace terracut

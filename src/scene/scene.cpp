@@ -1,7 +1,7 @@
 // Scene loading: parse (duplicate keys rejected), apply --set overrides, validate against the
-// key table (scene/schema.h), fill defaults, convert to the structs (degrees -> radians,
-// asset paths -> absolute), then the checks that involve several keys. resolvedJson() is the
-// inverse, exact: loadSceneJson(resolvedJson(s)) == s bit for bit.
+// key table (scene/schema.h), fill defaults, then store every value through its row's
+// binding (degrees -> radians, asset paths -> absolute, checks across keys). resolvedJson()
+// is the inverse through the same rows, exact: loadSceneJson(resolvedJson(s)) == s bit for bit.
 #include "scene/scene.h"
 
 #include <cmath>
@@ -19,48 +19,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
-
-double radFromDeg(double d) { return d * kDegToRad; }
-
-// The degree value that radFromDeg maps back to exactly r (there is one for every angle that
-// came from a file), so that resolvedJson round-trips bit for bit; among the few candidates
-// the one with the shortest decimal form, so that 60 is written as 60.
-double degFromRad(double r) {
-  const double y = r / kDegToRad;
-  double best = y;
-  size_t best_len = radFromDeg(y) == r ? schema::formatNumber(y).size() : 1000;
-  double up = y, down = y;
-  for (int i = 0; i < 8; ++i) {
-    up = std::nextafter(up, HUGE_VAL);
-    down = std::nextafter(down, -HUGE_VAL);
-    for (const double c : {up, down}) {
-      if (radFromDeg(c) != r) continue;
-      const size_t len = schema::formatNumber(c).size();
-      if (len < best_len) {
-        best = c;
-        best_len = len;
-      }
-    }
-  }
-  return best;
-}
-
-// Normalise, but keep a vector that is already unit to rounding as it is: normalising twice
-// is not idempotent in floating point, and resolvedJson must round-trip exactly.
-template <class V>
-V stableNormalized(const V& v) {
-  const double n2 = v.squaredNorm();
-  return std::abs(n2 - 1.0) <= 1e-14 ? v : V(v / std::sqrt(n2));
-}
-
-Vec2 vec2(const json& j) { return Vec2(j[0].get<double>(), j[1].get<double>()); }
-Vec3 vec3(const json& j) { return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()); }
-json arr(const Vec2& v) { return json::array({v.x(), v.y()}); }
-json arr(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
-json arr(const Quat& q) { return json::array({q.w(), q.x(), q.y(), q.z()}); }
 
 std::string index(const std::string& path, size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
@@ -193,241 +151,32 @@ void applyOverride(json& doc, const std::string& text) {
   *node = value;
 }
 
-// ---- conversion from the validated, default-filled document -------------------------------
+// ---- conversion: generated from the key table -------------------------------------------
 
-Quat rpyToQuat(const Vec3& rpy_deg) {
-  const Quat q = Eigen::AngleAxisd(radFromDeg(rpy_deg.z()), Vec3::UnitZ()) *
-                 Eigen::AngleAxisd(radFromDeg(rpy_deg.y()), Vec3::UnitY()) *
-                 Eigen::AngleAxisd(radFromDeg(rpy_deg.x()), Vec3::UnitX());
-  return q.normalized();
-}
-
-Quat quatFrom(const json& j, const std::string& path) {
-  Quat q(j[0].get<double>(), j[1].get<double>(), j[2].get<double>(), j[3].get<double>());
-  if (!(q.squaredNorm() > 1e-24)) throw SceneError(path, "quaternion has zero length");
-  q.coeffs() = stableNormalized(Eigen::Vector4d(q.coeffs()));
-  return q;
-}
-
-void checkFrame(const Vec3& normal, const Vec3& width_axis, const std::string& path) {
-  if (!(normal.norm() > 1e-12)) throw SceneError(path + ".normal", "must not be zero");
-  if (!(width_axis.norm() > 1e-12)) throw SceneError(path + ".width_axis", "must not be zero");
-  if (!(normal.cross(width_axis).norm() > 1e-6 * normal.norm() * width_axis.norm())) {
-    throw SceneError(path + ".width_axis", "is parallel to the normal " + json(arr(normal)).dump());
+// The value at a schema path without arrays ("tool.shape.width"), or null.
+const json* at(const json& doc, const std::string& path) {
+  const json* node = &doc;
+  std::stringstream ss(path);
+  std::string part;
+  while (std::getline(ss, part, '.')) {
+    if (!node->is_object() || !node->contains(part)) return nullptr;
+    node = &(*node)[part];
   }
+  return node;
 }
 
-// A pose object; absent keys come from `base` (tool.pose for keyframes).
-PoseConfig readPose(const json& j, const PoseConfig& base, const std::string& path) {
-  PoseConfig p = base;
-  if (j.contains("position")) p.position = vec3(j["position"]);
-  if (j.contains("rpy_deg") || j.contains("quat")) {
-    const Quat q = j.contains("rpy_deg") ? rpyToQuat(vec3(j["rpy_deg"])) : quatFrom(j["quat"], path + ".quat");
-    p.normal = q * Vec3::UnitZ();
-    p.width_axis = q * Vec3::UnitX();
-  } else {
-    if (j.contains("normal")) p.normal = vec3(j["normal"]);
-    if (j.contains("width_axis")) p.width_axis = vec3(j["width_axis"]);
-  }
-  checkFrame(p.normal, p.width_axis, path);
-  return p;
-}
-
-std::string resolveAsset(const std::string& given, const std::string& base_dir,
-                         const std::string& key) {
-  fs::path p(given);
-  if (p.is_relative()) p = fs::path(base_dir.empty() ? "." : base_dir) / p;
-  p = fs::absolute(p).lexically_normal();
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) {
-    throw SceneError(key, "file not found: " + p.string() + " (given \"" + given +
-                              "\", relative to the scene file's directory)");
-  }
-  return p.string();
-}
-
-VolumeEstimator volumeFrom(const std::string& s) {
-  return s == "paper" ? VolumeEstimator::Paper : VolumeEstimator::Centered;
-}
-
-void readMotion(const json& j, Scene& s) {
-  MotionConfig& m = s.tool.motion;
-  m.type = j["type"].get<std::string>();
-  const std::string base = "tool.motion";
-  if (m.type == "linear") {
-    m.velocity = vec3(j["velocity"]);
-    m.angular_velocity = vec3(j["angular_velocity"]);
-  } else if (m.type == "keyframes") {
-    const json& ks = j["keyframes"];
-    for (size_t i = 0; i < ks.size(); ++i) {
-      const std::string kp = index(base + ".keyframes", i);
-      Keyframe k;
-      k.t = ks[i]["t"].get<double>();
-      if (i > 0 && !(k.t > m.keyframes.back().t)) {
-        throw SceneError(kp + ".t", schema::formatNumber(k.t) + " is not after the previous keyframe's t (" +
-                                        schema::formatNumber(m.keyframes.back().t) + ")");
-      }
-      const json pose = ks[i].value("pose", json::object());
-      const PoseConfig pc = readPose(pose, s.tool.pose, kp + ".pose");
-      k.pose.position = pc.position;
-      // A quaternion is kept as given (normalised) so that resolvedJson, which writes
-      // keyframe orientations as quat, reproduces it exactly.
-      k.pose.rotation = pose.contains("quat") ? quatFrom(pose["quat"], kp + ".pose.quat") : pc.pose().rotation;
-      m.keyframes.push_back(k);
-    }
-  } else if (m.type == "joints") {
-    const json& js = j["joints"];
-    for (size_t i = 0; i < js.size(); ++i) {
-      const std::string jp = index(base + ".joints", i);
-      JointConfig jc;
-      jc.pivot = vec3(js[i]["pivot"]);
-      const Vec3 axis = vec3(js[i]["axis"]);
-      if (!(axis.norm() > 1e-12)) throw SceneError(jp + ".axis", "must not be zero");
-      jc.axis = stableNormalized(axis);
-      const json& rs = js[i]["rates"];
-      for (size_t r = 0; r < rs.size(); ++r) {
-        const double t = rs[r]["t"].get<double>();
-        if (r > 0 && !(t > jc.schedule_t.back())) {
-          throw SceneError(index(jp + ".rates", r) + ".t",
-                           schema::formatNumber(t) + " is not after the previous entry's t (" +
-                               schema::formatNumber(jc.schedule_t.back()) + ")");
-        }
-        jc.schedule_t.push_back(t);
-        jc.schedule_rate.push_back(radFromDeg(rs[r]["rate_deg_s"].get<double>()));
-      }
-      m.joints.push_back(jc);
-    }
-  } else {  // dynamic
-    m.mass = j["mass"].get<double>();
-    m.drive_force = vec3(j["drive_force"]);
-    m.drive_torque = vec3(j["drive_torque"]);
-    m.hold_weight = j["hold_weight"].get<bool>();
-    m.lock_rotation = j["lock_rotation"].get<bool>();
-  }
-}
-
-Scene fromJson(const json& j, const std::string& base_dir) {
+// The validated, default-filled document into a Scene: every row that applies stores its
+// value through its binding, in table order (so checks across keys see the earlier rows).
+Scene fromJson(const json& doc, const std::string& base_dir) {
   Scene s;
-  s.name = j["name"].get<std::string>();
-  s.description = j["description"].get<std::string>();
-  s.dt = j["dt"].get<double>();
-  s.duration = j["duration"].get<double>();
-  s.gravity = vec3(j["gravity"]);
-  if (!(s.gravity.norm() > 0.0)) throw SceneError("gravity", "must not be zero");
-
-  const json& g = j["grid"];
-  s.grid.dx = g["dx"].get<double>();
-  s.grid.min = vec3(g["min"]);
-  s.grid.max = vec3(g["max"]);
-  s.grid.volume = volumeFrom(g["volume"].get<std::string>());
-  for (int a = 0; a < 3; ++a) {
-    if (!(s.grid.max[a] > s.grid.min[a])) {
-      throw SceneError("grid.max", "component " + std::to_string(a) + " (" +
-                                       schema::formatNumber(s.grid.max[a]) +
-                                       ") must exceed grid.min's (" +
-                                       schema::formatNumber(s.grid.min[a]) + ")");
-    }
-  }
-
-  const json& te = j["terrain"];
-  TerrainConfig& t = s.terrain;
-  t.type = te["type"].get<std::string>();
-  if (t.type == "plane" || t.type == "dome") t.height = te["height"].get<double>();
-  if (t.type == "dome") {
-    t.center = vec2(te["center"]);
-    t.radius = te["radius"].get<double>();
-    t.dome_height = te["dome_height"].get<double>();
-  }
-  if (t.type == "heightmap" || t.type == "mesh") {
-    t.path = resolveAsset(te["path"].get<std::string>(), base_dir, "terrain.path");
-  }
-  if (t.type == "heightmap") {
-    t.size = vec2(te["size"]);
-    t.height_range = vec2(te["height_range"]);
-  }
-
-  const json& so = j["soil"];
-  s.soil.gamma = so["gamma"].get<double>();
-  s.soil.phi = radFromDeg(so["phi_deg"].get<double>());
-  s.soil.c = so["c"].get<double>();
-  s.soil.delta = radFromDeg(so["delta_deg"].get<double>());
-  s.soil.ca = so["ca"].get<double>();
-  s.soil.c1 = so["c1"].get<double>();
-  s.soil.k_sing = so["k_sing"].get<double>();
-  s.soil.nominal_depth = so["nominal_depth"].get<double>();
-
-  const json& sh = j["tool"]["shape"];
-  ToolShapeConfig& shape = s.tool.shape;
-  shape.type = sh["type"].get<std::string>();
-  if (shape.type == "plate") {
-    shape.width = sh["width"].get<double>();
-    shape.length = sh["length"].get<double>();
-    shape.thickness = sh["thickness"].get<double>();
-  } else if (shape.type == "box") {
-    shape.box_min = vec3(sh["min"]);
-    shape.box_max = vec3(sh["max"]);
-    for (int a = 0; a < 3; ++a) {
-      if (!(shape.box_max[a] > shape.box_min[a])) {
-        throw SceneError("tool.shape.max", "component " + std::to_string(a) +
-                                               " must exceed tool.shape.min's");
-      }
-    }
-  } else {
-    shape.path = resolveAsset(sh["path"].get<std::string>(), base_dir, "tool.shape.path");
-  }
-  s.tool.pose = readPose(j["tool"]["pose"], PoseConfig{}, "tool.pose");
-  readMotion(j["tool"]["motion"], s);
-
-  const json& cu = j["cutting"];
-  s.cutting.enabled = cu["enabled"].get<bool>();
-  s.cutting.slice_width = cu["slice_width"].get<double>();
-  s.cutting.slope_decay = cu["slope_decay"].get<double>();
-  s.cutting.slope_march = cu["slope_march"].get<double>();
-  s.cutting.log_slices = cu["log_slices"].get<bool>();
-
-  const json& pa = j["particles"];
-  s.particles.enabled = pa["enabled"].get<bool>();
-  s.particles.radius = pa["radius"].get<double>();
-  s.particles.density = pa["density"].get<double>();
-  s.particles.max_count = static_cast<int>(pa["max_count"].get<double>());
-  s.particles.friction = pa["friction"].get<double>();
-  s.particles.rest_speed = pa["rest_speed"].get<double>();
-  s.particles.rest_time = pa["rest_time"].get<double>();
-  s.particles.rolling_friction = pa["rolling_friction"].get<double>();
-  s.particles.spawn_gap = pa["spawn_gap"].get<double>();
-  s.particles.spawn_layers = static_cast<int>(pa["spawn_layers"].get<double>());
-  s.particles.solver_iterations = static_cast<int>(pa["solver_iterations"].get<double>());
-  s.particles.substeps = static_cast<int>(pa["substeps"].get<double>());
-
-  const json& re = j["render"];
-  RenderConfig& r = s.render;
-  r.enabled = re["enabled"].get<bool>();
-  r.width = static_cast<int>(re["width"].get<double>());
-  r.height = static_cast<int>(re["height"].get<double>());
-  r.every = static_cast<int>(re["every"].get<double>());
-  r.slope_lines = re["slope_lines"].get<bool>();
-  r.ground_grid = re["ground_grid"].get<bool>();
-  const json& ca = re["camera"];
-  r.camera.eye = vec3(ca["eye"]);
-  r.camera.target = vec3(ca["target"]);
-  r.camera.up = vec3(ca["up"]);
-  r.camera.fov_deg = ca["fov_deg"].get<double>();
-  const Vec3 view = r.camera.target - r.camera.eye;
-  if (!(view.norm() > 1e-9)) throw SceneError("render.camera.target", "must differ from render.camera.eye");
-  if (!(view.cross(r.camera.up).norm() > 1e-6 * view.norm() * r.camera.up.norm())) {
-    throw SceneError("render.camera.up", "is zero or parallel to the viewing direction");
+  for (const schema::Key& k : schema::keys()) {
+    if (!k.set || schema::isElement(k) || !schema::applies(k, doc)) continue;
+    if (const json* v = at(doc, k.path)) k.set(s, *v, base_dir);
   }
   return s;
 }
 
 }  // namespace
-
-Pose PoseConfig::pose() const {
-  Pose p;
-  p.position = position;
-  p.rotation = toolFrame(normal, width_axis);
-  return p;
-}
 
 int Scene::stepCount() const {
   const double r = duration / dt;
@@ -478,110 +227,15 @@ Scene loadScene(const std::string& path, const std::vector<std::string>& overrid
 }
 
 nlohmann::json resolvedJson(const Scene& s) {
-  json j;
-  j["name"] = s.name;
-  j["description"] = s.description;
-  j["dt"] = s.dt;
-  j["duration"] = s.duration;
-  j["gravity"] = arr(s.gravity);
-  j["grid"] = {{"dx", s.grid.dx},
-               {"min", arr(s.grid.min)},
-               {"max", arr(s.grid.max)},
-               {"volume", s.grid.volume == VolumeEstimator::Paper ? "paper" : "centered"}};
-
-  const TerrainConfig& t = s.terrain;
-  json te = {{"type", t.type}};
-  if (t.type == "plane" || t.type == "dome") te["height"] = t.height;
-  if (t.type == "dome") {
-    te["center"] = arr(t.center);
-    te["radius"] = t.radius;
-    te["dome_height"] = t.dome_height;
+  json j = json::object();
+  for (const schema::Key& k : schema::keys()) {
+    if (!k.get || schema::isElement(k) || !schema::applies(k, s)) continue;
+    json* node = &j;
+    std::stringstream ss(k.path);
+    std::string part;
+    while (std::getline(ss, part, '.')) node = &(*node)[part];
+    *node = k.get(s);
   }
-  if (t.type == "heightmap" || t.type == "mesh") te["path"] = t.path;
-  if (t.type == "heightmap") {
-    te["size"] = arr(t.size);
-    te["height_range"] = arr(t.height_range);
-  }
-  j["terrain"] = te;
-
-  j["soil"] = {{"gamma", s.soil.gamma},
-               {"phi_deg", degFromRad(s.soil.phi)},
-               {"c", s.soil.c},
-               {"delta_deg", degFromRad(s.soil.delta)},
-               {"ca", s.soil.ca},
-               {"c1", s.soil.c1},
-               {"k_sing", s.soil.k_sing},
-               {"nominal_depth", s.soil.nominal_depth}};
-
-  const ToolShapeConfig& sh = s.tool.shape;
-  json shape = {{"type", sh.type}};
-  if (sh.type == "plate") {
-    shape["width"] = sh.width;
-    shape["length"] = sh.length;
-    shape["thickness"] = sh.thickness;
-  } else if (sh.type == "box") {
-    shape["min"] = arr(sh.box_min);
-    shape["max"] = arr(sh.box_max);
-  } else {
-    shape["path"] = sh.path;
-  }
-  const PoseConfig& p = s.tool.pose;
-  json pose = {{"position", arr(p.position)}, {"normal", arr(p.normal)}, {"width_axis", arr(p.width_axis)}};
-
-  const MotionConfig& m = s.tool.motion;
-  json motion = {{"type", m.type}};
-  if (m.type == "linear") {
-    motion["velocity"] = arr(m.velocity);
-    motion["angular_velocity"] = arr(m.angular_velocity);
-  } else if (m.type == "keyframes") {
-    json ks = json::array();
-    for (const Keyframe& k : m.keyframes) {
-      ks.push_back({{"t", k.t}, {"pose", {{"position", arr(k.pose.position)}, {"quat", arr(k.pose.rotation)}}}});
-    }
-    motion["keyframes"] = ks;
-  } else if (m.type == "joints") {
-    json js = json::array();
-    for (const JointConfig& jc : m.joints) {
-      json rates = json::array();
-      for (size_t i = 0; i < jc.schedule_t.size(); ++i) {
-        rates.push_back({{"t", jc.schedule_t[i]}, {"rate_deg_s", degFromRad(jc.schedule_rate[i])}});
-      }
-      js.push_back({{"pivot", arr(jc.pivot)}, {"axis", arr(jc.axis)}, {"rates", rates}});
-    }
-    motion["joints"] = js;
-  } else {
-    motion["mass"] = m.mass;
-    motion["drive_force"] = arr(m.drive_force);
-    motion["drive_torque"] = arr(m.drive_torque);
-    motion["hold_weight"] = m.hold_weight;
-    motion["lock_rotation"] = m.lock_rotation;
-  }
-  j["tool"] = {{"shape", shape}, {"pose", pose}, {"motion", motion}};
-
-  const CuttingConfig& c = s.cutting;
-  j["cutting"] = {{"enabled", c.enabled},
-                  {"slice_width", c.slice_width},
-                  {"slope_decay", c.slope_decay},
-                  {"slope_march", c.slope_march},
-                  {"log_slices", c.log_slices}};
-  const ParticleConfig& pa = s.particles;
-  j["particles"] = {{"enabled", pa.enabled},   {"radius", pa.radius},
-                    {"density", pa.density},   {"max_count", pa.max_count},
-                    {"friction", pa.friction}, {"rest_speed", pa.rest_speed},
-                    {"rest_time", pa.rest_time}, {"rolling_friction", pa.rolling_friction},
-                    {"spawn_gap", pa.spawn_gap}, {"spawn_layers", pa.spawn_layers},
-                    {"solver_iterations", pa.solver_iterations}, {"substeps", pa.substeps}};
-  const RenderConfig& r = s.render;
-  j["render"] = {{"enabled", r.enabled},
-                 {"width", r.width},
-                 {"height", r.height},
-                 {"every", r.every},
-                 {"slope_lines", r.slope_lines},
-                 {"ground_grid", r.ground_grid},
-                 {"camera", {{"eye", arr(r.camera.eye)},
-                             {"target", arr(r.camera.target)},
-                             {"up", arr(r.camera.up)},
-                             {"fov_deg", r.camera.fov_deg}}}};
   return j;
 }
 

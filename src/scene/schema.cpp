@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "scene/scene.h"
 
 namespace terracut::schema {
 
@@ -201,11 +202,7 @@ void checkLeaf(const Key& k, const std::string& path, const nlohmann::json& v) {
   }
 }
 
-bool validFor(const Key& k, const nlohmann::json& root) {
-  if (k.when_key.empty()) return true;
-  const std::string d = discriminator(root, k.when_key);
-  return std::find(k.when_values.begin(), k.when_values.end(), d) != k.when_values.end();
-}
+bool validFor(const Key& k, const nlohmann::json& root) { return applies(k, root); }
 
 void validateObject(const nlohmann::json& obj, const std::string& schema_prefix,
                     const std::string& concrete_prefix, const nlohmann::json& root) {
@@ -340,6 +337,48 @@ std::string section(const Key& k) {
 }
 
 }  // namespace
+
+bool applies(const Key& k, const nlohmann::json& doc) {
+  if (k.when_key.empty()) return true;
+  const std::string d = discriminator(doc, k.when_key);
+  return std::find(k.when_values.begin(), k.when_values.end(), d) != k.when_values.end();
+}
+
+bool applies(const Key& k, const Scene& scene) {
+  if (k.when_key.empty()) return true;
+  const Key* w = find(k.when_key);
+  const nlohmann::json d = w && w->get ? w->get(scene) : nlohmann::json();
+  return d.is_string() &&
+         std::find(k.when_values.begin(), k.when_values.end(), d.get<std::string>()) != k.when_values.end();
+}
+
+bool isElement(const Key& k) { return k.path.find("[]") != std::string::npos; }
+
+namespace {
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+}
+
+double radFromDeg(double d) { return d * kDegToRad; }
+
+double degFromRad(double r) {
+  const double y = r / kDegToRad;
+  double best = y;
+  size_t best_len = radFromDeg(y) == r ? formatNumber(y).size() : 1000;
+  double up = y, down = y;
+  for (int i = 0; i < 8; ++i) {
+    up = std::nextafter(up, HUGE_VAL);
+    down = std::nextafter(down, -HUGE_VAL);
+    for (const double c : {up, down}) {
+      if (radFromDeg(c) != r) continue;
+      const size_t len = formatNumber(c).size();
+      if (len < best_len) {
+        best = c;
+        best_len = len;
+      }
+    }
+  }
+  return best;
+}
 
 const Key* find(const std::string& schema_path) {
   const auto it = byPath().find(schema_path);

@@ -1,14 +1,21 @@
-// The one table of scene keys (SPEC section 10): path, JSON type, unit, default, allowed
-// range or enum values, when the key is valid, and its meaning. The loader validates against
-// it (unknown keys, wrong types, out-of-range values, keys of another terrain/shape/motion
-// type) and fills its defaults; `terracut keys` and docs/scene_keys.md are generated from it,
-// so the documentation cannot drift from the loader.
+// The one table of scene keys (SPEC section 10): path, JSON type, unit, allowed range or enum
+// values, when the key is valid, its meaning, and its binding to the Scene member that holds
+// it. Everything else is generated from the rows: validation (unknown keys, wrong types,
+// out-of-range values, keys of another terrain/shape/motion type), the defaults (read from
+// a default-constructed Scene through the binding, so the struct's member initialiser is the
+// only default), reading (scene.cpp fromJson), writing (scene.resolved.json), `terracut keys`
+// and docs/scene_keys.md. Adding a key is one row plus its struct member.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+namespace terracut {
+struct Scene;
+}
 
 namespace terracut::schema {
 
@@ -40,6 +47,13 @@ struct Key {
   std::vector<std::string> when_values;
   bool required = false;              ///< must be present when valid (no default)
   std::string description;
+  /// The value as a file writes it (degrees for `_deg` keys), from the scene; empty: the key
+  /// is not written by resolvedJson (pose alternatives, array element keys).
+  std::function<nlohmann::json(const Scene&)> get;
+  /// Store a validated value into the scene (radians for `_deg` keys; asset paths made
+  /// absolute against base_dir); may throw SceneError for checks across keys. An Object row
+  /// with a setter reads its whole object. Empty: read by an enclosing row.
+  std::function<void(Scene&, const nlohmann::json&, const std::string& base_dir)> set;
 
   std::string parent() const;         ///< schema path of the enclosing object ("" at top level)
   std::string name() const;           ///< last path component
@@ -49,6 +63,20 @@ struct Key {
 const std::vector<Key>& keys();
 /// The key with this schema path, or nullptr.
 const Key* find(const std::string& schema_path);
+
+/// The key applies to the document (its `when` discriminator, or the table's default,
+/// has one of when_values).
+bool applies(const Key& k, const nlohmann::json& doc);
+/// The key applies to the scene (its discriminator key's value in the scene).
+bool applies(const Key& k, const Scene& scene);
+/// The key is an array element's ("[]" in its path).
+bool isElement(const Key& k);
+
+/// Degrees <-> radians, the one conversion of every `_deg` key. degFromRad returns the degree
+/// value that radFromDeg maps back to exactly r (one exists for every angle read from a
+/// file), the shortest in decimal among the candidates, so that 35 deg is written as 35.
+double radFromDeg(double deg);
+double degFromRad(double rad);
 
 /// Strict check of a scene document against the table; throws SceneError naming the key
 /// path (array elements as "tool.motion.joints[1].axis"): unknown key (with a "did you mean"

@@ -1,9 +1,15 @@
-// The table of scene keys (SPEC sections 4 and 10). Each entry: path, JSON kind, unit,
-// default, allowed range / values, the type it belongs to, and its meaning. Defaults here are
-// what the loader fills in; tests/scene/test_scene.cpp checks that they agree with the
-// default member initialisers of scene/scene.h and cutting/fee.h.
+// The table of scene keys (SPEC sections 4 and 10). Each row: path, JSON kind, unit, allowed
+// range / values, the type it belongs to, its meaning, and its binding to the Scene member
+// (`field`, `angle`, `choice`, `asset`: one accessor each). The default of a bound row is not
+// written here: build() reads it from a default-constructed Scene through the binding, so the
+// member initialiser of the module's config header is the only default.
 #include <limits>
+#include <type_traits>
+#include <utility>
 
+#include "core/error.h"
+#include "scene/scene.h"
+#include "scene/scene_values.h"
 #include "scene/schema.h"
 
 namespace terracut::schema {
@@ -11,12 +17,35 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+using nlohmann::json;
+using scene_values::arr;
+
+// Member value <-> JSON for the bound member types.
+json toJson(double v) { return v; }
+json toJson(int v) { return v; }
+json toJson(bool v) { return v; }
+json toJson(const std::string& v) { return v; }
+json toJson(const Vec2& v) { return arr(v); }
+json toJson(const Vec3& v) { return arr(v); }
+void fromJson(const json& j, double& v) { v = j.get<double>(); }
+void fromJson(const json& j, int& v) { v = static_cast<int>(j.get<double>()); }  // validated integral
+void fromJson(const json& j, bool& v) { v = j.get<bool>(); }
+void fromJson(const json& j, std::string& v) { v = j.get<std::string>(); }
+void fromJson(const json& j, Vec2& v) { v = scene_values::vec2(j); }
+void fromJson(const json& j, Vec3& v) { v = scene_values::vec3(j); }
+
+// The member a row binds: a generic lambda `[](auto& s) -> auto& { return s.a.b; }`, called
+// with a Scene (reading) or a const Scene (writing, defaults).
+#define TC_MEMBER(expr) [](auto& s) -> auto& { return s.expr; }
+// A member of one alternative of the tool shape variant (valid only when that shape is chosen).
+#define TC_SHAPE(Alt, m) [](auto& s) -> auto& { return std::get<Alt>(s.tool.shape.shape).m; }
+
 // Fluent editing of the entry just appended, so that each key reads as one sentence.
 class Def {
  public:
   explicit Def(Key& k) : k_(k) {}
   Def& unit(const std::string& u) { k_.unit = u; return *this; }
-  Def& def(const nlohmann::json& v) { k_.default_value = v; return *this; }
+  Def& def(const json& v) { k_.default_value = v; return *this; }
   Def& text(const std::string& t) { k_.default_text = t; return *this; }
   Def& range(double lo, double hi, bool lo_open = false, bool hi_open = false) {
     k_.has_range = true;
@@ -38,9 +67,113 @@ class Def {
   Def& required() { k_.required = true; return *this; }
   Def& desc(const std::string& d) { k_.description = d; return *this; }
 
+  /// Bind to a member: read and written as it is.
+  template <class Ref>
+  Def& field(Ref ref) {
+    k_.get = [ref](const Scene& s) { return toJson(ref(s)); };
+    k_.set = [ref](Scene& s, const json& v, const std::string&) { fromJson(v, ref(s)); };
+    return *this;
+  }
+  /// Bind to a member that is written only (read by the enclosing object's row).
+  template <class Ref>
+  Def& out(Ref ref) {
+    k_.get = [ref](const Scene& s) { return toJson(ref(s)); };
+    return *this;
+  }
+  /// Bind to an angle member [rad] given in degrees in files: the one place the `_deg`
+  /// conversion happens.
+  template <class Ref>
+  Def& angle(Ref ref) {
+    unit("deg");
+    k_.get = [ref](const Scene& s) { return json(degFromRad(ref(s))); };
+    k_.set = [ref](Scene& s, const json& v, const std::string&) { ref(s) = radFromDeg(v.get<double>()); };
+    return *this;
+  }
+  /// Bind to an enum member: the file's names in enumerator order; also the row's choices.
+  template <class Ref, class E>
+  Def& choice(Ref ref, const std::vector<std::pair<std::string, E>>& names) {
+    k_.choices.clear();
+    for (const auto& n : names) k_.choices.push_back(n.first);
+    k_.get = [ref, names](const Scene& s) {
+      for (const auto& n : names)
+        if (n.second == ref(s)) return json(n.first);
+      return json();
+    };
+    k_.set = [ref, names](Scene& s, const json& v, const std::string&) {
+      for (const auto& n : names)
+        if (n.first == v.get<std::string>()) ref(s) = n.second;
+    };
+    return *this;
+  }
+  /// Bind to an asset path member: relative to the scene file's directory in files, absolute
+  /// in the scene; the file must exist.
+  template <class Ref>
+  Def& asset(Ref ref) {
+    k_.get = [ref](const Scene& s) { return json(ref(s)); };
+    const std::string key = k_.path;
+    k_.set = [ref, key](Scene& s, const json& v, const std::string& base_dir) {
+      ref(s) = scene_values::resolveAsset(v.get<std::string>(), base_dir, key);
+    };
+    return *this;
+  }
+  /// A check across keys, run after this row's value is stored (the rows it compares with
+  /// come earlier in the table).
+  Def& check(std::function<void(const Scene&)> c) {
+    auto set = k_.set;
+    k_.set = [set, c](Scene& s, const json& v, const std::string& base_dir) {
+      set(s, v, base_dir);
+      c(s);
+    };
+    return *this;
+  }
+  /// Custom binding (rows whose value is more than one member).
+  Def& bind(decltype(Key::get) get, decltype(Key::set) set) {
+    k_.get = std::move(get);
+    k_.set = std::move(set);
+    return *this;
+  }
+
  private:
   Key& k_;
 };
+
+const std::vector<std::pair<std::string, VolumeEstimator>> kVolumeNames = {
+    {"paper", VolumeEstimator::Paper}, {"centered", VolumeEstimator::Centered}};
+const std::vector<std::pair<std::string, TerrainType>> kTerrainNames = {
+    {"plane", TerrainType::Plane}, {"dome", TerrainType::Dome},
+    {"heightmap", TerrainType::Heightmap}, {"mesh", TerrainType::Mesh}};
+const std::vector<std::pair<std::string, MotionType>> kMotionNames = {
+    {"linear", MotionType::Linear}, {"keyframes", MotionType::Keyframes},
+    {"joints", MotionType::Joints}, {"dynamic", MotionType::Dynamic}};
+
+[[noreturn]] void notGreater(const std::string& key, int a, const std::string& msg) {
+  throw SceneError(key, "component " + std::to_string(a) + msg);
+}
+
+// tool.shape.type selects the alternative of the shape variant; choosing another one starts
+// from that alternative's defaults.
+Def toolShapeType(Def d) {
+  static const std::vector<std::string> names = {"plate", "box", "mesh"};  // ToolShapeType order
+  d.choices(names).bind(
+      [](const Scene& s) { return json(names[s.tool.shape.shape.index()]); },
+      [](Scene& s, const json& v, const std::string&) {
+        const std::string n = v.get<std::string>();
+        auto& shape = s.tool.shape.shape;
+        if (n == names[shape.index()]) return;
+        if (n == "plate") shape = PlateShape{};
+        if (n == "box") shape = BoxShape{};
+        if (n == "mesh") shape = MeshShape{};
+      });
+  return d;
+}
+
+// Appends a row; the Def edits it (finish it before the next append: push_back may move rows).
+Def appendRow(std::vector<Key>& t, const std::string& path, Kind kind) {
+  t.push_back(Key{});
+  t.back().path = path;
+  t.back().kind = kind;
+  return Def(t.back());
+}
 
 // The pose keys shared by tool.pose and each keyframe's pose.
 void addPoseKeys(std::vector<Key>& t, const std::string& prefix, bool keyframe) {
@@ -52,24 +185,24 @@ void addPoseKeys(std::vector<Key>& t, const std::string& prefix, bool keyframe) 
   };
   // Each Def is finished before the next add(): push_back may move the entries.
   const std::string inherit = keyframe ? " Absent: the value of tool.pose." : "";
-  auto vecDefault = [&](Def d, const char* name, const nlohmann::json& v) {
+  auto vecDefault = [&](Def d, const char* name, Vec3 PoseConfig::*member) {
     if (keyframe) {
       d.text(std::string("tool.pose.") + name);
     } else {
-      d.def(v);
+      d.out([member](auto& s) -> auto& { return s.tool.pose.*member; });
     }
   };
   vecDefault(add("position", Kind::Vec3).unit("m").desc(
                  "World position of the tool origin (the centre of the cutting edge)." + inherit),
-             "position", {0.0, 0.0, -0.5});
+             "position", &PoseConfig::position);
   vecDefault(add("normal", Kind::Vec3).desc(
                  "World direction of the tool's front normal (local +z, out of the cutting "
                  "face). Must not be zero." + inherit),
-             "normal", {0.866, 0.0, 0.5});
+             "normal", &PoseConfig::normal);
   vecDefault(add("width_axis", Kind::Vec3).desc(
                  "World direction of the tool's width (local +x); re-orthogonalised against "
                  "`normal`. Must not be parallel to it." + inherit),
-             "width_axis", {0.0, 1.0, 0.0});
+             "width_axis", &PoseConfig::width_axis);
   add("rpy_deg", Kind::Vec3).unit("deg").text("none").desc(
       "Alternative to normal/width_axis: roll, pitch, yaw of the tool frame, "
       "R = Rz(yaw) Ry(pitch) Rx(roll) (local to world); [0, 0, 0] puts the width along world x "
@@ -79,121 +212,172 @@ void addPoseKeys(std::vector<Key>& t, const std::string& prefix, bool keyframe) 
       "world), normalised when not unit. Not together with normal, width_axis or rpy_deg.");
 }
 
-std::vector<Key> build() {
-  std::vector<Key> t;
-  auto add = [&t](const std::string& path, Kind kind) {
-    t.push_back(Key{});
-    t.back().path = path;
-    t.back().kind = kind;
-    return Def(t.back());
-  };
+// The default of every bound row: its member in a default-constructed Scene (with the
+// row's first `when` value chosen, so that a box key reads BoxShape{}'s member).
+void fillBoundDefaults(std::vector<Key>& t) {
+  for (Key& k : t) {
+    if (!k.get || k.required || !k.default_text.empty() || k.kind == Kind::ObjectArray) continue;
+    Scene d;
+    if (!k.when_key.empty()) {
+      for (const Key& w : t) {
+        if (w.path == k.when_key) w.set(d, json(k.when_values.front()), "");
+      }
+    }
+    k.default_value = k.get(d);
+  }
+}
 
+void topLevelKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- top level ----
-  add("name", Kind::String).def("scene").desc("Name of the scene, copied into the logs.");
-  add("description", Kind::String).def("").desc("Free text: what the scene is for.");
-  add("dt", Kind::Number).unit("s").def(0.01).positive().desc("Time step.");
-  add("duration", Kind::Number).unit("s").def(1.0).positive().desc(
+  add("name", Kind::String).field(TC_MEMBER(name)).desc("Name of the scene, copied into the logs.");
+  add("description", Kind::String).field(TC_MEMBER(description)).desc("Free text: what the scene is for.");
+  add("dt", Kind::Number).unit("s").field(TC_MEMBER(dt)).positive().desc("Time step.");
+  add("duration", Kind::Number).unit("s").field(TC_MEMBER(duration)).positive().desc(
       "Simulated time; the run takes ceil(duration / dt) steps.");
-  add("gravity", Kind::Vec3).unit("m/s^2").def({0.0, 0.0, -9.81}).desc(
+  add("gravity", Kind::Vec3).unit("m/s^2").field(TC_MEMBER(gravity))
+      .check([](const Scene& s) {
+        if (!(s.gravity.norm() > 0.0)) throw SceneError("gravity", "must not be zero");
+      })
+      .desc(
       "Gravity vector (world frame, z up). Must not be zero.");
+}
 
+void gridKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- grid ----
   add("grid", Kind::Object).desc("The level set grid.");
-  add("grid.dx", Kind::Number).unit("m").def(0.05).positive().desc(
+  add("grid.dx", Kind::Number).unit("m").field(TC_MEMBER(grid.dx)).positive().desc(
       "Grid spacing; the signed distance band is clamped to [-dx, dx].");
-  add("grid.min", Kind::Vec3).unit("m").def({-2.0, -4.0, -2.0}).desc(
+  add("grid.min", Kind::Vec3).unit("m").field(TC_MEMBER(grid.min)).desc(
       "Lower corner of the simulated region (world).");
-  add("grid.max", Kind::Vec3).unit("m").def({8.0, 4.0, 1.0}).desc(
+  add("grid.max", Kind::Vec3).unit("m").field(TC_MEMBER(grid.max))
+      .check([](const Scene& s) {
+        for (int a = 0; a < 3; ++a) {
+          if (!(s.grid.max[a] > s.grid.min[a])) {
+            notGreater("grid.max", a, " (" + formatNumber(s.grid.max[a]) + ") must exceed grid.min's (" +
+                                          formatNumber(s.grid.min[a]) + ")");
+          }
+        }
+      })
+      .desc(
       "Upper corner of the simulated region; every component greater than grid.min's.");
-  add("grid.volume", Kind::Enum).def("centered").choices({"paper", "centered"}).desc(
+  add("grid.volume", Kind::Enum).choice(TC_MEMBER(grid.volume), kVolumeNames).desc(
       "Per-vertex volume estimator: `paper` is Eq. 4 (V = -f/dx dx^3 where f < 0, under-counts "
       "about half a cell per unit of surface area); `centered` the unbiased cell fraction "
       "clamp(1/2 - f/dx, 0, 1) dx^3.");
+}
 
+void terrainKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- terrain ----
   add("terrain", Kind::Object).desc("Initial soil surface.");
-  add("terrain.type", Kind::Enum).def("plane").choices({"plane", "dome", "heightmap", "mesh"})
+  add("terrain.type", Kind::Enum).choice(TC_MEMBER(terrain.type), kTerrainNames)
       .desc("`plane`: soil below z = height; `dome`: the plane plus a spherical cap; "
             "`heightmap`: soil below a grey-level image; `mesh`: soil inside an OBJ mesh "
             "(signed distance by Baerentzen & Aanaes 2002).");
-  add("terrain.height", Kind::Number).unit("m").def(0.0).when("terrain.type", {"plane", "dome"})
+  add("terrain.height", Kind::Number).unit("m").field(TC_MEMBER(terrain.height)).when("terrain.type", {"plane", "dome"})
       .desc("Height of the ground plane.");
-  add("terrain.center", Kind::Vec2).unit("m").def({0.0, 0.0}).when("terrain.type", {"dome"})
+  add("terrain.center", Kind::Vec2).unit("m").field(TC_MEMBER(terrain.center)).when("terrain.type", {"dome"})
       .desc("Dome centre (x, y) on the plane.");
-  add("terrain.radius", Kind::Number).unit("m").def(2.0).positive()
+  add("terrain.radius", Kind::Number).unit("m").field(TC_MEMBER(terrain.radius)).positive()
       .when("terrain.type", {"dome"}).desc("Base radius of the spherical cap.");
-  add("terrain.dome_height", Kind::Number).unit("m").def(1.0).positive()
+  add("terrain.dome_height", Kind::Number).unit("m").field(TC_MEMBER(terrain.dome_height)).positive()
       .when("terrain.type", {"dome"}).desc("Height of the cap above the plane.");
-  add("terrain.path", Kind::Path).required().when("terrain.type", {"heightmap", "mesh"})
+  add("terrain.path", Kind::Path).required().asset(TC_MEMBER(terrain.path)).when("terrain.type", {"heightmap", "mesh"})
       .desc("Heightmap image (PNG/PGM) or OBJ mesh, relative to the scene file's directory.");
-  add("terrain.size", Kind::Vec2).unit("m").def({10.0, 10.0}).positive()
+  add("terrain.size", Kind::Vec2).unit("m").field(TC_MEMBER(terrain.size)).positive()
       .when("terrain.type", {"heightmap"})
       .desc("Extent of the heightmap: it covers [0, sx] x [0, sy] in world x, y.");
-  add("terrain.height_range", Kind::Vec2).unit("m").def({0.0, 1.0})
+  add("terrain.height_range", Kind::Vec2).unit("m").field(TC_MEMBER(terrain.height_range))
       .when("terrain.type", {"heightmap"})
       .desc("Grey level 0 maps to z0, full white to z1 (bilinear between pixels).");
+}
 
+void soilKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- soil (SPEC section 4) ----
   add("soil", Kind::Object).desc("Soil strength and FEE model parameters (SPEC section 4).");
-  add("soil.gamma", Kind::Number).unit("N/m^3").def(17658.0).nonNegative()
+  add("soil.gamma", Kind::Number).unit("N/m^3").field(TC_MEMBER(soil.gamma)).nonNegative()
       .desc("Specific weight gamma (density times g).");
-  add("soil.phi_deg", Kind::Number).unit("deg").def(35.0).range(0.0, 89.0)
+  add("soil.phi_deg", Kind::Number).angle(TC_MEMBER(soil.phi)).range(0.0, 89.0)
       .desc("Internal friction angle phi.");
-  add("soil.c", Kind::Number).unit("Pa").def(0.0).nonNegative().desc("Cohesion c.");
-  add("soil.delta_deg", Kind::Number).unit("deg").def(20.0).range(0.0, 89.0)
+  add("soil.c", Kind::Number).unit("Pa").field(TC_MEMBER(soil.c)).nonNegative().desc("Cohesion c.");
+  add("soil.delta_deg", Kind::Number).angle(TC_MEMBER(soil.delta)).range(0.0, 89.0)
       .desc("Tool/soil friction angle delta (before the velocity effect of Eq. 3).");
-  add("soil.ca", Kind::Number).unit("Pa").def(0.0).nonNegative()
+  add("soil.ca", Kind::Number).unit("Pa").field(TC_MEMBER(soil.ca)).nonNegative()
       .desc("Tool/soil adhesion c_a (before the velocity effect of Eq. 3).");
-  add("soil.c1", Kind::Number).unit("s/m").def(100.0).nonNegative()
+  add("soil.c1", Kind::Number).unit("s/m").field(TC_MEMBER(soil.c1)).nonNegative()
       .desc("Velocity smoothing c_1 of Eq. 3: delta' = tanh(-c1 v_bw) delta.");
-  add("soil.k_sing", Kind::Number).unit("N/m").def(1.0e6).positive()
+  add("soil.k_sing", Kind::Number).unit("N/m").field(TC_MEMBER(soil.k_sing)).positive()
       .desc("Singular resistance per unit width at the nominal depth: the cap "
             "F_sing = k_sing d / nominal_depth used near singular wedges.");
-  add("soil.nominal_depth", Kind::Number).unit("m").def(1.0).positive()
+  add("soil.nominal_depth", Kind::Number).unit("m").field(TC_MEMBER(soil.nominal_depth)).positive()
       .desc("Depth at which the singular resistance equals k_sing.");
+}
 
+void toolKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- tool ----
   add("tool", Kind::Object).desc("The cutting tool: shape, initial pose, motion.");
   add("tool.shape", Kind::Object).desc(
       "Tool geometry in its local frame: origin at the centre of the cutting edge, +x along "
       "the width, +y from the edge up the tool, +z the front normal (+y = +z x +x).");
-  add("tool.shape.type", Kind::Enum).def("plate").choices({"plate", "box", "mesh"}).desc(
+  toolShapeType(add("tool.shape.type", Kind::Enum)).desc(
       "`plate`: the box x in [-width/2, width/2], y in [0, length], z in [-thickness, 0] (front "
       "face = cutting face); `box`: an axis-aligned local box; `mesh`: a closed OBJ mesh in "
       "local coordinates.");
-  add("tool.shape.width", Kind::Number).unit("m").def(5.0).positive()
+  add("tool.shape.width", Kind::Number).unit("m").field(TC_SHAPE(PlateShape, width)).positive()
       .when("tool.shape.type", {"plate"}).desc("Plate width (local x).");
-  add("tool.shape.length", Kind::Number).unit("m").def(2.5).positive()
+  add("tool.shape.length", Kind::Number).unit("m").field(TC_SHAPE(PlateShape, length)).positive()
       .when("tool.shape.type", {"plate"}).desc("Plate length from the cutting edge up (local y).");
-  add("tool.shape.thickness", Kind::Number).unit("m").def(0.05).positive()
+  add("tool.shape.thickness", Kind::Number).unit("m").field(TC_SHAPE(PlateShape, thickness)).positive()
       .when("tool.shape.type", {"plate"}).desc("Plate thickness behind the cutting face (local -z).");
-  add("tool.shape.min", Kind::Vec3).unit("m").def({-2.5, 0.0, -0.05})
+  add("tool.shape.min", Kind::Vec3).unit("m").field(TC_SHAPE(BoxShape, min))
       .when("tool.shape.type", {"box"}).desc("Box: local lower corner.");
-  add("tool.shape.max", Kind::Vec3).unit("m").def({2.5, 2.5, 0.0})
+  add("tool.shape.max", Kind::Vec3).unit("m").field(TC_SHAPE(BoxShape, max))
+      .check([](const Scene& s) {
+        const BoxShape& b = std::get<BoxShape>(s.tool.shape.shape);
+        for (int a = 0; a < 3; ++a) {
+          if (!(b.max[a] > b.min[a])) notGreater("tool.shape.max", a, " must exceed tool.shape.min's");
+        }
+      })
       .when("tool.shape.type", {"box"})
       .desc("Box: local upper corner, every component greater than min's.");
-  add("tool.shape.path", Kind::Path).required().when("tool.shape.type", {"mesh"})
+  add("tool.shape.path", Kind::Path).required().asset(TC_SHAPE(MeshShape, path)).when("tool.shape.type", {"mesh"})
       .desc("OBJ file (local coordinates), relative to the scene file's directory.");
 
-  add("tool.pose", Kind::Object).desc(
+  add("tool.pose", Kind::Object)
+      .bind(nullptr,
+            [](Scene& s, const json& v, const std::string&) {
+              s.tool.pose = scene_values::readPose(v, PoseConfig{}, "tool.pose");
+            })
+      .desc(
       "Pose of the tool at t = 0: world position of the local origin and the world directions "
       "of local +z (normal) and +x (width_axis), or rpy_deg, or quat.");
   addPoseKeys(t, "tool.pose", false);
 
+}
+
+void motionKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   add("tool.motion", Kind::Object).desc("How the tool moves (a kinematic script, or dynamic).");
-  add("tool.motion.type", Kind::Enum).def("linear")
-      .choices({"linear", "keyframes", "joints", "dynamic"})
+  add("tool.motion.type", Kind::Enum).choice(TC_MEMBER(tool.motion.type), kMotionNames)
       .desc("`linear`: constant velocity and angular velocity; `keyframes`: poses at times, "
             "position lerp and rotation slerp between them, held before the first and after "
             "the last; `joints`: a chain of revolute joints with rate schedules (excavator "
             "boom and bucket); `dynamic`: a rigid body driven by a force against the soil "
             "failure constraint (SPEC section 8).");
-  add("tool.motion.velocity", Kind::Vec3).unit("m/s").def({1.0, 0.0, 0.0})
+  add("tool.motion.velocity", Kind::Vec3).unit("m/s").field(TC_MEMBER(tool.motion.velocity))
       .when("tool.motion.type", {"linear"}).desc("Velocity of the tool origin (world).");
-  add("tool.motion.angular_velocity", Kind::Vec3).unit("rad/s").def({0.0, 0.0, 0.0})
+  add("tool.motion.angular_velocity", Kind::Vec3).unit("rad/s").field(TC_MEMBER(tool.motion.angular_velocity))
       .when("tool.motion.type", {"linear"})
       .desc("Angular velocity (world) about the moving tool origin.");
   add("tool.motion.keyframes", Kind::ObjectArray).required().minItems(1)
+      .bind([](const Scene& s) { return scene_values::writeKeyframes(s.tool.motion.keyframes); },
+            [](Scene& s, const json& v, const std::string&) {
+              s.tool.motion.keyframes = scene_values::readKeyframes(v, s.tool.pose);
+            })
       .when("tool.motion.type", {"keyframes"})
       .desc("Poses at times, t strictly increasing; the pose at t is interpolated between the "
             "surrounding keyframes (velocity and angular velocity constant per segment), the "
@@ -204,6 +388,10 @@ std::vector<Key> build() {
       .desc("Pose at that time; same keys as tool.pose.");
   addPoseKeys(t, "tool.motion.keyframes[].pose", true);
   add("tool.motion.joints", Kind::ObjectArray).required().minItems(1)
+      .bind([](const Scene& s) { return scene_values::writeJoints(s.tool.motion.joints); },
+            [](Scene& s, const json& v, const std::string&) {
+              s.tool.motion.joints = scene_values::readJoints(v);
+            })
       .when("tool.motion.type", {"joints"})
       .desc("Chain of revolute joints, base first; the tool is fixed to the last. Pivots and "
             "axes are given in the world at t = 0 (where tool.pose places the tool). Joint 0 "
@@ -213,7 +401,7 @@ std::vector<Key> build() {
             "t = 0 pivot (product of exponentials).");
   add("tool.motion.joints[].pivot", Kind::Vec3).unit("m").required()
       .desc("A point of the joint axis, world at t = 0.");
-  add("tool.motion.joints[].axis", Kind::Vec3).def({0.0, 1.0, 0.0})
+  add("tool.motion.joints[].axis", Kind::Vec3).def(arr(JointConfig{}.axis))
       .desc("Joint axis direction, world at t = 0 (normalised); positive rates turn "
             "counter-clockwise about it (right-hand rule).");
   add("tool.motion.joints[].rates", Kind::ObjectArray).required().minItems(1)
@@ -224,78 +412,109 @@ std::vector<Key> build() {
       .desc("Time from which this rate applies.");
   add("tool.motion.joints[].rates[].rate_deg_s", Kind::Number).unit("deg/s").required()
       .desc("Joint rate.");
-  add("tool.motion.mass", Kind::Number).unit("kg").def(2000.0).positive()
+  add("tool.motion.mass", Kind::Number).unit("kg").field(TC_MEMBER(tool.motion.mass)).positive()
       .when("tool.motion.type", {"dynamic"}).desc("Mass of the dynamic tool body.");
-  add("tool.motion.drive_force", Kind::Vec3).unit("N").def({1.0e5, 0.0, 0.0})
+  add("tool.motion.drive_force", Kind::Vec3).unit("N").field(TC_MEMBER(tool.motion.drive_force))
       .when("tool.motion.type", {"dynamic"})
       .desc("Constant driving force (world) applied at the tool's centre of mass; the soil "
             "failure constraint resists it up to the FEE force (SPEC section 8).");
-  add("tool.motion.drive_torque", Kind::Vec3).unit("N m").def({0.0, 0.0, 0.0})
+  add("tool.motion.drive_torque", Kind::Vec3).unit("N m").field(TC_MEMBER(tool.motion.drive_torque))
       .when("tool.motion.type", {"dynamic"})
       .desc("Constant driving torque (world) about the tool's centre of mass.");
-  add("tool.motion.hold_weight", Kind::Boolean).def(true)
+  add("tool.motion.hold_weight", Kind::Boolean).field(TC_MEMBER(tool.motion.hold_weight))
       .when("tool.motion.type", {"dynamic"})
       .desc("The machine carries the tool's weight (no gravity on the tool body).");
-  add("tool.motion.lock_rotation", Kind::Boolean).def(true)
+  add("tool.motion.lock_rotation", Kind::Boolean).field(TC_MEMBER(tool.motion.lock_rotation))
       .when("tool.motion.type", {"dynamic"})
       .desc("The machine holds the tool's orientation (only translation is free).");
+}
 
+void cuttingKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- cutting ----
   add("cutting", Kind::Object).desc("Slicing, slope estimation and FEE forces.");
-  add("cutting.enabled", Kind::Boolean).def(true).desc("Compute FEE forces.");
-  add("cutting.slice_width", Kind::Number).unit("m").def(0.1).positive()
+  add("cutting.enabled", Kind::Boolean).field(TC_MEMBER(cutting.enabled)).desc("Compute FEE forces.");
+  add("cutting.slice_width", Kind::Number).unit("m").field(TC_MEMBER(cutting.slice_width)).positive()
       .desc("Slice width w_s: spacing of the slicing planes across the submerged width.");
-  add("cutting.slope_decay", Kind::Number).unit("m").def(0.5).positive()
+  add("cutting.slope_decay", Kind::Number).unit("m").field(TC_MEMBER(cutting.slope_decay)).positive()
       .desc("Length over which the weights of the slope-line fit decay exponentially with "
             "distance to the tool.");
-  add("cutting.slope_march", Kind::Number).unit("m").def(3.0).positive()
+  add("cutting.slope_march", Kind::Number).unit("m").field(TC_MEMBER(cutting.slope_march)).positive()
       .desc("How far the surface march of the slope estimation may go from the tool.");
-  add("cutting.log_slices", Kind::Boolean).def(false)
+  add("cutting.log_slices", Kind::Boolean).field(TC_MEMBER(cutting.log_slices))
       .desc("Write per-slice records into forces.json.");
+}
 
+void particleKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- particles ----
   add("particles", Kind::Object).desc("Soil particles (SPEC section 6).");
-  add("particles.enabled", Kind::Boolean).def(false)
+  add("particles.enabled", Kind::Boolean).field(TC_MEMBER(particles.enabled))
       .desc("Spawn rigid-body particles from removed soil and measure the surcharge.");
-  add("particles.radius", Kind::Number).unit("m").def(0.1).positive().desc("Particle radius.");
-  add("particles.density", Kind::Number).unit("kg/m^3").def(1800.0).positive()
+  add("particles.radius", Kind::Number).unit("m").field(TC_MEMBER(particles.radius)).positive().desc("Particle radius.");
+  add("particles.density", Kind::Number).unit("kg/m^3").field(TC_MEMBER(particles.density)).positive()
       .desc("Particle density.");
-  add("particles.max_count", Kind::Integer).def(5000).range(0, 10000000)
+  add("particles.max_count", Kind::Integer).field(TC_MEMBER(particles.max_count)).range(0, 10000000)
       .desc("Most particles alive at once; removed soil beyond it stays in the budget as "
             "unspawned volume.");
-  add("particles.friction", Kind::Number).def(0.6).nonNegative()
+  add("particles.friction", Kind::Number).field(TC_MEMBER(particles.friction)).nonNegative()
       .desc("Coulomb friction coefficient of particle contacts.");
-  add("particles.rest_speed", Kind::Number).unit("m/s").def(0.05).nonNegative()
+  add("particles.rest_speed", Kind::Number).unit("m/s").field(TC_MEMBER(particles.rest_speed)).nonNegative()
       .desc("A particle slower than this ...");
-  add("particles.rest_time", Kind::Number).unit("s").def(0.5).nonNegative()
+  add("particles.rest_time", Kind::Number).unit("s").field(TC_MEMBER(particles.rest_time)).nonNegative()
       .desc("... for this long, touching terrain and not the tool, merges back into the soil.");
-  add("particles.rolling_friction", Kind::Number).unit("m").def(0.02).nonNegative()
+  add("particles.rolling_friction", Kind::Number).unit("m").field(TC_MEMBER(particles.rolling_friction)).nonNegative()
       .desc("Rolling-resistance lever arm of each contact pair.");
-  add("particles.spawn_gap", Kind::Number).unit("m").def(0.01).nonNegative()
+  add("particles.spawn_gap", Kind::Number).unit("m").field(TC_MEMBER(particles.spawn_gap)).nonNegative()
       .desc("Clearance of a new particle from the tool, the soil and other particles.");
-  add("particles.spawn_layers", Kind::Integer).def(4).range(1, 1000)
+  add("particles.spawn_layers", Kind::Integer).field(TC_MEMBER(particles.spawn_layers)).range(1, 1000)
       .desc("Layers of spawn spots stacked above a wedge.");
-  add("particles.solver_iterations", Kind::Integer).def(10).range(1, 1000)
+  add("particles.solver_iterations", Kind::Integer).field(TC_MEMBER(particles.solver_iterations)).range(1, 1000)
       .desc("Bullet sequential-impulse solver iterations per step.");
-  add("particles.substeps", Kind::Integer).def(1).range(1, 1000)
+  add("particles.substeps", Kind::Integer).field(TC_MEMBER(particles.substeps)).range(1, 1000)
       .desc("Bullet steps of dt / substeps per simulation step (forces are averaged over dt).");
+}
 
+void renderKeys(std::vector<Key>& t) {
+  auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- render ----
   add("render", Kind::Object).desc("PNG frames (SPEC section 7).");
-  add("render.enabled", Kind::Boolean).def(false).desc("Render frames.");
-  add("render.width", Kind::Integer).unit("px").def(1280).range(1, 16384).desc("Image width.");
-  add("render.height", Kind::Integer).unit("px").def(720).range(1, 16384).desc("Image height.");
-  add("render.every", Kind::Integer).def(5).range(1, 1e9).desc("Render one frame every N steps.");
-  add("render.slope_lines", Kind::Boolean).def(true).desc("Draw the white slope-line overlay.");
-  add("render.ground_grid", Kind::Boolean).def(true).desc("Draw a reference grid on the ground.");
+  add("render.enabled", Kind::Boolean).field(TC_MEMBER(render.enabled)).desc("Render frames.");
+  add("render.width", Kind::Integer).unit("px").field(TC_MEMBER(render.width)).range(1, 16384).desc("Image width.");
+  add("render.height", Kind::Integer).unit("px").field(TC_MEMBER(render.height)).range(1, 16384).desc("Image height.");
+  add("render.every", Kind::Integer).field(TC_MEMBER(render.every)).range(1, 1e9).desc("Render one frame every N steps.");
+  add("render.slope_lines", Kind::Boolean).field(TC_MEMBER(render.slope_lines)).desc("Draw the white slope-line overlay.");
+  add("render.ground_grid", Kind::Boolean).field(TC_MEMBER(render.ground_grid)).desc("Draw a reference grid on the ground.");
   add("render.camera", Kind::Object).desc("Perspective camera.");
-  add("render.camera.eye", Kind::Vec3).unit("m").def({-6.0, -8.0, 5.0}).desc("Camera position.");
-  add("render.camera.target", Kind::Vec3).unit("m").def({2.0, 0.0, 0.0})
+  add("render.camera.eye", Kind::Vec3).unit("m").field(TC_MEMBER(render.camera.eye)).desc("Camera position.");
+  add("render.camera.target", Kind::Vec3).unit("m").field(TC_MEMBER(render.camera.target))
       .desc("Point looked at; differs from eye.");
-  add("render.camera.up", Kind::Vec3).def({0.0, 0.0, 1.0})
+  add("render.camera.up", Kind::Vec3).field(TC_MEMBER(render.camera.up))
+      .check([](const Scene& s) {
+        const CameraConfig& c = s.render.camera;
+        const Vec3 view = c.target - c.eye;
+        if (!(view.norm() > 1e-9)) throw SceneError("render.camera.target", "must differ from render.camera.eye");
+        if (!(view.cross(c.up).norm() > 1e-6 * view.norm() * c.up.norm())) {
+          throw SceneError("render.camera.up", "is zero or parallel to the viewing direction");
+        }
+      })
       .desc("Up direction; not parallel to target - eye.");
-  add("render.camera.fov_deg", Kind::Number).unit("deg").def(45.0).range(0.0, 180.0, true, true)
+  add("render.camera.fov_deg", Kind::Number).unit("deg").field(TC_MEMBER(render.camera.fov_deg)).range(0.0, 180.0, true, true)
       .desc("Vertical field of view.");
+}
+
+std::vector<Key> build() {
+  std::vector<Key> t;
+  topLevelKeys(t);
+  gridKeys(t);
+  terrainKeys(t);
+  soilKeys(t);
+  toolKeys(t);
+  motionKeys(t);
+  cuttingKeys(t);
+  particleKeys(t);
+  renderKeys(t);
+  fillBoundDefaults(t);
   return t;
 }
 

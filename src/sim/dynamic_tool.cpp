@@ -1,5 +1,7 @@
 #include "sim/dynamic_tool.h"
 
+#include <cassert>
+
 #include <btBulletDynamicsCommon.h>
 #include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
 
@@ -31,7 +33,7 @@ struct DynamicTool::Bullet {
 DynamicTool::DynamicTool(const MotionConfig& config, const ToolShape& shape, const Pose& initial,
                          const Vec3& gravity)
     : config_(config), bt_(std::make_unique<Bullet>()) {
-  if (!(config.mass > 0.0)) throw SceneError("tool.motion.mass", "must be positive");
+  assert(config.mass > 0.0);  // guaranteed by the schema (tool.motion.mass)
   const Aabb b = shape.localBounds();
   com_local_ = 0.5 * (b.lo + b.hi);
   const Vec3 ext = b.hi - b.lo;

@@ -21,10 +21,10 @@
 
 #include <memory>
 
+#include "core/motion_config.h"
+#include "core/tool_state.h"
 #include "core/types.h"
 #include "levelset/tool_shape.h"
-#include "scene/motion.h"
-#include "scene/scene.h"
 
 class btDiscreteDynamicsWorld;
 class btRigidBody;

@@ -1,22 +1,33 @@
 #include "sim/scene_setup.h"
 
-#include "core/error.h"
+#include <type_traits>
 
 namespace terracut {
 
 std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& c) {
-  if (c.type == "plane") return makePlaneTerrain(c.height);
-  if (c.type == "dome") return makeDomeTerrain(c.height, c.center, c.radius, c.dome_height);
-  if (c.type == "heightmap") return makeHeightmapTerrain(c.path, c.size, c.height_range.x(), c.height_range.y());
-  if (c.type == "mesh") return makeMeshTerrain(c.path);
-  throw SceneError("terrain.type", "unknown terrain type '" + c.type + "'");
+  switch (c.type) {
+    case TerrainType::Plane: return makePlaneTerrain(c.height);
+    case TerrainType::Dome: return makeDomeTerrain(c.height, c.center, c.radius, c.dome_height);
+    case TerrainType::Heightmap:
+      return makeHeightmapTerrain(c.path, c.size, c.height_range.x(), c.height_range.y());
+    case TerrainType::Mesh: return makeMeshTerrain(c.path);
+  }
+  return nullptr;  // unreachable: every enumerator is handled above
 }
 
 std::unique_ptr<ToolShape> makeTool(const ToolShapeConfig& c) {
-  if (c.type == "plate") return makePlateTool(c.width, c.length, c.thickness);
-  if (c.type == "box") return makeBoxTool(c.box_min, c.box_max);
-  if (c.type == "mesh") return makeMeshTool(c.path);
-  throw SceneError("tool.shape.type", "unknown tool shape '" + c.type + "'");
+  return std::visit(
+      [](const auto& s) -> std::unique_ptr<ToolShape> {
+        using T = std::decay_t<decltype(s)>;
+        if constexpr (std::is_same_v<T, PlateShape>) {
+          return makePlateTool(s.width, s.length, s.thickness);
+        } else if constexpr (std::is_same_v<T, BoxShape>) {
+          return makeBoxTool(s.min, s.max);
+        } else {
+          return makeMeshTool(s.path);
+        }
+      },
+      c.shape);
 }
 
 }  // namespace terracut

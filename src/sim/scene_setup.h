@@ -5,7 +5,8 @@
 
 #include "levelset/terrain.h"
 #include "levelset/tool_shape.h"
-#include "scene/scene.h"
+#include "levelset/terrain_config.h"
+#include "levelset/tool_shape_config.h"
 
 namespace terracut {
 

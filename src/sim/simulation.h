@@ -1,7 +1,8 @@
 // The step loop of SPEC section 2: tool pose, carving, overlap analysis and slicing, slope
-// estimation, FEE, particles, meshing; and the records of each step that become
-// forces.json, timings.json and summary.json. Rendering is not here (the core library has no
-// OpenGL): the command asks for the state it needs after each step.
+// estimation, FEE, particles, meshing. Each step builds its record (sim/step_record.h) and
+// closes the volume budget (sim/volume_budget.h); the command streams the records to
+// forces.json (sim/step_log.h). Rendering is not here (the core library has no OpenGL): the
+// command asks for the state it needs after each step.
 #pragma once
 
 #include <memory>
@@ -19,6 +20,7 @@
 #include "scene/motion.h"
 #include "scene/scene.h"
 #include "sim/timing.h"
+#include "sim/volume_budget.h"
 
 namespace terracut {
 
@@ -28,6 +30,9 @@ class DynamicTool;
 struct SimulationOptions {
   bool log_slices = false;   ///< per-slice records in every step (also scene cutting.log_slices)
   bool need_mesh = false;    ///< keep the marching-cubes mesh up to date (rendering)
+  /// Keep every step record for forcesJson(). The command streams lastRecord() instead
+  /// (sim/step_log.h), so that memory does not grow with the step count.
+  bool keep_records = true;
 };
 
 class Simulation {
@@ -57,13 +62,18 @@ class Simulation {
     auto it = chunk_revision_.find(key);
     return it == chunk_revision_.end() ? 0 : it->second;
   }
-  /// The dynamic tool (null unless tool.motion.type is "dynamic").
+  /// The dynamic tool (null unless the motion type is MotionType::Dynamic).
   const DynamicTool* dynamicTool() const { return dynamic_.get(); }
   /// The particle world (null unless particles.enabled).
   const ParticleSystem* particles() const { return particles_.get(); }
 
-  /// forces.json document (SPEC section 9); no wall-clock figures.
+  /// forces.json document (SPEC section 9); no wall-clock figures. Needs keep_records.
   nlohmann::json forcesJson() const;
+  /// forces.json "meta" for a log of `steps` steps.
+  nlohmann::json forcesMeta(int steps) const;
+  /// The record of the last step (forces.json "steps" element).
+  const nlohmann::json& lastRecord() const { return last_record_; }
+  const VolumeBudget& budget() const { return budget_; }
   /// timings.json: per-step wall times of each phase [ms].
   nlohmann::json timingsJson() const;
   /// summary.json: wall time per phase (median and max per step), step count, volume budget.
@@ -72,12 +82,18 @@ class Simulation {
   /// Record wall time spent outside the core (rendering, writing) for this step [ms].
   void addExternalTime(const char* phase, double ms) { timings_.add(phase, ms); }
 
-  double initialVolume() const { return initial_volume_; }   ///< [m^3]
-  double maxBudgetError() const { return max_budget_error_; }  ///< relative
+  double initialVolume() const { return budget_.initial(); }        ///< [m^3]
+  double maxBudgetError() const { return budget_.maxRelativeError(); }  ///< relative
 
  private:
+  // The phases of step(), in order.
+  ToolState advanceTool();
+  void carvePhase(const ToolState& next);
+  void cuttingPhase(const Pose& previous);
+  void meshPhase();
+  void particlePhase();
+  void volumePhase();
   nlohmann::json stepRecord() const;
-  double budgetTotal() const;  ///< soil + particles + carried + lost (+ discarded) [m^3]
 
   Scene scene_;
   SimulationOptions options_;
@@ -100,18 +116,13 @@ class Simulation {
   std::map<ChunkKey, uint64_t> chunk_revision_;
   uint64_t revision_counter_ = 0;
   std::map<int, double> surcharge_;     ///< Q per slice for the next step [N/m]
-  double initial_volume_ = 0.0;         ///< [m^3]
-  double removed_total_ = 0.0;          ///< [m^3]
   double initial_carve_volume_ = 0.0;   ///< soil under the tool at t = 0 [m^3]
-  double soil_volume_ = 0.0;            ///< [m^3] measured
-  double particle_volume_ = 0.0;        ///< [m^3]
-  double carried_volume_ = 0.0;         ///< [m^3]
-  double lost_volume_ = 0.0;            ///< particles that left the grid [m^3]
   double pending_initial_ = 0.0;        ///< initial tool footprint not yet deposited [m^3]
-  double max_budget_error_ = 0.0;
+  VolumeBudget budget_{0.0, false};
   int particle_peak_ = 0;
   PhaseTimings timings_;
-  nlohmann::json steps_ = nlohmann::json::array();
+  nlohmann::json last_record_;
+  nlohmann::json steps_ = nlohmann::json::array();  ///< only with options.keep_records
 };
 
 }  // namespace terracut

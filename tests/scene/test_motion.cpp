@@ -57,7 +57,7 @@ Pose poseAt(const Vec3& p, const Quat& q) {
 
 TEST_CASE("linear motion: pose and velocity exact") {
   MotionConfig c;
-  c.type = "linear";
+  c.type = MotionType::Linear;
   c.velocity = Vec3(1.5, -0.25, 0.125);
   c.angular_velocity = Vec3(0, 0.2, 0);
   const Pose p0 = poseAt(Vec3(0, 0, -0.5), toolFrame(Vec3(0.866, 0, 0.5), Vec3(0, 1, 0)));
@@ -75,7 +75,7 @@ TEST_CASE("linear motion: pose and velocity exact") {
 
 TEST_CASE("keyframes: position lerp, rotation slerp, hold outside, analytic velocity") {
   MotionConfig c;
-  c.type = "keyframes";
+  c.type = MotionType::Keyframes;
   const Quat q0 = Quat::Identity();
   const Quat q1 = Quat(Eigen::AngleAxisd(1.2, Vec3(1, 2, 3).normalized()));
   const Quat q2 = q1 * rotY(-0.7);
@@ -116,7 +116,7 @@ TEST_CASE("keyframes: position lerp, rotation slerp, hold outside, analytic velo
 
 TEST_CASE("keyframes: slerp takes the short way when the quaternions have opposite signs") {
   MotionConfig c;
-  c.type = "keyframes";
+  c.type = MotionType::Keyframes;
   const Quat qb = Quat(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
   Quat qneg = qb;
   qneg.coeffs() = -qneg.coeffs();  // the same rotation
@@ -128,7 +128,7 @@ TEST_CASE("keyframes: slerp takes the short way when the quaternions have opposi
 
 TEST_CASE("joints: one joint moves a point on a circle") {
   MotionConfig c;
-  c.type = "joints";
+  c.type = MotionType::Joints;
   c.joints = {joint(Vec3(0, 0, 1), Vec3(0, 1, 0), {0.0}, {20.0})};
   const Pose p0 = poseAt(Vec3(2, 0, 1), Quat::Identity());  // radius 2 from the pivot
   const auto m = makeMotion(c, p0);
@@ -148,7 +148,7 @@ TEST_CASE("joints: one joint moves a point on a circle") {
 TEST_CASE("joints: two planar links (boom and bucket) in closed form") {
   const double L = 3.0, M = 1.25;
   MotionConfig c;
-  c.type = "joints";
+  c.type = MotionType::Joints;
   c.joints = {joint(Vec3(0, 0, 0), Vec3(0, 1, 0), {0.0, 3.5}, {-6.0, 0.0}),
               joint(Vec3(L, 0, 0), Vec3(0, 1, 0), {0.0}, {15.0})};
   const Pose p0 = poseAt(Vec3(L + M, 0, 0), Quat::Identity());
@@ -176,7 +176,7 @@ TEST_CASE("joints: two planar links (boom and bucket) in closed form") {
 
 TEST_CASE("joints: velocity of a 3D chain equals the derivative of its pose") {
   MotionConfig c;
-  c.type = "joints";
+  c.type = MotionType::Joints;
   c.joints = {joint(Vec3(0, 0, 0), Vec3(0, 0, 1), {0.0, 1.0}, {30.0, -10.0}),
               joint(Vec3(1, 0, 2), Vec3(0, 1, 0), {0.5}, {-25.0}),
               joint(Vec3(3, 0.5, 1), Vec3(1, 1, 0), {0.0, 2.0}, {40.0, 5.0})};
@@ -196,7 +196,7 @@ TEST_CASE("joints: velocity of a 3D chain equals the derivative of its pose") {
 
 TEST_CASE("joints: the angle integrates the rate schedule exactly across rate changes") {
   MotionConfig c;
-  c.type = "joints";
+  c.type = MotionType::Joints;
   // 0 before t = 1, then 10 deg/s until 2, -5 deg/s until 3.5, then 0 for ever... and a
   // final entry that restarts at 2 deg/s from 6.
   c.joints = {joint(Vec3::Zero(), Vec3(0, 0, 1), {1.0, 2.0, 3.5, 6.0}, {10.0, -5.0, 0.0, 2.0})};
@@ -224,7 +224,7 @@ TEST_CASE("joints: the angle integrates the rate schedule exactly across rate ch
 
 TEST_CASE("dynamic motion holds the initial pose for the dynamics to integrate") {
   MotionConfig c;
-  c.type = "dynamic";
+  c.type = MotionType::Dynamic;
   const Pose p0 = poseAt(Vec3(1, 2, 3), rotY(0.3));
   const ToolState s = makeMotion(c, p0)->state(5.0);
   CHECK(s.pose.position == p0.position);

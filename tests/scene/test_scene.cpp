@@ -47,13 +47,17 @@ void requireSameScene(const Scene& a, const Scene& b) {
   CHECK(a.soil.k_sing == b.soil.k_sing);
   CHECK(a.soil.nominal_depth == b.soil.nominal_depth);
   const ToolShapeConfig &sa = a.tool.shape, &sb = b.tool.shape;
-  CHECK(sa.type == sb.type);
-  CHECK(sa.width == sb.width);
-  CHECK(sa.length == sb.length);
-  CHECK(sa.thickness == sb.thickness);
-  CHECK(v(sa.box_min, sb.box_min));
-  CHECK(v(sa.box_max, sb.box_max));
-  CHECK(sa.path == sb.path);
+  REQUIRE(sa.type() == sb.type());
+  if (sa.plate()) {
+    CHECK(sa.plate()->width == sb.plate()->width);
+    CHECK(sa.plate()->length == sb.plate()->length);
+    CHECK(sa.plate()->thickness == sb.plate()->thickness);
+  }
+  if (sa.box()) {
+    CHECK(v(sa.box()->min, sb.box()->min));
+    CHECK(v(sa.box()->max, sb.box()->max));
+  }
+  if (sa.mesh()) CHECK(sa.mesh()->path == sb.mesh()->path);
   CHECK(v(a.tool.pose.position, b.tool.pose.position));
   CHECK(v(a.tool.pose.normal, b.tool.pose.normal));
   CHECK(v(a.tool.pose.width_axis, b.tool.pose.width_axis));
@@ -78,6 +82,9 @@ void requireSameScene(const Scene& a, const Scene& b) {
   }
   CHECK(ma.mass == mb.mass);
   CHECK(v(ma.drive_force, mb.drive_force));
+  CHECK(v(ma.drive_torque, mb.drive_torque));
+  CHECK(ma.hold_weight == mb.hold_weight);
+  CHECK(ma.lock_rotation == mb.lock_rotation);
   CHECK(a.cutting.enabled == b.cutting.enabled);
   CHECK(a.cutting.slice_width == b.cutting.slice_width);
   CHECK(a.cutting.slope_decay == b.cutting.slope_decay);
@@ -91,6 +98,11 @@ void requireSameScene(const Scene& a, const Scene& b) {
   CHECK(pa.friction == pb.friction);
   CHECK(pa.rest_speed == pb.rest_speed);
   CHECK(pa.rest_time == pb.rest_time);
+  CHECK(pa.rolling_friction == pb.rolling_friction);
+  CHECK(pa.spawn_gap == pb.spawn_gap);
+  CHECK(pa.spawn_layers == pb.spawn_layers);
+  CHECK(pa.solver_iterations == pb.solver_iterations);
+  CHECK(pa.substeps == pb.substeps);
   const RenderConfig &ra = a.render, &rb = b.render;
   CHECK(ra.enabled == rb.enabled);
   CHECK(ra.width == rb.width);
@@ -195,7 +207,7 @@ TEST_CASE("the SPEC section 10 example loads with every key as written") {
   CHECK(s.grid.min == Vec3(-2, -4, -2));
   CHECK(s.grid.max == Vec3(8, 4, 1));
   CHECK(s.grid.volume == VolumeEstimator::Centered);
-  CHECK(s.terrain.type == "plane");
+  CHECK(s.terrain.type == TerrainType::Plane);
   CHECK(s.terrain.height == 0.0);
   CHECK(s.soil.gamma == 17658.0);
   CHECK(s.soil.phi == doctest::Approx(35.0 * kPi / 180.0).epsilon(1e-15));
@@ -205,14 +217,14 @@ TEST_CASE("the SPEC section 10 example loads with every key as written") {
   CHECK(s.soil.c1 == 100.0);
   CHECK(s.soil.k_sing == 1e6);
   CHECK(s.soil.nominal_depth == 1.0);
-  CHECK(s.tool.shape.type == "plate");
-  CHECK(s.tool.shape.width == 5.0);
-  CHECK(s.tool.shape.length == 2.5);
-  CHECK(s.tool.shape.thickness == 0.05);
+  REQUIRE(s.tool.shape.type() == ToolShapeType::Plate);
+  CHECK(s.tool.shape.plate()->width == 5.0);
+  CHECK(s.tool.shape.plate()->length == 2.5);
+  CHECK(s.tool.shape.plate()->thickness == 0.05);
   CHECK(s.tool.pose.position == Vec3(0, 0, -0.5));
   CHECK(s.tool.pose.normal == Vec3(0.866, 0, 0.5));
   CHECK(s.tool.pose.width_axis == Vec3(0, 1, 0));
-  CHECK(s.tool.motion.type == "linear");
+  CHECK(s.tool.motion.type == MotionType::Linear);
   CHECK(s.tool.motion.velocity == Vec3(1, 0, 0));
   CHECK(s.tool.motion.angular_velocity == Vec3::Zero());
   CHECK(s.cutting.slice_width == 0.1);
@@ -227,14 +239,10 @@ TEST_CASE("the SPEC section 10 example loads with every key as written") {
 }
 
 TEST_CASE("an empty scene gets the documented defaults, equal to the struct initialisers") {
-  const Scene loaded = loadSceneJson(json::object(), "");
-  Scene defaults;
-  // SoilParams holds 35 and 20 deg rounded to 7 decimals in radians: compare those to 1e-7.
-  CHECK(loaded.soil.phi == doctest::Approx(defaults.soil.phi).epsilon(1e-7));
-  CHECK(loaded.soil.delta == doctest::Approx(defaults.soil.delta).epsilon(1e-7));
-  defaults.soil.phi = loaded.soil.phi;
-  defaults.soil.delta = loaded.soil.delta;
-  requireSameScene(loaded, defaults);
+  // Exactly: the table's defaults are read from Scene{} (one default per key), and the
+  // degree keys convert 35 deg to SoilParams{}.phi bit for bit.
+  requireSameScene(loadSceneJson(json::object(), ""), Scene{});
+  CHECK(resolvedJson(loadSceneJson(json::object(), "")) == resolvedJson(Scene{}));
 }
 
 TEST_CASE("every table default is what the loader produces") {
@@ -396,7 +404,8 @@ TEST_CASE("missing required keys and files are rejected") {
   // Paths are relative to the scene file's directory, absolute after loading.
   const Scene s = loadScene(kScenes + "/heightmap.json");
   CHECK(s.terrain.path == kScenes + "/assets/bump.pgm");
-  CHECK(s.tool.shape.path == kScenes + "/assets/wedge.obj");
+  REQUIRE(s.tool.shape.mesh());
+  CHECK(s.tool.shape.mesh()->path == kScenes + "/assets/wedge.obj");
   CHECK(s.terrain.size == Vec2(4, 4));
   CHECK(s.terrain.height_range == Vec2(-0.5, 0.5));
 }
@@ -488,7 +497,7 @@ TEST_CASE("--set overrides go through the same validation") {
   CHECK(s.particles.enabled);
   // Enums and other strings need no quotes; a type switch enables that type's keys.
   const Scene d = loadSceneJson(json::object(), "", {"terrain.type=dome", "terrain.radius=3"});
-  CHECK(d.terrain.type == "dome");
+  CHECK(d.terrain.type == TerrainType::Dome);
   CHECK(d.terrain.radius == 3.0);
   // The same errors as in a file.
   checkError(json::object(), "soil.phi_deg", "95 is outside [0, 89]", {"soil.phi_deg=95"});

@@ -1,0 +1,78 @@
+// Output staging of `terracut run` (src/app/output_dir.*): nothing reaches DIR before
+// commit(); commit() replaces files and a whole stale frames/ folder; an uncommitted
+// staging folder is removed; writeFileAtomic leaves no temporary behind.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "app/output_dir.h"
+
+namespace fs = std::filesystem;
+using terracut::app::OutputDir;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path freshDir(const char* name) {
+  const fs::path d = fs::temp_directory_path() / name;
+  fs::remove_all(d);
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("staged files appear in DIR only on commit, replacing old ones and old frames") {
+  const fs::path dir = freshDir("terracut_test_output_dir");
+  fs::create_directories(dir / "frames");
+  { std::ofstream(dir / "frames" / "frame_00099.png") << "old"; }
+  { std::ofstream(dir / "forces.json") << "old"; }
+  { std::ofstream(dir / "keep.txt") << "mine"; }
+  {
+    OutputDir out(dir);
+    CHECK(out.staging().parent_path() == fs::absolute(dir).parent_path());
+    out.writeJson("forces.json", nlohmann::json{{"a", 1}}, -1);
+    fs::create_directories(out.staging() / "frames");
+    { std::ofstream(out.staging() / "frames" / "frame_00000.png") << "new"; }
+    CHECK(slurp(dir / "forces.json") == "old");  // not yet
+    out.commit();
+    CHECK(!fs::exists(out.staging()));
+  }
+  CHECK(slurp(dir / "forces.json") == "{\"a\":1}\n");
+  CHECK(slurp(dir / "keep.txt") == "mine");                    // other files stay
+  CHECK(fs::exists(dir / "frames" / "frame_00000.png"));
+  CHECK(!fs::exists(dir / "frames" / "frame_00099.png"));      // no stale frame
+  fs::remove_all(dir);
+}
+
+TEST_CASE("an uncommitted run leaves DIR untouched and removes its staging folder") {
+  const fs::path dir = freshDir("terracut_test_output_dir_fail");
+  fs::path staging;
+  {
+    OutputDir out(dir);
+    staging = out.staging();
+    out.writeJson("summary.json", nlohmann::json::object());
+    CHECK(fs::exists(staging / "summary.json"));
+  }
+  CHECK(!fs::exists(staging));
+  CHECK(!fs::exists(dir / "summary.json"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("writeFileAtomic writes the bytes and no temporary remains") {
+  const fs::path dir = freshDir("terracut_test_atomic");
+  fs::create_directories(dir);
+  terracut::app::writeFileAtomic(dir / "x.txt", "hello\n");
+  CHECK(slurp(dir / "x.txt") == "hello\n");
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  CHECK(files == 1);
+  fs::remove_all(dir);
+}
