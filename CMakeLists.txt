@@ -92,6 +92,7 @@ terracut_library(scene
     src/scene/scene.cpp
     src/scene/schema.cpp
     src/scene/schema_table.cpp
+    src/scene/scene_values.cpp
   PUBLIC_LIBS terracut_cutting terracut_levelset nlohmann_json::nlohmann_json)
 
 terracut_library(sim
@@ -99,6 +100,8 @@ terracut_library(sim
     src/sim/dynamic_tool.cpp
     src/sim/scene_setup.cpp
     src/sim/simulation.cpp
+    src/sim/step_log.cpp
+    src/sim/step_record.cpp
     src/sim/timing.cpp
   PUBLIC_LIBS terracut_scene terracut_particles terracut_cutting terracut_mesh
     terracut_levelset nlohmann_json::nlohmann_json)
@@ -236,6 +239,11 @@ if(TERRACUT_BUILD_TESTS)
     doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   endfunction()
 
+  terracut_test(app
+    SOURCES test_output_dir.cpp
+    LIBS terracut_core)
+  target_sources(test_app PRIVATE src/app/output_dir.cpp)
+
   terracut_test(cutting USES_BINARY
     SOURCES test_cutting_model.cpp test_fee.cpp test_fee_cli.cpp test_fee_properties.cpp
             test_slicing.cpp test_slope_estimation.cpp
@@ -245,23 +253,23 @@ if(TERRACUT_BUILD_TESTS)
     LIBS terracut_core nlohmann_json::nlohmann_json PkgConfig::STB)
   terracut_test(levelset
     SOURCES test_carve.cpp test_mesh_sdf.cpp test_sparse_grid.cpp test_terrain.cpp
-            test_tool_shape.cpp test_volume.cpp
+            test_tool_shape.cpp test_volume.cpp test_volume_tracker.cpp
     LIBS terracut_levelset PkgConfig::STB)
   terracut_test(mesh
     SOURCES test_chunked_mesher.cpp test_marching_cubes.cpp
     LIBS terracut_mesh)
   terracut_test(particles
-    SOURCES test_collision_mesh.cpp test_merge.cpp test_particle_system.cpp test_surcharge.cpp
+    SOURCES test_collision_mesh.cpp test_merge.cpp test_particle_system.cpp test_spawn.cpp test_surcharge.cpp
     LIBS terracut_particles)
   terracut_test(render USES_BINARY
     SOURCES test_compare.cpp test_image.cpp test_renderer.cpp
     LIBS terracut_render nlohmann_json::nlohmann_json)
   terracut_test(scene USES_BINARY
-    SOURCES test_motion.cpp test_scene.cpp test_scene_docs.cpp
+    SOURCES test_layering.cpp test_motion.cpp test_scene.cpp test_scene_docs.cpp test_schema_rows.cpp
     LIBS terracut_scene)
   terracut_test(sim USES_BINARY
     SOURCES test_dynamic_tool.cpp test_run_command.cpp test_surcharge_fee.cpp
-            test_volume_budget.cpp
+            test_volume_budget.cpp test_step_log.cpp test_timing.cpp
     LIBS terracut_sim)
 
   # The install works: install into the build tree and render one frame with the installed
