@@ -1,14 +1,15 @@
 // Cutting model benchmark (prints JSON lines):
 //  (a) time per step of overlap + slicing + slope estimation + FEE (CuttingModel::evaluate)
 //      for a 5 m blade, 60 deg rake, 0.5 m deep, flat ground, dx = 0.05 m, w_s = 0.1 m, with
-//      the default march (cutting.slope_march = 3 m) and a shorter one (1 m);
+//      the default window (cutting.slope_window = "wedge") and the fixed window with the
+//      march cutting.slope_march = 3 m and 1 m;
 //  (b) convergence: total force error against width x the 2D FEE of the exact wedge, for
-//      dx = 0.2, 0.1, 0.05, 0.025 m and w_s = 0.1, 0.2 m, with the time per step beside it.
+//      dx = 0.2, 0.1, 0.05, 0.025 m and w_s = 0.1, 0.2 m (wedge window), with the time per step.
 // Each case carves 10 steps at 0.01 m/step (1 m/s, dt = 0.01 s) to a steady state, then times
 // `steps` further steps (carve not timed). The machine is shared: the step time is the thread
 // CPU time (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), which other processes do not inflate; the
 // phase figures are CuttingResult's wall-clock ms_* (means). Usage:
-//   bench_cutting [steps=40] [repeat=1]   (repeat > 1: only (a) with the default march, run
+//   bench_cutting [steps=40] [repeat=1]   (repeat > 1: only (a) with the default window, run
 //                                          `repeat` times, for profiling)
 #include <time.h>
 
@@ -39,17 +40,21 @@ struct Figures {
   long cells = 0;
 };
 
+/// march <= 0: the wedge window; otherwise the fixed window with that march [m].
 Figures run(double dx, double slice_width, double march, int steps) {
   const double width = 5.0, rake = deg(60), depth = 0.5, length = 2.5;
   // Surface and tip off the vertex lattice (0.013 m), so no resolution is exact by alignment.
   auto terrain = makePlaneTerrain(0.013);
-  PlateCut cut(*terrain, Vec3(-2.0, -2.7, -1.0), Vec3(0.5 + march + 0.3, 2.7, 0.6), dx, width, length, 0.05);
+  PlateCut cut(*terrain, Vec3(-2.0, -2.7, -1.0), Vec3(0.5 + std::max(march, 2.0) + 0.3, 2.7, 0.6), dx, width, length, 0.05);
   cut.place(platePose(rake, Vec3(0, 0, 0.013 - depth)));
   cut.move(Vec3(0.1, 0, 0), 10);
   SoilParams soil;
   CuttingConfig cfg;
   cfg.slice_width = slice_width;
-  cfg.slope_march = march;
+  if (march > 0.0) {
+    cfg.slope_window = SlopeWindowMode::Fixed;
+    cfg.slope_march = march;
+  }
   CuttingModel model(soil, cfg, *cut.tool);
   std::vector<double> ms, wall;
   Figures f;
@@ -86,12 +91,12 @@ Figures run(double dx, double slice_width, double march, int steps) {
 }
 
 void print(const char* bench, double dx, double ws, double march, const Figures& f) {
-  std::printf("{\"bench\": \"%s\", \"dx\": %g, \"slice_width\": %g, \"slope_march\": %g, \"slices_active\": %d, "
+  std::printf("{\"bench\": \"%s\", \"dx\": %g, \"slice_width\": %g, \"slope_window\": \"%s\", \"slope_march\": %g, \"slices_active\": %d, "
               "\"cells\": %ld, \"cpu_ms_per_step_median\": %.4f, \"cpu_ms_per_step_max\": %.4f, "
               "\"wall_ms_per_step_median\": %.4f, \"ms_overlap\": %.4f, "
               "\"ms_slope\": %.4f, \"ms_fee\": %.4f, \"force\": %.2f, \"force_reference\": %.2f, "
               "\"force_rel_error\": %.5f, \"depth_mean\": %.5f, \"rho_mean_deg\": %.4f}\n",
-              bench, dx, ws, march, f.slices, f.cells, f.median_ms, f.max_ms, f.wall_median_ms, f.overlap_ms, f.slope_ms, f.fee_ms,
+              bench, dx, ws, march > 0.0 ? "fixed" : "wedge", std::max(march, 0.0), f.slices, f.cells, f.median_ms, f.max_ms, f.wall_median_ms, f.overlap_ms, f.slope_ms, f.fee_ms,
               f.force, f.reference, f.force_error, f.depth, f.rho_deg);
   std::fflush(stdout);
 }
@@ -101,12 +106,12 @@ int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 40;
   const int repeat = argc > 2 ? std::max(1, std::atoi(argv[2])) : 1;
   if (repeat > 1) {
-    for (int q = 0; q < repeat; ++q) print("step_time_5m_blade", 0.05, 0.1, 3.0, run(0.05, 0.1, 3.0, steps));
+    for (int q = 0; q < repeat; ++q) print("step_time_5m_blade", 0.05, 0.1, 0.0, run(0.05, 0.1, 0.0, steps));
     return 0;
   }
-  for (double march : {3.0, 1.0}) print("step_time_5m_blade", 0.05, 0.1, march, run(0.05, 0.1, march, steps));
+  for (double march : {0.0, 3.0, 1.0}) print("step_time_5m_blade", 0.05, 0.1, march, run(0.05, 0.1, march, steps));
   for (double ws : {0.1, 0.2}) {
-    for (double dx : {0.2, 0.1, 0.05, 0.025}) print("convergence", dx, ws, 3.0, run(dx, ws, 3.0, std::max(1, steps / 4)));
+    for (double dx : {0.2, 0.1, 0.05, 0.025}) print("convergence", dx, ws, 0.0, run(dx, ws, 0.0, std::max(1, steps / 4)));
   }
   return 0;
 }

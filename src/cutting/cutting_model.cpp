@@ -23,12 +23,19 @@
 //   above the tool's top (the highest P_t), the surface is found by probing straight up
 //   (probeSurfaceAbove) and L is taken horizontal through that point; the wedge runs from the
 //   tip to L, the contact (and the application point) covers the tool only.
+// - Slope window per slice (cutting.slope_window, docs/slope_estimation.md): "wedge" follows
+//   the slice's own wedge reach from its previous step (sliceWindows), "fixed" is one march
+//   and decay for all; one shared surface march serves every slice (marchShared).
+// - Wedge footprint (white line, particle spawn line, surcharge strip): footprint(); where
+//   beta is singular or at an end of its interval it takes the last regular beta or the
+//   Rankine angle and never reaches beyond the march window.
 // - Means: plain means over the active slices.
 #include "cutting/cutting_model.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 
 #include "cutting/slicing.h"
 #include "cutting/slope_estimation.h"
@@ -72,13 +79,36 @@ double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 CuttingModel::CuttingModel(const SoilParams& soil, const CuttingConfig& config, const ToolShape& tool)
     : soil_(soil), config_(config), tool_(&tool) {}
 
+/// The step's slicing frame, per-slice tool points and, after the slope phase, geometry and
+/// windows (index q = slice index_min + q).
+struct CuttingModel::StepSlices {
+  SlicingFrame frame;
+  std::vector<SliceToolPoints> tool_points;
+  Vec2 tool_up2 = Vec2::Zero();        ///< tool line direction in (h, u)
+  std::vector<SliceGeometry> geometry;
+  std::vector<SliceWindow> windows;
+};
+
 CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& carve,
                                      const CuttingStepInput& input) {
   CuttingResult res;
   if (!config_.enabled || carve.removed.empty()) return res;
-
-  // ---- overlap analysis and slicing (SPEC 2, steps 4-5) -------------------------------------
   const auto t_overlap = Clock::now();
+  StepSlices st = overlapPhase(grid, carve, input, res);
+  toolPointsPhase(grid, input, st, res);
+  res.ms_overlap = msSince(t_overlap);
+  const auto t_slope = Clock::now();
+  slopePhase(grid, carve, st, res);
+  res.ms_slope = msSince(t_slope);
+  const auto t_fee = Clock::now();
+  feePhase(input, st, res);
+  res.ms_fee = msSince(t_fee);
+  return res;
+}
+
+// ---- overlap analysis and slicing (SPEC 2, steps 4-5) -------------------------------------
+CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, const CarveResult& carve,
+                                                    const CuttingStepInput& input, CuttingResult& res) const {
   const Vec3 pose_normal = input.pose.dirToWorld(Vec3::UnitZ());
   const Vec3 pose_width = input.pose.dirToWorld(Vec3::UnitX());
   res.plane = fitToolPlane(carve.removed, input.gravity, pose_normal, pose_width);
@@ -92,27 +122,24 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
   // No point in front of a pushing face (all P_t from vertices carved to air): the fit of
   // edge and back-face points is not the tool plane; the pose normal is.
   if (!refineToolPlane(carve.removed, grid, pose_normal, plane_point, plane_normal)) plane_normal = pose_normal;
-  const SlicingFrame frame = makeSlicingFrame(plane_point, plane_normal, input.pose, input.gravity,
-                                              config_.slice_width, carve.removed);
+  StepSlices st;
+  st.frame = makeSlicingFrame(plane_point, plane_normal, input.pose, input.gravity, config_.slice_width,
+                              carve.removed);
+  const SlicingFrame& frame = st.frame;
   res.plane_point = frame.plane_point;
   res.plane_normal = frame.plane_normal;
   res.width_axis = frame.width_axis;
   res.width_fallback = frame.width_fallback;
-  const std::vector<SliceToolPoints> tool_points =
-      sliceToolPoints(frame, carve.removed, 0.5 * (config_.slice_width + grid.dx()));
-  res.ms_overlap = msSince(t_overlap);
+  st.tool_points = sliceToolPoints(frame, carve.removed, 0.5 * (config_.slice_width + grid.dx()));
+  st.tool_up2 = frame.dirTo2D(frame.tool_up);
+  return st;
+}
 
-  // ---- slope estimation (SPEC 2, step 6) -----------------------------------------------------
-  const auto t_slope = Clock::now();
-  SlopeOptions options;
-  options.decay = config_.slope_decay;
-  options.march = config_.slope_march;
-  SlopeEstimator& estimator = estimator_;
-  estimator.begin(grid, frame, options);
-  estimator.seed(carve.removed);
+// Per slice: index, axes, width, and the tip walked down to the tool's edge (edgeBelow).
+void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInput& input, StepSlices& st,
+                                   CuttingResult& res) const {
+  const SlicingFrame& frame = st.frame;
   const int n = frame.count();
-  const Vec2 tool_up2 = frame.dirTo2D(frame.tool_up);
-  std::vector<SliceGeometry> geometry(static_cast<size_t>(n));
   res.slices.resize(size_t(n));
   for (int q = 0; q < n; ++q) {
     const int k = frame.index_min + q;
@@ -121,7 +148,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     rec.h_axis = frame.h_axis;
     rec.u_axis = frame.up;
     rec.width = frame.overlapWidth(k);
-    SliceToolPoints tp = tool_points[size_t(q)];
+    SliceToolPoints& tp = st.tool_points[size_t(q)];
     if (tp.count > 0) {
       // Start at the middle of the slice's overlap with the submerged width, so that a P_t
       // point on the tool's side face still starts inside the tool.
@@ -130,15 +157,68 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
       const Vec3 start = tp.tip_point + (0.5 * (s_lo + s_hi) - frame.sCoordinate(tp.tip_point)) * frame.width_axis;
       tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx());
     }
-    const Vec2 tool_point2 = frame.to2D(k, plane_point);
-    rec.tip = frame.to3D(k, tool_point2 + tp.tip_t * tool_up2);
+    rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
     rec.centre = rec.tip;
+  }
+}
+
+// ---- slope window per slice (docs/slope_estimation.md) --------------------------------------
+// "wedge": the reach l sin rho of the slice's wedge in its previous step; on a slice's first
+// step (or after a step without a wedge) from the tool depth and the Rankine angle: rho0 the
+// angle between the tool line and the horizontal h axis (flat ground assumed), d0 the extent
+// of the slice's P_t along the tool line times sin rho0, beta_R = pi/4 - phi/2, so the reach
+// is d0 (cot rho0 + cot beta_R) sin rho0.
+std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double dx) const {
+  const int n = st.frame.count();
+  if (config_.slope_window == SlopeWindowMode::Fixed) {
+    return std::vector<SliceWindow>(size_t(n), fixedWindow(config_.slope_march, config_.slope_decay));
+  }
+  std::vector<SliceWindow> windows(static_cast<size_t>(n), SliceWindow{});
+  const double rho0 = std::acos(std::clamp(-st.tool_up2.x(), -1.0, 1.0));
+  const double beta_r = 0.25 * std::numbers::pi - 0.5 * soil_.phi;
+  for (int q = 0; q < n; ++q) {
+    const int k = st.frame.index_min + q;
+    const auto it = previous_reach_.find(k);
+    double reach;
+    if (it != previous_reach_.end()) {
+      reach = it->second;
+    } else {
+      const SliceToolPoints& tp = st.tool_points[size_t(q)];
+      const double d0 = std::max(0.0, tp.top_t - tp.tip_t) * std::sin(rho0);
+      reach = d0 * (std::cos(rho0) + std::sin(rho0) / std::tan(beta_r));
+    }
+    windows[size_t(q)] = wedgeWindow(reach, dx, config_.slope_margin, config_.slope_decay_fraction);
+  }
+  return windows;
+}
+
+// ---- slope estimation (SPEC 2, step 6) -------------------------------------------------------
+void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, StepSlices& st,
+                              CuttingResult& res) {
+  const SlicingFrame& frame = st.frame;
+  const int n = frame.count();
+  st.windows = sliceWindows(st, grid.dx());
+  SlopeOptions options;
+  options.decay = config_.slope_decay;
+  options.march = 0.0;
+  for (const SliceWindow& w : st.windows) options.march = std::max(options.march, w.march);
+  estimator_.begin(grid, frame, options);
+  estimator_.seed(carve.removed);
+  estimator_.marchShared(st.windows);  // one march for all slices (slope_estimation.h)
+  st.geometry.assign(size_t(n), SliceGeometry{});
+  for (int q = 0; q < n; ++q) {
+    const int k = frame.index_min + q;
+    SliceRecord& rec = res.slices[size_t(q)];
+    const SliceToolPoints& tp = st.tool_points[size_t(q)];
+    rec.window_march = st.windows[size_t(q)].march;
+    rec.window_decay = st.windows[size_t(q)].decay;
     if (tp.count == 0 || !(rec.width > 1e-9 * frame.slice_width)) continue;
-    SlopeLine line = estimator.estimate(k);
+    const Vec2 tool_point2 = frame.to2D(k, frame.plane_point);
+    SlopeLine line = estimator_.line(k);
     rec.samples = line.samples;
     if (line.samples == 0) {
       // Buried tool: no surface is connected to it. Probe upwards from a cell above its top.
-      const Vec3 top = frame.to3D(k, tool_point2 + tp.top_t * tool_up2) + grid.dx() * frame.up;
+      const Vec3 top = frame.to3D(k, tool_point2 + tp.top_t * st.tool_up2) + grid.dx() * frame.up;
       Vec3 hit;
       if (probeSurfaceAbove(grid, top, frame.up, config_.slope_march, &hit)) {
         line.samples = 1;
@@ -150,10 +230,11 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
       }
     }
     const SliceGeometry g =
-        intersectToolLine(line, tool_point2, tool_up2, tp.tip_t, tp.top_t, grid.dx(), options);
-    geometry[size_t(q)] = g;
+        intersectToolLine(line, tool_point2, st.tool_up2, tp.tip_t, tp.top_t, grid.dx(), options);
+    st.geometry[size_t(q)] = g;
     rec.alpha_raw = g.alpha_raw;
     rec.parallel = g.parallel;
+    rec.alpha_clamped = g.clamped;
     if (!g.active) continue;
     rec.active = true;
     rec.alpha = g.alpha;
@@ -163,12 +244,15 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     rec.centre = frame.to3D(k, 0.5 * (g.tip + g.contact_top));
     rec.application_point = rec.centre;
   }
-  res.cells_evaluated = estimator.cellsEvaluated();
-  res.ms_slope = msSince(t_slope);
+  res.cells_evaluated = estimator_.cellsEvaluated();
+}
 
-  // ---- FEE per slice, totals (SPEC 2 step 7, SPEC 5) ----------------------------------------
-  const auto t_fee = Clock::now();
+// ---- FEE per slice, totals (SPEC 2 step 7, SPEC 5) ------------------------------------------
+void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res) {
+  const SlicingFrame& frame = st.frame;
+  const int n = frame.count();
   double sum_depth = 0.0, sum_rho = 0.0, sum_alpha = 0.0, sum_delta = 0.0;
+  previous_reach_.clear();  // footprint() keeps this step's active slices only
   for (int q = 0; q < n; ++q) {
     SliceRecord& rec = res.slices[size_t(q)];
     rec.velocity = sliceVelocity(input.velocity, input.angular_velocity, input.pose.position,
@@ -195,13 +279,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     rec.force = rec.width * frame.dirTo3D(toolForcePerWidth(fr, in));
     rec.normal = rec.width * fr.normal_per_width;
     rec.tangential = rec.width * fr.tangential_per_width;
-
-    // White line: the wedge's surface segment, from the tool along L, d (cot rho + cot beta).
-    const SliceGeometry& g = geometry[size_t(q)];
-    const double beta = std::max(fr.beta, kMinLineBeta);
-    const double length = std::max(0.0, rec.depth * (1.0 / std::tan(rec.rho) + 1.0 / std::tan(beta)));
-    rec.line_a = frame.to3D(rec.index, g.intersection);
-    rec.line_b = rec.line_a + length * frame.dirTo3D(g.slope_dir);
+    footprint(st, fr, q, rec);
 
     res.force += rec.force;
     res.torque += (rec.application_point - input.pose.position).cross(rec.force);
@@ -221,8 +299,36 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     res.alpha_mean = sum_alpha / a;
     res.delta_eff_mean = sum_delta / a;
   }
-  res.ms_fee = msSince(t_fee);
-  return res;
+}
+
+// ---- wedge footprint: the white line, the particles' spawn line and surcharge strip ---------
+// A regular beta (strictly inside (0, min(pi - (delta'+rho+phi), pi - rho)), not singular)
+// gives l = d (cot rho + cot beta). Otherwise (singular: no interval or the cap; beta at an
+// end of its interval) the wedge takes the slice's last regular beta, or the Rankine angle
+// pi/4 - phi/2, and l is at most the slice's march window along L (window.march / sin rho).
+// The slice's next slope window follows this footprint's reach l sin rho.
+void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, SliceRecord& rec) {
+  constexpr double kAtBound = 1e-6;  // relative distance to an end counted as "at the bound"
+  const double top = betaUpperBound(rec.rho, std::numbers::pi - (fr.delta_eff + rec.rho + soil_.phi));
+  rec.beta_at_bound = !fr.singular && (fr.beta <= kAtBound * top || fr.beta >= (1.0 - kAtBound) * top);
+  const bool regular = fr.active && !fr.singular && !rec.beta_at_bound;
+  double beta = fr.beta;
+  if (regular) {
+    regular_beta_[rec.index] = fr.beta;
+  } else {
+    const auto it = regular_beta_.find(rec.index);
+    beta = it != regular_beta_.end() ? it->second : 0.25 * std::numbers::pi - 0.5 * soil_.phi;
+  }
+  beta = std::max(beta, kMinLineBeta);
+  const double sin_rho = std::sin(rec.rho);
+  double length = std::max(0.0, rec.depth * (std::cos(rec.rho) / sin_rho + 1.0 / std::tan(beta)));
+  if (!regular) length = std::min(length, st.windows[size_t(q)].march / sin_rho);
+  rec.footprint_beta = beta;
+  rec.wedge_length = length;
+  previous_reach_[rec.index] = length * sin_rho;
+  const SliceGeometry& g = st.geometry[size_t(q)];
+  rec.line_a = st.frame.to3D(rec.index, g.intersection);
+  rec.line_b = rec.line_a + length * st.frame.dirTo3D(g.slope_dir);
 }
 
 }  // namespace terracut

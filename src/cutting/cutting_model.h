@@ -36,7 +36,13 @@ struct SliceRecord {
   double normal = 0.0;           ///< w_s F cos delta' [N]
   double tangential = 0.0;       ///< force . i_b [N]
   Vec3 line_a = Vec3::Zero();    ///< slope-line segment drawn as the white line: from the
-  Vec3 line_b = Vec3::Zero();    ///< tool along L, length d (cot rho + cot beta) [m]
+  Vec3 line_b = Vec3::Zero();    ///< tool along L, length wedge_length [m]
+  double wedge_length = 0.0;     ///< l = d (cot rho + cot footprint_beta), bounded (cutting_model.cpp) [m]
+  double footprint_beta = 0.0;   ///< beta of the footprint: beta, or the last regular beta / Rankine [rad]
+  double window_march = 0.0;     ///< slope window: march reach from the tool plane [m]
+  double window_decay = 0.0;     ///< slope window: weight decay length [m]
+  bool beta_at_bound = false;    ///< beta at an end of its interval (footprint from footprint_beta)
+  bool alpha_clamped = false;    ///< alpha clamped at +-alpha_max
   int samples = 0;               ///< terrain surface samples used for L
   double width = 0.0;            ///< width the force uses: w_s clipped to the submerged width [m]
   Vec3 tip = Vec3::Zero();       ///< tool tip in the slice (lowest P_t on the tool line) [m]
@@ -87,14 +93,30 @@ class CuttingModel {
                          const CuttingStepInput& input);
 
  private:
+  struct StepSlices;  // the step's slicing frame and per-slice tool points (cutting_model.cpp)
+  StepSlices overlapPhase(const SparseGrid& grid, const CarveResult& carve, const CuttingStepInput& input,
+                          CuttingResult& res) const;
+  void toolPointsPhase(const SparseGrid& grid, const CuttingStepInput& input, StepSlices& st,
+                       CuttingResult& res) const;
+  std::vector<SliceWindow> sliceWindows(const StepSlices& st, double dx) const;
+  void slopePhase(const SparseGrid& grid, const CarveResult& carve, StepSlices& st, CuttingResult& res);
+  void feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res);
+  void footprint(const StepSlices& st, const FeeResult& fr, int q, SliceRecord& rec);
+
   SoilParams soil_;
   CuttingConfig config_;
   const ToolShape* tool_;
   std::map<int, double> previous_beta_;  ///< [rad] per slice index
+  std::map<int, double> previous_reach_; ///< wedge reach l sin rho of the slice's previous step [m] (slope window)
+  std::map<int, double> regular_beta_;   ///< last beta strictly inside its interval [rad] per slice index (footprints)
   SlopeEstimator estimator_;             ///< reused between steps: keeps its allocations and the grid-derived cell cache (results do not depend on it)
  public:
   /// Forget the per-slice history (a new run).
-  void reset() { previous_beta_.clear(); }
+  void reset() {
+    previous_beta_.clear();
+    previous_reach_.clear();
+    regular_beta_.clear();
+  }
 };
 
 }  // namespace terracut

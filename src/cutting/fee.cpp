@@ -6,7 +6,8 @@
 // - F(beta) = A(beta) / sin(delta'+rho+phi+beta) has poles at both ends of the open interval
 //   (0, beta_max), beta_max = pi - (delta'+rho+phi). The denominator is evaluated as
 //   sin(beta_max - beta), which stays > 0 on the interval even where the sum form would be
-//   lost in round-off. The search runs over [eta, 1-eta] beta_max (eta = 1e-9).
+//   lost in round-off. The search runs over [eta, 1-eta] min(beta_max, pi - rho) (eta = 1e-9):
+//   beyond pi - rho the wedge would have negative area (betaUpperBound).
 // - The trial wedge is found by sampling F at 48 points, then solving dF/dbeta = 0 in the best
 //   bracket with Brent's root finder on the analytic slope A'D - AD' (beta to ~1e-14 rad,
 //   which the fixed point below needs: a minimiser on values alone is limited to
@@ -203,7 +204,10 @@ double refineSide(const Wedge& w, double lo, double hi, double glo, double ghi) 
 
 double minimizeWedge(const Wedge& w) {
   const int K = kBetaSamples;
-  const double lo = w.beta_max * kEndMargin, hi = w.beta_max * (1.0 - kEndMargin);
+  // The search interval: Eq. 2's poles and the wedge's positive area (betaUpperBound; rho
+  // recovered from cot rho, atan2 gives it in (0, pi)).
+  const double top = betaUpperBound(std::atan2(1.0, w.cot_rho), w.beta_max);
+  const double lo = top * kEndMargin, hi = top * (1.0 - kEndMargin);
   const double step = (hi - lo) / (K - 1);
   int best = -1;
   double f_best = std::numeric_limits<double>::infinity();
@@ -232,6 +236,10 @@ double minimizeWedge(const Wedge& w) {
 }
 
 }  // namespace detail
+
+double betaUpperBound(double rho, double beta_max_fee) {
+  return std::min(beta_max_fee, kPi - rho);
+}
 
 // ---- slice geometry (SPEC 3) -----------------------------------------------------------------
 

@@ -55,6 +55,13 @@ FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot
 FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
                                double beta_guess);
 
+/// Upper end of the trial wedges' beta interval [rad]: min(beta_max_fee, pi - rho), with
+/// beta_max_fee = pi - (delta' + rho + phi) the pole of Eq. 2 and pi - rho the wedge's own
+/// geometry: the wedge (tool, slope line, failure plane) has angles rho, beta and
+/// pi - rho - beta, so it has positive area only for beta < pi - rho. The first is the smaller
+/// unless delta' < -phi (docs/slope_estimation.md).
+double betaUpperBound(double rho, double beta_max_fee);
+
 /// Unit vectors of the slice (SPEC section 3) in (h, u) coordinates.
 Vec2 toolLineUp(double alpha, double rho);            ///< i_b
 Vec2 toolFrontNormal(double alpha, double rho);       ///< n, into the soil

@@ -35,10 +35,15 @@ SlopeLine fitSlopeLine(const LineAccumulator& acc) {
   line.nearest = acc.best;
   line.point = Vec2(acc.wx / acc.w, acc.wy / acc.w);
   Vec2 e = Vec2::UnitX();  // one sample: horizontal line through it (documented)
-  if (acc.count >= 2) {
-    const double cxx = acc.wxx / acc.w - line.point.x() * line.point.x();
-    const double cxy = acc.wxy / acc.w - line.point.x() * line.point.y();
-    const double cyy = acc.wyy / acc.w - line.point.y() * line.point.y();
+  const double cxx = acc.wxx / acc.w - line.point.x() * line.point.x();
+  const double cxy = acc.wxy / acc.w - line.point.x() * line.point.y();
+  const double cyy = acc.wyy / acc.w - line.point.y() * line.point.y();
+  // Samples that coincide in (h, u) (a single column of cells across the strip, e.g. the last
+  // one before the grid's boundary) are one point: their covariance is round-off, whose
+  // principal axis is arbitrary (45 deg for cxx = cyy = 0). Round-off of the centred sums is
+  // ~1e-16 of the mean square radius; one cell of spread is ~1e-4 m^2.
+  const double round_off = 1e-12 * (acc.wxx + acc.wyy) / acc.w;
+  if (acc.count >= 2 && cxx + cyy > round_off) {
     const double theta = 0.5 * std::atan2(2.0 * cxy, cxx - cyy);
     e = Vec2(std::cos(theta), std::sin(theta));
     // Orient: the up normal (-e.y, e.x) towards the air, i.e. along the samples' gradients;
@@ -205,7 +210,6 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
   grid_ = &grid;
   frame_ = &frame;
   options_ = options;
-  options_.march = std::min(options.march, kMarchDecayLengths * options.decay);  // see the header
   const double dx = grid.dx();
   half_window_ = 0.5 * frame.slice_width + 0.5 * dx;
   march_margin_ = 0.5 * dx * frame.plane_normal.lpNorm<1>();
@@ -213,7 +217,6 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
   ++step_;
   touched_ = 0;
   samples_.clear();
-  weights_.clear();
   seeds_.clear();
   slice_seeds_built_ = false;
   queue_.clear();
@@ -327,6 +330,7 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
   const Vec3 centre = grid_->position(i, j, k) + Vec3::Constant(0.5 * grid_->dx());
   c.s = frame_->sCoordinate(centre);
   const double distance = frame_->planeDistance(centre);
+  c.distance = distance;
   if (distance > -march_margin_ && distance <= options_.march) {
     c.flags |= kMarchable;
     if (distance > sample_margin_) c.flags |= kSampleable;
@@ -382,7 +386,6 @@ int SlopeEstimator::sampleOf(int cell_id) {
   s.normal = slot.normal;
   s.distance = frame_->planeDistance(s.position);
   samples_.push_back(s);
-  weights_.push_back(std::exp(-std::max(0.0, s.distance) / options_.decay));
   c.sample = int(samples_.size()) - 1;
   return c.sample;
 }
@@ -419,19 +422,92 @@ void SlopeEstimator::bucketSeeds() {
   }
 }
 
+SliceWindow fixedWindow(double march, double decay) {
+  return SliceWindow{std::min(march, kMarchDecayLengths * decay), decay};
+}
+
+SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction) {
+  const double r = std::max(0.0, reach);
+  return SliceWindow{r + margin_cells * dx, std::max(fraction * r, dx)};
+}
+
+template <class Visit>
+void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
+  const NeighbourTable& table = neighbourTable();
+  const int mask = cell(id).mask;
+  const int page = id / kPageCells, local = id % kPageCells;
+  const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
+  const int n = table.count[size_t(mask)];
+  if (li >= 1 && li <= kPage - 2 && lj >= 1 && lj <= kPage - 2 && lk >= 1 && lk <= kPage - 2) {
+    // Every neighbour is in the same page (validated this step with the current cell).
+    Page& p = pages_[size_t(page)];
+    for (int t = 0; t < n; ++t) {
+      const int nlocal = local + table.delta[size_t(mask)][size_t(t)];
+      Cell& nc = p.cells[size_t(nlocal)];
+      if (nc.step != step_) {
+        touch(nc, p, p.block.x() * kPage + (nlocal & 7), p.block.y() * kPage + ((nlocal >> 3) & 7),
+              p.block.z() * kPage + (nlocal >> 6));
+      }
+      visit(page * kPageCells + nlocal);
+    }
+    return;
+  }
+  for (int t = 0; t < n; ++t) {
+    const std::array<int8_t, 3>& o = table.offset[size_t(mask)][size_t(t)];
+    const int x = li + o[0], y = lj + o[1], z = lk + o[2];
+    int nid;
+    if (((x | y | z) & ~7) == 0) {
+      // Same page (validated this step with the current cell).
+      nid = page * kPageCells + ((z * kPage + y) * kPage + x);
+      Page& p = pages_[size_t(page)];
+      Cell& same = p.cells[size_t(nid - page * kPageCells)];
+      if (same.step != step_) touch(same, p, p.block.x() * kPage + x, p.block.y() * kPage + y, p.block.z() * kPage + z);
+    } else {
+      // A neighbour page (blocks -1..1 along each axis): remembered per page. Outside the
+      // grid there is none: the march stops at the grid's boundary (unknown ground).
+      const int bx = x >> 3, by = y >> 3, bz = z >> 3;  // arithmetic shift: -1, 0 or 1
+      const size_t code = size_t((bx + 1) + 3 * (by + 1) + 9 * (bz + 1));
+      int np = pages_[size_t(page)].near[code];
+      if (np == -2) {
+        const Vec3i nb = pages_[size_t(page)].block + Vec3i(bx, by, bz);
+        const Vec3i& bd = grid_->blockDims();
+        const bool in = nb.x() >= 0 && nb.y() >= 0 && nb.z() >= 0 && nb.x() < bd.x() && nb.y() < bd.y() && nb.z() < bd.z();
+        np = in ? pageOf(nb.x(), nb.y(), nb.z()) : -1;  // may grow pages_
+        pages_[size_t(page)].near[code] = np;
+      }
+      if (np < 0) continue;
+      if (pages_[size_t(np)].checked != step_) {
+        const Vec3i nb = pages_[size_t(np)].block;
+        pageOf(nb.x(), nb.y(), nb.z());  // revalidate for this step
+      }
+      Page& p = pages_[size_t(np)];
+      const int lx = x & 7, ly = y & 7, lz = z & 7;
+      const int nlocal = (lz * kPage + ly) * kPage + lx;
+      Cell& other = p.cells[size_t(nlocal)];
+      if (other.step != step_) touch(other, p, p.block.x() * kPage + lx, p.block.y() * kPage + ly, p.block.z() * kPage + lz);
+      nid = np * kPageCells + nlocal;
+    }
+    visit(nid);
+  }
+}
+
 SlopeLine SlopeEstimator::estimate(int index, std::vector<int>* sample_ids) {
+  return estimate(index, SliceWindow{options_.march, options_.decay}, sample_ids);
+}
+
+SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::vector<int>* sample_ids) {
   const int visit = visit_counter_++;
   const double mid_s = frame_->midS(index);
+  const double march = window.march;
   queue_.clear();
   if (!slice_seeds_built_) bucketSeeds();
   const bool bucketed = index >= frame_->index_min && index <= frame_->index_max;
   for (int id : bucketed ? slice_seeds_[size_t(index - frame_->index_min)] : seeds_) {
     Cell& c = cell(id);
-    if (c.visit == visit || !(std::abs(c.s - mid_s) < half_window_)) continue;
+    if (c.visit == visit || !(std::abs(c.s - mid_s) < half_window_) || !(c.distance <= march)) continue;
     c.visit = visit;
     queue_.push_back(id);
   }
-  const NeighbourTable& table = neighbourTable();
   LineAccumulator acc;
   const Vec3 mid = frame_->midOrigin(index);
   for (size_t head = 0; head < queue_.size(); ++head) {
@@ -441,72 +517,79 @@ SlopeLine SlopeEstimator::estimate(int index, std::vector<int>* sample_ids) {
       const SurfaceSample& s = samples_[size_t(sid)];
       const Vec3 r = s.position - mid;
       acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
-              Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)), weights_[size_t(sid)]);
+              Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)),
+              std::exp(-std::max(0.0, s.distance) / window.decay));
       if (sample_ids) sample_ids->push_back(sid);
     }
-    // Neighbours across every sign-changing edge (the table lists the distinct ones in the
-    // order the edges reach them).
-    const int mask = cell(id).mask;
-    const int page = id / kPageCells, local = id % kPageCells;
-    const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
-    const int n = table.count[size_t(mask)];
-    if (li >= 1 && li <= kPage - 2 && lj >= 1 && lj <= kPage - 2 && lk >= 1 && lk <= kPage - 2) {
-      // Every neighbour is in the same page (validated this step with the current cell).
-      Page& p = pages_[size_t(page)];
-      for (int t = 0; t < n; ++t) {
-        const int nlocal = local + table.delta[size_t(mask)][size_t(t)];
-        Cell& nc = p.cells[size_t(nlocal)];
-        if (nc.step != step_) {
-          touch(nc, p, p.block.x() * kPage + (nlocal & 7), p.block.y() * kPage + ((nlocal >> 3) & 7),
-                p.block.z() * kPage + (nlocal >> 6));
-        }
-        if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_)) continue;
-        nc.visit = visit;
-        queue_.push_back(page * kPageCells + nlocal);
-      }
-      continue;
-    }
-    for (int t = 0; t < n; ++t) {
-      const std::array<int8_t, 3>& o = table.offset[size_t(mask)][size_t(t)];
-      const int x = li + o[0], y = lj + o[1], z = lk + o[2];
-      int nid;
-      if (((x | y | z) & ~7) == 0) {
-        // Same page (validated this step with the current cell).
-        nid = page * kPageCells + ((z * kPage + y) * kPage + x);
-        Page& p = pages_[size_t(page)];
-        Cell& same = p.cells[size_t(nid - page * kPageCells)];
-        if (same.step != step_) touch(same, p, p.block.x() * kPage + x, p.block.y() * kPage + y, p.block.z() * kPage + z);
-      } else {
-        // A neighbour page (blocks -1..1 along each axis): remembered per page.
-        const int bx = x >> 3, by = y >> 3, bz = z >> 3;  // arithmetic shift: -1, 0 or 1
-        const size_t code = size_t((bx + 1) + 3 * (by + 1) + 9 * (bz + 1));
-        int np = pages_[size_t(page)].near[code];
-        if (np == -2) {
-          const Vec3i nb = pages_[size_t(page)].block + Vec3i(bx, by, bz);
-          const Vec3i& bd = grid_->blockDims();
-          const bool in = nb.x() >= 0 && nb.y() >= 0 && nb.z() >= 0 && nb.x() < bd.x() && nb.y() < bd.y() && nb.z() < bd.z();
-          np = in ? pageOf(nb.x(), nb.y(), nb.z()) : -1;  // may grow pages_
-          pages_[size_t(page)].near[code] = np;
-        }
-        if (np < 0) continue;
-        if (pages_[size_t(np)].checked != step_) {
-          const Vec3i nb = pages_[size_t(np)].block;
-          pageOf(nb.x(), nb.y(), nb.z());  // revalidate for this step
-        }
-        Page& p = pages_[size_t(np)];
-        const int lx = x & 7, ly = y & 7, lz = z & 7;
-        const int nlocal = (lz * kPage + ly) * kPage + lx;
-        Cell& other = p.cells[size_t(nlocal)];
-        if (other.step != step_) touch(other, p, p.block.x() * kPage + lx, p.block.y() * kPage + ly, p.block.z() * kPage + lz);
-        nid = np * kPageCells + nlocal;
-      }
+    forEachNeighbour(id, [&](int nid) {
       Cell& nc = cell(nid);
-      if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_)) continue;
+      if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_) ||
+          !(nc.distance <= march)) {
+        return;
+      }
       nc.visit = visit;
       queue_.push_back(nid);
-    }
+    });
   }
   return fitSlopeLine(acc);
+}
+
+void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool record) {
+  const int n = frame_->count();
+  const int k_min = frame_->index_min, k_max = frame_->index_max;
+  windows_ = windows;
+  windows_.resize(size_t(n), SliceWindow{options_.march, options_.decay});
+  shared_acc_.assign(size_t(n), LineAccumulator{});
+  if (shared_ids_.size() < size_t(n)) shared_ids_.resize(size_t(n));
+  for (int q = 0; q < n; ++q) shared_ids_[size_t(q)].clear();
+  const double ws = frame_->slice_width;
+  // The slices whose strip holds s and whose march reaches `distance`: calls f(k) for each.
+  auto forSlices = [&](double s, double distance, auto&& f) {
+    const int k0 = std::max(k_min, int(std::floor((s - half_window_) / ws)) - 1);
+    const int k1 = std::min(k_max, int(std::floor((s + half_window_) / ws)) + 1);
+    for (int k = k0; k <= k1; ++k) {
+      if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march) f(k);
+    }
+  };
+  auto wanted = [&](const Cell& c) {
+    bool any = false;
+    forSlices(c.s, c.distance, [&](int) { any = true; });
+    return any;
+  };
+  const int visit = visit_counter_++;
+  queue_.clear();
+  for (int id : seeds_) {
+    Cell& c = cell(id);
+    if (c.visit == visit || !wanted(c)) continue;
+    c.visit = visit;
+    queue_.push_back(id);
+  }
+  for (size_t head = 0; head < queue_.size(); ++head) {
+    const int id = queue_[head];
+    if (cell(id).flags & kSampleable) {
+      const int sid = sampleOf(id);
+      const SurfaceSample& smp = samples_[size_t(sid)];
+      const Vec2 normal(smp.normal.dot(frame_->h_axis), smp.normal.dot(frame_->up));
+      const double dist = std::max(0.0, smp.distance);
+      forSlices(cell(id).s, cell(id).distance, [&](int k) {
+        // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
+        const Vec3 r = smp.position - frame_->midOrigin(k);
+        shared_acc_[size_t(k - k_min)].add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
+                                           std::exp(-dist / windows_[size_t(k - k_min)].decay));
+        if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
+      });
+    }
+    forEachNeighbour(id, [&](int nid) {
+      Cell& nc = cell(nid);
+      if (nc.visit == visit || !(nc.flags & kMarchable) || !wanted(nc)) return;
+      nc.visit = visit;
+      queue_.push_back(nid);
+    });
+  }
+}
+
+SlopeLine SlopeEstimator::line(int index) const {
+  return fitSlopeLine(shared_acc_[size_t(index - frame_->index_min)]);
 }
 
 }  // namespace terracut

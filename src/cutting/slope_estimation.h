@@ -11,13 +11,12 @@
 //      - in front of the tool plane: the cell reaches into the front half-space, i.e. its
 //        centre's distance exceeds -0.5 dx |n_t|_1 (the cells the tool plane cuts are kept:
 //        the carved face joins the seeds to the ground through cells that straddle it), and
-//      - within cutting.slope_march of it: distance <= slope_march, and no farther than
-//        kMarchDecayLengths = 6 decay lengths (cutting.slope_decay): all samples beyond hold
-//        e^-6 = 0.25 % of the weight of a flat surface's samples (the tail of the exponential),
-//        so marching them only costs time. The default (3 m, 0.5 m) is exactly 6 lengths, and
-//        every test's march is shorter, so neither changes; a longer march would.
+//      - within the slice's window: distance <= window.march (SliceWindow: the wedge's own
+//        reach plus a margin by default, cutting.slope_window; docs/slope_estimation.md),
 //      - inside the grid (all corners are grid vertices: the grid's sides, which read as air
-//        outside, are not terrain).
+//        outside, are not terrain). The grid's boundary is unknown ground, not a face: the
+//        march stops there and the line is fitted to the samples it has (docs/model.md
+//        section 3; a test runs a blade into the grid's end).
 // 3. One sample per visited cell: the mean of its marching-cubes triangle centroids
 //    (polygonizeCell, the mesher's own tables), taken only from cells clear of the tool: the
 //    centre's distance to the tool plane exceeds dx (0.5 |n_t|_1 + 1). The first term keeps
@@ -25,13 +24,14 @@
 //    in the band the carve rewrote (|f_t| < dx), whose crossings are rounded towards the tool.
 //    Cells nearer than that are still marched through (they connect the seeds to the ground).
 // 4. Fit: weighted total least squares (weighted PCA) in the slice's (h, u) coordinates,
-//    weights exp(-distance to the tool plane / cutting.slope_decay), so vertical faces work.
+//    weights exp(-distance to the tool plane / window.decay), so vertical faces work.
 //    The line is oriented by the samples' SDF gradients: its up normal points to the air side,
 //    so a vertical face with soil in +h has alpha = +90 deg.
 // 5. Intersection with the tool line (the tool plane in the slice), see intersectToolLine.
 //
-// Degenerate cases (never NaN): no sample: the slice is inactive; one sample: a horizontal
-// line through it (alpha = 0); equal spread in every direction: the horizontal axis is taken
+// Degenerate cases (never NaN): no sample: the slice is inactive; one sample, or samples that
+// coincide in (h, u) (one column of cells, as before the grid's boundary): a horizontal line
+// through it (alpha = 0); equal spread in every direction: the horizontal axis is taken
 // (atan2(0, 0) = 0); a line within parallel_min of the tool line: the intersection is the
 // projection on the tool line of the sample nearest to the tool; |alpha| > alpha_max:
 // clamped, L turned about its intersection with the tool line (submerged length kept).
@@ -49,12 +49,21 @@
 
 namespace terracut {
 
-/// The march stops at this many decay lengths even when cutting.slope_march is longer.
+/// The fixed window's march stops at this many decay lengths even when cutting.slope_march is
+/// longer (fixedWindow()).
 inline constexpr double kMarchDecayLengths = 6.0;
 
+/// One slice's march window (docs/slope_estimation.md): the march keeps the surface cells whose
+/// centre lies at most `march` in front of the tool plane, and a sample at distance s from the
+/// plane weighs exp(-s / decay).
+struct SliceWindow {
+  double march = 3.0;  ///< farthest cell centre from the tool plane [m]
+  double decay = 0.5;  ///< weight decay length [m]
+};
+
 struct SlopeOptions {
-  double decay = 0.5;         ///< cutting.slope_decay: weight exp(-distance / decay) [m]
-  double march = 3.0;         ///< cutting.slope_march: farthest cell from the tool plane [m]
+  double decay = 0.5;         ///< default window's weight exp(-distance / decay) [m] (estimate(index))
+  double march = 3.0;         ///< farthest cell from the tool plane of any window this step [m]
   double alpha_max = 1.3962634;   ///< |alpha| clamp [rad] (80 deg): keeps the wedge on the +h side
   double parallel_min = 0.0349066;  ///< L closer than this to the tool line counts as parallel [rad] (2 deg)
 };
@@ -86,6 +95,19 @@ struct SlopeLine {
   double weight_sum = 0.0;
 };
 SlopeLine fitSlopeLine(const LineAccumulator& acc);
+
+/// cutting.slope_window = "fixed": march min(cutting.slope_march, kMarchDecayLengths decay),
+/// decay cutting.slope_decay, the same for every slice: all samples beyond 6 decay lengths
+/// hold e^-6 = 0.25 % of the weight of a flat surface's samples, so marching them only costs
+/// time. The default (3 m, 0.5 m) is exactly 6 lengths.
+SliceWindow fixedWindow(double march, double decay);
+
+/// cutting.slope_window = "wedge" (docs/slope_estimation.md): the window of a slice whose wedge
+/// reaches `reach` [m] in front of the tool plane (l sin rho, l = d (cot rho + cot beta) its
+/// surface length): march = reach + margin_cells dx, decay = max(fraction reach, dx).
+/// The floor of one cell on the decay keeps a shallow wedge's fit from resting on the one
+/// column of samples nearest the tool.
+SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction);
 
 /// The slice's wedge geometry (SPEC section 3).
 struct SliceGeometry {
@@ -156,9 +178,21 @@ class SlopeEstimator {
 
   /// Collect the seed cells around the vertices of `removed` (call once per step).
   void seed(const std::vector<RemovedSample>& removed);
-  /// March slice `index` and fit its line. The visited sample ids are appended to
-  /// `sample_ids` when non-null (see sample()).
+  /// March slice `index` on its own from its seeds and fit its line, with the window
+  /// (options.march, options.decay) or `window`. The visited sample ids are appended to
+  /// `sample_ids` when non-null (see sample()). The reference for marchShared().
   SlopeLine estimate(int index, std::vector<int>* sample_ids = nullptr);
+  SlopeLine estimate(int index, const SliceWindow& window, std::vector<int>* sample_ids = nullptr);
+
+  /// One march for every slice of the frame (windows[q] is the window of slice index_min + q,
+  /// window.march <= options.march): a single breadth-first traversal from all seeds through
+  /// the surface cells that lie in some slice's strip within that slice's march, each sample
+  /// binned into every slice whose strip and march hold its cell. Where a slice's own march
+  /// (estimate()) reaches the same cells, the lines are equal (to the order of the sums).
+  /// Then line(index) gives each slice's fit. With `record`, sharedSamples(index) lists them.
+  void marchShared(const std::vector<SliceWindow>& windows, bool record = false);
+  SlopeLine line(int index) const;
+  const std::vector<int>& sharedSamples(int index) const { return shared_ids_[size_t(index - frame_->index_min)]; }
 
   const SurfaceSample& sample(int id) const { return samples_[size_t(id)]; }
   long cellsEvaluated() const { return touched_; }  ///< cells examined this step (read or cached)
@@ -170,8 +204,9 @@ class SlopeEstimator {
  private:
   static constexpr int kPage = SparseGrid::kBlock;          ///< cells per page edge
   static constexpr int kPageCells = kPage * kPage * kPage;  ///< cells per page
-  struct Cell {  // 32 bytes: two per cache line
+  struct Cell {  // 40 bytes
     double s = 0.0;          ///< centre along w [m] (this step)
+    double distance = 0.0;   ///< centre's distance to the tool plane [m] (this step)
     int32_t step = -1;       ///< step whose frame data (s, flags) this holds
     int32_t visit = -1;      ///< last estimate() (or seed()) call that visited it (counts across steps)
     int32_t sample = -1;     ///< index into samples_ (this step)
@@ -227,7 +262,6 @@ class SlopeEstimator {
   int32_t visit_counter_ = 0;
   long touched_ = 0;
   std::vector<SurfaceSample> samples_;
-  std::vector<double> weights_;  ///< per sample: exp(-max(0, distance) / decay)
   std::vector<int> seeds_;       ///< marchable seed cells, first-seen order
   /// Per slice index_min..index_max of the frame: its seeds (those in its window), in seeds_
   /// order, so a slice does not scan every seed of the blade. Built on the first estimate().
@@ -235,6 +269,14 @@ class SlopeEstimator {
   bool slice_seeds_built_ = false;
   void bucketSeeds();
   std::vector<int> queue_;
+  /// Calls visit(neighbour cell id) for the distinct cells across the sign-changing edges of
+  /// cell `id`, in the march order (touching them for this step).
+  template <class Visit>
+  void forEachNeighbour(int id, Visit&& visit);
+  // marchShared(): per slice of the frame, its window, accumulated sums and (record) samples.
+  std::vector<SliceWindow> windows_;
+  std::vector<LineAccumulator> shared_acc_;
+  std::vector<std::vector<int>> shared_ids_;
 };
 
 }  // namespace terracut

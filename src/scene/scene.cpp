@@ -381,6 +381,10 @@ Scene fromJson(const json& j, const std::string& base_dir) {
   const json& cu = j["cutting"];
   s.cutting.enabled = cu["enabled"].get<bool>();
   s.cutting.slice_width = cu["slice_width"].get<double>();
+  s.cutting.slope_window =
+      cu["slope_window"].get<std::string>() == "fixed" ? SlopeWindowMode::Fixed : SlopeWindowMode::Wedge;
+  s.cutting.slope_margin = cu["slope_margin"].get<double>();
+  s.cutting.slope_decay_fraction = cu["slope_decay_fraction"].get<double>();
   s.cutting.slope_decay = cu["slope_decay"].get<double>();
   s.cutting.slope_march = cu["slope_march"].get<double>();
   s.cutting.log_slices = cu["log_slices"].get<bool>();
@@ -561,6 +565,9 @@ nlohmann::json resolvedJson(const Scene& s) {
   const CuttingConfig& c = s.cutting;
   j["cutting"] = {{"enabled", c.enabled},
                   {"slice_width", c.slice_width},
+                  {"slope_window", c.slope_window == SlopeWindowMode::Fixed ? "fixed" : "wedge"},
+                  {"slope_margin", c.slope_margin},
+                  {"slope_decay_fraction", c.slope_decay_fraction},
                   {"slope_decay", c.slope_decay},
                   {"slope_march", c.slope_march},
                   {"log_slices", c.log_slices}};

@@ -84,11 +84,21 @@ struct ToolConfig {
   MotionConfig motion;
 };
 
+/// How far the slope estimation's march reaches and how its weights decay
+/// (docs/slope_estimation.md).
+enum class SlopeWindowMode {
+  Wedge,  ///< per slice, from its wedge's reach (cutting.slope_margin, cutting.slope_decay_fraction)
+  Fixed,  ///< the same for every slice (cutting.slope_march, cutting.slope_decay)
+};
+
 struct CuttingConfig {
   bool enabled = true;                 ///< compute FEE forces
   double slice_width = 0.1;            ///< w_s [m]
-  double slope_decay = 0.5;            ///< weight decay length of the slope-line fit [m]
-  double slope_march = 3.0;            ///< how far the march may go from the tool [m]
+  SlopeWindowMode slope_window = SlopeWindowMode::Wedge;  ///< cutting.slope_window
+  double slope_margin = 3.0;           ///< wedge window: march beyond the wedge's reach [dx]
+  double slope_decay_fraction = 1.0 / 3.0;  ///< wedge window: decay length / wedge reach [-]
+  double slope_decay = 0.5;            ///< fixed window: weight decay length of the slope-line fit [m]
+  double slope_march = 3.0;            ///< fixed window: how far the march may go from the tool [m]; also the buried tool's probe
   bool log_slices = false;             ///< per-slice records in forces.json
 };
 

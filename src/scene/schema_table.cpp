@@ -245,11 +245,24 @@ std::vector<Key> build() {
   add("cutting.enabled", Kind::Boolean).def(true).desc("Compute FEE forces.");
   add("cutting.slice_width", Kind::Number).unit("m").def(0.1).positive()
       .desc("Slice width w_s: spacing of the slicing planes across the submerged width.");
+  add("cutting.slope_window", Kind::Enum).def("wedge").choices({"wedge", "fixed"})
+      .desc("Window of the slope estimation per slice: \"wedge\" marches the slice's wedge reach "
+            "(from its previous step; first step: tool depth and the Rankine angle) plus "
+            "cutting.slope_margin, weights decaying over cutting.slope_decay_fraction of the "
+            "reach; \"fixed\" marches cutting.slope_march with decay cutting.slope_decay "
+            "(docs/slope_estimation.md).");
+  add("cutting.slope_margin", Kind::Number).unit("dx").def(3.0).range(0.0, 100.0)
+      .desc("Wedge window: how far the march goes beyond the wedge's front, in grid cells.");
+  add("cutting.slope_decay_fraction", Kind::Number).unit("-").def(1.0 / 3.0).range(0.0, 10.0, true)
+      .desc("Wedge window: decay length of the weights as a fraction of the wedge's reach "
+            "from the tool plane (at least one cell).");
   add("cutting.slope_decay", Kind::Number).unit("m").def(0.5).positive()
-      .desc("Length over which the weights of the slope-line fit decay exponentially with "
-            "distance to the tool.");
+      .desc("Fixed window: length over which the weights of the slope-line fit decay "
+            "exponentially with distance to the tool.");
   add("cutting.slope_march", Kind::Number).unit("m").def(3.0).positive()
-      .desc("How far the surface march of the slope estimation may go from the tool.");
+      .desc("Fixed window: how far the surface march of the slope estimation may go from the "
+            "tool (at most 6 decay lengths). Also how far a buried tool probes up for the "
+            "surface.");
   add("cutting.log_slices", Kind::Boolean).def(false)
       .desc("Write per-slice records into forces.json.");
 

@@ -253,8 +253,14 @@ nlohmann::json Simulation::stepRecord() const {
                     {"tangential", f(s.tangential)},
                     {"line", nlohmann::json::array({fv(s.line_a), fv(s.line_b)})},
                     {"samples", s.samples},
+                    {"wedge_length", f(s.wedge_length)},
+                    {"footprint_beta_deg", f(s.footprint_beta * kRadToDeg)},
+                    {"window_march", f(s.window_march)},
+                    {"window_decay", f(s.window_decay)},
                     {"active", s.active},
                     {"singular", s.singular},
+                    {"beta_at_bound", s.beta_at_bound},
+                    {"alpha_clamped", s.alpha_clamped},
                     {"clamped_negative", s.clamped_negative}});
     }
     r["slices"] = std::move(sl);

@@ -1,0 +1,357 @@
+// The slope window that follows the wedge (docs/slope_estimation.md): flat ground and a slope
+// break, a dome, a deep cut, the shared march against the per-slice march, the grid's boundary
+// as unknown ground, bounded wedge footprints and the geometric beta bound.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "cutting/cutting_model.h"
+#include "cutting/cutting_scenario.h"
+
+using namespace terracut;
+using namespace terracut::test;
+
+namespace {
+constexpr double kDx = 0.05;
+
+/// Flat ground z = 0 for x < x_break, then a ramp at `angle` [rad] rising (up = +1) or
+/// falling (up = -1) along +x. Union (up) or intersection (down) of two half-spaces: the zero
+/// set is exact, the distance near the crease a bound (the grid clamps it to +-dx anyway).
+class Ramp : public Terrain {
+ public:
+  Ramp(double x_break, double angle, double up) : x0_(x_break), n_(-up * std::sin(angle), 0.0, std::cos(angle)), up_(up) {}
+  double sdf(const Vec3& p) const override {
+    const double flat = p.z(), ramp = n_.dot(p - Vec3(x0_, 0, 0));
+    return up_ > 0.0 ? std::min(flat, ramp) : std::max(flat, ramp);
+  }
+
+ private:
+  double x0_;
+  Vec3 n_;
+  double up_;
+};
+
+bool finiteSlices(const CuttingResult& r) {
+  if (!r.force.allFinite() || !r.torque.allFinite() || !std::isfinite(r.normal)) return false;
+  for (const SliceRecord& s : r.slices) {
+    if (!s.force.allFinite() || !s.line_a.allFinite() || !s.line_b.allFinite() || !std::isfinite(s.beta) ||
+        !std::isfinite(s.rho) || !std::isfinite(s.depth) || !std::isfinite(s.wedge_length)) {
+      return false;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+TEST_CASE("flat ground, then a 10/20/30 deg ramp 1.5 m ahead, up and down: flat values until the wedge nears it") {
+  const double rake = deg(60), depth = 0.25, x_break = 1.5, step = 0.04;
+  for (double ramp_deg : {10.0, 20.0, 30.0}) {
+    for (double up : {1.0, -1.0}) {
+      CAPTURE(ramp_deg);
+      CAPTURE(up);
+      Ramp terrain(x_break, deg(ramp_deg), up);
+      const double zlo = up > 0 ? -0.7 : -1.8, zhi = up > 0 ? 1.9 : 0.5;
+      PlateCut cut(terrain, Vec3(-1.0, -0.7, zlo), Vec3(x_break + 2.6, 0.7, zhi), kDx, 1.0, 1.4, 0.05);
+      cut.place(platePose(rake, Vec3(0, 0, -depth)));
+      SoilParams soil;
+      CuttingConfig cfg;
+      CuttingModel model(soil, cfg, *cut.tool);
+      int flat_steps = 0, ramp_steps = 0;
+      for (int n = 0; n < 70; ++n) {
+        cut.move(Vec3(step, 0, 0), 1);
+        const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+        REQUIRE(finiteSlices(r));
+        if (r.slices_active == 0) break;  // down the ramp the blade leaves the soil
+        bool all_flat = true, all_ramp = true;
+        for (const SliceRecord& s : r.slices) {
+          if (!s.active) continue;
+          const double front = std::max(s.line_a.x(), s.line_b.x());
+          all_flat = all_flat && front <= x_break - 0.2;
+          all_ramp = all_ramp && s.line_a.x() > x_break + kDx && s.depth > 0.1;
+        }
+        for (const SliceRecord& s : r.slices) {
+          if (!s.active) continue;
+          CAPTURE(n);
+          CAPTURE(s.index);
+          if (all_flat) {
+            CHECK(std::abs(s.alpha) < deg(0.5));
+            CHECK(std::abs(s.rho - rake) < deg(0.5));
+            CHECK(std::abs(s.depth - depth) < kDx / 4);
+          } else if (all_ramp) {
+            CHECK(std::abs(s.alpha - up * deg(ramp_deg)) < deg(1.5));
+          }
+        }
+        flat_steps += all_flat;
+        ramp_steps += all_ramp;
+        if (ramp_steps >= 4) break;
+      }
+      MESSAGE("ramp " << up * ramp_deg << " deg: " << flat_steps << " flat steps, " << ramp_steps << " ramp steps checked");
+      CHECK(flat_steps >= 15);  // the wedge's front reaches x_break - 0.2 m only after ~0.6 m of travel
+      CHECK(ramp_steps >= 2);
+    }
+  }
+}
+
+TEST_CASE("dome (bulldozer_dome geometry): rho 60 and d 0.25 until the wedge nears the foot, then up and down") {
+  // The experiment's dome (centre (4, 1.5), base radius 2 m, height 0.8 m) and blade (60 deg,
+  // edge 0.25 m deep, 1 m/s), narrowed to the 2 m of blade (y 0.5..2.5) that meet the dome.
+  // Steps of 0.02 m (dt = 0.02 s): at 0.05 m per step the tool-plane fit of the overlap phase
+  // tilts by up to 1.2 deg in some steps, which shows in rho but is not the slope estimate.
+  const Vec2 centre(4.0, 1.5);
+  const double radius = 2.0, rake = deg(60), depth = 0.25, step = 0.02;
+  auto dome = makeDomeTerrain(0.0, centre, radius, 0.8);
+  PlateCut cut(*dome, Vec3(-1.2, 0.2, -0.6), Vec3(7.6, 2.8, 1.2), kDx, 2.0, 2.5, 0.08);
+  cut.place(platePose(rake, Vec3(0, 1.5, -depth)));
+  SoilParams soil;
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  int checked = 0;
+  double rho_max = 0.0, rho_far_min = 10.0;
+  for (int n = 0; n < 250; ++n) {  // the tip from x = 0 to 5 m
+    cut.move(Vec3(step, 0, 0), 1);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    REQUIRE(finiteSlices(r));
+    const double tip_x = cut.pose.position.x();
+    for (const SliceRecord& s : r.slices) {
+      if (!s.active) continue;
+      // The dome's foot nearest this slice's strip, along +x.
+      const double dy = std::max(0.0, std::abs(s.centre.y() - centre.y()) - 0.05);
+      if (dy >= radius) continue;
+      const double foot = centre.x() - std::sqrt(radius * radius - dy * dy);
+      const double front = std::max(s.line_a.x(), s.line_b.x());
+      CAPTURE(n);
+      CAPTURE(s.index);
+      if (front < foot - 0.2) {
+        CHECK(std::abs(s.rho - rake) < deg(0.5));
+        CHECK(std::abs(s.depth - depth) < 0.0125);
+        ++checked;
+      }
+      if (std::abs(s.centre.y() - centre.y()) < 0.1) {
+        rho_max = std::max(rho_max, s.rho);
+        // The far flank: the tip past the dome's top, the ground ahead falling.
+        if (tip_x > centre.x()) rho_far_min = std::min(rho_far_min, s.rho);
+      }
+    }
+  }
+  MESSAGE("dome: " << checked << " slice steps on flat ground, centre rho max " << rho_max / deg(1)
+          << " deg, far-flank min " << rho_far_min / deg(1) << " deg");
+  CHECK(checked > 200);
+  CHECK(rho_max > rake + deg(5));       // rho rises on the near flank
+  CHECK(rho_far_min < rake - deg(5));   // and falls on the far flank
+}
+
+TEST_CASE("deep cut: rho 60 deg, d 1.4 m (wedge about 3.5 m long): 3D force within 3% of width x 2D FEE") {
+  const double rake = deg(60), depth = 1.4, width = 1.0;
+  PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.5, -0.7, -1.8), Vec3(4.4, 0.7, 0.45), kDx, width, 2.2, 0.05);
+  cut.place(platePose(rake, Vec3(0, 0, -depth)));
+  SoilParams soil;
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  CuttingResult r;
+  for (int n = 0; n < 6; ++n) {  // the window follows the wedge of the previous step
+    cut.move(Vec3(0.01, 0, 0), 1);
+    r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+  }
+  REQUIRE(r.slices_active == 10);
+  const WedgeInput in{0.0, rake, depth, 0.0};
+  const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+  const double l = depth * (1.0 / std::tan(rake) + 1.0 / std::tan(ref.beta));
+  MESSAGE("deep cut: 2D beta " << ref.beta / deg(1) << " deg, wedge length " << l << " m");
+  CHECK(l > 3.0);
+  for (const SliceRecord& s : r.slices) {
+    CAPTURE(s.index);
+    CHECK(std::abs(s.rho - rake) < deg(1.0));
+    CHECK(std::abs(s.depth - depth) < kDx / 4);
+    CHECK(s.window_march > l * std::sin(rake));  // the window covers the wedge
+  }
+  const Vec2 ref2 = width * toolForcePerWidth(ref, in);
+  const Vec3 ref3(ref2.x(), 0.0, ref2.y());
+  CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
+}
+
+TEST_CASE("one shared march equals the per-slice march where both visit the same cells") {
+  struct Scene {
+    const char* name;
+    std::unique_ptr<Terrain> terrain;
+    bool same_everywhere;  // planar ground: every slice's own march reaches the same cells
+  };
+  std::vector<Scene> scenes;
+  scenes.push_back({"flat", makePlaneTerrain(0.013), true});
+  scenes.push_back({"inclined 20 deg", std::make_unique<InclinedPlane>(deg(20), 0.0), true});
+  scenes.push_back({"dome", makeDomeTerrain(0.0, Vec2(1.0, 0.3), 0.8, 0.5), false});
+  for (const Scene& sc : scenes) {
+    CAPTURE(sc.name);
+    PlateCut cut(*sc.terrain, Vec3(-1.6, -0.7, -1.0), Vec3(2.2, 0.7, 1.2), kDx, 0.8, 1.6, 0.05);
+    cut.place(platePose(deg(60), Vec3(0, 0, -0.4)));
+    cut.move(Vec3(0.05, 0, 0), 5);
+    const SlicingFrame f = makeSlicingFrame(cut.pose.position, cut.pose.dirToWorld(Vec3::UnitZ()), cut.pose,
+                                            Vec3(0, 0, -9.81), 0.1, cut.last.removed);
+    // Different windows per slice, as the wedge window gives them.
+    std::vector<SliceWindow> windows;
+    for (int q = 0; q < f.count(); ++q) windows.push_back({0.6 + 0.05 * (q % 4), 0.2 + 0.03 * (q % 3)});
+    SlopeOptions opt;
+    opt.march = 0.75;
+    SlopeEstimator est(*cut.grid, f, opt);
+    est.seed(cut.last.removed);
+    est.marchShared(windows, true);
+    int equal = 0;
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      CAPTURE(k);
+      std::vector<int> own;
+      const SlopeLine a = est.estimate(k, windows[size_t(k - f.index_min)], &own);
+      std::vector<int> shared = est.sharedSamples(k);
+      std::sort(own.begin(), own.end());
+      std::sort(shared.begin(), shared.end());
+      if (sc.same_everywhere) CHECK(own == shared);
+      if (own != shared) continue;
+      ++equal;
+      const SlopeLine b = est.line(k);
+      CHECK(a.samples == b.samples);
+      CHECK(a.samples > 10);
+      CHECK((a.point - b.point).norm() < 1e-12);
+      CHECK((a.direction - b.direction).norm() < 1e-12);
+      CHECK(std::abs(a.weight_sum - b.weight_sum) < 1e-12 * a.weight_sum);
+    }
+    MESSAGE(std::string(sc.name) << ": " << equal << " of " << f.count() << " slices visit the same cells");
+    CHECK(equal >= f.count() / 2);
+  }
+}
+
+TEST_CASE("samples that coincide in (h, u) are one point: a horizontal line, not round-off's 45 deg") {
+  // One column of cells across the strip (the last before the grid's boundary): equal (h, u).
+  LineAccumulator acc;
+  for (int q = 0; q < 3; ++q) acc.add(Vec2(1.125, 0.013), Vec2(0, 1), 0.4);
+  const SlopeLine l = fitSlopeLine(acc);
+  CHECK(l.samples == 3);
+  CHECK(l.alpha == 0.0);
+  CHECK((l.point - Vec2(1.125, 0.013)).norm() < 1e-15);
+  // Two samples one cell apart are a line.
+  LineAccumulator two;
+  two.add(Vec2(1.1, 0.0), Vec2(0, 1), 0.4);
+  two.add(Vec2(1.15, 0.05), Vec2(0, 1), 0.3);
+  CHECK(fitSlopeLine(two).alpha == doctest::Approx(std::atan2(0.05, 0.05)).epsilon(1e-12));
+}
+
+TEST_CASE("the grid's boundary is unknown ground: no slope, no spike when the blade reaches the grid's end") {
+  // Flat ground; the grid ends 1.2 m ahead of the blade's start. The blade runs into the end.
+  for (double dx : {0.1, 0.05}) {
+    CAPTURE(dx);
+    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -0.7, -0.7), Vec3(1.2, 0.7, 0.5), dx, 1.0, 1.0, 0.05);
+    cut.place(platePose(deg(60), Vec3(0, 0, -0.25)));
+    SoilParams soil;
+    CuttingConfig cfg;
+    CuttingModel model(soil, cfg, *cut.tool);
+    double steady = 0.0, peak = 0.0;
+    int singular = 0;
+    for (int n = 0; n < 40; ++n) {
+      cut.move(Vec3(0.04, 0, 0), 1);
+      const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+      REQUIRE(finiteSlices(r));
+      if (n == 2) steady = r.normal;
+      peak = std::max(peak, r.normal);
+      singular += r.slices_singular;
+      for (const SliceRecord& s : r.slices) {
+        if (!s.active) continue;
+        CAPTURE(n);
+        CAPTURE(s.index);
+        CHECK(std::abs(s.alpha) < deg(1.0));
+        CHECK(std::abs(s.rho - deg(60)) < deg(1.0));
+      }
+    }
+    MESSAGE("grid end, dx " << dx << ": steady normal " << steady << " N, peak " << peak << " N");
+    REQUIRE(steady > 0.0);
+    CHECK(singular == 0);
+    CHECK(peak < 1.1 * steady);
+  }
+}
+
+TEST_CASE("singular and near-singular slices: bounded footprints, no NaN, force continuous into the cap") {
+  // A cliff 0.3 m ahead (alpha clamped at 80 deg: singular), and flat cuts whose rake runs
+  // through delta + rho + phi = pi (125 deg for the default soil).
+  SoilParams soil;
+  {
+    Cliff cliff(0.3, 1.0);
+    PlateCut cut(cliff, Vec3(-1.8, -0.5, -1.0), Vec3(1.2, 0.5, 1.2), kDx, 0.6, 2.5, 0.05);
+    cut.place(platePose(deg(60), Vec3(0.38, 0, -0.5)));
+    cut.move(Vec3(0.04, 0, 0), 4);
+    CuttingConfig cfg;
+    CuttingModel model(soil, cfg, *cut.tool);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    CHECK(finiteSlices(r));
+    int singular = 0;
+    for (const SliceRecord& s : r.slices) {
+      if (!s.active) continue;
+      if (!(s.singular || s.beta_at_bound)) continue;
+      ++singular;
+      CHECK(s.wedge_length * std::sin(s.rho) <= s.window_march * (1.0 + 1e-12));
+    }
+    CHECK(singular == r.slices_active);
+    CHECK(singular > 0);
+  }
+  double previous = 0.0;
+  for (double rake_deg = 112.0; rake_deg <= 132.0; rake_deg += 2.0) {
+    CAPTURE(rake_deg);
+    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -0.6, -0.8), Vec3(1.6, 0.6, 0.5), kDx, 0.8, 0.9, 0.05);
+    cut.place(platePose(deg(rake_deg), Vec3(0, 0, -0.25)));
+    cut.move(Vec3(0.04, 0, 0), 2);
+    CuttingConfig cfg;
+    CuttingModel model(soil, cfg, *cut.tool);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    REQUIRE(finiteSlices(r));
+    REQUIRE(r.slices_active > 0);
+    for (const SliceRecord& s : r.slices) {
+      if (!s.active) continue;
+      if (s.singular || s.beta_at_bound) CHECK(s.wedge_length * std::sin(s.rho) <= s.window_march * (1.0 + 1e-12));
+      CHECK(s.footprint_beta > 0.0);
+      CHECK(s.footprint_beta < std::numbers::pi - s.rho);
+    }
+    // F = min(F_fee, F_sing) rises monotonically into the cap: the normal force per unit
+    // submerged width never falls and never exceeds the cap (k_sing d / nominal_depth).
+    double width = 0.0, depth = 0.0;
+    for (const SliceRecord& s : r.slices) {
+      if (s.active) {
+        width += s.width;
+        depth += s.width * s.depth;
+      }
+    }
+    const double per_width = r.normal / width;
+    CHECK(per_width <= soil.k_sing * (depth / width) / soil.nominal_depth * (1.0 + 1e-9));
+    CHECK(per_width >= 0.97 * previous);
+    previous = per_width;
+  }
+}
+
+TEST_CASE("beta bound pi - rho: delta' < 0 and delta > phi (phi 20, delta 30, rho 50, delta' -30 deg)") {
+  SoilParams soil;
+  soil.phi = deg(20);
+  soil.delta = deg(30);
+  const WedgeInput in{0.0, deg(50), 0.5, 0.0};
+  // v_bw . i_b = +1 m/s: tanh(-c1 b) = -1, delta' = -delta = -30 deg; pi - (delta'+rho+phi)
+  // = 140 deg exceeds pi - rho = 130 deg, where the wedge's area vanishes.
+  for (double c : {0.0, 5000.0}) {
+    CAPTURE(c);
+    soil.c = c;
+    const FeeResult r = solveFee(soil, in, 1.0);
+    CHECK(r.delta_eff == doctest::Approx(-deg(30)).epsilon(1e-12));
+    CHECK(std::isfinite(r.force_per_width));
+    CHECK(r.beta > 0.0);
+    CHECK(r.beta < std::numbers::pi - in.rho);
+    CHECK_FALSE(r.clamped_negative);
+    CHECK_FALSE(r.singular);
+    if (c > 0.0) {
+      // Cohesion along the failure plane: at the bound the wedge is a sliver and Eq. 1 is
+      // c d N_c with N_c = cos phi / (sin beta sin(delta'+rho+phi+beta)) at beta = 130 deg:
+      // the minimum is at most that.
+      const double beta = std::numbers::pi - in.rho;
+      const double at_bound = c * in.depth * std::cos(soil.phi) / (std::sin(beta) * std::sin(r.delta_eff + in.rho + soil.phi + beta));
+      CHECK(r.force_per_width > 0.0);
+      CHECK(r.force_per_width <= at_bound * (1.0 + 1e-6));
+    } else {
+      CHECK(r.force_per_width >= 0.0);
+    }
+  }
+}
