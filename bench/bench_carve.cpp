@@ -4,7 +4,8 @@
 //      per second, for dx in {0.2, 0.1, 0.05, 0.025} and both volume estimators: removed volume
 //      against the analytic swept volume, and the carving time per step;
 //  (b) "target": the same cut at dx = 0.05 (centred estimator, re-distancing on): median and
-//      max time per step and the vertices visited / changed per step.
+//      max time per step and the vertices visited / changed per step, with and without
+//      CarveOptions::start_carved (the step loop sets it: the start pose is not re-carved).
 // Single thread; times are wall clock of carve() alone.
 #include <algorithm>
 #include <chrono>
@@ -35,7 +36,7 @@ struct Run {
   size_t dense_blocks = 0;
 };
 
-Run trench(double dx, VolumeEstimator e) {
+Run trench(double dx, VolumeEstimator e, bool start_carved = true) {
   const double width = 5.0, length = 2.5, thickness = 0.05, depth = 0.5, travel = 2.0, h = 0.0;
   const double v = 1.0, dt = 1.0 / 60.0;
   const Vec3 n = Vec3(0.866, 0.0, 0.5).normalized();
@@ -52,6 +53,7 @@ Run trench(double dx, VolumeEstimator e) {
   for (int s = 0; s < steps; ++s) {
     Pose next = pose;
     next.position.x() = travel * (s + 1) / steps;
+    opt.start_carved = start_carved && s > 0;  // as the step loop does: the previous step ended at `pose`
     const double c0 = cpuMs();
     const auto t0 = std::chrono::steady_clock::now();
     const CarveResult c = carve(grid, *plate, pose, next, opt);
@@ -100,14 +102,16 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
   }
-  const Run t = trench(0.05, VolumeEstimator::Centered);
+  for (bool start_carved : {true, false}) {
+  const Run t = trench(0.05, VolumeEstimator::Centered, start_carved);
   std::printf(
-      "{\"case\": \"target\", \"dx\": 0.05, \"steps\": %zu, \"median_ms_per_step\": %.4f, \"median_cpu_ms_per_step\": %.4f, "
+      "{\"case\": \"target\", \"start_carved\": %s, \"dx\": 0.05, \"steps\": %zu, \"median_ms_per_step\": %.4f, \"median_cpu_ms_per_step\": %.4f, "
       "\"max_ms_per_step\": %.4f, \"max_cpu_ms_per_step\": %.4f, "
       "\"target_ms\": 0.3, \"visited_per_step\": %.0f, \"changed_per_step\": %.0f, \"substeps\": %d, "
       "\"dense_blocks\": %zu}\n",
-      t.ms.size(), median(t.ms), median(t.cpu), *std::max_element(t.ms.begin(), t.ms.end()),
+      start_carved ? "true" : "false", t.ms.size(), median(t.ms), median(t.cpu), *std::max_element(t.ms.begin(), t.ms.end()),
       *std::max_element(t.cpu.begin(), t.cpu.end()), mean(t.visited), mean(t.changed),
       t.substeps, t.dense_blocks);
+  }
   return 0;
 }

@@ -9,6 +9,8 @@
 //     thinnest local extent / 2): the second bound keeps a tool thinner than a sub-step
 //     from stepping over a vertex (every vertex the tool sweeps is then strictly inside the
 //     tool, by at least a quarter of its thickness, at some sub-step).
+//     With CarveOptions::start_carved the start pose (s = 0, the previous step's end) is not
+//     evaluated again: the previous call made f_s >= -f_t there already.
 //  2. CSG (Eq. 6). f_s <- max(f_s, -f_t) for all sub-steps at once: max over s of -f_t,s is
 //     the same as applying the sub-steps in sequence, and each vertex is read and written
 //     once. The sub-step that "last changed" a vertex in sequential order is the first one
@@ -53,6 +55,14 @@ struct Touched {
   bool inside;     ///< f_t < 0 at some sub-step
   bool changed;    ///< value changed by the CSG or the re-distancing
 };
+
+/// First / last vertex index along axis a at or inside world coordinate w (clamped to the grid).
+int lowIndex(const SparseGrid& g, double w, int a) {
+  return std::max(0, int(std::ceil((w - g.origin()[a]) / g.dx() - 1e-9)));
+}
+int highIndex(const SparseGrid& g, double w, int a) {
+  return std::min(g.dims()[a] - 1, int(std::floor((w - g.origin()[a]) / g.dx() + 1e-9)));
+}
 
 int substepCount(const ToolShape& tool, const Pose& from, const Pose& to, double dx,
                  const CarveOptions& options) {
@@ -247,89 +257,124 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& ma
 
 }  // namespace
 
-CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
-                  const CarveOptions& options) {
-  CarveResult result;
+namespace {
+
+/// The step's sub-step poses and the region they can change (carve() step 1).
+struct SweptRegion {
+  std::vector<SubPose> sub;      ///< poses u = s / n, s = first..n
+  std::vector<Aabb> sub_world;   ///< per pose: world box of the tool's local box grown by dx
+  Vec3 glo, ghi;                 ///< the local box grown by dx
+  Vec3i ilo, ihi;                ///< vertex index box of all poses (empty when ilo > ihi)
+};
+
+SweptRegion sweptRegion(const SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
+                        int n, bool start_carved) {
   const double dx = grid.dx();
-  const float fdx = float(dx);
-  const double dx2 = dx * dx;
-  const Vec3& origin = grid.origin();
-  const Vec3i& dims = grid.dims();
-
-  const int n = substepCount(tool, from, to, dx, options);
-  result.substeps = n;
-  std::vector<SubPose> sub(size_t(n) + 1);
-  for (int s = 0; s <= n; ++s) {
+  SweptRegion r;
+  // Poses u = s / n, s = first..n; the start pose (s = 0) is skipped when it is carved already.
+  const int first = start_carved ? 1 : 0;
+  r.sub.resize(size_t(n + 1 - first));
+  for (int s = first; s <= n; ++s) {
     const double u = double(s) / n;
-    sub[s].pose.position = (1.0 - u) * from.position + u * to.position;
-    sub[s].pose.rotation = from.rotation.normalized().slerp(u, to.rotation.normalized()).normalized();
-    sub[s].rt = sub[s].pose.rotation.toRotationMatrix().transpose();
+    SubPose& sp = r.sub[size_t(s - first)];
+    sp.pose.position = (1.0 - u) * from.position + u * to.position;
+    sp.pose.rotation = from.rotation.normalized().slerp(u, to.rotation.normalized()).normalized();
+    sp.rt = sp.pose.rotation.toRotationMatrix().transpose();
   }
-
   // Local box grown by dx: outside it f_t >= dx and nothing changes.
   const Aabb lb = tool.localBounds();
-  const Vec3 glo = lb.lo - Vec3::Constant(dx), ghi = lb.hi + Vec3::Constant(dx);
-  const bool box = tool.isBox();
-  std::vector<Aabb> sub_world(sub.size());
+  r.glo = lb.lo - Vec3::Constant(dx);
+  r.ghi = lb.hi + Vec3::Constant(dx);
+  r.sub_world.resize(r.sub.size());
   Aabb world;
-  for (size_t s = 0; s < sub.size(); ++s) {
+  for (size_t s = 0; s < r.sub.size(); ++s) {
     for (int c = 0; c < 8; ++c) {
-      const Vec3 p(c & 1 ? ghi.x() : glo.x(), c & 2 ? ghi.y() : glo.y(), c & 4 ? ghi.z() : glo.z());
-      sub_world[s].extend(sub[s].pose.toWorld(p));
+      const Vec3 p(c & 1 ? r.ghi.x() : r.glo.x(), c & 2 ? r.ghi.y() : r.glo.y(), c & 4 ? r.ghi.z() : r.glo.z());
+      r.sub_world[s].extend(r.sub[s].pose.toWorld(p));
     }
-    world.extend(sub_world[s].lo);
-    world.extend(sub_world[s].hi);
+    world.extend(r.sub_world[s].lo);
+    world.extend(r.sub_world[s].hi);
   }
-  const auto lowIndex = [&](double w, int a) {
-    return std::max(0, int(std::ceil((w - origin[a]) / dx - 1e-9)));
-  };
-  const auto highIndex = [&](double w, int a) {
-    return std::min(dims[a] - 1, int(std::floor((w - origin[a]) / dx + 1e-9)));
-  };
-  const Vec3i ilo(lowIndex(world.lo.x(), 0), lowIndex(world.lo.y(), 1), lowIndex(world.lo.z(), 2));
-  const Vec3i ihi(highIndex(world.hi.x(), 0), highIndex(world.hi.y(), 1), highIndex(world.hi.z(), 2));
-  if ((ilo.array() > ihi.array()).any()) return result;
+  r.ilo = Vec3i(lowIndex(grid, world.lo.x(), 0), lowIndex(grid, world.lo.y(), 1), lowIndex(grid, world.lo.z(), 2));
+  r.ihi = Vec3i(highIndex(grid, world.hi.x(), 0), highIndex(grid, world.hi.y(), 1), highIndex(grid, world.hi.z(), 2));
+  return r;
+}
 
-  // Changed flags over the visited box grown by one vertex (for the re-distancing).
-  const Vec3i map_lo = ilo - Vec3i::Ones();
-  const Vec3i map_dims = ihi - ilo + Vec3i::Constant(3);
-  thread_local std::vector<uint8_t> changed_map;
-  thread_local std::vector<Touched> touched;
-  thread_local std::vector<int> col_lo, col_hi;
-  touched.clear();
-  if (options.redistance) changed_map.assign(size_t(map_dims.x()) * map_dims.y() * map_dims.z(), 0);
+/// Smallest tool SDF over the sub-steps whose column range holds vertex k [m], and that
+/// sub-step (-1: none within dx). base/step: the vertex line k -> base + k step per sub-step.
+double nearestSubstep(const ToolShape& tool, bool box, const Aabb& lb, const std::vector<Vec3>& base,
+                      const std::vector<Vec3>& step, const std::vector<int>& col_lo,
+                      const std::vector<int>& col_hi, int k, double dx, int* best_s) {
+  const size_t ns = base.size();
+  double best = kInf;
+  *best_s = -1;
+  if (!box) {
+    for (size_t s = 0; s < ns; ++s) {
+      if (k < col_lo[s] || k > col_hi[s]) continue;
+      const double d = tool.sdf(base[s] + double(k) * step[s], nullptr);
+      if (d < best) { best = d; *best_s = int(s); }
+    }
+    return best;
+  }
+  // Compare squared outside distances and take one square root at the end.
+  double best_in = 0.0, best_out2 = dx * dx;
+  int in_s = -1, out_s = -1;
+  for (size_t s = 0; s < ns; ++s) {
+    if (k < col_lo[s] || k > col_hi[s]) continue;
+    const Vec3 p = base[s] + double(k) * step[s];
+    const double qx = std::max(lb.lo.x() - p.x(), p.x() - lb.hi.x());
+    const double qy = std::max(lb.lo.y() - p.y(), p.y() - lb.hi.y());
+    const double qz = std::max(lb.lo.z() - p.z(), p.z() - lb.hi.z());
+    const double qm = std::max(qx, std::max(qy, qz));
+    if (qm <= 0.0) {
+      if (qm < best_in || in_s < 0) { best_in = qm; in_s = int(s); }
+    } else if (in_s < 0) {
+      const double ox = std::max(qx, 0.0), oy = std::max(qy, 0.0), oz = std::max(qz, 0.0);
+      const double d2 = ox * ox + oy * oy + oz * oz;
+      if (d2 < best_out2) { best_out2 = d2; out_s = int(s); }
+    }
+  }
+  if (in_s >= 0) { *best_s = in_s; return best_in; }
+  if (out_s >= 0) { *best_s = out_s; return std::sqrt(best_out2); }
+  return best;
+}
 
-  const size_t ns = sub.size();
-  col_lo.resize(ns);
-  col_hi.resize(ns);
+/// Step 2 (CSG, Eq. 6) over the swept region: every vertex read and written once.
+void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool track_changes,
+             const Vec3i& map_lo, const Vec3i& map_dims, std::vector<uint8_t>& changed_map,
+             std::vector<Touched>& touched, CarveResult& result) {
+  const double dx = grid.dx();
+  const float fdx = float(dx);
+  const Vec3& origin = grid.origin();
+  const Aabb lb = tool.localBounds();
+  const bool box = tool.isBox();
+  const size_t ns = r.sub.size();
+  std::vector<int> col_lo(ns), col_hi(ns);
   std::vector<Vec3> base(ns), step(ns), inv_step(ns);
   for (size_t s = 0; s < ns; ++s) {
-    step[s] = dx * sub[s].rt.col(2);
+    step[s] = dx * r.sub[s].rt.col(2);
     for (int a = 0; a < 3; ++a) inv_step[s][a] = std::abs(step[s][a]) < 1e-14 * dx ? 0.0 : 1.0 / step[s][a];
   }
-
-  for (int i = ilo.x(); i <= ihi.x(); ++i) {
+  for (int i = r.ilo.x(); i <= r.ihi.x(); ++i) {
     const int bi = i / kB, li = i - bi * kB;
-    for (int j = ilo.y(); j <= ihi.y(); ++j) {
+    for (int j = r.ilo.y(); j <= r.ihi.y(); ++j) {
       const int bj = j / kB, lj = j - bj * kB;
       const Vec3 w0(origin.x() + dx * i, origin.y() + dx * j, origin.z());
       int klo = std::numeric_limits<int>::max(), khi = -1;
       for (size_t s = 0; s < ns; ++s) {
-        base[s] = sub[s].rt * (w0 - sub[s].pose.position);
+        base[s] = r.sub[s].rt * (w0 - r.sub[s].pose.position);
         int a, b;
         if (box) {
-          clipColumn(base[s], inv_step[s], glo, ghi, a, b);
-        } else if (w0.x() >= sub_world[s].lo.x() && w0.x() <= sub_world[s].hi.x() &&
-                   w0.y() >= sub_world[s].lo.y() && w0.y() <= sub_world[s].hi.y()) {
-          a = lowIndex(sub_world[s].lo.z(), 2);
-          b = highIndex(sub_world[s].hi.z(), 2);
+          clipColumn(base[s], inv_step[s], r.glo, r.ghi, a, b);
+        } else if (w0.x() >= r.sub_world[s].lo.x() && w0.x() <= r.sub_world[s].hi.x() &&
+                   w0.y() >= r.sub_world[s].lo.y() && w0.y() <= r.sub_world[s].hi.y()) {
+          a = lowIndex(grid, r.sub_world[s].lo.z(), 2);
+          b = highIndex(grid, r.sub_world[s].hi.z(), 2);
         } else {
           a = 1; b = 0;
         }
-        a = std::max(a, ilo.z());
-        b = std::min(b, ihi.z());
-        col_lo[s] = a;
-        col_hi[s] = b;
+        col_lo[s] = a = std::max(a, r.ilo.z());
+        col_hi[s] = b = std::min(b, r.ihi.z());
         if (a <= b) { klo = std::min(klo, a); khi = std::max(khi, b); }
       }
       for (int k = klo; k <= khi;) {
@@ -344,77 +389,72 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
           const float f = data ? data[local] : -fdx;
           if (f >= fdx) continue;  // air beyond the band: max(dx, -f_t) = dx
           ++result.vertices_visited;
-          double best = kInf;
-          int best_s = -1;
-          if (box) {
-            // Compare squared outside distances and take one square root at the end.
-            double best_in = 0.0, best_out2 = dx2;
-            int in_s = -1, out_s = -1;
-            for (size_t s = 0; s < ns; ++s) {
-              if (k < col_lo[s] || k > col_hi[s]) continue;
-              const Vec3 p = base[s] + double(k) * step[s];
-              const double qx = std::max(lb.lo.x() - p.x(), p.x() - lb.hi.x());
-              const double qy = std::max(lb.lo.y() - p.y(), p.y() - lb.hi.y());
-              const double qz = std::max(lb.lo.z() - p.z(), p.z() - lb.hi.z());
-              const double qm = std::max(qx, std::max(qy, qz));
-              if (qm <= 0.0) {
-                if (qm < best_in || in_s < 0) { best_in = qm; in_s = int(s); }
-              } else if (in_s < 0) {
-                const double ox = std::max(qx, 0.0), oy = std::max(qy, 0.0), oz = std::max(qz, 0.0);
-                const double d2 = ox * ox + oy * oy + oz * oz;
-                if (d2 < best_out2) { best_out2 = d2; out_s = int(s); }
-              }
-            }
-            if (in_s >= 0) { best = best_in; best_s = in_s; }
-            else if (out_s >= 0) { best = std::sqrt(best_out2); best_s = out_s; }
-          } else {
-            for (size_t s = 0; s < ns; ++s) {
-              if (k < col_lo[s] || k > col_hi[s]) continue;
-              const double d = tool.sdf(base[s] + double(k) * step[s], nullptr);
-              if (d < best) { best = d; best_s = int(s); }
-            }
-          }
+          int best_s;
+          const double best = nearestSubstep(tool, box, lb, base, step, col_lo, col_hi, k, dx, &best_s);
           if (best_s < 0 || !(best < dx)) continue;
           const float fn = float(std::min(dx, std::max(double(f), -best)));
           const bool changed = fn > f;
           touched.push_back({i, j, k, f, changed ? fn : f, int16_t(best_s), best < 0.0, changed});
-          if (changed) {
-            if (!data) data = grid.denseBlock(bi, bj, bk);
-            data[local] = fn;
-            wrote = true;
-            if (options.redistance)
-              changed_map[(size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() +
-                          (i - map_lo.x())] = 1;
-          }
+          if (!changed) continue;
+          if (!data) data = grid.denseBlock(bi, bj, bk);
+          data[local] = fn;
+          wrote = true;
+          if (track_changes)
+            changed_map[(size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() + (i - map_lo.x())] = 1;
         }
         if (wrote) grid.touchBlock(bi, bj, bk);
       }
     }
   }
+}
 
-  if (options.redistance) redistance(grid, touched, map_lo, map_dims, changed_map);
-
-  // Removed volume after re-distancing; touched is in (i, j, k) order, k fastest.
+/// Step 3's volumes and the samples s_t: dV per changed vertex after the re-distancing
+/// (touched is in (i, j, k) order, k fastest).
+void collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRegion& r,
+                    const std::vector<Touched>& touched, VolumeEstimator estimator, CarveResult& result) {
+  const double dx = grid.dx();
+  const Aabb lb = tool.localBounds();
+  const bool box = tool.isBox();
   result.removed.reserve(touched.size());
   for (const Touched& t : touched) {
     if (!t.changed) continue;
     ++result.vertices_changed;
-    const double f_new = t.f_now;
-    const double dv = vertexVolume(t.f_start, dx, options.estimator) - vertexVolume(f_new, dx, options.estimator);
+    const double dv = vertexVolume(t.f_start, dx, estimator) - vertexVolume(t.f_now, dx, estimator);
     if (!(dv > 0.0)) continue;
-    RemovedSample r;
-    r.vertex = Vec3i(t.i, t.j, t.k);
-    r.position = grid.position(t.i, t.j, t.k);
-    const SubPose& sp = sub[size_t(t.sub)];
+    RemovedSample rs;
+    rs.vertex = Vec3i(t.i, t.j, t.k);
+    rs.position = grid.position(t.i, t.j, t.k);
+    const SubPose& sp = r.sub[size_t(t.sub)];
     Vec3 closest;
-    const Vec3 local = sp.rt * (r.position - sp.pose.position);
+    const Vec3 local = sp.rt * (rs.position - sp.pose.position);
     if (box) detail::boxSdfClosest(lb.lo, lb.hi, local, &closest);
     else tool.sdf(local, &closest);
-    r.tool_point = sp.pose.toWorld(closest);
-    r.volume = dv;
+    rs.tool_point = sp.pose.toWorld(closest);
+    rs.volume = dv;
     result.removed_volume += dv;
-    result.removed.push_back(r);
+    result.removed.push_back(rs);
   }
+}
+
+}  // namespace
+
+CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
+                  const CarveOptions& options) {
+  CarveResult result;
+  const int n = substepCount(tool, from, to, grid.dx(), options);
+  result.substeps = n;
+  const SweptRegion region = sweptRegion(grid, tool, from, to, n, options.start_carved);
+  if ((region.ilo.array() > region.ihi.array()).any()) return result;
+  // Changed flags over the visited box grown by one vertex (for the re-distancing).
+  const Vec3i map_lo = region.ilo - Vec3i::Ones();
+  const Vec3i map_dims = region.ihi - region.ilo + Vec3i::Constant(3);
+  thread_local std::vector<uint8_t> changed_map;
+  thread_local std::vector<Touched> touched;
+  touched.clear();
+  if (options.redistance) changed_map.assign(size_t(map_dims.x()) * map_dims.y() * map_dims.z(), 0);
+  csgPass(grid, tool, region, options.redistance, map_lo, map_dims, changed_map, touched, result);
+  if (options.redistance) redistance(grid, touched, map_lo, map_dims, changed_map);
+  collectRemoved(grid, tool, region, touched, options.estimator, result);
   return result;
 }
 

@@ -29,6 +29,11 @@ struct CarveOptions {
   /// Re-distance air vertices inside the swept region so that f stays a true distance near
   /// the new surface (needed by the centred estimator for tools thinner than dx).
   bool redistance = true;
+  /// The previous carve ended at `from` (the step loop after its first step): the start pose
+  /// is then already carved (f_s >= -f_t there), so only the sub-steps u = 1/n..1 are
+  /// evaluated: one pose fewer per vertex (half the tool SDF work at one sub-step per step).
+  /// Leave false for a path whose start was never carved.
+  bool start_carved = false;
 };
 
 struct CarveResult {
