@@ -87,6 +87,7 @@ void Simulation::step() {
   sw.restart();
   CarveOptions copt;
   copt.estimator = scene_.grid.volume;
+  copt.start_carved = true;  // the constructor's carve, then every step's, ended at this pose
   carve_ = carve(*grid_, *tool_, tool_state_.pose, next.pose, copt);
   const Vec3 prev_position = tool_state_.pose.position;
   const Quat prev_rotation = tool_state_.pose.rotation;
