@@ -551,10 +551,15 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march) f(k);
     }
   };
-  auto wanted = [&](const Cell& c) {
-    bool any = false;
-    forSlices(c.s, c.distance, [&](int) { any = true; });
-    return any;
+  // Asked for every neighbour probe (up to 18 per visited cell): computed once per cell and
+  // step (touch() clears the bits).
+  auto wanted = [&](Cell& c) {
+    if (!(c.flags & kWantedKnown)) {
+      bool any = false;
+      forSlices(c.s, c.distance, [&](int) { any = true; });
+      c.flags |= kWantedKnown | (any ? kWanted : 0);
+    }
+    return (c.flags & kWanted) != 0;
   };
   const int visit = visit_counter_++;
   queue_.clear();

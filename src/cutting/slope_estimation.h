@@ -190,6 +190,7 @@ class SlopeEstimator {
   /// binned into every slice whose strip and march hold its cell. Where a slice's own march
   /// (estimate()) reaches the same cells, the lines are equal (to the order of the sums).
   /// Then line(index) gives each slice's fit. With `record`, sharedSamples(index) lists them.
+  /// Once per step (begin()): it caches per cell whether some window holds it.
   void marchShared(const std::vector<SliceWindow>& windows, bool record = false);
   SlopeLine line(int index) const;
   const std::vector<int>& sharedSamples(int index) const { return shared_ids_[size_t(index - frame_->index_min)]; }
@@ -216,6 +217,8 @@ class SlopeEstimator {
     uint8_t flags = 0;       ///< kSurface | kMarchable | kSampleable
   };
   static constexpr uint8_t kSurface = 1, kMarchable = 2, kSampleable = 4;
+  /// marchShared(): whether some slice's strip and march hold the cell, once known this step.
+  static constexpr uint8_t kWanted = 8, kWantedKnown = 16;
   struct Page {
     Vec3i block = Vec3i::Zero();        ///< grid block of its corner-0 vertices
     std::array<uint32_t, 8> versions{}; ///< versions of blocks block + {0,1}^3 when last read

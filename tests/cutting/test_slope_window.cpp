@@ -175,7 +175,7 @@ TEST_CASE("deep cut: rho 60 deg, d 1.4 m (wedge about 3.5 m long): 3D force with
 
 TEST_CASE("one shared march equals the per-slice march where both visit the same cells") {
   struct Scene {
-    const char* name;
+    std::string name;
     std::unique_ptr<Terrain> terrain;
     bool same_everywhere;  // planar ground: every slice's own march reaches the same cells
   };
