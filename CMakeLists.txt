@@ -246,7 +246,7 @@ if(TERRACUT_BUILD_TESTS)
 
   terracut_test(cutting USES_BINARY
     SOURCES test_cutting_model.cpp test_fee.cpp test_fee_cli.cpp test_fee_properties.cpp
-            test_slicing.cpp test_slope_estimation.cpp
+            test_slicing.cpp test_slope_estimation.cpp test_slope_window.cpp
     LIBS terracut_cutting nlohmann_json::nlohmann_json)
   terracut_test(experiments USES_BINARY
     SOURCES test_experiments.cpp

@@ -137,6 +137,8 @@ class Def {
   Key& k_;
 };
 
+const std::vector<std::pair<std::string, SlopeWindowMode>> kSlopeWindowNames = {
+    {"wedge", SlopeWindowMode::Wedge}, {"fixed", SlopeWindowMode::Fixed}};
 const std::vector<std::pair<std::string, VolumeEstimator>> kVolumeNames = {
     {"paper", VolumeEstimator::Paper}, {"centered", VolumeEstimator::Centered}};
 const std::vector<std::pair<std::string, TerrainType>> kTerrainNames = {
@@ -436,11 +438,25 @@ void cuttingKeys(std::vector<Key>& t) {
   add("cutting.enabled", Kind::Boolean).field(TC_MEMBER(cutting.enabled)).desc("Compute FEE forces.");
   add("cutting.slice_width", Kind::Number).unit("m").field(TC_MEMBER(cutting.slice_width)).positive()
       .desc("Slice width w_s: spacing of the slicing planes across the submerged width.");
+  add("cutting.slope_window", Kind::Enum).choice(TC_MEMBER(cutting.slope_window), kSlopeWindowNames)
+      .desc("Window of the slope estimation per slice: \"wedge\" marches the slice's wedge reach "
+            "(from its previous step; first step: tool depth and the Rankine angle) plus "
+            "cutting.slope_margin, weights decaying over cutting.slope_decay_fraction of the "
+            "reach; \"fixed\" marches cutting.slope_march with decay cutting.slope_decay "
+            "(docs/slope_estimation.md).");
+  add("cutting.slope_margin", Kind::Number).unit("dx").field(TC_MEMBER(cutting.slope_margin)).range(0.0, 100.0)
+      .desc("Wedge window: how far the march goes beyond the wedge's front, in grid cells.");
+  add("cutting.slope_decay_fraction", Kind::Number).unit("-").field(TC_MEMBER(cutting.slope_decay_fraction))
+      .range(0.0, 10.0, true)
+      .desc("Wedge window: decay length of the weights as a fraction of the wedge's reach "
+            "from the tool plane (at least one cell).");
   add("cutting.slope_decay", Kind::Number).unit("m").field(TC_MEMBER(cutting.slope_decay)).positive()
-      .desc("Length over which the weights of the slope-line fit decay exponentially with "
-            "distance to the tool.");
+      .desc("Fixed window: length over which the weights of the slope-line fit decay "
+            "exponentially with distance to the tool.");
   add("cutting.slope_march", Kind::Number).unit("m").field(TC_MEMBER(cutting.slope_march)).positive()
-      .desc("How far the surface march of the slope estimation may go from the tool.");
+      .desc("Fixed window: how far the surface march of the slope estimation may go from the "
+            "tool (at most 6 decay lengths). Also how far a buried tool probes up for the "
+            "surface.");
   add("cutting.log_slices", Kind::Boolean).field(TC_MEMBER(cutting.log_slices))
       .desc("Write per-slice records into forces.json.");
 }

@@ -90,6 +90,7 @@ void Simulation::carvePhase(const ToolState& next) {
   Stopwatch sw;
   CarveOptions copt;
   copt.estimator = scene_.grid.volume;
+  copt.start_carved = true;  // the constructor's carve, then every step's, ended at this pose
   carve_ = carve(*grid_, *tool_, tool_state_.pose, next.pose, copt);
   tool_state_ = next;
   budget_.addRemoved(carve_.removed_volume);

@@ -71,8 +71,14 @@ nlohmann::json StepRecordBuilder::slices(const CuttingResult& c) {
                   {"tangential", finite(s.tangential)},
                   {"line", nlohmann::json::array({vec(s.line_a), vec(s.line_b)})},
                   {"samples", s.samples},
+                  {"wedge_length", finite(s.wedge_length)},
+                  {"footprint_beta_deg", finite(s.footprint_beta * kRadToDeg)},
+                  {"window_march", finite(s.window_march)},
+                  {"window_decay", finite(s.window_decay)},
                   {"active", s.active},
                   {"singular", s.singular},
+                  {"beta_at_bound", s.beta_at_bound},
+                  {"alpha_clamped", s.alpha_clamped},
                   {"clamped_negative", s.clamped_negative}});
   }
   return sl;
