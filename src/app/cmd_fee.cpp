@@ -35,7 +35,9 @@ void printHelp() {
       "  --gamma G          specific weight (17658) [N/m^3]\n"
       "  --c C              cohesion (0) [Pa]\n"
       "  --ca C             tool/soil adhesion (0) [Pa]\n"
-      "  --Q Q              surcharge per unit width (0) [N/m]\n"
+      "  --Q Q              surcharge per unit width, independent of beta (0) [N/m]\n"
+      "  --q_pressure P     uniform surcharge pressure on the wedge's surface (0) [Pa]:\n"
+      "                     Q(beta) = P d (cot rho + cot beta) inside the minimisation\n"
       "  --v_bw V           v_bw . i_b, blade speed relative to the wedge along the blade,\n"
       "                     positive up the blade (0) [m/s]. Eq. 3: delta' = tanh(-c1 V) delta,\n"
       "                     c_a' = tanh(-c1 V) c_a, so the default V = 0 gives delta' = 0 and\n"
@@ -48,7 +50,8 @@ void printHelp() {
       "  --nominal_depth D  depth of that resistance (1) [m]\n"
       "  --help             this text\n"
       "\n"
-      "output keys: beta_deg, N_gamma, N_c, N_Q, N_a, force_per_width, normal_per_width,\n"
+      "output keys: beta_deg, N_gamma, N_c, N_Q, N_a, Q (at the optimum), wedge_length,\n"
+      "lever_fraction, force_per_width, normal_per_width,\n"
       "tangential_per_width, tool_force_per_width [h, u], delta_eff_deg, ca_eff, v_bw,\n"
       "singular, clamped_negative, active, velocity_iterations, velocity_converged, inputs.\n"
       "Exit code 2 on a missing or non-numeric value or an unknown flag.\n");
@@ -70,7 +73,7 @@ int cmdFee(int argc, char** argv) {
       {"rho_deg", NAN}, {"depth", NAN},     {"alpha_deg", 0.0},   {"phi_deg", 35.0},
       {"delta_deg", 20.0}, {"gamma", 17658.0}, {"c", 0.0},       {"ca", 0.0},
       {"Q", 0.0},       {"v_bw", 0.0},     {"v_h", 0.0},         {"v_u", 0.0},
-      {"c1", 100.0},    {"k_sing", 1.0e6}, {"nominal_depth", 1.0}};
+      {"c1", 100.0},    {"k_sing", 1.0e6}, {"nominal_depth", 1.0}, {"q_pressure", 0.0}};
   std::map<std::string, bool> given;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -105,6 +108,7 @@ int cmdFee(int argc, char** argv) {
   in.rho = values["rho_deg"] * kDeg;
   in.depth = values["depth"];
   in.Q = values["Q"];
+  in.q_pressure = values["q_pressure"];
 
   const FeeResult r = slice_velocity
                           ? solveFeeWithVelocity(soil, in, Vec2(values["v_h"], values["v_u"]), 0.0)
@@ -117,6 +121,9 @@ int cmdFee(int argc, char** argv) {
   out["N_c"] = r.N_c;
   out["N_Q"] = r.N_Q;
   out["N_a"] = r.N_a;
+  out["Q"] = r.Q;
+  out["wedge_length"] = r.wedge_length;
+  out["lever_fraction"] = r.lever_fraction;
   out["force_per_width"] = r.force_per_width;
   out["normal_per_width"] = r.normal_per_width;
   out["tangential_per_width"] = r.tangential_per_width;
@@ -132,7 +139,7 @@ int cmdFee(int argc, char** argv) {
   out["velocity_converged"] = r.velocity_converged;
   nlohmann::ordered_json echo;
   for (const char* k : {"rho_deg", "alpha_deg", "phi_deg", "delta_deg", "depth", "gamma", "c", "ca",
-                        "Q", "c1", "k_sing", "nominal_depth"})
+                        "Q", "q_pressure", "c1", "k_sing", "nominal_depth"})
     echo[k] = values[k];
   if (slice_velocity) {
     echo["v_h"] = values["v_h"];

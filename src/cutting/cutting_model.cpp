@@ -11,12 +11,16 @@
 // - Tool tip per slice: the lowest P_t along the tool line, extended down to the tool's
 //   edge with the tool's SDF (edgeBelow: P_t lags the edge by up to a cell when the tool
 //   moves along its own line, e.g. 0.018 m at dx = 0.05 m cutting up a 30 deg slope).
-// - Slice centre and application point: the middle of the part of the tool line that is in
-//   the soil (tip to the intersection with L, or to the top of P_t for a buried tool), on the
-//   slice's mid-plane; the slice velocity v + omega x r is taken there (inactive slices: at
-//   the tip).
-// - Velocity effect: solveFeeWithVelocity, started from the slice index's beta of the last
-//   step it was active (its fixed-point iteration makes beta and delta' consistent).
+// - Slice centre: the middle of the part of the tool line that is in the soil (tip to the
+//   intersection with L, or to the top of P_t for a buried tool), on the slice's mid-plane;
+//   the slice velocity v + omega x r is taken there (inactive slices: at the tip). The force
+//   acts at FeeResult::lever_fraction of that segment from the tip (applicationPoint).
+// - Velocity effect: solveFeeWithVelocity in the mode cutting.velocity_beta, given the slice
+//   index's beta of the last step it was active.
+// - Surcharge: a load profile along L per slice when the step has one (Q(beta) inside the
+//   minimisation), else Q per slice (applySurcharge).
+// - Retreating slices: the passive force is gated on the approach speed (gateOnApproach)
+//   unless the step input turns it off (dynamic tools).
 // - Slice force: toolForcePerWidth (SPEC 5) times the slice's width (w_s clipped to the
 //   submerged width), mapped to 3D by the slice's (h, u) axes.
 // - Buried tool: when the march finds no surface sample in a slice and the soil continues
@@ -66,6 +70,36 @@ double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, con
     (inside(mid) ? lo : hi) = mid;
   }
   return lo;
+}
+
+// The surcharge of slice `index` (issue 12): its load profile along L when the step has one
+// (Q(beta) inside the minimisation), else the per-slice Q.
+void applySurcharge(const CuttingStepInput& input, int index, WedgeInput* in) {
+  if (input.surcharge_profile) {
+    const auto it = input.surcharge_profile->find(index);
+    if (it != input.surcharge_profile->end()) {
+      in->profile = &it->second;
+      return;
+    }
+  }
+  if (input.surcharge) {
+    const auto it = input.surcharge->find(index);
+    if (it != input.surcharge->end()) in->Q = it->second;
+  }
+}
+
+// Where the slice force acts (issue 12): the point `fraction` of the way from the tip to the
+// top of the contact segment (FeeResult::lever_fraction), on the slice's mid-plane.
+Vec3 applicationPoint(const SlicingFrame& frame, int index, const SliceGeometry& g, double fraction) {
+  return frame.to3D(index, g.tip + fraction * (g.contact_top - g.tip));
+}
+
+// Centre of slice k's strip clipped to the submerged width, relative to its mid-plane [m]
+// (issue 12: the surcharge of an edge slice is collected over the clipped strip).
+double stripOffset(const SlicingFrame& frame, int k) {
+  const double s_lo = std::max(k * frame.slice_width, frame.width_min);
+  const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
+  return s_hi > s_lo ? 0.5 * (s_lo + s_hi) - frame.midS(k) : 0.0;
 }
 }  // namespace
 
@@ -121,6 +155,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     rec.h_axis = frame.h_axis;
     rec.u_axis = frame.up;
     rec.width = frame.overlapWidth(k);
+    rec.strip_offset = stripOffset(frame, k);
     SliceToolPoints tp = tool_points[size_t(q)];
     if (tp.count > 0) {
       // Start at the middle of the slice's overlap with the submerged width, so that a P_t
@@ -178,15 +213,15 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
     in.alpha = rec.alpha;
     in.rho = rec.rho;
     in.depth = rec.depth;
-    if (input.surcharge) {
-      const auto it = input.surcharge->find(rec.index);
-      if (it != input.surcharge->end()) in.Q = it->second;
-    }
-    rec.Q = in.Q;
+    applySurcharge(input, rec.index, &in);
     const auto prev = previous_beta_.find(rec.index);
     const double guess = prev != previous_beta_.end() ? prev->second : -1.0;
-    const FeeResult fr = solveFeeWithVelocity(soil_, in, frame.dirTo2D(rec.velocity), guess);
+    FeeResult fr = solveFeeWithVelocity(soil_, in, frame.dirTo2D(rec.velocity), guess, config_.velocity_beta);
+    if (input.gate_approach) fr = gateOnApproach(fr, soil_.c1);
     if (fr.active) previous_beta_[rec.index] = fr.beta;
+    rec.Q = fr.Q;
+    rec.application_point = applicationPoint(frame, rec.index, geometry[size_t(q)], fr.lever_fraction);
+    rec.wedge_velocity = fr.v_w * frame.dirTo3D(failurePlaneUp(in.alpha, fr.beta_velocity));
     rec.beta = fr.beta;
     rec.delta_eff = fr.delta_eff;
     rec.v_bw = fr.v_bw;

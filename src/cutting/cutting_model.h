@@ -28,17 +28,23 @@ struct SliceRecord {
   double submerged_length = 0.0; ///< length of the tool below the slope line [m]
   double beta = 0.0;             ///< failure angle [rad]
   double delta_eff = 0.0;        ///< delta' [rad]
-  double Q = 0.0;                ///< surcharge per width used [N/m]
+  double Q = 0.0;                ///< surcharge per width the wedge carries, Q(beta) [N/m]
   double v_bw = 0.0;             ///< v_bw . i_b [m/s]
   Vec3 velocity = Vec3::Zero();  ///< slice velocity projected on the slicing plane [m/s]
   Vec3 force = Vec3::Zero();     ///< force on the tool from this slice [N]
-  Vec3 application_point = Vec3::Zero();  ///< middle of the submerged tool segment [m]
+  /// where the slice force acts: tip + FeeResult::lever_fraction of the submerged segment
+  /// (weight term at 1/3, uniform terms at 1/2; docs/wedge_physics.md) [m]
+  Vec3 application_point = Vec3::Zero();
+  Vec3 wedge_velocity = Vec3::Zero();  ///< v_w = a i_w of Eq. 3's decomposition, world [m/s]
   double normal = 0.0;           ///< w_s F cos delta' [N]
   double tangential = 0.0;       ///< force . i_b [N]
   Vec3 line_a = Vec3::Zero();    ///< slope-line segment drawn as the white line: from the
   Vec3 line_b = Vec3::Zero();    ///< tool along L, length d (cot rho + cot beta) [m]
   int samples = 0;               ///< terrain surface samples used for L
   double width = 0.0;            ///< width the force uses: w_s clipped to the submerged width [m]
+  /// centre of that clipped strip relative to the slice's mid-plane, along w [m] (0 but for
+  /// an edge slice); the surcharge footprint is the clipped strip (particles/surcharge.h)
+  double strip_offset = 0.0;
   Vec3 tip = Vec3::Zero();       ///< tool tip in the slice (lowest P_t on the tool line) [m]
   double alpha_raw = 0.0;        ///< slope inclination before the +-alpha_max clamp [rad]
   bool parallel = false;         ///< L (nearly) parallel to the tool line: nearest-sample fallback
@@ -77,6 +83,13 @@ struct CuttingStepInput {
   Vec3 angular_velocity = Vec3::Zero();  ///< [rad/s]
   Vec3 gravity = Vec3(0, 0, -9.81);      ///< [m/s^2]
   const std::map<int, double>* surcharge = nullptr;  ///< Q per slice index [N/m], from particles
+  /// Load lying on each slice's slope line, per slice index (Q(beta) inside the
+  /// minimisation, docs/wedge_physics.md); used instead of `surcharge` for an index it has.
+  const std::map<int, SurchargeProfile>* surcharge_profile = nullptr;
+  /// Gate each slice's passive force on its approach speed (gateOnApproach, issue 12). Off
+  /// for a dynamic tool: at rest it must still meet the full resistance, and its failure
+  /// constraint already lets it retreat freely (sim/dynamic_tool.h).
+  bool gate_approach = true;
 };
 
 /// Keeps what must persist between steps (each slice's previous beta).

@@ -57,6 +57,13 @@ void validate(const SoilParams& s, const WedgeInput& in) {
   require(std::isfinite(in.depth), "depth must be finite [m]", in.depth);
   require(std::isfinite(in.Q), "Q must be finite [N/m]", in.Q);
   require(std::isfinite(in.rho), "rho must be finite [rad]", in.rho);
+  require(std::isfinite(in.q_pressure), "q_pressure must be finite [Pa]", in.q_pressure);
+  if (in.profile) {
+    require(std::isfinite(in.profile->bin) && in.profile->bin > 0.0,
+            "surcharge profile bin must be finite and > 0 [m]", in.profile->bin);
+    for (double c : in.profile->cumulative)
+      require(std::isfinite(c), "surcharge profile load must be finite [N/m]", c);
+  }
   // The tool line crosses L inside the soil only for rho in (0, pi); a caller with a depth
   // but no crossing has a geometry bug, not a singular wedge.
   if (in.depth > 0.0) require(in.rho > 0.0 && in.rho < kPi, "rho must be in (0, pi) [rad]", in.rho);
@@ -92,8 +99,10 @@ FeeResult solveWithFactor(const SoilParams& soil, const WedgeInput& in, double s
     r.N_Q = s_apb / D;
     r.N_c = std::cos(soil.phi) / (std::sin(beta) * D);
     r.N_a = -std::cos(rho + soil.phi + beta) / (sin_rho * D);
-    double F_fee = soil.gamma * d * d * r.N_gamma + soil.c * d * r.N_c + in.Q * r.N_Q +
-                   r.ca_eff * d * r.N_a;  // Eq. 1
+    r.Q = detail::wedgeSurcharge(w, beta, nullptr);
+    r.wedge_length = d * (w.cot_rho + std::cos(beta) / std::sin(beta));
+    const double F_weight = soil.gamma * d * d * r.N_gamma;
+    double F_fee = F_weight + soil.c * d * r.N_c + r.Q * r.N_Q + r.ca_eff * d * r.N_a;  // Eq. 1
     if (std::isnan(F_fee)) F_fee = std::numeric_limits<double>::infinity();  // inf - inf: a pole
     if (F_fee < 0.0) {
       F_fee = 0.0;
@@ -103,6 +112,11 @@ FeeResult solveWithFactor(const SoilParams& soil, const WedgeInput& in, double s
       r.singular = true;
     } else {
       F = F_fee;
+      // Weight term: triangular pressure, resultant at 1/3 from the tip; the other terms are
+      // uniform along the blade (1/2). All terms share cos(delta'), so their normal parts are
+      // in the ratio of their F parts (docs/wedge_physics.md).
+      if (F_fee > 0.0)
+        r.lever_fraction = std::clamp((F_weight / 3.0 + 0.5 * (F_fee - F_weight)) / F_fee, 0.0, 1.0);
     }
   }
   r.force_per_width = F;
@@ -134,6 +148,9 @@ Wedge makeWedge(const SoilParams& soil, const WedgeInput& in, double rho, double
   w.g2 = 0.5 * soil.gamma * d * d;
   w.cdcos = soil.c * d * std::cos(soil.phi);
   w.Q = in.Q;
+  w.d = d;
+  w.q_pressure = in.q_pressure;
+  w.profile = in.profile;
   w.ka = ca_eff * d / std::sin(rho);
   w.cot_rho = std::cos(rho) / std::sin(rho);
   w.s_ap = std::sin(in.alpha + soil.phi);
@@ -143,12 +160,27 @@ Wedge makeWedge(const SoilParams& soil, const WedgeInput& in, double rho, double
   return w;
 }
 
+double wedgeSurcharge(const Wedge& w, double beta, double* dQ) {
+  if (dQ) *dQ = 0.0;
+  if (w.q_pressure == 0.0 && !w.profile) return w.Q;
+  const double sb = std::sin(beta), cb = std::cos(beta);
+  const double l = w.d * (w.cot_rho + cb / sb);  // wedge length along L [m]
+  double Q = w.Q + w.q_pressure * l, rate = w.q_pressure;
+  if (w.profile) {
+    Q += w.profile->load(l);
+    rate += w.profile->rate(l);
+  }
+  if (dQ) *dQ = rate * (-w.d / (sb * sb));  // dl/dbeta = -d / sin^2 beta
+  return Q;
+}
+
 double wedgeForce(const Wedge& w, double beta) {
   const double sb = std::sin(beta), cb = std::cos(beta);
   const double D = std::sin(w.beta_max - beta);
   const double s_apb = w.s_ap * cb + w.c_ap * sb;  // sin(alpha + phi + beta)
   const double c_rpb = w.c_rp * cb - w.s_rp * sb;  // cos(rho + phi + beta)
-  const double A = (w.g2 * (w.cot_rho + cb / sb) + w.Q) * s_apb + w.cdcos / sb - w.ka * c_rpb;
+  const double Qb = wedgeSurcharge(w, beta, nullptr);
+  const double A = (w.g2 * (w.cot_rho + cb / sb) + Qb) * s_apb + w.cdcos / sb - w.ka * c_rpb;
   return A / D;
 }
 
@@ -159,8 +191,10 @@ double wedgeSlope(const Wedge& w, double beta) {
   const double s_apb = w.s_ap * cb + w.c_ap * sb, c_apb = w.c_ap * cb - w.s_ap * sb;
   const double c_rpb = w.c_rp * cb - w.s_rp * sb, s_rpb = w.s_rp * cb + w.c_rp * sb;
   const double cot_sum = w.cot_rho + cb / sb;
-  const double A = (w.g2 * cot_sum + w.Q) * s_apb + w.cdcos / sb - w.ka * c_rpb;
-  const double dA = w.g2 * (cot_sum * c_apb - s_apb / (sb * sb)) + w.Q * c_apb -
+  double dQ = 0.0;
+  const double Qb = wedgeSurcharge(w, beta, &dQ);
+  const double A = (w.g2 * cot_sum + Qb) * s_apb + w.cdcos / sb - w.ka * c_rpb;
+  const double dA = w.g2 * (cot_sum * c_apb - s_apb / (sb * sb)) + Qb * c_apb + dQ * s_apb -
                     w.cdcos * cb / (sb * sb) + w.ka * s_rpb;
   // D = sin(x), dD/dbeta = -cos(x): A'D - AD' = A' sx + A cx.
   return dA * sx + A * cx;
@@ -258,6 +292,58 @@ double bladeWedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta) {
   return (v_b.x() * iw.y() - v_b.y() * iw.x()) / det;
 }
 
+double wedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta) {
+  const Vec2 ib = toolLineUp(alpha, rho), iw = failurePlaneUp(alpha, beta);
+  // v = a i_w + b i_b; crossing with i_b removes b: v x i_b = a (i_w x i_b).
+  const double det = iw.x() * ib.y() - iw.y() * ib.x();
+  if (std::fabs(det) < detail::kDegenerateBasis) return v_b.dot(iw);
+  return (v_b.x() * ib.y() - v_b.y() * ib.x()) / det;
+}
+
+FeeResult gateOnApproach(const FeeResult& r, double c1) {
+  FeeResult g = r;
+  if (!r.active) return g;
+  g.passive_gate = std::max(0.0, std::tanh(c1 * r.v_w));
+  const double adhesion = r.tangential_per_width - r.force_per_width * std::sin(r.delta_eff);
+  g.force_per_width = g.passive_gate * r.force_per_width;
+  g.normal_per_width = g.passive_gate * r.normal_per_width;
+  g.tangential_per_width = g.force_per_width * std::sin(r.delta_eff) + adhesion;
+  return g;
+}
+
+double SurchargeProfile::load(double l) const {
+  const int n = int(cumulative.size());
+  if (n == 0 || !(l > 0.0)) return 0.0;
+  const double x = l / bin;
+  if (x >= double(n - 1)) return cumulative.back();
+  const int k = int(x);
+  return cumulative[size_t(k)] + (x - k) * (cumulative[size_t(k) + 1] - cumulative[size_t(k)]);
+}
+
+double SurchargeProfile::rate(double l) const {
+  const int n = int(cumulative.size());
+  if (n < 2 || !(l > 0.0)) return 0.0;
+  const double x = l / bin;
+  if (x >= double(n - 1)) return 0.0;
+  const int k = int(x);
+  return (cumulative[size_t(k) + 1] - cumulative[size_t(k)]) / bin;
+}
+
+const char* velocityBetaName(VelocityBeta mode) {
+  switch (mode) {
+    case VelocityBeta::Static: return "static";
+    case VelocityBeta::Previous: return "previous";
+    case VelocityBeta::FixedPoint: return "fixed_point";
+  }
+  return "static";
+}
+
+VelocityBeta parseVelocityBeta(const std::string& text, const std::string& key) {
+  for (VelocityBeta m : {VelocityBeta::Static, VelocityBeta::Previous, VelocityBeta::FixedPoint})
+    if (text == velocityBetaName(m)) return m;
+  throw Error(key + ": '" + text + "' is not one of static, previous, fixed_point");
+}
+
 Vec2 toolForcePerWidth(const FeeResult& r, const WedgeInput& in) {
   if (!r.active) return Vec2::Zero();
   return -r.normal_per_width * toolFrontNormal(in.alpha, in.rho) +
@@ -289,16 +375,31 @@ FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot
 //    since B < its interval end; B = 0 for a singular wedge keeps g continuous).
 // If g has a jump instead of a root (B can jump where F has two equal minima), the result is
 // the solve at the final bracket point and velocity_converged = false: deterministic.
+//
+// VelocityBeta::Static and ::Previous decompose once, with the static wedge's beta
+// (delta' = delta) or the slice's previous beta, and solve the wedge with the resulting
+// delta': one or two wedge solves, no iteration (docs/wedge_physics.md says why Static is
+// the default).
 FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
-                               double beta_guess) {
+                               double beta_guess, VelocityBeta mode) {
   validate(soil, in);
   require(v_b.allFinite(), "slice velocity v_b must be finite [m/s]", v_b.norm());
   auto solveAt = [&](double beta) {
     const double b = bladeWedgeSpeed(v_b, in.alpha, in.rho, beta);
-    return solveWithFactor(soil, in, std::tanh(-soil.c1 * b), b);
+    FeeResult r = solveWithFactor(soil, in, std::tanh(-soil.c1 * b), b);
+    r.v_w = wedgeSpeed(v_b, in.alpha, in.rho, beta);
+    r.beta_velocity = beta;
+    return r;
   };
   const bool have_guess = std::isfinite(beta_guess) && beta_guess > 0.0;
   if (!(in.depth > 0.0)) return solveAt(have_guess ? beta_guess : 0.0);
+  if (mode != VelocityBeta::FixedPoint) {
+    const bool use_previous = mode == VelocityBeta::Previous && have_guess;
+    const double beta_dec = use_previous ? beta_guess : solveWithFactor(soil, in, 1.0, 0.0).beta;
+    FeeResult r = solveAt(beta_dec);
+    r.velocity_iterations = use_previous ? 1 : 2;
+    return r;
+  }
 
   int solves = 0;
   double beta = beta_guess;

@@ -3,9 +3,40 @@
 // SPEC sections 3 and 5.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "core/types.h"
 
 namespace terracut {
+
+/// Which beta the slice velocity is decomposed with on (i_w(beta), i_b) for Eq. 3
+/// (`cutting.velocity_beta`; docs/wedge_physics.md):
+/// - Static: the beta of the static wedge (delta' = delta, c_a' = c_a), decomposed once.
+///   The default: the paper's Eq. 3 modifies delta in an equilibrium solved for the wedge
+///   sliding up the blade.
+/// - Previous: the slice's beta of its last active step (Static when there is none).
+/// - FixedPoint: beta and delta' iterated to consistency (the behaviour before issue 12).
+enum class VelocityBeta { Static, Previous, FixedPoint };
+/// "static", "previous", "fixed_point".
+const char* velocityBetaName(VelocityBeta mode);
+/// Inverse of velocityBetaName; throws Error naming `key` for any other text.
+VelocityBeta parseVelocityBeta(const std::string& text, const std::string& key);
+
+/// Vertical surcharge load lying on the slope line L of one slice, per unit width, as a
+/// function of the distance l along L from the tool line [m] (docs/wedge_physics.md): a
+/// trial wedge of length l(beta) = d (cot rho + cot beta) carries load(l(beta)).
+/// Piecewise linear: `cumulative[k]` [N/m] is the load on [0, k * bin] [m]; beyond the last
+/// point the load stays at the total (nothing is known past the reach).
+struct SurchargeProfile {
+  double bin = 0.1;                ///< bin length along L [m], > 0
+  std::vector<double> cumulative;  ///< cumulative load per width [N/m], cumulative[0] = 0
+  /// Load per width on [0, l] [N/m].
+  double load(double l) const;
+  /// d load / d l [N/m^2] (the bin's load per length; 0 outside the bins).
+  double rate(double l) const;
+  double total() const { return cumulative.empty() ? 0.0 : cumulative.back(); }
+};
 
 /// Soil strength and model parameters (SPEC section 4). Angles in radians.
 struct SoilParams {
@@ -24,7 +55,12 @@ struct WedgeInput {
   double alpha = 0.0;   ///< soil slope inclination alpha [rad], positive when rising away from the tool
   double rho = 0.0;     ///< tool/soil angle rho [rad], measured inside the soil
   double depth = 0.0;   ///< tool penetration d [m], perpendicular to the slope line
-  double Q = 0.0;       ///< surcharge per unit width Q [N/m]
+  double Q = 0.0;       ///< surcharge per unit width Q [N/m], independent of beta
+  /// Uniform surcharge pressure on the wedge's surface [Pa] (per unit length of L): adds
+  /// Q(beta) = q_pressure d (cot rho + cot beta) inside the minimisation (Reece's q d N_q).
+  double q_pressure = 0.0;
+  /// Surcharge load lying on L (not owned; may be null): adds profile->load(l(beta)).
+  const SurchargeProfile* profile = nullptr;
 };
 
 struct FeeResult {
@@ -39,7 +75,17 @@ struct FeeResult {
   bool singular = false;         ///< the cap F_sing was used (delta'+rho+phi >= pi or F > cap)
   bool clamped_negative = false; ///< the model gave F < 0 (strong adhesion) and it was clamped to 0
   bool active = false;           ///< depth > 0
+  double Q = 0.0;                ///< surcharge per width the optimum carries, Q(beta) [N/m]
+  double wedge_length = 0.0;     ///< l(beta) = d (cot rho + cot beta) along L [m]
+  /// Application point of the slice force along the submerged tool segment, as a fraction
+  /// of its length from the tip: the weight term's triangular pressure acts at 1/3, the
+  /// uniform terms (cohesion, surcharge, adhesion) at 1/2 (docs/wedge_physics.md); 1/2 when
+  /// the cap is used or F = 0. In [0, 1].
+  double lever_fraction = 0.5;
   // Added by the fee implementation (solveFeeWithVelocity only; solveFee leaves the defaults).
+  double v_w = 0.0;              ///< a of v_b = a i_w + b i_b: the wedge's speed along i_w [m/s]
+  double beta_velocity = 0.0;    ///< the beta the velocity was decomposed with [rad]
+  double passive_gate = 1.0;     ///< approach gate g of gateOnApproach in [0, 1] (1: not gated)
   int velocity_iterations = 0;   ///< wedge solves spent on the beta / delta' fixed point
   bool velocity_converged = true;  ///< the fixed point was met to 1e-9 rad (see fee.cpp)
 };
@@ -51,9 +97,17 @@ FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot
 /// Solve one wedge for a slice velocity v_b given in slice coordinates (h, u) [m/s]: the
 /// velocity is decomposed on (i_w(beta), i_b) by the reciprocal basis (Eq. 3) and beta and
 /// delta' are made consistent by the fixed-point iteration documented in fee.cpp, started
-/// at `beta_guess` [rad] (the slice's previous beta, or <= 0 for none).
+/// at `beta_guess` [rad] (the slice's previous beta, or <= 0 for none). `mode` selects the
+/// beta of the decomposition (VelocityBeta); the 2D default keeps the fixed point.
 FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
-                               double beta_guess);
+                               double beta_guess, VelocityBeta mode = VelocityBeta::FixedPoint);
+
+/// Issue 12 (docs/wedge_physics.md): a slice that does not push into the soil in front of it
+/// (wedge speed a = r.v_w <= 0: pulling back, or sliding along its own plane) fails no soil.
+/// The passive part F (normal F cos delta', friction F sin delta') is scaled by
+/// g = max(0, tanh(c1 a)), Eq. 3's smoothing applied to the approach speed (continuous at
+/// a = 0); the adhesion term c_a' d / sin rho (the blade dragging soil) is kept. c1 [s/m].
+FeeResult gateOnApproach(const FeeResult& r, double c1);
 
 /// Unit vectors of the slice (SPEC section 3) in (h, u) coordinates.
 Vec2 toolLineUp(double alpha, double rho);            ///< i_b
@@ -66,6 +120,9 @@ Vec2 failurePlaneUp(double alpha, double beta);       ///< i_w
 /// v_bw . i_b. Where i_w is parallel to i_b (|sin(rho + beta)| < 1e-12) the basis does not
 /// exist and the orthogonal projection v_b . i_b is returned instead.
 double bladeWedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta);
+/// a of v_b = a i_w + b i_b [m/s]: the wedge's speed along its failure plane (> 0 when the
+/// slice pushes into the soil). v_b . i_w where the basis does not exist.
+double wedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta);
 
 /// The force on the tool per unit width in slice coordinates (h, u) [N/m] (SPEC 5):
 /// -(F (cos delta' n - sin delta' i_b) - (c_a' d / sin rho) i_b)

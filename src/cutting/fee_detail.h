@@ -42,7 +42,10 @@ struct Wedge {
   double beta_max = 0.0;   ///< pi - (delta' + rho + phi) [rad]
   double g2 = 0.0;         ///< gamma d^2 / 2 [N/m]
   double cdcos = 0.0;      ///< c d cos(phi) [N/m]
-  double Q = 0.0;          ///< surcharge [N/m]
+  double Q = 0.0;          ///< surcharge independent of beta [N/m]
+  double d = 0.0;          ///< depth [m]
+  double q_pressure = 0.0; ///< uniform surcharge pressure on L [Pa]
+  const SurchargeProfile* profile = nullptr;  ///< load lying on L (may be null)
   double ka = 0.0;         ///< c_a' d / sin(rho) [N/m]
   double cot_rho = 0.0;    ///< [-]
   double s_ap = 0.0, c_ap = 0.0;  ///< sin, cos of alpha + phi
@@ -51,6 +54,9 @@ struct Wedge {
 Wedge makeWedge(const SoilParams& soil, const WedgeInput& in, double rho, double delta_eff,
                 double ca_eff);
 
+/// Surcharge carried by the trial wedge beta [N/m]: Q + q_pressure l + profile(l),
+/// l = d (cot rho + cot beta); `dQ` (may be null) receives dQ/dbeta [N/m/rad].
+double wedgeSurcharge(const Wedge& w, double beta, double* dQ);
 /// F(beta) [N/m], Eq. 1 before the cap and the clamp.
 double wedgeForce(const Wedge& w, double beta);
 /// A' D - A D' [N/m]: dF/dbeta times D^2 > 0, so it has the sign of dF/dbeta.

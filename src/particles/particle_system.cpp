@@ -339,8 +339,9 @@ int ParticleSystem::deposit(const std::vector<SliceRecord>& slices, const std::m
       }
       if (!found) break;
       const Vec3 c = cand[next];
-      Vec3 v = Vec3::Zero();
-      if (tool_shape_) v = tool_state_.velocity + tool_state_.angular_velocity.cross(c - tool_state_.pose.position);
+      // Issue 12: the particle moves with the failing wedge it stands for (v_w of Eq. 3's
+      // decomposition), not with the tool.
+      const Vec3 v = tool_shape_ ? s.wedge_velocity : Vec3::Zero();
       addParticle(c, v);
       volumes_.deposited -= particle_volume_;  // addParticle counts it; it came from the reservoir
       it->second -= particle_volume_;

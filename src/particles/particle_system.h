@@ -124,8 +124,8 @@ class ParticleSystem {
 
   // ---- spawning ----
   /// Add removed volume per slice index [m^3] to the reservoirs and spawn what they allow
-  /// over the active wedges of `slices` (particles/spawn.h), moving with the tool (v + omega
-  /// x r at their centre; zero without a tool). Candidates must clear the tool (its SDF >
+  /// over the active wedges of `slices` (particles/spawn.h), moving with the slice's wedge
+  /// (SliceRecord::wedge_velocity; zero without a tool). Candidates must clear the tool (its SDF >
   /// r + gap), the soil (clearOfSoil) and every particle (centre distance >= 2 r + gap).
   /// Returns the number spawned. Negative volumes throw Error.
   int deposit(const std::vector<SliceRecord>& slices, const std::map<int, double>& removed,

@@ -12,6 +12,7 @@
 
 #include "core/types.h"
 #include "cutting/cutting_model.h"
+#include "cutting/fee.h"
 #include "levelset/carve.h"
 
 namespace terracut {
@@ -32,7 +33,8 @@ double footprintDistance(const SliceRecord& slice, const Vec3& point, double sli
                          const Vec3& up);
 
 /// Q [N/m] per slice index: the component along gravity of the forces of the contacts
-/// inside each active slice's footprint, divided by slice_width. A contact inside two
+/// inside each active slice's footprint, divided by the slice's clipped width (its `width`;
+/// slice_width for a record without one). The footprint's lateral extent is the clipped strip. A contact inside two
 /// footprints (strip edges) counts once, for the slice whose segment is nearest in plan
 /// view (the lower index on a tie). Every active slice has an entry (0 without contacts).
 /// Stacked particles load the wedge through the bottom layer's terrain contacts, so only
@@ -40,6 +42,61 @@ double footprintDistance(const SliceRecord& slice, const Vec3& point, double sli
 std::map<int, double> surchargePerSlice(const std::vector<TerrainContact>& contacts,
                                         const std::vector<SliceRecord>& slices,
                                         double slice_width, const Vec3& gravity);
+
+// ---- issue 12: the load lying on each slice's slope line (docs/wedge_physics.md) ----------
+
+/// Plan-view frame of a slice's footprint: t along the wedge segment's plan direction from
+/// line_a [m], and the signed lateral offset along w (up x that direction) from the slice's
+/// mid-plane [m]. The strip is the slice's clipped strip (strip_offset +- width / 2; the full
+/// w_s centred on the mid-plane when the record has no width, e.g. hand-made records).
+struct FootprintFrame {
+  Vec3 origin = Vec3::Zero();  ///< line_a [m]
+  Vec3 along = Vec3::Zero();   ///< plan unit vector along L, away from the tool
+  Vec3 across = Vec3::Zero();  ///< plan unit vector along w
+  double lo = 0.0, hi = 0.0;   ///< lateral extent of the strip [m]
+  double width = 0.0;          ///< hi - lo [m]
+  bool valid = false;          ///< active slice with a segment longer than 1 micrometre
+};
+FootprintFrame footprintFrame(const SliceRecord& slice, double slice_width, const Vec3& up);
+
+/// Load profiles along L per active slice index (SurchargeProfile, bins of `bin` [m] up to
+/// `reach` [m] from the tool line): the component along gravity of each contact's force,
+/// per the strip's width, in the bin of its distance t along L. A contact belongs to the
+/// slice whose clipped strip holds it laterally with t in [0, reach] (the nearest strip
+/// centre, the lower index on a tie). The wedge of the next FEE solve carries the part that
+/// lies within its length l(beta) (cutting/fee.h).
+std::map<int, SurchargeProfile> surchargeProfiles(const std::vector<TerrainContact>& contacts,
+                                                  const std::vector<SliceRecord>& slices,
+                                                  double slice_width, const Vec3& gravity,
+                                                  double reach, double bin);
+
+/// Weight per width [N/m] of the particles whose centres lie in each active slice's
+/// footprint column (the clipped strip, t in [0, reach]): the bound of that slice's total
+/// surcharge (a resting column presses with exactly its weight). `particle_weight` [N].
+std::map<int, double> columnWeightPerSlice(const std::vector<Vec3>& centres, double particle_weight,
+                                           const std::vector<SliceRecord>& slices,
+                                           double slice_width, const Vec3& gravity, double reach);
+
+/// The surcharge filter of issue 12: a first-order exponential average per slice index and
+/// bin, f += (1 - exp(-dt / tau)) (x - f), whose unit DC gain conserves the impulse (the sum
+/// of f dt equals that of x dt once the input stops and f has decayed); tau = 0 passes the
+/// input through. Slices absent from a step's input decay towards 0.
+class SurchargeFilter {
+ public:
+  explicit SurchargeFilter(double tau);
+  /// Filter this step's profiles (all with the same bin); returns the filtered profiles of
+  /// the indices in `raw`.
+  std::map<int, SurchargeProfile> update(const std::map<int, SurchargeProfile>& raw, double dt);
+
+ private:
+  double tau_;                              ///< time constant [s]
+  std::map<int, std::vector<double>> state_;  ///< filtered load per bin [N/m]
+  double bin_ = 0.0;                        ///< [m]
+};
+
+/// Scale each profile so that its total does not exceed the column weight per width.
+void boundByColumnWeight(std::map<int, SurchargeProfile>* profiles,
+                         const std::map<int, double>& column_weight);
 
 /// Removed volume [m^3] of a carve result per slice index, with the cutting model's index
 /// convention (SliceRecord::index = floor(s / w_s), s along the width axis w from the tool

@@ -384,11 +384,16 @@ Scene fromJson(const json& j, const std::string& base_dir) {
   s.cutting.slope_decay = cu["slope_decay"].get<double>();
   s.cutting.slope_march = cu["slope_march"].get<double>();
   s.cutting.log_slices = cu["log_slices"].get<bool>();
+  s.cutting.velocity_beta = parseVelocityBeta(cu["velocity_beta"].get<std::string>(), "cutting.velocity_beta");
 
   const json& pa = j["particles"];
   s.particles.enabled = pa["enabled"].get<bool>();
   s.particles.radius = pa["radius"].get<double>();
-  s.particles.density = pa["density"].get<double>();
+  // No constant default (issue 12): the soil's mass density gamma / |g| (gamma / 9.81 m/s^2
+  // in a scene without gravity, where the particles' weight is zero anyway).
+  const double g_norm = s.gravity.norm() > 0.0 ? s.gravity.norm() : 9.81;
+  s.particles.density = pa.contains("density") ? pa["density"].get<double>() : s.soil.gamma / g_norm;
+  s.particles.surcharge_tau = pa["surcharge_tau"].get<double>();
   s.particles.max_count = static_cast<int>(pa["max_count"].get<double>());
   s.particles.friction = pa["friction"].get<double>();
   s.particles.rest_speed = pa["rest_speed"].get<double>();
@@ -563,14 +568,16 @@ nlohmann::json resolvedJson(const Scene& s) {
                   {"slice_width", c.slice_width},
                   {"slope_decay", c.slope_decay},
                   {"slope_march", c.slope_march},
-                  {"log_slices", c.log_slices}};
+                  {"log_slices", c.log_slices},
+                  {"velocity_beta", velocityBetaName(c.velocity_beta)}};
   const ParticleConfig& pa = s.particles;
   j["particles"] = {{"enabled", pa.enabled},   {"radius", pa.radius},
                     {"density", pa.density},   {"max_count", pa.max_count},
                     {"friction", pa.friction}, {"rest_speed", pa.rest_speed},
                     {"rest_time", pa.rest_time}, {"rolling_friction", pa.rolling_friction},
                     {"spawn_gap", pa.spawn_gap}, {"spawn_layers", pa.spawn_layers},
-                    {"solver_iterations", pa.solver_iterations}, {"substeps", pa.substeps}};
+                    {"solver_iterations", pa.solver_iterations}, {"substeps", pa.substeps},
+                    {"surcharge_tau", pa.surcharge_tau}};
   const RenderConfig& r = s.render;
   j["render"] = {{"enabled", r.enabled},
                  {"width", r.width},

@@ -90,12 +90,14 @@ struct CuttingConfig {
   double slope_decay = 0.5;            ///< weight decay length of the slope-line fit [m]
   double slope_march = 3.0;            ///< how far the march may go from the tool [m]
   bool log_slices = false;             ///< per-slice records in forces.json
+  /// beta of the Eq. 3 velocity decomposition (cutting/fee.h VelocityBeta; issue 12)
+  VelocityBeta velocity_beta = VelocityBeta::Static;
 };
 
 struct ParticleConfig {
   bool enabled = false;
   double radius = 0.1;                 ///< [m]
-  double density = 1800.0;             ///< [kg/m^3]
+  double density = 1800.0;             ///< [kg/m^3]; scene default soil.gamma / |gravity| (issue 12)
   int max_count = 5000;
   double friction = 0.6;
   double rest_speed = 0.05;            ///< merge when slower than this [m/s] ...
@@ -106,6 +108,7 @@ struct ParticleConfig {
   int spawn_layers = 4;                ///< layers of spawn spots stacked above a wedge
   int solver_iterations = 10;          ///< Bullet sequential-impulse iterations per step
   int substeps = 1;                    ///< Bullet steps of dt / substeps per simulation step
+  double surcharge_tau = 0.1;          ///< time constant of the surcharge filter [s] (issue 12; 0: none)
 };
 
 struct CameraConfig {

@@ -252,14 +252,19 @@ std::vector<Key> build() {
       .desc("How far the surface march of the slope estimation may go from the tool.");
   add("cutting.log_slices", Kind::Boolean).def(false)
       .desc("Write per-slice records into forces.json.");
+  add("cutting.velocity_beta", Kind::Enum).def("static").choices({"static", "previous", "fixed_point"})
+      .desc("Failure angle used to decompose the slice velocity on (i_w, i_b) for Eq. 3: the "
+            "static wedge's (delta' = delta), the slice's previous one, or beta and delta' "
+            "iterated to a fixed point (docs/wedge_physics.md).");
 
   // ---- particles ----
   add("particles", Kind::Object).desc("Soil particles (SPEC section 6).");
   add("particles.enabled", Kind::Boolean).def(false)
       .desc("Spawn rigid-body particles from removed soil and measure the surcharge.");
   add("particles.radius", Kind::Number).unit("m").def(0.1).positive().desc("Particle radius.");
-  add("particles.density", Kind::Number).unit("kg/m^3").def(1800.0).positive()
-      .desc("Particle density.");
+  add("particles.density", Kind::Number).unit("kg/m^3").text("soil.gamma / |gravity|").positive()
+      .desc("Particle density. The default makes a particle weigh what the soil it came from "
+            "weighed; summary.json lists both when a scene sets them apart.");
   add("particles.max_count", Kind::Integer).def(5000).range(0, 10000000)
       .desc("Most particles alive at once; removed soil beyond it stays in the budget as "
             "unspawned volume.");
@@ -271,6 +276,9 @@ std::vector<Key> build() {
       .desc("... for this long, touching terrain and not the tool, merges back into the soil.");
   add("particles.rolling_friction", Kind::Number).unit("m").def(0.02).nonNegative()
       .desc("Rolling-resistance lever arm of each contact pair.");
+  add("particles.surcharge_tau", Kind::Number).unit("s").def(0.1).nonNegative()
+      .desc("Time constant of the impulse-conserving exponential average of the surcharge "
+            "load (0: unfiltered); docs/wedge_physics.md.");
   add("particles.spawn_gap", Kind::Number).unit("m").def(0.01).nonNegative()
       .desc("Clearance of a new particle from the tool, the soil and other particles.");
   add("particles.spawn_layers", Kind::Integer).def(4).range(1, 1000)

@@ -1,7 +1,6 @@
 #include "sim/dynamic_tool.h"
 
 #include <btBulletDynamicsCommon.h>
-#include <BulletDynamics/ConstraintSolver/btGeneric6DofSpring2Constraint.h>
 
 #include "core/error.h"
 
@@ -12,6 +11,20 @@ btVector3 bt(const Vec3& v) { return btVector3(btScalar(v.x()), btScalar(v.y()),
 Vec3 eig(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
 btQuaternion bt(const Quat& q) { return btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w())); }
 Quat eig(const btQuaternion& q) { return Quat(q.w(), q.x(), q.y(), q.z()).normalized(); }
+
+/// The soil's velocity motor along the motion (docs/wedge_physics.md): the Euclidean
+/// projection of the halting load `halt` [N or N m] onto the half ball
+/// {c : |c| <= bound, c . e >= 0}, e = the resisting direction (the FEE force's): the soil
+/// holds the tool with up to |F| in any direction that pushes into it, and cannot pull.
+Vec3 boundedMotor(const Vec3& halt, const Vec3& resist) {
+  const double bound = resist.norm();
+  if (!(bound > 0.0)) return Vec3::Zero();
+  const Vec3 e = resist / bound;
+  Vec3 c = halt;
+  if (c.dot(e) < 0.0) c -= c.dot(e) * e;  // the soil cannot pull: onto the plane c . e = 0
+  const double n = c.norm();
+  return n <= bound ? c : Vec3(c * (bound / n));
+}
 }  // namespace
 
 struct DynamicTool::Bullet {
@@ -23,8 +36,6 @@ struct DynamicTool::Bullet {
   std::unique_ptr<btBoxShape> shape;
   std::unique_ptr<btDefaultMotionState> motion_state;
   std::unique_ptr<btRigidBody> body;
-  std::unique_ptr<btGeneric6DofSpring2Constraint> soil;
-  btJointFeedback feedback;
   double last_dt = 0.0;
 };
 
@@ -50,23 +61,10 @@ DynamicTool::DynamicTool(const MotionConfig& config, const ToolShape& shape, con
   bt_->world.addRigidBody(bt_->body.get(), 0, 0);
   if (config.hold_weight) bt_->body->setGravity(btVector3(0, 0, 0));
   if (config.lock_rotation) bt_->body->setAngularFactor(btVector3(0, 0, 0));
-
-  bt_->soil = std::make_unique<btGeneric6DofSpring2Constraint>(*bt_->body, btTransform::getIdentity());
-  for (int i = 0; i < 6; ++i) {
-    bt_->soil->setLimit(i, 1, -1);  // lower > upper: the axis is free, only the motor acts
-    bt_->soil->enableMotor(i, true);
-    bt_->soil->setTargetVelocity(i, 0);
-    bt_->soil->setMaxMotorForce(i, 0);
-  }
-  bt_->soil->setJointFeedback(&bt_->feedback);
-  bt_->world.addConstraint(bt_->soil.get(), true);
   state_.pose = initial;
 }
 
-DynamicTool::~DynamicTool() {
-  bt_->world.removeConstraint(bt_->soil.get());
-  bt_->world.removeRigidBody(bt_->body.get());
-}
+DynamicTool::~DynamicTool() { bt_->world.removeRigidBody(bt_->body.get()); }
 
 void DynamicTool::setResistance(const Vec3& force, const Vec3& torque_about_origin) {
   resist_force_ = force;
@@ -80,22 +78,27 @@ void DynamicTool::setExternalLoad(const Vec3& force, const Vec3& torque_about_or
 
 ToolState DynamicTool::step(double dt) {
   btRigidBody& body = *bt_->body;
-  const Quat q = state_.pose.rotation;
   const Vec3 com = state_.pose.toWorld(com_local_);
   const Vec3 arm = state_.pose.position - com;  // origin relative to the centre of mass
-  // Re-anchor the constraint at the current pose: no positional error, velocity motors only.
-  btTransform anchor(bt(q), bt(com));
-  bt_->soil->setFrames(anchor, btTransform::getIdentity());  // A = the fixed world, B = the tool
   const Vec3 torque_com = resist_torque_ + arm.cross(resist_force_);
-  for (int i = 0; i < 3; ++i) {
-    const Vec3 e = q * Vec3::Unit(i);
-    bt_->soil->setMaxMotorForce(i, btScalar(std::abs(resist_force_.dot(e))));
-    bt_->soil->setMaxMotorForce(3 + i, btScalar(std::abs(torque_com.dot(e))));
-  }
   body.clearForces();
+  const Vec3 drive_force = config_.drive_force + ext_force_;
   const Vec3 drive_torque_com = config_.drive_torque + ext_torque_ + arm.cross(ext_force_);
-  body.applyCentralForce(bt(config_.drive_force + ext_force_));
-  body.applyTorque(bt(drive_torque_com));
+  // Bullet's step is semi-implicit Euler: v' = v + dt (f / m + g), w' = w + dt I^-1 tau.
+  const double m = config_.mass;
+  const Vec3 v_free = eig(body.getLinearVelocity()) + dt * (drive_force / m + eig(body.getGravity()));
+  applied_force_ = boundedMotor(-m * v_free / dt, resist_force_);
+  applied_torque_ = Vec3::Zero();
+  if (!config_.lock_rotation) {
+    const btMatrix3x3& bi = body.getInvInertiaTensorWorld();
+    Mat3 inv_inertia;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) inv_inertia(r, c) = bi[r][c];
+    const Vec3 w_free = eig(body.getAngularVelocity()) + dt * (inv_inertia * drive_torque_com);
+    applied_torque_ = boundedMotor(-(inv_inertia.inverse() * w_free) / dt, torque_com);
+  }
+  body.applyCentralForce(bt(drive_force + applied_force_));
+  body.applyTorque(bt(drive_torque_com + applied_torque_));
   bt_->world.stepSimulation(btScalar(dt), 0, btScalar(dt));
   bt_->last_dt = dt;
 
@@ -109,13 +112,13 @@ ToolState DynamicTool::step(double dt) {
   return state_;
 }
 
-Vec3 DynamicTool::constraintForce() const { return eig(bt_->feedback.m_appliedForceBodyB); }
+Vec3 DynamicTool::constraintForce() const { return applied_force_; }
 
 Vec3 DynamicTool::constraintTorque() const {
   // Feedback torque is about the centre of mass; move it to the origin.
   const Vec3 com = state_.pose.toWorld(com_local_);
   const Vec3 f = constraintForce();
-  return eig(bt_->feedback.m_appliedTorqueBodyB) + (com - state_.pose.position).cross(f);
+  return applied_torque_ + (com - state_.pose.position).cross(f);
 }
 
 bool DynamicTool::halted() const {

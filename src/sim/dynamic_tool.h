@@ -4,13 +4,14 @@
 // the soil, are computed through ... the FEE").
 //
 // The tool is a Bullet rigid body driven by a constant force and torque (the machine). The
-// soil is a btGeneric6DofSpring2Constraint between the tool and the fixed world, re-anchored
-// at the tool's pose every step, with all six axes free and a velocity motor on each axis
-// (target velocity 0) whose maximum force is the FEE bound on that axis: |F . e_i| for the
-// three tool axes e_i, and |M_com . e_i| for the torques about the centre of mass. The motor
-// can therefore push back with at most the failure force: when the drive is weaker the
-// constraint stops the tool (it halts), when it is stronger the tool accelerates with the
-// difference, as the paper describes.
+// soil is one velocity motor along the motion, applied here as a force on the body before
+// Bullet integrates it (issue 12, docs/wedge_physics.md): the force that would stop the
+// centre of mass in this step, c_h = -m v* / dt (v* = velocity after the step without the
+// soil), projected onto the half ball {|c| <= |F|, c . F >= 0}: the tool halts when the
+// drive's push is within |F|; above, it moves with (drive - |F|) / m along the motion; the
+// soil cannot pull a tool that is drawn back out of it. The torque about the centre of mass
+// likewise (c_h = -I w* / dt, bound |M_com|). Before issue 12 each tool axis was bounded by
+// |F . e_i| in both directions (resisting up to sqrt(3) |F|, also a retreating tool).
 //
 // The bounds come from the FEE result of the last step in which the tool cut (a halted tool
 // carves nothing, but the soil in front of it is still there and still needs the same force
@@ -61,6 +62,8 @@ class DynamicTool {
   ToolState state_;
   Vec3 resist_force_ = Vec3::Zero(), resist_torque_ = Vec3::Zero();
   Vec3 ext_force_ = Vec3::Zero(), ext_torque_ = Vec3::Zero();
+  Vec3 applied_force_ = Vec3::Zero();   ///< soil force on the centre of mass, last step [N]
+  Vec3 applied_torque_ = Vec3::Zero();  ///< soil torque about the centre of mass, last step [N m]
   struct Bullet;
   std::unique_ptr<Bullet> bt_;
 };

@@ -62,6 +62,7 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& options)
     particles_ = std::make_unique<ParticleSystem>(scene_.particles, scene_.gravity, *grid_, scene_.grid.volume);
     // The tool's initial footprint is soil too: it waits in the reservoirs for a wedge.
     pending_initial_ = carve_.removed_volume;
+    surcharge_filter_ = std::make_unique<SurchargeFilter>(scene_.particles.surcharge_tau);
   }
 }
 
@@ -100,7 +101,8 @@ void Simulation::step() {
     in.velocity = tool_state_.velocity;
     in.angular_velocity = tool_state_.angular_velocity;
     in.gravity = scene_.gravity;
-    in.surcharge = surcharge_.empty() ? nullptr : &surcharge_;
+    in.surcharge_profile = surcharge_profiles_.empty() ? nullptr : &surcharge_profiles_;
+    in.gate_approach = !dynamic_;  // issue 12: a dynamic tool at rest keeps its resistance
     cutting_ = cutting_model_->evaluate(*grid_, carve_, in);
     timings_.add("overlap", cutting_.ms_overlap);
     timings_.add("slope", cutting_.ms_slope);
@@ -149,7 +151,7 @@ void Simulation::step() {
     }
     particles_->deposit(cutting_.slices, removed, *grid_);
     particles_->step(scene_.dt, *grid_);
-    surcharge_ = particles_->surcharge(cutting_.slices, scene_.cutting.slice_width);
+    updateSurcharge();
     particle_peak_ = std::max(particle_peak_, particles_->count());
     timings_.add("particles", sw.ms());
   }
@@ -200,11 +202,18 @@ nlohmann::json Simulation::stepRecord() const {
   int q_n = 0;
   for (const auto& s : c.slices)
     if (s.active) q_mean += s.Q, ++q_n;
-  // The surcharge's total load on the wedges: sum of Q w_s, acting along gravity.
-  double q_total = 0.0;
-  for (const auto& [idx, q] : surcharge_) q_total += q * scene_.cutting.slice_width;
+  // The surcharge's load on this step's wedges: sum of Q(beta) times the slice width, along
+  // gravity; and the load lying on the footprints (up to the slope march) for the next step.
+  double q_total = 0.0, q_footprint = 0.0;
+  for (const auto& s : c.slices)
+    if (s.active) q_total += s.Q * s.width;
+  for (const auto& s : c.slices) {
+    const auto it = surcharge_.find(s.index);
+    if (s.active && it != surcharge_.end()) q_footprint += it->second * s.width;
+  }
   const Vec3 g_dir = scene_.gravity.norm() > 0 ? Vec3(scene_.gravity.normalized()) : Vec3(0, 0, -1);
-  r["surcharge"] = {{"Q_mean", f(q_n ? q_mean / q_n : 0.0)}, {"force", fv(q_total * g_dir)}};
+  r["surcharge"] = {{"Q_mean", f(q_n ? q_mean / q_n : 0.0)}, {"force", fv(q_total * g_dir)},
+                    {"footprint_force", fv(q_footprint * g_dir)}, {"particle_weight", f(particle_weight_)}};
   if (particles_) {
     const auto& pv = particles_->volumes();
     r["particles"] = {{"count", particles_->count()},
@@ -286,6 +295,26 @@ double Simulation::budgetTotal() const {
 
 nlohmann::json Simulation::timingsJson() const { return timings_.perStepJson(); }
 
+// Issue 12 (docs/wedge_physics.md): the particles' vertical load binned along each slice's
+// slope line, filtered (impulse-conserving exponential average, particles.surcharge_tau)
+// and bounded by the weight of the particles in the column above the footprint; the next
+// step's FEE carries Q(beta) = the part within each trial wedge's length.
+void Simulation::updateSurcharge() {
+  const double ws = scene_.cutting.slice_width, reach = scene_.cutting.slope_march;
+  const double bin = scene_.particles.radius;
+  const std::map<int, SurchargeProfile> raw =
+      surchargeProfiles(particles_->terrainContacts(), cutting_.slices, ws, scene_.gravity, reach, bin);
+  surcharge_profiles_ = surcharge_filter_->update(raw, scene_.dt);
+  std::vector<Vec3> centres;
+  for (const ParticleState& p : particles_->particles()) centres.push_back(p.position);
+  const double w_particle = scene_.particles.density * particles_->particleVolume() * scene_.gravity.norm();
+  particle_weight_ = w_particle * double(centres.size());
+  boundByColumnWeight(&surcharge_profiles_,
+                      columnWeightPerSlice(centres, w_particle, cutting_.slices, ws, scene_.gravity, reach));
+  surcharge_.clear();
+  for (const auto& [index, p] : surcharge_profiles_) surcharge_[index] = p.total();
+}
+
 nlohmann::json Simulation::summaryJson() const {
   const double budget_now = budgetTotal();
   nlohmann::json s;
@@ -305,6 +334,14 @@ nlohmann::json Simulation::summaryJson() const {
                  {"budget_relative_error", initial_volume_ > 0 ? std::abs(budget_now - initial_volume_) / initial_volume_ : 0.0},
                  {"budget_max_relative_error", max_budget_error_}};
   s["particles"] = {{"peak_count", particle_peak_}};
+  // Issue 12: particles.density defaults to soil.gamma / |g|; a scene that sets them apart
+  // gets both (and the particles' specific weight) in the summary.
+  const double gamma_particles = scene_.particles.density * scene_.gravity.norm();
+  if (std::abs(gamma_particles - scene_.soil.gamma) > 1e-9 * std::max(1.0, scene_.soil.gamma)) {
+    s["particles"]["density"] = scene_.particles.density;
+    s["particles"]["specific_weight"] = gamma_particles;
+    s["particles"]["soil_gamma"] = scene_.soil.gamma;
+  }
   s["grid"] = {{"memory_bytes", grid_->memoryBytes()}, {"dense_blocks", grid_->denseBlockCount()}};
   return s;
 }

@@ -16,6 +16,7 @@
 #include "levelset/tool_shape.h"
 #include "levelset/volume_tracker.h"
 #include "mesh/chunked_mesher.h"
+#include "particles/surcharge.h"
 #include "scene/motion.h"
 #include "scene/scene.h"
 #include "sim/timing.h"
@@ -99,7 +100,11 @@ class Simulation {
   CuttingResult cutting_;
   std::map<ChunkKey, uint64_t> chunk_revision_;
   uint64_t revision_counter_ = 0;
-  std::map<int, double> surcharge_;     ///< Q per slice for the next step [N/m]
+  std::map<int, double> surcharge_;     ///< load lying on each slice's footprint for the next step, per width [N/m]
+  std::map<int, SurchargeProfile> surcharge_profiles_;  ///< that load along L (filtered, bounded), for Q(beta)
+  std::unique_ptr<SurchargeFilter> surcharge_filter_;   ///< particles.surcharge_tau
+  double particle_weight_ = 0.0;        ///< weight of all live particles after the step [N]
+  void updateSurcharge();               ///< issue 12: profiles, filter, column-weight bound
   double initial_volume_ = 0.0;         ///< [m^3]
   double removed_total_ = 0.0;          ///< [m^3]
   double initial_carve_volume_ = 0.0;   ///< soil under the tool at t = 0 [m^3]

@@ -200,6 +200,9 @@ TEST_CASE("particles: deposit spawns over the wedge, clear of tool, soil and eac
   for (int k = -2; k < 2; ++k) {
     const double y = (k + 0.5) * 0.2;
     slices.push_back(test::sliceAlong(k, Vec3(0.0, y, w.height), Vec3(0.3, y, w.height)));
+    // The wedge's velocity (Eq. 3's v_w = a i_w; issue 12: particles move with the wedge,
+    // not with the tool's 0.5 m/s).
+    slices.back().wedge_velocity = Vec3(0.4, 0.0, 0.2);
     removed[k] = 3.5 * vp;
   }
   slices[3].active = false;  // this slice keeps its volume
@@ -212,7 +215,7 @@ TEST_CASE("particles: deposit spawns over the wedge, clear of tool, soil and eac
   for (size_t a = 0; a < ps.size(); ++a) {
     CHECK(ps[a].position.z() >= w.height + r + cfg.spawn_gap - 1e-9);
     CHECK(tool->sdf(ts.pose.toLocal(ps[a].position), nullptr) > r);
-    CHECK(ps[a].velocity.x() == doctest::Approx(0.5));
+    CHECK((ps[a].velocity - Vec3(0.4, 0.0, 0.2)).norm() < 1e-6);
     for (size_t b = a + 1; b < ps.size(); ++b) CHECK((ps[a].position - ps[b].position).norm() >= 2 * r);
   }
   CHECK(budgetError(w.ps->volumes()) <= 1e-15);

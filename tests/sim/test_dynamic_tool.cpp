@@ -5,8 +5,10 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <memory>
 
 #include "cutting/fee.h"
+#include "levelset/tool_shape.h"
 #include "scene/scene.h"
 #include "sim/dynamic_tool.h"
 #include "sim/simulation.h"
@@ -112,12 +114,15 @@ TEST_CASE("dynamic tool: a drive well above the resistance accelerates with (dri
   REQUIRE(n == 11);
   // Step 1 has no bound yet: free acceleration drive / mass.
   CHECK(t.velocity[1].x() == doctest::Approx(drive / kMass * kDt).epsilon(1e-4));
-  // Every later step: the constraint applies exactly the previous step's FEE force
-  // (velocity motors at their bound), so dv_x = (drive + F_x(previous)) / mass * dt.
+  // Every later step: the soil's motor along the motion (+x: the drive is along x and the
+  // motor only opposes the motion) is at its bound, the magnitude of the previous step's
+  // FEE force, so dv_x = (drive - |F(previous)|) / mass * dt. (Before issue 12 the bound
+  // was per tool axis and the constraint applied F itself, dv_x = (drive + F_x) / m dt; the
+  // one-sided motor of docs/wedge_physics.md resists with |F| along the motion instead.)
   // 1e-3: Bullet integrates in single precision.
   for (size_t k = 2; k < n; ++k) {
     INFO("step " << k);
-    const double expected = (drive + t.resistance[k - 1].x()) / kMass * kDt;
+    const double expected = (drive - t.resistance[k - 1].norm()) / kMass * kDt;
     CHECK(t.velocity[k].x() - t.velocity[k - 1].x() == doctest::Approx(expected).epsilon(1e-3));
     CHECK(t.position[k].x() > t.position[k - 1].x());
   }
@@ -160,5 +165,67 @@ TEST_CASE("dynamic tool: out of the soil it accelerates freely with drive / mass
     CHECK(t.velocity.back().z() == doctest::Approx(g * T).epsilon(0.01));
     CHECK(std::abs(t.velocity.back().y()) < 1e-9);
     for (size_t k = 1; k < n; ++k) CHECK(t.resistance[k].norm() == 0.0);
+  }
+}
+
+namespace {
+
+/// A free 100 kg plate (no soil): the failure bound is set by hand.
+struct BareTool {
+  std::unique_ptr<ToolShape> shape = makePlateTool(1.0, 0.5, 0.05);
+  MotionConfig config;
+  std::unique_ptr<DynamicTool> tool;
+  explicit BareTool(const Vec3& drive) {
+    config.type = "dynamic";
+    config.mass = kMass;
+    config.drive_force = drive;
+    tool = std::make_unique<DynamicTool>(config, *shape, Pose(), Vec3(0, 0, -9.81));
+  }
+};
+
+}  // namespace
+
+TEST_CASE("dynamic tool: the failure bound is |F| along the motion, not |F . e_i| per axis") {
+  // The FEE force along the tool's x axis, the drive at 45 deg to the tool axes (x and y):
+  // per-axis bounds |F . e_i| = (|F|, 0, 0) would leave the drive's y part unresisted.
+  const double F = 2000.0;  // [N]
+  const Vec3 resist(-F, 0, 0);
+  const Vec3 dir = Vec3(1, 1, 0).normalized();
+  SUBCASE("0.9 |F| halts the tool") {
+    BareTool b(0.9 * F * dir);
+    for (int k = 0; k < 50; ++k) {
+      b.tool->setResistance(resist, Vec3::Zero());
+      b.tool->step(kDt);
+    }
+    CHECK(b.tool->state().velocity.norm() < 1e-4);
+    CHECK(b.tool->state().pose.position.norm() < 1e-6);
+    CHECK(b.tool->halted());
+    // It pushes back with exactly the drive, |0.9 F| <= |F|.
+    CHECK((b.tool->constraintForce() + 0.9 * F * dir).norm() < 1e-6 * F);
+  }
+  SUBCASE("1.1 |F| moves with (|drive| - |F|) / m along the drive") {
+    BareTool b(1.1 * F * dir);
+    const int steps = 50;
+    for (int k = 0; k < steps; ++k) {
+      b.tool->setResistance(resist, Vec3::Zero());
+      b.tool->step(kDt);
+    }
+    const Vec3 v = b.tool->state().velocity;
+    const double a_expected = (1.1 * F - F) / kMass;  // 2 m/s^2
+    const double a = v.norm() / (steps * kDt);
+    MESSAGE("1.1 |F|: acceleration " << a << " m/s^2, expected " << a_expected);
+    CHECK(std::abs(a - a_expected) < 0.10 * a_expected);
+    CHECK(v.normalized().dot(dir) > 1.0 - 1e-6);
+    // The soil never resists with more than |F|.
+    CHECK(b.tool->constraintForce().norm() <= F * (1.0 + 1e-6));
+  }
+  SUBCASE("drawn straight back out of the soil it accelerates freely (the soil cannot pull)") {
+    BareTool b(Vec3(-0.5 * F, 0, 0));
+    for (int k = 0; k < 10; ++k) {
+      b.tool->setResistance(resist, Vec3::Zero());
+      b.tool->step(kDt);
+    }
+    CHECK(b.tool->constraintForce().norm() < 1e-9);
+    CHECK(b.tool->state().velocity.x() == doctest::Approx(-0.5 * F / kMass * 10 * kDt).epsilon(1e-4));
   }
 }
