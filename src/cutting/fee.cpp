@@ -25,6 +25,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include "core/error.h"
 #include "cutting/fee_detail.h"
@@ -233,6 +234,29 @@ double refineSide(const Wedge& w, double lo, double hi, double glo, double ghi) 
   return goldenSection(w, lo, hi);
 }
 
+/// A load profile makes F(beta) piecewise smooth (kinks at the bin edges) and possibly
+/// multi-modal (a pile at some distance is a step in Q(beta)): every local minimum of the
+/// samples is refined by golden section over its two neighbouring intervals and the best
+/// refined value wins (never worse than the best sample).
+template <class At>
+double minimizeProfiled(const Wedge& w, int K, At&& at) {
+  std::vector<double> f(static_cast<size_t>(K));
+  for (int k = 0; k < K; ++k) f[size_t(k)] = wedgeForce(w, at(k));
+  double best_x = at(0), best_f = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < K; ++k) {
+    const double fk = f[size_t(k)];
+    if (!(fk <= (k > 0 ? f[size_t(k) - 1] : fk)) || !(fk <= (k < K - 1 ? f[size_t(k) + 1] : fk))) continue;
+    const double x = goldenSection(w, at(std::max(k - 1, 0)), at(std::min(k + 1, K - 1)));
+    const double fx = wedgeForce(w, x);
+    const double xb = fx <= fk ? x : at(k), fb = std::min(fx, fk);
+    if (fb < best_f) {
+      best_f = fb;
+      best_x = xb;
+    }
+  }
+  return best_x;
+}
+
 }  // namespace
 
 double minimizeWedge(const Wedge& w) {
@@ -250,6 +274,7 @@ double minimizeWedge(const Wedge& w) {
   }
   if (best < 0) return 0.5 * (lo + hi);  // every sample NaN: cannot happen for finite input
   auto at = [&](int k) { return k == K - 1 ? hi : lo + step * k; };
+  if (w.profile) return minimizeProfiled(w, K, at);
   const double m = at(best);
   const double gm = wedgeSlope(w, m);
   double cand = m;

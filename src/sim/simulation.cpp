@@ -303,7 +303,7 @@ void Simulation::updateSurcharge() {
   const double ws = scene_.cutting.slice_width, reach = scene_.cutting.slope_march;
   const double bin = scene_.particles.radius;
   const std::map<int, SurchargeProfile> raw =
-      surchargeProfiles(particles_->terrainContacts(), cutting_.slices, ws, scene_.gravity, reach, bin);
+      terracut::surchargeProfiles(particles_->terrainContacts(), cutting_.slices, ws, scene_.gravity, reach, bin);
   surcharge_profiles_ = surcharge_filter_->update(raw, scene_.dt);
   std::vector<Vec3> centres;
   for (const ParticleState& p : particles_->particles()) centres.push_back(p.position);

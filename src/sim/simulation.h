@@ -62,6 +62,9 @@ class Simulation {
   const DynamicTool* dynamicTool() const { return dynamic_.get(); }
   /// The particle world (null unless particles.enabled).
   const ParticleSystem* particles() const { return particles_.get(); }
+  /// The surcharge load along L per slice index that the next step's FEE will carry
+  /// (filtered and bounded; docs/wedge_physics.md). Empty without particles.
+  const std::map<int, SurchargeProfile>& surchargeProfiles() const { return surcharge_profiles_; }
 
   /// forces.json document (SPEC section 9); no wall-clock figures.
   nlohmann::json forcesJson() const;

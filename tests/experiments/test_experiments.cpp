@@ -17,6 +17,7 @@
 #include <fstream>
 #include <functional>
 #include <string>
+#include <algorithm>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -157,4 +158,24 @@ TEST_CASE("bulldozer_dome: a large moment about the blade normal while one side 
   INFO("|M . n| / (|F| w/4): on the dome " << one_side << ", on flat ground " << flat);
   CHECK(one_side > 0.15);
   CHECK(flat < 0.02);
+}
+
+TEST_CASE("bulldozer_dome: the surcharge never exceeds the weight of the particles alive by 5% (issue 12)") {
+  // Filtered and bounded by the column weight (docs/wedge_physics.md): in every step the load
+  // the wedges carry (sum of Q(beta) w) and the load lying on the footprints stay below the
+  // weight of all live particles (+5%).
+  const json with = runScene("bulldozer_dome", "--set duration=3.0", "dome_bound");
+  int steps = 0;
+  double worst = 0.0;
+  for (const json& s : with["steps"]) {
+    const double w = s["surcharge"]["particle_weight"].get<double>();
+    const double carried = std::abs(s["surcharge"]["force"][2].get<double>());
+    const double lying = std::abs(s["surcharge"]["footprint_force"][2].get<double>());
+    if (w > 0.0) worst = std::max(worst, std::max(carried, lying) / w);
+    CHECK(carried <= 1.05 * w + 1e-9);
+    CHECK(lying <= 1.05 * w + 1e-9);
+    ++steps;
+  }
+  MESSAGE("surcharge / particle weight: at most " << worst << " over " << steps << " steps");
+  CHECK(steps == 300);
 }

@@ -274,3 +274,33 @@ TEST_CASE("particles: a blade pushing a row of particles feels them, and they mo
     CHECK(p.velocity.x() == doctest::Approx(0.5).epsilon(0.05));
   }
 }
+
+TEST_CASE("particles: a resting pile gives Q within 2% of its weight through the profile, filter and bound (issue 12)") {
+  World w(noMerge());
+  const double r = w.ps->radius(), s = 2 * r + 0.005, z0 = w.height + r + 0.002;
+  int n = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j, ++n) w.ps->addParticle(Vec3(0.2 + i * s, (j - 1) * s, z0));
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j, ++n)
+      w.ps->addParticle(Vec3(0.2 + (i + 0.5) * s, (j - 0.5) * s, z0 + 1.45 * r));
+  const double ws = 0.7, reach = 1.5;
+  const double w_particle = 1800.0 * w.ps->particleVolume() * 9.81;
+  const double weight = n * w_particle;
+  std::vector<SliceRecord> slices = {test::sliceAlong(3, Vec3(0.0, 0.0, w.height), Vec3(0.9, 0.0, w.height))};
+  SurchargeFilter filter(0.1);
+  std::map<int, SurchargeProfile> q;
+  double max_ratio = 0.0;
+  for (int step = 0; step < 300; ++step) {
+    w.run(1);
+    q = filter.update(surchargeProfiles(w.ps->terrainContacts(), slices, ws, kGravity, reach, r), 0.01);
+    std::vector<Vec3> centres;
+    for (const ParticleState& p : w.ps->particles()) centres.push_back(p.position);
+    boundByColumnWeight(&q, columnWeightPerSlice(centres, w_particle, slices, ws, kGravity, reach));
+    max_ratio = std::max(max_ratio, q.at(3).total() * ws / weight);
+  }
+  MESSAGE("resting pile: Q w_s / weight = " << q.at(3).total() * ws / weight << ", max over the settling "
+          << max_ratio);
+  CHECK(q.at(3).total() * ws == doctest::Approx(weight).epsilon(0.02));
+  CHECK(max_ratio <= 1.0 + 1e-12);  // the column bound holds in every step
+}

@@ -1,6 +1,9 @@
 // particles/surcharge.*: wedge footprints, Q per slice, removed volume per slice.
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "particles/surcharge.h"
 #include "particle_helpers.h"
 
@@ -57,4 +60,89 @@ TEST_CASE("surcharge: removed volume per slice uses floor(s / w_s) at the tool p
   // w from the slice records: u x h, with h = +x and u = +z, is +y.
   const std::vector<SliceRecord> slices = {test::sliceAlong(0, Vec3(0, 0, 0), Vec3(1, 0, 0))};
   CHECK(removedVolumePerSlice(carve, Vec3(0, 0, 0), slices, Vec3(0, -1, 0), 0.1) == v);
+}
+
+// ---- issue 12: load profiles along L, the filter, the column-weight bound, edge strips ----
+
+TEST_CASE("surcharge profiles: contacts binned along L per slice, per the strip's width") {
+  const std::vector<SliceRecord> slices = {test::sliceAlong(0, Vec3(0, 0.25, 0), Vec3(1, 0.25, 0)),
+                                           test::sliceAlong(1, Vec3(0, 0.75, 0), Vec3(1, 0.75, 0))};
+  std::vector<TerrainContact> c = {
+      {Vec3(0.30, 0.25, 0), Vec3(5, 0, -100)},   // slice 0, bin 1 (bin 0.25 m)
+      {Vec3(1.60, 0.30, 0), Vec3(0, 0, -1000)},  // slice 0, beyond the wedge segment but within reach
+      {Vec3(0.10, 0.70, 0), Vec3(0, 0, -10)},    // slice 1, bin 0
+      {Vec3(2.60, 0.25, 0), Vec3(0, 0, -7)},     // beyond the reach of 2.5 m
+  };
+  const auto p = surchargeProfiles(c, slices, 0.5, Vec3(0, 0, -9.81), 2.5, 0.25);
+  REQUIRE(p.size() == 2);
+  const SurchargeProfile& p0 = p.at(0);
+  CHECK(p0.cumulative.size() == 11);
+  CHECK(p0.load(0.25) == doctest::Approx(0.0));
+  CHECK(p0.load(0.5) == doctest::Approx(200.0));   // 100 N over 0.5 m of width
+  CHECK(p0.load(0.375) == doctest::Approx(100.0));  // uniform within its bin
+  CHECK(p0.total() == doctest::Approx(2200.0));
+  CHECK(p.at(1).total() == doctest::Approx(20.0));
+}
+
+TEST_CASE("surcharge: an edge slice collects over its clipped strip and divides by its clipped width") {
+  // Slice 3 of a blade whose submerged width ends 0.03 m into it: width 0.03 m, centred
+  // 0.035 m below the mid-plane (strip_offset = -0.035).
+  SliceRecord s = test::sliceAlong(3, Vec3(0, 0.35, 0), Vec3(1, 0.35, 0));
+  s.width = 0.03;
+  s.strip_offset = -0.035;
+  const std::vector<SliceRecord> slices = {s};
+  const std::vector<TerrainContact> c = {
+      {Vec3(0.5, 0.31, 0), Vec3(0, 0, -3)},   // inside the clipped strip [0.30, 0.33]
+      {Vec3(0.5, 0.36, 0), Vec3(0, 0, -50)},  // inside the full strip, outside the clipped one
+  };
+  const auto q = surchargePerSlice(c, slices, 0.1, Vec3(0, 0, -9.81));
+  CHECK(q.at(3) == doctest::Approx(3.0 / 0.03));
+  const auto p = surchargeProfiles(c, slices, 0.1, Vec3(0, 0, -9.81), 2.0, 0.1);
+  CHECK(p.at(3).total() == doctest::Approx(3.0 / 0.03));
+}
+
+TEST_CASE("surcharge filter: an exponential average that conserves the impulse; tau = 0 passes through") {
+  const double dt = 0.01, tau = 0.1;
+  SurchargeFilter filter(tau);
+  auto profile = [](double load) {
+    SurchargeProfile p;
+    p.bin = 0.1;
+    p.cumulative = {0.0, load, load};
+    return p;
+  };
+  // A 1000 N/m spike for one step, then nothing: the filtered impulse equals 1000 dt.
+  double impulse = 0.0, peak = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    const auto out = filter.update({{0, profile(k == 0 ? 1000.0 : 0.0)}}, dt);
+    impulse += out.at(0).total() * dt;
+    peak = std::max(peak, out.at(0).total());
+  }
+  CHECK(impulse == doctest::Approx(1000.0 * dt).epsilon(1e-9));
+  CHECK(peak == doctest::Approx(1000.0 * (1.0 - std::exp(-dt / tau))).epsilon(1e-12));
+  // A constant input is reached (unit DC gain).
+  SurchargeFilter f2(tau);
+  double last = 0.0;
+  for (int k = 0; k < 400; ++k) last = f2.update({{5, profile(300.0)}}, dt).at(5).total();
+  CHECK(last == doctest::Approx(300.0).epsilon(1e-6));
+  SurchargeFilter none(0.0);
+  CHECK(none.update({{1, profile(42.0)}}, dt).at(1).total() == 42.0);
+  CHECK_THROWS(SurchargeFilter(-1.0));
+}
+
+TEST_CASE("surcharge bound: no slice carries more than the weight of the column above its footprint") {
+  const std::vector<SliceRecord> slices = {test::sliceAlong(0, Vec3(0, 0.25, 0), Vec3(1, 0.25, 0)),
+                                           test::sliceAlong(1, Vec3(0, 0.75, 0), Vec3(1, 0.75, 0))};
+  // Two particles of 10 N above slice 0 (one in the air), none above slice 1.
+  const std::vector<Vec3> centres = {Vec3(0.4, 0.3, 0.1), Vec3(0.6, 0.2, 1.5), Vec3(3.0, 0.25, 0.1)};
+  const auto w = columnWeightPerSlice(centres, 10.0, slices, 0.5, Vec3(0, 0, -9.81), 2.5);
+  CHECK(w.at(0) == doctest::Approx(40.0));  // 20 N over 0.5 m
+  CHECK(w.at(1) == 0.0);
+  std::map<int, SurchargeProfile> p;
+  p[0].bin = p[1].bin = 0.5;
+  p[0].cumulative = {0.0, 60.0, 100.0};  // a landing spike: 2.5 x the column's weight
+  p[1].cumulative = {0.0, 5.0, 5.0};
+  boundByColumnWeight(&p, w);
+  CHECK(p.at(0).total() == doctest::Approx(40.0));
+  CHECK(p.at(0).load(0.5) == doctest::Approx(24.0));  // scaled, shape kept
+  CHECK(p.at(1).total() == 0.0);
 }

@@ -18,9 +18,12 @@ using nlohmann::json;
 namespace {
 
 /// Run the tiny cut with and without particles of the given density [kg/m^3] in lockstep and
-/// compare every loaded slice; `point_tol` is the tolerance of the first-order formula
-/// w_s Q N_Q(beta_Q) cos delta' (see the bracket comment below).
-void compareWithAndWithoutParticles(double density, double point_tol) {
+/// compare every loaded slice against the 2D model with its load profile and against the
+/// exact bracket below. (Before issue 12 a point check of the first-order formula
+/// w_s Q N_Q(beta_Q) cos delta' was made to 15% / 3%; with Q(beta) neither end of the bracket
+/// is first-order accurate for a load concentrated near the tool, measured up to 18% / 8%
+/// off, and the check was dropped: the bracket is the sharp check.)
+void compareWithAndWithoutParticles(double density) {
   // The tiny 1 m plate cut, 0.4 s (shorter than particles.rest_time = 0.5 s, so no particle
   // merges and the level set, hence every wedge's alpha, rho and d, is the same in both runs;
   // checked below). Particles of radius 0.05 m (about one per slice per step) pile up in
@@ -39,6 +42,9 @@ void compareWithAndWithoutParticles(double density, double point_tol) {
   double worst_lo = 0.0;     // (delta - w Q N_Q(beta_Q) cos delta') / delta
   double q_over_f_max = 0.0; // largest Q / F(0)
   while (!on.done()) {
+    // The load profiles this step's wedges carry (issue 12: Q(beta) = the load within the
+    // trial wedge's length, docs/wedge_physics.md).
+    const std::map<int, SurchargeProfile> profiles = on.surchargeProfiles();
     off.step();
     on.step();
     REQUIRE(on.particles()->volumes().merged_count == 0);
@@ -59,43 +65,49 @@ void compareWithAndWithoutParticles(double density, double point_tol) {
       CHECK(z.Q == 0.0);
       if (!s.active || s.singular || z.singular || !(s.Q > 0.0)) continue;
       ++loaded;
+      REQUIRE(profiles.count(s.index) == 1);
+      const SurchargeProfile& profile = profiles.at(s.index);
       WedgeInput in;
       in.alpha = s.alpha;
       in.rho = s.rho;
       in.depth = s.depth;
-      in.Q = s.Q;
-      // The logged slice is the 2D model at its logged inputs (v_bw fixes delta' by Eq. 3).
+      in.profile = &profile;
+      // The logged slice is the 2D model at its logged inputs (v_bw fixes delta' by Eq. 3)
+      // with the slice's load profile; the logged Q is the load of the optimum, Q(beta).
       const FeeResult fq = solveFee(soil, in, s.v_bw);
       CHECK(fq.beta == doctest::Approx(s.beta).epsilon(1e-6));
+      CHECK(fq.Q == doctest::Approx(s.Q).epsilon(1e-9));
       CHECK(s.width * fq.normal_per_width == doctest::Approx(s.normal).epsilon(1e-6));
       // N_Q of Eq. 2a at the logged beta, rho, alpha and delta'.
       const double nq = std::sin(s.alpha + soil.phi + s.beta) / std::sin(s.delta_eff + s.rho + soil.phi + s.beta);
       CHECK(fq.N_Q == doctest::Approx(nq).epsilon(1e-9));
-      // Q = 0 at the same inputs reproduces the run without particles.
-      in.Q = 0.0;
+      // No load at the same inputs reproduces the run without particles.
+      in.profile = nullptr;
       const FeeResult f0 = solveFee(soil, in, s.v_bw);
       CHECK(s.width * f0.normal_per_width == doctest::Approx(z.normal).epsilon(1e-6));
       CHECK(s.delta_eff == doctest::Approx(z.delta_eff).epsilon(1e-9));
       q_over_f_max = std::max(q_over_f_max, s.Q / f0.force_per_width);
 
-      // F(Q) = min over beta of [A(beta) + Q N_Q(beta)]. By the envelope theorem dF/dQ =
-      // N_Q(beta(Q)), and by minimality of each wedge
-      //   Q N_Q(beta_Q) <= F(Q) - F(0) <= Q N_Q(beta_0).
-      // The bracket is exact (slack 1e-9 relative for round-off). The logged formula
-      // w_s Q N_Q cos delta' at the logged beta (= beta_Q) is its lower end, first-order
-      // accurate in Q / F: how far it lies below the truth depends on how far Q moves beta.
+      // F = min over beta of [A(beta) + Q(beta) N_Q(beta)], Q(beta) the load within the
+      // wedge's length (issue 12; before it, Q was one number for every beta). By minimality
+      // of each wedge (beta_Q the optimum with the load, beta_0 without)
+      //   Q(beta_Q) N_Q(beta_Q) <= F(Q) - F(0) <= Q(beta_0) N_Q(beta_0).
+      // The bracket is exact (slack 1e-9 relative for round-off). With Q(beta) the
+      // first-order accurate end is the upper one (envelope theorem: d/de min [A + e Q N_Q]
+      // at e = 0 is Q(beta_0) N_Q(beta_0)); the lower end uses Q(beta_Q), which differs from
+      // Q(beta_0) already at zeroth order when the load is not uniform along L. (Before
+      // issue 12 Q did not depend on beta and the logged lower end was the point formula.)
       const double delta = s.normal - z.normal;
-      const double c = s.width * s.Q * std::cos(s.delta_eff);
-      const double lo = c * fq.N_Q, hi = c * f0.N_Q;
+      const double c = s.width * std::cos(s.delta_eff);
+      const double lo = c * s.Q * fq.N_Q, hi = c * profile.load(f0.wedge_length) * f0.N_Q;
       CHECK(delta > 0.0);
       CHECK(delta >= lo * (1 - 1e-9) - 1e-9);
       CHECK(delta <= hi * (1 + 1e-9) + 1e-9);
-      CHECK(delta == doctest::Approx(lo).epsilon(point_tol));
-      worst_lo = std::max(worst_lo, (delta - lo) / delta);
+      worst_lo = std::max(worst_lo, (hi - delta) / delta);
     }
   }
   MESSAGE("particle density " << density << " kg/m^3: loaded slices compared: " << loaded << ", largest Q / F(0) " << q_over_f_max
-          << ", worst (dN - w Q N_Q(beta_Q) cos d') / dN = " << worst_lo);
+          << ", worst (w Q(beta_0) N_Q(beta_0) cos d' - dN) / dN = " << worst_lo);
   CHECK(loaded >= 50);
   // Over the run the surcharge raises the total FEE normal force: by at least a tenth of
   // the largest Q / F(0) seen (a loose lower bound: not every slice is loaded all the time).
@@ -105,14 +117,9 @@ void compareWithAndWithoutParticles(double density, double point_tol) {
 }  // namespace
 
 TEST_CASE("particles raise the FEE normal force by w_s Q N_Q cos(delta') per slice") {
-  // Soil-weight particles (1800 kg/m^3): the pile loads the wedges with Q up to ~1.3 F(0)
-  // (the weight of the removed soil per slice width, plus the impacts of new particles
-  // landing), which moves beta by several degrees: the first-order formula is then up to
-  // 13% low (measured), so 15% here; the exact bracket above is the sharp check.
-  compareWithAndWithoutParticles(1800.0, 0.15);
-  // Light particles (1/20 of the weight, Q below ~0.06 F(0)): the first-order formula is
-  // within 3% (measured 2.4%). Its error is (Q / 2) N_Q'(beta)^2 / (F''(beta) N_Q) to
-  // leading order, not small even at small Q because F is flat about its minimum at
-  // rho = 60 deg (beta moves easily); the bracket stays exact.
-  compareWithAndWithoutParticles(90.0, 0.03);
+  // Soil-weight particles (1800 kg/m^3) and light ones (1/20 of the weight): the logged
+  // slice is the 2D model with its load profile, and the rise of the normal force lies in
+  // the exact bracket [w Q(beta_Q) N_Q(beta_Q), w Q(beta_0) N_Q(beta_0)] cos delta'.
+  compareWithAndWithoutParticles(1800.0);
+  compareWithAndWithoutParticles(90.0);
 }
