@@ -179,3 +179,23 @@ TEST_CASE("bulldozer_dome: the surcharge never exceeds the weight of the particl
   MESSAGE("surcharge / particle weight: at most " << worst << " over " << steps << " steps");
   CHECK(steps == 300);
 }
+
+TEST_CASE("excavator_cut: delta' = -delta within 1 deg after the boom stops (velocity_beta static, issue 12)") {
+  // The static decomposition (docs/wedge_physics.md): after 3.5 s the plate slides up along
+  // itself at v_bw ~ 0.5 m/s >> 1 / c1, so Eq. 3 saturates: delta' = -delta = -20 deg. (The
+  // fixed point put the failure plane along the velocity and left delta' at -9 to -11 deg.)
+  const json f = runScene("excavator_cut", "", "excavator_static");
+  int n = 0;
+  const double after = windowMean(f, 3.6, 4.8, [](const json& s) { return s["fee"]["delta_eff_mean_deg"].get<double>(); }, &n);
+  MESSAGE("mean delta' from 3.6 s: " << after << " deg over " << n << " steps");
+  CHECK(std::abs(after + 20.0) < 1.0);
+  for (const json& s : f["steps"]) {
+    if (s["t"].get<double>() < 3.6 || s["fee"]["slices_active"].get<int>() == 0) continue;
+    CHECK(std::abs(s["fee"]["delta_eff_mean_deg"].get<double>() + 20.0) < 1.0);
+  }
+  const json fp = runScene("excavator_cut", "--set cutting.velocity_beta=fixed_point", "excavator_fp");
+  const double after_fp = windowMean(fp, 3.6, 4.8, [](const json& s) { return s["fee"]["delta_eff_mean_deg"].get<double>(); });
+  MESSAGE("fixed_point: mean delta' from 3.6 s: " << after_fp << " deg");
+  CHECK(after_fp > -15.0);
+  CHECK(after_fp < -5.0);
+}
