@@ -246,7 +246,7 @@ if(TERRACUT_BUILD_TESTS)
 
   terracut_test(cutting USES_BINARY
     SOURCES test_cutting_model.cpp test_fee.cpp test_fee_cli.cpp test_fee_properties.cpp
-            test_slicing.cpp test_slope_estimation.cpp test_slope_window.cpp
+            test_slicing.cpp test_slope_estimation.cpp test_slope_window.cpp test_wedge_physics.cpp
     LIBS terracut_cutting nlohmann_json::nlohmann_json)
   terracut_test(experiments USES_BINARY
     SOURCES test_experiments.cpp
@@ -269,7 +269,7 @@ if(TERRACUT_BUILD_TESTS)
     LIBS terracut_scene)
   terracut_test(sim USES_BINARY
     SOURCES test_dynamic_tool.cpp test_run_command.cpp test_surcharge_fee.cpp
-            test_volume_budget.cpp test_step_log.cpp test_timing.cpp
+            test_volume_budget.cpp test_step_log.cpp test_timing.cpp test_particle_density.cpp
     LIBS terracut_sim)
 
   # The install works: install into the build tree and render one frame with the installed

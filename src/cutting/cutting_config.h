@@ -10,6 +10,15 @@ enum class SlopeWindowMode {
   Fixed,  ///< the same for every slice (cutting.slope_march, cutting.slope_decay)
 };
 
+/// Which beta the slice velocity is decomposed with on (i_w(beta), i_b) for Eq. 3
+/// (`cutting.velocity_beta`; docs/wedge_physics.md):
+/// - Static: the beta of the static wedge (delta' = delta, c_a' = c_a), decomposed once.
+///   The default: the paper's Eq. 3 modifies delta in an equilibrium solved for the wedge
+///   sliding up the blade.
+/// - Previous: the slice's beta of its last active step (Static when there is none).
+/// - FixedPoint: beta and delta' iterated to consistency (the behaviour before issue 12).
+enum class VelocityBeta { Static, Previous, FixedPoint };
+
 struct CuttingConfig {
   bool enabled = true;                 ///< compute FEE forces
   double slice_width = 0.1;            ///< w_s [m]
@@ -19,6 +28,7 @@ struct CuttingConfig {
   double slope_decay = 0.5;            ///< fixed window: weight decay length of the slope-line fit [m]
   double slope_march = 3.0;            ///< fixed window: how far the march may go from the tool [m]; also the buried tool's probe
   bool log_slices = false;             ///< per-slice records in forces.json
+  VelocityBeta velocity_beta = VelocityBeta::Static;  ///< beta of the Eq. 3 velocity decomposition
 };
 
 }  // namespace terracut

@@ -171,7 +171,11 @@ Scene fromJson(const json& doc, const std::string& base_dir) {
   Scene s;
   for (const schema::Key& k : schema::keys()) {
     if (!k.set || schema::isElement(k) || !schema::applies(k, doc)) continue;
-    if (const json* v = at(doc, k.path)) k.set(s, *v, base_dir);
+    if (const json* v = at(doc, k.path)) {
+      k.set(s, *v, base_dir);
+    } else if (k.derive) {
+      k.derive(s);
+    }
   }
   return s;
 }

@@ -54,6 +54,9 @@ struct Key {
   /// absolute against base_dir); may throw SceneError for checks across keys. An Object row
   /// with a setter reads its whole object. Empty: read by an enclosing row.
   std::function<void(Scene&, const nlohmann::json&, const std::string& base_dir)> set;
+  /// A default that depends on other keys (default_text says which): run when the key is
+  /// absent, after the rows before it were read.
+  std::function<void(Scene&)> derive;
 
   std::string parent() const;         ///< schema path of the enclosing object ("" at top level)
   std::string name() const;           ///< last path component

@@ -126,6 +126,12 @@ class Def {
     };
     return *this;
   }
+  /// A default computed from other keys when the key is absent (`text` names it in the docs).
+  Def& derived(const std::string& text, std::function<void(Scene&)> fn) {
+    k_.default_text = text;
+    k_.derive = std::move(fn);
+    return *this;
+  }
   /// Custom binding (rows whose value is more than one member).
   Def& bind(decltype(Key::get) get, decltype(Key::set) set) {
     k_.get = std::move(get);
@@ -137,6 +143,9 @@ class Def {
   Key& k_;
 };
 
+const std::vector<std::pair<std::string, VelocityBeta>> kVelocityBetaNames = {
+    {"static", VelocityBeta::Static}, {"previous", VelocityBeta::Previous},
+    {"fixed_point", VelocityBeta::FixedPoint}};
 const std::vector<std::pair<std::string, SlopeWindowMode>> kSlopeWindowNames = {
     {"wedge", SlopeWindowMode::Wedge}, {"fixed", SlopeWindowMode::Fixed}};
 const std::vector<std::pair<std::string, VolumeEstimator>> kVolumeNames = {
@@ -459,6 +468,10 @@ void cuttingKeys(std::vector<Key>& t) {
             "surface.");
   add("cutting.log_slices", Kind::Boolean).field(TC_MEMBER(cutting.log_slices))
       .desc("Write per-slice records into forces.json.");
+  add("cutting.velocity_beta", Kind::Enum).choice(TC_MEMBER(cutting.velocity_beta), kVelocityBetaNames)
+      .desc("Failure angle used to decompose the slice velocity on (i_w, i_b) for Eq. 3: the "
+            "static wedge's (delta' = delta), the slice's previous one, or beta and delta' "
+            "iterated to a fixed point (docs/wedge_physics.md).");
 }
 
 void particleKeys(std::vector<Key>& t) {
@@ -469,7 +482,10 @@ void particleKeys(std::vector<Key>& t) {
       .desc("Spawn rigid-body particles from removed soil and measure the surcharge.");
   add("particles.radius", Kind::Number).unit("m").field(TC_MEMBER(particles.radius)).positive().desc("Particle radius.");
   add("particles.density", Kind::Number).unit("kg/m^3").field(TC_MEMBER(particles.density)).positive()
-      .desc("Particle density.");
+      .derived("soil.gamma / |gravity|",
+               [](Scene& s) { s.particles.density = s.soil.gamma / s.gravity.norm(); })
+      .desc("Particle density. The default makes a particle weigh what the soil it came from "
+            "weighed; summary.json lists both when a scene sets them apart.");
   add("particles.max_count", Kind::Integer).field(TC_MEMBER(particles.max_count)).range(0, 10000000)
       .desc("Most particles alive at once; removed soil beyond it stays in the budget as "
             "unspawned volume.");
@@ -481,6 +497,9 @@ void particleKeys(std::vector<Key>& t) {
       .desc("... for this long, touching terrain and not the tool, merges back into the soil.");
   add("particles.rolling_friction", Kind::Number).unit("m").field(TC_MEMBER(particles.rolling_friction)).nonNegative()
       .desc("Rolling-resistance lever arm of each contact pair.");
+  add("particles.surcharge_tau", Kind::Number).unit("s").field(TC_MEMBER(particles.surcharge_tau)).nonNegative()
+      .desc("Time constant of the impulse-conserving exponential average of the surcharge "
+            "load (0: unfiltered); docs/wedge_physics.md.");
   add("particles.spawn_gap", Kind::Number).unit("m").field(TC_MEMBER(particles.spawn_gap)).nonNegative()
       .desc("Clearance of a new particle from the tool, the soil and other particles.");
   add("particles.spawn_layers", Kind::Integer).field(TC_MEMBER(particles.spawn_layers)).range(1, 1000)

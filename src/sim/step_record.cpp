@@ -40,16 +40,26 @@ nlohmann::json StepRecordBuilder::fee(const CuttingResult& c) {
 }
 
 nlohmann::json StepRecordBuilder::surcharge(const CuttingResult& c, const std::map<int, double>& q,
-                                            double slice_width, const Vec3& gravity) {
+                                            const Vec3& gravity, double particle_weight) {
   double q_mean = 0.0;
   int q_n = 0;
   for (const auto& s : c.slices)
     if (s.active) q_mean += s.Q, ++q_n;
-  // The surcharge's total load on the wedges: sum of Q w_s, acting along gravity.
-  double q_total = 0.0;
-  for (const auto& [idx, qi] : q) q_total += qi * slice_width;
+  // The surcharge's load on this step's wedges: sum of Q(beta) times the slice width, along
+  // gravity; and the load lying on the footprints (up to the march) for the next step
+  // (docs/wedge_physics.md).
+  double q_total = 0.0, q_footprint = 0.0;
+  for (const auto& s : c.slices)
+    if (s.active) q_total += s.Q * s.width;
+  for (const auto& s : c.slices) {
+    const auto it = q.find(s.index);
+    if (s.active && it != q.end()) q_footprint += it->second * s.width;
+  }
   const Vec3 g_dir = gravity.norm() > 0 ? Vec3(gravity.normalized()) : Vec3(0, 0, -1);
-  return {{"Q_mean", finite(q_n ? q_mean / q_n : 0.0)}, {"force", vec(q_total * g_dir)}};
+  return {{"Q_mean", finite(q_n ? q_mean / q_n : 0.0)},
+          {"force", vec(q_total * g_dir)},
+          {"footprint_force", vec(q_footprint * g_dir)},
+          {"particle_weight", finite(particle_weight)}};
 }
 
 nlohmann::json StepRecordBuilder::slices(const CuttingResult& c) {

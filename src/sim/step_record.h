@@ -18,9 +18,11 @@ class StepRecordBuilder {
   nlohmann::json vec(const Vec3& v);
   nlohmann::json tool(const ToolState& s);
   nlohmann::json fee(const CuttingResult& c);
-  /// Mean Q of the active slices and the surcharge's total load sum Q w_s along gravity.
-  nlohmann::json surcharge(const CuttingResult& c, const std::map<int, double>& q, double slice_width,
-                           const Vec3& gravity);
+  /// Mean Q of the active slices, the load the wedges carry (sum Q(beta) times the slice
+  /// width, along gravity), the load on the footprints `q` [N/m per slice index] for the next
+  /// step, and the weight of all live particles [N].
+  nlohmann::json surcharge(const CuttingResult& c, const std::map<int, double>& q, const Vec3& gravity,
+                           double particle_weight);
   nlohmann::json slices(const CuttingResult& c);
   int repairs() const { return repairs_; }
 

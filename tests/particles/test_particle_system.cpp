@@ -200,6 +200,9 @@ TEST_CASE("particles: deposit spawns over the wedge, clear of tool, soil and eac
   for (int k = -2; k < 2; ++k) {
     const double y = (k + 0.5) * 0.2;
     slices.push_back(test::sliceAlong(k, Vec3(0.0, y, w.height), Vec3(0.3, y, w.height)));
+    // The wedge's velocity (Eq. 3's v_w = a i_w; issue 12: particles move with the wedge,
+    // not with the tool's 0.5 m/s).
+    slices.back().wedge_velocity = Vec3(0.4, 0.0, 0.2);
     removed[k] = 3.5 * vp;
   }
   slices[3].active = false;  // this slice keeps its volume
@@ -212,7 +215,7 @@ TEST_CASE("particles: deposit spawns over the wedge, clear of tool, soil and eac
   for (size_t a = 0; a < ps.size(); ++a) {
     CHECK(ps[a].position.z() >= w.height + r + cfg.spawn_gap - 1e-9);
     CHECK(tool->sdf(ts.pose.toLocal(ps[a].position), nullptr) > r);
-    CHECK(ps[a].velocity.x() == doctest::Approx(0.5));
+    CHECK((ps[a].velocity - Vec3(0.4, 0.0, 0.2)).norm() < 1e-6);
     for (size_t b = a + 1; b < ps.size(); ++b) CHECK((ps[a].position - ps[b].position).norm() >= 2 * r);
   }
   CHECK(budgetError(w.ps->volumes()) <= 1e-15);
@@ -270,4 +273,34 @@ TEST_CASE("particles: a blade pushing a row of particles feels them, and they mo
     CHECK(p.position.x() > 0.3 + r - 0.01);
     CHECK(p.velocity.x() == doctest::Approx(0.5).epsilon(0.05));
   }
+}
+
+TEST_CASE("particles: a resting pile gives Q within 2% of its weight through the profile, filter and bound (issue 12)") {
+  World w(noMerge());
+  const double r = w.ps->radius(), s = 2 * r + 0.005, z0 = w.height + r + 0.002;
+  int n = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j, ++n) w.ps->addParticle(Vec3(0.2 + i * s, (j - 1) * s, z0));
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j, ++n)
+      w.ps->addParticle(Vec3(0.2 + (i + 0.5) * s, (j - 0.5) * s, z0 + 1.45 * r));
+  const double ws = 0.7, reach = 1.5;
+  const double w_particle = 1800.0 * w.ps->particleVolume() * 9.81;
+  const double weight = n * w_particle;
+  std::vector<SliceRecord> slices = {test::sliceAlong(3, Vec3(0.0, 0.0, w.height), Vec3(0.9, 0.0, w.height))};
+  SurchargeFilter filter(0.1);
+  std::map<int, SurchargeProfile> q;
+  double max_ratio = 0.0;
+  for (int step = 0; step < 300; ++step) {
+    w.run(1);
+    q = filter.update(surchargeProfiles(w.ps->terrainContacts(), slices, ws, kGravity, reach, r), 0.01);
+    std::vector<Vec3> centres;
+    for (const ParticleState& p : w.ps->particles()) centres.push_back(p.position);
+    boundByColumnWeight(&q, columnWeightPerSlice(centres, w_particle, slices, ws, kGravity, reach));
+    max_ratio = std::max(max_ratio, q.at(3).total() * ws / weight);
+  }
+  MESSAGE("resting pile: Q w_s / weight = " << q.at(3).total() * ws / weight << ", max over the settling "
+          << max_ratio);
+  CHECK(q.at(3).total() * ws == doctest::Approx(weight).epsilon(0.02));
+  CHECK(max_ratio <= 1.0 + 1e-12);  // the column bound holds in every step
 }
