@@ -1,5 +1,7 @@
 #include "levelset/terrain.h"
 
+#include "levelset/mesh_validity.h"
+
 #include <stb_image.h>
 
 #include <algorithm>
@@ -151,6 +153,16 @@ GreyImage readPgm(const std::string& path, const std::string& bytes) {
   if (img.width < 1 || img.height < 1 || double(img.width) * img.height > 4.0e8)
     throw Error(path + ": PGM size out of range");
   const size_t n = size_t(img.width) * img.height;
+  // Check the claimed size against the bytes present before allocating: a 20000 x 20000
+  // header with no data must not allocate 3.2 GB first. An ASCII sample takes at least two
+  // bytes (a digit and a separator), a binary one 1 or 2.
+  const size_t rest = bytes.size() > pos ? bytes.size() - pos : 0;
+  const size_t need = ascii ? 2 * n - 1 : 1 + n * (maxval > 255 ? 2 : 1);
+  if (rest < need) {
+    throw Error(path + ": PGM data truncated: the header claims " + std::to_string(img.width) + " x " +
+                std::to_string(img.height) + " samples, which need at least " + std::to_string(need) +
+                " bytes; the file has " + std::to_string(rest) + " after the header");
+  }
   img.value.resize(n);
   if (ascii) {
     for (size_t i = 0; i < n; ++i) {
@@ -175,6 +187,10 @@ GreyImage readPgm(const std::string& path, const std::string& bytes) {
 GreyImage readGreyImage(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw Error(path + ": cannot open heightmap image");
+  f.seekg(0, std::ios::end);
+  const std::streamoff file_bytes = f.tellg();
+  f.seekg(0, std::ios::beg);
+  if (file_bytes > (std::streamoff(1) << 30)) throw Error(path + ": heightmap image larger than 1 GiB");
   const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   if (bytes.size() >= 2 && bytes[0] == 'P' && (bytes[1] == '2' || bytes[1] == '5'))
     return readPgm(path, bytes);
@@ -184,6 +200,13 @@ GreyImage readGreyImage(const std::string& path) {
   int w = 0, h = 0, channels = 0;
   const auto* buf = reinterpret_cast<const stbi_uc*>(bytes.data());
   const int len = int(bytes.size());
+  // The decoder allocates what the header claims: bound it by the file's length (zlib
+  // compresses at most ~1032:1) and by the PGM limit before decoding.
+  if (stbi_info_from_memory(buf, len, &w, &h, &channels) &&
+      (double(w) * h > 4.0e8 || double(w) * h > 1100.0 * double(bytes.size()))) {
+    throw Error(path + ": image header claims " + std::to_string(w) + " x " + std::to_string(h) +
+                " pixels, more than the file's " + std::to_string(bytes.size()) + " bytes can hold");
+  }
   if (stbi_is_16_bit_from_memory(buf, len)) {
     stbi_us* px = stbi_load_16_from_memory(buf, len, &w, &h, &channels, 1);
     if (!px) throw Error(path + ": cannot decode image: " + stbi_failure_reason());
@@ -289,7 +312,10 @@ class HeightmapTerrain final : public Terrain {
 
 class MeshTerrain final : public Terrain {
  public:
-  explicit MeshTerrain(ObjMesh m) : sdf_(std::move(m.vertices), std::move(m.triangles)) {}
+  MeshTerrain(ObjMesh m, const std::string& name, const Aabb* grid)
+      : sdf_(std::move(m.vertices), std::move(m.triangles)) {
+    checkTerrainMesh(analyseMesh(sdf_.vertices(), sdf_.triangles()), name, grid);
+  }
   double sdf(const Vec3& p) const override { return sdf_.signedDistance(p); }
 
  private:
@@ -317,8 +343,8 @@ std::unique_ptr<Terrain> makeHeightmapTerrain(const std::string& path, const Vec
   return std::make_unique<HeightmapTerrain>(path, size, z0, z1);
 }
 
-std::unique_ptr<Terrain> makeMeshTerrain(const std::string& obj_path) {
-  return std::make_unique<MeshTerrain>(loadObj(obj_path));
+std::unique_ptr<Terrain> makeMeshTerrain(const std::string& obj_path, const Aabb* grid) {
+  return std::make_unique<MeshTerrain>(loadObj(obj_path), obj_path, grid);
 }
 
 std::unique_ptr<Terrain> makeSineTerrain(double height, std::vector<SineWave> waves) {

@@ -39,7 +39,9 @@ std::unique_ptr<Terrain> makeHeightmapTerrain(const std::string& path, const Vec
 /// Soil inside (below) a triangle mesh, OBJ, signed distance by angle-weighted pseudonormals
 /// (Baerentzen & Aanaes 2002). An open terrain sheet is treated as the boundary of the soil
 /// below it.
-std::unique_ptr<Terrain> makeMeshTerrain(const std::string& obj_path);
+/// An OBJ terrain: a closed outward solid, or an open upward sheet covering `grid`'s x-y
+/// extent when given (levelset/mesh_validity.h); anything else throws Error with the reason.
+std::unique_ptr<Terrain> makeMeshTerrain(const std::string& obj_path, const Aabb* grid = nullptr);
 
 /// One plane wave of relief: amplitude * cos(k . (x, y) + phase).
 struct SineWave {

@@ -1,5 +1,7 @@
 #include "levelset/tool_shape.h"
 
+#include "levelset/mesh_validity.h"
+
 #include <cmath>
 #include <string>
 
@@ -63,6 +65,7 @@ class MeshTool final : public ToolShape {
     for (const auto& t : sdf_.triangles()) indices.insert(indices.end(), {t[0], t[1], t[2]});
   }
   bool closed() const { return sdf_.isClosed(); }
+  MeshTopology topology() const { return analyseMesh(sdf_.vertices(), sdf_.triangles()); }
 
  private:
   MeshSdf sdf_;
@@ -88,10 +91,12 @@ std::unique_ptr<ToolShape> makePlateTool(double width, double length, double thi
 
 std::unique_ptr<ToolShape> makeMeshTool(const std::string& obj_path) {
   ObjMesh m = loadObj(obj_path);
+  // The carver needs an inside: an open mesh has none, so its sign would be meaningless; an
+  // inside-out one carves everything but the tool.
+  // Degenerate triangles are dropped by the signed distance; the topology is checked on the
+  // triangles it keeps.
   auto tool = std::make_unique<MeshTool>(std::move(m.vertices), std::move(m.triangles));
-  // The carver needs an inside: an open mesh has none, so its sign would be meaningless.
-  if (!tool->closed())
-    throw Error("mesh tool " + obj_path + ": the mesh must be closed and consistently oriented");
+  checkToolMesh(tool->topology(), obj_path);
   return tool;
 }
 

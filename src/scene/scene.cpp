@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "scene/json_text_check.h"
 #include "scene/schema.h"
 
 namespace terracut {
@@ -119,6 +120,13 @@ bool isIndex(const std::string& s) {
   return !s.empty() && s.find_first_not_of("0123456789") == std::string::npos;
 }
 
+// An array index of a --set path; at most 7 digits (no scene array is that long), so that an
+// absurd index is a message naming it rather than a std::stoul overflow.
+size_t indexValue(const std::string& shown, const std::string& p) {
+  if (p.size() > 7) throw SceneError(shown, "--set: index " + p.substr(0, 24) + (p.size() > 24 ? "..." : "") + " is too large");
+  return size_t(std::stoul(p));
+}
+
 // Apply one "key.path=value" to the document before validation. "a.b[2].c" and "a.b.2.c"
 // both address array elements; one element past the end appends one.
 void applyOverride(json& doc, const std::string& text) {
@@ -149,7 +157,7 @@ void applyOverride(json& doc, const std::string& text) {
     if (p.empty()) throw SceneError(shown, "--set: empty path component");
     if (key && key->kind == schema::Kind::ObjectArray) {
       if (!isIndex(p)) throw SceneError(shown, "--set: " + key->path + " is an array: expected an index, got '" + p + "'");
-      const size_t idx = std::stoul(p);
+      const size_t idx = indexValue(shown, p);
       if (!node->is_array()) *node = json::array();
       if (idx > node->size()) {
         throw SceneError(shown, "--set: index " + p + " is past the end (the array has " +
@@ -164,7 +172,7 @@ void applyOverride(json& doc, const std::string& text) {
     if (key && (key->kind == schema::Kind::Vec2 || key->kind == schema::Kind::Vec3 ||
                 key->kind == schema::Kind::Vec4) && last && isIndex(p)) {
       // One component of a vector: the vector must already be there (from the file).
-      const size_t idx = std::stoul(p);
+      const size_t idx = indexValue(shown, p);
       if (!node->is_array() || idx >= node->size()) {
         throw SceneError(shown, "--set: no component " + p + " to set; give the whole vector");
       }
@@ -186,6 +194,7 @@ void applyOverride(json& doc, const std::string& text) {
   }
   // The value: JSON if it parses, else the text itself; string keys always take the text
   // unless it is a JSON string ("--set name=123" names the scene "123").
+  checkJsonText(raw, "--set " + shown);
   json value = json::parse(raw, nullptr, false);
   const bool string_key = key && (key->kind == schema::Kind::String ||
                                   key->kind == schema::Kind::Path || key->kind == schema::Kind::Enum);
@@ -306,6 +315,40 @@ void readMotion(const json& j, Scene& s) {
   }
 }
 
+// Checks across keys that keep every derived quantity representable (docs/scene_keys.md,
+// "Limits"): the step count, vertices per grid axis, slices across the tool, frame size.
+void checkRepresentable(const Scene& s) {
+  (void)s.stepCount();  // throws above kMaxSteps
+  for (int a = 0; a < 3; ++a) {
+    const double extent = s.grid.max[a] - s.grid.min[a];
+    const double n = std::floor(extent / s.grid.dx + 1e-9) + 1.0;
+    const char* axis = a == 0 ? "x" : (a == 1 ? "y" : "z");
+    if (n < 2.0) {
+      throw SceneError("grid.dx", schema::formatNumber(s.grid.dx) + " m is larger than the grid's extent along " + axis +
+                                      " (grid.max - grid.min = " + schema::formatNumber(extent) + " m)");
+    }
+    if (n > double(kMaxGridVerticesPerAxis)) {
+      throw SceneError("grid.dx", schema::formatNumber(s.grid.dx) + " m gives " + schema::formatNumber(n) +
+                                      " vertices along " + axis + "; at most " +
+                                      std::to_string(kMaxGridVerticesPerAxis) + " are allowed");
+    }
+  }
+  double tool_width = 0.0;  // [m]; a mesh tool's width is known only once it is loaded
+  if (s.tool.shape.type == "plate") tool_width = s.tool.shape.width;
+  if (s.tool.shape.type == "box") tool_width = s.tool.shape.box_max.x() - s.tool.shape.box_min.x();
+  if (tool_width / s.cutting.slice_width > double(kMaxSlices)) {
+    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m cuts the " +
+                                                schema::formatNumber(tool_width) + " m wide tool into more than " +
+                                                std::to_string(kMaxSlices) + " slices");
+  }
+  if (s.render.enabled && double(s.render.width) * s.render.height > double(kMaxFramePixels)) {
+    throw SceneError("render.width", std::to_string(s.render.width) + " x render.height " +
+                                         std::to_string(s.render.height) + " = " +
+                                         schema::formatNumber(double(s.render.width) * s.render.height) +
+                                         " pixels; at most " + std::to_string(kMaxFramePixels) + " per frame");
+  }
+}
+
 Scene fromJson(const json& j, const std::string& base_dir) {
   Scene s;
   s.name = j["name"].get<std::string>();
@@ -417,6 +460,7 @@ Scene fromJson(const json& j, const std::string& base_dir) {
   if (!(view.cross(r.camera.up).norm() > 1e-6 * view.norm() * r.camera.up.norm())) {
     throw SceneError("render.camera.up", "is zero or parallel to the viewing direction");
   }
+  checkRepresentable(s);
   return s;
 }
 
@@ -429,11 +473,18 @@ Pose PoseConfig::pose() const {
   return p;
 }
 
-int Scene::stepCount() const {
+std::int64_t Scene::stepCount() const {
   const double r = duration / dt;
   // duration / dt is a whole number up to round-off in most scenes (4.0 / 0.01).
   const double n = std::ceil(r - 1e-9 * std::max(1.0, r));
-  return std::max(1, static_cast<int>(n));
+  // Computed in double and compared before the conversion: a ratio of 1e10 (dt 1e-10) must
+  // not wrap (it used to run one step through an int overflow).
+  if (!(n <= double(kMaxSteps))) {
+    throw SceneError("dt", "duration / dt = " + schema::formatNumber(duration) + " s / " + schema::formatNumber(dt) +
+                               " s = " + schema::formatNumber(n) + " steps; at most " +
+                               std::to_string(kMaxSteps) + " steps are allowed (raise dt or lower duration)");
+  }
+  return std::max<std::int64_t>(1, static_cast<std::int64_t>(n));
 }
 
 Scene loadSceneJson(const nlohmann::json& doc_in, const std::string& base_dir,
@@ -448,27 +499,44 @@ Scene loadSceneJson(const nlohmann::json& doc_in, const std::string& base_dir,
 }
 
 Scene loadScene(const std::string& path, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw SceneError("", "scene file " + path + " is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SceneError("", "cannot open scene file " + path);
+  // A scene is a few kB; refuse to read a huge file (a device, a mistaken path) whole.
+  constexpr std::uintmax_t kMaxSceneBytes = std::uintmax_t(64) << 20;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxSceneBytes)
+    throw SceneError("", "scene file " + path + " is " + std::to_string(size) + " bytes; the limit is 64 MiB");
   std::stringstream buf;
   buf << in.rdbuf();
+  const std::string text = buf.str();
+  if (text.size() > kMaxSceneBytes) throw SceneError("", "scene file " + path + " is larger than 64 MiB");
+  const fs::path abs = fs::absolute(fs::path(path)).lexically_normal();
+  Scene s = loadSceneText(text, path, abs.parent_path().string(), overrides);
+  s.source_path = abs.string();
+  return s;
+}
+
+Scene loadSceneText(const std::string& text, const std::string& path, const std::string& base_dir,
+                    const std::vector<std::string>& overrides) {
+  checkJsonText(text, path);
   json doc;
   try {
-    doc = json::parse(buf.str(), DuplicateKeyCheck());
+    doc = json::parse(text, DuplicateKeyCheck());
   } catch (const json::parse_error& e) {
     // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ...".
     std::string msg = e.what();
     const auto close = msg.find("] ");
     if (close != std::string::npos) msg = msg.substr(close + 2);
     throw SceneError("", path + ": " + msg);
+  } catch (const json::exception& e) {  // out_of_range etc.: name the file at least
+    throw SceneError("", path + ": " + e.what());
   } catch (const SceneError& e) {  // a duplicate key
     throw SceneError(e.keyPath(), std::string(e.what()).substr(e.keyPath().size() + 2) + " (in " + path + ")");
   }
-  const fs::path abs = fs::absolute(fs::path(path)).lexically_normal();
   try {
-    Scene s = loadSceneJson(doc, abs.parent_path().string(), overrides);
-    s.source_path = abs.string();
-    return s;
+    return loadSceneJson(doc, base_dir, overrides);
   } catch (const SceneError& e) {
     // Name the file too: batches load many scenes.
     const std::string what = e.what();

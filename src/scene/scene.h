@@ -4,6 +4,7 @@
 // docs/scene_keys.md (`terracut keys --markdown`), so the docs cannot drift from the loader.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -140,12 +141,30 @@ struct Scene {
   RenderConfig render;
   std::string source_path;             ///< the scene file (for relative asset paths)
 
-  int stepCount() const;
+  /// ceil(duration / dt), at least 1; throws SceneError (naming dt and duration) above
+  /// kMaxSteps.
+  std::int64_t stepCount() const;
 };
+
+/// Most steps one run may take (docs/scene_keys.md): 10^7 steps of the smallest grids take
+/// hours and their log is gigabytes; the cap turns a mistyped dt into an immediate error.
+constexpr std::int64_t kMaxSteps = 10'000'000;
+/// Most grid vertices along one axis (the grid indexes vertices with int).
+constexpr std::int64_t kMaxGridVerticesPerAxis = 1'000'000;
+/// Most FEE slices across one tool (cutting.slice_width against the tool's width).
+constexpr std::int64_t kMaxSlices = 100'000;
+/// Most pixels of one frame: 4096 x 4096; with 4x multisampling the renderer's buffers take
+/// about 0.6 GB there.
+constexpr std::int64_t kMaxFramePixels = 4096LL * 4096LL;
 
 /// Load and validate a scene file, applying `--set key.path=value` overrides (value parsed
 /// as JSON, or taken as a string when it is not valid JSON). Throws SceneError.
 Scene loadScene(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Same from the text of a scene file; `path` names it in messages, `base_dir` resolves
+/// relative asset paths. The text is checked for nesting depth and overflowing numbers
+/// (scene/json_text_check.h) before it is parsed.
+Scene loadSceneText(const std::string& text, const std::string& path, const std::string& base_dir,
+                    const std::vector<std::string>& overrides = {});
 /// Same from an already-parsed document (base_dir resolves relative asset paths).
 Scene loadSceneJson(const nlohmann::json& doc, const std::string& base_dir,
                     const std::vector<std::string>& overrides = {});

@@ -51,7 +51,22 @@ std::string join(const std::string& prefix, const std::string& name) {
   return prefix.empty() ? name : prefix + "." + name;
 }
 
+// True when v nests deeper than `limit` (iterative: a deep document must not recurse).
+bool deeperThan(const nlohmann::json& v, size_t limit) {
+  std::vector<std::pair<const nlohmann::json*, size_t>> todo = {{&v, 0}};
+  while (!todo.empty()) {
+    const auto [node, depth] = todo.back();
+    todo.pop_back();
+    if (!node->is_structured()) continue;
+    if (depth >= limit) return true;
+    for (const auto& child : *node) todo.push_back({&child, depth + 1});
+  }
+  return false;
+}
+
 std::string shortDump(const nlohmann::json& v) {
+  // dump() recurses: a document given programmatically may nest arbitrarily deep.
+  if (deeperThan(v, 16)) return v.is_array() ? "[...]" : "{...}";
   std::string s = v.dump();
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
@@ -148,10 +163,21 @@ namespace {
   throw SceneError(concrete, unknownKeyMessage(schema_parent, name));
 }
 
+// Every number of a scene is within +-kMaxMagnitude: a product of two such numbers is still
+// finite, so no input can overflow a force, a volume or a pose into inf or null.
+constexpr double kMaxMagnitude = 1e12;
+
+void checkMagnitude(const std::string& path, const nlohmann::json& v, const std::string& what) {
+  if (!(std::abs(v.get<double>()) <= kMaxMagnitude)) {
+    throw SceneError(path, what + shortDump(v) + " exceeds 1e12 in magnitude, the limit of every scene number");
+  }
+}
+
 void checkNumber(const Key& k, const std::string& path, const nlohmann::json& v) {
   if (!inRange(k, v.get<double>())) {
     throw SceneError(path, shortDump(v) + " is outside " + rangeText(k));
   }
+  checkMagnitude(path, v, "");
 }
 
 void checkLeaf(const Key& k, const std::string& path, const nlohmann::json& v) {
@@ -192,6 +218,7 @@ void checkLeaf(const Key& k, const std::string& path, const nlohmann::json& v) {
           throw SceneError(path, "component " + std::to_string(i) + " of " + shortDump(v) +
                                      " is outside " + rangeText(k));
         }
+        checkMagnitude(path, v[i], "component " + std::to_string(i) + ": ");
       }
       break;
     }
@@ -404,6 +431,12 @@ std::string markdown() {
          "validation (the value is parsed as JSON, else taken as a string); array elements "
          "by index: `--set tool.motion.joints.0.pivot=[0,0,2]`.\n"
          "- `key[]` rows are the keys of each element of the array `key`.\n"
+         "- Limits (so that no input can overflow a computed quantity): every number is "
+         "within +-1e12; a run takes at most 10^7 steps (ceil(duration / dt)); the grid has "
+         "2 to 10^6 vertices per axis (grid.dx against grid.max - grid.min); the tool is cut "
+         "into at most 10^5 slices (cutting.slice_width against its width); a frame has at "
+         "most 4096 x 4096 pixels; `terracut run` refuses a scene whose estimated memory "
+         "exceeds `--max-memory`.\n"
          "- The run writes every key with its value (defaults filled in) to "
          "`scene.resolved.json`, which loads back to the same scene.\n";
   std::string current = "\x01";

@@ -191,6 +191,7 @@ std::vector<Key> build() {
   add("tool.motion.velocity", Kind::Vec3).unit("m/s").def({1.0, 0.0, 0.0})
       .when("tool.motion.type", {"linear"}).desc("Velocity of the tool origin (world).");
   add("tool.motion.angular_velocity", Kind::Vec3).unit("rad/s").def({0.0, 0.0, 0.0})
+      .range(-1e4, 1e4)
       .when("tool.motion.type", {"linear"})
       .desc("Angular velocity (world) about the moving tool origin.");
   add("tool.motion.keyframes", Kind::ObjectArray).required().minItems(1)
@@ -283,8 +284,9 @@ std::vector<Key> build() {
   // ---- render ----
   add("render", Kind::Object).desc("PNG frames (SPEC section 7).");
   add("render.enabled", Kind::Boolean).def(false).desc("Render frames.");
-  add("render.width", Kind::Integer).unit("px").def(1280).range(1, 16384).desc("Image width.");
-  add("render.height", Kind::Integer).unit("px").def(720).range(1, 16384).desc("Image height.");
+  add("render.width", Kind::Integer).unit("px").def(1280).range(1, 4096)
+      .desc("Image width (width x height at most 4096 x 4096).");
+  add("render.height", Kind::Integer).unit("px").def(720).range(1, 4096).desc("Image height.");
   add("render.every", Kind::Integer).def(5).range(1, 1e9).desc("Render one frame every N steps.");
   add("render.slope_lines", Kind::Boolean).def(true).desc("Draw the white slope-line overlay.");
   add("render.ground_grid", Kind::Boolean).def(true).desc("Draw a reference grid on the ground.");

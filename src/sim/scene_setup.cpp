@@ -4,11 +4,17 @@
 
 namespace terracut {
 
-std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& c) {
+std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& c, const GridConfig* grid) {
   if (c.type == "plane") return makePlaneTerrain(c.height);
   if (c.type == "dome") return makeDomeTerrain(c.height, c.center, c.radius, c.dome_height);
   if (c.type == "heightmap") return makeHeightmapTerrain(c.path, c.size, c.height_range.x(), c.height_range.y());
-  if (c.type == "mesh") return makeMeshTerrain(c.path);
+  if (c.type == "mesh") {
+    if (!grid) return makeMeshTerrain(c.path);
+    Aabb box;
+    box.extend(grid->min);
+    box.extend(grid->max);
+    return makeMeshTerrain(c.path, &box);
+  }
   throw SceneError("terrain.type", "unknown terrain type '" + c.type + "'");
 }
 

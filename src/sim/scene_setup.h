@@ -9,7 +9,9 @@
 
 namespace terracut {
 
-std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& config);
+/// The terrain of `config`; a mesh terrain given as an open sheet must cover `grid`'s x-y
+/// extent when `grid` is given.
+std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& config, const GridConfig* grid = nullptr);
 std::unique_ptr<ToolShape> makeTool(const ToolShapeConfig& config);
 
 }  // namespace terracut

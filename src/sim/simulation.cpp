@@ -27,10 +27,10 @@ double finite(double x, int* repairs) {
 
 Simulation::Simulation(const Scene& scene, const SimulationOptions& options)
     : scene_(scene), options_(options) {
-  step_count_ = scene_.stepCount();
+  step_count_ = static_cast<int>(scene_.stepCount());  // <= kMaxSteps (scene.h), fits an int
   grid_ = std::make_unique<SparseGrid>(scene_.grid.min, scene_.grid.max, scene_.grid.dx);
   {
-    const auto terrain = makeTerrain(scene_.terrain);
+    const auto terrain = makeTerrain(scene_.terrain, &scene_.grid);
     fillGrid(*grid_, *terrain);
   }
   tool_ = makeTool(scene_.tool.shape);

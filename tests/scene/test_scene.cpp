@@ -355,7 +355,7 @@ TEST_CASE("values out of range are rejected") {
   checkError(json::parse(R"({"soil": {"gamma": -1}})"), "soil.gamma", "outside [0, inf)");
   checkError(json::parse(R"({"render": {"camera": {"fov_deg": 180}}})"), "render.camera.fov_deg",
              "180 is outside (0, 180)");
-  checkError(json::parse(R"({"render": {"width": 0}})"), "render.width", "0 is outside [1, 16384]");
+  checkError(json::parse(R"({"render": {"width": 0}})"), "render.width", "0 is outside [1, 4096]");
   checkError(json::parse(R"({"terrain": {"type": "heightmap", "path": "assets/bump.pgm", "size": [1, 0]}})"),
              "terrain.size", "component 1 of [1,0] is outside (0, inf)");
   // The bounds themselves are allowed where the interval is closed.

@@ -1,0 +1,36 @@
+// Whether a triangle mesh can serve as a terrain or a tool (docs/model.md section 3): the
+// sign of a mesh's signed distance is meaningful only for a closed, outward-oriented solid or
+// for an upward-facing open sheet whose footprint covers the region simulated. A mesh that is
+// neither (a box with its top faces missing, an inside-out tool) used to be accepted and gave
+// 1.5x the soil or 3.6x the carved volume; these checks refuse it with the reason.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/types.h"
+
+namespace terracut {
+
+struct MeshTopology {
+  long triangles = 0;
+  long boundary_edges = 0;      ///< edges used by one triangle
+  long nonmanifold_edges = 0;   ///< edges used by more than two triangles
+  long misoriented_edges = 0;   ///< edges traversed twice in the same direction
+  double signed_volume = 0.0;   ///< sum of a . (b x c) / 6 [m^3]; > 0 for an outward solid
+  double up_area = 0.0;         ///< sum of the triangles' projected areas onto xy, signed by n_z [m^2]
+  Aabb bounds;                  ///< [m]
+  bool closed() const { return boundary_edges == 0 && nonmanifold_edges == 0 && misoriented_edges == 0; }
+};
+
+MeshTopology analyseMesh(const std::vector<Vec3>& vertices, const std::vector<Eigen::Vector3i>& triangles);
+
+/// A tool: closed, consistently oriented, positive signed volume. Throws Error naming `name`.
+void checkToolMesh(const MeshTopology& t, const std::string& name);
+
+/// A terrain: a closed outward solid, or an open, consistently oriented sheet facing up
+/// (positive up_area) that, when `grid` is given, covers its x-y extent (bounds and net
+/// projected area). Throws Error naming `name` and the reason.
+void checkTerrainMesh(const MeshTopology& t, const std::string& name, const Aabb* grid);
+
+}  // namespace terracut

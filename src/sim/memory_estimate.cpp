@@ -1,0 +1,111 @@
+#include "sim/memory_estimate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <unistd.h>
+
+#include "core/error.h"
+#include "levelset/sparse_grid.h"
+
+namespace terracut {
+
+double MemoryEstimate::total() const {
+  double t = 0.0;
+  for (const MemoryTerm& m : terms) t += m.bytes;
+  return t;
+}
+
+std::string MemoryEstimate::table() const {
+  std::vector<MemoryTerm> sorted = terms;
+  std::sort(sorted.begin(), sorted.end(), [](const MemoryTerm& a, const MemoryTerm& b) { return a.bytes > b.bytes; });
+  std::string out;
+  for (const MemoryTerm& m : sorted) out += "  " + m.what + " (" + m.keys + "): " + formatBytes(m.bytes) + "\n";
+  return out;
+}
+
+MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
+  MemoryEstimate e;
+  constexpr double B = SparseGrid::kBlock;
+  double bd[3];
+  for (int a = 0; a < 3; ++a) {
+    const double n = std::floor((s.grid.max[a] - s.grid.min[a]) / s.grid.dx + 1e-9) + 1.0;
+    bd[a] = std::ceil(n / B);
+  }
+  const double blocks = bd[0] * bd[1] * bd[2];
+  // Per block: slot index and version (4 + 4 B) and the fill's state byte. Dense blocks: a
+  // terrain surface crosses each block column about once and spans two blocks vertically
+  // (the band is +-dx), twice that for the tool's carved surface and meshing headroom.
+  const double dense = std::min(blocks, 4.0 * bd[0] * bd[1]);
+  const double block_bytes = B * B * B * sizeof(float);
+  e.terms.push_back({"grid", "grid.dx, grid.min, grid.max", blocks * 9.0 + dense * block_bytes * 1.5});
+  if (s.particles.enabled) {
+    // btRigidBody, its motion state and broadphase proxy, the sphere shape: ~1.5 kB.
+    e.terms.push_back({"particles", "particles.max_count", double(s.particles.max_count) * 1.5e3});
+  }
+  const double steps = std::ceil(s.duration / s.dt);
+  double per_step = kLogBytesPerStep;
+  if (log_slices || s.cutting.log_slices) {
+    double width = 0.0;
+    if (s.tool.shape.type == "plate") width = s.tool.shape.width;
+    if (s.tool.shape.type == "box") width = s.tool.shape.box_max.x() - s.tool.shape.box_min.x();
+    per_step += std::ceil(width / s.cutting.slice_width) * kLogBytesPerSlice;
+  }
+  e.terms.push_back({"step log", "dt, duration" + std::string(log_slices || s.cutting.log_slices ? ", cutting.slice_width" : ""),
+                     steps * per_step});
+  if (render) {
+    // RGBA8 readback, 4x multisampled colour and depth renderbuffers, PNG encoding.
+    e.terms.push_back({"frames", "render.width, render.height",
+                       double(s.render.width) * s.render.height * (4.0 + 4.0 * 8.0 + 4.0)});
+  }
+  return e;
+}
+
+double physicalMemoryBytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES);
+  const long page = ::sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
+}
+
+double defaultMemoryBudget() {
+  const double phys = physicalMemoryBytes();
+  return phys > 0.0 ? 0.5 * phys : 8.0 * 1024.0 * 1024.0 * 1024.0;
+}
+
+std::string formatBytes(double bytes) {
+  char buf[64];
+  if (bytes >= 1e9) {
+    std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
+  } else if (bytes >= 1e6) {
+    std::snprintf(buf, sizeof buf, "%.3g MB", bytes / 1e6);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.3g kB", bytes / 1e3);
+  }
+  return buf;
+}
+
+double parseBytes(const std::string& text, const std::string& flag) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || !std::isfinite(v) || v <= 0.0)
+    throw Error(flag + ": expected a positive size such as 2G, 512M or 1000000, got '" + text + "'");
+  std::string unit(end);
+  double scale = 1.0;
+  if (unit.empty() || unit == "B") {
+    scale = 1.0;
+  } else if (unit == "k" || unit == "K" || unit == "kB" || unit == "KiB") {
+    scale = 1024.0;
+  } else if (unit == "M" || unit == "MB" || unit == "MiB") {
+    scale = 1024.0 * 1024.0;
+  } else if (unit == "G" || unit == "GB" || unit == "GiB") {
+    scale = 1024.0 * 1024.0 * 1024.0;
+  } else if (unit == "T" || unit == "TB" || unit == "TiB") {
+    scale = 1024.0 * 1024.0 * 1024.0 * 1024.0;
+  } else {
+    throw Error(flag + ": unknown unit '" + unit + "' in '" + text + "' (use k, M, G or T)");
+  }
+  return v * scale;
+}
+
+}  // namespace terracut

@@ -1,0 +1,48 @@
+// Memory a run will need, estimated from the scene before anything is allocated, so that a
+// scene too large for the machine is refused at once with the keys responsible, instead of
+// dying in std::bad_alloc after minutes (docs/hostile_input.md, "Resource limits").
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "scene/scene.h"
+
+namespace terracut {
+
+struct MemoryTerm {
+  std::string what;    ///< "grid", "particles", "step log", "frames"
+  std::string keys;    ///< the scene keys that set it ("grid.dx, grid.min, grid.max")
+  double bytes = 0.0;  ///< estimate [B]
+};
+
+struct MemoryEstimate {
+  std::vector<MemoryTerm> terms;
+  double total() const;        ///< [B]
+  std::string table() const;   ///< one line per term, largest first, in MB/GB
+};
+
+/// Upper-end estimate of the peak resident memory of `terracut run` for this scene [B]:
+/// grid block tables and the dense blocks of one surface layer (two blocks per column, times
+/// 2 for carving and meshing), Bullet bodies of particles.max_count particles, the step log
+/// kept in memory (kLogBytesPerStep per step, kLogBytesPerSlice per slice and step with
+/// slices logged), the renderer's buffers. Heightmaps are bounded by their loader (sizes
+/// checked against the file's length).
+MemoryEstimate estimateMemory(const Scene& scene, bool log_slices, bool render);
+
+/// Bytes per step record of the in-memory log (nlohmann::json nodes of ~40 numbers) [B].
+constexpr double kLogBytesPerStep = 6.0e3;
+/// Bytes per slice record and step when slices are logged [B].
+constexpr double kLogBytesPerSlice = 2.5e3;
+
+/// Physical memory of the machine [B] (0 when unknown).
+double physicalMemoryBytes();
+/// Default --max-memory: half the physical memory (8 GiB when unknown) [B].
+double defaultMemoryBudget();
+/// "1.5 GB", "320 MB".
+std::string formatBytes(double bytes);
+/// Parse "2G", "512M", "1.5GiB", "100000" (bytes) [B]; throws Error naming `flag`.
+double parseBytes(const std::string& text, const std::string& flag);
+
+}  // namespace terracut
