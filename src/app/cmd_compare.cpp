@@ -9,10 +9,11 @@
 // Defaults: T = 8 (of 255, per pixel, largest channel difference), F = 0.01.
 // --diff writes |A - B| x 4 per channel (clamped) as a PNG, atomically.
 #include <cstdio>
-#include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "app/cli_support.h"
 #include "app/commands.h"
 #include "core/error.h"
 #include "render/image.h"
@@ -22,71 +23,46 @@ namespace terracut::app {
 
 namespace {
 
-void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: terracut compare A.png B.png [--tol T] [--max-fraction F] [--diff OUT.png]\n"
-               "  a pixel differs when max over R,G,B of |a-b| > T (0..255, default 8);\n"
-               "  the images match when the fraction of differing pixels <= F (default 0.01).\n"
-               "  exit 0 match, 1 mismatch (a size mismatch included), 2 bad input.\n");
-}
+struct CompareArgs {
+  std::vector<std::string> files;
+  double tol = 8.0;
+  double max_fraction = 0.01;
+  std::string diff_path;
+};
 
-double parseNumber(const std::string& flag, const char* text) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  if (end == text || *end != '\0')
-    throw Error("compare: " + flag + " expects a number, got '" + text + "'");
-  return v;
+int runCompare(const CompareArgs& a) {
+  CompareOptions opt;
+  opt.tol = static_cast<int>(a.tol);
+  opt.max_fraction = a.max_fraction;
+  const Image img_a = readPng(a.files[0]);
+  const Image img_b = readPng(a.files[1]);
+  const CompareResult r = compareImages(img_a, img_b, opt);
+  std::printf("%s\n", r.json().c_str());
+  if (!r.size_match) {
+    std::fprintf(stderr, "terracut compare: sizes differ: %s is %dx%d, %s is %dx%d%s\n", a.files[0].c_str(),
+                 img_a.width, img_a.height, a.files[1].c_str(), img_b.width, img_b.height,
+                 a.diff_path.empty() ? "" : " (no diff image written)");
+    return 1;
+  }
+  if (!a.diff_path.empty()) writePng(a.diff_path, diffImage(img_a, img_b));
+  return r.match ? 0 : 1;
 }
 
 }  // namespace
 
-int cmdCompare(int argc, char** argv) {
-  std::vector<std::string> files;
-  CompareOptions opt;
-  std::string diff_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) throw Error("compare: " + a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      usage(stdout);
-      return 0;
-    } else if (a == "--tol") {
-      const double t = parseNumber(a, value());
-      if (t != static_cast<int>(t) || t < 0 || t > 255)
-        throw Error("compare: --tol must be an integer in 0..255, got " + std::string(argv[i]));
-      opt.tol = static_cast<int>(t);
-    } else if (a == "--max-fraction") {
-      opt.max_fraction = parseNumber(a, value());
-    } else if (a == "--diff") {
-      diff_path = value();
-    } else if (a.size() > 1 && a[0] == '-') {
-      std::fprintf(stderr, "terracut compare: unknown option '%s'\n", a.c_str());
-      usage(stderr);
-      return 2;
-    } else {
-      files.push_back(a);
-    }
-  }
-  if (files.size() != 2) {
-    std::fprintf(stderr, "terracut compare: expected two images, got %zu\n", files.size());
-    usage(stderr);
-    return 2;
-  }
-  const Image img_a = readPng(files[0]);
-  const Image img_b = readPng(files[1]);
-  const CompareResult r = compareImages(img_a, img_b, opt);
-  std::printf("%s\n", r.json().c_str());
-  if (!r.size_match) {
-    std::fprintf(stderr, "terracut compare: sizes differ: %s is %dx%d, %s is %dx%d%s\n",
-                 files[0].c_str(), img_a.width, img_a.height, files[1].c_str(), img_b.width,
-                 img_b.height, diff_path.empty() ? "" : " (no diff image written)");
-    return 1;
-  }
-  if (!diff_path.empty()) writePng(diff_path, diffImage(img_a, img_b));
-  return r.match ? 0 : 1;
+void addCompareCommand(CLI::App& root, int& exit_code) {
+  auto args = std::make_shared<CompareArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "compare",
+      "Compare two PNG images: a pixel differs when max over R,G,B of |a-b| > T; the images match when the "
+      "fraction of differing pixels <= F. Prints one JSON line.");
+  cmd->add_option("images", args->files, "the two images A.png B.png")->required()->expected(2);
+  addNumber(*cmd, "--tol", args->tol, "per-pixel tolerance T (largest channel difference, of 255)",
+            NumberRange{0.0, 255.0, false, false, true});
+  addNumber(*cmd, "--max-fraction", args->max_fraction, "largest fraction F of differing pixels", NumberRange{0.0, 1.0});
+  cmd->add_option("--diff", args->diff_path, "write |A - B| x 4 per channel as a PNG (atomically)");
+  cmd->footer("Exit 0 match, 1 mismatch (a size mismatch included), 2 bad input.");
+  cmd->callback([args, &exit_code] { runCommand("compare", exit_code, [&] { return runCompare(*args); }); });
 }
 
 }  // namespace terracut::app

@@ -1,13 +1,16 @@
 // `terracut fee`: the 2D FEE model of one wedge (cutting/fee.h) from the command line, one
-// JSON object on stdout (SPEC section 9). Angles in degrees at this boundary.
+// JSON object on stdout (docs/outputs.md). Angles in degrees at this boundary. Every flag is
+// range-checked so that no input overflows a printed number: the output is all finite, or
+// the command fails naming the inputs (exit 2).
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
+#include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "app/cli_support.h"
 #include "app/commands.h"
 #include "core/error.h"
 #include "cutting/fee.h"
@@ -18,97 +21,47 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-void printHelp() {
-  std::printf(
-      "usage: terracut fee --rho_deg R --depth D [options]\n"
-      "\n"
-      "Evaluates the Fundamental Equation of Earthmoving with trial wedges (paper Eq. 1-3)\n"
-      "for one 2D wedge and prints one JSON object (per unit tool width).\n"
-      "\n"
-      "required:\n"
-      "  --rho_deg R        tool/soil angle rho, inside the soil, in (0, 180) [deg]\n"
-      "  --depth D          tool penetration d, perpendicular to the slope line [m]\n"
-      "options (default):\n"
-      "  --alpha_deg A      slope inclination, positive rising away from the tool (0) [deg]\n"
-      "  --phi_deg P        internal friction angle (35) [deg]\n"
-      "  --delta_deg P      tool/soil friction angle (20) [deg]\n"
-      "  --gamma G          specific weight (17658) [N/m^3]\n"
-      "  --c C              cohesion (0) [Pa]\n"
-      "  --ca C             tool/soil adhesion (0) [Pa]\n"
-      "  --Q Q              surcharge per unit width (0) [N/m]\n"
-      "  --v_bw V           v_bw . i_b, blade speed relative to the wedge along the blade,\n"
-      "                     positive up the blade (0) [m/s]. Eq. 3: delta' = tanh(-c1 V) delta,\n"
-      "                     c_a' = tanh(-c1 V) c_a, so the default V = 0 gives delta' = 0 and\n"
-      "                     c_a' = 0; use a negative V (e.g. -1) for the classic static case\n"
-      "                     (wedge sliding up the blade, delta' ~ delta).\n"
-      "  --v_h H --v_u U    instead of --v_bw: the slice velocity (h, u) [m/s]; v_bw is then\n"
-      "                     found by the beta/delta' fixed point (solveFeeWithVelocity)\n"
-      "  --c1 C             velocity smoothing c_1 of Eq. 3 (100) [s/m]\n"
-      "  --k_sing K         singular resistance at the nominal depth (1e6) [N/m]\n"
-      "  --nominal_depth D  depth of that resistance (1) [m]\n"
-      "  --help             this text\n"
-      "\n"
-      "output keys: beta_deg, N_gamma, N_c, N_Q, N_a, force_per_width, normal_per_width,\n"
-      "tangential_per_width, tool_force_per_width [h, u], delta_eff_deg, ca_eff, v_bw,\n"
-      "singular, clamped_negative, active, velocity_iterations, velocity_converged, inputs.\n"
-      "Exit code 2 on a missing or non-numeric value or an unknown flag.\n");
-}
+struct FeeArgs {
+  double rho_deg = NAN, depth = NAN, alpha_deg = 0.0, phi_deg = 35.0, delta_deg = 20.0, gamma = 17658.0;
+  double c = 0.0, ca = 0.0, Q = 0.0, v_bw = 0.0, v_h = 0.0, v_u = 0.0, c1 = 100.0, k_sing = 1.0e6;
+  double nominal_depth = 1.0;
+};
 
-double parseNumber(const std::string& flag, const char* text) {
-  char* end = nullptr;
-  const double v = std::strtod(text, &end);
-  if (end == text || *end != '\0' || !std::isfinite(v))
-    throw Error("--" + flag + ": '" + text + "' is not a finite number");
-  return v;
-}
-
-}  // namespace
-
-int cmdFee(int argc, char** argv) {
-  // Every flag with its default; NAN marks a value that must be given.
-  std::map<std::string, double> values = {
-      {"rho_deg", NAN}, {"depth", NAN},     {"alpha_deg", 0.0},   {"phi_deg", 35.0},
-      {"delta_deg", 20.0}, {"gamma", 17658.0}, {"c", 0.0},       {"ca", 0.0},
-      {"Q", 0.0},       {"v_bw", 0.0},     {"v_h", 0.0},         {"v_u", 0.0},
-      {"c1", 100.0},    {"k_sing", 1.0e6}, {"nominal_depth", 1.0}};
-  std::map<std::string, bool> given;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--help" || arg == "-h") {
-      printHelp();
-      return 0;
+/// First non-finite number in `j` (its JSON path), or "" when all are finite.
+std::string firstNonFinite(const nlohmann::ordered_json& j, const std::string& path = "") {
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) return path.empty() ? "(value)" : path;
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::string p = firstNonFinite(it.value(), path.empty() ? it.key() : path + "." + it.key());
+      if (!p.empty()) return p;
     }
-    if (arg.rfind("--", 0) != 0) throw Error("unexpected argument '" + arg + "' (see terracut fee --help)");
-    const std::string name = arg.substr(2);
-    if (!values.count(name)) throw Error("unknown flag '" + arg + "' (see terracut fee --help)");
-    if (given[name]) throw Error("flag '" + arg + "' given twice");
-    if (i + 1 >= argc) throw Error("--" + name + ": missing value");
-    values[name] = parseNumber(name, argv[++i]);
-    given[name] = true;
+  } else if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i) {
+      const std::string p = firstNonFinite(j[i], path + "[" + std::to_string(i) + "]");
+      if (!p.empty()) return p;
+    }
   }
-  for (const char* req : {"rho_deg", "depth"})
-    if (!given[req]) throw Error(std::string("--") + req + " is required (see terracut fee --help)");
-  const bool slice_velocity = given["v_h"] || given["v_u"];
-  if (slice_velocity && given["v_bw"]) throw Error("--v_bw cannot be combined with --v_h/--v_u");
+  return "";
+}
 
+int runFee(const FeeArgs& a, bool slice_velocity) {
   SoilParams soil;
-  soil.gamma = values["gamma"];
-  soil.phi = values["phi_deg"] * kDeg;
-  soil.c = values["c"];
-  soil.delta = values["delta_deg"] * kDeg;
-  soil.ca = values["ca"];
-  soil.c1 = values["c1"];
-  soil.k_sing = values["k_sing"];
-  soil.nominal_depth = values["nominal_depth"];
+  soil.gamma = a.gamma;
+  soil.phi = a.phi_deg * kDeg;
+  soil.c = a.c;
+  soil.delta = a.delta_deg * kDeg;
+  soil.ca = a.ca;
+  soil.c1 = a.c1;
+  soil.k_sing = a.k_sing;
+  soil.nominal_depth = a.nominal_depth;
   WedgeInput in;
-  in.alpha = values["alpha_deg"] * kDeg;
-  in.rho = values["rho_deg"] * kDeg;
-  in.depth = values["depth"];
-  in.Q = values["Q"];
+  in.alpha = a.alpha_deg * kDeg;
+  in.rho = a.rho_deg * kDeg;
+  in.depth = a.depth;
+  in.Q = a.Q;
 
-  const FeeResult r = slice_velocity
-                          ? solveFeeWithVelocity(soil, in, Vec2(values["v_h"], values["v_u"]), 0.0)
-                          : solveFee(soil, in, values["v_bw"]);
+  const FeeResult r = slice_velocity ? solveFeeWithVelocity(soil, in, Vec2(a.v_h, a.v_u), 0.0)
+                                     : solveFee(soil, in, a.v_bw);
   const Vec2 f = toolForcePerWidth(r, in);
 
   nlohmann::ordered_json out;
@@ -131,18 +84,82 @@ int cmdFee(int argc, char** argv) {
   out["velocity_iterations"] = r.velocity_iterations;
   out["velocity_converged"] = r.velocity_converged;
   nlohmann::ordered_json echo;
-  for (const char* k : {"rho_deg", "alpha_deg", "phi_deg", "delta_deg", "depth", "gamma", "c", "ca",
-                        "Q", "c1", "k_sing", "nominal_depth"})
-    echo[k] = values[k];
+  const std::map<std::string, double> values = {
+      {"rho_deg", a.rho_deg}, {"alpha_deg", a.alpha_deg}, {"phi_deg", a.phi_deg}, {"delta_deg", a.delta_deg},
+      {"depth", a.depth},     {"gamma", a.gamma},         {"c", a.c},             {"ca", a.ca},
+      {"Q", a.Q},             {"c1", a.c1},               {"k_sing", a.k_sing},   {"nominal_depth", a.nominal_depth}};
+  for (const char* k : {"rho_deg", "alpha_deg", "phi_deg", "delta_deg", "depth", "gamma", "c", "ca", "Q", "c1",
+                        "k_sing", "nominal_depth"})
+    echo[k] = values.at(k);
   if (slice_velocity) {
-    echo["v_h"] = values["v_h"];
-    echo["v_u"] = values["v_u"];
+    echo["v_h"] = a.v_h;
+    echo["v_u"] = a.v_u;
   } else {
-    echo["v_bw"] = values["v_bw"];
+    echo["v_bw"] = a.v_bw;
   }
   out["inputs"] = echo;
+  const std::string bad = firstNonFinite(out);
+  if (!bad.empty()) {
+    throw Error(bad + " is not finite for --depth " + std::to_string(a.depth) + ", --gamma " + std::to_string(a.gamma) +
+                ", --c " + std::to_string(a.c) + ", --ca " + std::to_string(a.ca) + ", --Q " + std::to_string(a.Q) +
+                ", --k_sing " + std::to_string(a.k_sing) + ": an input is too large");
+  }
   std::printf("%s\n", out.dump(2).c_str());
   return 0;
+}
+
+}  // namespace
+
+void addFeeCommand(CLI::App& root, int& exit_code) {
+  auto args = std::make_shared<FeeArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "fee",
+      "Evaluate the Fundamental Equation of Earthmoving with trial wedges (paper Eq. 1-3) for one 2D wedge and "
+      "print one JSON object (per unit tool width).");
+  FeeArgs& a = *args;
+  // Ranges: the physical domain of each input, capped so that every product in Eq. 1-3 stays
+  // finite (the scene keys' limit of 1e12, docs/scene_keys.md).
+  const NumberRange angle_open{0.0, 180.0, true, true};
+  const NumberRange friction{0.0, 89.0};
+  const NumberRange nonneg{0.0, 1e12};
+  const NumberRange positive{0.0, 1e12, true};
+  const NumberRange speed{-1e4, 1e4};
+  addNumber(*cmd, "--rho_deg", a.rho_deg, "tool/soil angle rho, inside the soil [deg]", angle_open)->required();
+  addNumber(*cmd, "--depth", a.depth, "tool penetration d, perpendicular to the slope line [m]", NumberRange{0.0, 1e4})
+      ->required();
+  addNumber(*cmd, "--alpha_deg", a.alpha_deg, "slope inclination, positive rising away from the tool [deg]",
+            NumberRange{-90.0, 90.0, true, true});
+  addNumber(*cmd, "--phi_deg", a.phi_deg, "internal friction angle [deg]", friction);
+  addNumber(*cmd, "--delta_deg", a.delta_deg, "tool/soil friction angle [deg]", friction);
+  addNumber(*cmd, "--gamma", a.gamma, "specific weight [N/m^3]", nonneg);
+  addNumber(*cmd, "--c", a.c, "cohesion [Pa]", nonneg);
+  addNumber(*cmd, "--ca", a.ca, "tool/soil adhesion [Pa]", nonneg);
+  addNumber(*cmd, "--Q", a.Q, "surcharge per unit width [N/m]", nonneg);
+  auto* v_bw = addNumber(*cmd, "--v_bw", a.v_bw,
+                         "v_bw . i_b, blade speed relative to the wedge along the blade, positive up the blade "
+                         "[m/s]. Eq. 3: delta' = tanh(-c1 V) delta, c_a' = tanh(-c1 V) c_a, so the default V = 0 "
+                         "gives delta' = 0 and c_a' = 0; use a negative V (e.g. -1) for the classic static case "
+                         "(wedge sliding up the blade, delta' ~ delta).",
+                         speed);
+  auto* v_h = addNumber(*cmd, "--v_h", a.v_h,
+                        "instead of --v_bw: the slice velocity h component [m/s]; v_bw is then found by the "
+                        "beta/delta' fixed point (solveFeeWithVelocity)",
+                        speed);
+  auto* v_u = addNumber(*cmd, "--v_u", a.v_u, "instead of --v_bw: the slice velocity u component [m/s]", speed);
+  v_bw->excludes(v_h);
+  v_bw->excludes(v_u);
+  addNumber(*cmd, "--c1", a.c1, "velocity smoothing c_1 of Eq. 3 [s/m]", NumberRange{0.0, 1e6});
+  addNumber(*cmd, "--k_sing", a.k_sing, "singular resistance at the nominal depth [N/m]", nonneg);
+  addNumber(*cmd, "--nominal_depth", a.nominal_depth, "depth of that resistance [m]", positive);
+  cmd->footer(
+      "Output keys: beta_deg, N_gamma, N_c, N_Q, N_a, force_per_width, normal_per_width, tangential_per_width, "
+      "tool_force_per_width [h, u], delta_eff_deg, ca_eff, v_bw, singular, clamped_negative, active, "
+      "submerged_length, velocity_iterations, velocity_converged, inputs. Exit code 2 on a missing, non-numeric, "
+      "non-finite or out-of-range value, an unknown flag, or an output that would not be finite.");
+  cmd->callback([args, v_h, v_u, &exit_code] {
+    const bool slice_velocity = v_h->count() > 0 || v_u->count() > 0;
+    runCommand("fee", exit_code, [&] { return runFee(*args, slice_velocity); });
+  });
 }
 
 }  // namespace terracut::app

@@ -1,19 +1,26 @@
 // terracut run SCENE.json --out DIR [--set key.path=value ...] [--no-render] [--slices]
-//              [--quiet]
+//              [--quiet] [--overwrite] [--max-memory SIZE]
 // Steps a scene and writes forces.json, summary.json, scene.resolved.json, timings.json and
 // (unless --no-render or render.enabled is false) frames/frame_%05d.png into DIR.
+// Before the first step: the scene is validated, its memory estimated against --max-memory
+// (sim/memory_estimate.h) and DIR checked (app/output_dir.h); the outputs appear in DIR in
+// one rename at the end, or not at all (also on SIGINT/SIGTERM: exit 130/143).
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cstdio>
-#include <cstring>
+#include <memory>
 #include <string>
 #include <unistd.h>
 #include <vector>
 
+#include "app/cli_support.h"
 #include "app/commands.h"
 #include "app/frame_writer.h"
 #include "app/output_dir.h"
 #include "core/error.h"
 #include "scene/scene.h"
+#include "sim/memory_estimate.h"
 #include "sim/simulation.h"
 #include "sim/timing.h"
 
@@ -21,98 +28,104 @@ namespace terracut::app {
 
 namespace {
 
-void runUsage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: terracut run SCENE.json --out DIR [--set key.path=value ...] [--no-render]\n"
-               "                    [--slices] [--quiet]\n"
-               "  --out DIR      output folder (created; files in it are replaced)\n"
-               "  --set K=V      override a scene key, e.g. --set soil.phi_deg=30 (repeatable)\n"
-               "  --no-render    do not write frames even if render.enabled is true\n"
-               "  --slices       log per-slice records in forces.json (cutting.log_slices)\n"
-               "  --quiet        no progress output\n");
+struct RunArgs {
+  std::string scene_path, out_dir, max_memory;
+  std::vector<std::string> overrides;
+  bool no_render = false, slices = false, quiet = false, overwrite = false;
+};
+
+// The signal that asked the run to stop (0: none). The handler only stores it; the step
+// loop checks it between steps and unwinds, so the staging folder is removed by its
+// destructor and DIR stays untouched. A second signal gets the default action.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+void onStopSignal(int sig) {
+  g_stop_signal = sig;
+  std::signal(sig, SIG_DFL);
 }
+
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop_signal = 0;
+    old_int_ = std::signal(SIGINT, onStopSignal);
+    old_term_ = std::signal(SIGTERM, onStopSignal);
+  }
+  ~StopSignals() {
+    std::signal(SIGINT, old_int_);
+    std::signal(SIGTERM, old_term_);
+  }
+
+ private:
+  void (*old_int_)(int) = SIG_DFL;
+  void (*old_term_)(int) = SIG_DFL;
+};
 
 /// Progress on stderr: a live line on a terminal, a line every 10% otherwise.
 class Progress {
  public:
-  Progress(int total, bool quiet) : total_(total), quiet_(quiet), tty_(::isatty(2)) {}
-  void update(int done, double sim_t) {
+  Progress(long long total, bool quiet) : total_(total), quiet_(quiet), tty_(::isatty(2)) {}
+  void update(long long done, double sim_t) {
     if (quiet_ || total_ <= 0) return;
     const double wall = clock_.ms() / 1000.0;
-    const int pct = int(100.0 * done / total_);
+    const int pct = int(100.0 * double(done) / double(total_));
     if (tty_) {
       if (wall - last_ < 0.25 && done != total_) return;
       last_ = wall;
-      std::fprintf(stderr, "\r  step %d/%d  t = %.2f s  %3d%%  %.1f s elapsed", done, total_, sim_t, pct, wall);
+      std::fprintf(stderr, "\r  step %lld/%lld  t = %.2f s  %3d%%  %.1f s elapsed", done, total_, sim_t, pct, wall);
       if (done == total_) std::fprintf(stderr, "\n");
     } else if (pct / 10 != last_pct_ / 10 || done == total_) {
       last_pct_ = pct;
-      std::fprintf(stderr, "  step %d/%d (%d%%), %.1f s elapsed\n", done, total_, pct, wall);
+      std::fprintf(stderr, "  step %lld/%lld (%d%%), %.1f s elapsed\n", done, total_, pct, wall);
     }
   }
 
  private:
-  int total_;
+  long long total_;
   bool quiet_, tty_;
   Stopwatch clock_;
   double last_ = -1.0;
   int last_pct_ = 0;
 };
 
-}  // namespace
+/// First step record that counts repaired non-finite values (-1: none).
+long firstRepairedStep(const nlohmann::json& forces) {
+  if (!forces.contains("steps")) return -1;
+  for (const auto& s : forces["steps"])
+    if (s.contains("nonfinite_repaired")) return s.value("step", 0L);
+  return -1;
+}
 
-int cmdRun(int argc, char** argv) {
-  std::string scene_path, out_dir;
-  std::vector<std::string> overrides;
-  bool no_render = false, slices = false, quiet = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char* flag) -> std::string {
-      if (i + 1 >= argc) throw Error(std::string(flag) + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      runUsage(stdout);
-      return 0;
-    } else if (a == "--out") {
-      out_dir = value("--out");
-    } else if (a == "--set") {
-      overrides.push_back(value("--set"));
-    } else if (a.rfind("--set=", 0) == 0) {
-      overrides.push_back(a.substr(6));
-    } else if (a == "--no-render") {
-      no_render = true;
-    } else if (a == "--slices") {
-      slices = true;
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      throw Error("unknown option '" + a + "' (see terracut run --help)");
-    } else if (scene_path.empty()) {
-      scene_path = a;
-    } else {
-      throw Error("unexpected argument '" + a + "'");
-    }
-  }
-  if (scene_path.empty() || out_dir.empty()) {
-    runUsage(stderr);
-    return 2;
+int runScene(const RunArgs& a) {
+  StopSignals signals;  // from the start: a signal during loading also leaves DIR untouched
+  const Scene scene = loadScene(a.scene_path, a.overrides);
+  const bool render = scene.render.enabled && !a.no_render;
+  const std::int64_t steps = scene.stepCount();
+
+  // Resources before anything large is allocated.
+  const double budget = a.max_memory.empty() ? defaultMemoryBudget() : parseBytes(a.max_memory, "--max-memory");
+  const MemoryEstimate mem = estimateMemory(scene, a.slices, render);
+  if (mem.total() > budget) {
+    throw Error(a.scene_path + ": the run needs an estimated " + formatBytes(mem.total()) + ", more than --max-memory " +
+                formatBytes(budget) + (a.max_memory.empty() ? " (half the physical memory)" : "") + ":\n" +
+                mem.table() + "  (coarsen grid.dx, shrink grid.min/max, raise dt, or give a larger --max-memory)");
   }
 
-  const Scene scene = loadScene(scene_path, overrides);
-  const bool render = scene.render.enabled && !no_render;
-  OutputDir out(out_dir);
+  // The output folder before the first step: a bad --out fails now, not after the run.
+  OutputDir out(a.out_dir, a.overwrite);
   out.writeJson("scene.resolved.json", resolvedJson(scene), 2);
 
   SimulationOptions opt;
-  opt.log_slices = slices;
+  opt.log_slices = a.slices;
   opt.need_mesh = render;
-  if (!quiet) std::fprintf(stderr, "terracut: %s, %d steps of %g s\n", scene.name.c_str(), scene.stepCount(), scene.dt);
+  if (!a.quiet)
+    std::fprintf(stderr, "terracut: %s, %lld steps of %g s, estimated memory %s\n", scene.name.c_str(),
+                 static_cast<long long>(steps), scene.dt, formatBytes(mem.total()).c_str());
   Simulation sim(scene, opt);
   std::unique_ptr<FrameWriter> frames;
   if (render) frames = std::make_unique<FrameWriter>(scene, out.staging() / "frames");
 
-  Progress progress(sim.stepCount(), quiet);
+  Progress progress(sim.stepCount(), a.quiet);
   std::vector<double> frame_ms;  // wall time per rendered frame [ms]
   if (frames) {
     Stopwatch sw;
@@ -120,6 +133,7 @@ int cmdRun(int argc, char** argv) {
     frame_ms.push_back(sw.ms());
   }
   while (!sim.done()) {
+    if (g_stop_signal) break;
     sim.step();
     if (frames && sim.stepIndex() % scene.render.every == 0) {
       Stopwatch sw;
@@ -129,11 +143,25 @@ int cmdRun(int argc, char** argv) {
     }
     progress.update(sim.stepIndex(), sim.time());
   }
+  if (g_stop_signal) {
+    const int sig = g_stop_signal;
+    std::fprintf(stderr, "terracut run: %s after step %d; %s left unchanged\n", sig == SIGINT ? "interrupted" : "terminated",
+                 sim.stepIndex(), a.out_dir.c_str());
+    return 128 + sig;  // the staging folder goes with `out`
+  }
 
-  out.writeJson("forces.json", sim.forcesJson(), 1);
+  const nlohmann::json forces = sim.forcesJson();
+  const long repaired = firstRepairedStep(forces);
+  if (repaired >= 0) {
+    throw Error(a.scene_path + ": step " + std::to_string(repaired) +
+                " computed a non-finite force, torque or pose (an overflow); the inputs are too large for the "
+                "model (soil.c, soil.ca, soil.gamma, soil.k_sing, tool.motion.*): nothing was written");
+  }
+  out.writeJson("forces.json", forces, 1);
   out.writeJson("timings.json", sim.timingsJson(), -1);
   nlohmann::json summary = sim.summaryJson();
   summary["frames"] = frames ? frames->count() : 0;
+  summary["memory_estimate_bytes"] = mem.total();
   if (!frame_ms.empty()) {
     // Per frame, not per step: the first frame includes shader compilation and uploads.
     summary["render_ms_per_frame"] = {{"median_ms", median(frame_ms)},
@@ -144,12 +172,40 @@ int cmdRun(int argc, char** argv) {
   }
   out.writeJson("summary.json", summary, 2);
   out.commit();
-  if (!quiet) {
-    std::fprintf(stderr, "terracut: wrote %s/{forces,summary,timings,scene.resolved}.json", out_dir.c_str());
-    if (frames) std::fprintf(stderr, " and %d frames in %s/frames/", frames->count(), out_dir.c_str());
+  if (!a.quiet) {
+    std::fprintf(stderr, "terracut: wrote %s/{forces,summary,timings,scene.resolved}.json", a.out_dir.c_str());
+    if (frames) std::fprintf(stderr, " and %d frames in %s/frames/", frames->count(), a.out_dir.c_str());
     std::fprintf(stderr, "\n");
   }
   return 0;
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& root, int& exit_code) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "run",
+      "Step a scene; write forces.json, summary.json, scene.resolved.json, timings.json and frames/ into DIR.");
+  cmd->add_option("scene", args->scene_path, "scene file (JSON, docs/scene_keys.md)")->required();
+  cmd->add_option("--out", args->out_dir,
+                  "output folder; created, or replaced whole if a previous run wrote it (see --overwrite)")
+      ->required();
+  cmd->add_option("--set", args->overrides, "override a scene key, e.g. --set soil.phi_deg=30 (repeatable)")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false);
+  cmd->add_flag("--no-render", args->no_render, "do not write frames even if render.enabled is true");
+  cmd->add_flag("--slices", args->slices, "log per-slice records in forces.json (cutting.log_slices)");
+  cmd->add_flag("--quiet", args->quiet, "no progress output");
+  cmd->add_flag("--overwrite", args->overwrite,
+                "allow replacing a non-empty --out folder that terracut run did not write (its whole content)");
+  cmd->add_option("--max-memory", args->max_memory,
+                  "refuse a scene whose estimated memory exceeds SIZE (e.g. 2G, 512M; default half the "
+                  "physical memory)")
+      ->type_name("SIZE");
+  cmd->footer("Exit 0 ok, 2 bad input (the message names the key, flag or file; nothing is written), 1 runtime "
+              "failure, 130/143 interrupted by SIGINT/SIGTERM (DIR unchanged). Limits: docs/hostile_input.md.");
+  cmd->callback([args, &exit_code] { runCommand("run", exit_code, [&] { return runScene(*args); }); });
 }
 
 }  // namespace terracut::app

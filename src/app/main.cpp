@@ -1,46 +1,35 @@
-// terracut: the command-line front end. Errors from the library arrive as exceptions; they
-// are printed here and turned into a non-zero exit code.
+// terracut: the command-line front end. One CLI11 parser; each subcommand registers itself
+// (app/commands.h) and stores its exit code. Usage errors print the message and a pointer
+// to --help and exit 2.
 #include <cstdio>
-#include <cstring>
-#include <exception>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "app/commands.h"
-#include "core/error.h"
-
-namespace {
-
-void usage(std::FILE* out) {
-  std::fprintf(out,
-               "usage: terracut <command> [options]\n"
-               "\n"
-               "commands:\n"
-               "  run SCENE.json --out DIR [--set key.path=value ...] [--no-render] [--slices]\n"
-               "                     step a scene; writes forces.json, summary.json,\n"
-               "                     scene.resolved.json, timings.json and frames/\n"
-               "  fee --rho_deg R --alpha_deg A ... evaluate the 2D FEE model (see fee --help)\n"
-               "  compare A.png B.png [--tol T] [--max-fraction F] [--diff OUT.png]\n"
-               "  keys [--markdown]  list every scene key with its unit and default\n");
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
-    usage(argc < 2 ? stderr : stdout);
-    return argc < 2 ? 2 : 0;
-  }
-  const std::string cmd = argv[1];
+  CLI::App root("terracut: level set soil, FEE cutting forces, particles and rendering", "terracut");
+  root.require_subcommand(1);
+  root.footer("Run 'terracut COMMAND --help' for the options of a command. Exit codes: 0 ok, 1 runtime "
+              "failure, 2 bad input or usage; run: 130/143 when interrupted.");
+  int exit_code = 0;
+  terracut::app::addRunCommand(root, exit_code);
+  terracut::app::addFeeCommand(root, exit_code);
+  terracut::app::addCompareCommand(root, exit_code);
+  terracut::app::addKeysCommand(root, exit_code);
   try {
-    if (cmd == "run") return terracut::app::cmdRun(argc - 1, argv + 1);
-    if (cmd == "fee") return terracut::app::cmdFee(argc - 1, argv + 1);
-    if (cmd == "compare") return terracut::app::cmdCompare(argc - 1, argv + 1);
-    if (cmd == "keys") return terracut::app::cmdKeys(argc - 1, argv + 1);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "terracut %s: error: %s\n", cmd.c_str(), e.what());
+    root.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return root.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return root.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string cmd;
+    for (const CLI::App* sub : root.get_subcommands()) cmd = sub->get_name();
+    std::fprintf(stderr, "terracut%s%s: error: %s\n", cmd.empty() ? "" : " ", cmd.c_str(), e.what());
+    std::fprintf(stderr, "Run 'terracut%s%s --help' for usage.\n", cmd.empty() ? "" : " ", cmd.c_str());
     return 2;
   }
-  std::fprintf(stderr, "terracut: unknown command '%s'\n\n", cmd.c_str());
-  usage(stderr);
-  return 2;
+  return exit_code;
 }

@@ -1,8 +1,15 @@
 #include "app/output_dir.h"
 
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <fcntl.h>
 #include <fstream>
+#include <signal.h>
+#include <sys/syscall.h>
 #include <system_error>
 #include <unistd.h>
+#include <vector>
 
 #include "core/error.h"
 
@@ -10,56 +17,163 @@ namespace fs = std::filesystem;
 
 namespace terracut::app {
 
+namespace {
+
+// renameat2(RENAME_EXCHANGE) through syscall(): glibc 2.28+ has a wrapper, but older
+// headers do not declare it. Returns false (errno set) when the kernel or file system
+// cannot exchange.
+bool exchangePaths(const fs::path& a, const fs::path& b) {
+#ifdef SYS_renameat2
+  constexpr unsigned kRenameExchange = 1u << 1;  // RENAME_EXCHANGE
+  return ::syscall(SYS_renameat2, AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), kRenameExchange) == 0;
+#else
+  errno = ENOSYS;
+  return false;
+#endif
+}
+
+bool processAlive(long pid) { return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM); }
+
+}  // namespace
+
+std::string firstNonFinite(const nlohmann::json& doc) {
+  // Iterative: the documents are shallow, but this also guards what we write.
+  std::vector<std::pair<const nlohmann::json*, std::string>> todo = {{&doc, ""}};
+  while (!todo.empty()) {
+    const auto [node, path] = todo.back();
+    todo.pop_back();
+    if (node->is_number_float()) {
+      if (!std::isfinite(node->get<double>())) return path.empty() ? "(document)" : path;
+    } else if (node->is_object()) {
+      for (auto it = node->rbegin(); it != node->rend(); ++it)
+        todo.push_back({&it.value(), path.empty() ? it.key() : path + "." + it.key()});
+    } else if (node->is_array()) {
+      for (size_t i = node->size(); i-- > 0;) todo.push_back({&(*node)[i], path + "[" + std::to_string(i) + "]"});
+    }
+  }
+  return "";
+}
+
 void writeFileAtomic(const fs::path& path, const std::string& bytes) {
   const fs::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error("cannot write " + tmp.string());
     out.write(bytes.data(), std::streamsize(bytes.size()));
-    if (!out) throw Error("write failed: " + tmp.string());
+    out.flush();
+    if (!out) throw Error("write failed (disk full?): " + tmp.string());
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
-    fs::remove(tmp);
+    fs::remove(tmp, ec);
     throw Error("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
   }
 }
 
-OutputDir::OutputDir(const fs::path& dir) : dir_(dir) {
+int removeStaleStaging(const fs::path& dir) {
+  const fs::path abs = fs::absolute(dir).lexically_normal();
+  const fs::path parent = abs.parent_path();
+  const std::string name = abs.filename().string();
+  int removed = 0;
   std::error_code ec;
-  const fs::path parent = fs::absolute(dir).parent_path();
+  if (!fs::is_directory(parent, ec)) return 0;
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    const std::string f = entry.path().filename().string();
+    for (const std::string& prefix : {"." + name + ".partial-", "." + name + ".old-"}) {
+      if (f.rfind(prefix, 0) != 0) continue;
+      const std::string pid_text = f.substr(prefix.size());
+      if (pid_text.empty() || pid_text.size() > 10 || pid_text.find_first_not_of("0123456789") != std::string::npos)
+        continue;
+      if (processAlive(std::stol(pid_text))) continue;
+      std::error_code rm;
+      fs::remove_all(entry.path(), rm);
+      if (!rm) ++removed;
+    }
+  }
+  return removed;
+}
+
+OutputDir::OutputDir(const fs::path& dir, bool overwrite) {
+  if (dir.empty()) throw Error("--out: empty path");
+  dir_ = fs::absolute(dir).lexically_normal();
+  if (dir_.filename().empty()) dir_ = dir_.parent_path();  // "out/" -> "out"
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(dir_, ec);
+  if (fs::exists(st)) {
+    if (!fs::is_directory(fs::status(dir_, ec))) {
+      throw Error("--out " + dir.string() + " exists and is not a folder; give a folder path");
+    }
+    const bool empty = fs::is_empty(dir_, ec);
+    if (ec) throw Error("--out " + dir.string() + ": cannot read the folder: " + ec.message());
+    // Ours: the marker, or (outputs of versions before the marker) forces.json and summary.json.
+    const bool ours = fs::is_regular_file(dir_ / kMarker, ec) ||
+                      (fs::is_regular_file(dir_ / "forces.json", ec) && fs::is_regular_file(dir_ / "summary.json", ec));
+    if (!empty && !ours && !overwrite) {
+      throw Error("--out " + dir.string() + " is a non-empty folder that terracut run did not write; its whole "
+                  "content would be replaced: give --overwrite to allow that, or choose another folder");
+    }
+  }
+  const fs::path parent = dir_.parent_path();
   fs::create_directories(parent, ec);
-  if (ec) throw Error("cannot create " + parent.string() + ": " + ec.message());
-  staging_ = parent / ("." + fs::absolute(dir).filename().string() + ".partial-" + std::to_string(::getpid()));
+  if (ec) throw Error("--out " + dir.string() + ": cannot create " + parent.string() + ": " + ec.message());
+  if (::access(parent.c_str(), W_OK | X_OK) != 0) {
+    throw Error("--out " + dir.string() + ": the folder " + parent.string() + " is not writable");
+  }
+  removeStaleStaging(dir_);
+  staging_ = parent / ("." + dir_.filename().string() + ".partial-" + std::to_string(::getpid()));
   fs::remove_all(staging_, ec);
-  fs::create_directories(staging_, ec);
-  if (ec) throw Error("cannot create " + staging_.string() + ": " + ec.message());
+  fs::create_directory(staging_, ec);
+  if (ec) throw Error("--out " + dir.string() + ": cannot create " + staging_.string() + ": " + ec.message());
+  writeFileAtomic(staging_ / kMarker, "written by terracut run; the folder is replaced whole by the next run\n");
 }
 
 OutputDir::~OutputDir() {
-  if (!committed_) {
+  if (!committed_ && !staging_.empty()) {
     std::error_code ec;
     fs::remove_all(staging_, ec);
   }
 }
 
 void OutputDir::writeJson(const std::string& name, const nlohmann::json& doc, int indent) const {
+  const std::string bad = firstNonFinite(doc);
+  if (!bad.empty()) {
+    throw Error(name + ": " + bad + " is not a finite number (an input made a computed quantity overflow)");
+  }
   writeFileAtomic(staging_ / name, doc.dump(indent) + "\n");
 }
 
 void OutputDir::commit() {
   std::error_code ec;
-  fs::create_directories(dir_, ec);
-  if (ec) throw Error("cannot create " + dir_.string() + ": " + ec.message());
-  for (const auto& entry : fs::directory_iterator(staging_)) {
-    const fs::path target = dir_ / entry.path().filename();
-    if (entry.is_directory()) fs::remove_all(target, ec);
-    fs::rename(entry.path(), target, ec);
-    if (ec) throw Error("cannot move " + entry.path().string() + " to " + target.string() + ": " + ec.message());
+  const fs::file_status st = fs::symlink_status(dir_, ec);
+  if (!fs::exists(st)) {
+    fs::rename(staging_, dir_, ec);
+    if (ec) throw Error("cannot move " + staging_.string() + " to " + dir_.string() + ": " + ec.message());
+    committed_ = true;
+    return;
   }
-  fs::remove_all(staging_, ec);
+  if (!fs::is_directory(fs::status(dir_, ec))) {
+    throw Error("--out " + dir_.string() + " became a file during the run; the outputs were not moved there");
+  }
+  if (exchangePaths(staging_, dir_)) {
+    committed_ = true;
+    fs::remove_all(staging_, ec);  // now the old content
+    return;
+  }
+  // No RENAME_EXCHANGE (old kernel, some file systems): move the old folder aside, then the
+  // staged one in; DIR is missing between the two renames but never holds a mix.
+  const fs::path old = dir_.parent_path() / ("." + dir_.filename().string() + ".old-" + std::to_string(::getpid()));
+  fs::remove_all(old, ec);
+  fs::rename(dir_, old, ec);
+  if (ec) throw Error("cannot move the old " + dir_.string() + " aside: " + ec.message());
+  fs::rename(staging_, dir_, ec);
+  if (ec) {
+    std::error_code back;
+    fs::rename(old, dir_, back);
+    throw Error("cannot move " + staging_.string() + " to " + dir_.string() + ": " + ec.message());
+  }
   committed_ = true;
+  fs::remove_all(old, ec);
 }
 
 }  // namespace terracut::app

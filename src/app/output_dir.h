@@ -1,6 +1,16 @@
-// Output staging for `terracut run`: everything is written into a hidden staging folder
-// beside DIR and moved into DIR only when the run succeeded, so a failed or interrupted run
-// never leaves half-written outputs (SPEC section 9).
+// Output folder of `terracut run` (docs/hostile_input.md, "The output folder"). Everything is
+// written into a staging folder `.NAME.partial-PID` beside DIR, and the staged folder
+// replaces DIR in one rename when the run succeeded, so DIR holds either the old outputs or
+// the new ones, never a mix and never half-written files:
+//   - DIR is checked before the first step: it must not be a file; an existing non-empty
+//     folder is replaced whole only if a previous `terracut run` wrote it (it holds the
+//     marker file `.terracut-run`) or `--overwrite` is given, otherwise the run is refused;
+//     the parent folder must be writable (the staging folder is created there at once).
+//   - The replacement is one renameat2(RENAME_EXCHANGE) when DIR exists (one rename(2)
+//     when it does not); the old content is then deleted. No stale frames/ survive a rerun.
+//   - A failed or interrupted (SIGINT/SIGTERM) run removes its staging folder and leaves
+//     DIR untouched; a killed one (SIGKILL, power loss) leaves only `.NAME.partial-PID`,
+//     which the next run into DIR removes when process PID is gone.
 #pragma once
 
 #include <filesystem>
@@ -12,14 +22,22 @@ namespace terracut::app {
 
 class OutputDir {
  public:
-  explicit OutputDir(const std::filesystem::path& dir);
+  /// Check `dir` and create the staging folder; throws terracut::Error naming `dir` when it
+  /// is a file, a foreign non-empty folder without `overwrite`, or not writable.
+  OutputDir(const std::filesystem::path& dir, bool overwrite);
   ~OutputDir();  ///< removes the staging folder unless commit() ran
+  OutputDir(const OutputDir&) = delete;
+  OutputDir& operator=(const OutputDir&) = delete;
   const std::filesystem::path& staging() const { return staging_; }
-  /// Write a JSON document into the staging folder (indent < 0: compact).
+  /// Write a JSON document into the staging folder (indent < 0: compact). Throws
+  /// terracut::Error naming the file and the JSON path of the first non-finite number:
+  /// every number written is finite (no `null` where a number belongs).
   void writeJson(const std::string& name, const nlohmann::json& doc, int indent = 1) const;
-  /// Move every staged file into the final folder (replacing files of the same name; an
-  /// old frames/ folder is replaced whole so that no stale frames remain).
+  /// Make the staged folder DIR (see above).
   void commit();
+
+  /// Name of the marker file a run leaves in its output folder.
+  static constexpr const char* kMarker = ".terracut-run";
 
  private:
   std::filesystem::path dir_;
@@ -27,7 +45,14 @@ class OutputDir {
   bool committed_ = false;
 };
 
+/// JSON path of the first number in `doc` that is not finite ("" when all are).
+std::string firstNonFinite(const nlohmann::json& doc);
+
 /// Write bytes to path atomically (temporary name in the same folder, then rename).
 void writeFileAtomic(const std::filesystem::path& path, const std::string& bytes);
+
+/// Remove `.NAME.partial-PID` (and `.NAME.old-PID`) folders beside `dir` whose process is
+/// gone; returns how many were removed.
+int removeStaleStaging(const std::filesystem::path& dir);
 
 }  // namespace terracut::app

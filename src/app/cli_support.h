@@ -1,0 +1,37 @@
+// What the subcommands share on top of CLI11: the one number parser of the command line
+// (finite decimals only, so that "1e999", "nan" and "inf" are errors naming the flag in every
+// command), range-checked number flags, and the wrapper that turns a command's exceptions
+// into its exit code and message.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace terracut::app {
+
+/// The whole of `text` as a finite double (strtod syntax, nothing after it); throws
+/// terracut::Error "FLAG: 'TEXT' is not a finite number" otherwise.
+double parseFiniteNumber(const std::string& text, const std::string& flag);
+
+struct NumberRange {
+  double lo = -1e300, hi = 1e300;
+  bool lo_open = false, hi_open = false;
+  bool integer = false;  ///< the value must be a whole number
+};
+
+/// Register `name` (e.g. "--depth") as a number flag stored in `target`, parsed with
+/// parseFiniteNumber and checked against `range`; the help shows `range` and the default
+/// (the value of `target` at registration). Errors name the flag.
+CLI::Option* addNumber(CLI::App& app, const std::string& name, double& target, const std::string& description,
+                       const NumberRange& range);
+
+/// Run `body` and store its exit code; terracut::Error (bad input) prints
+/// "terracut CMD: error: ..." and stores 2, any other exception stores 1.
+void runCommand(const std::string& command, int& exit_code, const std::function<int()>& body);
+
+/// "[lo, hi]" with open ends and infinities written as in the scene key docs.
+std::string rangeText(const NumberRange& range);
+
+}  // namespace terracut::app
