@@ -4,7 +4,7 @@
 
 #include <set>
 
-#include "sim_helpers.h"
+#include "sim/sim_helpers.h"
 
 using namespace terracut::simtest;
 using nlohmann::json;

@@ -28,21 +28,6 @@ fs::path scratchDir(const std::string& name) {
   return d;
 }
 
-/// Run the terracut binary; returns its exit code and stores stdout.
-int runTerracut(const std::string& args, std::string* out) {
-  const fs::path log = fs::temp_directory_path() /
-                       ("terracut_test_compare_" + std::to_string(::getpid()) + ".out");
-  const std::string cmd = std::string("'") + TERRACUT_BINARY + "' " + args + " > '" +
-                          log.string() + "' 2>/dev/null";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(log);
-  std::stringstream s;
-  s << in.rdbuf();
-  if (out) *out = s.str();
-  fs::remove(log);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 }  // namespace
 
 TEST_CASE("compare: identical images match with zero difference") {
@@ -169,41 +154,5 @@ TEST_CASE("compare: reference check writes candidate and diff, and updates on re
   CHECK_FALSE(updateReferencesRequested());
   ::unsetenv("TERRACUT_UPDATE_REFERENCES");
   if (had) ::setenv("TERRACUT_UPDATE_REFERENCES", saved.c_str(), 1);
-  fs::remove_all(dir);
-}
-
-TEST_CASE("compare: the terracut compare command and its exit codes") {
-  const fs::path dir = scratchDir("cli");
-  const std::string a = (dir / "a.png").string(), b = (dir / "b.png").string();
-  const std::string c = (dir / "c.png").string(), d = (dir / "d.png").string();
-  Image ia(20, 10, 100, 100, 100);
-  Image ib = ia;
-  ib.pixel(0, 0)[0] = 150;  // 3 of 200 pixels differ by 50: fraction 0.015
-  ib.pixel(1, 0)[0] = 150;
-  ib.pixel(2, 0)[0] = 150;
-  writePng(a, ia);
-  writePng(b, ib);
-  writePng(c, Image(10, 10));
-
-  std::string out;
-  CHECK(runTerracut("compare '" + a + "' '" + a + "'", &out) == 0);
-  CHECK(nlohmann::json::parse(out)["match"] == true);
-
-  CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + d + "'", &out) == 1);
-  auto j = nlohmann::json::parse(out);
-  CHECK(j["max_diff"] == 50);
-  CHECK(j["differing_fraction"].get<double>() == doctest::Approx(0.015).epsilon(1e-12));
-  CHECK(j["match"] == false);
-  REQUIRE(fs::exists(d));
-  CHECK(readPng(d).pixel(0, 0)[0] == 200);
-
-  CHECK(runTerracut("compare '" + a + "' '" + b + "' --max-fraction 0.02", &out) == 0);
-  CHECK(runTerracut("compare '" + a + "' '" + b + "' --tol 50", &out) == 0);
-  CHECK(runTerracut("compare '" + a + "' '" + c + "'", &out) == 1);  // size mismatch
-  CHECK(nlohmann::json::parse(out)["size_mismatch"] == true);
-  CHECK(runTerracut("compare '" + a + "' '" + (dir / "missing.png").string() + "'", &out) == 2);
-  CHECK(runTerracut("compare '" + a + "'", &out) == 2);
-  CHECK(runTerracut("compare '" + a + "' '" + b + "' --tol x", &out) == 2);
-  CHECK(runTerracut("compare '" + a + "' '" + b + "' --bogus 1", &out) == 2);
   fs::remove_all(dir);
 }

@@ -1,0 +1,113 @@
+#!/usr/bin/env python3
+"""Writes the hard-case files of experiments/hard/ (one per case): {"expect": ..., "scene": ...}.
+The scene is an ordinary terracut scene (run it with `terracut run`, after extracting
+"scene", or through tests/app/test_hard_cases.cpp, which runs them all). Expectations:
+  finite            every logged number finite, no value repaired (always true)
+  budget_tol        relative volume budget error bound, every step
+  max_jump_ratio    max_k |F_k - F_(k-1)| / max_k |F_k|: force continuous in time
+  max_over_median   max_k |F_k| / median_k |F_k| over steps with active slices (no spike)
+  fee_opposes_motion  F_fee . v_tool <= 1e-9 |F_fee| |v_tool| every step
+  min_active_steps  steps with active slices at least this (the case really cuts)
+  depends_on        {expectation: reason}: known to fail until that change is merged
+"""
+import copy, json, math, os
+
+here = os.path.dirname(os.path.abspath(__file__))
+
+BASE = {
+    "dt": 0.02, "duration": 0.4,
+    "grid": {"dx": 0.1, "min": [-1, -1, -1], "max": [3.5, 1, 0.6]},
+    "terrain": {"type": "plane", "height": 0.0},
+    "soil": {"phi_deg": 35, "delta_deg": 20, "c": 0, "gamma": 17658},
+    "tool": {
+        "shape": {"type": "plate", "width": 1.0, "length": 1.0, "thickness": 0.05},
+        "pose": {"position": [0, 0, -0.3], "normal": [0.866, 0, 0.5], "width_axis": [0, 1, 0]},
+        "motion": {"type": "linear", "velocity": [1, 0, 0]},
+    },
+    "cutting": {"slice_width": 0.1, "slope_march": 1.0},
+    "particles": {"enabled": False},
+    "render": {"enabled": False},
+}
+# Steady cutting advances 0.2 dx per step through uniform soil: the force may change by the
+# discretisation of the carved front (one dx row entering a slice changes its depth by at most
+# dx / depth = 1/3), so a per-step jump above 0.35 of the peak is a spike. Geometric events
+# (first contact with a face, leaving the soil, 10 dx per step) change the wedge by a whole
+# step's worth of depth: bound 1.0 there, which still catches a sign flip or blow-up.
+STEADY = 0.35
+EVENT = 1.0
+
+
+def case(name, desc, patch, **expect):
+    s = copy.deepcopy(BASE)
+
+    def merge(a, b):
+        for k, v in b.items():
+            if v is None:
+                a.pop(k, None)
+            elif isinstance(v, dict) and isinstance(a.get(k), dict):
+                merge(a[k], v)
+            else:
+                a[k] = v
+    merge(s, patch)
+    s["name"] = "hard_" + name
+    s["description"] = desc
+    e = {"finite": True, "budget_tol": 1e-9, "max_jump_ratio": STEADY, "fee_opposes_motion": True,
+         "min_active_steps": 1}
+    e.update(expect)
+    with open(os.path.join(here, name + ".json"), "w") as f:
+        json.dump({"description": desc, "expect": e, "scene": s}, f, indent=2)
+        f.write("\n")
+
+
+def normal(rho_deg):
+    r = math.radians(rho_deg)
+    return [round(math.sin(r), 6), 0, round(math.cos(r), 6)]
+
+
+mesh_terrain = lambda p: {"type": "mesh", "path": "assets/" + p, "height": None}
+
+case("grazing", "The cutting edge 0.1 dx below a flat surface: depths of a hundredth of the band.",
+     {"tool": {"pose": {"position": [0, 0, -0.01]}}}, max_jump_ratio=EVENT)
+case("buried", "A 0.5 m plate fully below the surface (top 0.27 m deep): no free surface over the wedge.",
+     {"tool": {"shape": {"length": 0.5}, "pose": {"position": [0, 0, -0.7]}}})
+case("vertical_face", "Soil is a block x in [1, 4]: the tool meets a vertical face at x = 1 m.",
+     {"terrain": mesh_terrain("vertical_face.obj"), "tool": {"pose": {"position": [0.3, 0, -0.3]}},
+      "duration": 0.8}, max_jump_ratio=EVENT)
+case("overhang", "The block with a 0.3 m thick shelf over air at x in [0.5, 1]: the tool cuts under the "
+     "overhang, then into the face.",
+     {"terrain": mesh_terrain("overhang.obj"), "tool": {"pose": {"position": [0.0, 0, -0.5]}}, "duration": 0.8},
+     max_jump_ratio=EVENT)
+case("leaving_soil", "The tool rises out of the soil (1.5 m/s up): the force falls to zero.",
+     {"tool": {"motion": {"velocity": [0.5, 0, 1.5]}}}, max_jump_ratio=EVENT)
+case("reaching_grid_end", "The tool cuts from x = 1.5 m to past the grid's end at 3.5 m and beyond.",
+     {"tool": {"pose": {"position": [1.5, 0, -0.3]}}, "duration": 2.6},
+     max_over_median=1.3,
+     depends_on={"max_jump_ratio": "issue 11 (i11-slope): the grid boundary is read as a 45 deg slope",
+                 "max_over_median": "issue 11 (i11-slope): the grid boundary is read as a 45 deg slope"})
+case("rho_near_singular", "rho = 105 deg, just below the singular wedge for phi 35, delta 20.",
+     {"tool": {"pose": {"normal": normal(105)}}})
+case("rho_past_singular", "rho = 140 deg: past the singularity, the singular resistance k_sing applies.",
+     {"tool": {"pose": {"normal": normal(140)}}})
+case("slope_up", "The tool cuts into a 25 deg slope rising ahead of it (open OBJ sheet).",
+     {"terrain": mesh_terrain("slope_up.obj"), "grid": {"max": [3.5, 1, 2.0]}, "tool": {"pose": {"position": [0, 0, -0.3]}}})
+case("slope_down", "The tool cuts along a 25 deg slope falling ahead of it (open OBJ sheet).",
+     {"terrain": mesh_terrain("slope_down.obj"), "grid": {"min": [-1, -1, -2.0]},
+      "tool": {"pose": {"position": [0, 0, -0.3]}, "motion": {"velocity": [0.9063, 0, -0.4226]}}})
+case("fast_tool", "The tool moves 10 dx (1 m) per step.",
+     {"tool": {"pose": {"position": [-0.5, 0, -0.3]}, "motion": {"velocity": [50, 0, 0]}}, "duration": 0.06},
+     max_jump_ratio=EVENT)
+case("thin_tool", "A plate 0.01 m thick, a tenth of dx.",
+     {"tool": {"shape": {"thickness": 0.01}}})
+case("sideways", "The tool moves along its width axis (1 m/s in y), not into the soil ahead.",
+     {"tool": {"motion": {"velocity": [0, 1, 0]}}, "duration": 0.2, "grid": {"min": [-1, -1, -1], "max": [3.5, 1.5, 0.6]}},
+     min_active_steps=0)
+case("backwards", "The blade moves backwards (-x, away from its front face).",
+     {"tool": {"pose": {"position": [1.5, 0, -0.3]}, "motion": {"velocity": [-1, 0, 0]}}},
+     min_active_steps=0,
+     depends_on={"fee_opposes_motion": "issue 12 (i12-wedge): retreating slices; the FEE pushes a retreating blade along its motion"})
+case("phi_0", "phi = 0: a frictionless soil (with cohesion, so that there is a force).",
+     {"soil": {"phi_deg": 0, "c": 2000}})
+case("phi_60", "phi = 60 deg.", {"soil": {"phi_deg": 60}})
+case("gamma_0", "gamma = 0 (weightless cohesive soil).", {"soil": {"gamma": 0, "c": 3000}})
+case("particles_cap_1", "Particles on, at most one.",
+     {"particles": {"enabled": True, "max_count": 1, "radius": 0.05}}, budget_tol=0.02)

@@ -1,0 +1,104 @@
+// levelset/mesh_validity.h on meshes whose topology and volume are known exactly: the unit
+// cube (volume 1, closed), the cube inside out (volume -1), the cube without its top (open,
+// faces down), a flat sheet facing up (projected area = its footprint).
+#include <doctest/doctest.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "levelset/mesh_validity.h"
+
+using namespace terracut;
+
+namespace {
+
+struct Mesh {
+  std::vector<Vec3> v;
+  std::vector<Eigen::Vector3i> t;
+};
+
+// The unit cube [0,1]^3, counter-clockwise seen from outside; optionally without the top.
+Mesh cube(bool top = true, bool inverted = false) {
+  Mesh m;
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) m.v.push_back(Vec3(i, j, k));
+  auto id = [](int i, int j, int k) { return i + 2 * j + 4 * k; };
+  auto quad = [&](int a, int b, int c, int d) {
+    m.t.push_back(inverted ? Eigen::Vector3i(a, c, b) : Eigen::Vector3i(a, b, c));
+    m.t.push_back(inverted ? Eigen::Vector3i(a, d, c) : Eigen::Vector3i(a, c, d));
+  };
+  quad(id(0, 0, 0), id(0, 1, 0), id(1, 1, 0), id(1, 0, 0));  // bottom, -z
+  if (top) quad(id(0, 0, 1), id(1, 0, 1), id(1, 1, 1), id(0, 1, 1));  // top, +z
+  quad(id(0, 0, 0), id(1, 0, 0), id(1, 0, 1), id(0, 0, 1));  // y = 0, -y
+  quad(id(1, 1, 0), id(0, 1, 0), id(0, 1, 1), id(1, 1, 1));  // y = 1, +y
+  quad(id(0, 1, 0), id(0, 0, 0), id(0, 0, 1), id(0, 1, 1));  // x = 0, -x
+  quad(id(1, 0, 0), id(1, 1, 0), id(1, 1, 1), id(1, 0, 1));  // x = 1, +x
+  return m;
+}
+
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("mesh validity: the unit cube is closed with volume 1, inside out it is refused") {
+  const Mesh c = cube();
+  const MeshTopology t = analyseMesh(c.v, c.t);
+  CHECK(t.closed());
+  CHECK(t.signed_volume == doctest::Approx(1.0).epsilon(1e-15));
+  CHECK(t.up_area == doctest::Approx(0.0).scale(1.0).epsilon(1e-15));
+  CHECK(errorOf([&] { checkToolMesh(t, "cube"); }) == "");
+  CHECK(errorOf([&] { checkTerrainMesh(t, "cube", nullptr); }) == "");
+
+  const Mesh inv = cube(true, true);
+  const MeshTopology ti = analyseMesh(inv.v, inv.t);
+  CHECK(ti.closed());
+  CHECK(ti.signed_volume == doctest::Approx(-1.0).epsilon(1e-15));
+  CHECK(errorOf([&] { checkToolMesh(ti, "inv.obj"); }).find("inside out") != std::string::npos);
+  CHECK(errorOf([&] { checkTerrainMesh(ti, "inv.obj", nullptr); }).find("inside out") != std::string::npos);
+}
+
+TEST_CASE("mesh validity: a box without its top is neither a solid nor a sheet") {
+  const Mesh open = cube(false);
+  const MeshTopology t = analyseMesh(open.v, open.t);
+  CHECK_FALSE(t.closed());
+  CHECK(t.boundary_edges == 4);
+  CHECK(t.up_area == doctest::Approx(-1.0).epsilon(1e-15));  // the bottom, facing down
+  CHECK(errorOf([&] { checkToolMesh(t, "open.obj"); }).find("closed") != std::string::npos);
+  CHECK(errorOf([&] { checkTerrainMesh(t, "open.obj", nullptr); }).find("sheet facing up") != std::string::npos);
+}
+
+TEST_CASE("mesh validity: an upward sheet must cover the grid's horizontal extent") {
+  Mesh s;
+  s.v = {Vec3(-2, -2, 0), Vec3(3, -2, 0), Vec3(3, 2, 0.5), Vec3(-2, 2, 0.5)};
+  s.t = {Eigen::Vector3i(0, 1, 2), Eigen::Vector3i(0, 2, 3)};
+  const MeshTopology t = analyseMesh(s.v, s.t);
+  CHECK(t.up_area == doctest::Approx(20.0).epsilon(1e-15));  // 5 m x 4 m footprint
+  Aabb inside;
+  inside.extend(Vec3(-1, -1, -1));
+  inside.extend(Vec3(3, 2, 1));
+  CHECK(errorOf([&] { checkTerrainMesh(t, "sheet.obj", &inside); }) == "");
+  Aabb wider = inside;
+  wider.extend(Vec3(4, 0, 0));
+  CHECK(errorOf([&] { checkTerrainMesh(t, "sheet.obj", &wider); }).find("cover the grid") != std::string::npos);
+  // Reversed: the sheet faces down.
+  Mesh r = s;
+  for (auto& f : r.t) std::swap(f[1], f[2]);
+  CHECK(errorOf([&] { checkTerrainMesh(analyseMesh(r.v, r.t), "down.obj", &inside); }).find("facing up") !=
+        std::string::npos);
+  // Two triangles traversing their shared edge in the same direction.
+  Mesh bad = s;
+  std::swap(bad.t[1][1], bad.t[1][2]);
+  CHECK(analyseMesh(bad.v, bad.t).misoriented_edges == 1);
+  CHECK(errorOf([&] { checkTerrainMesh(analyseMesh(bad.v, bad.t), "bad.obj", nullptr); }).find("consistently") !=
+        std::string::npos);
+}
