@@ -21,6 +21,11 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 set(TERRACUT_WARNINGS -Wall -Wextra)
+include(${PROJECT_SOURCE_DIR}/cmake/Sanitize.cmake)  # -DTERRACUT_SANITIZE=address,undefined
+option(TERRACUT_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang only)" OFF)
+if(TERRACUT_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # ---- core library: every model, no OpenGL -----------------------------------
 file(GLOB_RECURSE TERRACUT_CORE_SOURCES CONFIGURE_DEPENDS

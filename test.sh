@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
-# Install what is missing, build, and run the whole test suite through CTest.
+# Install what is missing, build, and run the whole test suite through CTest; then (unless
+# arguments select tests, or TERRACUT_SANITIZE_STEP=0 / TERRACUT_FUZZ_STEP=0) the sanitizer
+# step (tools/sanitize.sh: a separate ASan + UBSan tree, unit tests and the hard-case suite)
+# and the fuzzing step (tools/fuzz.sh: each libFuzzer harness for TERRACUT_FUZZ_SECONDS s).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-"$here/tools/setup.sh"
+extra=1
+if [ $# -gt 0 ]; then extra=0; fi
+TERRACUT_NEED_CLANG="${TERRACUT_FUZZ_STEP:-$extra}" "$here/tools/setup.sh"
 build="${TERRACUT_BUILD_DIR:-$here/build}"
-cd "$build"
-ctest --output-on-failure -j "${TERRACUT_JOBS:-$(nproc)}" "$@"
+(cd "$build" && ctest --output-on-failure -j "${TERRACUT_JOBS:-$(nproc)}" "$@")
+if [ "${TERRACUT_SANITIZE_STEP:-$extra}" = 1 ]; then "$here/tools/sanitize.sh"; fi
+if [ "${TERRACUT_FUZZ_STEP:-$extra}" = 1 ]; then "$here/tools/fuzz.sh"; fi

@@ -5,7 +5,9 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 packages=(cmake g++ make pkg-config libeigen3-dev libbullet-dev libosmesa6-dev libstb-dev
-          nlohmann-json3-dev doctest-dev)
+          nlohmann-json3-dev doctest-dev libcli11-dev)
+# The fuzzing step of ./test.sh (tools/fuzz.sh) needs clang and its libFuzzer runtime.
+if [ "${TERRACUT_NEED_CLANG:-0}" = 1 ]; then packages+=(clang libclang-rt-14-dev); fi
 if [ "${TERRACUT_WITH_PLOTS:-0}" = 1 ]; then packages+=(python3-matplotlib); fi
 
 missing=()

@@ -1,0 +1,5 @@
+// libFuzzer entry of the pgm_loader harness (fuzz/harnesses.h). Build and run: README, "Hard cases,
+// sanitizers and fuzzing".
+#include "harnesses.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) { return terracut::fuzz::pgmLoader(data, size); }

@@ -1,0 +1,94 @@
+// The fuzz harnesses (libFuzzer targets in fuzz/fuzz_*.cpp), header-only so that the normal
+// test build replays the regression corpus through the very same code
+// (tests/app/test_fuzz_regressions.cpp). Each harness feeds bytes to one loader and accepts
+// exactly one outcome besides success: a terracut::Error (a message naming the problem).
+// Anything else -- another exception type, a crash, a leak, a sanitizer report, a hang -- is
+// a finding.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "core/error.h"
+#include "levelset/mesh_validity.h"
+#include "levelset/obj_loader.h"
+#include "levelset/terrain.h"
+#include "scene/scene.h"
+
+namespace terracut::fuzz {
+
+inline std::string text(const uint8_t* data, size_t size) { return std::string(reinterpret_cast<const char*>(data), size); }
+
+/// Scene text -> validated scene (the loader, the schema, the cross-key checks).
+inline int sceneLoader(const uint8_t* data, size_t size) {
+  try {
+    const Scene s = loadSceneText(text(data, size), "fuzz.json", "/nonexistent-fuzz-dir");
+    (void)resolvedJson(s);
+  } catch (const Error&) {
+  }
+  return 0;
+}
+
+/// --set overrides (one per line) applied to a small valid scene.
+inline int setParser(const uint8_t* data, size_t size) {
+  static const nlohmann::json base = nlohmann::json::parse(R"({
+    "dt": 0.02, "duration": 0.2,
+    "grid": {"dx": 0.1, "min": [-1, -1, -1], "max": [3.5, 1, 0.6]},
+    "tool": {"motion": {"type": "joints", "joints": [{"pivot": [0, 0, 1], "rates": [{"t": 0, "rate_deg_s": 10}]}]}}
+  })");
+  std::vector<std::string> overrides;
+  std::stringstream ss(text(data, size));
+  std::string line;
+  while (std::getline(ss, line) && overrides.size() < 16) overrides.push_back(line);
+  try {
+    (void)loadSceneJson(base, "/nonexistent-fuzz-dir", overrides);
+  } catch (const Error&) {
+  }
+  return 0;
+}
+
+/// OBJ text -> mesh -> topology and the terrain/tool validity checks.
+inline int objLoader(const uint8_t* data, size_t size) {
+  std::istringstream in(text(data, size));
+  try {
+    const ObjMesh m = parseObj(in, "fuzz.obj");
+    const MeshTopology t = analyseMesh(m.vertices, m.triangles);
+    Aabb grid;
+    grid.extend(Vec3(-1, -1, -1));
+    grid.extend(Vec3(1, 1, 1));
+    try {
+      checkToolMesh(t, "fuzz.obj");
+    } catch (const Error&) {
+    }
+    checkTerrainMesh(t, "fuzz.obj", &grid);
+  } catch (const Error&) {
+  }
+  return 0;
+}
+
+/// Image bytes (PGM P2/P5, or anything stb_image reads) -> heightmap terrain. The loader
+/// reads a file: the bytes go to a per-process file in /dev/shm (or /tmp).
+inline int pgmLoader(const uint8_t* data, size_t size) {
+  static const std::string path = [] {
+    const std::filesystem::path dir = std::filesystem::exists("/dev/shm") ? "/dev/shm" : "/tmp";
+    return (dir / ("terracut_fuzz_" + std::to_string(::getpid()) + ".pgm")).string();
+  }();
+  {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
+  }
+  try {
+    const auto t = makeHeightmapTerrain(path, Vec2(10, 10), 0.0, 1.0);
+    (void)t->sdf(Vec3(5, 5, 0.5));
+  } catch (const Error&) {
+  }
+  return 0;
+}
+
+}  // namespace terracut::fuzz
