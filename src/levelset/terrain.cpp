@@ -194,8 +194,12 @@ GreyImage readGreyImage(const std::string& path) {
   const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
   if (bytes.size() >= 2 && bytes[0] == 'P' && (bytes[1] == '2' || bytes[1] == '5'))
     return readPgm(path, bytes);
-  // Everything else through stb_image (PNG, ...), converted to one grey channel; 16-bit
-  // PNGs keep their precision.
+  // PNG through stb_image, converted to one grey channel; 16-bit PNGs keep their precision.
+  // Only PNG: fuzzing found that the system stb_image overflows its buffer on a 16-bit PPM
+  // (P6, maxval 510; fuzz/regressions/pgm_loader/), and no other format is needed.
+  static const char kPngSignature[] = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 8 || bytes.compare(0, 8, kPngSignature, 8) != 0)
+    throw Error(path + ": unsupported heightmap image format (PGM P2/P5 or PNG)");
   GreyImage img;
   int w = 0, h = 0, channels = 0;
   const auto* buf = reinterpret_cast<const stbi_uc*>(bytes.data());

@@ -130,6 +130,13 @@ size_t indexValue(const std::string& shown, const std::string& p) {
 // Apply one "key.path=value" to the document before validation. "a.b[2].c" and "a.b.2.c"
 // both address array elements; one element past the end appends one.
 void applyOverride(json& doc, const std::string& text) {
+  // Keys and string values end up in messages and in scene.resolved.json, whose writer throws
+  // on invalid UTF-8 (found by fuzzing: fuzz/regressions/set_parser/).
+  try {
+    (void)json(text).dump();
+  } catch (const json::type_error&) {
+    throw SceneError("", "--set: the text is not valid UTF-8");
+  }
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0) {
     throw SceneError("", "--set expects key.path=value, got \"" + text + "\"");

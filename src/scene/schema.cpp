@@ -67,7 +67,7 @@ bool deeperThan(const nlohmann::json& v, size_t limit) {
 std::string shortDump(const nlohmann::json& v) {
   // dump() recurses: a document given programmatically may nest arbitrarily deep.
   if (deeperThan(v, 16)) return v.is_array() ? "[...]" : "{...}";
-  std::string s = v.dump();
+  std::string s = v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
 }

@@ -31,10 +31,13 @@ struct MemoryEstimate {
 /// checked against the file's length).
 MemoryEstimate estimateMemory(const Scene& scene, bool log_slices, bool render);
 
-/// Bytes per step record of the in-memory log (nlohmann::json nodes of ~40 numbers) [B].
-constexpr double kLogBytesPerStep = 6.0e3;
-/// Bytes per slice record and step when slices are logged [B].
-constexpr double kLogBytesPerSlice = 2.5e3;
+/// Bytes per step of the in-memory log and timings, including the dumped text at the end [B]:
+/// measured as the peak-RSS growth of `terracut run` between 1,000 and 11,000 steps of
+/// experiments/hard/buried.json (11.9 kB per step; docs/hostile_input.md).
+constexpr double kLogBytesPerStep = 12.0e3;
+/// Bytes per slice record and step when slices are logged [B] (same measurement with
+/// --slices, 10 slices: 72.7 kB per step, i.e. 6.1 kB per slice).
+constexpr double kLogBytesPerSlice = 6.0e3;
 
 /// Physical memory of the machine [B] (0 when unknown).
 double physicalMemoryBytes();
