@@ -33,13 +33,19 @@ def extrude(profile, caps):
     verts = [(x, Y0, z) for x, z in profile] + [(x, Y1, z) for x, z in profile]
     faces = []
     for cap in caps:
-        faces.append(list(cap))                      # y = Y0 side
-        faces.append([i + n for i in reversed(cap)])  # y = Y1 side
+        # The walls traverse each profile edge i -> j at y = Y0: the Y0 cap must run the other
+        # way (reversed profile order), the Y1 cap the profile order.
+        # The OBJ loader fans from the first corner: keep cap[0] first (a corner not collinear
+        # with its neighbours in the pieces used here).
+        rev = list(reversed(cap))
+        k = rev.index(cap[0])
+        faces.append(rev[k:] + rev[:k])      # y = Y0 side
+        faces.append([i + n for i in cap])   # y = Y1 side
     for i in range(n):
         j = (i + 1) % n
         faces.append([i, j, j + n, i + n])
     if signed_volume(verts, faces) < 0:
-        faces = [list(reversed(f)) for f in faces]
+        faces = [[f[0]] + list(reversed(f[1:])) for f in faces]  # keep the fan apex
     assert signed_volume(verts, faces) > 0
     return verts, faces
 

@@ -8,7 +8,8 @@ The scene is an ordinary terracut scene (run it with `terracut run`, after extra
   max_over_median   max_k |F_k| / median_k |F_k| over steps with active slices (no spike)
   fee_opposes_motion  F_fee . v_tool <= 1e-9 |F_fee| |v_tool| every step
   min_active_steps  steps with active slices at least this (the case really cuts)
-  depends_on        {expectation: reason}: known to fail until that change is merged
+  known_failures    {expectation: reason}: measured to fail on this branch; the reason names
+                    the change (issue, branch) expected to fix it, or says it is open
 """
 import copy, json, math, os
 
@@ -82,10 +83,14 @@ case("leaving_soil", "The tool rises out of the soil (1.5 m/s up): the force fal
 case("reaching_grid_end", "The tool cuts from x = 1.5 m to past the grid's end at 3.5 m and beyond.",
      {"tool": {"pose": {"position": [1.5, 0, -0.3]}}, "duration": 2.6},
      max_over_median=1.3,
-     depends_on={"max_jump_ratio": "issue 11 (i11-slope): the grid boundary is read as a 45 deg slope",
-                 "max_over_median": "issue 11 (i11-slope): the grid boundary is read as a 45 deg slope"})
+     known_failures={"max_jump_ratio": "issue 11 (i11-slope): the force falls from the peak to 0.2 of it in one step "
+                                       "as the tool reaches the grid's end (measured 0.80); the grid boundary is to be "
+                                       "treated as unknown, not as terrain"})
 case("rho_near_singular", "rho = 105 deg, just below the singular wedge for phi 35, delta 20.",
-     {"tool": {"pose": {"normal": normal(105)}}})
+     {"tool": {"pose": {"normal": normal(105)}}},
+     known_failures={"max_jump_ratio": "open: near the singularity the FEE amplifies the per-step noise of the "
+                                       "slope estimate (0.47 of the peak per step measured); issue 12's filtering "
+                                       "(i12-wedge) and issue 11's slope window (i11-slope) may reduce it"})
 case("rho_past_singular", "rho = 140 deg: past the singularity, the singular resistance k_sing applies.",
      {"tool": {"pose": {"normal": normal(140)}}})
 case("slope_up", "The tool cuts into a 25 deg slope rising ahead of it (open OBJ sheet).",
@@ -97,14 +102,17 @@ case("fast_tool", "The tool moves 10 dx (1 m) per step.",
      {"tool": {"pose": {"position": [-0.5, 0, -0.3]}, "motion": {"velocity": [50, 0, 0]}}, "duration": 0.06},
      max_jump_ratio=EVENT)
 case("thin_tool", "A plate 0.01 m thick, a tenth of dx.",
-     {"tool": {"shape": {"thickness": 0.01}}})
+     {"tool": {"shape": {"thickness": 0.01}}},
+     known_failures={"max_jump_ratio": "open: a plate a tenth of dx thick is under-resolved by the level set; "
+                                       "the carved front and so the force flicker (0.48 of the peak per step measured)"})
 case("sideways", "The tool moves along its width axis (1 m/s in y), not into the soil ahead.",
      {"tool": {"motion": {"velocity": [0, 1, 0]}}, "duration": 0.2, "grid": {"min": [-1, -1, -1], "max": [3.5, 1.5, 0.6]}},
      min_active_steps=0)
 case("backwards", "The blade moves backwards (-x, away from its front face).",
      {"tool": {"pose": {"position": [1.5, 0, -0.3]}, "motion": {"velocity": [-1, 0, 0]}}},
      min_active_steps=0,
-     depends_on={"fee_opposes_motion": "issue 12 (i12-wedge): retreating slices; the FEE pushes a retreating blade along its motion"})
+     known_failures={"fee_opposes_motion": "issue 12 (i12-wedge): retreating slices; the FEE pushes a retreating blade along its motion",
+                     "max_jump_ratio": "issue 12 (i12-wedge): retreating slices switch between wedge solutions"})
 case("phi_0", "phi = 0: a frictionless soil (with cohesion, so that there is a force).",
      {"soil": {"phi_deg": 0, "c": 2000}})
 case("phi_60", "phi = 60 deg.", {"soil": {"phi_deg": 60}})

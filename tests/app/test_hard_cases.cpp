@@ -2,8 +2,9 @@
 // each file holds a scene and its expectations; every case is stepped to its end and checked
 // for finite logs (nothing repaired), a closed volume budget, a force continuous in time
 // within the stated bound, and an FEE force that never points along the tool's motion.
-// An expectation listed under "depends_on" is known to fail until the named change (another
-// branch) lands: it is evaluated and its outcome reported with MESSAGE, without failing.
+// An expectation listed under "known_failures" was measured to fail on this branch (the reason
+// names the change expected to fix it, or says it is open): it is evaluated and its outcome
+// reported with MESSAGE, without failing; all others are CHECKed.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -34,15 +35,15 @@ double norm3(const json& v) {
                    v[2].get<double>() * v[2].get<double>());
 }
 
-/// Check one expectation; known failures (depends_on) are reported, not failed.
+/// Check one expectation; known failures (known_failures) are reported, not failed.
 void expectThat(const std::string& file, const json& expect, const std::string& name, const Outcome& o) {
-  const bool known = expect.contains("depends_on") && expect["depends_on"].contains(name);
+  const bool known = expect.contains("known_failures") && expect["known_failures"].contains(name);
   if (known) {
     if (o.ok) {
-      MESSAGE(file << ": " << name << " now holds (" << o.detail << "); its depends_on entry can go");
+      MESSAGE(file << ": " << name << " now holds (" << o.detail << "); its known_failures entry can go");
     } else {
       MESSAGE(file << ": " << name << " fails as known (" << o.detail << "), depends on "
-                   << expect["depends_on"][name].get<std::string>());
+                   << expect["known_failures"][name].get<std::string>());
     }
     return;
   }
@@ -117,8 +118,9 @@ TEST_CASE("hard-case suite: finite logs, closed budget, continuous force, FEE op
     const double peak = mags.empty() ? 0.0 : *std::max_element(mags.begin(), mags.end());
     CHECK_MESSAGE(active >= expect["min_active_steps"].get<int>(), name << ": " << active << " steps with active slices");
     const double jump_ratio = peak > 0.0 ? max_jump / peak : 0.0;
+    // 1e-9 of slack: a force falling to zero is a jump of exactly the peak (ratio 1).
     expectThat(name, expect, "max_jump_ratio",
-               {jump_ratio <= expect["max_jump_ratio"].get<double>(),
+               {jump_ratio <= expect["max_jump_ratio"].get<double>() + 1e-9,
                 "max |dF| / max |F| = " + std::to_string(jump_ratio) + " (peak " + std::to_string(peak) + " N)"});
     if (expect.contains("max_over_median") && !active_mags.empty()) {
       std::vector<double> sorted = active_mags;
