@@ -107,7 +107,9 @@ case("thin_tool", "A plate 0.01 m thick, a tenth of dx.",
                                        "the carved front and so the force flicker (0.48 of the peak per step measured)"})
 case("sideways", "The tool moves along its width axis (1 m/s in y), not into the soil ahead.",
      {"tool": {"motion": {"velocity": [0, 1, 0]}}, "duration": 0.2, "grid": {"min": [-1, -1, -1], "max": [3.5, 1.5, 0.6]}},
-     min_active_steps=0)
+     # The blade does not advance into the soil: its slices are active in the first step only
+     # (the soil it starts in), then the force is zero: an event, not steady cutting.
+     min_active_steps=0, max_jump_ratio=EVENT)
 case("backwards", "The blade moves backwards (-x, away from its front face).",
      {"tool": {"pose": {"position": [1.5, 0, -0.3]}, "motion": {"velocity": [-1, 0, 0]}}},
      min_active_steps=0,

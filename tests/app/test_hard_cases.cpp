@@ -42,7 +42,7 @@ void expectThat(const std::string& file, const json& expect, const std::string& 
     if (o.ok) {
       MESSAGE(file << ": " << name << " now holds (" << o.detail << "); its known_failures entry can go");
     } else {
-      MESSAGE(file << ": " << name << " fails as known (" << o.detail << "), depends on "
+      MESSAGE(file << ": " << name << " fails as known (" << o.detail << "): "
                    << expect["known_failures"][name].get<std::string>());
     }
     return;

@@ -83,8 +83,8 @@ TEST_CASE("hostile scenes: deep nesting, overflowing numbers, a folder as scene,
     expectRefused(runLimited("run " + q(good) + out + " --set tool.motion.joints.99999999999999999999.pivot=[0,0,0]", dir),
                   {"99999999999999999999", "too large"}, dir);
   }
-  {  // a --set value nested 100,000 deep
-    expectRefused(runLimited("run " + q(good) + out + " --set name=" + std::string(100000, '[') + std::string(100000, ']'), dir),
+  {  // a --set value nested 50,000 deep (one argument may hold at most 128 kB)
+    expectRefused(runLimited("run " + q(good) + out + " --set name=" + std::string(50000, '[') + std::string(50000, ']'), dir),
                   {"--set name", "nesting deeper than 64"}, dir);
   }
   removeScratch(dir);
