@@ -35,7 +35,7 @@ TEST_CASE("checkJsonText: depth limit counts arrays and objects") {
 TEST_CASE("checkJsonText: a number beyond a double names line, column and key path") {
   const std::string e = errorOf("{\n \"soil\": {\"c\": 1},\n \"tool\": {\"pose\": {\"position\": [0, 0, -1e999]}}\n}");
   CHECK(e.find("tool.pose.position[2]") == 0);
-  CHECK(e.find("f.json: line 3, column 34") != std::string::npos);
+  CHECK(e.find("f.json: line 3, column 39") != std::string::npos);
   CHECK(e.find("-1e999") != std::string::npos);
   // The largest double and underflow to zero are fine; keys after a comma are tracked.
   CHECK(errorOf("{\"a\": 1.7976931348623157e308, \"b\": 1e-999}") == "");
