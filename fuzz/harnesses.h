@@ -88,6 +88,8 @@ inline int pgmLoader(const uint8_t* data, size_t size) {
     (void)t->sdf(Vec3(5, 5, 0.5));
   } catch (const Error&) {
   }
+  std::error_code ec;
+  std::filesystem::remove(path, ec);  // leave nothing behind in /dev/shm
   return 0;
 }
 
