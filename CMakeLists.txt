@@ -27,6 +27,11 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 set(TERRACUT_WARNINGS -Wall -Wextra)
+include(${PROJECT_SOURCE_DIR}/cmake/Sanitize.cmake)  # -DTERRACUT_SANITIZE=address,undefined
+option(TERRACUT_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang only)" OFF)
+if(TERRACUT_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # ---- libraries: one per module of src/ -------------------------------------------------
 # Sources are listed explicitly (no globs): a new .cpp goes into its module's list below.
@@ -54,6 +59,7 @@ terracut_library(levelset
   SOURCES
     src/levelset/carve.cpp
     src/levelset/mesh_sdf.cpp
+    src/levelset/mesh_validity.cpp
     src/levelset/obj_loader.cpp
     src/levelset/sparse_grid.cpp
     src/levelset/terrain.cpp
@@ -88,6 +94,7 @@ target_include_directories(terracut_particles SYSTEM PUBLIC ${BULLET_INCLUDE_DIR
 
 terracut_library(scene
   SOURCES
+    src/scene/json_text_check.cpp
     src/scene/motion.cpp
     src/scene/scene.cpp
     src/scene/schema.cpp
@@ -98,6 +105,7 @@ terracut_library(scene
 terracut_library(sim
   SOURCES
     src/sim/dynamic_tool.cpp
+    src/sim/memory_estimate.cpp
     src/sim/scene_setup.cpp
     src/sim/simulation.cpp
     src/sim/step_log.cpp
@@ -137,6 +145,7 @@ add_dependencies(terracut_render terracut_shaders)
 
 # ---- the command --------------------------------------------------------------------------
 add_executable(terracut
+  src/app/cli_support.cpp
   src/app/cmd_compare.cpp
   src/app/cmd_fee.cpp
   src/app/cmd_keys.cpp
@@ -239,13 +248,14 @@ if(TERRACUT_BUILD_TESTS)
     doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   endfunction()
 
-  terracut_test(app
-    SOURCES test_output_dir.cpp
-    LIBS terracut_core)
+  terracut_test(app USES_BINARY
+    SOURCES test_compare_cli.cpp test_fee_cli.cpp test_fuzz_regressions.cpp test_hard_cases.cpp
+            test_hostile.cpp test_output_dir.cpp test_run_command.cpp
+    LIBS terracut_sim terracut_render nlohmann_json::nlohmann_json)
   target_sources(test_app PRIVATE src/app/output_dir.cpp)
 
   terracut_test(cutting USES_BINARY
-    SOURCES test_cutting_model.cpp test_fee.cpp test_fee_cli.cpp test_fee_properties.cpp
+    SOURCES test_cutting_model.cpp test_fee.cpp test_fee_properties.cpp
             test_slicing.cpp test_slope_estimation.cpp test_slope_window.cpp test_wedge_physics.cpp
     LIBS terracut_cutting nlohmann_json::nlohmann_json)
   terracut_test(experiments USES_BINARY
@@ -253,7 +263,7 @@ if(TERRACUT_BUILD_TESTS)
     LIBS terracut_core nlohmann_json::nlohmann_json PkgConfig::STB)
   terracut_test(levelset
     SOURCES test_carve.cpp test_mesh_sdf.cpp test_sparse_grid.cpp test_terrain.cpp
-            test_tool_shape.cpp test_volume.cpp test_volume_tracker.cpp
+            test_mesh_validity.cpp test_tool_shape.cpp test_volume.cpp test_volume_tracker.cpp
     LIBS terracut_levelset PkgConfig::STB)
   terracut_test(mesh
     SOURCES test_chunked_mesher.cpp test_marching_cubes.cpp
@@ -265,10 +275,10 @@ if(TERRACUT_BUILD_TESTS)
     SOURCES test_compare.cpp test_image.cpp test_renderer.cpp
     LIBS terracut_render nlohmann_json::nlohmann_json)
   terracut_test(scene USES_BINARY
-    SOURCES test_layering.cpp test_motion.cpp test_scene.cpp test_scene_docs.cpp test_schema_rows.cpp
+    SOURCES test_json_text_check.cpp test_layering.cpp test_motion.cpp test_scene.cpp test_scene_docs.cpp test_schema_rows.cpp
     LIBS terracut_scene)
   terracut_test(sim USES_BINARY
-    SOURCES test_dynamic_tool.cpp test_run_command.cpp test_surcharge_fee.cpp
+    SOURCES test_dynamic_tool.cpp test_surcharge_fee.cpp
             test_volume_budget.cpp test_step_log.cpp test_timing.cpp test_particle_density.cpp
     LIBS terracut_sim)
 

@@ -382,6 +382,7 @@ void motionKeys(std::vector<Key>& t) {
   add("tool.motion.velocity", Kind::Vec3).unit("m/s").field(TC_MEMBER(tool.motion.velocity))
       .when("tool.motion.type", {"linear"}).desc("Velocity of the tool origin (world).");
   add("tool.motion.angular_velocity", Kind::Vec3).unit("rad/s").field(TC_MEMBER(tool.motion.angular_velocity))
+      .range(-1e4, 1e4)
       .when("tool.motion.type", {"linear"})
       .desc("Angular velocity (world) about the moving tool origin.");
   add("tool.motion.keyframes", Kind::ObjectArray).required().minItems(1)
@@ -515,8 +516,9 @@ void renderKeys(std::vector<Key>& t) {
   // ---- render ----
   add("render", Kind::Object).desc("PNG frames (SPEC section 7).");
   add("render.enabled", Kind::Boolean).field(TC_MEMBER(render.enabled)).desc("Render frames.");
-  add("render.width", Kind::Integer).unit("px").field(TC_MEMBER(render.width)).range(1, 16384).desc("Image width.");
-  add("render.height", Kind::Integer).unit("px").field(TC_MEMBER(render.height)).range(1, 16384).desc("Image height.");
+  add("render.width", Kind::Integer).unit("px").field(TC_MEMBER(render.width)).range(1, 4096)
+      .desc("Image width (width x height at most 4096 x 4096).");
+  add("render.height", Kind::Integer).unit("px").field(TC_MEMBER(render.height)).range(1, 4096).desc("Image height.");
   add("render.every", Kind::Integer).field(TC_MEMBER(render.every)).range(1, 1e9).desc("Render one frame every N steps.");
   add("render.slope_lines", Kind::Boolean).field(TC_MEMBER(render.slope_lines)).desc("Draw the white slope-line overlay.");
   add("render.ground_grid", Kind::Boolean).field(TC_MEMBER(render.ground_grid)).desc("Draw a reference grid on the ground.");

@@ -4,13 +4,19 @@
 
 namespace terracut {
 
-std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& c) {
+std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& c, const GridConfig* grid) {
   switch (c.type) {
     case TerrainType::Plane: return makePlaneTerrain(c.height);
     case TerrainType::Dome: return makeDomeTerrain(c.height, c.center, c.radius, c.dome_height);
     case TerrainType::Heightmap:
       return makeHeightmapTerrain(c.path, c.size, c.height_range.x(), c.height_range.y());
-    case TerrainType::Mesh: return makeMeshTerrain(c.path);
+    case TerrainType::Mesh: {
+      if (!grid) return makeMeshTerrain(c.path);
+      Aabb box;
+      box.extend(grid->min);
+      box.extend(grid->max);
+      return makeMeshTerrain(c.path, &box);
+    }
   }
   return nullptr;  // unreachable: every enumerator is handled above
 }
