@@ -30,7 +30,8 @@ file(GLOB_RECURSE TERRACUT_CORE_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/src/mesh/*.cpp
   ${PROJECT_SOURCE_DIR}/src/particles/*.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/*.cpp
-  ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
+  ${PROJECT_SOURCE_DIR}/src/sim/*.cpp
+  ${PROJECT_SOURCE_DIR}/src/batch/*.cpp)
 add_library(terracut_core STATIC ${TERRACUT_CORE_SOURCES})
 target_include_directories(terracut_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(terracut_core PRIVATE ${TERRACUT_WARNINGS})
@@ -80,7 +81,8 @@ foreach(dir ${TERRACUT_TEST_DIRS})
         TERRACUT_REFERENCE_DIR="${PROJECT_SOURCE_DIR}/tests/reference"
         TERRACUT_BINARY="$<TARGET_FILE:terracut>")
       add_dependencies(test_${module} terracut)
-      doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+      # Exit code 77: a test that cannot run here (the local Slurm) reports itself skipped.
+      doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} PROPERTIES SKIP_RETURN_CODE 77)
     endif()
   endif()
 endforeach()

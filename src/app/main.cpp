@@ -5,6 +5,8 @@
 #include <exception>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "app/commands.h"
 #include "core/error.h"
 
@@ -20,7 +22,9 @@ void usage(std::FILE* out) {
                "                     scene.resolved.json, timings.json and frames/\n"
                "  fee --rho_deg R --alpha_deg A ... evaluate the 2D FEE model (see fee --help)\n"
                "  compare A.png B.png [--tol T] [--max-fraction F] [--diff OUT.png]\n"
-               "  keys [--markdown]  list every scene key with its unit and default\n");
+               "  keys [--markdown]  list every scene key with its unit and default\n"
+               "  batch PLAN.json --out DIR [--jobs N] [--resume] [--slurm ...]   (see batch --help)\n"
+               "  study PLAN.json --out DIR [--jobs N]   speed against error (see study --help)\n");
 }
 
 }  // namespace
@@ -31,6 +35,19 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string cmd = argv[1];
+  if (cmd == "batch" || cmd == "study") {  // CLI11 commands (docs/outputs.md, batch section)
+    CLI::App root{"terracut"};
+    root.require_subcommand(1, 1);
+    int exit_code = 0;
+    terracut::app::addBatchCommand(root, exit_code);
+    terracut::app::addStudyCommand(root, exit_code);
+    try {
+      root.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+      return root.exit(e) == 0 ? 0 : 2;
+    }
+    return exit_code;
+  }
   try {
     if (cmd == "run") return terracut::app::cmdRun(argc - 1, argv + 1);
     if (cmd == "fee") return terracut::app::cmdFee(argc - 1, argv + 1);

@@ -1,0 +1,88 @@
+// terracut study PLAN.json --out DIR [--jobs N] [--resume] [--no-figures]
+// A batch (src/batch/pool.h) whose report is speed against error (src/batch/study.h):
+// study.json, study.csv, study.md, pareto.png and convergence.png (docs/outputs.md, study
+// section).
+#include <cstdio>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "app/commands.h"
+#include "batch/manifest.h"
+#include "batch/plan.h"
+#include "batch/pool.h"
+#include "batch/study.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace terracut::app {
+
+namespace {
+struct StudyArgs {
+  std::string plan, out;
+  int jobs = 1;
+  bool resume = false, quiet = false, no_figures = false, report_only = false;
+};
+}  // namespace
+
+void addStudyCommand(CLI::App& root, int& exit_code) {
+  auto a = std::make_shared<StudyArgs>();
+  CLI::App* cmd = root.add_subcommand("study", "a batch whose report is speed against error");
+  cmd->footer(
+      "The plan is a batch plan with \"reference\" ({\"run\": {overrides}}, {\"path\": DIR} or\n"
+      "{\"analytic\": \"flat_cut\"}) and \"metrics\" (normal_rms, tangential_rms, force_rms, normal_peak,\n"
+      "removed_volume, rho_rms, depth_rms, surcharge_rms; the first one is the Pareto figure's error).\n"
+      "Writes DIR/study.json, study.csv, study.md, pareto.png and convergence.png beside the batch\n"
+      "outputs. Exit code: 0 ok, 1 a run failed, 2 a malformed plan.");
+  cmd->add_option("plan", a->plan, "plan file (JSON)")->required();
+  cmd->add_option("--out", a->out, "output folder")->required();
+  cmd->add_option("--jobs,-j", a->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
+  cmd->add_flag("--resume", a->resume, "reuse runs complete for the same resolved scene and binary");
+  cmd->add_flag("--report-only", a->report_only, "run nothing: judge the runs already in DIR");
+  cmd->add_flag("--no-figures", a->no_figures, "skip pareto.png and convergence.png");
+  cmd->add_flag("--quiet,-q", a->quiet, "no progress line");
+  cmd->callback([a, &exit_code]() {
+    try {
+      const fs::path dir = fs::absolute(a->out);
+      const batch::Plan plan = batch::loadPlan(a->plan);
+      if (plan.reference.is_null()) throw batch::PlanError(plan.path.string() + ": plan.reference: a study needs one");
+      int failed = 0;
+      if (!a->report_only) {
+        for (const auto& r : plan.runs)
+          if (!r.valid) std::fprintf(stderr, "study: invalid run: %s\n", r.error.c_str());
+        batch::prepareBatch(plan, dir);
+        batch::PoolOptions po;
+        po.jobs = a->jobs;
+        po.resume = a->resume;
+        po.progress = !a->quiet;
+        const batch::PoolResult r = batch::runLocal(dir, po);
+        if (r.stopped) {
+          std::fprintf(stderr, "study: stopped by a signal (rerun with --resume)\n");
+          exit_code = 130;
+          return;
+        }
+        failed = r.failed + r.timed_out + r.invalid;
+      }
+      batch::StudyOptions so;
+      so.figures = !a->no_figures;
+      const json study = batch::buildStudy(dir, so);
+      if (!a->quiet) {
+        for (const auto& c : study["convergence"])
+          std::fprintf(stderr, "study: %s order %s along %s (fixed %s)\n", c["metric"].get<std::string>().c_str(),
+                       c["order"].is_null() ? "-" : std::to_string(c["order"].get<double>()).c_str(),
+                       c["axis"].get<std::string>().c_str(), c["fixed"].dump().c_str());
+        std::fprintf(stderr, "study: wrote %s/study.{json,csv,md}\n", dir.string().c_str());
+      }
+      exit_code = failed ? 1 : 0;
+    } catch (const batch::PlanError& e) {
+      std::fprintf(stderr, "terracut study: error: %s\n", e.what());
+      exit_code = 2;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "terracut study: error: %s\n", e.what());
+      exit_code = 1;
+    }
+  });
+}
+
+}  // namespace terracut::app

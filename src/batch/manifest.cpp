@@ -1,0 +1,202 @@
+#include "batch/manifest.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace terracut::batch {
+
+void writeTextAtomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("cannot write " + tmp.string());
+    out << text;
+    if (!out) throw Error("write failed: " + tmp.string());
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw Error("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+}
+
+json readJsonFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read " + path.string());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  try {
+    return json::parse(ss.str());
+  } catch (const std::exception& e) {
+    throw Error(path.string() + ": not valid JSON: " + e.what());
+  }
+}
+
+json toJson(const RunRecord& r) {
+  json j = {{"id", r.id},           {"status", r.status},         {"exit_code", r.exit_code},
+            {"error", r.error},     {"wall_s", r.wall_s},         {"peak_rss_mb", r.peak_rss_mb},
+            {"scene_hash", r.scene_hash}, {"binary_hash", r.binary_hash}};
+  if (!r.slurm.is_null()) j["slurm"] = r.slurm;
+  return j;
+}
+
+RunRecord recordFromJson(const json& j) {
+  RunRecord r;
+  r.id = j.value("id", "");
+  r.status = j.value("status", "");
+  r.exit_code = j.value("exit_code", 0);
+  r.error = j.value("error", "");
+  r.wall_s = j.value("wall_s", 0.0);
+  r.peak_rss_mb = j.value("peak_rss_mb", 0.0);
+  r.scene_hash = j.value("scene_hash", "");
+  r.binary_hash = j.value("binary_hash", "");
+  if (j.contains("slurm")) r.slurm = j["slurm"];
+  return r;
+}
+
+fs::path runDir(const fs::path& dir, const std::string& id) { return dir / "runs" / id; }
+fs::path recordPath(const fs::path& dir, const std::string& id) { return runDir(dir, id) / "batch_run.json"; }
+
+std::optional<RunRecord> readRecord(const fs::path& dir, const std::string& id) {
+  const fs::path p = recordPath(dir, id);
+  if (!fs::exists(p)) return std::nullopt;
+  try {
+    return recordFromJson(readJsonFile(p));
+  } catch (const std::exception&) {
+    return std::nullopt;  // a torn or foreign file: the run counts as not done
+  }
+}
+
+void writeRecord(const fs::path& dir, const RunRecord& r) {
+  fs::create_directories(runDir(dir, r.id));
+  writeTextAtomic(recordPath(dir, r.id), toJson(r).dump(2) + "\n");
+}
+
+json batchJson(const Plan& plan, const fs::path& binary, const std::string& binary_hash) {
+  json runs = json::array();
+  for (const auto& r : plan.runs) {
+    json j = {{"index", r.index}, {"id", r.id}, {"overrides", r.overrides}, {"repeat", r.repeat},
+              {"valid", r.valid}, {"error", r.error}, {"scene_hash", r.scene_hash},
+              {"args", plan.runArgs(r, fs::path("RUN_DIR"))}};
+    if (r.reference_only) j["reference_only"] = true;
+    runs.push_back(std::move(j));
+  }
+  return {{"plan", plan.document},   {"plan_path", plan.path.string()}, {"scene", plan.scene.string()},
+          {"binary", binary.string()}, {"binary_hash", binary_hash},    {"render", plan.render},
+          {"timeout_s", plan.timeout_s}, {"runs", runs}};
+}
+
+void writeBatchJson(const fs::path& dir, const json& batch) {
+  fs::create_directories(dir);
+  writeTextAtomic(dir / "batch.json", batch.dump(1) + "\n");
+}
+
+json readBatchJson(const fs::path& dir) {
+  const fs::path p = dir / "batch.json";
+  if (!fs::exists(p)) throw Error(dir.string() + " is not a batch folder (no batch.json)");
+  return readJsonFile(p);
+}
+
+bool runComplete(const fs::path& dir, const std::string& id, const std::string& scene_hash,
+                 const std::string& binary_hash) {
+  const auto r = readRecord(dir, id);
+  if (!r || r->status != "ok" || r->scene_hash != scene_hash || r->binary_hash != binary_hash) return false;
+  const fs::path d = runDir(dir, id);
+  for (const char* f : {"forces.json", "summary.json", "scene.resolved.json", "timings.json"})
+    if (!fs::exists(d / f)) return false;
+  return true;
+}
+
+json runMetrics(const fs::path& run_dir) {
+  json m = json::object();
+  const json summary = readJsonFile(run_dir / "summary.json");
+  m["steps"] = summary.value("steps", 0);
+  m["paper_scope_ms_per_step"] = summary.value("paper_scope_median_ms", 0.0);
+  double total = 0.0;
+  if (summary.contains("phases"))
+    for (const auto& ph : summary["phases"]) total += ph.value("mean_ms", 0.0);
+  m["total_ms_per_step"] = total;
+  m["volume_budget_error"] = summary.contains("volume") ? summary["volume"].value("budget_max_relative_error", 0.0) : 0.0;
+  const json forces = readJsonFile(run_dir / "forces.json");
+  double peak = 0.0;
+  for (const auto& s : forces["steps"]) peak = std::max(peak, std::abs(s["fee"].value("normal", 0.0)));
+  m["normal_peak"] = peak;
+  return m;
+}
+
+namespace {
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"') o += '"';
+    o += c == '\n' ? ' ' : c;
+  }
+  return o + "\"";
+}
+std::string num(const json& v) {
+  if (v.is_null()) return "";
+  std::ostringstream s;
+  s.precision(10);
+  s << v.get<double>();
+  return s.str();
+}
+}  // namespace
+
+json collect(const fs::path& dir) {
+  const json batch = readBatchJson(dir);
+  json runs = json::array();
+  for (const auto& br : batch["runs"]) {
+    const std::string id = br["id"];
+    json e = {{"id", id}, {"overrides", br["overrides"]}};
+    if (br.value("reference_only", false)) e["reference_only"] = true;
+    if (!br["valid"].get<bool>()) {
+      e.update({{"status", "failed"}, {"exit_code", 2}, {"error", br["error"]}, {"wall_s", 0.0},
+                {"peak_rss_mb", 0.0}, {"metrics", json::object()}});
+    } else if (auto rec = readRecord(dir, id)) {
+      e.update({{"status", rec->status}, {"exit_code", rec->exit_code}, {"error", rec->error},
+                {"wall_s", rec->wall_s}, {"peak_rss_mb", rec->peak_rss_mb}, {"metrics", json::object()}});
+      if (!rec->slurm.is_null()) e["slurm"] = rec->slurm;
+      if (rec->status == "ok") {
+        try {
+          e["metrics"] = runMetrics(runDir(dir, id));
+        } catch (const std::exception& ex) {
+          e["status"] = "failed";
+          e["error"] = std::string("outputs unreadable: ") + ex.what();
+        }
+      }
+    } else {
+      e.update({{"status", "pending"}, {"exit_code", nullptr}, {"error", ""}, {"wall_s", nullptr},
+                {"peak_rss_mb", nullptr}, {"metrics", json::object()}});
+    }
+    runs.push_back(std::move(e));
+  }
+  json manifest = {{"plan", batch["plan"]}, {"plan_path", batch["plan_path"]}, {"binary_hash", batch["binary_hash"]},
+                   {"runs", runs}};
+  writeTextAtomic(dir / "manifest.json", manifest.dump(1) + "\n");
+
+  std::ostringstream csv;
+  csv << "id,overrides,status,exit_code,error,wall_s,peak_rss_mb,paper_scope_ms_per_step,total_ms_per_step,"
+         "normal_peak_N,volume_budget_error,slurm_job_id,slurm_task_id\n";
+  for (const auto& e : runs) {
+    const json& m = e["metrics"];
+    auto metric = [&](const char* k) { return m.contains(k) ? num(m[k]) : std::string(); };
+    csv << csvField(e["id"]) << ',' << csvField(e["overrides"].dump()) << ',' << e["status"].get<std::string>() << ','
+        << (e["exit_code"].is_null() ? "" : std::to_string(e["exit_code"].get<int>())) << ','
+        << csvField(e["error"].get<std::string>()) << ',' << num(e["wall_s"]) << ',' << num(e["peak_rss_mb"]) << ','
+        << metric("paper_scope_ms_per_step") << ',' << metric("total_ms_per_step") << ',' << metric("normal_peak")
+        << ',' << metric("volume_budget_error") << ','
+        << (e.contains("slurm") ? e["slurm"].value("job_id", "") : "") << ','
+        << (e.contains("slurm") ? e["slurm"].value("task_id", "") : "") << '\n';
+  }
+  writeTextAtomic(dir / "manifest.csv", csv.str());
+  return manifest;
+}
+
+}  // namespace terracut::batch

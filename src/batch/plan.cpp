@@ -1,0 +1,225 @@
+#include "batch/plan.h"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "batch/run_id.h"
+#include "scene/scene.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace terracut::batch {
+
+namespace {
+
+const std::set<std::string> kPlanKeys = {"name", "description", "scene", "set", "product", "runs",
+                                         "repeats", "render", "timeout_s", "slurm", "reference",
+                                         "metrics"};
+const std::set<std::string> kSlurmKeys = {"time", "mem", "max_parallel", "partition", "extra"};
+
+[[noreturn]] void bad(const fs::path& path, const std::string& key, const std::string& msg) {
+  throw PlanError(path.string() + ": plan." + key + ": " + msg);
+}
+
+/// Overrides must be a flat object of "key.path": value (value not null).
+void checkOverrides(const fs::path& path, const std::string& where, const json& o) {
+  if (!o.is_object()) bad(path, where, "must be an object of \"key.path\": value, got " + o.dump());
+  for (auto it = o.begin(); it != o.end(); ++it) {
+    if (it.key().empty()) bad(path, where, "empty key");
+    if (it.value().is_null()) bad(path, where + "." + it.key(), "value is null");
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& knownMetrics() {
+  static const std::vector<std::string> m = {"normal_rms", "tangential_rms", "force_rms", "normal_peak",
+                                             "removed_volume", "rho_rms", "depth_rms", "surcharge_rms"};
+  return m;
+}
+
+std::string setArgument(const std::string& key, const json& value) { return key + "=" + value.dump(); }
+
+std::vector<std::string> Plan::runArgs(const RunSpec& run, const fs::path& out) const {
+  std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet"};
+  if (!render) a.push_back("--no-render");
+  for (auto it = run.overrides.begin(); it != run.overrides.end(); ++it) {
+    a.push_back("--set");
+    a.push_back(setArgument(it.key(), it.value()));
+  }
+  return a;
+}
+
+Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
+  const fs::path path = fs::absolute(path_in);
+  if (!doc.is_object()) throw PlanError(path.string() + ": a plan must be a JSON object");
+  for (auto it = doc.begin(); it != doc.end(); ++it)
+    if (!kPlanKeys.count(it.key()))
+      bad(path, it.key(), "unknown plan key (known: name, description, scene, set, product, runs, repeats, "
+                          "render, timeout_s, slurm, reference, metrics)");
+  Plan p;
+  p.path = path;
+  p.document = doc;
+  if (!doc.contains("scene") || !doc["scene"].is_string()) bad(path, "scene", "missing or not a string");
+  p.scene = fs::weakly_canonical(path.parent_path() / doc["scene"].get<std::string>());
+  if (!fs::exists(p.scene)) bad(path, "scene", "no such file " + p.scene.string());
+  if (doc.contains("set")) {
+    checkOverrides(path, "set", doc["set"]);
+    p.set = doc["set"];
+  }
+  if (doc.contains("repeats")) {
+    if (!doc["repeats"].is_number_integer() || doc["repeats"].get<int>() < 1) bad(path, "repeats", "must be an integer >= 1");
+    p.repeats = doc["repeats"].get<int>();
+  }
+  if (doc.contains("render")) {
+    if (!doc["render"].is_boolean()) bad(path, "render", "must be true or false");
+    p.render = doc["render"].get<bool>();
+  }
+  if (doc.contains("timeout_s")) {
+    if (!doc["timeout_s"].is_number() || !(doc["timeout_s"].get<double>() >= 0)) bad(path, "timeout_s", "must be a number >= 0");
+    p.timeout_s = doc["timeout_s"].get<double>();
+  }
+  if (doc.contains("slurm")) {
+    const json& s = doc["slurm"];
+    if (!s.is_object()) bad(path, "slurm", "must be an object");
+    for (auto it = s.begin(); it != s.end(); ++it)
+      if (!kSlurmKeys.count(it.key())) bad(path, "slurm." + it.key(), "unknown key (known: time, mem, max_parallel, partition, extra)");
+    auto str = [&](const char* k, std::string& dst) {
+      if (!s.contains(k)) return;
+      if (!s[k].is_string()) bad(path, std::string("slurm.") + k, "must be a string");
+      dst = s[k].get<std::string>();
+    };
+    str("time", p.slurm.time);
+    str("mem", p.slurm.mem);
+    str("partition", p.slurm.partition);
+    if (s.contains("max_parallel")) {
+      if (!s["max_parallel"].is_number_integer() || s["max_parallel"].get<int>() < 0) bad(path, "slurm.max_parallel", "must be an integer >= 0");
+      p.slurm.max_parallel = s["max_parallel"].get<int>();
+    }
+    if (s.contains("extra")) {
+      if (!s["extra"].is_array()) bad(path, "slurm.extra", "must be a list of strings");
+      for (const auto& l : s["extra"]) {
+        if (!l.is_string()) bad(path, "slurm.extra", "must be a list of strings");
+        p.slurm.extra.push_back(l.get<std::string>());
+      }
+    }
+  }
+  if (doc.contains("metrics")) {
+    if (!doc["metrics"].is_array()) bad(path, "metrics", "must be a list");
+    for (const auto& m : doc["metrics"]) {
+      if (!m.is_string()) bad(path, "metrics", "entries must be strings");
+      const std::string name = m.get<std::string>();
+      bool known = false;
+      for (const auto& k : knownMetrics()) known |= k == name;
+      if (!known) bad(path, "metrics", "unknown metric '" + name + "'");
+      p.metrics.push_back(name);
+    }
+  }
+  if (doc.contains("reference")) {
+    const json& r = doc["reference"];
+    if (!r.is_object() || r.size() != 1) bad(path, "reference", "must be one of {\"run\": {...}}, {\"path\": DIR}, {\"analytic\": \"flat_cut\"}");
+    if (r.contains("run")) checkOverrides(path, "reference.run", r["run"]);
+    else if (r.contains("path")) {
+      if (!r["path"].is_string()) bad(path, "reference.path", "must be a string");
+    } else if (r.contains("analytic")) {
+      if (r["analytic"] != "flat_cut") bad(path, "reference.analytic", "only \"flat_cut\" is known");
+    } else
+      bad(path, "reference." + r.begin().key(), "unknown reference kind (run, path, analytic)");
+    p.reference = r;
+  }
+
+  // Expand: every combination of `product`, then every entry of `runs`, each over `set`.
+  std::vector<json> combos;
+  if (doc.contains("product")) {
+    const json& prod = doc["product"];
+    if (!prod.is_object()) bad(path, "product", "must be an object of \"key.path\": [values]");
+    std::vector<json> acc = {json::object()};
+    for (auto it = prod.begin(); it != prod.end(); ++it) {
+      if (!it.value().is_array()) bad(path, "product." + it.key(), "an axis must be a list, got " + it.value().dump());
+      if (it.value().empty()) bad(path, "product." + it.key(), "an axis must not be empty");
+      std::vector<json> next;
+      for (const auto& a : acc)
+        for (const auto& v : it.value()) {
+          if (v.is_null()) bad(path, "product." + it.key(), "null value");
+          json c = a;
+          c[it.key()] = v;
+          next.push_back(c);
+        }
+      acc.swap(next);
+    }
+    combos = acc;
+  }
+  if (doc.contains("runs")) {
+    if (!doc["runs"].is_array()) bad(path, "runs", "must be a list of override objects");
+    for (size_t i = 0; i < doc["runs"].size(); ++i) {
+      checkOverrides(path, "runs[" + std::to_string(i) + "]", doc["runs"][i]);
+      combos.push_back(doc["runs"][i]);
+    }
+  }
+  if (combos.empty()) combos.push_back(json::object());
+  auto addRun = [&](const json& c, bool reference_only) {
+    json o = p.set;
+    for (auto it = c.begin(); it != c.end(); ++it) o[it.key()] = it.value();
+    for (int r = 0; r < p.repeats; ++r) {
+      RunSpec s;
+      s.overrides = o;
+      s.repeat = r;
+      s.id = runId(o, r, p.repeats);
+      s.reference_only = reference_only;
+      bool dup = false;
+      for (const auto& e : p.runs) dup |= e.id == s.id;
+      if (dup) {
+        if (reference_only) return;  // the reference is already one of the runs
+        bad(path, "runs", "two runs with the same overrides " + o.dump());
+      }
+      s.index = int(p.runs.size());
+      p.runs.push_back(std::move(s));
+      if (reference_only) return;  // the reference is run once
+    }
+  };
+  for (const auto& c : combos) addRun(c, false);
+  if (p.reference.is_object() && p.reference.contains("run")) addRun(p.reference["run"], true);
+
+  if (validate_scenes) {
+    // Parse the base scene once; each run only re-applies its overrides.
+    std::ifstream in(p.scene);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    json base;
+    try {
+      base = json::parse(ss.str());
+    } catch (const std::exception& e) {
+      bad(path, "scene", p.scene.string() + " is not valid JSON: " + e.what());
+    }
+    for (auto& r : p.runs) {
+      std::vector<std::string> sets;
+      for (auto it = r.overrides.begin(); it != r.overrides.end(); ++it) sets.push_back(setArgument(it.key(), it.value()));
+      try {
+        const Scene sc = loadSceneJson(base, p.scene.parent_path().string(), sets);
+        r.scene_hash = hex64(fnv1a64(resolvedJson(sc).dump()));
+      } catch (const std::exception& e) {
+        r.valid = false;
+        r.error = "run " + r.id + " " + r.overrides.dump() + ": " + e.what();
+      }
+    }
+  }
+  return p;
+}
+
+Plan loadPlan(const fs::path& path, bool validate_scenes) {
+  std::ifstream in(path);
+  if (!in) throw PlanError("cannot read plan " + path.string());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  json doc;
+  try {
+    doc = json::parse(ss.str());
+  } catch (const std::exception& e) {
+    throw PlanError(path.string() + ": not valid JSON: " + e.what());
+  }
+  return parsePlan(doc, path, validate_scenes);
+}
+
+}  // namespace terracut::batch

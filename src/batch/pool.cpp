@@ -1,0 +1,226 @@
+#include "batch/pool.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <thread>
+
+#include "batch/process.h"
+#include "batch/run_id.h"
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace terracut::batch {
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void onStop(int) { g_stop = 1; }
+
+/// SIGINT/SIGTERM set a flag for the duration of the pool; the old handlers come back after.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop = 0;
+    struct sigaction sa{};
+    sa.sa_handler = onStop;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+
+ private:
+  struct sigaction old_int_{}, old_term_{};
+};
+
+struct Running {
+  int index = 0;
+  std::string id;
+  double start = 0;
+};
+
+std::vector<std::string> argsFor(const json& br, const fs::path& out) {
+  std::vector<std::string> a;
+  for (const auto& s : br["args"]) {
+    const std::string v = s;
+    a.push_back(v == "RUN_DIR" ? out.string() : v);
+  }
+  return a;
+}
+
+pid_t startRun(const fs::path& dir, const json& batch, const json& br) {
+  const std::string id = br["id"];
+  const fs::path rd = runDir(dir, id);
+  std::error_code ec;
+  fs::remove_all(rd, ec);  // a rerun starts from nothing: no stale outputs or record
+  fs::create_directories(rd);
+  const pid_t pid = spawn(batch["binary"].get<std::string>(), argsFor(br, rd), rd / "run.log");
+  writeTextAtomic(rd / "worker.pid", std::to_string(pid) + "\n");
+  return pid;
+}
+
+RunRecord finishRun(const fs::path& dir, const json& batch, const json& br, const ChildResult& c, double wall,
+                    bool timed_out, const json& slurm) {
+  RunRecord r;
+  r.id = br["id"];
+  r.exit_code = c.exit_code;
+  r.wall_s = wall;
+  r.peak_rss_mb = c.peak_rss_mb;
+  r.scene_hash = br["scene_hash"];
+  r.binary_hash = batch["binary_hash"];
+  r.slurm = slurm;
+  const fs::path rd = runDir(dir, r.id);
+  if (timed_out) {
+    r.status = "timeout";
+    r.error = "timed out after " + std::to_string(int(std::lround(wall))) + " s";
+  } else if (c.exit_code == 0) {
+    r.status = "ok";
+  } else {
+    r.status = "failed";
+    r.error = c.signal ? "killed by signal " + std::to_string(c.signal) + " (" + strsignal(c.signal) + ")"
+                       : errorLine(rd / "run.log");
+    if (r.error.empty()) r.error = "exit code " + std::to_string(c.exit_code);
+  }
+  std::error_code ec;
+  fs::remove(rd / "worker.pid", ec);
+  writeRecord(dir, r);
+  return r;
+}
+
+class ProgressLine {
+ public:
+  ProgressLine(int total, bool on) : total_(total), on_(on), tty_(::isatty(2)), t0_(nowSeconds()) {}
+  void show(int done, int failed, int running, bool force = false) {
+    if (!on_) return;
+    const double t = nowSeconds() - t0_;
+    if (!force && tty_ && t - last_ < 0.5) return;
+    if (!force && !tty_ && done + failed == last_count_) return;
+    last_ = t;
+    last_count_ = done + failed;
+    const int left = total_ - done - failed;
+    char eta[64] = "";
+    if (done + failed > 0 && left > 0)
+      std::snprintf(eta, sizeof eta, ", ~%.0f s left", t / double(done + failed) * double(left));
+    std::fprintf(stderr, "%sbatch: %d done, %d failed, %d left (%d running), %.1f s elapsed%s%s", tty_ ? "\r" : "",
+                 done, failed, left, running, t, eta, tty_ ? "   " : "\n");
+  }
+  void end() {
+    if (on_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  int total_;
+  bool on_, tty_;
+  double t0_, last_ = -1;
+  int last_count_ = -1;
+};
+
+}  // namespace
+
+json prepareBatch(const Plan& plan, const fs::path& dir) {
+  const fs::path exe = selfExe();
+  json batch = batchJson(plan, exe, fileHash(exe));
+  fs::create_directories(dir / "runs");
+  writeBatchJson(dir, batch);
+  return batch;
+}
+
+RunRecord executeRun(const fs::path& dir, const json& batch, int index, double timeout_s, const json& slurm) {
+  const json& br = batch["runs"][size_t(index)];
+  const double t0 = nowSeconds();
+  const pid_t pid = startRun(dir, batch, br);
+  if (timeout_s <= 0) return finishRun(dir, batch, br, reap(pid), nowSeconds() - t0, false, slurm);
+  while (true) {
+    // Poll this child, with a timeout check every 50 ms.
+    ChildResult c;
+    if (tryReap(pid, c) == pid) return finishRun(dir, batch, br, c, nowSeconds() - t0, false, slurm);
+    if (nowSeconds() - t0 > timeout_s) {
+      signalGroup(pid, SIGKILL);
+      return finishRun(dir, batch, br, reap(pid), nowSeconds() - t0, true, slurm);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+
+PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
+  const json batch = readBatchJson(dir);
+  const double timeout = opt.timeout_s > 0 ? opt.timeout_s : batch.value("timeout_s", 0.0);
+  PoolResult res;
+  std::vector<int> todo;
+  for (const auto& br : batch["runs"]) {
+    if (!br["valid"].get<bool>()) {
+      ++res.invalid;
+      continue;
+    }
+    const std::string id = br["id"];
+    if (opt.resume && runComplete(dir, id, br["scene_hash"], batch["binary_hash"])) {
+      ++res.skipped;
+      continue;
+    }
+    if (!opt.resume) {
+      // A fresh batch forgets old records: a record left from another plan must not count.
+      std::error_code ec;
+      fs::remove(recordPath(dir, id), ec);
+    }
+    todo.push_back(br["index"].get<int>());
+  }
+  const int jobs = std::max(1, opt.jobs);
+  StopSignals signals;
+  ProgressLine progress(int(todo.size()), opt.progress);
+  std::map<pid_t, Running> running;
+  size_t next = 0;
+  while (next < todo.size() || !running.empty()) {
+    if (g_stop && !res.stopped) {
+      res.stopped = true;
+      for (const auto& [pid, r] : running) signalGroup(pid, SIGTERM);
+    }
+    while (!res.stopped && next < todo.size() && int(running.size()) < jobs) {
+      const json& br = batch["runs"][size_t(todo[next])];
+      const pid_t pid = startRun(dir, batch, br);
+      running[pid] = {todo[next], br["id"], nowSeconds()};
+      ++next;
+    }
+    ChildResult c;
+    const pid_t pid = reapAny(c);
+    if (pid > 0) {
+      auto it = running.find(pid);
+      if (it == running.end()) continue;  // not one of ours
+      const json& br = batch["runs"][size_t(it->second.index)];
+      if (res.stopped) {
+        // Stopped by us: no record, so the run counts as not done (resume redoes it).
+        std::error_code ec;
+        fs::remove(runDir(dir, it->second.id) / "worker.pid", ec);
+        ++res.not_run;
+      } else {
+        const bool timed_out = timeout > 0 && nowSeconds() - it->second.start > timeout;
+        const RunRecord r = finishRun(dir, batch, br, c, nowSeconds() - it->second.start, timed_out, nullptr);
+        if (r.status == "ok") ++res.ok;
+        else if (r.status == "timeout") ++res.timed_out;
+        else ++res.failed;
+      }
+      running.erase(it);
+      progress.show(res.ok, res.failed + res.timed_out, int(running.size()), true);
+      continue;
+    }
+    if (timeout > 0)
+      for (const auto& [p, r] : running)
+        if (nowSeconds() - r.start > timeout) signalGroup(p, SIGKILL);  // reaped (as timeout) above
+    progress.show(res.ok, res.failed + res.timed_out, int(running.size()));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  res.not_run += int(todo.size() - next);
+  progress.end();
+  collect(dir);
+  return res;
+}
+
+}  // namespace terracut::batch

@@ -1,0 +1,39 @@
+// Local execution of a batch: a pool of N worker processes, each one `terracut run` started
+// by fork/exec, so a failed or crashed run fails alone (docs/outputs.md, batch section).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "batch/manifest.h"
+#include "batch/plan.h"
+
+namespace terracut::batch {
+
+struct PoolOptions {
+  int jobs = 1;              ///< worker processes at once
+  bool resume = false;       ///< skip runs complete for the same resolved scene and binary
+  double timeout_s = 0.0;    ///< per-run wall-clock limit [s]; 0: the plan's (0: none)
+  bool progress = true;      ///< progress line on stderr
+};
+
+struct PoolResult {
+  int ok = 0, failed = 0, timed_out = 0, skipped = 0, invalid = 0, not_run = 0;
+  bool stopped = false;      ///< SIGINT/SIGTERM arrived: running runs were stopped, none started
+};
+
+/// Write DIR/batch.json for the plan (the binary is this executable) and return it.
+nlohmann::json prepareBatch(const Plan& plan, const std::filesystem::path& dir);
+
+/// Run every valid run of DIR/batch.json (resume: except the complete ones) on a local pool,
+/// then collect the manifest. Installs SIGINT/SIGTERM handlers for its duration.
+PoolResult runLocal(const std::filesystem::path& dir, const PoolOptions& opt);
+
+/// Run one run of DIR/batch.json (by index) to its end in this process's child and write its
+/// record; `slurm` is stored in the record (Slurm array tasks). Returns the record.
+RunRecord executeRun(const std::filesystem::path& dir, const nlohmann::json& batch, int index, double timeout_s,
+                     const nlohmann::json& slurm = nullptr);
+
+}  // namespace terracut::batch

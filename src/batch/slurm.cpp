@@ -1,0 +1,145 @@
+#include "batch/slurm.h"
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <regex>
+#include <sstream>
+
+#include "batch/manifest.h"
+#include "batch/pool.h"
+#include "core/error.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace terracut::batch {
+
+namespace {
+
+/// Run a shell command, capture stdout; returns the exit status (-1 when it could not start).
+int capture(const std::string& cmd, std::string& out) {
+  out.clear();
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = ::pclose(p);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::string shellQuote(const std::string& s) {
+  std::string o = "'";
+  for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return o + "'";
+}
+
+}  // namespace
+
+int parseMaxArraySize(const std::string& text) {
+  static const std::regex re(R"(MaxArraySize\s*=\s*(\d+))");
+  std::smatch m;
+  if (std::regex_search(text, m, re)) return std::stoi(m[1].str());
+  return 0;
+}
+
+int queryMaxArraySize(bool* from_cluster) {
+  std::string out;
+  const int st = capture("scontrol show config 2>/dev/null", out);
+  const int n = st == 0 ? parseMaxArraySize(out) : 0;
+  if (from_cluster) *from_cluster = n > 0;
+  return n > 0 ? n : kDefaultMaxArraySize;
+}
+
+ArrayLayout arrayLayout(int runs, int max_array_size) {
+  if (max_array_size < 1) throw Error("MaxArraySize must be >= 1, got " + std::to_string(max_array_size));
+  ArrayLayout l;
+  l.runs = runs;
+  if (runs <= 0) return l;
+  // Indices must stay below MaxArraySize: beyond it, several runs per task.
+  l.runs_per_task = (runs + max_array_size - 1) / max_array_size;
+  l.tasks = (runs + l.runs_per_task - 1) / l.runs_per_task;
+  return l;
+}
+
+std::string sbatchScript(const fs::path& dir, const fs::path& binary, const ArrayLayout& layout,
+                         const SlurmOptions& opt) {
+  const fs::path sd = fs::absolute(dir) / "slurm";
+  std::ostringstream s;
+  s << "#!/bin/bash\n";
+  s << "#SBATCH --job-name=terracut-batch\n";
+  s << "#SBATCH --array=0-" << (layout.tasks - 1);
+  if (opt.settings.max_parallel > 0) s << '%' << opt.settings.max_parallel;
+  s << "\n";
+  s << "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n";
+  if (!opt.settings.time.empty()) s << "#SBATCH --time=" << opt.settings.time << "\n";
+  if (!opt.settings.mem.empty()) s << "#SBATCH --mem=" << opt.settings.mem << "\n";
+  if (!opt.settings.partition.empty()) s << "#SBATCH --partition=" << opt.settings.partition << "\n";
+  s << "#SBATCH --output=" << (sd / "task_%A_%a.log").string() << "\n";
+  for (const auto& e : opt.settings.extra) {
+    // Pass through: a bare option becomes an #SBATCH line, a full "#SBATCH ..." stays as is.
+    s << (e.rfind("#SBATCH", 0) == 0 ? e : "#SBATCH " + e) << "\n";
+  }
+  s << "# " << layout.runs << " runs in " << layout.tasks << " array tasks, " << layout.runs_per_task
+    << " per task (written by terracut batch --slurm)\n";
+  s << "set -e\n";
+  s << "exec " << shellQuote(fs::absolute(binary).string()) << " batch task " << shellQuote(fs::absolute(dir).string())
+    << " --task \"$SLURM_ARRAY_TASK_ID\"";
+  if (opt.resume) s << " --resume";
+  if (opt.timeout_s > 0) s << " --timeout " << opt.timeout_s;
+  s << "\n";
+  return s.str();
+}
+
+fs::path writeSbatch(const fs::path& dir, const json& batch, const SlurmOptions& opt, ArrayLayout* layout_out) {
+  const ArrayLayout layout = arrayLayout(int(batch["runs"].size()), opt.max_array_size);
+  if (layout.tasks == 0) throw Error("the plan has no runs to submit");
+  fs::create_directories(dir / "slurm");
+  const fs::path script = dir / "slurm" / "batch.sbatch";
+  writeTextAtomic(script, sbatchScript(dir, batch["binary"].get<std::string>(), layout, opt));
+  fs::permissions(script, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+  writeTextAtomic(dir / "slurm" / "layout.json",
+                  json({{"runs", layout.runs}, {"tasks", layout.tasks}, {"runs_per_task", layout.runs_per_task},
+                        {"max_array_size", opt.max_array_size}})
+                          .dump(1) +
+                      "\n");
+  if (layout_out) *layout_out = layout;
+  return script;
+}
+
+std::string submit(const fs::path& script, bool wait) {
+  std::string out;
+  const std::string cmd = std::string("sbatch --parsable") + (wait ? " --wait" : "") + " " +
+                          shellQuote(fs::absolute(script).string()) + " 2>&1";
+  const int st = capture(cmd, out);
+  // --parsable prints "jobid[;cluster]" first; with --wait sbatch exits with the job's worst code.
+  std::smatch m;
+  static const std::regex re(R"((^|\n)(\d+)(;[^\n]*)?\n)");
+  if (std::regex_search(out, m, re)) return m[2].str();
+  throw Error("sbatch failed (exit " + std::to_string(st) + "): " + out);
+}
+
+int runTask(const fs::path& dir, int task, bool resume, double timeout_s) {
+  const json batch = readBatchJson(dir);
+  const json layout = readJsonFile(dir / "slurm" / "layout.json");
+  const int per = layout["runs_per_task"];
+  const int n = int(batch["runs"].size());
+  if (task < 0 || task * per >= n) throw Error("task " + std::to_string(task) + " is outside the array (" +
+                                               std::to_string(n) + " runs, " + std::to_string(per) + " per task)");
+  const char* job = std::getenv("SLURM_ARRAY_JOB_ID");
+  const char* tid = std::getenv("SLURM_ARRAY_TASK_ID");
+  const json slurm = {{"job_id", job ? job : ""}, {"task_id", tid ? tid : std::to_string(task)}};
+  int bad = 0;
+  for (int i = task * per; i < std::min(n, (task + 1) * per); ++i) {
+    const json& br = batch["runs"][size_t(i)];
+    if (!br["valid"].get<bool>()) continue;  // recorded as failed by collect from batch.json
+    if (resume && runComplete(dir, br["id"], br["scene_hash"], batch["binary_hash"])) continue;
+    const RunRecord r = executeRun(dir, batch, i, timeout_s, slurm);
+    if (r.status != "ok") ++bad;
+  }
+  return bad;
+}
+
+}  // namespace terracut::batch

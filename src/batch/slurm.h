@@ -1,0 +1,56 @@
+// A batch as a Slurm job array (docs/outputs.md, batch section): DIR/slurm/batch.sbatch runs
+// `terracut batch task DIR --task $SLURM_ARRAY_TASK_ID`, each task one run (or several when
+// the plan is larger than the cluster's MaxArraySize); the manifest is collected from the
+// run records on the shared folder, not from sacct.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "batch/plan.h"
+
+namespace terracut::batch {
+
+/// MaxArraySize when `scontrol show config` cannot be read (Slurm's own default).
+constexpr int kDefaultMaxArraySize = 1001;
+
+/// Parse "MaxArraySize = N" out of `scontrol show config` text; 0 when absent.
+int parseMaxArraySize(const std::string& scontrol_text);
+/// Ask the cluster (`scontrol show config`); kDefaultMaxArraySize when not reachable.
+int queryMaxArraySize(bool* from_cluster = nullptr);
+
+/// How n runs map onto array tasks.
+struct ArrayLayout {
+  int runs = 0;            ///< runs in the plan (all, valid or not; invalid ones are skipped)
+  int tasks = 0;           ///< array tasks: indices 0 .. tasks-1, tasks <= max_array_size
+  int runs_per_task = 1;   ///< task t runs [t*runs_per_task, min(runs, (t+1)*runs_per_task))
+};
+ArrayLayout arrayLayout(int runs, int max_array_size);
+
+struct SlurmOptions {
+  SlurmSettings settings;                ///< from the plan, flags applied over it
+  int max_array_size = kDefaultMaxArraySize;
+  bool resume = false;                   ///< tasks skip runs complete for the same scene and binary
+  double timeout_s = 0.0;                ///< per-run limit inside a task [s]; 0: none
+};
+
+/// The sbatch script text.
+std::string sbatchScript(const std::filesystem::path& dir, const std::filesystem::path& binary,
+                         const ArrayLayout& layout, const SlurmOptions& opt);
+/// Write DIR/slurm/batch.sbatch (and slurm/layout.json); returns the script path.
+std::filesystem::path writeSbatch(const std::filesystem::path& dir, const nlohmann::json& batch,
+                                  const SlurmOptions& opt, ArrayLayout* layout_out = nullptr);
+
+/// `sbatch --parsable [--wait] script`: returns the job id. Throws Error when sbatch fails;
+/// with wait, a non-zero sbatch exit after submission (a task failed) is not an error here:
+/// the run records say which runs failed.
+std::string submit(const std::filesystem::path& script, bool wait);
+
+/// Body of one array task: run its runs one after the other (records carry the job ids).
+/// Returns the number of runs that did not end ok.
+int runTask(const std::filesystem::path& dir, int task, bool resume, double timeout_s);
+
+}  // namespace terracut::batch

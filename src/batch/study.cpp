@@ -1,0 +1,437 @@
+#include "batch/study.h"
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <sstream>
+
+#include "batch/manifest.h"
+#include "batch/plan.h"
+#include "core/error.h"
+#include "cutting/fee.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace terracut::batch {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kRadToDeg = 57.29577951308232;
+
+using Poly = std::vector<Vec2>;  // polygon in the (x, z) plane
+
+/// Plate section in its normal plane: edge point o, normal n, up axis (-n_z, n_x), length
+/// along up, thickness behind the front face (the plate of docs/model.md section 10).
+Poly plateSection(const Vec2& o, const Vec2& n, double len, double thick) {
+  const Vec2 up(-n.y(), n.x());
+  return {o - thick * n, o - thick * n + len * up, o + len * up, o};
+}
+
+Poly clipBelow(const Poly& p, double h) {
+  Poly out;
+  for (size_t a = 0; a < p.size(); ++a) {
+    const Vec2& u = p[a];
+    const Vec2& v = p[(a + 1) % p.size()];
+    const bool iu = u.y() <= h, iv = v.y() <= h;
+    if (iu) out.push_back(u);
+    if (iu != iv) out.push_back(u + (v - u) * ((h - u.y()) / (v.y() - u.y())));
+  }
+  return out;
+}
+
+double area(const Poly& p) {
+  double a = 0.0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    const Vec2& u = p[i];
+    const Vec2& v = p[(i + 1) % p.size()];
+    a += u.x() * v.y() - v.x() * u.y();
+  }
+  return 0.5 * std::abs(a);
+}
+
+/// Convex hull (Andrew's monotone chain).
+Poly convexHull(Poly pts) {
+  if (pts.size() < 3) return pts;
+  std::sort(pts.begin(), pts.end(),
+            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  Poly h(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+double rms(const std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  double s = 0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / double(v.size()));
+}
+
+/// Reference series value at time t (linear interpolation, held at the ends).
+double at(const std::vector<double>& t, const std::vector<double>& v, double x) {
+  if (t.empty()) return kNaN;
+  if (x <= t.front()) return v.front();
+  if (x >= t.back()) return v.back();
+  const size_t i = size_t(std::upper_bound(t.begin(), t.end(), x) - t.begin());
+  const double w = (x - t[i - 1]) / (t[i] - t[i - 1]);
+  return v[i - 1] + w * (v[i] - v[i - 1]);
+}
+
+const std::vector<double>& seriesOf(const RunSeries& s, const std::string& metric) {
+  if (metric == "normal_rms" || metric == "normal_peak") return s.normal;
+  if (metric == "tangential_rms") return s.tangential;
+  if (metric == "force_rms") return s.force;
+  if (metric == "rho_rms") return s.rho_deg;
+  if (metric == "depth_rms") return s.depth;
+  if (metric == "surcharge_rms") return s.surcharge;
+  if (metric == "removed_volume") return s.removed;
+  throw Error("unknown study metric '" + metric + "'");
+}
+
+}  // namespace
+
+RunSeries readSeries(const fs::path& run_dir) {
+  const json f = readJsonFile(run_dir / "forces.json");
+  RunSeries s;
+  for (const auto& st : f["steps"]) {
+    s.t.push_back(st["t"]);
+    const json& fee = st["fee"];
+    s.normal.push_back(fee["normal"]);
+    s.tangential.push_back(fee["tangential"]);
+    const auto& F = fee["force"];
+    s.force.push_back(std::sqrt(double(F[0]) * double(F[0]) + double(F[1]) * double(F[1]) + double(F[2]) * double(F[2])));
+    s.rho_deg.push_back(fee.value("rho_mean_deg", 0.0));
+    s.depth.push_back(fee.value("depth_mean", 0.0));
+    s.surcharge.push_back(st.contains("surcharge") ? st["surcharge"].value("Q_mean", 0.0) : 0.0);
+    s.removed.push_back(st["volume"]["removed_total"]);
+  }
+  return s;
+}
+
+RunSeries analyticFlatCut(const Scene& sc, const std::vector<double>& t) {
+  auto unfit = [&](const std::string& why) {
+    throw Error("reference analytic flat_cut does not apply to scene '" + sc.name + "': " + why);
+  };
+  if (sc.terrain.type != "plane") unfit("terrain.type is not \"plane\"");
+  if (sc.tool.shape.type != "plate") unfit("tool.shape.type is not \"plate\"");
+  if (sc.tool.motion.type != "linear") unfit("tool.motion.type is not \"linear\"");
+  if (sc.particles.enabled) unfit("particles.enabled is true (surcharge)");
+  if (sc.tool.motion.angular_velocity.norm() > 0) unfit("tool.motion.angular_velocity is not zero");
+  const Vec3 n = sc.tool.pose.normal.normalized();
+  const Vec3 v = sc.tool.motion.velocity;
+  if (std::abs(n.y()) > 1e-9 || std::abs(sc.tool.pose.width_axis.normalized().y()) < 1 - 1e-9)
+    unfit("the plate is not square to the cut (tool.pose.width_axis must be +-y, normal in the x-z plane)");
+  if (!(v.x() > 0) || std::abs(v.y()) > 1e-12 || std::abs(v.z()) > 1e-12 || !(n.x() > 0))
+    unfit("the cut is not straight along +x with the plate facing it");
+  const double h = sc.terrain.height;                          // ground level [m]
+  const double depth = h - sc.tool.pose.position.z();          // tip depth [m]
+  if (!(depth > 0)) unfit("the tip is not below the ground");
+  const double rho = std::atan2(n.x(), n.z());                 // tool/soil angle [rad]
+  const double width = sc.tool.shape.width;                    // [m]
+  const WedgeInput in{0.0, rho, depth, 0.0};
+  const FeeResult r = solveFeeWithVelocity(sc.soil, in, Vec2(v.x(), 0.0), -1.0);
+  const Vec2 f2 = width * toolForcePerWidth(r, in);            // [N] in (x, z)
+  const Vec2 n2(n.x(), n.z());
+  const Vec2 o(sc.tool.pose.position.x(), sc.tool.pose.position.z());
+  RunSeries s;
+  s.t = t;
+  for (double ti : t) {
+    s.normal.push_back(width * r.normal_per_width);
+    s.tangential.push_back(width * r.tangential_per_width);
+    s.force.push_back(f2.norm());
+    s.rho_deg.push_back(rho * kRadToDeg);
+    s.depth.push_back(depth);
+    s.surcharge.push_back(0.0);
+    // Volume swept by the section below the ground, translated by v t (paper Eq. 5's carve).
+    Poly a = clipBelow(plateSection(o, n2, sc.tool.shape.length, sc.tool.shape.thickness), h);
+    Poly b = clipBelow(plateSection(o + Vec2(v.x() * ti, 0.0), n2, sc.tool.shape.length, sc.tool.shape.thickness), h);
+    a.insert(a.end(), b.begin(), b.end());
+    s.removed.push_back(width * area(convexHull(a)));
+  }
+  return s;
+}
+
+double metricError(const std::string& metric, const RunSeries& run, const RunSeries& ref) {
+  const std::vector<double>& x = seriesOf(run, metric);
+  const std::vector<double>& y = seriesOf(ref, metric);
+  if (x.empty() || y.empty()) return kNaN;
+  if (metric == "normal_peak") {
+    double px = 0, py = 0;
+    for (double a : x) px = std::max(px, std::abs(a));
+    for (double a : y) py = std::max(py, std::abs(a));
+    return py > 0 ? std::abs(px - py) / py : kNaN;
+  }
+  if (metric == "removed_volume") {
+    const double vr = at(ref.t, y, run.t.back());
+    return vr > 0 ? std::abs(x.back() - vr) / vr : kNaN;
+  }
+  std::vector<double> d, r;
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double yr = at(ref.t, y, run.t[i]);
+    d.push_back(x[i] - yr);
+    r.push_back(yr);
+  }
+  const double rr = rms(r);
+  return rr > 0 ? rms(d) / rr : kNaN;
+}
+
+std::vector<size_t> paretoFront(const std::vector<double>& x, const std::vector<double>& y) {
+  std::vector<size_t> front;
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
+    bool dominated = false;
+    for (size_t j = 0; j < x.size() && !dominated; ++j) {
+      if (j == i || !std::isfinite(x[j]) || !std::isfinite(y[j])) continue;
+      dominated = x[j] <= x[i] && y[j] <= y[i] && (x[j] < x[i] || y[j] < y[i]);
+    }
+    if (!dominated) front.push_back(i);
+  }
+  return front;
+}
+
+double fittedOrder(const std::vector<double>& h, const std::vector<double>& err) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (size_t i = 0; i < h.size(); ++i) {
+    if (!(h[i] > 0) || !(err[i] > 0) || !std::isfinite(err[i])) continue;
+    const double lx = std::log(h[i]), ly = std::log(err[i]);
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
+    ++n;
+  }
+  if (n < 2) return kNaN;
+  const double den = n * sxx - sx * sx;
+  return std::abs(den) < 1e-300 ? kNaN : (n * sxy - sx * sy) / den;
+}
+
+namespace {
+
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+std::string fmt(double x, const char* f = "%.4g") {
+  if (!std::isfinite(x)) return "-";
+  char b[64];
+  std::snprintf(b, sizeof b, f, x);
+  return b;
+}
+
+}  // namespace
+
+json buildStudy(const fs::path& dir, const StudyOptions& opt) {
+  const json batch = readBatchJson(dir);
+  const json manifest = collect(dir);
+  const json& plan = batch["plan"];
+  std::vector<std::string> metrics;
+  if (plan.contains("metrics"))
+    for (const auto& m : plan["metrics"]) metrics.push_back(m);
+  if (metrics.empty()) metrics = {"normal_rms", "tangential_rms", "normal_peak", "removed_volume"};
+  if (!plan.contains("reference")) throw PlanError("study: the plan has no \"reference\"");
+  const json& refspec = plan["reference"];
+
+  // The reference: one run of the batch, a finished run folder, or the analytic flat cut.
+  RunSeries ref;
+  std::string ref_id;
+  bool analytic = false;
+  json ref_desc = refspec;
+  if (refspec.contains("run")) {
+    for (const auto& r : manifest["runs"]) {
+      json o = batch["plan"].value("set", json::object());
+      for (auto it = refspec["run"].begin(); it != refspec["run"].end(); ++it) o[it.key()] = it.value();
+      if (r["overrides"] == o) ref_id = r["id"];
+    }
+    if (ref_id.empty()) throw Error("study: the reference run is not in the batch");
+    for (const auto& r : manifest["runs"])
+      if (r["id"] == ref_id && r["status"] != "ok")
+        throw Error("study: the reference run " + ref_id + " did not finish ok: " + r["error"].get<std::string>());
+    ref = readSeries(runDir(dir, ref_id));
+    ref_desc["id"] = ref_id;
+  } else if (refspec.contains("path")) {
+    fs::path p = refspec["path"].get<std::string>();
+    if (p.is_relative()) p = fs::path(batch["plan_path"].get<std::string>()).parent_path() / p;
+    ref = readSeries(p);
+    ref_desc["resolved_path"] = p.string();
+  } else {
+    analytic = true;
+  }
+
+  json runs = json::array();
+  std::vector<double> xs, ys;  // ms per step (paper scope), first metric's error
+  std::vector<size_t> rows;
+  for (const auto& r : manifest["runs"]) {
+    json e = {{"id", r["id"]}, {"overrides", r["overrides"]}, {"status", r["status"]}};
+    if (r["status"] != "ok") {
+      e["error"] = r["error"];
+      runs.push_back(e);
+      continue;
+    }
+    const fs::path rd = runDir(dir, r["id"]);
+    const RunSeries s = readSeries(rd);
+    RunSeries rs = ref;
+    if (analytic) {
+      const Scene sc = loadSceneJson(readJsonFile(rd / "scene.resolved.json"), rd.string());
+      rs = analyticFlatCut(sc, s.t);
+      if (runs.empty()) {
+        ref_desc["normal_N"] = rs.normal.empty() ? 0.0 : rs.normal.front();
+        ref_desc["tangential_N"] = rs.tangential.empty() ? 0.0 : rs.tangential.front();
+        ref_desc["removed_volume_m3"] = rs.removed.empty() ? 0.0 : rs.removed.back();
+      }
+    }
+    json errs = json::object();
+    for (const auto& m : metrics) errs[m] = num(metricError(m, s, rs));
+    e["errors"] = errs;
+    e["ms_per_step"] = {{"paper_scope", r["metrics"]["paper_scope_ms_per_step"]},
+                        {"total", r["metrics"]["total_ms_per_step"]}};
+    e["wall_s"] = r["wall_s"];
+    const bool is_ref = !ref_id.empty() && r["id"] == ref_id;
+    e["reference"] = is_ref;
+    if (!is_ref) {
+      xs.push_back(r["metrics"]["paper_scope_ms_per_step"].get<double>());
+      const json& y = errs[metrics.front()];
+      ys.push_back(y.is_null() ? kNaN : y.get<double>());
+      rows.push_back(runs.size());
+    }
+    e["pareto"] = false;
+    runs.push_back(e);
+  }
+  for (size_t k : paretoFront(xs, ys)) runs[rows[k]]["pareto"] = true;
+
+  // The default settings' place: a run whose value on every product axis is the base scene's.
+  if (plan.contains("product")) {
+    const json base = resolvedJson(loadScene(batch["scene"].get<std::string>()));
+    for (auto& e : runs) {
+      if (!e.contains("errors")) continue;
+      bool is_default = true;
+      for (auto ax = plan["product"].begin(); ax != plan["product"].end() && is_default; ++ax) {
+        std::string ptr = "/" + ax.key();
+        for (auto& c : ptr)
+          if (c == '.') c = '/';
+        const json::json_pointer jp(ptr);
+        if (!base.contains(jp) || !e["overrides"].contains(ax.key())) {
+          is_default = false;
+          continue;
+        }
+        const json &b = base[jp], &v = e["overrides"][ax.key()];
+        is_default = (b.is_number() && v.is_number()) ? std::abs(b.get<double>() - v.get<double>()) < 1e-12 : b == v;
+      }
+      e["default"] = is_default;
+    }
+  }
+
+  // Convergence: along every numeric axis of the product, the other axes held fixed.
+  json conv = json::array();
+  if (plan.contains("product"))
+    for (auto ax = plan["product"].begin(); ax != plan["product"].end(); ++ax) {
+      bool numeric = ax.value().size() >= 2;
+      for (const auto& v : ax.value()) numeric &= v.is_number() && v.get<double>() > 0;
+      if (!numeric) continue;
+      std::map<std::string, std::vector<size_t>> groups;  // other overrides -> rows
+      for (size_t i = 0; i < runs.size(); ++i) {
+        if (!runs[i].contains("errors") || runs[i].value("reference", false)) continue;
+        json other = runs[i]["overrides"];
+        if (!other.contains(ax.key())) continue;
+        other.erase(ax.key());
+        groups[other.dump()].push_back(i);
+      }
+      for (const auto& [other, idx] : groups) {
+        if (idx.size() < 2) continue;
+        for (const auto& m : metrics) {
+          std::vector<double> h, err;
+          json pts = json::array();
+          for (size_t i : idx) {
+            const json& y = runs[i]["errors"][m];
+            h.push_back(runs[i]["overrides"][ax.key()].get<double>());
+            err.push_back(y.is_null() ? kNaN : y.get<double>());
+            pts.push_back({h.back(), y, runs[i]["ms_per_step"]["paper_scope"]});
+          }
+          conv.push_back({{"axis", ax.key()}, {"fixed", json::parse(other)}, {"metric", m},
+                          {"order", num(fittedOrder(h, err))}, {"points", pts}});
+        }
+      }
+    }
+
+  json study = {{"reference", ref_desc}, {"metrics", metrics}, {"pareto_metric", metrics.front()},
+                {"runs", runs}, {"convergence", conv}};
+  writeTextAtomic(dir / "study.json", study.dump(1) + "\n");
+
+  // study.csv and study.md: one row per run.
+  std::ostringstream csv, md;
+  csv << "id,overrides,status";
+  md << "| run | overrides | " ;
+  for (const auto& m : metrics) {
+    csv << ',' << m;
+    md << m << " | ";
+  }
+  csv << ",paper_scope_ms_per_step,total_ms_per_step,pareto,reference\n";
+  md << "ms/step (paper scope) | ms/step (total) | Pareto |\n|---|---|";
+  for (size_t i = 0; i < metrics.size() + 3; ++i) md << "---|";
+  md << "\n";
+  for (const auto& e : runs) {
+    std::string ov = e["overrides"].dump();
+    std::string ovq = "\"";
+    for (char c : ov) ovq += c == '"' ? std::string("\"\"") : std::string(1, c);
+    ovq += "\"";
+    csv << e["id"].get<std::string>() << ',' << ovq << ',' << e["status"].get<std::string>();
+    std::string ov_md;
+    for (auto it = e["overrides"].begin(); it != e["overrides"].end(); ++it)
+      ov_md += (ov_md.empty() ? "" : ", ") + it.key() + "=" + it.value().dump();
+    md << "| " << e["id"].get<std::string>() << " | " << ov_md << " | ";
+    if (!e.contains("errors")) {
+      for (size_t i = 0; i < metrics.size(); ++i) csv << ',';
+      csv << ",,,,\n";
+      md << e["status"].get<std::string>() << " |";
+      for (size_t i = 0; i < metrics.size() + 2; ++i) md << " |";
+      md << "\n";
+      continue;
+    }
+    for (const auto& m : metrics) {
+      const json& y = e["errors"][m];
+      csv << ',' << (y.is_null() ? "" : fmt(y.get<double>(), "%.6g"));
+      md << (y.is_null() ? "-" : fmt(100.0 * y.get<double>(), "%.2f") + " %") << " | ";
+    }
+    const double ps = e["ms_per_step"]["paper_scope"], tot = e["ms_per_step"]["total"];
+    csv << ',' << fmt(ps, "%.6g") << ',' << fmt(tot, "%.6g") << ',' << (e["pareto"].get<bool>() ? "true" : "false")
+        << ',' << (e["reference"].get<bool>() ? "true" : "false") << '\n';
+    md << fmt(ps, "%.2f") << " | " << fmt(tot, "%.2f") << " | "
+       << (e["reference"].get<bool>() ? "reference" : e["pareto"].get<bool>() ? "yes" : "")
+       << (e.value("default", false) ? " (default settings)" : "") << " |\n";
+  }
+  if (!conv.empty()) {
+    md << "\nFitted orders of convergence (err ~ C h^p, least squares in log-log):\n\n| axis | fixed | metric | order p |\n|---|---|---|---|\n";
+    for (const auto& c : conv)
+      md << "| " << c["axis"].get<std::string>() << " | " << c["fixed"].dump() << " | " << c["metric"].get<std::string>()
+         << " | " << (c["order"].is_null() ? "-" : fmt(c["order"].get<double>(), "%.2f")) << " |\n";
+  }
+  writeTextAtomic(dir / "study.csv", csv.str());
+  writeTextAtomic(dir / "study.md", md.str());
+
+  if (opt.figures) {
+    fs::path script = opt.plot_script;
+#ifdef TERRACUT_SOURCE_DIR
+    if (script.empty()) script = fs::path(TERRACUT_SOURCE_DIR) / "tools" / "plot_study.py";
+#endif
+    const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + fs::absolute(dir).string() + "'";
+    const int st = std::system(cmd.c_str());
+    if (st != 0) throw Error("study figures: '" + cmd + "' failed (exit " + std::to_string(WEXITSTATUS(st)) + ")");
+  }
+  return study;
+}
+
+}  // namespace terracut::batch

@@ -1,0 +1,260 @@
+// `terracut batch` end to end on tiny scenes (src/app/cmd_batch.cpp over src/batch/): a
+// 4-run plan with one bad override on a local pool of 2, --resume rerunning nothing, a run
+// killed by SIGKILL redone by --resume, a rerun's manifest equal to the first but for
+// timings, the same plan through a local single-node Slurm (tools/local_slurm.sh), and a
+// 10,000-run Slurm dry run planned as one array of several runs per task.
+#include <doctest/doctest.h>
+
+#include <signal.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
+#include "sim/sim_helpers.h"
+
+using namespace terracut::simtest;
+using nlohmann::json;
+
+namespace {
+
+/// The 4-run plan: slice widths 0.1 and 0.2, phi 30, and a run with an unknown key.
+fs::path writePlan(const fs::path& dir) {
+  json scene = tinyCutScene();
+  writeText(dir / "scene.json", scene.dump(2));
+  const json plan = json::parse(R"({"scene": "scene.json", "set": {"duration": 0.1},
+      "product": {"cutting.slice_width": [0.1, 0.2]},
+      "runs": [{"soil.phi_deg": 30}, {"soil.no_such_key": 1}]})");
+  writeText(dir / "plan.json", plan.dump(2));
+  return dir / "plan.json";
+}
+
+/// The manifest without what differs between two executions of the same runs: timings
+/// (wall_s, ms per step), peak memory and the Slurm job ids.
+json stripTimings(json m) {
+  for (auto& r : m["runs"]) {
+    r.erase("wall_s");
+    r.erase("peak_rss_mb");
+    r.erase("slurm");
+    if (r["metrics"].is_object()) {
+      r["metrics"].erase("paper_scope_ms_per_step");
+      r["metrics"].erase("total_ms_per_step");
+    }
+  }
+  return m;
+}
+
+const json* runById(const json& manifest, const std::string& id) {
+  for (const auto& r : manifest["runs"])
+    if (r["id"] == id) return &r;
+  return nullptr;
+}
+
+/// The bad run's id: the one whose overrides carry soil.no_such_key.
+std::string badId(const json& manifest) {
+  for (const auto& r : manifest["runs"])
+    if (r["overrides"].contains("soil.no_such_key")) return r["id"];
+  return "";
+}
+
+void checkFirstManifest(const json& m, const fs::path& out) {
+  REQUIRE(m["runs"].size() == 4);
+  int ok = 0;
+  for (const auto& r : m["runs"]) {
+    const std::string id = r["id"];
+    if (r["status"] == "ok") {
+      ++ok;
+      CHECK(r["exit_code"] == 0);
+      for (const char* f : {"forces.json", "summary.json", "scene.resolved.json", "timings.json", "batch_run.json"})
+        CHECK_MESSAGE(fs::exists(out / "runs" / id / f), id << " lacks " << f);
+      CHECK(r["metrics"]["steps"] == 5);  // duration 0.1 s at dt 0.02 s
+      CHECK(r["metrics"]["normal_peak"].get<double>() > 0);
+      CHECK(r["peak_rss_mb"].get<double>() > 0);
+    }
+  }
+  CHECK(ok == 3);
+  const json* bad = runById(m, badId(m));
+  REQUIRE(bad != nullptr);
+  CHECK((*bad)["status"] == "failed");
+  CHECK((*bad)["exit_code"] == 2);
+  CHECK((*bad)["error"].get<std::string>().find("soil.no_such_key") != std::string::npos);
+  CHECK((*bad)["error"].get<std::string>().find(badId(m)) != std::string::npos);
+}
+
+/// Poll (up to `limit_s`) until `pred` holds; a guard against hangs, not a timed assertion.
+template <class F>
+bool waitFor(F pred, double limit_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!pred()) {
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > limit_s) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("batch: 4-run plan, one bad override, --jobs 2; --resume reruns nothing; a rerun's manifest equals the first") {
+  const fs::path dir = scratchDir("batch_pool");
+  const fs::path plan = writePlan(dir);
+  const fs::path out = dir / "out";
+  const CommandResult r1 = runTerracut("batch \"" + plan.string() + "\" --out \"" + out.string() + "\" --jobs 2 --quiet", dir);
+  CHECK_MESSAGE(r1.code == 1, r1.err);  // a run failed
+  const json m1 = readJson(out / "manifest.json");
+  checkFirstManifest(m1, out);
+  CHECK(readText(out / "manifest.csv").find("soil.no_such_key") != std::string::npos);
+
+  // --resume: every valid run is complete for this scene and binary, none is rerun (their
+  // records, with wall times to the microsecond, stay byte for byte).
+  std::map<std::string, std::string> records;
+  for (const auto& r : m1["runs"])
+    if (r["status"] == "ok") records[r["id"]] = readText(out / "runs" / r["id"].get<std::string>() / "batch_run.json");
+  const CommandResult r2 = runTerracut("batch \"" + plan.string() + "\" --out \"" + out.string() + "\" --jobs 2 --resume", dir);
+  CHECK_MESSAGE(r2.code == 1, r2.err);
+  CHECK(r2.err.find("3 runs already complete") != std::string::npos);
+  for (const auto& [id, text] : records) CHECK(readText(out / "runs" / id / "batch_run.json") == text);
+  const json m2 = readJson(out / "manifest.json");
+  CHECK(m2 == m1);
+
+  // A full rerun into a new folder: the same manifest but for timings, the same forces.
+  const fs::path out3 = dir / "out3";
+  const CommandResult r3 = runTerracut("batch \"" + plan.string() + "\" --out \"" + out3.string() + "\" --jobs 2 --quiet", dir);
+  CHECK(r3.code == 1);
+  const json m3 = readJson(out3 / "manifest.json");
+  CHECK(stripTimings(m3) == stripTimings(m1));
+  for (const auto& [id, text] : records)
+    CHECK(readText(out3 / "runs" / id / "forces.json") == readText(out / "runs" / id / "forces.json"));
+  removeScratch(dir);
+}
+
+TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
+  const fs::path dir = scratchDir("batch_kill");
+  json scene = tinyCutScene();
+  writeText(dir / "scene.json", scene.dump(2));
+  // One long run (1,000 steps of the tiny cut at dx 0.05) beside a short one.
+  writeText(dir / "plan.json", json::parse(R"({"scene": "scene.json",
+      "runs": [{"duration": 0.1}, {"duration": 2.0, "dt": 0.002, "grid.dx": 0.05}]})").dump(2));
+  const fs::path out = dir / "out";
+  const std::string cmd = std::string("\"") + TERRACUT_BINARY + "\" batch \"" + (dir / "plan.json").string() +
+                          "\" --out \"" + out.string() + "\" --jobs 2 --quiet >/dev/null 2>&1 &";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  // Find the long run's worker and kill it.
+  const json batch = [&] {
+    REQUIRE(waitFor([&] { return fs::exists(out / "batch.json"); }, 60));
+    return readJson(out / "batch.json");
+  }();
+  std::string long_id;
+  for (const auto& r : batch["runs"])
+    if (r["overrides"]["duration"] == 2.0) long_id = r["id"];
+  const fs::path pidfile = out / "runs" / long_id / "worker.pid";
+  REQUIRE(waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 60));
+  const int pid = std::stoi(readText(pidfile));
+  REQUIRE(::kill(pid, SIGKILL) == 0);
+  REQUIRE(waitFor([&] { return fs::exists(out / "manifest.json"); }, 120));
+  const json m1 = readJson(out / "manifest.json");
+  const json* killed = runById(m1, long_id);
+  REQUIRE(killed != nullptr);
+  CHECK((*killed)["status"] == "failed");
+  CHECK((*killed)["error"].get<std::string>().find("signal 9") != std::string::npos);
+  CHECK_FALSE(fs::exists(out / "runs" / long_id / "forces.json"));
+  for (const auto& r : m1["runs"])
+    if (r["id"] != long_id) CHECK(r["status"] == "ok");  // the other run is unaffected
+
+  const CommandResult r2 = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\" --resume", dir);
+  CHECK_MESSAGE(r2.code == 0, r2.err);
+  CHECK(r2.err.find("1 runs already complete") != std::string::npos);
+  const json m2 = readJson(out / "manifest.json");
+  CHECK((*runById(m2, long_id))["status"] == "ok");
+  CHECK(fs::exists(out / "runs" / long_id / "forces.json"));
+  removeScratch(dir);
+}
+
+TEST_CASE("batch: the same plan through --slurm --wait on a local Slurm gives the local pool's bytes") {
+  const fs::path dir = scratchDir("batch_slurm");
+  const fs::path plan = writePlan(dir);
+  const fs::path sl = dir / "slurm_cluster";
+  const std::string script = std::string(TERRACUT_SOURCE_DIR) + "/tools/local_slurm.sh";
+  const int st = std::system(("\"" + script + "\" start \"" + sl.string() + "\" >\"" + (dir / "slurm_env").string() +
+                              "\" 2>\"" + (dir / "slurm_err").string() + "\"").c_str());
+  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+    const std::string why = fs::exists(dir / "slurm_err") ? readText(dir / "slurm_err") : "";
+    removeScratch(dir);
+    // Skipped, never passed: ctest counts exit 77 as "skipped" (SKIP_RETURN_CODE).
+    std::fprintf(stderr, "SKIPPED: a local Slurm cannot start here: %s\n", why.c_str());
+    std::fflush(stderr);
+    std::_Exit(77);
+  }
+  struct Stop {
+    std::string cmd;
+    ~Stop() { (void)!std::system(cmd.c_str()); }
+  } stop{"\"" + script + "\" stop \"" + sl.string() + "\" 2>/dev/null"};
+  ::setenv("SLURM_CONF", (sl / "slurm.conf").string().c_str(), 1);
+
+  const fs::path local = dir / "local", viaslurm = dir / "slurm";
+  const CommandResult r1 = runTerracut("batch \"" + plan.string() + "\" --out \"" + local.string() + "\" --jobs 2 --quiet", dir);
+  CHECK(r1.code == 1);
+  const CommandResult r2 = runTerracut("batch \"" + plan.string() + "\" --out \"" + viaslurm.string() +
+                                           "\" --slurm --wait --time 00:05:00 --mem 500M --max-parallel 2",
+                                       dir);
+  CHECK_MESSAGE(r2.code == 1, r2.err);  // the bad run fails there too
+  const std::string sbatch = readText(viaslurm / "slurm" / "batch.sbatch");
+  CHECK(sbatch.find("#SBATCH --array=0-3%2") != std::string::npos);
+  CHECK(sbatch.find("#SBATCH --time=00:05:00") != std::string::npos);
+  const json ml = readJson(local / "manifest.json"), ms = readJson(viaslurm / "manifest.json");
+  checkFirstManifest(ms, viaslurm);
+  CHECK(stripTimings(ms) == stripTimings(ml));
+  for (const auto& r : ms["runs"]) {
+    if (r["status"] != "ok") continue;
+    CHECK(r.contains("slurm"));
+    CHECK_FALSE(r["slurm"]["job_id"].get<std::string>().empty());
+    const std::string id = r["id"];
+    CHECK(readText(viaslurm / "runs" / id / "forces.json") == readText(local / "runs" / id / "forces.json"));
+  }
+  // collect rebuilds the same manifest from the run folders.
+  const CommandResult r3 = runTerracut("batch collect \"" + viaslurm.string() + "\"", dir);
+  CHECK(r3.code == 1);
+  CHECK(readJson(viaslurm / "manifest.json") == ms);
+  ::unsetenv("SLURM_CONF");
+  removeScratch(dir);
+}
+
+TEST_CASE("batch: a 10,000-run Slurm dry run is one array of several runs per task and one manifest") {
+  const fs::path dir = scratchDir("batch_dry");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  json axis_a = json::array(), axis_b = json::array();
+  for (int i = 0; i < 100; ++i) {
+    axis_a.push_back(0.05 + 0.001 * i);
+    axis_b.push_back(20.0 + 0.1 * i);
+  }
+  writeText(dir / "plan.json", json({{"scene", "scene.json"},
+                                     {"product", {{"cutting.slice_width", axis_a}, {"soil.phi_deg", axis_b}}}})
+                                   .dump());
+  const fs::path out = dir / "out";
+  const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() +
+                                          "\" --slurm --dry-run --max-array-size 1001",
+                                      dir);
+  CHECK_MESSAGE(r.code == 0, r.err);
+  CHECK(readText(out / "slurm" / "batch.sbatch").find("#SBATCH --array=0-999\n") != std::string::npos);
+  const json layout = readJson(out / "slurm" / "layout.json");
+  CHECK(layout["runs_per_task"] == 10);
+  const json m = readJson(out / "manifest.json");
+  CHECK(m["runs"].size() == 10000);
+  int pending = 0;
+  for (const auto& x : m["runs"]) pending += x["status"] == "pending";
+  CHECK(pending == 10000);
+  CHECK(!fs::exists(out / "runs" / m["runs"][0]["id"].get<std::string>()));  // nothing ran
+  removeScratch(dir);
+}
+
+TEST_CASE("batch and study: --help, and a malformed plan exits 2 before anything runs") {
+  const fs::path dir = scratchDir("batch_help");
+  CHECK(runTerracut("batch --help", dir).code == 0);
+  CHECK(runTerracut("study --help", dir).code == 0);
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "product": {"grid.dx": 0.1}})");
+  const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + (dir / "out").string() + "\"", dir);
+  CHECK(r.code == 2);
+  CHECK(r.err.find("plan.product.grid.dx") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "out"));
+  removeScratch(dir);
+}

@@ -1,0 +1,152 @@
+// Batch plans (src/batch/plan.h), run ids and the Slurm array layout (src/batch/slurm.h):
+// strict validation, expansion of product x runs over set, ids that depend only on the
+// overrides, and array tasks that cover every run exactly once below MaxArraySize.
+#include <doctest/doctest.h>
+
+#include <set>
+
+#include "batch/plan.h"
+#include "batch/run_id.h"
+#include "batch/slurm.h"
+#include "sim/sim_helpers.h"
+
+using namespace terracut;
+using namespace terracut::batch;
+using namespace terracut::simtest;
+using nlohmann::json;
+
+namespace {
+
+/// A scratch folder with the tiny scene in it; plans are parsed as if they lay beside it.
+struct PlanDir {
+  fs::path dir = scratchDir("plan");
+  fs::path plan = dir / "plan.json";
+  PlanDir() { writeText(dir / "scene.json", tinyCutScene().dump(2)); }
+  ~PlanDir() { removeScratch(dir); }
+  Plan parse(const std::string& text, bool validate = true) const { return parsePlan(json::parse(text), plan, validate); }
+};
+
+std::string errorOf(const PlanDir& d, const std::string& text) {
+  try {
+    d.parse(text);
+  } catch (const PlanError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("plan: product x runs over set, in order, each with its overrides") {
+  PlanDir d;
+  const Plan p = d.parse(R"({"scene": "scene.json", "set": {"duration": 0.1, "soil.c": 5},
+      "product": {"grid.dx": [0.2, 0.1], "cutting.slice_width": [0.1, 0.2, 0.3]},
+      "runs": [{"soil.phi_deg": 30}, {"soil.c": 7}]})");
+  REQUIRE(p.runs.size() == 2 * 3 + 2);
+  std::set<std::string> ids;
+  for (const auto& r : p.runs) {
+    CHECK(r.valid);
+    CHECK(r.overrides["duration"] == 0.1);
+    CHECK(r.scene_hash.size() == 16);
+    ids.insert(r.id);
+  }
+  CHECK(ids.size() == p.runs.size());
+  CHECK(p.runs[6].overrides["soil.phi_deg"] == 30);
+  CHECK(p.runs[6].overrides["soil.c"] == 5);   // from set
+  CHECK(p.runs[7].overrides["soil.c"] == 7);   // a run's own value wins over set
+  CHECK_FALSE(p.render);                        // render defaults to false
+  const auto args = p.runArgs(p.runs[0], "OUT");
+  CHECK(std::find(args.begin(), args.end(), "--no-render") != args.end());
+  CHECK(std::find(args.begin(), args.end(), "grid.dx=0.2") != args.end());
+}
+
+TEST_CASE("plan: run ids depend on the overrides only, not on their order or the plan") {
+  PlanDir d;
+  const Plan a = d.parse(R"({"scene": "scene.json", "product": {"grid.dx": [0.2, 0.1], "cutting.slice_width": [0.1, 0.2]}})");
+  const Plan b = d.parse(R"({"scene": "scene.json", "product": {"cutting.slice_width": [0.2, 0.1], "grid.dx": [0.1, 0.2]},
+                             "runs": [{"soil.c": 1}]})");
+  std::set<std::string> ia, ib;
+  for (const auto& r : a.runs) ia.insert(r.id);
+  for (const auto& r : b.runs) ib.insert(r.id);
+  for (const auto& id : ia) CHECK(ib.count(id) == 1);
+  CHECK(runId(json{{"a", 1}, {"b", 2}}, 0, 1) == runId(json::parse(R"({"b": 2, "a": 1})"), 0, 1));
+  CHECK(runId(json{{"a", 1}}, 0, 1) != runId(json{{"a", 2}}, 0, 1));
+  CHECK(runId(json{{"a", 1}}, 1, 3) == runId(json{{"a", 1}}, 0, 1) + "-1");
+  // Repeats: each run repeated, ids distinct.
+  const Plan r = d.parse(R"({"scene": "scene.json", "runs": [{"soil.c": 1}], "repeats": 3})");
+  REQUIRE(r.runs.size() == 3);
+  CHECK(r.runs[0].id != r.runs[2].id);
+}
+
+TEST_CASE("plan: a malformed plan is refused whole, naming the key") {
+  PlanDir d;
+  CHECK(errorOf(d, R"({"scene": "scene.json", "prodcut": {"grid.dx": [0.1]}})").find("plan.prodcut") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "product": {"grid.dx": 0.1}})").find("plan.product.grid.dx") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "product": {"grid.dx": []}})").find("plan.product.grid.dx") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "missing.json"})").find("plan.scene") != std::string::npos);
+  CHECK(errorOf(d, R"({"set": {}})").find("plan.scene") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "runs": {"soil.c": 1}})").find("plan.runs") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "repeats": 0})").find("plan.repeats") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "render": "yes"})").find("plan.render") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "slurm": {"tiem": "1:00"}})").find("plan.slurm.tiem") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "metrics": ["normal_rms", "speed"]})").find("speed") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "reference": {"analytic": "dome"}})").find("plan.reference.analytic") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "runs": [{"soil.c": 1}, {"soil.c": 1}]})").find("same overrides") != std::string::npos);
+}
+
+TEST_CASE("plan: a run with invalid overrides fails alone, its error names the run and the key") {
+  PlanDir d;
+  const Plan p = d.parse(R"({"scene": "scene.json", "runs": [{"soil.c": 1}, {"soil.no_such_key": 1}, {"soil.phi_deg": "steep"}]})");
+  REQUIRE(p.runs.size() == 3);
+  CHECK(p.runs[0].valid);
+  CHECK_FALSE(p.runs[1].valid);
+  CHECK(p.runs[1].error.find(p.runs[1].id) != std::string::npos);
+  CHECK(p.runs[1].error.find("soil.no_such_key") != std::string::npos);
+  CHECK_FALSE(p.runs[2].valid);
+  CHECK(p.runs[2].error.find("soil.phi_deg") != std::string::npos);
+}
+
+TEST_CASE("plan: a study's reference run is added once, not duplicated") {
+  PlanDir d;
+  const Plan in = d.parse(R"({"scene": "scene.json", "product": {"grid.dx": [0.2, 0.1]}, "reference": {"run": {"grid.dx": 0.1}}})");
+  CHECK(in.runs.size() == 2);
+  const Plan out = d.parse(R"({"scene": "scene.json", "product": {"grid.dx": [0.2, 0.1]}, "reference": {"run": {"grid.dx": 0.05}}})");
+  REQUIRE(out.runs.size() == 3);
+  CHECK(out.runs[2].reference_only);
+  CHECK(out.runs[2].overrides["grid.dx"] == 0.05);
+}
+
+TEST_CASE("slurm: MaxArraySize parsed from scontrol, array tasks cover every run once") {
+  CHECK(parseMaxArraySize("AuthType                = auth/munge\nMaxArraySize            = 40001\nMaxJobCount = 10000\n") == 40001);
+  CHECK(parseMaxArraySize("nothing here") == 0);
+  for (int m : {1, 2, 7, 1001}) {
+    for (int n : {1, 5, 1000, 1001, 1002, 2003, 10000}) {
+      const ArrayLayout l = arrayLayout(n, m);
+      CAPTURE(n);
+      CAPTURE(m);
+      CHECK(l.tasks <= m);                                  // indices 0 .. tasks-1 < MaxArraySize
+      CHECK(l.tasks * l.runs_per_task >= n);                // every run has a task
+      CHECK((l.tasks - 1) * l.runs_per_task < n);           // no empty task
+      if (n <= m) CHECK(l.runs_per_task == 1);              // one run per task when it fits
+    }
+  }
+  CHECK(arrayLayout(10000, 1001).runs_per_task == 10);
+  CHECK(arrayLayout(10000, 1001).tasks == 1000);
+}
+
+TEST_CASE("slurm: the sbatch script carries the array, limits and extra lines") {
+  SlurmOptions o;
+  o.settings.time = "00:10:00";
+  o.settings.mem = "500M";
+  o.settings.max_parallel = 3;
+  o.settings.extra = {"--account=soil", "#SBATCH --qos=low"};
+  const std::string s = sbatchScript("/tmp/b", "/opt/terracut", arrayLayout(10, 1001), o);
+  CHECK(s.find("#SBATCH --array=0-9%3\n") != std::string::npos);
+  CHECK(s.find("#SBATCH --time=00:10:00\n") != std::string::npos);
+  CHECK(s.find("#SBATCH --mem=500M\n") != std::string::npos);
+  CHECK(s.find("#SBATCH --account=soil\n") != std::string::npos);
+  CHECK(s.find("#SBATCH --qos=low\n") != std::string::npos);
+  CHECK(s.find("'/opt/terracut' batch task '/tmp/b' --task \"$SLURM_ARRAY_TASK_ID\"") != std::string::npos);
+  o.settings.max_parallel = 0;
+  CHECK(sbatchScript("/tmp/b", "/opt/terracut", arrayLayout(2003, 1001), o).find("#SBATCH --array=0-667\n") != std::string::npos);
+}
