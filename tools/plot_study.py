@@ -4,7 +4,7 @@ Pareto-optimal runs marked and labelled) and convergence.png (error against each
 product axis, log-log, with the fitted order in the legend).
 
 usage: tools/plot_study.py STUDY_DIR
-Reads STUDY_DIR/study.json (docs/outputs.md, study section). Debian's matplotlib, Agg backend."""
+Reads STUDY_DIR/study.json (docs/batch.md, study section). Debian's matplotlib, Agg backend."""
 import json
 import math
 import os

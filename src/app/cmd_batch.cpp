@@ -2,7 +2,7 @@
 // terracut batch collect DIR
 // terracut batch task DIR --task T           (the body of one Slurm array task)
 // Thin command over src/batch/: plan validation, the local pool, the Slurm array and the
-// manifest (docs/outputs.md, batch section).
+// manifest (docs/batch.md).
 #include <cstdio>
 #include <string>
 #include <vector>

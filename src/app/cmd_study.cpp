@@ -1,6 +1,6 @@
 // terracut study PLAN.json --out DIR [--jobs N] [--resume] [--no-figures]
 // A batch (src/batch/pool.h) whose report is speed against error (src/batch/study.h):
-// study.json, study.csv, study.md, pareto.png and convergence.png (docs/outputs.md, study
+// study.json, study.csv, study.md, pareto.png and convergence.png (docs/batch.md, study
 // section).
 #include <cstdio>
 #include <string>

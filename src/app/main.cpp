@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string cmd = argv[1];
-  if (cmd == "batch" || cmd == "study") {  // CLI11 commands (docs/outputs.md, batch section)
+  if (cmd == "batch" || cmd == "study") {  // CLI11 commands (docs/batch.md)
     CLI::App root{"terracut"};
     root.require_subcommand(1, 1);
     int exit_code = 0;

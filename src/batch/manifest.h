@@ -1,4 +1,4 @@
-// The batch folder (docs/outputs.md, batch section):
+// The batch folder (docs/batch.md):
 //   DIR/batch.json            the expanded plan: every run's id, overrides, validity, scene hash
 //   DIR/runs/<id>/            `terracut run` outputs, run.log, batch_run.json (the run's record)
 //   DIR/manifest.json, .csv   built from the records of whatever has finished (collect)

@@ -1,4 +1,4 @@
-// Batch plans (docs/outputs.md, batch section): a base scene plus the runs to make of it, an
+// Batch plans (docs/batch.md): a base scene plus the runs to make of it, an
 // explicit list of `--set`-style overrides and/or a product of axes, validated as strictly
 // as scenes before anything runs.
 #pragma once

@@ -1,5 +1,5 @@
 // Local execution of a batch: a pool of N worker processes, each one `terracut run` started
-// by fork/exec, so a failed or crashed run fails alone (docs/outputs.md, batch section).
+// by fork/exec, so a failed or crashed run fails alone (docs/batch.md).
 #pragma once
 
 #include <filesystem>

@@ -1,6 +1,6 @@
 // Stable identities for batch runs: a run's id comes from its overrides, so reruns and
 // resumes find their folders; the resolved scene and the binary are hashed for --resume
-// (docs/outputs.md, batch section).
+// (docs/batch.md).
 #pragma once
 
 #include <cstdint>

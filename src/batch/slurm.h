@@ -1,4 +1,4 @@
-// A batch as a Slurm job array (docs/outputs.md, batch section): DIR/slurm/batch.sbatch runs
+// A batch as a Slurm job array (docs/batch.md): DIR/slurm/batch.sbatch runs
 // `terracut batch task DIR --task $SLURM_ARRAY_TASK_ID`, each task one run (or several when
 // the plan is larger than the cluster's MaxArraySize); the manifest is collected from the
 // run records on the shared folder, not from sacct.

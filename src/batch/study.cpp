@@ -345,9 +345,10 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
       std::map<std::string, std::vector<size_t>> groups;  // other overrides -> rows
       for (size_t i = 0; i < runs.size(); ++i) {
         if (!runs[i].contains("errors") || runs[i].value("reference", false)) continue;
-        json other = runs[i]["overrides"];
-        if (!other.contains(ax.key())) continue;
-        other.erase(ax.key());
+        if (!runs[i]["overrides"].contains(ax.key())) continue;
+        json other = json::object();  // the other product axes' values (set's keys are common)
+        for (auto k = plan["product"].begin(); k != plan["product"].end(); ++k)
+          if (k.key() != ax.key() && runs[i]["overrides"].contains(k.key())) other[k.key()] = runs[i]["overrides"][k.key()];
         groups[other.dump()].push_back(i);
       }
       for (const auto& [other, idx] : groups) {
@@ -390,8 +391,10 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
     ovq += "\"";
     csv << e["id"].get<std::string>() << ',' << ovq << ',' << e["status"].get<std::string>();
     std::string ov_md;
+    const json set = plan.value("set", json::object());
     for (auto it = e["overrides"].begin(); it != e["overrides"].end(); ++it)
-      ov_md += (ov_md.empty() ? "" : ", ") + it.key() + "=" + it.value().dump();
+      if (!set.contains(it.key()) || set[it.key()] != it.value())  // set's keys are in every run
+        ov_md += (ov_md.empty() ? "" : ", ") + it.key() + "=" + it.value().dump();
     md << "| " << e["id"].get<std::string>() << " | " << ov_md << " | ";
     if (!e.contains("errors")) {
       for (size_t i = 0; i < metrics.size(); ++i) csv << ',';

@@ -1,4 +1,4 @@
-// Speed against error (docs/outputs.md, study section): the runs of a batch judged against a
+// Speed against error (docs/batch.md, study section): the runs of a batch judged against a
 // reference (one of its runs, a run folder, or the analytic flat cut), a Pareto front of
 // error against ms per step, and fitted orders of convergence along numeric axes.
 #pragma once

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "batch/study.h"
+#include "core/error.h"
 
 using namespace terracut;
 using namespace terracut::batch;
