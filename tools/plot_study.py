@@ -40,25 +40,28 @@ def main():
                 axes.append(k)
 
     fig, ax = plt.subplots(figsize=(8, 5.5))
-    pts = [(r["ms_per_step"]["paper_scope"], r["errors"].get(metric), r) for r in runs if not r.get("reference")]
+    tkey = study.get("pareto_time", "paper_scope")
+    pts = [(r["ms_per_step"][tkey], r["errors"].get(metric), r) for r in runs if not r.get("reference")]
     pts = [(x, y, r) for x, y, r in pts if y is not None and y > 0]
     ax.scatter([p[0] for p in pts], [100 * p[1] for p in pts], c="#9aa", s=28, label="runs")
     front = sorted([p for p in pts if p[2]["pareto"]], key=lambda p: p[0])
     if front:
         ax.plot([p[0] for p in front], [100 * p[1] for p in front], "o-", c="#c33", ms=7, label="Pareto front")
-        for x, y, r in front:
-            ax.annotate(label(r["overrides"], axes), (x, 100 * y), textcoords="offset points", xytext=(6, 4),
-                        fontsize=7)
+        for i, (x, y, r) in enumerate(front):
+            ax.annotate(label(r["overrides"], axes), (x, 100 * y), textcoords="offset points",
+                        xytext=(6, 5 if i % 2 == 0 else -11), fontsize=7)
     for x, y, r in pts:
         if r.get("default"):
             ax.scatter([x], [100 * y], marker="*", s=180, c="#36c", zorder=5, label="default settings")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("ms per step (paper scope: carve + overlap + slope + FEE, median)")
+    ax.set_xlabel("ms per step (paper scope: carve + overlap + slope + FEE, median)" if tkey == "paper_scope"
+                  else "ms per step (total: every phase, mean)")
     ax.set_ylabel("%s error [%%]" % metric)
     ref = study["reference"]
-    ax.set_title("speed against error, reference %s" % json.dumps({k: v for k, v in ref.items() if k in ("run", "path", "analytic")}),
-                 fontsize=9)
+    ax.set_title("%s: speed against error\nreference %s" % (
+        os.path.basename(os.path.normpath(d)),
+        json.dumps({k: v for k, v in ref.items() if k in ("run", "path", "analytic")})), fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

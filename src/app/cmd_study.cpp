@@ -66,6 +66,7 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       }
       batch::StudyOptions so;
       so.figures = !a->no_figures;
+      so.plan = plan.document;
       const json study = batch::buildStudy(dir, so);
       if (!a->quiet) {
         for (const auto& c : study["convergence"])

@@ -16,7 +16,7 @@ namespace {
 
 const std::set<std::string> kPlanKeys = {"name", "description", "scene", "set", "product", "runs",
                                          "repeats", "render", "timeout_s", "slurm", "reference",
-                                         "metrics"};
+                                         "metrics", "pareto_time"};
 const std::set<std::string> kSlurmKeys = {"time", "mem", "max_parallel", "partition", "extra"};
 
 [[noreturn]] void bad(const fs::path& path, const std::string& key, const std::string& msg) {
@@ -58,7 +58,7 @@ Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
   for (auto it = doc.begin(); it != doc.end(); ++it)
     if (!kPlanKeys.count(it.key()))
       bad(path, it.key(), "unknown plan key (known: name, description, scene, set, product, runs, repeats, "
-                          "render, timeout_s, slurm, reference, metrics)");
+                          "render, timeout_s, slurm, reference, metrics, pareto_time)");
   Plan p;
   p.path = path;
   p.document = doc;
@@ -117,6 +117,8 @@ Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
       p.metrics.push_back(name);
     }
   }
+  if (doc.contains("pareto_time") && doc["pareto_time"] != "paper_scope" && doc["pareto_time"] != "total")
+    bad(path, "pareto_time", "must be \"paper_scope\" or \"total\"");
   if (doc.contains("reference")) {
     const json& r = doc["reference"];
     if (!r.is_object() || r.size() != 1) bad(path, "reference", "must be one of {\"run\": {...}}, {\"path\": DIR}, {\"analytic\": \"flat_cut\"}");

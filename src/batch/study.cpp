@@ -22,6 +22,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 57.29577951308232;
+/// Relative errors below this are the level set's float round-off (2^-23 = 1.2e-7): the run is
+/// exact there, and such points are left out of a fitted order (reported as at round-off).
+constexpr double kRoundOff = 1e-7;
 
 using Poly = std::vector<Vec2>;  // polygon in the (x, z) plane
 
@@ -238,7 +241,7 @@ std::string fmt(double x, const char* f = "%.4g") {
 json buildStudy(const fs::path& dir, const StudyOptions& opt) {
   const json batch = readBatchJson(dir);
   const json manifest = collect(dir);
-  const json& plan = batch["plan"];
+  const json& plan = opt.plan.is_object() ? opt.plan : batch["plan"];
   std::vector<std::string> metrics;
   if (plan.contains("metrics"))
     for (const auto& m : plan["metrics"]) metrics.push_back(m);
@@ -253,7 +256,7 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
   json ref_desc = refspec;
   if (refspec.contains("run")) {
     for (const auto& r : manifest["runs"]) {
-      json o = batch["plan"].value("set", json::object());
+      json o = plan.value("set", json::object());
       for (auto it = refspec["run"].begin(); it != refspec["run"].end(); ++it) o[it.key()] = it.value();
       if (r["overrides"] == o) ref_id = r["id"];
     }
@@ -272,6 +275,9 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
     analytic = true;
   }
 
+  // The Pareto figure's time: the paper's scope (carve + overlap + slope + fee) by default, or
+  // every phase ("pareto_time": "total", e.g. when particles are what is studied).
+  const std::string pareto_time = plan.value("pareto_time", "paper_scope");
   json runs = json::array();
   std::vector<double> xs, ys;  // ms per step (paper scope), first metric's error
   std::vector<size_t> rows;
@@ -303,7 +309,7 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
     const bool is_ref = !ref_id.empty() && r["id"] == ref_id;
     e["reference"] = is_ref;
     if (!is_ref) {
-      xs.push_back(r["metrics"]["paper_scope_ms_per_step"].get<double>());
+      xs.push_back(r["metrics"][pareto_time == "total" ? "total_ms_per_step" : "paper_scope_ms_per_step"].get<double>());
       const json& y = errs[metrics.front()];
       ys.push_back(y.is_null() ? kNaN : y.get<double>());
       rows.push_back(runs.size());
@@ -356,19 +362,27 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
         for (const auto& m : metrics) {
           std::vector<double> h, err;
           json pts = json::array();
+          int floor_count = 0;
           for (size_t i : idx) {
             const json& y = runs[i]["errors"][m];
+            const double e = y.is_null() ? kNaN : y.get<double>();
+            pts.push_back({runs[i]["overrides"][ax.key()].get<double>(), y, runs[i]["ms_per_step"]["paper_scope"]});
+            // Errors at the grid's float round-off are exact results, not points of a power law.
+            if (e < kRoundOff) {
+              ++floor_count;
+              continue;
+            }
             h.push_back(runs[i]["overrides"][ax.key()].get<double>());
-            err.push_back(y.is_null() ? kNaN : y.get<double>());
-            pts.push_back({h.back(), y, runs[i]["ms_per_step"]["paper_scope"]});
+            err.push_back(e);
           }
           conv.push_back({{"axis", ax.key()}, {"fixed", json::parse(other)}, {"metric", m},
-                          {"order", num(fittedOrder(h, err))}, {"points", pts}});
+                          {"order", num(fittedOrder(h, err))}, {"points_fitted", h.size()},
+                          {"points_at_round_off", floor_count}, {"points", pts}});
         }
       }
     }
 
-  json study = {{"reference", ref_desc}, {"metrics", metrics}, {"pareto_metric", metrics.front()},
+  json study = {{"reference", ref_desc}, {"metrics", metrics}, {"pareto_metric", metrics.front()}, {"pareto_time", pareto_time},
                 {"runs", runs}, {"convergence", conv}};
   writeTextAtomic(dir / "study.json", study.dump(1) + "\n");
 
@@ -417,10 +431,13 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
        << (e.value("default", false) ? " (default settings)" : "") << " |\n";
   }
   if (!conv.empty()) {
-    md << "\nFitted orders of convergence (err ~ C h^p, least squares in log-log):\n\n| axis | fixed | metric | order p |\n|---|---|---|---|\n";
+    md << "\nFitted orders of convergence (err ~ C h^p, least squares in log-log over the points above the "
+          "float round-off 1e-7):\n\n| axis | fixed | metric | order p | points fitted | points at round-off |\n"
+          "|---|---|---|---|---|---|\n";
     for (const auto& c : conv)
       md << "| " << c["axis"].get<std::string>() << " | " << c["fixed"].dump() << " | " << c["metric"].get<std::string>()
-         << " | " << (c["order"].is_null() ? "-" : fmt(c["order"].get<double>(), "%.2f")) << " |\n";
+         << " | " << (c["order"].is_null() ? "-" : fmt(c["order"].get<double>(), "%.2f")) << " | "
+         << c["points_fitted"].get<int>() << " | " << c["points_at_round_off"].get<int>() << " |\n";
   }
   writeTextAtomic(dir / "study.csv", csv.str());
   writeTextAtomic(dir / "study.md", md.str());

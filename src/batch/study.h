@@ -54,6 +54,9 @@ double fittedOrder(const std::vector<double>& h, const std::vector<double>& err)
 struct StudyOptions {
   bool figures = true;                   ///< run tools/plot_study.py (python3 + matplotlib)
   std::filesystem::path plot_script;     ///< default: TERRACUT_SOURCE_DIR/tools/plot_study.py
+  /// The plan whose reference, metrics and pareto_time judge the runs (null: the one in
+  /// DIR/batch.json); the runs themselves always come from DIR/batch.json.
+  nlohmann::json plan;
 };
 
 /// Build DIR/study.json, study.csv, study.md (and the figures) from a finished batch folder.
