@@ -70,13 +70,17 @@ def main():
 
     conv = study.get("convergence", [])
     if conv:
+        # Resolution axes (grid spacing, particle radius) when there are any, else every axis.
         axes_c = sorted({c["axis"] for c in conv})
+        res = [a for a in axes_c if a.endswith(".dx") or a.endswith(".radius")]
+        axes_c = res or axes_c
         fig, axs = plt.subplots(1, len(axes_c), figsize=(6.5 * len(axes_c), 5), squeeze=False)
         for a, axis in zip(axs[0], axes_c):
             for c in [c for c in conv if c["axis"] == axis]:
-                xs = [p[0] for p in c["points"] if p[1] is not None and p[1] > 0]
-                ys = [100 * p[1] for p in c["points"] if p[1] is not None and p[1] > 0]
-                if len(xs) < 2:
+                # Clamp errors at the float round-off (1e-7, left out of the fit) to it.
+                xs = [p[0] for p in c["points"] if p[1] is not None]
+                ys = [100 * max(p[1], 1e-7) for p in c["points"] if p[1] is not None]
+                if len(xs) < 2 or max(ys) <= 100 * 1e-7:
                     continue
                 order = c["order"]
                 fixed = ", ".join("%s=%s" % (k.split(".")[-1], v) for k, v in c["fixed"].items()
@@ -84,6 +88,8 @@ def main():
                 a.plot(xs, ys, "o-", ms=5,
                        label="%s (%s): p = %s" % (c["metric"], fixed,
                                                   "-" if order is None else "%.2f" % order))
+            a.axhline(100 * 1e-7, ls="--", c="#888", lw=0.8)
+            a.text(a.get_xlim()[0], 100 * 1.3e-7, " float round-off (not fitted)", fontsize=6, color="#666")
             a.set_xscale("log")
             a.set_yscale("log")
             a.set_xlabel(axis)
