@@ -31,6 +31,17 @@ start() {
   host="$(hostname -s)"
   cpus="$(nproc)"
   mkdir -p "$dir/state" "$dir/spool" "$dir/log"
+  # Free ports, so that a second local cluster (another test, another user) does not answer
+  # for this one: the first pair from 6817 up that nothing listens on.
+  local used ctld_port slurmd_port
+  used="$(ss -ltnH 2>/dev/null | awk '{print $4}' | sed 's/.*://' | sort -u)"
+  ctld_port="${TERRACUT_SLURMCTLD_PORT:-}"
+  if [ -z "$ctld_port" ]; then
+    for ctld_port in $(seq 6817 2 6999); do
+      if ! grep -qx "$ctld_port" <<<"$used" && ! grep -qx "$((ctld_port + 1))" <<<"$used"; then break; fi
+    done
+  fi
+  slurmd_port=$((ctld_port + 1))
   cat >"$dir/slurm.conf" <<CONF
 ClusterName=local
 SlurmctldHost=$host
@@ -48,8 +59,8 @@ SlurmctldPidFile=$dir/slurmctld.pid
 SlurmdPidFile=$dir/slurmd.pid
 SlurmctldLogFile=$dir/log/slurmctld.log
 SlurmdLogFile=$dir/log/slurmd.log
-SlurmctldPort=${TERRACUT_SLURMCTLD_PORT:-6817}
-SlurmdPort=${TERRACUT_SLURMD_PORT:-6818}
+SlurmctldPort=$ctld_port
+SlurmdPort=$slurmd_port
 ReturnToService=2
 MpiDefault=none
 NodeName=$host CPUs=$cpus RealMemory=8000 State=UNKNOWN
@@ -70,9 +81,14 @@ CONF
     [ "$state" = "idle" ] && break
     sleep 0.5
   done
-  if [ "$state" != "idle" ]; then
+  # Idle, and answered by the daemons started here (not by another cluster's).
+  local alive=1
+  for f in slurmctld slurmd; do
+    if [ ! -f "$dir/$f.pid" ] || ! kill -0 "$(cat "$dir/$f.pid")" 2>/dev/null; then alive=0; fi
+  done
+  if [ "$state" != "idle" ] || [ "$alive" != 1 ]; then
     stop
-    die "the node did not become idle within 30 s (sinfo says '$state'; see $dir/log)"
+    die "the node did not become idle within 30 s or a daemon died (sinfo says '$state'; see $dir/log)"
   fi
   echo "local_slurm: up in $dir (node $host, $cpus CPUs)" >&2
   echo "export SLURM_CONF=$dir/slurm.conf"

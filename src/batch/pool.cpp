@@ -178,7 +178,7 @@ PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
   ProgressLine progress(int(todo.size()), opt.progress);
   std::map<pid_t, Running> running;
   size_t next = 0;
-  while (next < todo.size() || !running.empty()) {
+  while ((!res.stopped && next < todo.size()) || !running.empty()) {
     if (g_stop && !res.stopped) {
       res.stopped = true;
       for (const auto& [pid, r] : running) signalGroup(pid, SIGTERM);

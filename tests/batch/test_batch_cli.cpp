@@ -6,6 +6,8 @@
 #include <doctest/doctest.h>
 
 #include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -169,6 +171,46 @@ TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
   removeScratch(dir);
 }
 
+TEST_CASE("batch: SIGINT stops cleanly: finished runs complete, none started after, --resume does the rest") {
+  const fs::path dir = scratchDir("batch_sigint");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  // One short run, then long ones: the stop arrives while a long one runs.
+  writeText(dir / "plan.json", json::parse(R"({"scene": "scene.json",
+      "runs": [{"duration": 0.1}, {"duration": 2.0, "dt": 0.002, "grid.dx": 0.05},
+               {"duration": 2.0, "dt": 0.002, "grid.dx": 0.05, "soil.c": 1}, {"duration": 0.2}]})").dump(2));
+  const fs::path out = dir / "out";
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const std::string plan = (dir / "plan.json").string(), o = out.string();
+    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--jobs", "1", "--quiet",
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  // Wait until the short run is done and the first long one is running, then Ctrl-C.
+  std::string short_id, long_id;
+  REQUIRE(waitFor([&] { return fs::exists(out / "batch.json"); }, 60));
+  const json batch = readJson(out / "batch.json");
+  short_id = batch["runs"][0]["id"];
+  long_id = batch["runs"][1]["id"];
+  REQUIRE(waitFor([&] { return fs::exists(out / "runs" / long_id / "worker.pid"); }, 60));
+  REQUIRE(::kill(pid, SIGINT) == 0);
+  int status = 0;
+  REQUIRE(::waitpid(pid, &status, 0) == pid);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 130);
+  const json m = readJson(out / "manifest.json");
+  CHECK(m["runs"][0]["status"] == "ok");                  // finished before the stop: complete
+  CHECK(fs::exists(out / "runs" / short_id / "forces.json"));
+  for (size_t i = 1; i < 4; ++i) CHECK(m["runs"][i]["status"] == "pending");  // stopped or never started
+  CHECK_FALSE(fs::exists(out / "runs" / batch["runs"][3]["id"].get<std::string>()));
+  const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\" --jobs 2 --resume", dir);
+  CHECK_MESSAGE(r.code == 0, r.err);
+  CHECK(r.err.find("1 runs already complete") != std::string::npos);
+  for (const auto& x : readJson(out / "manifest.json")["runs"]) CHECK(x["status"] == "ok");
+  removeScratch(dir);
+}
+
 TEST_CASE("batch: the same plan through --slurm --wait on a local Slurm gives the local pool's bytes") {
   const fs::path dir = scratchDir("batch_slurm");
   const fs::path plan = writePlan(dir);
@@ -215,6 +257,8 @@ TEST_CASE("batch: the same plan through --slurm --wait on a local Slurm gives th
   CHECK(r3.code == 1);
   CHECK(readJson(viaslurm / "manifest.json") == ms);
   ::unsetenv("SLURM_CONF");
+  (void)!std::system(stop.cmd.c_str());  // stop the daemons before their folder goes
+  stop.cmd = "true";
   removeScratch(dir);
 }
 
