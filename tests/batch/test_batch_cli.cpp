@@ -96,7 +96,7 @@ bool waitFor(F pred, double limit_s) {
 
 }  // namespace
 
-TEST_CASE("batch: 4-run plan, one bad override, --jobs 2; --resume reruns nothing; a rerun's manifest equals the first") {
+TEST_CASE("batch: 4-run plan, one bad override, --jobs 2, then --resume reruns nothing and a full rerun gives the same manifest but for timings") {
   const fs::path dir = scratchDir("batch_pool");
   const fs::path plan = writePlan(dir);
   const fs::path out = dir / "out";
