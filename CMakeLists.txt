@@ -114,6 +114,17 @@ terracut_library(sim
   PUBLIC_LIBS terracut_scene terracut_particles terracut_cutting terracut_mesh
     terracut_levelset nlohmann_json::nlohmann_json)
 
+terracut_library(batch
+  SOURCES
+    src/batch/manifest.cpp
+    src/batch/plan.cpp
+    src/batch/pool.cpp
+    src/batch/process.cpp
+    src/batch/run_id.cpp
+    src/batch/slurm.cpp
+    src/batch/study.cpp
+  PUBLIC_LIBS terracut_scene nlohmann_json::nlohmann_json)
+
 terracut_library(render
   SOURCES
     src/render/frame_scene.cpp
@@ -146,15 +157,17 @@ add_dependencies(terracut_render terracut_shaders)
 # ---- the command --------------------------------------------------------------------------
 add_executable(terracut
   src/app/cli_support.cpp
+  src/app/cmd_batch.cpp
   src/app/cmd_compare.cpp
   src/app/cmd_fee.cpp
   src/app/cmd_keys.cpp
   src/app/cmd_run.cpp
+  src/app/cmd_study.cpp
   src/app/frame_writer.cpp
   src/app/main.cpp
   src/app/output_dir.cpp)
 target_compile_options(terracut PRIVATE ${TERRACUT_WARNINGS})
-target_link_libraries(terracut PRIVATE terracut_sim terracut_render)
+target_link_libraries(terracut PRIVATE terracut_sim terracut_batch terracut_render)
 
 install(TARGETS terracut RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY shaders/ DESTINATION ${CMAKE_INSTALL_DATADIR}/terracut/shaders)
@@ -245,7 +258,9 @@ if(TERRACUT_BUILD_TESTS)
     if(ARG_USES_BINARY)
       add_dependencies(test_${module} terracut)
     endif()
-    doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+    # Exit code 77: a test that cannot run here (the local Slurm) reports itself skipped.
+    doctest_discover_tests(test_${module} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+      PROPERTIES SKIP_RETURN_CODE 77)
   endfunction()
 
   terracut_test(app USES_BINARY
@@ -253,6 +268,10 @@ if(TERRACUT_BUILD_TESTS)
             test_hostile.cpp test_output_dir.cpp test_run_command.cpp
     LIBS terracut_sim terracut_render nlohmann_json::nlohmann_json)
   target_sources(test_app PRIVATE src/app/output_dir.cpp)
+
+  terracut_test(batch USES_BINARY
+    SOURCES test_batch_cli.cpp test_plan.cpp test_study.cpp
+    LIBS terracut_batch terracut_sim nlohmann_json::nlohmann_json)
 
   terracut_test(cutting USES_BINARY
     SOURCES test_cutting_model.cpp test_fee.cpp test_fee_properties.cpp

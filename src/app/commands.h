@@ -13,5 +13,7 @@ void addRunCommand(CLI::App& root, int& exit_code);      ///< terracut run SCENE
 void addFeeCommand(CLI::App& root, int& exit_code);      ///< terracut fee --rho_deg R --depth D [...]
 void addCompareCommand(CLI::App& root, int& exit_code);  ///< terracut compare A.png B.png [...]
 void addKeysCommand(CLI::App& root, int& exit_code);     ///< terracut keys [--markdown]
+void addBatchCommand(CLI::App& root, int& exit_code);  ///< terracut batch PLAN --out DIR [...]
+void addStudyCommand(CLI::App& root, int& exit_code);  ///< terracut study PLAN --out DIR [...]
 
 }  // namespace terracut::app

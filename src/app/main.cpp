@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   terracut::app::addFeeCommand(root, exit_code);
   terracut::app::addCompareCommand(root, exit_code);
   terracut::app::addKeysCommand(root, exit_code);
+  terracut::app::addBatchCommand(root, exit_code);
+  terracut::app::addStudyCommand(root, exit_code);
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
