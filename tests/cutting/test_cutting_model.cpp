@@ -75,7 +75,7 @@ TEST_CASE("flat ground, rake 45/60/90 deg, depth 0.25/0.5/1.0 m: geometry and fo
         CHECK(std::abs(s.alpha) < deg(1.0));
         CHECK(std::abs(s.rho - deg(rake_deg)) < deg(1.0));
         CHECK(std::abs(s.depth - depth) < kDx / 4);
-        CHECK(s.width == doctest::Approx(0.1).epsilon(1e-9));
+        CHECK(s.width == doctest::Approx(0.1).scale(0).epsilon(1e-9));
       }
       // The 2D reference with the exact inputs and the same slice velocity (1, 0) in (h, u).
       const WedgeInput in{0.0, deg(rake_deg), depth, 0.0};
@@ -83,20 +83,60 @@ TEST_CASE("flat ground, rake 45/60/90 deg, depth 0.25/0.5/1.0 m: geometry and fo
       const Vec2 ref2 = f.width * toolForcePerWidth(ref, in);
       const Vec3 ref3(ref2.x(), 0.0, ref2.y());
       CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
-      CHECK(r.normal == doctest::Approx(f.width * ref.normal_per_width).epsilon(0.03));
+      CHECK(r.normal == doctest::Approx(f.width * ref.normal_per_width).scale(0).epsilon(0.03));
       CHECK(std::abs(r.force.y()) < 1e-9 * ref3.norm());
       // Symmetric blade: no moment about the vertical axis or the cutting direction.
       CHECK(std::abs(r.torque.z()) < 1e-6 * ref3.norm());
       CHECK(std::abs(r.torque.x()) < 1e-6 * ref3.norm());
       // Flat ground, horizontal cut: the horizontal resistance is F sin(rho + delta') + adhesion (0).
-      CHECK(-r.force.x() == doctest::Approx(f.width * ref.force_per_width * std::sin(deg(rake_deg) + ref.delta_eff)).epsilon(0.03));
-      CHECK(r.depth_mean == doctest::Approx(depth).epsilon(0.025));
+      CHECK(-r.force.x() == doctest::Approx(f.width * ref.force_per_width * std::sin(deg(rake_deg) + ref.delta_eff)).scale(0).epsilon(0.03));
+      CHECK(r.depth_mean == doctest::Approx(depth).scale(0).epsilon(0.025));
       // White line: along L (horizontal), length d (cot rho + cot beta).
       const SliceRecord& s = r.slices[5];
       CHECK(std::abs(s.line_a.z() - s.line_b.z()) < 1e-9);
       CHECK((s.line_b - s.line_a).norm() ==
-            doctest::Approx(s.depth * (1.0 / std::tan(s.rho) + 1.0 / std::tan(s.beta))).epsilon(1e-9));
+            doctest::Approx(s.depth * (1.0 / std::tan(s.rho) + 1.0 / std::tan(s.beta))).scale(0).epsilon(1e-9));
     }
+  }
+}
+
+TEST_CASE("flat cut: the pitch moment about the cutting edge is each FEE term's normal force times its lever") {
+  // Soil with cohesion and adhesion, so that three terms of Eq. 1 act (weight, cohesion,
+  // adhesion; Q = 0). Each term's force acts normal to the blade as F_t cos(delta') (plus
+  // its tangential part along the blade, which has no moment about the edge) at its own
+  // resultant, a fraction lambda_t of the submerged length l = d / sin(rho) up from the edge.
+  // The model's choice (docs/model.md section 5, cutting_model.cpp: "the middle of the part of the tool line that is
+  // in the soil"): lambda = 1/2 for every term. [If the weight term moves to its triangular
+  // resultant (lambda_gamma = 1/3), change kLeverWeight.] About the edge (the pose origin,
+  // width axis +y) the soil pushes the blade back: M_y = -w l cos(delta') sum_t lambda_t F_t.
+  constexpr double kLeverWeight = 0.5, kLeverCohesion = 0.5, kLeverAdhesion = 0.5;
+  SoilParams soil;
+  soil.c = 4000.0;   // [Pa]
+  soil.ca = 1500.0;  // [Pa]
+  for (double rake_deg : {45.0, 60.0, 90.0}) {
+    CAPTURE(rake_deg);
+    const double d = 1.0, rho = deg(rake_deg);
+    FlatCut f(rho, d);
+    CuttingConfig cfg;
+    cfg.slope_march = 1.5;
+    CuttingModel model(soil, cfg, *f.cut.tool);
+    const CuttingResult r = model.evaluate(*f.cut.grid, f.cut.last, f.cut.input(Vec3(1, 0, 0)));
+    REQUIRE(r.slices_active == 10);
+    const WedgeInput in{0.0, rho, d, 0.0};
+    const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+    REQUIRE_FALSE(ref.singular);
+    const double Fg = soil.gamma * d * d * ref.N_gamma, Fc = soil.c * d * ref.N_c, Fa = ref.ca_eff * d * ref.N_a;
+    REQUIRE(std::abs(Fg + Fc + Fa - ref.force_per_width) <= 1e-12 * ref.force_per_width);
+    const double l = d / std::sin(rho);
+    const double expected = -f.width * l * std::cos(ref.delta_eff) *
+                            (kLeverWeight * Fg + kLeverCohesion * Fc + kLeverAdhesion * Fa);
+    INFO("M_y " << r.torque.y() << " N m, hand-computed " << expected << " N m (terms " << Fg << ", " << Fc << ", "
+                << Fa << " N/m, l = " << l << " m)");
+    // 3% for the force (the flat tests) and dx / (4 d) for the lever (edge and surface
+    // each resolved to dx/4 in depth): 4.25% at d = 1 m.
+    CHECK(std::abs(r.torque.y() - expected) <= (0.03 + kDx / (4 * d)) * std::abs(expected));
+    // The lever alone, against the model's own normal force: M_y = -N l / 2 to dx / (4 d).
+    CHECK(std::abs(r.torque.y() + r.normal * l / 2) <= kDx / (4 * d) * std::abs(r.normal * l / 2));
   }
 }
 
@@ -121,7 +161,7 @@ TEST_CASE("against `terracut fee` (the command's force_per_width for the same we
   const auto at = out.find("\"force_per_width\"");
   REQUIRE(at != std::string::npos);
   const double fpw = std::stod(out.substr(out.find(':', at) + 1));
-  CHECK(r.normal / std::cos(s.delta_eff) == doctest::Approx(f.width * fpw).epsilon(0.03));
+  CHECK(r.normal / std::cos(s.delta_eff) == doctest::Approx(f.width * fpw).scale(0).epsilon(0.03));
 }
 
 TEST_CASE("tool just touching the surface: the force falls continuously to 0") {
@@ -143,10 +183,17 @@ TEST_CASE("tool just touching the surface: the force falls continuously to 0") {
     }
     CHECK(F <= 1.03 * f.width * toolForcePerWidth(solveFeeWithVelocity(soil, WedgeInput{0.0, deg(60), depth + kDx / 4, 0.0}, Vec2(1, 0), -1.0), in).norm() + 1e-9);
     CHECK(F >= previous);  // non-decreasing with depth
+    // From two cells deep the model must see the whole cut: at least 97% of the 2D force
+    // one depth resolution (dx/4) shallower, i.e. the 3% of the flat tests below F2d(d - dx/4).
+    if (depth >= 2 * kDx) {
+      const WedgeInput shallower{0.0, deg(60), depth - kDx / 4, 0.0};
+      const double F2d_lo = f.width * toolForcePerWidth(solveFeeWithVelocity(soil, shallower, Vec2(1, 0), -1.0), shallower).norm();
+      INFO("F " << F << " N, 2D at d: " << F2d << " N, at d - dx/4: " << F2d_lo << " N");
+      CHECK(F >= 0.97 * F2d_lo);
+    }
     if (depth == 0.0) first = F;
     last = F;
     previous = F;
-    (void)F2d;
   }
   CHECK(first < 0.01 * last);  // touching (d = 0) against d = 0.2 m
 }
@@ -167,10 +214,10 @@ TEST_CASE("fully buried tool: the wedge runs to the surface, the contact covers 
     if (!s.active) continue;
     CAPTURE(s.index);
     CHECK(s.probed);
-    CHECK(s.depth == doctest::Approx(0.7).epsilon(0.02));
-    CHECK(s.rho == doctest::Approx(deg(90)).epsilon(0.01));
-    CHECK(s.submerged_length == doctest::Approx(0.4).epsilon(0.1));
-    CHECK(s.application_point.z() == doctest::Approx(-0.5).epsilon(0.05));
+    CHECK(s.depth == doctest::Approx(0.7).scale(0).epsilon(0.02));
+    CHECK(s.rho == doctest::Approx(deg(90)).scale(0).epsilon(0.01));
+    CHECK(s.submerged_length == doctest::Approx(0.4).scale(0).epsilon(0.1));
+    CHECK(s.application_point.z() == doctest::Approx(-0.5).scale(0).epsilon(0.05));
   }
   CHECK(r.force.x() < 0.0);
 }
@@ -191,10 +238,10 @@ TEST_CASE("vertical soil face in front of the tool: alpha clamped to 80 deg, sin
     if (!s.active) continue;
     CAPTURE(s.index);
     CHECK(std::abs(s.alpha_raw - deg(90)) < deg(1.0));
-    CHECK(s.alpha == doctest::Approx(deg(80)));
-    CHECK(s.rho == doctest::Approx(deg(140)).epsilon(0.01));
+    CHECK(s.alpha == doctest::Approx(deg(80)).scale(0));
+    CHECK(s.rho == doctest::Approx(deg(140)).scale(0).epsilon(0.01));
     // The tool line crosses the face x = 0.3 at 0.12 / cos 60 = 0.24 m above the tip.
-    CHECK(s.submerged_length == doctest::Approx(0.24).epsilon(0.08));
+    CHECK(s.submerged_length == doctest::Approx(0.24).scale(0).epsilon(0.08));
     CHECK(s.singular);  // delta + rho + phi = 195 deg >= 180 deg
   }
   CHECK(r.slices_singular == r.slices_active);

@@ -42,18 +42,18 @@ constexpr double kStatic = -1.0;
 
 TEST_CASE("slice geometry: unit vectors of SPEC 3") {
   const Vec2 ib = toolLineUp(0.0, 60 * kDeg), n = toolFrontNormal(0.0, 60 * kDeg);
-  CHECK(ib.x() == doctest::Approx(-0.5).epsilon(1e-15));
-  CHECK(ib.y() == doctest::Approx(std::sqrt(3.0) / 2).epsilon(1e-15));
-  CHECK(n.x() == doctest::Approx(std::sqrt(3.0) / 2).epsilon(1e-15));
-  CHECK(n.y() == doctest::Approx(0.5).epsilon(1e-15));
+  CHECK(ib.x() == doctest::Approx(-0.5).scale(0).epsilon(1e-15));
+  CHECK(ib.y() == doctest::Approx(std::sqrt(3.0) / 2).scale(0).epsilon(1e-15));
+  CHECK(n.x() == doctest::Approx(std::sqrt(3.0) / 2).scale(0).epsilon(1e-15));
+  CHECK(n.y() == doctest::Approx(0.5).scale(0).epsilon(1e-15));
   for (double alpha : {-0.7, 0.0, 0.3})
     for (double rho : {0.2, 1.0, 2.5}) {
       CHECK(std::fabs(toolLineUp(alpha, rho).dot(toolFrontNormal(alpha, rho))) < 1e-15);
       // The angle from L (direction alpha) to the tool line, inside the soil, is rho.
       const Vec2 L(std::cos(alpha), std::sin(alpha));
-      CHECK(std::acos(-L.dot(toolLineUp(alpha, rho))) == doctest::Approx(rho).epsilon(1e-12));
+      CHECK(std::acos(-L.dot(toolLineUp(alpha, rho))) == doctest::Approx(rho).scale(0).epsilon(1e-12));
       const Vec2 iw = failurePlaneUp(alpha, 0.4);
-      CHECK(std::acos(L.dot(iw)) == doctest::Approx(0.4).epsilon(1e-12));
+      CHECK(std::acos(L.dot(iw)) == doctest::Approx(0.4).scale(0).epsilon(1e-12));
     }
 }
 
@@ -77,7 +77,7 @@ TEST_CASE("Rankine passive: rho = 90, alpha = 0, delta = 0") {
     CHECK(rel(r.N_Q, std::sqrt(Kp)) < 1e-12);
     CHECK(rel(r.N_Q * (in.depth / std::tan(r.beta)) / in.depth, Kp) < 1e-12);  // q d Kp form
     CHECK(rel(r.force_per_width, 17658.0 * 1.69 * Kp / 2 + 2 * 12000.0 * 1.3 * std::sqrt(Kp)) < 1e-12);
-    CHECK(r.normal_per_width == doctest::Approx(r.force_per_width).epsilon(1e-15));
+    CHECK(r.normal_per_width == doctest::Approx(r.force_per_width).scale(0).epsilon(1e-15));
     CHECK_FALSE(r.singular);
     CHECK_FALSE(r.clamped_negative);
   }
@@ -107,7 +107,7 @@ TEST_CASE("Coulomb passive: rho = 90, alpha = 0, wall friction delta") {
       const double b = r.beta;
       CHECK(std::fabs(std::sin(2 * b + 2 * phi + delta) - std::sin(delta) - std::cos(delta) * std::sin(2 * b)) <
             1e-13);
-      CHECK(r.delta_eff == doctest::Approx(delta).epsilon(1e-15));
+      CHECK(r.delta_eff == doctest::Approx(delta).scale(0).epsilon(1e-15));
     }
 }
 
@@ -182,17 +182,17 @@ TEST_CASE("singular wedge and the cap") {
   // delta + rho + phi >= pi: no interval.
   const FeeResult s = solveFee(soil, wedge(0, 130, 0.3, 0), kStatic);
   CHECK(s.singular);
-  CHECK(s.force_per_width == doctest::Approx(2e5 * 0.3 / 0.5).epsilon(1e-15));
+  CHECK(s.force_per_width == doctest::Approx(2e5 * 0.3 / 0.5).scale(0).epsilon(1e-15));
   CHECK(s.beta == 0.0);
   // Just inside the interval the FEE force is huge and the cap is used as well.
   const FeeResult n = solveFee(soil, wedge(0, 124.99, 0.3, 0), kStatic);
   CHECK(n.singular);
-  CHECK(n.force_per_width == doctest::Approx(2e5 * 0.3 / 0.5).epsilon(1e-15));
+  CHECK(n.force_per_width == doctest::Approx(2e5 * 0.3 / 0.5).scale(0).epsilon(1e-15));
   CHECK(n.beta > 0.0);
   // The same geometry pulled out (delta' = -delta) has a wedge again.
   const FeeResult p = solveFee(soil, wedge(0, 124.99, 0.3, 0), 1.0);
   CHECK_FALSE(p.singular);
-  CHECK(p.delta_eff == doctest::Approx(-soil.delta).epsilon(1e-15));
+  CHECK(p.delta_eff == doctest::Approx(-soil.delta).scale(0).epsilon(1e-15));
   // d <= 0: nothing.
   const FeeResult z = solveFee(soil, wedge(0, 60, 0.0, 100), kStatic);
   CHECK_FALSE(z.active);
@@ -214,13 +214,13 @@ TEST_CASE("Eq. 3: delta' and c_a' from v_bw . i_b") {
   SoilParams soil = soilWith(35, 20, 17658, 0, 3000);
   const WedgeInput in = wedge(0, 60, 0.5, 0);
   const FeeResult up = solveFee(soil, in, 1.0), down = solveFee(soil, in, -1.0), zero = solveFee(soil, in, 0.0);
-  CHECK(up.delta_eff == doctest::Approx(-soil.delta).epsilon(1e-15));
-  CHECK(down.delta_eff == doctest::Approx(soil.delta).epsilon(1e-15));
+  CHECK(up.delta_eff == doctest::Approx(-soil.delta).scale(0).epsilon(1e-15));
+  CHECK(down.delta_eff == doctest::Approx(soil.delta).scale(0).epsilon(1e-15));
   CHECK(zero.delta_eff == 0.0);
   CHECK(zero.ca_eff == 0.0);
   const FeeResult half = solveFee(soil, in, -0.005);
-  CHECK(half.delta_eff == doctest::Approx(std::tanh(0.5) * soil.delta).epsilon(1e-15));
-  CHECK(half.ca_eff == doctest::Approx(std::tanh(0.5) * 3000).epsilon(1e-15));
+  CHECK(half.delta_eff == doctest::Approx(std::tanh(0.5) * soil.delta).scale(0).epsilon(1e-15));
+  CHECK(half.ca_eff == doctest::Approx(std::tanh(0.5) * 3000).scale(0).epsilon(1e-15));
   // Tangential force: with the wedge sliding up the blade (down = v_bw . i_b < 0) friction
   // and adhesion pull the tool up (+i_b); pulled out, they act down.
   CHECK(down.tangential_per_width > 0.0);
@@ -239,11 +239,11 @@ TEST_CASE("force vector on the tool (SPEC 5)") {
     const Vec2 n = toolFrontNormal(0, rho), ib = toolLineUp(0, rho);
     const Vec2 expect = -(r.force_per_width * (std::cos(dl) * n - std::sin(dl) * ib) - A * ib);
     CHECK((f - expect).norm() < 1e-9 * expect.norm());
-    CHECK(-f.dot(n) == doctest::Approx(r.normal_per_width).epsilon(1e-13));
-    CHECK(f.dot(ib) == doctest::Approx(r.tangential_per_width).epsilon(1e-13));
+    CHECK(-f.dot(n) == doctest::Approx(r.normal_per_width).scale(0).epsilon(1e-13));
+    CHECK(f.dot(ib) == doctest::Approx(r.tangential_per_width).scale(0).epsilon(1e-13));
     // Flat ground: horizontal resistance F sin(rho + delta') + A cos(rho).
-    CHECK(-f.x() == doctest::Approx(r.force_per_width * std::sin(rho + dl) + A * std::cos(rho)).epsilon(1e-13));
-    CHECK(submergedToolLength(in) == doctest::Approx(0.6 / std::sin(rho)).epsilon(1e-15));
+    CHECK(-f.x() == doctest::Approx(r.force_per_width * std::sin(rho + dl) + A * std::cos(rho)).scale(0).epsilon(1e-13));
+    CHECK(submergedToolLength(in) == doctest::Approx(0.6 / std::sin(rho)).scale(0).epsilon(1e-15));
   }
 }
 
@@ -262,7 +262,7 @@ TEST_CASE("reciprocal basis decomposition") {
   const Vec2 v(1.0, 0.2);
   const double b = bladeWedgeSpeed(v, 0.0, rho, beta);
   CHECK(std::isfinite(b));
-  CHECK(b == doctest::Approx(v.dot(toolLineUp(0.0, rho))).epsilon(1e-15));
+  CHECK(b == doctest::Approx(v.dot(toolLineUp(0.0, rho))).scale(0).epsilon(1e-15));
 }
 
 TEST_CASE("velocity fixed point: converges and is a true fixed point") {
@@ -273,8 +273,8 @@ TEST_CASE("velocity fixed point: converges and is a true fixed point") {
   const FeeResult ref = solveFee(soil, flat, kStatic);
   CHECK(s.velocity_converged);
   CHECK(s.v_bw < 0.0);
-  CHECK(s.beta == doctest::Approx(ref.beta).epsilon(1e-12));
-  CHECK(s.force_per_width == doctest::Approx(ref.force_per_width).epsilon(1e-12));
+  CHECK(s.beta == doctest::Approx(ref.beta).scale(0).epsilon(1e-12));
+  CHECK(s.force_per_width == doctest::Approx(ref.force_per_width).scale(0).epsilon(1e-12));
 
   int cases = 0, max_solves = 0;
   double worst = 0.0;

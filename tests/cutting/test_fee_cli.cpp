@@ -58,16 +58,16 @@ TEST_CASE("terracut fee prints the library's solution as JSON") {
   in.Q = 250;
   const FeeResult e = solveFee(soil, in, -0.004);
   // Printed with 17 significant digits, so agreement is to round-off of the degree conversion.
-  CHECK(j.at("beta_deg").get<double>() == doctest::Approx(e.beta / kDeg).epsilon(1e-14));
-  CHECK(j.at("N_gamma").get<double>() == doctest::Approx(e.N_gamma).epsilon(1e-14));
-  CHECK(j.at("N_c").get<double>() == doctest::Approx(e.N_c).epsilon(1e-14));
-  CHECK(j.at("N_Q").get<double>() == doctest::Approx(e.N_Q).epsilon(1e-14));
-  CHECK(j.at("N_a").get<double>() == doctest::Approx(e.N_a).epsilon(1e-14));
-  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(e.force_per_width).epsilon(1e-14));
-  CHECK(j.at("normal_per_width").get<double>() == doctest::Approx(e.normal_per_width).epsilon(1e-14));
-  CHECK(j.at("tangential_per_width").get<double>() == doctest::Approx(e.tangential_per_width).epsilon(1e-14));
-  CHECK(j.at("delta_eff_deg").get<double>() == doctest::Approx(std::tanh(0.32) * 18).epsilon(1e-13));
-  CHECK(j.at("ca_eff").get<double>() == doctest::Approx(std::tanh(0.32) * 1500).epsilon(1e-13));
+  CHECK(j.at("beta_deg").get<double>() == doctest::Approx(e.beta / kDeg).scale(0).epsilon(1e-14));
+  CHECK(j.at("N_gamma").get<double>() == doctest::Approx(e.N_gamma).scale(0).epsilon(1e-14));
+  CHECK(j.at("N_c").get<double>() == doctest::Approx(e.N_c).scale(0).epsilon(1e-14));
+  CHECK(j.at("N_Q").get<double>() == doctest::Approx(e.N_Q).scale(0).epsilon(1e-14));
+  CHECK(j.at("N_a").get<double>() == doctest::Approx(e.N_a).scale(0).epsilon(1e-14));
+  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(e.force_per_width).scale(0).epsilon(1e-14));
+  CHECK(j.at("normal_per_width").get<double>() == doctest::Approx(e.normal_per_width).scale(0).epsilon(1e-14));
+  CHECK(j.at("tangential_per_width").get<double>() == doctest::Approx(e.tangential_per_width).scale(0).epsilon(1e-14));
+  CHECK(j.at("delta_eff_deg").get<double>() == doctest::Approx(std::tanh(0.32) * 18).scale(0).epsilon(1e-13));
+  CHECK(j.at("ca_eff").get<double>() == doctest::Approx(std::tanh(0.32) * 1500).scale(0).epsilon(1e-13));
   CHECK(j.at("singular").get<bool>() == false);
   CHECK(j.at("clamped_negative").get<bool>() == false);
   CHECK(j.at("inputs").at("rho_deg").get<double>() == 55.0);
@@ -80,9 +80,9 @@ TEST_CASE("terracut fee defaults, Rankine and the singular flag") {
   Run r = run("--rho_deg 90 --depth 1 --phi_deg 30 --delta_deg 0");
   REQUIRE(r.code == 0);
   auto j = nlohmann::json::parse(r.out);
-  CHECK(j.at("beta_deg").get<double>() == doctest::Approx(30.0).epsilon(1e-12));
-  CHECK(j.at("N_gamma").get<double>() == doctest::Approx(1.5).epsilon(1e-12));
-  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(17658 * 1.5).epsilon(1e-12));
+  CHECK(j.at("beta_deg").get<double>() == doctest::Approx(30.0).scale(0).epsilon(1e-12));
+  CHECK(j.at("N_gamma").get<double>() == doctest::Approx(1.5).scale(0).epsilon(1e-12));
+  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(17658 * 1.5).scale(0).epsilon(1e-12));
   // Default v_bw = 0: tanh(0) = 0, delta' = 0 (Eq. 3).
   CHECK(j.at("delta_eff_deg").get<double>() == 0.0);
   CHECK(j.at("inputs").at("gamma").get<double>() == 17658.0);
@@ -90,12 +90,12 @@ TEST_CASE("terracut fee defaults, Rankine and the singular flag") {
   REQUIRE(r.code == 0);
   j = nlohmann::json::parse(r.out);
   CHECK(j.at("singular").get<bool>() == true);
-  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(3e5).epsilon(1e-15));
+  CHECK(j.at("force_per_width").get<double>() == doctest::Approx(3e5).scale(0).epsilon(1e-15));
   // Slice velocity instead of v_bw: horizontal motion is the static case.
   r = run("--rho_deg 60 --depth 0.5 --v_h 1 --v_u 0");
   REQUIRE(r.code == 0);
   j = nlohmann::json::parse(r.out);
-  CHECK(j.at("delta_eff_deg").get<double>() == doctest::Approx(20.0).epsilon(1e-12));
+  CHECK(j.at("delta_eff_deg").get<double>() == doctest::Approx(20.0).scale(0).epsilon(1e-12));
   CHECK(j.at("velocity_converged").get<bool>() == true);
 }
 

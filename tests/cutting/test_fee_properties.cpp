@@ -115,7 +115,7 @@ TEST_CASE("the continuity detector finds a jump and accepts a cusp") {
   auto all = [](double) { return true; };
   const Jump step = findJump([](double x) { return x < 0.3 ? 1.0 : 1.001; }, all, 0.0, 1.0, 100);
   CHECK(step.found);
-  CHECK(step.x == doctest::Approx(0.3).epsilon(1e-6));
+  CHECK(step.x == doctest::Approx(0.3).scale(0).epsilon(1e-6));
   CHECK_FALSE(findJump([](double x) { return std::sqrt(std::fabs(x - 0.3)); }, all, 0.0, 1.0, 100).found);
   CHECK_FALSE(findJump([](double x) { return 1.0 / (x + 1e-3); }, all, 0.0, 1.0, 100).found);
 }

@@ -32,10 +32,11 @@ TEST_CASE("width axis: w = normalize(n x g), rotated with the tool heading") {
     const Vec3 w = slicingWidthAxis(n, kG, Vec3(0, 1, 0), &fallback);
     CAPTURE(heading_deg);
     CHECK_FALSE(fallback);
-    CHECK(w.norm() == doctest::Approx(1.0).epsilon(1e-14));
+    CHECK(w.norm() == doctest::Approx(1.0).scale(0).epsilon(1e-14));
     // n x g for g = -z: (-n_y, n_x, 0) * 9.81, normalised: the horizontal perpendicular of n.
-    CHECK(w.x() == doctest::Approx(-std::sin(h)).epsilon(1e-12));
-    CHECK(w.y() == doctest::Approx(std::cos(h)).epsilon(1e-12));
+    // Components of a unit vector (0 at some headings): absolute 1e-12.
+    CHECK(std::abs(w.x() + std::sin(h)) <= 1e-12);
+    CHECK(std::abs(w.y() - std::cos(h)) <= 1e-12);
     CHECK(std::abs(w.z()) < 1e-15);
   }
 }
@@ -46,16 +47,16 @@ TEST_CASE("width axis fallback: a tool face (nearly) parallel to the ground uses
     bool fallback = false;
     const Vec3 w = slicingWidthAxis(n, kG, pose_w, &fallback);
     CHECK(fallback);
-    CHECK(w.norm() == doctest::Approx(1.0));
+    CHECK(w.norm() == doctest::Approx(1.0).scale(0));
     CHECK(std::abs(w.z()) < 1e-12);  // in the horizontal plane: the slicing plane contains g
-    CHECK(w.x() == doctest::Approx(std::sqrt(0.5)).epsilon(1e-12));
-    CHECK(w.y() == doctest::Approx(std::sqrt(0.5)).epsilon(1e-12));
+    CHECK(w.x() == doctest::Approx(std::sqrt(0.5)).scale(0).epsilon(1e-12));
+    CHECK(w.y() == doctest::Approx(std::sqrt(0.5)).scale(0).epsilon(1e-12));
   }
   // Just beyond the threshold (sin 2 deg > 0.02): the regular axis.
   bool fallback = true;
   const Vec3 w = slicingWidthAxis(Vec3(std::sin(deg(2.0)), 0, std::cos(deg(2.0))), kG, pose_w, &fallback);
   CHECK_FALSE(fallback);
-  CHECK(w.y() == doctest::Approx(1.0));
+  CHECK(w.y() == doctest::Approx(1.0).scale(0));
   CHECK_THROWS_AS(slicingWidthAxis(Vec3(1, 0, 0), Vec3::Zero(), pose_w), Error);
 }
 
@@ -92,21 +93,21 @@ TEST_CASE("slice indices are floor(s / w_s) from the tool origin; widths clip to
     CHECK(f.index_max == 4);
     double total = 0.0;
     for (int k = f.index_min; k <= f.index_max; ++k) {
-      CHECK(f.overlapWidth(k) == doctest::Approx(0.1).epsilon(1e-9));
+      CHECK(f.overlapWidth(k) == doctest::Approx(0.1).scale(0).epsilon(1e-9));
       total += f.overlapWidth(k);
     }
-    CHECK(total == doctest::Approx(1.0).epsilon(1e-12));
+    CHECK(total == doctest::Approx(1.0).scale(0).epsilon(1e-12));
   }
   SUBCASE("unaligned extent: edge slices count their overlap") {
     const std::vector<RemovedSample> removed = {pt(Vec3(0, -0.43, -0.5)), pt(Vec3(0, 0.37, -0.3))};
     const SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
     CHECK(f.index_min == -5);
     CHECK(f.index_max == 3);
-    CHECK(f.overlapWidth(-5) == doctest::Approx(0.03));
-    CHECK(f.overlapWidth(3) == doctest::Approx(0.07));
+    CHECK(f.overlapWidth(-5) == doctest::Approx(0.03).scale(0));
+    CHECK(f.overlapWidth(3) == doctest::Approx(0.07).scale(0));
     double total = 0.0;
     for (int k = f.index_min; k <= f.index_max; ++k) total += f.overlapWidth(k);
-    CHECK(total == doctest::Approx(0.8).epsilon(1e-12));
+    CHECK(total == doctest::Approx(0.8).scale(0).epsilon(1e-12));
   }
   SUBCASE("indices follow the tool: the same points relative to a moved tool keep their index") {
     const std::vector<RemovedSample> a = {pt(Vec3(0, -0.43, -0.5)), pt(Vec3(0, 0.37, -0.3))};
@@ -133,11 +134,11 @@ TEST_CASE("tool points per slice: tip and top along the tool line") {
   REQUIRE(f.count() == 2);
   const std::vector<SliceToolPoints> p = sliceToolPoints(f, removed);
   CHECK(p[0].count == 2);
-  CHECK(p[0].tip_t == doctest::Approx(0.0));
-  CHECK(p[0].top_t == doctest::Approx(0.4));
+  CHECK(std::abs(p[0].tip_t) < 1e-12);
+  CHECK(p[0].top_t == doctest::Approx(0.4).scale(0));
   CHECK(p[1].count == 3);
-  CHECK(p[1].tip_t == doctest::Approx(0.05));
-  CHECK(p[1].top_t == doctest::Approx(0.5));
+  CHECK(p[1].tip_t == doctest::Approx(0.05).scale(0));
+  CHECK(p[1].top_t == doctest::Approx(0.5).scale(0));
 }
 
 TEST_CASE("slice velocity: v + omega x r, projected on the slicing plane") {

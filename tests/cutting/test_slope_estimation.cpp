@@ -27,15 +27,15 @@ TEST_CASE("slope line fit: inclined, vertical both ways, one sample, none, isotr
     const SlopeLine l = fitSlopeLine(line(a, Vec2(0.3, -0.2), 12, Vec2(-std::sin(a), std::cos(a))));
     CAPTURE(a_deg);
     CHECK(l.samples == 12);
-    CHECK(l.alpha == doctest::Approx(a).epsilon(1e-10));
+    CHECK(std::abs(l.alpha - a) <= 1e-10 * std::max(std::abs(a), 1e-6));  // a = 0 included: 1e-16 rad
     CHECK(std::abs(Vec2(-l.direction.y(), l.direction.x()).dot(l.point - Vec2(0.3, -0.2))) < 1e-12);
   }
   // A vertical face with soil in +h (normals towards -h): alpha = +90 deg.
   SlopeLine v = fitSlopeLine(line(deg(90), Vec2(0.5, 0.0), 8, Vec2(-1, 0)));
-  CHECK(v.alpha == doctest::Approx(deg(90)).epsilon(1e-12));
+  CHECK(v.alpha == doctest::Approx(deg(90)).scale(0).epsilon(1e-12));
   // Soil in -h (a face dropping away in front of the tool): -90 deg.
   v = fitSlopeLine(line(deg(90), Vec2(0.5, 0.0), 8, Vec2(1, 0)));
-  CHECK(v.alpha == doctest::Approx(deg(-90)).epsilon(1e-12));
+  CHECK(v.alpha == doctest::Approx(deg(-90)).scale(0).epsilon(1e-12));
   // One sample: horizontal through it.
   LineAccumulator one;
   one.add(Vec2(0.2, 0.4), Vec2(0, 1), 0.7);
@@ -66,17 +66,17 @@ TEST_CASE("intersection with the tool line: rho, d, submerged length, degenerate
   LineAccumulator flat = line(0.0, Vec2(0.2, 0.0), 10, Vec2(0, 1));
   SliceGeometry g = intersectToolLine(fitSlopeLine(flat), tool_point, b, 0.0, 1.0, 0.05, opt);
   CHECK(g.active);
-  CHECK(g.alpha == doctest::Approx(0.0));
-  CHECK(g.rho == doctest::Approx(deg(60)).epsilon(1e-12));
-  CHECK(g.depth == doctest::Approx(0.5).epsilon(1e-12));
-  CHECK(g.submerged_length == doctest::Approx(0.5 / std::sin(deg(60))).epsilon(1e-12));
-  CHECK(g.contact_length == doctest::Approx(g.submerged_length));
+  CHECK(std::abs(g.alpha) < 1e-12);
+  CHECK(g.rho == doctest::Approx(deg(60)).scale(0).epsilon(1e-12));
+  CHECK(g.depth == doctest::Approx(0.5).scale(0).epsilon(1e-12));
+  CHECK(g.submerged_length == doctest::Approx(0.5 / std::sin(deg(60))).scale(0).epsilon(1e-12));
+  CHECK(g.contact_length == doctest::Approx(g.submerged_length).scale(0));
   CHECK(std::abs(g.intersection.y()) < 1e-12);
   // Buried: P_t ends 0.2 m below the surface (more than 2 dx): contact to the top only.
   g = intersectToolLine(fitSlopeLine(flat), tool_point, b, 0.0, 0.3, 0.05, opt);
   CHECK(g.active);
-  CHECK(g.depth == doctest::Approx(0.5));
-  CHECK(g.contact_length == doctest::Approx(0.3));
+  CHECK(g.depth == doctest::Approx(0.5).scale(0));
+  CHECK(g.contact_length == doctest::Approx(0.3).scale(0));
   // Tip above L: inactive, d = 0, never negative.
   g = intersectToolLine(fitSlopeLine(line(0.0, Vec2(0.2, -0.7), 10, Vec2(0, 1))), tool_point, b, 0.0, 1.0, 0.05, opt);
   CHECK_FALSE(g.active);
@@ -92,13 +92,14 @@ TEST_CASE("intersection with the tool line: rho, d, submerged length, degenerate
   LineAccumulator wall = line(deg(90), Vec2(-0.2, -0.6), 10, Vec2(-1, 0));
   g = intersectToolLine(fitSlopeLine(wall), tool_point, b, 0.0, 1.0, 0.05, opt);
   CHECK(g.clamped);
-  CHECK(g.alpha_raw == doctest::Approx(deg(90)));
-  CHECK(g.alpha == doctest::Approx(deg(80)));
-  CHECK(g.rho == doctest::Approx(deg(140)).epsilon(1e-9));
+  CHECK(g.alpha_raw == doctest::Approx(deg(90)).scale(0));
+  CHECK(g.alpha == doctest::Approx(deg(80)).scale(0));
+  CHECK(g.rho == doctest::Approx(deg(140)).scale(0).epsilon(1e-9));
   CHECK(g.active);
   // The crossing of the wall x = -0.2 with the tool line: t = 0.2 / 0.5 = 0.4 above the tip.
-  CHECK(g.submerged_length == doctest::Approx(0.4).epsilon(1e-12));
-  CHECK(g.depth == doctest::Approx(0.4 * std::sin(deg(140))).epsilon(1e-9));
+  CHECK(g.submerged_length == doctest::Approx(0.4).scale(0).epsilon(1e-12));
+  // rho's 1e-9 relative tolerance (2.4e-9 rad) reaches d = l sin(rho) as |cot rho| 2.4e-9 = 2.9e-9.
+  CHECK(g.depth == doctest::Approx(0.4 * std::sin(deg(140))).scale(0).epsilon(3e-9));
 }
 
 namespace {

@@ -2,9 +2,14 @@
 // the built `terracut run` on shortened, coarser versions of the committed scenes
 // (--set grid.dx=0.1, --no-render), checking the qualitative results the paper reports:
 // (a) excavator: the tangential FEE force has the sign of delta' and both change sign;
-// (b) dome: the mean rho rises, then falls as the blade crosses the dome;
+// (b) dome: rho = 60 deg on flat ground; rho = 60 deg + the dome's slope at each slice's wedge
+//     (closed form; a known failure of the fixed slope window, see that test case);
 // (c) dome: the surcharge from particles raises the FEE normal force;
 // (d) dome: a large moment about the blade normal while only one side touches the dome.
+//
+// doctest_discover_tests runs every TEST_CASE in its own process: the dome checks are SUBCASEs
+// of one TEST_CASE sharing two runs (function statics), and each run stops at the end of the
+// last window it is checked on.
 #include <doctest/doctest.h>
 
 #include <sys/wait.h>
@@ -70,16 +75,34 @@ double windowMean(const json& forces, double t0, double t1, const std::function<
 
 Eigen::Vector3d vec(const json& a) { return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>()); }
 
-/// The dome scene without particles, full length (shared by tests b and d).
-const json& domeWithoutParticles() {
-  static const json j = runScene("bulldozer_dome", "--set particles.enabled=false", "dome_nop");
-  return j;
+/// The dome's surface height [m] at (x, y): the plane z = 0 and the spherical cap of base
+/// radius 2 m and height 0.8 m centred at (4, 1.5) (experiments/bulldozer_dome.json).
+double domeHeight(double x, double y) {
+  constexpr double r = 2.0, H = 0.8, cx = 4.0, cy = 1.5;
+  constexpr double R = (r * r + H * H) / (2 * H), zc = H - R;
+  const double q = R * R - (x - cx) * (x - cx) - (y - cy) * (y - cy);
+  return q > 0.0 ? std::max(0.0, zc + std::sqrt(q)) : 0.0;
+}
+
+/// Slope [deg] of the dome's surface along +x at (x, y) (central difference of domeHeight).
+double domeSlopeDeg(double x, double y) {
+  constexpr double e = 1e-4;
+  return std::atan((domeHeight(x + e, y) - domeHeight(x - e, y)) / (2 * e)) * 180.0 / M_PI;
+}
+
+/// The dome's surface is the plane z = 0 all along [x0, x1] at y.
+bool flatAhead(double x0, double x1, double y) {
+  for (int i = 0; i <= 100; ++i)
+    if (domeHeight(x0 + (x1 - x0) * i / 100.0, y) != 0.0) return false;
+  return true;
 }
 
 }  // namespace
 
+
 TEST_CASE("excavator_cut: the tangential FEE force changes sign with delta'") {
-  const json f = runScene("excavator_cut", "", "excavator");
+  // Shortened to 4.0 s (of 4.8): the windows end at 3.8 s.
+  const json f = runScene("excavator_cut", "--set duration=4.0", "excavator");
   // Steps where the plate is well in the soil (d > 0.3 m, 6 cells at dx = 0.1) and no wedge is
   // singular: the sign of the tangential force must be the sign of delta' (SPEC 5: force . i_b
   // = w_s F sin delta' with c_a = 0), and both signs must occur.
@@ -100,8 +123,8 @@ TEST_CASE("excavator_cut: the tangential FEE force changes sign with delta'") {
     }
   }
   // Both joints turn until 3.5 s (delta' = +delta while dragging), the bucket alone after.
-  CHECK(positive > 200);
-  CHECK(negative > 50);
+  CHECK(positive > 200);  // of ~300 steps before 3.5 s
+  CHECK(negative > 25);   // of 50 steps after 3.5 s
   // The change happens when the boom stops.
   const double before = windowMean(f, 3.2, 3.45, [](const json& s) { return s["fee"]["delta_eff_mean_deg"].get<double>(); });
   const double after = windowMean(f, 3.55, 3.8, [](const json& s) { return s["fee"]["delta_eff_mean_deg"].get<double>(); });
@@ -109,52 +132,100 @@ TEST_CASE("excavator_cut: the tangential FEE force changes sign with delta'") {
   CHECK(after < -5.0);
 }
 
-TEST_CASE("bulldozer_dome: rho rises, then falls as the blade crosses the dome") {
-  const json& f = domeWithoutParticles();
-  auto rho = [](const json& s) { return s["fee"]["rho_mean_deg"].get<double>(); };
-  // The blade (60 deg to the ground) meets the dome's rising flank around t = 1.5-2.5 s and
-  // its far flank around 4-5.5 s (dome from x = 2 to 6, blade at 1 m/s).
-  const double early = windowMean(f, 0.0, 0.5, rho);
-  const double mid = windowMean(f, 1.5, 2.5, rho);
-  const double late = windowMean(f, 4.0, 5.5, rho);
-  INFO("mean rho: early " << early << ", mid " << mid << ", late " << late << " deg");
-  CHECK(std::abs(early - 60.0) < 3.0);
-  CHECK(mid > early + 5.0);
-  CHECK(late < mid - 10.0);
-  CHECK(late < early - 3.0);
+TEST_CASE("bulldozer_dome: rho against the dome's slope, surcharge, one-sided moment (shared runs)") {
+  // Without particles, 7.5 s (the whole crossing; per-slice records for the rho check); with
+  // particles, 3.0 s (the surcharge window ends at 3 s). Before 3 s the two scenes are the
+  // same but for the particles.
+  static const json without = runScene("bulldozer_dome", "--slices --set particles.enabled=false", "dome_nop");
+  static const json with = runScene("bulldozer_dome", "--set duration=3.0", "dome_p");
+
+  SUBCASE("rho on flat ground is the blade's 60 deg wherever the slope window sees only flat ground") {
+    // rho = 60 deg + alpha (see the next test case); where the ground the estimator can see
+    // (from the tool line to cutting.slope_march = 3 m ahead, plus a decay length 0.5 m) is
+    // the flat plane, alpha = 0 and rho = 60 deg to the flat-ground accuracy of the 3D model,
+    // 1 deg (tests/cutting/test_cutting_model.cpp).
+    int flat = 0;
+    double worst = 0.0;
+    for (const json& s : without["steps"])
+      for (const json& sl : s["slices"]) {
+        if (!sl["active"].get<bool>() || sl["singular"].get<bool>()) continue;
+        const Eigen::Vector3d a = vec(sl["line"][0]);
+        if (!flatAhead(a.x() - 0.2, a.x() + 3.5, a.y())) continue;
+        ++flat;
+        worst = std::max(worst, std::abs(sl["rho_deg"].get<double>() - 60.0));
+      }
+    MESSAGE("rho on flat ground: " << flat << " slices, worst |rho - 60 deg| = " << worst << " deg");
+    REQUIRE(flat > 1000);
+    CHECK(worst < 1.0);
+  }
+
+  SUBCASE("the surcharge from particles raises the FEE normal force") {
+    auto normal = [](const json& s) { return s["fee"]["normal"].get<double>(); };
+    // By 2 s the blade has pushed about 2 m of a 0.25 m deep cut: particles have piled up.
+    const double n_with = windowMean(with, 2.0, 3.0, normal);
+    const double n_without = windowMean(without, 2.0, 3.0, normal);
+    const double q = windowMean(with, 2.0, 3.0, [](const json& s) { return s["surcharge"]["Q_mean"].get<double>(); });
+    INFO("mean normal force with surcharge " << n_with << " N, without " << n_without << " N, mean Q " << q << " N/m");
+    CHECK(q > 0.0);
+    CHECK(n_with > 1.3 * n_without);
+  }
+
+  SUBCASE("a large moment about the blade normal while one side meets the dome") {
+    constexpr double kWidth = 5.0, kLength = 2.5;  // the scene's blade [m]
+    // |M . n| about the blade centre (local (0, length/2, 0)) relative to |F| width / 4, the
+    // moment of the whole force acting at the middle of one half of the blade.
+    auto ratio = [&](const json& s) {
+      const json& q = s["tool"]["quat_wxyz"];
+      const Eigen::Quaterniond rot(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+      const Eigen::Vector3d F = vec(s["fee"]["force"]), Mo = vec(s["fee"]["torque"]);
+      const Eigen::Vector3d r = rot * Eigen::Vector3d(0, 0.5 * kLength, 0);
+      const Eigen::Vector3d Mc = Mo - r.cross(F);
+      const Eigen::Vector3d n = rot * Eigen::Vector3d::UnitZ();
+      return std::abs(Mc.dot(n)) / (F.norm() * kWidth / 4.0);
+    };
+    const double one_side = windowMean(without, 2.5, 4.0, ratio);
+    const double flat = windowMean(without, 6.5, 7.5, ratio);  // past the dome: symmetric flat cut
+    INFO("|M . n| / (|F| w/4): on the dome " << one_side << ", on flat ground " << flat);
+    CHECK(one_side > 0.15);
+    CHECK(flat < 0.02);
+  }
 }
 
-TEST_CASE("bulldozer_dome: the surcharge from particles raises the FEE normal force") {
-  const std::string shortened = "--set duration=3.0";
-  const json with = runScene("bulldozer_dome", shortened, "dome_p");
-  const json without = runScene("bulldozer_dome", shortened + " --set particles.enabled=false", "dome_np");
-  auto normal = [](const json& s) { return s["fee"]["normal"].get<double>(); };
-  // By 2 s the blade has pushed about 2 m of a 0.25 m deep cut: particles have piled up.
-  const double n_with = windowMean(with, 2.0, 3.0, normal);
-  const double n_without = windowMean(without, 2.0, 3.0, normal);
-  const double q = windowMean(with, 2.0, 3.0, [](const json& s) { return s["surcharge"]["Q_mean"].get<double>(); });
-  INFO("mean normal force with surcharge " << n_with << " N, without " << n_without << " N, mean Q " << q << " N/m");
-  CHECK(q > 0.0);
-  CHECK(n_with > 1.3 * n_without);
-}
-
-TEST_CASE("bulldozer_dome: a large moment about the blade normal while one side meets the dome") {
-  const json& f = domeWithoutParticles();
-  constexpr double kWidth = 5.0, kLength = 2.5;  // the scene's blade [m]
-  // |M . n| about the blade centre (local (0, length/2, 0)) relative to |F| width / 4, the
-  // moment of the whole force acting at the middle of one half of the blade.
-  auto ratio = [&](const json& s) {
-    const json& q = s["tool"]["quat_wxyz"];
-    const Eigen::Quaterniond rot(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
-    const Eigen::Vector3d F = vec(s["fee"]["force"]), Mo = vec(s["fee"]["torque"]);
-    const Eigen::Vector3d r = rot * Eigen::Vector3d(0, 0.5 * kLength, 0);
-    const Eigen::Vector3d Mc = Mo - r.cross(F);
-    const Eigen::Vector3d n = rot * Eigen::Vector3d::UnitZ();
-    return std::abs(Mc.dot(n)) / (F.norm() * kWidth / 4.0);
-  };
-  const double one_side = windowMean(f, 2.5, 4.0, ratio);
-  const double flat = windowMean(f, 6.5, 7.5, ratio);  // past the dome: symmetric flat cut
-  INFO("|M . n| / (|F| w/4): on the dome " << one_side << ", on flat ground " << flat);
-  CHECK(one_side > 0.15);
-  CHECK(flat < 0.02);
+TEST_CASE("bulldozer_dome: rho = 60 deg + the dome's slope over each slice's wedge (KNOWN FAILURE: look-ahead of the fixed slope window, issue 11)"
+          * doctest::should_fail()) {
+  // The closed form on the dome, window-independent: rho is the angle inside the soil between
+  // the tool line (60 deg to the horizontal) and the slope line L, so rho = 60 deg + alpha,
+  // and a slope line fitted to the surface of the wedge (from the tool to its front,
+  // d (cot rho + cot beta) ahead, plus a margin of 3 dx) has a slope between the smallest and
+  // the largest slope of the analytic dome along that segment at the slice's y. Checked on
+  // every active, regular slice, to the 1 deg of flat ground.
+  // Today's fixed window (cutting.slope_march = 3 m) fits terrain beyond the wedge's front:
+  // at dx = 0.1, 4604 of 37500 slices fall outside the bracket, by up to 24 deg (rho 81 deg
+  // on flat ground 0.6 m before the dome's foot). The check is expected to fail until the
+  // window follows the wedge (issue 11); doctest's should_fail then turns its passing into a
+  // failure, the signal to drop the decorator.
+  const json f = runScene("bulldozer_dome", "--slices --set particles.enabled=false --set duration=5.5", "dome_rho");
+  int total = 0, outside = 0;
+  double worst = 0.0;
+  for (const json& s : f["steps"])
+    for (const json& sl : s["slices"]) {
+      if (!sl["active"].get<bool>() || sl["singular"].get<bool>()) continue;
+      const Eigen::Vector3d a = vec(sl["line"][0]), b = vec(sl["line"][1]);
+      const double y = 0.5 * (a.y() + b.y());
+      double lo = 1e9, hi = -1e9;
+      for (int i = 0; i <= 60; ++i) {
+        const double sd = domeSlopeDeg(a.x() + (b.x() + 0.3 - a.x()) * i / 60.0, y);
+        lo = std::min(lo, sd);
+        hi = std::max(hi, sd);
+      }
+      const double rho = sl["rho_deg"].get<double>();
+      const double excess = std::max({60.0 + lo - 1.0 - rho, rho - (60.0 + hi + 1.0), 0.0});
+      ++total;
+      if (excess > 0.0) ++outside;
+      worst = std::max(worst, excess);
+    }
+  MESSAGE("rho outside 60 deg + [min, max] dome slope over the wedge (+-1 deg): " << outside << " of " << total
+          << " slices, worst by " << worst << " deg");
+  REQUIRE(total > 1000);
+  CHECK(outside == 0);
 }

@@ -83,9 +83,9 @@ TEST_CASE("analytic swept section: hull area = insertion section + L x lowest de
   const Poly start = clipBelow(plateSection(0.0, c.h - c.depth, n2, c.length, c.thickness), c.h);
   const double lowest = c.depth + c.thickness * n2.y();  // back edge sits t n_z lower
   const Poly swept = sweptSection(0.0, c.h - c.depth, n2, c.length, c.thickness, c.L, c.h);
-  CHECK(area(swept) == doctest::Approx(area(start) + c.L * lowest).epsilon(1e-12));
+  CHECK(area(swept) == doctest::Approx(area(start) + c.L * lowest).scale(0).epsilon(1e-12));
   // Submerged section of a thin inclined slab: thickness x submerged length along the plate.
-  CHECK(area(start) == doctest::Approx(c.thickness * (c.depth + 0.5 * c.thickness * n2.y()) / n2.x())
+  CHECK(area(start) == doctest::Approx(c.thickness * (c.depth + 0.5 * c.thickness * n2.y()) / n2.x()).scale(0)
                            .epsilon(1e-12));
 }
 
@@ -183,7 +183,7 @@ TEST_CASE("removed samples: unique vertices in (i, j, k) order with tool points 
     const double d = plate->sdf(end.toLocal(r[a].tool_point), nullptr);
     CHECK(std::abs(d) < c.step + 1e-9);
   }
-  CHECK(sum == doctest::Approx(o.last.removed_volume).epsilon(1e-12));
+  CHECK(sum == doctest::Approx(o.last.removed_volume).scale(0).epsilon(1e-12));
 }
 
 TEST_CASE("fitToolPlane recovers the 60 deg plate's normal and width") {
@@ -198,7 +198,7 @@ TEST_CASE("fitToolPlane recovers the 60 deg plate's normal and width") {
   INFO("normal " << fit.normal.transpose() << " width axis " << fit.width_axis.transpose());
   CHECK(std::acos(std::min(1.0, fit.normal.dot(kNormal))) < 0.015);
   CHECK(std::acos(std::min(1.0, fit.width_axis.dot(Vec3::UnitY()))) < 0.02);
-  CHECK(fit.width_max - fit.width_min == doctest::Approx(c.width).epsilon(0.01));
+  CHECK(fit.width_max - fit.width_min == doctest::Approx(c.width).scale(0).epsilon(0.01));
   // The centroid lies near the plate (within its thickness of the front-face plane).
   const Pose end = platePose(c, c.L);
   CHECK(std::abs((fit.point - end.position).dot(kNormal)) < c.thickness);
@@ -228,9 +228,9 @@ TEST_CASE("fitToolPlane degenerate cases") {
   CHECK(f.valid);
   CHECK((f.normal - nref).norm() < 1e-12);
   CHECK((f.width_axis - wref).norm() < 1e-9);
-  CHECK(f.width_min == doctest::Approx(-0.5));
-  CHECK(f.width_max == doctest::Approx(0.5));
-  CHECK(f.point.y() == doctest::Approx(0.0));
+  CHECK(f.width_min == doctest::Approx(-0.5).scale(0));
+  CHECK(f.width_max == doctest::Approx(0.5).scale(0));
+  CHECK(std::abs(f.point.y()) < 1e-12);
   // A horizontal plate (normal along -g): w falls back to the reference width, projected.
   pts.clear();
   for (int i = 0; i < 3; ++i)
@@ -292,6 +292,6 @@ TEST_CASE("mesh tools take the generic path and carve like the equivalent box") 
     changed[m] = r.vertices_changed;
   }
   CHECK(removed[0] > 0.01);
-  CHECK(removed[1] == doctest::Approx(removed[0]).epsilon(1e-6));
+  CHECK(removed[1] == doctest::Approx(removed[0]).scale(0).epsilon(1e-6));
   CHECK(changed[1] == changed[0]);
 }

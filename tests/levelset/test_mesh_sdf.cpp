@@ -203,7 +203,7 @@ TEST_CASE("mesh sdf: the BVH finds the same distance as brute force") {
   for (int s = 0; s < 300; ++s) {
     const Vec3 p(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2));
     CAPTURE(p.transpose());
-    CHECK(sdf.distance(p) == doctest::Approx(bruteDistance(v, t, p)).epsilon(1e-14));
+    CHECK(sdf.distance(p) == doctest::Approx(bruteDistance(v, t, p)).scale(0).epsilon(1e-14));
   }
 }
 
@@ -272,8 +272,8 @@ TEST_CASE("mesh sdf: open sheet signs by side; degenerate and bad input") {
   const MeshSdf sdf(v, t);
   CHECK(sdf.droppedDegenerate() == 1);
   CHECK(!sdf.isClosed());
-  CHECK(sdf.signedDistance(Vec3(0.3, 1.7, 0.25)) == doctest::Approx(0.25));
-  CHECK(sdf.signedDistance(Vec3(1.0, 1.0, -3.0)) == doctest::Approx(-3.0));
+  CHECK(sdf.signedDistance(Vec3(0.3, 1.7, 0.25)) == doctest::Approx(0.25).scale(0));
+  CHECK(sdf.signedDistance(Vec3(1.0, 1.0, -3.0)) == doctest::Approx(-3.0).scale(0));
   CHECK(sdf.signedDistance(Vec3(1.0, 1.0, 1e-9)) > 0.0);  // on an interior vertex
   CHECK(sdf.signedDistance(Vec3(1.0, 0.5, -1e-9)) < 0.0);  // on an interior edge
   // Beyond the boundary edge the sheet acts as extended by its boundary face's plane.

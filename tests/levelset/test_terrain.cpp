@@ -143,9 +143,9 @@ TEST_CASE("terrain: dome fill against the analytic SDF and the brute force") {
     const double a = g.get(ic, jc, k), b = g.get(ic, jc, k + 1);
     if (a < 0 && b >= 0) zero = g.position(ic, jc, k).z() + dx * a / (a - b);
   }
-  CHECK(zero == doctest::Approx(h + H).epsilon(1e-6));
+  CHECK(zero == doctest::Approx(h + H).scale(0).epsilon(1e-6));
   // Far from the dome it is the plane.
-  CHECK(t->sdf(Vec3(-0.9, 1.1, 0.3)) == doctest::Approx(0.3 - h));
+  CHECK(t->sdf(Vec3(-0.9, 1.1, 0.3)) == doctest::Approx(0.3 - h).scale(0));
   CHECK_THROWS_AS(makeDomeTerrain(0, c, 0.0, 1.0), Error);
   CHECK_THROWS_AS(makeDomeTerrain(0, c, 1.0, -1.0), Error);
 }
@@ -236,8 +236,8 @@ TEST_CASE("terrain: heightmaps (PGM P5 16-bit, P2, PNG) map grey to [z0, z1], ro
   }
   CHECK(max_err < 1e-12);  // a planar heightmap gives the exact plane distance
   // Clamped to the edge outside the image.
-  CHECK(t->sdf(Vec3(-5.0, 1.0, 0.0)) == doctest::Approx(0.0 - z0));
-  CHECK(t->sdf(Vec3(9.0, 7.0, 1.0)) == doctest::Approx(1.0 - z1));
+  CHECK(t->sdf(Vec3(-5.0, 1.0, 0.0)) == doctest::Approx(0.0 - z0).scale(0));
+  CHECK(t->sdf(Vec3(9.0, 7.0, 1.0)) == doctest::Approx(1.0 - z1).scale(0));
 
   // ASCII P2 with a ramp along image rows: row 0 (top) is y = sy.
   std::string p2 = "P2\n3 4\n# comment\n3\n";
@@ -246,9 +246,9 @@ TEST_CASE("terrain: heightmaps (PGM P5 16-bit, P2, PNG) map grey to [z0, z1], ro
   writeFile(path2, p2);
   auto t2 = makeHeightmapTerrain(path2, Vec2(1.0, 3.0), 0.0, 3.0);
   // Slope 1 (h = y): the SDF is (z - y) / sqrt(2).
-  CHECK(t2->sdf(Vec3(0.5, 3.0, 5.0)) == doctest::Approx(2.0 / std::sqrt(2.0)));
-  CHECK(t2->sdf(Vec3(0.5, 0.0, 5.0)) == doctest::Approx(5.0 / std::sqrt(2.0)));
-  CHECK(t2->sdf(Vec3(0.5, 1.25, 2.25)) == doctest::Approx(1.0 / std::sqrt(2.0)));
+  CHECK(t2->sdf(Vec3(0.5, 3.0, 5.0)) == doctest::Approx(2.0 / std::sqrt(2.0)).scale(0));
+  CHECK(t2->sdf(Vec3(0.5, 0.0, 5.0)) == doctest::Approx(5.0 / std::sqrt(2.0)).scale(0));
+  CHECK(t2->sdf(Vec3(0.5, 1.25, 2.25)) == doctest::Approx(1.0 / std::sqrt(2.0)).scale(0));
 
   // 8-bit PNG through stb_image, same ramp as the P5 image.
   std::vector<unsigned char> px(W * Hh);
@@ -259,7 +259,7 @@ TEST_CASE("terrain: heightmaps (PGM P5 16-bit, P2, PNG) map grey to [z0, z1], ro
   auto tp = makeHeightmapTerrain(pathp, Vec2(sx, sy), z0, z1);
   for (int s = 0; s < 100; ++s) {
     const Vec3 p(rng.uniform(0.0, sx), rng.uniform(0.0, sy), rng.uniform(-0.5, 0.7));
-    CHECK(tp->sdf(p) == doctest::Approx(plane.sdf(p)).epsilon(1e-12));
+    CHECK(tp->sdf(p) == doctest::Approx(plane.sdf(p)).scale(0).epsilon(1e-12));
   }
 
   // Bad input.

@@ -15,9 +15,10 @@ void checkSdf(const ToolShape& t, const Vec3& p, double d, const Vec3& c) {
   Vec3 got;
   const double v = t.sdf(p, &got);
   INFO("p = " << p.transpose());
-  CHECK(v == doctest::Approx(d).epsilon(1e-12));
+  // Distances [m] of order 1: an absolute 1e-12 m (d is 0 on the surface).
+  CHECK(std::abs(v - d) <= 1e-12);
   CHECK((got - c).norm() < 1e-12);
-  CHECK(t.sdf(p, nullptr) == doctest::Approx(d).epsilon(1e-12));
+  CHECK(std::abs(t.sdf(p, nullptr) - d) <= 1e-12);
 }
 }  // namespace
 
@@ -66,7 +67,7 @@ TEST_CASE("plate follows the SPEC frame and meshes into 12 outward triangles") {
     CHECK(n.dot((a + bb + c) / 3.0 - centre) > 0.0);  // outward
     volume += a.dot(bb.cross(c)) / 6.0;
   }
-  CHECK(volume == doctest::Approx(5.0 * 2.5 * 0.05).epsilon(1e-12));
+  CHECK(volume == doctest::Approx(5.0 * 2.5 * 0.05).scale(0).epsilon(1e-12));
 }
 
 TEST_CASE("tool pose: SPEC example frame and world/local round trip") {
@@ -86,7 +87,7 @@ TEST_CASE("tool pose: SPEC example frame and world/local round trip") {
   // A world point 0.1 in front of the cutting face, 1 m up the tool.
   auto plate = makePlateTool(5.0, 2.5, 0.05);
   const Vec3 w = pose.toWorld(Vec3(0, 1, 0)) + 0.1 * n;
-  CHECK(plate->sdf(pose.toLocal(w), nullptr) == doctest::Approx(0.1).epsilon(1e-12));
+  CHECK(plate->sdf(pose.toLocal(w), nullptr) == doctest::Approx(0.1).scale(0).epsilon(1e-12));
 }
 
 TEST_CASE("tool shapes reject bad input") {
@@ -116,9 +117,9 @@ TEST_CASE("mesh tool: a closed OBJ cube has the box's signed distance") {
   for (const Vec3& p : pts) {
     INFO("p = " << p.transpose());
     Vec3 cm, cb;
-    CHECK(mesh->sdf(p, &cm) == doctest::Approx(box->sdf(p, &cb)).epsilon(1e-9));
+    CHECK(mesh->sdf(p, &cm) == doctest::Approx(box->sdf(p, &cb)).scale(0).epsilon(1e-9));
     CHECK(std::abs(mesh->sdf(p, nullptr) - box->sdf(p, nullptr)) < 1e-9);
-    CHECK((cm - p).norm() == doctest::Approx((cb - p).norm()).epsilon(1e-9));
+    CHECK((cm - p).norm() == doctest::Approx((cb - p).norm()).scale(0).epsilon(1e-9));
   }
   std::vector<Vec3> v;
   std::vector<int> idx;

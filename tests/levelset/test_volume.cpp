@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <vector>
 #include <cstdio>
 
 #include "levelset/terrain.h"
@@ -55,7 +56,7 @@ TEST_CASE("volume: totalVolume equals the per-vertex sum, partial blocks include
     for (int k = 0; k < g.dims().z(); ++k)
       for (int j = 0; j < g.dims().y(); ++j)
         for (int i = 0; i < g.dims().x(); ++i) brute += vertexVolume(g.get(i, j, k), g.dx(), e);
-    CHECK(totalVolume(g, e) == doctest::Approx(brute).epsilon(1e-12));
+    CHECK(totalVolume(g, e) == doctest::Approx(brute).scale(0).epsilon(1e-12));
   }
   // Uniform soil everywhere: exactly the vertex count times dx^3 for both estimators.
   SparseGrid s(Vec3(0, 0, 0), Vec3(1.1, 0.6, 0.9), 0.05);
@@ -63,8 +64,8 @@ TEST_CASE("volume: totalVolume equals the per-vertex sum, partial blocks include
   CHECK(s.denseBlockCount() == 0);
   const double cells = 23.0 * 13 * 19;
   // (-dx is stored as a float: Eq. 4's fraction is float(dx)/dx, within 1e-7 of a cell.)
-  CHECK(totalVolume(s, VolumeEstimator::Centered) == doctest::Approx(cells * 0.05 * 0.05 * 0.05).epsilon(1e-12));
-  CHECK(totalVolume(s, VolumeEstimator::Paper) == doctest::Approx(cells * 0.05 * 0.05 * 0.05).epsilon(1e-7));
+  CHECK(totalVolume(s, VolumeEstimator::Centered) == doctest::Approx(cells * 0.05 * 0.05 * 0.05).scale(0).epsilon(1e-12));
+  CHECK(totalVolume(s, VolumeEstimator::Paper) == doctest::Approx(cells * 0.05 * 0.05 * 0.05).scale(0).epsilon(1e-7));
   // Compaction changes no volume.
   const double before = totalVolume(g, VolumeEstimator::Paper);
   g.compact();
@@ -87,7 +88,7 @@ TEST_CASE("volume: horizontal plane, centred estimator exact, Eq. 4 short by dx/
     CHECK(std::abs(vc - exact) / exact < 1e-6);
     // Eq. 4 ramps from 0 at the surface to a full cell at depth dx: exactly dx/2 missing.
     const double deficit_per_area = (exact - vp) / area;
-    CHECK(deficit_per_area / (0.5 * dx) == doctest::Approx(1.0).epsilon(1e-5));
+    CHECK(deficit_per_area / (0.5 * dx) == doctest::Approx(1.0).scale(0).epsilon(1e-5));
   }
 }
 
@@ -116,15 +117,23 @@ TEST_CASE("volume: planes tilted at 0/10/20/30 deg") {
                     << " dx of surface offset), paper deficit / (dx/2 * area) = " << ratio_p);
     CHECK(std::abs(rel_c) < 1e-4);
     CHECK(std::abs(offset_c) < 0.002);
-    CHECK(ratio_p == doctest::Approx(1.0).epsilon(0.005));
+    CHECK(ratio_p == doctest::Approx(1.0).scale(0).epsilon(0.005));
   }
 }
 
-TEST_CASE("volume: dome (plane + spherical cap) against the analytic volume") {
+TEST_CASE("volume: dome (plane + spherical cap) against the analytic volume, second-order convergence") {
+  // The centred estimator is exact for a plane; on the curved cap and at the rim's crease its
+  // error comes from the linear interpolation of the distance across a cell, O(dx^2). A
+  // convergence ratio instead of a bound tuned to one run. One halving alone is noisy here:
+  // the rim (a circle with a 41 deg crease) aliases with the grid, and the measured ratios
+  // per halving are 2.8, 5.3, 2.6 (errors 0.195 %, 0.070 %, 0.013 %, 0.0051 % of the cap at
+  // dx = 0.1 / 0.05 / 0.025 / 0.0125). Over two halvings (dx -> dx/4) a second-order error
+  // falls 16-fold; it must fall at least 9-fold (3 per halving on average).
   const double h = 0.0, r = 0.8, H = 0.3;
   const double R = (r * r + H * H) / (2 * H);
   const double cap = M_PI * H * H * (3 * R - H) / 3.0;
-  for (double dx : {0.1, 0.05, 0.025}) {
+  std::vector<double> err;
+  for (double dx : {0.1, 0.05, 0.025, 0.0125}) {
     CAPTURE(dx);
     SparseGrid g(Vec3(-1.2, -1.2, -0.5), Vec3(1.2, 1.2, 0.5), dx);
     fillGrid(g, *makeDomeTerrain(h, Vec2(0.0, 0.0), r, H));
@@ -134,7 +143,8 @@ TEST_CASE("volume: dome (plane + spherical cap) against the analytic volume") {
     // Relative to the cap, the part that depends on the curved surface.
     const double rel_cap = (vc - exact) / cap;
     MESSAGE("dome dx = " << dx << ": centered error " << rel_cap * 100 << " % of the cap volume");
-    // Observed to shrink about like dx^2 (the rim's crease and the curved cap).
-    CHECK(std::abs(rel_cap) < 0.4 * dx * dx);
+    err.push_back(std::abs(rel_cap));
   }
+  CHECK(err[0] / err[2] >= 9.0);
+  CHECK(err[1] / err[3] >= 9.0);
 }

@@ -129,7 +129,7 @@ TEST_CASE("chunked mesher: sphere is closed across seams, with area and volume w
     for (size_t v = 0; v < m.positions.size(); ++v) {
       const Vec3 radial = (m.positions[v].cast<double>() - kSphere.c).normalized();
       worst = std::min(worst, radial.dot(m.normals[v].cast<double>()));
-      CHECK(m.normals[v].norm() == doctest::Approx(1.0).epsilon(1e-6));
+      CHECK(m.normals[v].norm() == doctest::Approx(1.0).scale(0).epsilon(1e-6));
     }
     CHECK(worst > 0.9);
     // Vertices lie on the sphere to within the linear-interpolation error (well below dx).
@@ -147,8 +147,8 @@ TEST_CASE("chunked mesher: chunk size does not change the surface") {
   CHECK(a.triangleCount() == b.triangleCount());
   const SurfaceCheck sa = checkSurface(a.merged()), sb = checkSurface(b.merged());
   CHECK(sa.vertices == sb.vertices);
-  CHECK(sa.area == doctest::Approx(sb.area).epsilon(1e-9));
-  CHECK(sa.volume == doctest::Approx(sb.volume).epsilon(1e-9));
+  CHECK(sa.area == doctest::Approx(sb.area).scale(0).epsilon(1e-9));
+  CHECK(sa.volume == doctest::Approx(sb.volume).scale(0).epsilon(1e-9));
 }
 
 TEST_CASE("chunked mesher: horizontal plane has the exact triangle count, area and normals") {
@@ -162,9 +162,9 @@ TEST_CASE("chunked mesher: horizontal plane has the exact triangle count, area a
   CHECK(mesher.triangleCount() == size_t(2 * nx * ny));
   const TriangleMesh m = mesher.merged();
   const SurfaceCheck s = checkSurface(m);
-  CHECK(s.area == doctest::Approx(1.2 * 0.9).epsilon(1e-6));
+  CHECK(s.area == doctest::Approx(1.2 * 0.9).scale(0).epsilon(1e-6));
   CHECK(s.vertices == size_t((nx + 1) * (ny + 1)));
-  for (const auto& p : m.positions) CHECK(p.z() == doctest::Approx(0.0123).epsilon(1e-6));
+  for (const auto& p : m.positions) CHECK(p.z() == doctest::Approx(0.0123).scale(0).epsilon(1e-6));
   for (const auto& n : m.normals) CHECK((n - Eigen::Vector3f(0, 0, 1)).norm() == 0.0f);
   // Counter-clockwise seen from above.
   for (size_t t = 0; t < m.triangleCount(); ++t) {

@@ -75,11 +75,11 @@ TEST_CASE("polygonizeCell: single soil corner gives the corner triangle, wound t
   for (int k = 0; k < 3; ++k) {
     const Vec3 u = (tri[0][k] - origin) / dx;
     CHECK(u.minCoeff() == 0.0);
-    CHECK(u.maxCoeff() == doctest::Approx(0.25).epsilon(1e-12));
-    CHECK(u.sum() == doctest::Approx(0.25).epsilon(1e-12));
+    CHECK(u.maxCoeff() == doctest::Approx(0.25).scale(0).epsilon(1e-12));
+    CHECK(u.sum() == doctest::Approx(0.25).scale(0).epsilon(1e-12));
   }
   const Vec3 n = (tri[0][1] - tri[0][0]).cross(tri[0][2] - tri[0][0]);
-  CHECK(n.normalized().dot(Vec3(1, 1, 1).normalized()) == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK(n.normalized().dot(Vec3(1, 1, 1).normalized()) == doctest::Approx(1.0).scale(0).epsilon(1e-12));
   CHECK(cellMask(v) == 1);
 }
 
@@ -151,7 +151,7 @@ TEST_CASE("polygonizeCell: checkerboard cell separates the soil corners") {
     const Vec3 c = (tri[t][0] + tri[t][1] + tri[t][2]) / 3.0;
     const Vec3 nearest(std::round(c.x()), std::round(c.y()), std::round(c.z()));
     CHECK(v[int(nearest.x()) + 2 * int(nearest.y()) + 4 * int(nearest.z())] < 0.0f);
-    for (const Vec3& p : tri[t]) CHECK((p - nearest).norm() == doctest::Approx(0.5));
+    for (const Vec3& p : tri[t]) CHECK((p - nearest).norm() == doctest::Approx(0.5).scale(0));
   }
 }
 

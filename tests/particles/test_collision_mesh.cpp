@@ -49,8 +49,8 @@ TEST_CASE("a flat chunk becomes two triangles with the same area and height") {
     if (!simplifyPlanarChunk(mesh, out)) continue;
     ++simplified;
     CHECK(out.indices.size() == 6);
-    CHECK(area(out) == doctest::Approx(area(mesh)).epsilon(1e-6));
-    for (const auto& p : out.positions) CHECK(p.z() == doctest::Approx(0.0123).epsilon(1e-6));
+    CHECK(area(out) == doctest::Approx(area(mesh)).scale(0).epsilon(1e-6));
+    for (const auto& p : out.positions) CHECK(p.z() == doctest::Approx(0.0123).scale(0).epsilon(1e-6));
   }
   CHECK(simplified == int(m.chunks().size()));
   CHECK(simplified > 0);

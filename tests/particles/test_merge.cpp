@@ -37,7 +37,7 @@ void checkMerge(VolumeEstimator e, const char* name) {
     CHECK(std::abs((after - before) - vp) <= 1e-9 * vp);
     // The float storage leaves ~1e-11 of the volume unplaced; it is reported, not lost.
     CHECK(std::abs(m.added - vp) <= 1e-10 * vp);
-    CHECK(m.residual == doctest::Approx(vp - m.added).epsilon(1e-6));
+    CHECK(m.residual == doctest::Approx(vp - m.added).scale(0).epsilon(1e-6));
     CHECK(std::abs(m.residual) <= 1e-10 * vp);
     before = after;
   }
@@ -72,7 +72,7 @@ TEST_CASE("merge: values stay in the band and the surface rises under the partic
   const int ic = int(std::lround(1.0 / dx)), kc = int(std::lround((0.5 + 0.05) / dx));
   CHECK(grid->get(ic, ic, kc) < 0.0f);
   // Far away nothing changed.
-  CHECK(grid->get(2, 2, kc) == doctest::Approx(0.05));
+  CHECK(grid->get(2, 2, kc) == doctest::Approx(0.05).scale(0));
 }
 
 TEST_CASE("merge: a sphere that cannot take the volume changes nothing") {

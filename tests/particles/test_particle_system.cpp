@@ -57,12 +57,12 @@ TEST_CASE("particles: one sphere resting on the flat terrain mesh presses with i
   w.run(150);
   const double weight = 1800.0 * w.ps->particleVolume() * 9.81;
   const Vec3 f = w.ps->terrainForce();
-  CHECK(f.z() == doctest::Approx(-weight).epsilon(0.01));
+  CHECK(f.z() == doctest::Approx(-weight).scale(0).epsilon(0.01));
   CHECK(std::abs(f.x()) < 0.01 * weight);
   CHECK(std::abs(f.y()) < 0.01 * weight);
   const auto p = w.ps->particles();
   REQUIRE(p.size() == 1);
-  CHECK(p[0].position.z() == doctest::Approx(w.height + r).epsilon(0.01));
+  CHECK(p[0].position.z() == doctest::Approx(w.height + r).scale(0).epsilon(0.01));
   CHECK(p[0].touches_terrain);
   CHECK_FALSE(p[0].touches_tool);
   CHECK(w.ps->toolForce().norm() == 0.0);
@@ -89,7 +89,7 @@ TEST_CASE("particles: surcharge of a resting two-layer pile equals its weight pe
   const auto q = w.ps->surcharge(slices, ws);
   REQUIRE(q.count(3) == 1);
   REQUIRE(q.count(4) == 1);
-  CHECK(q.at(3) == doctest::Approx(weight / ws).epsilon(0.02));
+  CHECK(q.at(3) == doctest::Approx(weight / ws).scale(0).epsilon(0.02));
   CHECK(q.at(4) == 0.0);
   for (const ParticleState& p : w.ps->particles()) CHECK(p.position.z() > w.height + 0.95 * r);
 }
@@ -205,18 +205,18 @@ TEST_CASE("particles: deposit spawns over the wedge, clear of tool, soil and eac
   slices[3].active = false;  // this slice keeps its volume
   const int spawned = w.ps->deposit(slices, removed, *w.grid);
   CHECK(spawned == 9);
-  CHECK(w.ps->reservoirs().at(1) == doctest::Approx(3.5 * vp));
-  CHECK(w.ps->reservoirs().at(-2) == doctest::Approx(0.5 * vp));
+  CHECK(w.ps->reservoirs().at(1) == doctest::Approx(3.5 * vp).scale(0));
+  CHECK(w.ps->reservoirs().at(-2) == doctest::Approx(0.5 * vp).scale(0));
   const auto ps = w.ps->particles();
   const double r = w.ps->radius();
   for (size_t a = 0; a < ps.size(); ++a) {
     CHECK(ps[a].position.z() >= w.height + r + cfg.spawn_gap - 1e-9);
     CHECK(tool->sdf(ts.pose.toLocal(ps[a].position), nullptr) > r);
-    CHECK(ps[a].velocity.x() == doctest::Approx(0.5));
+    CHECK(ps[a].velocity.x() == doctest::Approx(0.5).scale(0));
     for (size_t b = a + 1; b < ps.size(); ++b) CHECK((ps[a].position - ps[b].position).norm() >= 2 * r);
   }
   CHECK(budgetError(w.ps->volumes()) <= 1e-15);
-  CHECK(w.ps->volumes().particles() == doctest::Approx(4 * 3.5 * vp));
+  CHECK(w.ps->volumes().particles() == doctest::Approx(4 * 3.5 * vp).scale(0));
 }
 
 TEST_CASE("particles: max_count keeps the rest of the volume pending") {
@@ -229,9 +229,9 @@ TEST_CASE("particles: max_count keeps the rest of the volume pending") {
   CHECK(w.ps->count() == 5);
   CHECK(w.ps->addParticle(Vec3(0, 0, 1)) == -1);
   const ParticleVolumes& v = w.ps->volumes();
-  CHECK(v.live == doctest::Approx(5 * vp));
-  CHECK(v.pending == doctest::Approx(5.25 * vp));
-  CHECK(v.particles() == doctest::Approx(10.25 * vp));
+  CHECK(v.live == doctest::Approx(5 * vp).scale(0));
+  CHECK(v.pending == doctest::Approx(5.25 * vp).scale(0));
+  CHECK(v.particles() == doctest::Approx(10.25 * vp).scale(0));
   CHECK(budgetError(v) <= 1e-15);
 }
 
@@ -242,7 +242,7 @@ TEST_CASE("particles: a particle falling off the grid is counted as lost") {
   w.run(5);
   const ParticleVolumes& v = w.ps->volumes();
   CHECK(v.lost_count == 1);
-  CHECK(v.lost == doctest::Approx(w.ps->particleVolume()));
+  CHECK(v.lost == doctest::Approx(w.ps->particleVolume()).scale(0));
   CHECK(v.count == 1);
   CHECK(budgetError(v) <= 1e-15);
 }
@@ -268,6 +268,6 @@ TEST_CASE("particles: a blade pushing a row of particles feels them, and they mo
   // The blade's face ends at x = 0.3: the particles sit just ahead of it, moving with it.
   for (const ParticleState& p : w.ps->particles()) {
     CHECK(p.position.x() > 0.3 + r - 0.01);
-    CHECK(p.velocity.x() == doctest::Approx(0.5).epsilon(0.05));
+    CHECK(p.velocity.x() == doctest::Approx(0.5).scale(0).epsilon(0.05));
   }
 }

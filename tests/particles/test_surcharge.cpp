@@ -9,8 +9,8 @@ using namespace terracut;
 TEST_CASE("surcharge: footprint is the plan-view strip of width w_s along the wedge segment") {
   const SliceRecord s = test::sliceAlong(2, Vec3(0, 0, 0), Vec3(1, 0, 0.5));  // rising slope
   const Vec3 up(0, 0, 1);
-  CHECK(footprintDistance(s, Vec3(0.5, 0.0, 0.25), 0.2, up) == doctest::Approx(0.0));
-  CHECK(footprintDistance(s, Vec3(0.5, 0.09, 3.0), 0.2, up) == doctest::Approx(0.09));  // height is irrelevant
+  CHECK(std::abs(footprintDistance(s, Vec3(0.5, 0.0, 0.25), 0.2, up)) < 1e-12);
+  CHECK(footprintDistance(s, Vec3(0.5, 0.09, 3.0), 0.2, up) == doctest::Approx(0.09).scale(0));  // height is irrelevant
   CHECK(footprintDistance(s, Vec3(0.5, 0.11, 0.25), 0.2, up) < 0.0);
   CHECK(footprintDistance(s, Vec3(-0.01, 0.0, 0.0), 0.2, up) < 0.0);
   CHECK(footprintDistance(s, Vec3(1.01, 0.0, 0.5), 0.2, up) < 0.0);
@@ -30,8 +30,8 @@ TEST_CASE("surcharge: Q sums the downward force per slice width, each contact on
       {Vec3(1.5, 0.25, 0), Vec3(0, 0, -1000)}, // beyond the wedge: no slice
   };
   const auto q = surchargePerSlice(c, slices, 0.5, Vec3(0, 0, -9.81));
-  CHECK(q.at(0) == doctest::Approx(280.0));
-  CHECK(q.at(1) == doctest::Approx(20.0));
+  CHECK(q.at(0) == doctest::Approx(280.0).scale(0));
+  CHECK(q.at(1) == doctest::Approx(20.0).scale(0));
   CHECK(q.size() == 2);
 }
 

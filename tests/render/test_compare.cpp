@@ -65,8 +65,8 @@ TEST_CASE("compare: a pixel differs only when its largest channel difference exc
   const CompareResult r = compareImages(a, b, {8, 0.01});
   CHECK(r.max_diff == 9);
   CHECK(r.differing_pixels == 1);
-  CHECK(r.differing_fraction == doctest::Approx(0.01).epsilon(1e-12));
-  CHECK(r.mean_diff == doctest::Approx((8.0 + 9.0 + 5.0) / 100.0).epsilon(1e-12));
+  CHECK(r.differing_fraction == doctest::Approx(0.01).scale(0).epsilon(1e-12));
+  CHECK(r.mean_diff == doctest::Approx((8.0 + 9.0 + 5.0) / 100.0).scale(0).epsilon(1e-12));
   CHECK(r.match);  // 1 % differing <= 1 %
 }
 
@@ -104,10 +104,10 @@ TEST_CASE("compare: JSON line carries every documented field") {
   CHECK(j["width"] == 4);
   CHECK(j["height"] == 2);
   CHECK(j["max_diff"] == 40);
-  CHECK(j["mean_diff"].get<double>() == doctest::Approx(5.0).epsilon(1e-12));
-  CHECK(j["differing_fraction"].get<double>() == doctest::Approx(0.125).epsilon(1e-12));
+  CHECK(j["mean_diff"].get<double>() == doctest::Approx(5.0).scale(0).epsilon(1e-12));
+  CHECK(j["differing_fraction"].get<double>() == doctest::Approx(0.125).scale(0).epsilon(1e-12));
   CHECK(j["tol"] == 8);
-  CHECK(j["max_fraction"].get<double>() == doctest::Approx(0.1));
+  CHECK(j["max_fraction"].get<double>() == doctest::Approx(0.1).scale(0));
   CHECK(j["match"] == false);
   CHECK_FALSE(j.contains("size_mismatch"));
 }
@@ -192,7 +192,7 @@ TEST_CASE("compare: the terracut compare command and its exit codes") {
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + d + "'", &out) == 1);
   auto j = nlohmann::json::parse(out);
   CHECK(j["max_diff"] == 50);
-  CHECK(j["differing_fraction"].get<double>() == doctest::Approx(0.015).epsilon(1e-12));
+  CHECK(j["differing_fraction"].get<double>() == doctest::Approx(0.015).scale(0).epsilon(1e-12));
   CHECK(j["match"] == false);
   REQUIRE(fs::exists(d));
   CHECK(readPng(d).pixel(0, 0)[0] == 200);

@@ -196,7 +196,7 @@ TEST_CASE("render: icosphere counts, unit radius and outward winding") {
     const size_t p = size_t(1) << (2 * n);  // 4^n
     CHECK(m.positions.size() == 10 * p + 2);
     CHECK(m.triangleCount() == 20 * p);
-    for (const auto& v : m.positions) CHECK(v.norm() == doctest::Approx(1.0).epsilon(1e-6));
+    for (const auto& v : m.positions) CHECK(v.norm() == doctest::Approx(1.0).scale(0).epsilon(1e-6));
     for (size_t t = 0; t < m.indices.size(); t += 3) {
       const Vector3f a = m.positions[m.indices[t]], b = m.positions[m.indices[t + 1]],
                      c = m.positions[m.indices[t + 2]];
@@ -245,8 +245,8 @@ TEST_CASE("render: a sphere lands on the pixel of an independent projection, up 
   f.spheres.push_back({centre, 0.1f, Vector3f(0.9f, 0.2f, 0.1f)});
   const Image img = r.render(f);
   const Eigen::Vector2f px = project(f.camera, centre, kW, kH);
-  CHECK(px.x() == doctest::Approx(181.7).epsilon(1e-3));
-  CHECK(px.y() == doctest::Approx(55.2).epsilon(1e-3));
+  CHECK(px.x() == doctest::Approx(181.7).scale(0).epsilon(1e-3));
+  CHECK(px.y() == doctest::Approx(55.2).scale(0).epsilon(1e-3));
   const uint8_t* p = img.pixel(int(px.x()), int(px.y()));
   CHECK(p[0] > 100);
   CHECK(p[0] > 2 * p[2]);  // the sky there is blue > 200

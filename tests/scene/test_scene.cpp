@@ -198,8 +198,8 @@ TEST_CASE("the SPEC section 10 example loads with every key as written") {
   CHECK(s.terrain.type == "plane");
   CHECK(s.terrain.height == 0.0);
   CHECK(s.soil.gamma == 17658.0);
-  CHECK(s.soil.phi == doctest::Approx(35.0 * kPi / 180.0).epsilon(1e-15));
-  CHECK(s.soil.delta == doctest::Approx(20.0 * kPi / 180.0).epsilon(1e-15));
+  CHECK(s.soil.phi == doctest::Approx(35.0 * kPi / 180.0).scale(0).epsilon(1e-15));
+  CHECK(s.soil.delta == doctest::Approx(20.0 * kPi / 180.0).scale(0).epsilon(1e-15));
   CHECK(s.soil.c == 0.0);
   CHECK(s.soil.ca == 0.0);
   CHECK(s.soil.c1 == 100.0);
@@ -223,15 +223,15 @@ TEST_CASE("the SPEC section 10 example loads with every key as written") {
   const Pose p = s.tool.pose.pose();
   const Vec3 up_tool = p.dirToWorld(Vec3::UnitY());
   CHECK(up_tool.x() < 0);
-  CHECK(std::acos(up_tool.normalized().dot(Vec3(-1, 0, 0))) * 180 / kPi == doctest::Approx(60.0).epsilon(1e-4));
+  CHECK(std::acos(up_tool.normalized().dot(Vec3(-1, 0, 0))) * 180 / kPi == doctest::Approx(60.0).scale(0).epsilon(1e-4));
 }
 
 TEST_CASE("an empty scene gets the documented defaults, equal to the struct initialisers") {
   const Scene loaded = loadSceneJson(json::object(), "");
   Scene defaults;
   // SoilParams holds 35 and 20 deg rounded to 7 decimals in radians: compare those to 1e-7.
-  CHECK(loaded.soil.phi == doctest::Approx(defaults.soil.phi).epsilon(1e-7));
-  CHECK(loaded.soil.delta == doctest::Approx(defaults.soil.delta).epsilon(1e-7));
+  CHECK(loaded.soil.phi == doctest::Approx(defaults.soil.phi).scale(0).epsilon(1e-7));
+  CHECK(loaded.soil.delta == doctest::Approx(defaults.soil.delta).scale(0).epsilon(1e-7));
   defaults.soil.phi = loaded.soil.phi;
   defaults.soil.delta = loaded.soil.delta;
   requireSameScene(loaded, defaults);
@@ -295,7 +295,7 @@ TEST_CASE("degrees in the file are radians in the structs") {
   const Scene j = loadSceneJson(variants()[2], kScenes);
   CHECK(j.tool.motion.joints[0].schedule_rate[0] == -6.1 * (kPi / 180.0));
   CHECK(j.tool.motion.joints[1].schedule_rate[0] == 15.3 * (kPi / 180.0));
-  CHECK(j.tool.motion.joints[0].axis.norm() == doctest::Approx(1.0).epsilon(1e-15));
+  CHECK(j.tool.motion.joints[0].axis.norm() == doctest::Approx(1.0).scale(0).epsilon(1e-15));
   CHECK(j.tool.motion.joints[1].axis == Vec3(0, 1, 0));
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "cutting/fee.h"
+#include "levelset/tool_shape.h"
 #include "scene/scene.h"
 #include "sim/dynamic_tool.h"
 #include "sim/simulation.h"
@@ -46,7 +47,9 @@ double analyticResistance(const SoilParams& soil) {
 }
 
 struct Track {
-  std::vector<Vec3> position, velocity, resistance;
+  std::vector<Vec3> position, velocity, resistance, angular_velocity;
+  std::vector<double> rho, depth, alpha;  ///< logged means of the step's cut [rad], [m], [rad]
+  std::vector<int> active;                ///< active slices of the step
   std::vector<bool> halted;
 };
 
@@ -58,12 +61,22 @@ Track runDynamic(const json& doc) {
   t.position.push_back(sim.toolState().pose.position);
   t.velocity.push_back(sim.toolState().velocity);
   t.resistance.push_back(Vec3::Zero());
+  t.angular_velocity.push_back(sim.toolState().angular_velocity);
+  t.rho.push_back(0.0);
+  t.depth.push_back(0.0);
+  t.alpha.push_back(0.0);
+  t.active.push_back(0);
   t.halted.push_back(true);
   while (!sim.done()) {
     sim.step();
     t.position.push_back(sim.toolState().pose.position);
     t.velocity.push_back(sim.toolState().velocity);
     t.resistance.push_back(sim.cutting().force);
+    t.angular_velocity.push_back(sim.toolState().angular_velocity);
+    t.rho.push_back(sim.cutting().rho_mean);
+    t.depth.push_back(sim.cutting().depth_mean);
+    t.alpha.push_back(sim.cutting().alpha_mean);
+    t.active.push_back(sim.cutting().slices_active);
     t.halted.push_back(sim.dynamicTool()->halted());
   }
   return t;
@@ -111,29 +124,148 @@ TEST_CASE("dynamic tool: a drive well above the resistance accelerates with (dri
   const size_t n = t.position.size();
   REQUIRE(n == 11);
   // Step 1 has no bound yet: free acceleration drive / mass.
-  CHECK(t.velocity[1].x() == doctest::Approx(drive / kMass * kDt).epsilon(1e-4));
+  CHECK(t.velocity[1].x() == doctest::Approx(drive / kMass * kDt).scale(0).epsilon(1e-4));
   // Every later step: the constraint applies exactly the previous step's FEE force
   // (velocity motors at their bound), so dv_x = (drive + F_x(previous)) / mass * dt.
   // 1e-3: Bullet integrates in single precision.
   for (size_t k = 2; k < n; ++k) {
     INFO("step " << k);
     const double expected = (drive + t.resistance[k - 1].x()) / kMass * kDt;
-    CHECK(t.velocity[k].x() - t.velocity[k - 1].x() == doctest::Approx(expected).epsilon(1e-3));
+    CHECK(t.velocity[k].x() - t.velocity[k - 1].x() == doctest::Approx(expected).scale(0).epsilon(1e-3));
     CHECK(t.position[k].x() > t.position[k - 1].x());
   }
-  // Against the 2D model: mean acceleration over steps 2..10 vs (drive - R) / mass with R at
-  // the initial 0.3 m depth and rho = 60 deg. 10% because the discretised slices see rho
-  // between 60 and 67 deg at dx = 0.1 (up to +12% in R, i.e. -4% in the acceleration) and
-  // the plate sinks by ~2 cm (depth^2: +14% in R at the end, -5% in the acceleration).
+  // Against the 2D model, step by step: the resistance of each step is the 2D FEE of the
+  // wedge the step logged (its mean rho, alpha and depth; forward motion saturates Eq. 3,
+  // delta' = delta), times the 1 m width: 3% (the flat-ground accuracy of the 3D model).
+  // The plate sinks (depth 0.30 -> ~0.32 m) and the slices see rho between 60 and 67 deg at
+  // dx = 0.1, so the resistance varies by ~25% over the run: a fixed R cannot be checked
+  // tighter than that, the logged wedge can.
+  double r2d_sum = 0.0;
+  for (size_t k = 1; k < n; ++k) {
+    INFO("step " << k << ": rho " << t.rho[k] * 180 / M_PI << " deg, depth " << t.depth[k] << " m");
+    REQUIRE(t.active[k] == 10);
+    WedgeInput in;
+    in.alpha = t.alpha[k];
+    in.rho = t.rho[k];
+    in.depth = t.depth[k];
+    const FeeResult fr = solveFee(soil, in, -1.0);
+    const double r2d = -1.0 * toolForcePerWidth(fr, in).x();
+    CHECK(std::abs(-t.resistance[k].x() - r2d) <= 0.03 * r2d);
+    if (k < n - 1) r2d_sum += r2d;
+  }
+  // The mean acceleration over steps 2..10 against (drive - R_2D of the previous step) / m.
   const double a_mean = (t.velocity[n - 1].x() - t.velocity[1].x()) / (double(n - 2) * kDt);
-  const double a_expected = (drive - R) / kMass;
-  MESSAGE("driven through: mean acceleration " << a_mean << " m/s^2, (drive - R) / m = " << a_expected << " m/s^2");
-  CHECK(a_mean == doctest::Approx(a_expected).epsilon(0.10));
-  // The resistance it met is the FEE resistance (20%: the rho and depth spread above).
-  double r_mean = 0.0;
-  for (size_t k = 1; k < n; ++k) r_mean += -t.resistance[k].x();
-  r_mean /= double(n - 1);
-  CHECK(r_mean == doctest::Approx(R).epsilon(0.20));
+  const double a_expected = (drive - r2d_sum / double(n - 2)) / kMass;
+  MESSAGE("driven through: mean acceleration " << a_mean << " m/s^2, (drive - R_2D) / m = " << a_expected
+          << " m/s^2 (R at 0.3 m, 60 deg: " << R << " N)");
+  CHECK(std::abs(a_mean - a_expected) <= 0.03 * a_expected);
+}
+
+TEST_CASE("dynamic tool: an oblique drive (30 and 45 deg to the cutting direction) slides freely along the blade") {
+  // The FEE of a symmetric flat cut has no component along the blade's width (each slice's
+  // wedge lies in its own (h, u) plane), so the constraint's width-axis bound is ~0: the drive's
+  // component along the width axis accelerates the plate freely, D sin(theta) / m, while the
+  // component along the cut meets the FEE resistance, (D cos(theta) - R) / m.
+  const SoilParams soil = loadSceneJson(tinyCutScene(), TERRACUT_TEST_DATA).soil;
+  const double R = analyticResistance(soil);
+  for (double theta_deg : {30.0, 45.0}) {
+    CAPTURE(theta_deg);
+    const double th = theta_deg * M_PI / 180.0;
+    const double D = 4.0 * R / std::cos(th);  // along the cut, 4 R as in the test above
+    json doc = dynamicScene(D * std::cos(th), 0.1);
+    doc["tool"]["motion"]["drive_force"] = json::array({D * std::cos(th), D * std::sin(th), 0.0});
+    const Track t = runDynamic(doc);
+    const size_t n = t.position.size();
+    REQUIRE(n == 11);
+    // Step 1 (no bound yet): free, along the drive.
+    CHECK(std::abs(t.velocity[1].x() - D * std::cos(th) / kMass * kDt) <= 1e-4 * D / kMass * kDt);
+    CHECK(std::abs(t.velocity[1].y() - D * std::sin(th) / kMass * kDt) <= 1e-4 * D / kMass * kDt);
+    for (size_t k = 2; k < n; ++k) {
+      INFO("step " << k);
+      REQUIRE(t.active[k - 1] > 0);
+      // Every component: the constraint applies the previous step's FEE force.
+      const Vec3 expected = (Vec3(D * std::cos(th), D * std::sin(th), 0.0) + t.resistance[k - 1]) / kMass * kDt;
+      const Vec3 dv = t.velocity[k] - t.velocity[k - 1];
+      CHECK(std::abs(dv.x() - expected.x()) <= 1e-3 * std::abs(expected.x()));
+      CHECK(std::abs(dv.y() - expected.y()) <= 1e-3 * std::abs(expected.y()));
+      // ... and that force has (almost) nothing along the width: free sliding, 1%.
+      CHECK(std::abs(dv.y() - D * std::sin(th) / kMass * kDt) <= 0.01 * D * std::sin(th) / kMass * kDt);
+    }
+  }
+}
+
+TEST_CASE("dynamic tool: pulled backwards away from the soil it faces it accelerates freely with D / m") {
+  // A vertical plate (normal +x) 0.3 m deep whose back face x = -0.05 m lies on the grid's
+  // first vertex column: all the soil is in front of it. Pulled along -x, its front face
+  // leaves the soil face and nothing is carved, so no failure bound may hold it: v = D t / m
+  // and no resistance in any step (a stale bound from the initial footprint would show here).
+  const double D = 1000.0;  // [N] along -x
+  json doc = dynamicScene(-D, 0.1);
+  doc["grid"]["min"] = json::array({-0.05, -1, -1});
+  doc["tool"]["pose"]["normal"] = json::array({1, 0, 0});
+  const Track t = runDynamic(doc);
+  const size_t n = t.position.size();
+  REQUIRE(n == 11);
+  for (size_t k = 1; k < n; ++k) {
+    INFO("step " << k << ": v_x " << t.velocity[k].x() << " m/s, resistance " << t.resistance[k].transpose() << " N");
+    CHECK(std::abs(t.velocity[k].x() + D / kMass * kDt * double(k)) <= 1e-4 * D / kMass * kDt * double(k));
+    CHECK(t.resistance[k].norm() == 0.0);
+  }
+}
+
+TEST_CASE("dynamic tool, unlocked, out of soil: drive torque / inertia; a force through the centre of mass turns nothing") {
+  // The DynamicTool alone (no soil: every bound 0), the 1 m x 1 m x 0.05 m plate of the tiny
+  // scene, 100 kg, rotation free. Its body is the plate's box: about the width axis (local x,
+  // world +y here) I = m (L^2 + t^2) / 12, a principal axis (no gyroscopic coupling).
+  const auto plate = makePlateTool(1.0, 1.0, 0.05);
+  Pose pose;
+  pose.position = Vec3(0, 0, 0);
+  pose.rotation = toolFrame(Vec3(0.866, 0, 0.5).normalized(), Vec3(0, 1, 0));
+  const Vec3 width = pose.dirToWorld(Vec3::UnitX());
+  REQUIRE((width - Vec3(0, 1, 0)).norm() < 1e-9);
+  const double I = kMass * (1.0 * 1.0 + 0.05 * 0.05) / 12.0;  // [kg m^2]
+  const Vec3 com = pose.toWorld(Vec3(0.0, 0.5, -0.025));
+  MotionConfig mc;
+  mc.type = "dynamic";
+  mc.mass = kMass;
+  mc.lock_rotation = false;
+  mc.hold_weight = true;
+  SUBCASE("a drive torque about the width axis: omega = tau t / I, the centre of mass stays put") {
+    const double tau = 20.0;  // [N m]
+    mc.drive_force = Vec3::Zero();
+    mc.drive_torque = tau * width;
+    DynamicTool tool(mc, *plate, pose, Vec3(0, 0, -9.81));
+    for (int k = 1; k <= 20; ++k) {
+      const ToolState s = tool.step(kDt);
+      INFO("step " << k);
+      CHECK(std::abs(s.angular_velocity.dot(width) - tau / I * kDt * k) <= 1e-4 * tau / I * kDt * k);
+      CHECK((s.angular_velocity - s.angular_velocity.dot(width) * width).norm() <= 1e-9);
+      // The origin turns about the centre of mass: com = origin + R com_local is fixed.
+      CHECK((s.pose.toWorld(Vec3(0.0, 0.5, -0.025)) - com).norm() < 1e-6);
+    }
+  }
+  SUBCASE("an external force through the centre of mass (given with its moment about the origin): no rotation, a = F / m") {
+    mc.drive_force = Vec3::Zero();
+    DynamicTool tool(mc, *plate, pose, Vec3(0, 0, -9.81));
+    const Vec3 F(300.0, 0.0, 200.0);
+    tool.setExternalLoad(F, (com - pose.position).cross(F));
+    for (int k = 1; k <= 10; ++k) {
+      const ToolState s = tool.step(kDt);
+      INFO("step " << k);
+      CHECK(s.angular_velocity.norm() <= 1e-6);
+      CHECK((s.velocity - F / kMass * kDt * k).norm() <= 1e-4 * F.norm() / kMass * kDt * k);
+    }
+  }
+  SUBCASE("the same force at the origin: angular acceleration ((origin - com) x F) / I in the first step") {
+    mc.drive_force = Vec3::Zero();
+    DynamicTool tool(mc, *plate, pose, Vec3(0, 0, -9.81));
+    const Vec3 F(300.0, 0.0, 200.0);
+    tool.setExternalLoad(F, Vec3::Zero());
+    const ToolState s = tool.step(kDt);
+    const Vec3 alpha = (pose.position - com).cross(F) / I;
+    REQUIRE(alpha.norm() > 1.0);
+    CHECK((s.angular_velocity - alpha * kDt).norm() <= 1e-4 * alpha.norm() * kDt);
+  }
 }
 
 TEST_CASE("dynamic tool: out of the soil it accelerates freely with drive / mass") {
@@ -150,14 +282,14 @@ TEST_CASE("dynamic tool: out of the soil it accelerates freely with drive / mass
     const size_t n = t.position.size();
     REQUIRE(n == size_t(std::lround(duration / kDt)) + 1);
     const double T = double(n - 1) * kDt;
-    CHECK(t.velocity.back().x() == doctest::Approx(a * T).epsilon(0.01));
+    CHECK(t.velocity.back().x() == doctest::Approx(a * T).scale(0).epsilon(0.01));
     // Bullet's semi-implicit Euler: x_n = a dt^2 n (n + 1) / 2, which differs from the
     // continuous a T^2 / 2 by a T dt / 2 (1/n relative); check both.
     const double dx = t.position.back().x() - t.position[0].x();
-    CHECK(dx == doctest::Approx(a * kDt * kDt * double(n - 1) * double(n) / 2.0).epsilon(1e-3));
+    CHECK(dx == doctest::Approx(a * kDt * kDt * double(n - 1) * double(n) / 2.0).scale(0).epsilon(1e-3));
     CHECK(std::abs(dx - 0.5 * a * T * T) < 0.5 * a * T * kDt * 1.01);
     const double g = hold_weight ? 0.0 : -9.81;
-    CHECK(t.velocity.back().z() == doctest::Approx(g * T).epsilon(0.01));
+    CHECK(t.velocity.back().z() == doctest::Approx(g * T).scale(0).epsilon(0.01));
     CHECK(std::abs(t.velocity.back().y()) < 1e-9);
     for (size_t k = 1; k < n; ++k) CHECK(t.resistance[k].norm() == 0.0);
   }

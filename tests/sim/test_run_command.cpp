@@ -85,13 +85,13 @@ TEST_CASE("terracut run writes forces, summary, resolved scene, timings and fram
     INFO("step record " << i);
     CHECK(checkStepSchema(s) == "");
     CHECK(s["step"].get<int>() == int(i) + 1);
-    CHECK(s["t"].get<double>() == doctest::Approx(0.02 * double(i + 1)).epsilon(1e-12));
+    CHECK(s["t"].get<double>() == doctest::Approx(0.02 * double(i + 1)).scale(0).epsilon(1e-12));
     CHECK(s.contains("slices"));  // --slices
     // The plate cuts from the first step: 10 slices of 0.1 m over its 1 m width.
     CHECK(s["fee"]["slices_active"].get<int>() == 10);
   }
   // The tool moves 1 m/s along x for 0.2 s: the log is the script.
-  CHECK(forces["steps"][9]["tool"]["position"][0].get<double>() == doctest::Approx(0.2).epsilon(1e-9));
+  CHECK(forces["steps"][9]["tool"]["position"][0].get<double>() == doctest::Approx(0.2).scale(0).epsilon(1e-9));
 
   std::string where;
   CHECK_MESSAGE(allFinite(forces, &where), "forces.json: " << where);
@@ -124,17 +124,29 @@ TEST_CASE("terracut run writes forces, summary, resolved scene, timings and fram
   removeScratch(dir);
 }
 
-TEST_CASE("terracut run is deterministic: byte-identical forces.json with particles on (SPEC 1)") {
+TEST_CASE("terracut run is deterministic across processes: byte-identical forces.json and PNG frames, particles on (SPEC 1)") {
   const fs::path dir = scratchDir("run_determinism");
   // Small particles (V_p = 5.2e-4 m^3, about one per slice per step) so that hundreds of
   // Bullet bodies interact with the tool, the terrain and each other during the run.
-  const fs::path scene = writeScene(dir, "scene.json", {{"duration", 0.3}, {"particles", {{"enabled", true}, {"radius", 0.05}}}});
+  // Rendering on (160x90, every 5 steps: frames of steps 0, 5, 10, 15), so that two separate
+  // processes, each with its own OSMesa context, must also write the same PNG bytes.
+  const fs::path scene = writeScene(dir, "scene.json", {{"duration", 0.3}, {"particles", {{"enabled", true}, {"radius", 0.05}}},
+                                                        {"render", {{"enabled", true}, {"width", 160}, {"height", 90}, {"every", 5}}}});
   for (const char* out : {"a", "b"}) {
     const CommandResult r = runTerracut("run \"" + scene.string() + "\" --out \"" + (dir / out).string() + "\" --slices --quiet", dir);
     REQUIRE_MESSAGE(r.code == 0, r.err);
   }
   const std::string a = readText(dir / "a" / "forces.json");
   CHECK(a == readText(dir / "b" / "forces.json"));
+  REQUIRE(countEntriesStartingWith(dir / "a" / "frames", "frame_") == 4);
+  CHECK(countEntriesStartingWith(dir / "b" / "frames", "frame_") == 4);
+  for (const auto& e : fs::directory_iterator(dir / "a" / "frames")) {
+    const std::string name = e.path().filename().string();
+    INFO("frame " << name);
+    const std::string png_a = readText(e.path());
+    CHECK(png_a.size() > 1000);  // a real image, not an empty file
+    CHECK(png_a == readText(dir / "b" / "frames" / name));
+  }
   // The run must have exercised the particles, or the comparison proves little.
   const json forces = json::parse(a);
   CHECK(forces["steps"].back()["particles"]["count"].get<int>() > 50);

@@ -53,9 +53,9 @@ void compareWithAndWithoutParticles(double density, double point_tol) {
       INFO("step " << on.stepIndex() << " slice " << s.index << " Q = " << s.Q << " N/m");
       REQUIRE(s.index == z.index);
       // Same wedge geometry with and without particles.
-      CHECK(s.alpha == doctest::Approx(z.alpha).epsilon(1e-12));
-      CHECK(s.rho == doctest::Approx(z.rho).epsilon(1e-12));
-      CHECK(s.depth == doctest::Approx(z.depth).epsilon(1e-12));
+      CHECK(s.alpha == doctest::Approx(z.alpha).scale(0).epsilon(1e-12));
+      CHECK(s.rho == doctest::Approx(z.rho).scale(0).epsilon(1e-12));
+      CHECK(s.depth == doctest::Approx(z.depth).scale(0).epsilon(1e-12));
       CHECK(z.Q == 0.0);
       if (!s.active || s.singular || z.singular || !(s.Q > 0.0)) continue;
       ++loaded;
@@ -66,16 +66,16 @@ void compareWithAndWithoutParticles(double density, double point_tol) {
       in.Q = s.Q;
       // The logged slice is the 2D model at its logged inputs (v_bw fixes delta' by Eq. 3).
       const FeeResult fq = solveFee(soil, in, s.v_bw);
-      CHECK(fq.beta == doctest::Approx(s.beta).epsilon(1e-6));
-      CHECK(s.width * fq.normal_per_width == doctest::Approx(s.normal).epsilon(1e-6));
+      CHECK(fq.beta == doctest::Approx(s.beta).scale(0).epsilon(1e-6));
+      CHECK(s.width * fq.normal_per_width == doctest::Approx(s.normal).scale(0).epsilon(1e-6));
       // N_Q of Eq. 2a at the logged beta, rho, alpha and delta'.
       const double nq = std::sin(s.alpha + soil.phi + s.beta) / std::sin(s.delta_eff + s.rho + soil.phi + s.beta);
-      CHECK(fq.N_Q == doctest::Approx(nq).epsilon(1e-9));
+      CHECK(fq.N_Q == doctest::Approx(nq).scale(0).epsilon(1e-9));
       // Q = 0 at the same inputs reproduces the run without particles.
       in.Q = 0.0;
       const FeeResult f0 = solveFee(soil, in, s.v_bw);
-      CHECK(s.width * f0.normal_per_width == doctest::Approx(z.normal).epsilon(1e-6));
-      CHECK(s.delta_eff == doctest::Approx(z.delta_eff).epsilon(1e-9));
+      CHECK(s.width * f0.normal_per_width == doctest::Approx(z.normal).scale(0).epsilon(1e-6));
+      CHECK(s.delta_eff == doctest::Approx(z.delta_eff).scale(0).epsilon(1e-9));
       q_over_f_max = std::max(q_over_f_max, s.Q / f0.force_per_width);
 
       // F(Q) = min over beta of [A(beta) + Q N_Q(beta)]. By the envelope theorem dF/dQ =
@@ -90,7 +90,7 @@ void compareWithAndWithoutParticles(double density, double point_tol) {
       CHECK(delta > 0.0);
       CHECK(delta >= lo * (1 - 1e-9) - 1e-9);
       CHECK(delta <= hi * (1 + 1e-9) + 1e-9);
-      CHECK(delta == doctest::Approx(lo).epsilon(point_tol));
+      CHECK(delta == doctest::Approx(lo).scale(0).epsilon(point_tol));
       worst_lo = std::max(worst_lo, (delta - lo) / delta);
     }
   }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "levelset/volume.h"
 #include "particles/particle_system.h"
 #include "scene/scene.h"
 #include "sim/simulation.h"
@@ -46,69 +47,100 @@ double surfaceHeight(const SparseGrid& g, double x, double y) {
 
 }  // namespace
 
-TEST_CASE("volume budget without particles: soil + discarded == initial to 1e-12 every step") {
-  // Particles off: the removed soil leaves the model as "discarded" (= removed_total), so the
-  // level set's own measurement must account for every cubic metre the carve reported.
+TEST_CASE("volume budget without particles: logged soil = the grid's volume from scratch, each cell of travel removes w dx (d + t n_z)") {
+  // Particles off. Two checks independent of the step loop's own accounting:
+  // (1) the logged soil term (the incremental VolumeTracker) equals the grid's total volume
+  //     recomputed from scratch (totalVolume) after every step, to round-off;
+  // (2) the soil removed is the analytic cut. The plate (normal (0.866, 0, 0.5), thickness
+  //     t = 0.05 m) has its front edge at depth d = 0.3 m and its back-bottom edge t n_z =
+  //     0.025 m lower (tests/levelset/test_carve.cpp uses the same identity), so it sweeps a
+  //     trench of cross-section w (d + t n_z) = 1 m x 0.325 m: w v dt (d + t n_z) = 6.5e-3 m^3
+  //     per step of 2 cm.
+  // Discretisation: the tool's sampled SDF repeats with the grid, so the error of one step
+  // is periodic in the travel with period dx (5 steps here) and cancels over whole cells;
+  // over each 5-step window (one dx of travel) the removal is the analytic volume to 1%.
   const Scene scene = sceneFrom(tinyCutScene(), {"duration=0.4"});
   Simulation sim(scene);
-  runToEnd(sim);
-  const json forces = sim.forcesJson();
-  const double initial = forces["meta"]["initial_soil_volume"].get<double>();
+  const double initial = sim.initialVolume();
   REQUIRE(initial > 1.0);
-  REQUIRE(forces["steps"].size() == 20);
-  for (const auto& s : forces["steps"]) {
-    INFO("step " << s["step"].get<int>());
-    const auto& v = s["volume"];
+  constexpr double kW = 1.0, kV = 1.0, kD = 0.3, kT = 0.05, kNz = 0.5;
+  const double per_step = kW * kV * scene.dt * (kD + kT * kNz);
+  std::vector<double> removed_step;
+  while (!sim.done()) {
+    sim.step();
+    INFO("step " << sim.stepIndex());
+    const json& v = sim.forcesJson()["steps"].back()["volume"];
+    const double fresh = totalVolume(sim.grid(), scene.grid.volume);
+    CHECK(std::abs(v["soil"].get<double>() - fresh) <= 1e-12 * initial);
     CHECK(v["particles"].get<double>() == 0.0);
-    CHECK(v["discarded"].get<double>() == v["removed_total"].get<double>());
-    const double total = v["soil"].get<double>() + v["discarded"].get<double>();
-    CHECK(std::abs(total - initial) / initial < 1e-12);
+    // soil + discarded closes on the initial volume; discarded is the carve's running sum.
+    CHECK(std::abs(fresh + v["discarded"].get<double>() - initial) <= 1e-12 * initial);
+    removed_step.push_back(v["removed_step"].get<double>());
   }
-  // The cut itself: removed_total - initial footprint = width * depth * distance
-  // = 1 m * 0.3 m * 0.4 m (the plate's edges and bottom fall on vertices, where the centred
-  // estimator counts half cells: exact up to the rake of the face at the trench ends).
+  REQUIRE(removed_step.size() == 20);
+  for (size_t k = 0; k + 5 <= removed_step.size(); k += 5) {
+    double cell = 0.0;
+    for (size_t i = k; i < k + 5; ++i) cell += removed_step[i];
+    INFO("steps " << k + 1 << "-" << k + 5 << ": removed " << cell << " m^3, analytic " << 5 * per_step);
+    CHECK(std::abs(cell - 5 * per_step) <= 0.01 * 5 * per_step);
+  }
+  // The whole cut: removed_total - initial footprint = w L (d + t n_z), L = 0.4 m.
+  const json forces = sim.forcesJson();
   const double cut = forces["steps"].back()["volume"]["removed_total"].get<double>() -
                      forces["meta"]["initial_tool_carve"].get<double>();
-  CHECK(cut == doctest::Approx(0.12).epsilon(0.03));
+  INFO("cut " << cut << " m^3, analytic " << kW * 0.4 * (kD + kT * kNz));
+  CHECK(std::abs(cut - kW * 0.4 * (kD + kT * kNz)) <= 0.01 * kW * 0.4 * (kD + kT * kNz));
   CHECK(sim.maxBudgetError() < 1e-12);
 }
 
-TEST_CASE("volume budget with particles over the whole flat_cut experiment, no particle buried") {
-  // experiments/flat_cut.json, all 400 steps, with particles on (~2100 particles at the
-  // peak). At its own dx = 0.05 the run took 17 s CPU / 27 s wall on this 2-core machine
-  // (shared, load ~4), which alone would break the "test module well under 30 s" rule, so
-  // the test uses --set grid.dx=0.1 (12 s CPU as a `terracut run`; the scene is otherwise
-  // unchanged; the particles dominate either way). The budget closed to 1.7e-16 at both dx.
-  const json doc = readJson(fs::path(TERRACUT_SOURCE_DIR) / "experiments" / "flat_cut.json");
-  const Scene scene = loadSceneJson(doc, std::string(TERRACUT_SOURCE_DIR) + "/experiments",
-                                    {"particles.enabled=true", "grid.dx=0.1"});
-  REQUIRE(scene.stepCount() == 400);
+TEST_CASE("volume budget with particles that spawn, merge and leave the grid: closed to 1e-12, no particle buried") {
+  // The tiny cut with particles on, in a grid narrower than the blade (y in [-0.45, 0.45]
+  // against a 1 m plate): the particles spawned over the outer slices roll off the grid's
+  // side faces and are "lost"; a short rest time makes the settled ones merge back. Every
+  // step the budget is recomputed from independent numbers: the grid's volume from scratch
+  // (totalVolume), the live particles as count x 4/3 pi r^3, the lost ones as lost_count x
+  // 4/3 pi r^3, plus the reservoirs (pending) the particle system holds:
+  //   fresh soil + (live + lost) 4/3 pi r^3 + pending == initial   (1e-12 relative).
+  json doc = tinyCutScene();
+  doc["duration"] = 1.2;
+  doc["grid"]["min"] = json::array({-1, -0.45, -1});
+  doc["grid"]["max"] = json::array({3.5, 0.45, 0.6});
+  doc["particles"] = {{"enabled", true}, {"rest_time", 0.1}};
+  const Scene scene = sceneFrom(doc);
   Simulation sim(scene);
-  runToEnd(sim);
-  const json summary = sim.summaryJson();
-  const double err = summary["volume"]["budget_max_relative_error"].get<double>();
-  INFO("budget_max_relative_error = " << err);
-  CHECK(err < 0.01);
-  CHECK(summary["volume"]["budget_relative_error"].get<double>() < 0.01);
   REQUIRE(sim.particles() != nullptr);
   const ParticleSystem& ps = *sim.particles();
-  // The experiment must have produced particles (and merged some), or the budget is trivial.
-  CHECK(summary["particles"]["peak_count"].get<int>() > 100);
-  CHECK(ps.volumes().merged > 0.0);
-  CHECK(summary["volume"]["particles"].get<double>() > 0.0);
+  const double initial = sim.initialVolume();
+  const double r = ps.radius();
+  const double vp = 4.0 / 3.0 * M_PI * r * r * r;
+  double worst_budget = 0.0;
+  int peak = 0;
+  while (!sim.done()) {
+    sim.step();
+    const ParticleVolumes& v = ps.volumes();
+    const double soil = totalVolume(sim.grid(), scene.grid.volume);
+    const double pending = sim.forcesJson()["steps"].back()["volume"]["particles"].get<double>() - v.live;
+    const double budget = soil + (double(ps.count()) + double(v.lost_count)) * vp + pending;
+    worst_budget = std::max(worst_budget, std::abs(budget - initial) / initial);
+    peak = std::max(peak, ps.count());
+  }
+  const ParticleVolumes& v = ps.volumes();
+  MESSAGE("particles: peak " << peak << ", spawned " << v.spawned << ", merged " << v.merged_count << ", lost "
+          << v.lost_count << ", independent budget error " << worst_budget << ", logged " << sim.maxBudgetError());
+  // The scene must exercise every term, or the budget is trivial.
+  REQUIRE(v.spawned > 20);
+  REQUIRE(v.merged_count > 0);
+  REQUIRE(v.lost_count > 0);
+  CHECK(worst_budget < 1e-12);
+  CHECK(sim.maxBudgetError() < 1e-12);
 
   // No particle ends inside the soil by more than its radius: centre above the local soil
   // surface (topmost level-set crossing of its column) minus r.
-  const double r = ps.radius();
   int buried = 0;
-  double worst = 1e300;
   for (const ParticleState& p : ps.particles()) {
     const double depth_below = p.position.z() - surfaceHeight(sim.grid(), p.position.x(), p.position.y());
-    worst = std::min(worst, depth_below);
     if (depth_below < -r) ++buried;
   }
-  MESSAGE("flat_cut with particles: budget_max_relative_error " << err << ", " << ps.count()
-          << " particles at the end, lowest centre relative to the soil surface " << worst << " m (r = " << r << ")");
   CHECK(ps.count() > 0);
   CHECK(buried == 0);
 }
@@ -142,7 +174,9 @@ TEST_CASE("a tool 4x faster with a 4x larger dt removes the same volume (no tunn
   const double vc = c.forcesJson()["steps"].back()["volume"]["removed_total"].get<double>();
   INFO("removed in one 0.64 m step: " << vc << " m^3");
   CHECK(std::abs(va - vc) / va < 0.005);
-  // And the analytic cut: 1 m wide, 0.3 m deep, 0.64 m long beyond the initial footprint.
+  // And the analytic cut beyond the initial footprint: w L (d + t n_z) = 1 m x 0.64 m x
+  // (0.3 + 0.05 x 0.5) m (the plate's back-bottom edge is t n_z below its front edge).
   const double cut = va - a.forcesJson()["meta"]["initial_tool_carve"].get<double>();
-  CHECK(cut == doctest::Approx(1.0 * 0.3 * 0.64).epsilon(0.03));
+  INFO("cut " << cut << " m^3, analytic " << 0.64 * 0.325);
+  CHECK(std::abs(cut - 1.0 * 0.64 * (0.3 + 0.05 * 0.5)) <= 0.01 * 0.64 * 0.325);
 }
