@@ -216,8 +216,10 @@ TEST_CASE("fully buried tool: the wedge runs to the surface, the contact covers 
     CHECK(s.probed);
     CHECK(s.depth == doctest::Approx(0.7).scale(0).epsilon(0.02));
     CHECK(s.rho == doctest::Approx(deg(90)).scale(0).epsilon(0.01));
-    CHECK(s.submerged_length == doctest::Approx(0.4).scale(0).epsilon(0.1));
-    CHECK(s.application_point.z() == doctest::Approx(-0.5).scale(0).epsilon(0.05));
+    // Both ends of the contact (the tip, the top of P_t) resolved to dx/4: the length to dx/2,
+    // its middle (the application point, the moment arm) to dx/4.
+    CHECK(std::abs(s.submerged_length - 0.4) <= kDx / 2);
+    CHECK(std::abs(s.application_point.z() - (-0.5)) <= kDx / 4);
   }
   CHECK(r.force.x() < 0.0);
 }
@@ -241,7 +243,7 @@ TEST_CASE("vertical soil face in front of the tool: alpha clamped to 80 deg, sin
     CHECK(s.alpha == doctest::Approx(deg(80)).scale(0));
     CHECK(s.rho == doctest::Approx(deg(140)).scale(0).epsilon(0.01));
     // The tool line crosses the face x = 0.3 at 0.12 / cos 60 = 0.24 m above the tip.
-    CHECK(s.submerged_length == doctest::Approx(0.24).scale(0).epsilon(0.08));
+    CHECK(std::abs(s.submerged_length - 0.24) <= kDx / 2);  // both ends to dx/4
     CHECK(s.singular);  // delta + rho + phi = 195 deg >= 180 deg
   }
   CHECK(r.slices_singular == r.slices_active);

@@ -27,7 +27,7 @@ TEST_CASE("slope line fit: inclined, vertical both ways, one sample, none, isotr
     const SlopeLine l = fitSlopeLine(line(a, Vec2(0.3, -0.2), 12, Vec2(-std::sin(a), std::cos(a))));
     CAPTURE(a_deg);
     CHECK(l.samples == 12);
-    CHECK(std::abs(l.alpha - a) <= 1e-10 * std::max(std::abs(a), 1e-6));  // a = 0 included: 1e-16 rad
+    CHECK(std::abs(l.alpha - a) <= 1e-10 * std::max(std::abs(a), 1e-4));  // a = 0 included: 1e-14 rad
     CHECK(std::abs(Vec2(-l.direction.y(), l.direction.x()).dot(l.point - Vec2(0.3, -0.2))) < 1e-12);
   }
   // A vertical face with soil in +h (normals towards -h): alpha = +90 deg.

@@ -200,7 +200,7 @@ TEST_CASE("bulldozer_dome: rho = 60 deg + the dome's slope over each slice's wed
   // the largest slope of the analytic dome along that segment at the slice's y. Checked on
   // every active, regular slice, to the 1 deg of flat ground.
   // Today's fixed window (cutting.slope_march = 3 m) fits terrain beyond the wedge's front:
-  // at dx = 0.1, 4604 of 37500 slices fall outside the bracket, by up to 24 deg (rho 81 deg
+  // at dx = 0.1, 4604 of 27500 slices (5.5 s) fall outside the bracket, by up to 24 deg (rho 81 deg
   // on flat ground 0.6 m before the dome's foot). The check is expected to fail until the
   // window follows the wedge (issue 11); doctest's should_fail then turns its passing into a
   // failure, the signal to drop the decorator.

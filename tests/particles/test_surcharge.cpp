@@ -1,6 +1,8 @@
 // particles/surcharge.*: wedge footprints, Q per slice, removed volume per slice.
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include "particles/surcharge.h"
 #include "particle_helpers.h"
 

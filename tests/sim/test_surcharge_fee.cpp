@@ -53,7 +53,7 @@ void compareWithAndWithoutParticles(double density, double point_tol) {
       INFO("step " << on.stepIndex() << " slice " << s.index << " Q = " << s.Q << " N/m");
       REQUIRE(s.index == z.index);
       // Same wedge geometry with and without particles.
-      CHECK(s.alpha == doctest::Approx(z.alpha).scale(0).epsilon(1e-12));
+      CHECK(std::abs(s.alpha - z.alpha) <= 1e-12);  // [rad], 0 on flat ground: absolute
       CHECK(s.rho == doctest::Approx(z.rho).scale(0).epsilon(1e-12));
       CHECK(s.depth == doctest::Approx(z.depth).scale(0).epsilon(1e-12));
       CHECK(z.Q == 0.0);
