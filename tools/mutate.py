@@ -107,14 +107,15 @@ def run(cmd, cwd=None, timeout=None):
 
 
 def first_failure(output):
-    """The first failing test case's name and the first failed check, shortened."""
-    case = check = ""
+    """The first failed check and the test case it belongs to, shortened."""
+    case = ""
     for line in output.splitlines():
-        if not case and "TEST CASE:" in line:
+        if "TEST CASE:" in line:
             case = line.split("TEST CASE:", 1)[1].strip()[:70]
-        if not check and ("ERROR:" in line or "FATAL" in line):
+        if "ERROR:" in line or "FATAL" in line:
             check = line.split("ERROR:", 1)[-1].strip()[:90]
-    return (case + ": " + check) if case else check
+            return (case + ": " + check) if case else check
+    return ""
 
 
 def main():

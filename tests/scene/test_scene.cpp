@@ -229,9 +229,10 @@ TEST_CASE("the SPEC section 10 example loads with every key as written") {
 TEST_CASE("an empty scene gets the documented defaults, equal to the struct initialisers") {
   const Scene loaded = loadSceneJson(json::object(), "");
   Scene defaults;
-  // SoilParams holds 35 and 20 deg rounded to 7 decimals in radians: compare those to 1e-7.
-  CHECK(loaded.soil.phi == doctest::Approx(defaults.soil.phi).scale(0).epsilon(1e-7));
-  CHECK(loaded.soil.delta == doctest::Approx(defaults.soil.delta).scale(0).epsilon(1e-7));
+  // SoilParams holds 35 and 20 deg rounded to 7 decimals in radians: half a unit of the 7th
+  // decimal, 5e-8 rad absolute (1.4e-7 relative for 20 deg).
+  CHECK(std::abs(loaded.soil.phi - defaults.soil.phi) <= 5e-8);
+  CHECK(std::abs(loaded.soil.delta - defaults.soil.delta) <= 5e-8);
   defaults.soil.phi = loaded.soil.phi;
   defaults.soil.delta = loaded.soil.delta;
   requireSameScene(loaded, defaults);
