@@ -63,7 +63,7 @@ TEST_CASE("compare: the terracut compare command and its exit codes") {
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + d + "'", &out) == 1);
   auto j = nlohmann::json::parse(out);
   CHECK(j["max_diff"] == 50);
-  CHECK(j["differing_fraction"].get<double>() == doctest::Approx(0.015).epsilon(1e-12));
+  CHECK(j["differing_fraction"].get<double>() == doctest::Approx(0.015).scale(0).epsilon(1e-12));
   CHECK(j["match"] == false);
   REQUIRE(fs::exists(d));
   CHECK(readPng(d).pixel(0, 0)[0] == 200);

@@ -233,7 +233,7 @@ TEST_CASE("samples that coincide in (h, u) are one point: a horizontal line, not
   LineAccumulator two;
   two.add(Vec2(1.1, 0.0), Vec2(0, 1), 0.4);
   two.add(Vec2(1.15, 0.05), Vec2(0, 1), 0.3);
-  CHECK(fitSlopeLine(two).alpha == doctest::Approx(std::atan2(0.05, 0.05)).epsilon(1e-12));
+  CHECK(fitSlopeLine(two).alpha == doctest::Approx(std::atan2(0.05, 0.05)).scale(0).epsilon(1e-12));
 }
 
 TEST_CASE("the grid's boundary is unknown ground: no slope, no spike when the blade reaches the grid's end") {
@@ -336,7 +336,7 @@ TEST_CASE("beta bound pi - rho: delta' < 0 and delta > phi (phi 20, delta 30, rh
     CAPTURE(c);
     soil.c = c;
     const FeeResult r = solveFee(soil, in, 1.0);
-    CHECK(r.delta_eff == doctest::Approx(-deg(30)).epsilon(1e-12));
+    CHECK(r.delta_eff == doctest::Approx(-deg(30)).scale(0).epsilon(1e-12));
     CHECK(std::isfinite(r.force_per_width));
     CHECK(r.beta > 0.0);
     CHECK(r.beta < std::numbers::pi - in.rho);

@@ -120,7 +120,7 @@ TEST_CASE("terracut fee --q_pressure: Rankine closed form, Q at the optimum in t
   const double phi = 35 * kDeg, gamma = 17658.0;
   const double F = (0.5 * gamma * d * d + P * d) * kp(phi);
   CHECK(relErr(j["force_per_width"].get<double>(), F) < 1e-9);
-  CHECK(j["beta_deg"].get<double>() == doctest::Approx(45.0 - 17.5).epsilon(1e-6));
+  CHECK(j["beta_deg"].get<double>() == doctest::Approx(45.0 - 17.5).scale(0).epsilon(1e-6));
   CHECK(relErr(j["Q"].get<double>(), P * d / std::tan((45.0 - 17.5) * kDeg)) < 1e-7);
   CHECK(j["inputs"]["q_pressure"].get<double>() == P);
 }
@@ -293,13 +293,13 @@ TEST_CASE("approach gate: no passive force when the slice does not push into the
   CHECK(slide.normal_per_width == 0.0);
   const FeeResult fwd0 = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0, VelocityBeta::Static);
   const FeeResult fwd = gateOnApproach(fwd0, soil.c1);
-  CHECK(fwd.passive_gate == doctest::Approx(std::tanh(soil.c1 * fwd0.v_w)).epsilon(1e-12));
+  CHECK(fwd.passive_gate == doctest::Approx(std::tanh(soil.c1 * fwd0.v_w)).scale(0).epsilon(1e-12));
   CHECK(fwd.passive_gate > 0.9999);
   // Continuity: a small approach speed a gives a small gate ~ c1 a.
   const Vec2 tiny = ib + 1e-5 * Vec2(1, 0);
   const FeeResult t = gateOnApproach(solveFeeWithVelocity(soil, in, tiny, -1.0, VelocityBeta::Static), soil.c1);
   CHECK(t.v_w > 0.0);
-  CHECK(t.passive_gate == doctest::Approx(std::tanh(soil.c1 * t.v_w)).epsilon(1e-12));
+  CHECK(t.passive_gate == doctest::Approx(std::tanh(soil.c1 * t.v_w)).scale(0).epsilon(1e-12));
   CHECK(t.passive_gate < 1e-2);
 }
 

@@ -54,7 +54,7 @@ TEST_CASE("mesh validity: the unit cube is closed with volume 1, inside out it i
   const Mesh c = cube();
   const MeshTopology t = analyseMesh(c.v, c.t);
   CHECK(t.closed());
-  CHECK(t.signed_volume == doctest::Approx(1.0).epsilon(1e-15));
+  CHECK(t.signed_volume == doctest::Approx(1.0).scale(0).epsilon(1e-15));
   CHECK(t.up_area == doctest::Approx(0.0).scale(1.0).epsilon(1e-15));
   CHECK(errorOf([&] { checkToolMesh(t, "cube"); }) == "");
   CHECK(errorOf([&] { checkTerrainMesh(t, "cube", nullptr); }) == "");
@@ -62,7 +62,7 @@ TEST_CASE("mesh validity: the unit cube is closed with volume 1, inside out it i
   const Mesh inv = cube(true, true);
   const MeshTopology ti = analyseMesh(inv.v, inv.t);
   CHECK(ti.closed());
-  CHECK(ti.signed_volume == doctest::Approx(-1.0).epsilon(1e-15));
+  CHECK(ti.signed_volume == doctest::Approx(-1.0).scale(0).epsilon(1e-15));
   CHECK(errorOf([&] { checkToolMesh(ti, "inv.obj"); }).find("inside out") != std::string::npos);
   CHECK(errorOf([&] { checkTerrainMesh(ti, "inv.obj", nullptr); }).find("inside out") != std::string::npos);
 }
@@ -72,7 +72,7 @@ TEST_CASE("mesh validity: a box without its top is neither a solid nor a sheet")
   const MeshTopology t = analyseMesh(open.v, open.t);
   CHECK_FALSE(t.closed());
   CHECK(t.boundary_edges == 4);
-  CHECK(t.up_area == doctest::Approx(-1.0).epsilon(1e-15));  // the bottom, facing down
+  CHECK(t.up_area == doctest::Approx(-1.0).scale(0).epsilon(1e-15));  // the bottom, facing down
   CHECK(errorOf([&] { checkToolMesh(t, "open.obj"); }).find("closed") != std::string::npos);
   CHECK(errorOf([&] { checkTerrainMesh(t, "open.obj", nullptr); }).find("sheet facing up") != std::string::npos);
 }
@@ -82,7 +82,7 @@ TEST_CASE("mesh validity: an upward sheet must cover the grid's horizontal exten
   s.v = {Vec3(-2, -2, 0), Vec3(3, -2, 0), Vec3(3, 2, 0.5), Vec3(-2, 2, 0.5)};
   s.t = {Eigen::Vector3i(0, 1, 2), Eigen::Vector3i(0, 2, 3)};
   const MeshTopology t = analyseMesh(s.v, s.t);
-  CHECK(t.up_area == doctest::Approx(20.0).epsilon(1e-15));  // 5 m x 4 m footprint
+  CHECK(t.up_area == doctest::Approx(20.0).scale(0).epsilon(1e-15));  // 5 m x 4 m footprint
   Aabb inside;
   inside.extend(Vec3(-1, -1, -1));
   inside.extend(Vec3(3, 2, 1));

@@ -12,8 +12,8 @@ using namespace terracut;
 TEST_CASE("surcharge: footprint is the plan-view strip of width w_s along the wedge segment") {
   const SliceRecord s = test::sliceAlong(2, Vec3(0, 0, 0), Vec3(1, 0, 0.5));  // rising slope
   const Vec3 up(0, 0, 1);
-  CHECK(footprintDistance(s, Vec3(0.5, 0.0, 0.25), 0.2, up) == doctest::Approx(0.0));
-  CHECK(footprintDistance(s, Vec3(0.5, 0.09, 3.0), 0.2, up) == doctest::Approx(0.09));  // height is irrelevant
+  CHECK(std::abs(footprintDistance(s, Vec3(0.5, 0.0, 0.25), 0.2, up)) < 1e-12);
+  CHECK(footprintDistance(s, Vec3(0.5, 0.09, 3.0), 0.2, up) == doctest::Approx(0.09).scale(0));  // height is irrelevant
   CHECK(footprintDistance(s, Vec3(0.5, 0.11, 0.25), 0.2, up) < 0.0);
   CHECK(footprintDistance(s, Vec3(-0.01, 0.0, 0.0), 0.2, up) < 0.0);
   CHECK(footprintDistance(s, Vec3(1.01, 0.0, 0.5), 0.2, up) < 0.0);
@@ -33,8 +33,8 @@ TEST_CASE("surcharge: Q sums the downward force per slice width, each contact on
       {Vec3(1.5, 0.25, 0), Vec3(0, 0, -1000)}, // beyond the wedge: no slice
   };
   const auto q = surchargePerSlice(c, slices, 0.5, Vec3(0, 0, -9.81));
-  CHECK(q.at(0) == doctest::Approx(280.0));
-  CHECK(q.at(1) == doctest::Approx(20.0));
+  CHECK(q.at(0) == doctest::Approx(280.0).scale(0));
+  CHECK(q.at(1) == doctest::Approx(20.0).scale(0));
   CHECK(q.size() == 2);
 }
 
@@ -77,11 +77,11 @@ TEST_CASE("surcharge profiles: contacts binned along L per slice, per the strip'
   REQUIRE(p.size() == 2);
   const SurchargeProfile& p0 = p.at(0);
   CHECK(p0.cumulative.size() == 11);
-  CHECK(p0.load(0.25) == doctest::Approx(0.0));
-  CHECK(p0.load(0.5) == doctest::Approx(200.0));   // 100 N over 0.5 m of width
-  CHECK(p0.load(0.375) == doctest::Approx(100.0));  // uniform within its bin
-  CHECK(p0.total() == doctest::Approx(2200.0));
-  CHECK(p.at(1).total() == doctest::Approx(20.0));
+  CHECK(std::abs(p0.load(0.25)) <= 1e-9);
+  CHECK(p0.load(0.5) == doctest::Approx(200.0).scale(0));   // 100 N over 0.5 m of width
+  CHECK(p0.load(0.375) == doctest::Approx(100.0).scale(0));  // uniform within its bin
+  CHECK(p0.total() == doctest::Approx(2200.0).scale(0));
+  CHECK(p.at(1).total() == doctest::Approx(20.0).scale(0));
 }
 
 TEST_CASE("surcharge: an edge slice collects over its clipped strip and divides by its clipped width") {
@@ -96,9 +96,9 @@ TEST_CASE("surcharge: an edge slice collects over its clipped strip and divides 
       {Vec3(0.5, 0.36, 0), Vec3(0, 0, -50)},  // inside the full strip, outside the clipped one
   };
   const auto q = surchargePerSlice(c, slices, 0.1, Vec3(0, 0, -9.81));
-  CHECK(q.at(3) == doctest::Approx(3.0 / 0.03));
+  CHECK(q.at(3) == doctest::Approx(3.0 / 0.03).scale(0));
   const auto p = surchargeProfiles(c, slices, 0.1, Vec3(0, 0, -9.81), 2.0, 0.1);
-  CHECK(p.at(3).total() == doctest::Approx(3.0 / 0.03));
+  CHECK(p.at(3).total() == doctest::Approx(3.0 / 0.03).scale(0));
 }
 
 TEST_CASE("surcharge filter: an exponential average that conserves the impulse; tau = 0 passes through") {
@@ -117,13 +117,13 @@ TEST_CASE("surcharge filter: an exponential average that conserves the impulse; 
     impulse += out.at(0).total() * dt;
     peak = std::max(peak, out.at(0).total());
   }
-  CHECK(impulse == doctest::Approx(1000.0 * dt).epsilon(1e-9));
-  CHECK(peak == doctest::Approx(1000.0 * (1.0 - std::exp(-dt / tau))).epsilon(1e-12));
+  CHECK(impulse == doctest::Approx(1000.0 * dt).scale(0).epsilon(1e-9));
+  CHECK(peak == doctest::Approx(1000.0 * (1.0 - std::exp(-dt / tau))).scale(0).epsilon(1e-12));
   // A constant input is reached (unit DC gain).
   SurchargeFilter f2(tau);
   double last = 0.0;
   for (int k = 0; k < 400; ++k) last = f2.update({{5, profile(300.0)}}, dt).at(5).total();
-  CHECK(last == doctest::Approx(300.0).epsilon(1e-6));
+  CHECK(last == doctest::Approx(300.0).scale(0).epsilon(1e-6));
   SurchargeFilter none(0.0);
   CHECK(none.update({{1, profile(42.0)}}, dt).at(1).total() == 42.0);
   CHECK_THROWS(SurchargeFilter(-1.0));
@@ -135,14 +135,14 @@ TEST_CASE("surcharge bound: no slice carries more than the weight of the column 
   // Two particles of 10 N above slice 0 (one in the air), none above slice 1.
   const std::vector<Vec3> centres = {Vec3(0.4, 0.3, 0.1), Vec3(0.6, 0.2, 1.5), Vec3(3.0, 0.25, 0.1)};
   const auto w = columnWeightPerSlice(centres, 10.0, slices, 0.5, Vec3(0, 0, -9.81), 2.5);
-  CHECK(w.at(0) == doctest::Approx(40.0));  // 20 N over 0.5 m
+  CHECK(w.at(0) == doctest::Approx(40.0).scale(0));  // 20 N over 0.5 m
   CHECK(w.at(1) == 0.0);
   std::map<int, SurchargeProfile> p;
   p[0].bin = p[1].bin = 0.5;
   p[0].cumulative = {0.0, 60.0, 100.0};  // a landing spike: 2.5 x the column's weight
   p[1].cumulative = {0.0, 5.0, 5.0};
   boundByColumnWeight(&p, w);
-  CHECK(p.at(0).total() == doctest::Approx(40.0));
-  CHECK(p.at(0).load(0.5) == doctest::Approx(24.0));  // scaled, shape kept
+  CHECK(p.at(0).total() == doctest::Approx(40.0).scale(0));
+  CHECK(p.at(0).load(0.5) == doctest::Approx(24.0).scale(0));  // scaled, shape kept
   CHECK(p.at(1).total() == 0.0);
 }

@@ -19,7 +19,7 @@ TEST_CASE("particles.density defaults to soil.gamma / |g|; summary.json names bo
   doc["gravity"] = json::array({0.0, 0.0, -9.0});
   doc["particles"] = {{"enabled", true}};
   const Scene same = loadSceneJson(doc, TERRACUT_TEST_DATA);
-  CHECK(same.particles.density == doctest::Approx(15000.0 / 9.0).epsilon(1e-12));
+  CHECK(same.particles.density == doctest::Approx(15000.0 / 9.0).scale(0).epsilon(1e-12));
   {
     Simulation sim(same);
     CHECK_FALSE(sim.summaryJson()["particles"].contains("density"));
@@ -30,6 +30,6 @@ TEST_CASE("particles.density defaults to soil.gamma / |g|; summary.json names bo
   Simulation sim(apart);
   const json s = sim.summaryJson()["particles"];
   CHECK(s["density"].get<double>() == 1000.0);
-  CHECK(s["specific_weight"].get<double>() == doctest::Approx(9000.0).epsilon(1e-12));
+  CHECK(s["specific_weight"].get<double>() == doctest::Approx(9000.0).scale(0).epsilon(1e-12));
   CHECK(s["soil_gamma"].get<double>() == 15000.0);
 }
