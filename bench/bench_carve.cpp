@@ -1,4 +1,4 @@
-// Carving benchmark (SPEC section 2, steps 2-3). Prints JSON lines:
+// Carving benchmark (docs/model.md section 2, steps 2-3). Prints JSON lines:
 //  (a) "trench": a 5 m x 2.5 m x 0.05 m plate at 60 deg (normal (0.866, 0, 0.5), width axis
 //      (0, 1, 0)), edge 0.5 m below flat ground, cutting 2 m along +x at 1 m/s with 60 steps
 //      per second, for dx in {0.2, 0.1, 0.05, 0.025} and both volume estimators: removed volume

@@ -1,4 +1,4 @@
-// Marching-cubes throughput and incremental re-mesh cost (SPEC section 7).
+// Marching-cubes throughput and incremental re-mesh cost (docs/model.md section 7).
 //
 // Grid: flat ground (soil below z = 0) in the example scene's box, 10 m x 8 m x 3 m at
 // dx = 0.05 (201 x 161 x 61 vertices). Figures, one JSON line each:

@@ -1,4 +1,4 @@
-// Time per particle step against particle count (SPEC section 6; target: 2000 particles
+// Time per particle step against particle count (docs/model.md section 6; target: 2000 particles
 // <= 10 ms a step). Particles rest in three layers on a flat terrain mesh (ChunkedMesher of a
 // dx = 0.05 m grid) and a 5 m blade pushes into them at 0.5 m/s. Measured per step: the
 // Bullet step with contact gathering and the rest/merge scan (ParticleSystem::step), the

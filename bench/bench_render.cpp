@@ -1,5 +1,5 @@
 // Milliseconds per frame of the offline renderer for a scene the size of the default
-// experiment (SPEC section 11): a 10 m x 8 m soil surface at dx = 0.05 m (64,000 triangles
+// experiment (docs/model.md section 11): a 10 m x 8 m soil surface at dx = 0.05 m (64,000 triangles
 // in 16 x 16-cell chunks, as the chunked mesher keeps them), a 5 m x 2.5 m plate, 500
 // particles and 50 slope lines, at 1280 x 720 with 4x MSAA. Target: <= 150 ms a frame.
 //
@@ -31,7 +31,7 @@ using Eigen::Vector3f;
 namespace {
 
 float height(float x, float y) {
-  // A dome (SPEC section 10 "dome") and a trench the blade has cut.
+  // A dome (docs/model.md section 10 "dome") and a trench the blade has cut.
   const float r2 = (x - 5.0f) * (x - 5.0f) + (y - 1.0f) * (y - 1.0f);
   const float dome = r2 < 4.0f ? 0.8f * (1.0f - r2 / 4.0f) : 0.0f;
   const float in = std::abs(y) < 2.5f ? 1.0f : std::max(0.0f, 1.0f - (std::abs(y) - 2.5f) / 0.3f);

@@ -161,7 +161,7 @@ void addFeeCommand(CLI::App& root, int& exit_code) {
   addNumber(*cmd, "--k_sing", a.k_sing, "singular resistance at the nominal depth [N/m]", nonneg);
   addNumber(*cmd, "--nominal_depth", a.nominal_depth, "depth of that resistance [m]", positive);
   cmd->footer(
-      "Output keys: beta_deg, N_gamma, N_c, N_Q, N_a, force_per_width, normal_per_width, tangential_per_width, "
+      "Output keys: beta_deg, N_gamma, N_c, N_Q, N_a, Q, wedge_length, lever_fraction, force_per_width, normal_per_width, tangential_per_width, "
       "tool_force_per_width [h, u], delta_eff_deg, ca_eff, v_bw, singular, clamped_negative, active, "
       "submerged_length, velocity_iterations, velocity_converged, inputs. Exit code 2 on a missing, non-numeric, "
       "non-finite or out-of-range value, an unknown flag, or an output that would not be finite.");

@@ -1,5 +1,5 @@
 // Turns the simulation state of a step into a rendered PNG frame: soil chunk meshes, the
-// red tool, particles, white slope lines (SPEC section 7).
+// red tool, particles, white slope lines (docs/model.md section 7).
 #pragma once
 
 #include <filesystem>

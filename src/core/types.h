@@ -32,7 +32,7 @@ struct Aabb {
   bool empty() const { return (lo.array() > hi.array()).any(); }
 };
 
-/// Tool frame from the scene's pose convention (SPEC section 10): local +x is the width
+/// Tool frame from the scene's pose convention (docs/model.md section 10): local +x is the width
 /// axis, +z the front normal (cutting face), +y = +z x +x runs from the edge up the tool.
 /// `normal` and `width_axis` need not be exactly orthogonal: the width axis is
 /// re-orthogonalised against the normal.

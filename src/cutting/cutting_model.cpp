@@ -1,8 +1,8 @@
 // The discretised 3D cutting model (paper, "Discretisation of the Model" and "Terrain Slope
 // Estimation"): overlap analysis -> slicing -> slope estimation -> one FEE wedge per slice ->
-// total force and moment on the tool. Geometry and sign conventions: SPEC sections 3 and 5.
+// total force and moment on the tool. Geometry and sign conventions: docs/model.md sections 3 and 5.
 //
-// Choices (also in docs/cutting.md):
+// Choices (also in docs/model.md sections 2 and 5, docs/slope_estimation.md, docs/wedge_physics.md):
 // - Tool plane: the least-squares fit of P_t (fitToolPlane); with fewer than 3 points or a
 //   degenerate spread (a blade touching along a line) the pose's front normal through the
 //   centroid of P_t. Then refit to the points on the pushing face (refineToolPlane): the
@@ -21,7 +21,7 @@
 //   minimisation), else Q per slice (applySurcharge).
 // - Retreating slices: the passive force is gated on the approach speed (gateOnApproach)
 //   unless the step input turns it off (dynamic tools).
-// - Slice force: toolForcePerWidth (SPEC 5) times the slice's width (w_s clipped to the
+// - Slice force: toolForcePerWidth (docs/model.md section 5) times the slice's width (w_s clipped to the
 //   submerged width), mapped to 3D by the slice's (h, u) axes.
 // - Buried tool: when the march finds no surface sample in a slice and the soil continues
 //   above the tool's top (the highest P_t), the surface is found by probing straight up
@@ -136,7 +136,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
   return res;
 }
 
-// ---- overlap analysis and slicing (SPEC 2, steps 4-5) -------------------------------------
+// ---- overlap analysis and slicing (docs/model.md section 2, steps 4-5) -------------------------------------
 CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, const CarveResult& carve,
                                                     const CuttingStepInput& input, CuttingResult& res) const {
   const Vec3 pose_normal = input.pose.dirToWorld(Vec3::UnitZ());
@@ -223,7 +223,7 @@ std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double
   return windows;
 }
 
-// ---- slope estimation (SPEC 2, step 6) -------------------------------------------------------
+// ---- slope estimation (docs/model.md section 2, step 6) -------------------------------------------------------
 void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, StepSlices& st,
                               CuttingResult& res) {
   const SlicingFrame& frame = st.frame;
@@ -278,7 +278,7 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   res.cells_evaluated = estimator_.cellsEvaluated();
 }
 
-// ---- FEE per slice, totals (SPEC 2 step 7, SPEC 5) ------------------------------------------
+// ---- FEE per slice, totals (docs/model.md section 2 step 7, docs/model.md section 5) ------------------------------------------
 void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res) {
   const SlicingFrame& frame = st.frame;
   const int n = frame.count();

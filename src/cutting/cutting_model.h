@@ -1,5 +1,5 @@
 // The paper's discretised 3D model ("Discretisation of the Model", "Terrain Slope
-// Estimation"; SPEC section 2 steps 4-7): from one step's carve result to per-slice 2D
+// Estimation"; docs/model.md section 2 steps 4-7): from one step's carve result to per-slice 2D
 // wedges, the FEE force of each (cutting/fee.h), and the total force and moment on the tool.
 #pragma once
 
@@ -16,7 +16,7 @@
 
 namespace terracut {
 
-/// One slice's wedge and force (SPEC sections 3, 5, 9).
+/// One slice's wedge and force (docs/model.md sections 3, 5, 9).
 struct SliceRecord {
   int index = 0;                 ///< stable slice index: floor(s / w_s), s along w from the tool origin
   Vec3 centre = Vec3::Zero();    ///< centre of the slice on the tool line, world [m]

@@ -1,6 +1,6 @@
 // The Fundamental Equation of Earthmoving (Reece 1964) with McKyes' (1985) trial wedges as
 // the paper writes it (section "Terrain Reactions on the Tool", Eq. 1-2a/2b) and its
-// velocity effect (section "Velocity Effect", Eq. 3). SPEC sections 3-5.
+// velocity effect (section "Velocity Effect", Eq. 3). docs/model.md sections 3-5.
 //
 // Numerics, and why:
 // - F(beta) = A(beta) / sin(delta'+rho+phi+beta) has poles at both ends of the open interval
@@ -300,7 +300,7 @@ double betaUpperBound(double rho, double beta_max_fee) {
   return std::min(beta_max_fee, kPi - rho);
 }
 
-// ---- slice geometry (SPEC 3) -----------------------------------------------------------------
+// ---- slice geometry (docs/model.md section 3) -----------------------------------------------------------------
 
 Vec2 toolLineUp(double alpha, double rho) {
   const double a = alpha - rho + kPi;

@@ -1,6 +1,6 @@
 // The Fundamental Equation of Earthmoving (Reece 1964) with trial wedges (McKyes 1985) as
 // the paper writes it (Eq. 1-3), per unit tool width, for one 2D slice. Geometry and signs:
-// SPEC sections 3 and 5.
+// docs/model.md sections 3 and 5.
 #pragma once
 
 #include <string>
@@ -33,7 +33,7 @@ struct SurchargeProfile {
 };
 
 
-/// Geometric inputs of one wedge (SPEC section 3).
+/// Geometric inputs of one wedge (docs/model.md section 3).
 struct WedgeInput {
   double alpha = 0.0;   ///< soil slope inclination alpha [rad], positive when rising away from the tool
   double rho = 0.0;     ///< tool/soil angle rho [rad], measured inside the soil
@@ -99,7 +99,7 @@ FeeResult gateOnApproach(const FeeResult& r, double c1);
 /// unless delta' < -phi (docs/slope_estimation.md).
 double betaUpperBound(double rho, double beta_max_fee);
 
-/// Unit vectors of the slice (SPEC section 3) in (h, u) coordinates.
+/// Unit vectors of the slice (docs/model.md section 3) in (h, u) coordinates.
 Vec2 toolLineUp(double alpha, double rho);            ///< i_b
 Vec2 toolFrontNormal(double alpha, double rho);       ///< n, into the soil
 Vec2 failurePlaneUp(double alpha, double beta);       ///< i_w
@@ -114,16 +114,16 @@ double bladeWedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta);
 /// slice pushes into the soil). v_b . i_w where the basis does not exist.
 double wedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta);
 
-/// The force on the tool per unit width in slice coordinates (h, u) [N/m] (SPEC 5):
+/// The force on the tool per unit width in slice coordinates (h, u) [N/m] (docs/model.md section 5):
 /// -(F (cos delta' n - sin delta' i_b) - (c_a' d / sin rho) i_b)
 ///   = -normal_per_width n + tangential_per_width i_b.
 /// Multiply by the slice width w_s for the slice force. Zero for an inactive slice.
 Vec2 toolForcePerWidth(const FeeResult& r, const WedgeInput& in);
 
-/// Application point convention for the 3D caller: the force acts at the middle of the
-/// submerged tool segment, i.e. at tip + 0.5 * submergedToolLength(in) * i_b [m]
-/// (the resultant of a pressure that is uniform along the blade; the paper does not say
-/// where its slice force acts). d / sin(rho) for d > 0, else 0.
+/// Length of the submerged tool segment [m]: d / sin(rho) for d > 0, else 0. The 3D caller
+/// applies the slice force at tip + FeeResult::lever_fraction * submergedToolLength(in) * i_b
+/// (each FEE term at its own resultant: weight at 1/3 from the tip, uniform terms at 1/2;
+/// docs/wedge_physics.md).
 double submergedToolLength(const WedgeInput& in);
 
 }  // namespace terracut

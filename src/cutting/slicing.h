@@ -1,12 +1,12 @@
 // Slicing the submerged tool into parallel 2D wedges (paper, "Discretisation of the Model";
-// SPEC section 2 steps 4-5 and section 3).
+// docs/model.md section 2 steps 4-5 and section 3).
 //
 // The tool normal n_t and gravity g span the slicing plane; its normal is the width axis
 // w = normalize(n_t x g). Slices are the strips [k w_s, (k+1) w_s) of the coordinate
 // s = (x - tool origin) . w, so a slice keeps its index k while the tool moves and turns
 // (the FEE's previous beta and the particles' surcharge are keyed by k).
 //
-// Choices where the SPEC is silent (documented in docs/cutting.md as well):
+// Choices where the paper is silent (documented in docs/model.md sections 2-3 as well):
 // - Fallback width axis: when |n_t x g| < kParallelSin |g| (the tool face within ~1.15 deg of
 //   horizontal) w is the pose's width axis (local +x) with its component along g removed.
 //   (That cannot vanish for a valid pose, whose width axis is orthogonal to its normal; if it
@@ -30,12 +30,12 @@ namespace terracut {
 /// |n_t x g| / |g| below this uses the pose's width axis (sin 1.15 deg).
 inline constexpr double kParallelSin = 0.02;
 
-/// Width axis w = normalize(n_t x g) (SPEC section 2 step 4), or the fallback above.
+/// Width axis w = normalize(n_t x g) (docs/model.md section 2 step 4), or the fallback above.
 /// `fallback` (optional) tells which one was used.
 Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& pose_width_axis,
                       bool* fallback = nullptr);
 
-/// Refine the least-squares tool plane (SPEC 2 step 4) to the points P_t on the face that
+/// Refine the least-squares tool plane (docs/model.md section 2 step 4) to the points P_t on the face that
 /// pushes the soil: a point is kept when its vertex is still soil after the carve (f < 0, so it
 /// lies outside the tool) and the offset from the point to the vertex is within 45 deg of
 /// `reference_normal` (the pose's front normal: the vertex is in front of that face).

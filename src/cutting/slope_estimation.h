@@ -1,5 +1,5 @@
 // Terrain slope estimation per slice (paper, "Terrain Slope Estimation" and Figure 2-a-bottom;
-// SPEC section 2 step 6 and section 3).
+// docs/model.md section 2 step 6 and section 3).
 //
 // 1. Seeds: the surface cells (corner signs differ, marching-cubes mask not 0/255) among the
 //    8 cells around every vertex that lost volume this step (CarveResult::removed).
@@ -109,7 +109,7 @@ SliceWindow fixedWindow(double march, double decay);
 /// column of samples nearest the tool.
 SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction);
 
-/// The slice's wedge geometry (SPEC section 3).
+/// The slice's wedge geometry (docs/model.md section 3).
 struct SliceGeometry {
   bool active = false;             ///< d > 0 and the tool rises out of the soil (b . n_L > 0)
   double alpha = 0.0;              ///< clamped inclination [rad]

@@ -1,4 +1,4 @@
-// Carving (paper, "Modeling Terrain Deformations", Eq. 5-6; SPEC section 2, steps 2-4).
+// Carving (paper, "Modeling Terrain Deformations", Eq. 5-6; docs/model.md section 2, steps 2-4).
 //
 // One call carves the volume swept by the tool between two poses:
 //  1. Sub-steps. The pose is interpolated (position lerp, rotation slerp) at u = s / n,

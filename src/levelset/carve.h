@@ -1,6 +1,6 @@
 // Carving the tool out of the soil: CSG difference f_s <- max(f_s, -f_t) (paper Eq. 6) over
 // the vertices near the tool, with the removed volume per vertex (from Eq. 4 or the centred
-// estimator) and the tool-surface samples s_t of the vertices that lost soil (SPEC section 2,
+// estimator) and the tool-surface samples s_t of the vertices that lost soil (docs/model.md section 2,
 // steps 2-4).
 #pragma once
 
@@ -48,7 +48,7 @@ struct CarveResult {
 CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
                   const CarveOptions& options);
 
-/// Least-squares plane through the tool points P_t of a carve result (SPEC section 2, step 4).
+/// Least-squares plane through the tool points P_t of a carve result (docs/model.md section 2, step 4).
 struct ToolPlaneFit {
   bool valid = false;        ///< false with fewer than 3 points or a degenerate spread
   Vec3 point = Vec3::Zero();   ///< p_t, centroid of P_t [m]

@@ -4,7 +4,7 @@
 // kBlock^3 vertices, and a block is either uniform (one flag, no storage) or dense (kBlock^3
 // floats). Storage therefore scales with the surface area, not with the box volume.
 //
-// Conventions (SPEC section 1): negative inside soil, positive in air. Vertex (i, j, k) sits
+// Conventions (docs/model.md section 1): negative inside soil, positive in air. Vertex (i, j, k) sits
 // at origin + dx * (i, j, k); vertices outside the grid read as air (+dx).
 //
 // Change tracking: every block carries a version number that is bumped whenever one of its

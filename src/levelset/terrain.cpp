@@ -546,7 +546,7 @@ struct GridFill {
 
 }  // namespace
 
-// Block classification (SPEC section 1: values clamped to [-dx, dx]). The terrain SDF f is a
+// Block classification (docs/model.md section 1: values clamped to [-dx, dx]). The terrain SDF f is a
 // lower bound on |distance| with the exact sign, and the distance is 1-Lipschitz, so if
 // |f(c)| > rho + dx at the centre c of a region whose vertices lie within rho of c, every
 // vertex there has |distance| > dx and its clamped value is exactly the sign times dx: the

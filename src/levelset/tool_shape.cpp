@@ -85,7 +85,7 @@ std::unique_ptr<ToolShape> makePlateTool(double width, double length, double thi
       !std::isfinite(length) || !std::isfinite(thickness))
     throw Error("plate tool: width, length and thickness must be positive, got " + std::to_string(width) +
                 ", " + std::to_string(length) + ", " + std::to_string(thickness));
-  // SPEC section 10: x in [-w/2, w/2], y in [0, length], z in [-thickness, 0] (front face z = 0).
+  // docs/model.md section 10: x in [-w/2, w/2], y in [0, length], z in [-thickness, 0] (front face z = 0).
   return std::make_unique<BoxTool>(Vec3(-0.5 * width, 0.0, -thickness), Vec3(0.5 * width, length, 0.0));
 }
 

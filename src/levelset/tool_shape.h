@@ -1,4 +1,4 @@
-// Implicit tool geometry f_t in the tool's local frame (SPEC section 10): origin at the
+// Implicit tool geometry f_t in the tool's local frame (docs/model.md section 10): origin at the
 // centre of the cutting edge, +x along the width, +y up the tool, +z the front normal.
 #pragma once
 
@@ -24,7 +24,7 @@ class ToolShape {
   virtual void triangles(std::vector<Vec3>& vertices, std::vector<int>& indices) const = 0;
 };
 
-/// Axis-aligned box in the local frame: [lo, hi] [m]. A plate of SPEC section 10 is the box
+/// Axis-aligned box in the local frame: [lo, hi] [m]. A plate of docs/model.md section 10 is the box
 /// x in [-w/2, w/2], y in [0, length], z in [-thickness, 0].
 std::unique_ptr<ToolShape> makeBoxTool(const Vec3& lo, const Vec3& hi);
 std::unique_ptr<ToolShape> makePlateTool(double width, double length, double thickness);

@@ -1,4 +1,4 @@
-// A lighter terrain collision mesh for the particles (SPEC section 6, particle speed).
+// A lighter terrain collision mesh for the particles (docs/model.md section 6, particle speed).
 //
 // The mesher's chunk meshes have a triangle per half grid cell (dx = 0.05 m), far finer than
 // the particles (r = 0.1 m): a sphere resting on flat soil overlaps ~40-60 triangles, and

@@ -1,4 +1,4 @@
-// Merging a resting particle back into the level set (SPEC section 6: "merges back into the
+// Merging a resting particle back into the level set (docs/model.md section 6: "merges back into the
 // level set (CSG union)"), conserving volume as the grid's own estimator measures it.
 //
 // The soil is united with a sphere centred at the particle, f <- min(f, |p - c| - R), whose

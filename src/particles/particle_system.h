@@ -1,11 +1,11 @@
-// The removed soil as rigid-body particles (SPEC section 6; paper, "Modeling Terrain
+// The removed soil as rigid-body particles (docs/model.md section 6; paper, "Modeling Terrain
 // Deformations" and "Results and Discussion"): spheres spawned from the volume the tool
 // removes, simulated by Bullet against the terrain mesh, the tool and each other; their
 // contact forces on the failing wedges give the surcharge Q of the next step's FEE, their
 // contacts with the tool are a force on the tool of their own, and particles at rest merge
 // back into the level set with their exact volume.
 //
-// One step of the simulation loop (SPEC section 2, step 8), in this order:
+// One step of the simulation loop (docs/model.md section 2, step 8), in this order:
 //   ps.syncTerrain(mesher);                 // after mesher.update(grid): changed chunks only
 //   ps.setTool(tool, state);                // tool pose/velocities at the END of the step
 //   ps.deposit(cut.slices, removedVolumePerSlice(carve, ...), grid);   // spawn
@@ -80,7 +80,7 @@ struct ParticleVolumes {
   long spawned = 0;        ///< particles created so far
   long merged_count = 0;   ///< particles merged so far
   long lost_count = 0;     ///< particles lost so far
-  /// What the budget counts as "particles" (SPEC section 6): live + pending [m^3].
+  /// What the budget counts as "particles" (docs/model.md section 6): live + pending [m^3].
   double particles() const { return live + pending; }
 };
 

@@ -1,4 +1,4 @@
-// Where a particle is spawned (SPEC section 6; paper Figure 2-b-C: removed volume "is
+// Where a particle is spawned (docs/model.md section 6; paper Figure 2-b-C: removed volume "is
 // deposited on top of the failing soil wedge in the form of particles"): candidate centres
 // above a slice's wedge surface segment line_a..line_b, nearest the tool first, and the free
 // space tests against the soil level set. The tool and the other particles are tested by

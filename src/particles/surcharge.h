@@ -1,4 +1,4 @@
-// Surcharge Q per slice from particle contact forces (SPEC section 6; paper, "Modeling
+// Surcharge Q per slice from particle contact forces (docs/model.md section 6; paper, "Modeling
 // Terrain Deformations": "after each simulation step we measure the forces applied by the
 // particles to the surface of the soil wedge and feed the resulting surcharge force into the
 // FEE formulation"), and the removed volume per slice that feeds the particle spawner.
@@ -23,7 +23,7 @@ struct TerrainContact {
   Vec3 force = Vec3::Zero();   ///< normal + friction force on the terrain, mean over the step [N]
 };
 
-/// The wedge footprint of a slice (SPEC section 6): in plan view (projected along gravity),
+/// The wedge footprint of a slice (docs/model.md section 6): in plan view (projected along gravity),
 /// the strip of width slice_width [m] centred on the wedge's surface segment
 /// line_a..line_b, from the tool along L. Returns the plan-view distance of `point` from the
 /// segment's line [m] when the point's projection falls on the segment and within

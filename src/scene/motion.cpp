@@ -1,6 +1,6 @@
-// Kinematic tool motion (SPEC section 10). Every script gives the pose and its exact time
+// Kinematic tool motion (docs/model.md section 10). Every script gives the pose and its exact time
 // derivative (velocity of the tool origin, world angular velocity), so that slices get the
-// true tool velocity (SPEC section 2, step 5) rather than a finite difference.
+// true tool velocity (docs/model.md section 2, step 5) rather than a finite difference.
 #include "scene/motion.h"
 
 #include <algorithm>
@@ -167,7 +167,7 @@ class JointMotion final : public Motion {
   Pose initial_;
 };
 
-// ---- dynamic: the kinematic script is the initial pose at rest; the dynamics of SPEC
+// ---- dynamic: the kinematic script is the initial pose at rest; the dynamics of docs/model.md
 // section 8 integrate the body from there.
 class RestMotion final : public Motion {
  public:

@@ -1,4 +1,4 @@
-// Kinematic tool motion scripts (SPEC section 10): linear, keyframes (position lerp,
+// Kinematic tool motion scripts (docs/model.md section 10): linear, keyframes (position lerp,
 // rotation slerp) and a chain of revolute joints with rate schedules.
 #pragma once
 

@@ -1,4 +1,4 @@
-// A scene: everything one run needs, loaded from a JSON file (SPEC section 10) and validated
+// A scene: everything one run needs, loaded from a JSON file (docs/model.md section 10) and validated
 // strictly against the schema in scene/schema.cpp (unknown keys, wrong types, out-of-range
 // values and missing files are SceneErrors naming the key path). The same schema generates
 // docs/scene_keys.md (`terracut keys --markdown`), so the docs cannot drift from the loader.

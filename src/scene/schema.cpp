@@ -459,7 +459,7 @@ std::string markdown() {
          "`src/scene/schema_table.cpp`; do not edit by hand. The loader validates against the "
          "same table, and `tests/scene/test_scene_docs.cpp` fails when this file is stale "
          "(regenerate: `terracut keys --markdown > docs/scene_keys.md`).\n\n"
-         "Conventions (SPEC sections 1 and 10):\n\n"
+         "Conventions (docs/model.md sections 1 and 10):\n\n"
          "- SI units. Angles carry a `_deg` suffix in files and are degrees there (radians in "
          "the code); `angular_velocity` is in rad/s.\n"
          "- Unknown keys, duplicate keys, wrong types, out-of-range values and keys of a "

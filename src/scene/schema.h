@@ -1,4 +1,4 @@
-// The one table of scene keys (SPEC section 10): path, JSON type, unit, allowed range or enum
+// The one table of scene keys (docs/model.md section 10): path, JSON type, unit, allowed range or enum
 // values, when the key is valid, its meaning, and its binding to the Scene member that holds
 // it. Everything else is generated from the rows: validation (unknown keys, wrong types,
 // out-of-range values, keys of another terrain/shape/motion type), the defaults (read from

@@ -1,4 +1,4 @@
-// The table of scene keys (SPEC sections 4 and 10). Each row: path, JSON kind, unit, allowed
+// The table of scene keys (docs/model.md sections 4 and 10). Each row: path, JSON kind, unit, allowed
 // range / values, the type it belongs to, its meaning, and its binding to the Scene member
 // (`field`, `angle`, `choice`, `asset`: one accessor each). The default of a bound row is not
 // written here: build() reads it from a default-constructed Scene through the binding, so the
@@ -307,8 +307,8 @@ void terrainKeys(std::vector<Key>& t) {
 
 void soilKeys(std::vector<Key>& t) {
   auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
-  // ---- soil (SPEC section 4) ----
-  add("soil", Kind::Object).desc("Soil strength and FEE model parameters (SPEC section 4).");
+  // ---- soil (docs/model.md section 4) ----
+  add("soil", Kind::Object).desc("Soil strength and FEE model parameters (docs/model.md section 4).");
   add("soil.gamma", Kind::Number).unit("N/m^3").field(TC_MEMBER(soil.gamma)).nonNegative()
       .desc("Specific weight gamma (density times g).");
   add("soil.phi_deg", Kind::Number).angle(TC_MEMBER(soil.phi)).range(0.0, 89.0)
@@ -378,7 +378,7 @@ void motionKeys(std::vector<Key>& t) {
             "position lerp and rotation slerp between them, held before the first and after "
             "the last; `joints`: a chain of revolute joints with rate schedules (excavator "
             "boom and bucket); `dynamic`: a rigid body driven by a force against the soil "
-            "failure constraint (SPEC section 8).");
+            "failure constraint (docs/model.md section 8).");
   add("tool.motion.velocity", Kind::Vec3).unit("m/s").field(TC_MEMBER(tool.motion.velocity))
       .when("tool.motion.type", {"linear"}).desc("Velocity of the tool origin (world).");
   add("tool.motion.angular_velocity", Kind::Vec3).unit("rad/s").field(TC_MEMBER(tool.motion.angular_velocity))
@@ -429,7 +429,7 @@ void motionKeys(std::vector<Key>& t) {
   add("tool.motion.drive_force", Kind::Vec3).unit("N").field(TC_MEMBER(tool.motion.drive_force))
       .when("tool.motion.type", {"dynamic"})
       .desc("Constant driving force (world) applied at the tool's centre of mass; the soil "
-            "failure constraint resists it up to the FEE force (SPEC section 8).");
+            "failure constraint resists it up to the FEE force (docs/model.md section 8).");
   add("tool.motion.drive_torque", Kind::Vec3).unit("N m").field(TC_MEMBER(tool.motion.drive_torque))
       .when("tool.motion.type", {"dynamic"})
       .desc("Constant driving torque (world) about the tool's centre of mass.");
@@ -478,7 +478,7 @@ void cuttingKeys(std::vector<Key>& t) {
 void particleKeys(std::vector<Key>& t) {
   auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- particles ----
-  add("particles", Kind::Object).desc("Soil particles (SPEC section 6).");
+  add("particles", Kind::Object).desc("Soil particles (docs/model.md section 6).");
   add("particles.enabled", Kind::Boolean).field(TC_MEMBER(particles.enabled))
       .desc("Spawn rigid-body particles from removed soil and measure the surcharge.");
   add("particles.radius", Kind::Number).unit("m").field(TC_MEMBER(particles.radius)).positive().desc("Particle radius.");
@@ -514,7 +514,7 @@ void particleKeys(std::vector<Key>& t) {
 void renderKeys(std::vector<Key>& t) {
   auto add = [&t](const std::string& path, Kind kind) { return appendRow(t, path, kind); };
   // ---- render ----
-  add("render", Kind::Object).desc("PNG frames (SPEC section 7).");
+  add("render", Kind::Object).desc("PNG frames (docs/model.md section 7).");
   add("render.enabled", Kind::Boolean).field(TC_MEMBER(render.enabled)).desc("Render frames.");
   add("render.width", Kind::Integer).unit("px").field(TC_MEMBER(render.width)).range(1, 4096)
       .desc("Image width (width x height at most 4096 x 4096).");

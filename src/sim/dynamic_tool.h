@@ -1,4 +1,4 @@
-// A dynamic tool held back by the soil failure constraint (SPEC section 8; paper,
+// A dynamic tool held back by the soil failure constraint (docs/model.md section 8; paper,
 // Introduction: "We model this soil failure force via a 6-DOF constraint ... The maximum
 // force and torque that the constraint can add to the tool, i.e. the force required to fail
 // the soil, are computed through ... the FEE").

@@ -1,4 +1,4 @@
-// The step loop of SPEC section 2: tool pose, carving, overlap analysis and slicing, slope
+// The step loop of docs/model.md section 2: tool pose, carving, overlap analysis and slicing, slope
 // estimation, FEE, particles, meshing. Each step builds its record (sim/step_record.h) and
 // closes the volume budget (sim/volume_budget.h); the command streams the records to
 // forces.json (sim/step_log.h). Rendering is not here (the core library has no OpenGL): the
@@ -44,7 +44,7 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   bool done() const { return step_ >= step_count_; }
-  /// Advance one time step dt (SPEC section 2) and append its record to the log.
+  /// Advance one time step dt (docs/model.md section 2) and append its record to the log.
   void step();
 
   int stepIndex() const { return step_; }     ///< steps taken
@@ -71,7 +71,7 @@ class Simulation {
   /// (filtered and bounded; docs/wedge_physics.md). Empty without particles.
   const std::map<int, SurchargeProfile>& surchargeProfiles() const { return surcharge_profiles_; }
 
-  /// forces.json document (SPEC section 9); no wall-clock figures. Needs keep_records.
+  /// forces.json document (docs/model.md section 9); no wall-clock figures. Needs keep_records.
   nlohmann::json forcesJson() const;
   /// forces.json "meta" for a log of `steps` steps.
   nlohmann::json forcesMeta(int steps) const;
@@ -106,7 +106,7 @@ class Simulation {
   std::unique_ptr<SparseGrid> grid_;
   std::unique_ptr<ToolShape> tool_;
   std::unique_ptr<Motion> motion_;
-  std::unique_ptr<DynamicTool> dynamic_;     ///< motion type "dynamic" (SPEC section 8)
+  std::unique_ptr<DynamicTool> dynamic_;     ///< motion type "dynamic" (docs/model.md section 8)
   Vec3 resist_force_ = Vec3::Zero();          ///< soil failure bound for the next step [N]
   Vec3 resist_torque_ = Vec3::Zero();         ///< [N m] about the tool origin
   double tool_reach_ = 0.0;                   ///< farthest tool point from its origin [m]

@@ -1,4 +1,4 @@
-// `terracut fee` (SPEC 9): runs the built binary and parses its JSON.
+// `terracut fee` (docs/model.md section 9): runs the built binary and parses its JSON.
 #include <doctest/doctest.h>
 
 #include <sys/wait.h>

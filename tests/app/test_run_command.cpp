@@ -1,4 +1,4 @@
-// `terracut run` (SPEC section 9): the outputs and their schema, rerunning the resolved scene,
+// `terracut run` (docs/model.md section 9): the outputs and their schema, rerunning the resolved scene,
 // determinism, and bad input leaving nothing behind. Runs the built binary.
 #include <doctest/doctest.h>
 
@@ -19,7 +19,7 @@ bool isVec3(const json& v) {
   return true;
 }
 
-/// The SPEC section 9 schema of one forces.json step record; returns the first problem.
+/// The docs/model.md section 9 schema of one forces.json step record; returns the first problem.
 std::string checkStepSchema(const json& s) {
   for (const char* k : {"step", "t", "tool", "fee", "surcharge", "particles", "volume"})
     if (!s.contains(k)) return std::string("missing ") + k;
@@ -62,7 +62,7 @@ fs::path writeScene(const fs::path& dir, const std::string& name, const json& pa
 
 }  // namespace
 
-TEST_CASE("terracut run writes forces, summary, resolved scene, timings and frames (SPEC 9)") {
+TEST_CASE("terracut run writes forces, summary, resolved scene, timings and frames (docs/model.md section 9)") {
   const fs::path dir = scratchDir("run_outputs");
   // 10 steps, a 160x90 frame every 10 steps: frames 0 (the initial state) and 10.
   const fs::path scene = writeScene(dir, "scene.json", {{"render", {{"enabled", true}, {"width", 160}, {"height", 90}, {"every", 10}}}});
@@ -124,7 +124,7 @@ TEST_CASE("terracut run writes forces, summary, resolved scene, timings and fram
   removeScratch(dir);
 }
 
-TEST_CASE("terracut run is deterministic across processes: byte-identical forces.json and PNG frames, particles on (SPEC 1)") {
+TEST_CASE("terracut run is deterministic across processes: byte-identical forces.json and PNG frames, particles on (docs/model.md section 1)") {
   const fs::path dir = scratchDir("run_determinism");
   // Small particles (V_p = 5.2e-4 m^3, about one per slice per step) so that hundreds of
   // Bullet bodies interact with the tool, the terrain and each other during the run.
@@ -156,7 +156,7 @@ TEST_CASE("terracut run is deterministic across processes: byte-identical forces
   removeScratch(dir);
 }
 
-TEST_CASE("terracut run rejects bad input, names the key, and leaves no output behind (SPEC 9, 10)") {
+TEST_CASE("terracut run rejects bad input, names the key, and leaves no output behind (docs/model.md section 9, 10)") {
   const fs::path dir = scratchDir("run_bad_input");
   const fs::path good = writeScene(dir, "good.json");
   struct Case {

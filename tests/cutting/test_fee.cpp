@@ -1,5 +1,5 @@
 // FEE (cutting/fee.h) against closed forms: Rankine and Coulomb passive limits, McKyes'
-// (1985) form of the N-factors, the slice geometry of SPEC 3, the force vector of SPEC 5 and
+// (1985) form of the N-factors, the slice geometry of docs/model.md section 3, the force vector of docs/model.md section 5 and
 // the velocity fixed point of Eq. 3.
 #include <doctest/doctest.h>
 
@@ -40,7 +40,7 @@ constexpr double kStatic = -1.0;
 
 }  // namespace
 
-TEST_CASE("slice geometry: unit vectors of SPEC 3") {
+TEST_CASE("slice geometry: unit vectors of docs/model.md section 3") {
   const Vec2 ib = toolLineUp(0.0, 60 * kDeg), n = toolFrontNormal(0.0, 60 * kDeg);
   CHECK(ib.x() == doctest::Approx(-0.5).scale(0).epsilon(1e-15));
   CHECK(ib.y() == doctest::Approx(std::sqrt(3.0) / 2).scale(0).epsilon(1e-15));
@@ -227,7 +227,7 @@ TEST_CASE("Eq. 3: delta' and c_a' from v_bw . i_b") {
   CHECK(up.tangential_per_width < 0.0);
 }
 
-TEST_CASE("force vector on the tool (SPEC 5)") {
+TEST_CASE("force vector on the tool (docs/model.md section 5)") {
   SoilParams soil = soilWith(35, 20, 17658, 1000, 2000);
   for (double rho_deg : {40.0, 60.0, 90.0}) {
     CAPTURE(rho_deg);

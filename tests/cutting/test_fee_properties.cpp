@@ -1,4 +1,4 @@
-// Properties of the FEE solver over the whole parameter range (SPEC 5): finite, non-negative,
+// Properties of the FEE solver over the whole parameter range (docs/model.md section 5): finite, non-negative,
 // beta inside its interval, continuity (also across the cap and across v_bw = 0),
 // monotonicity, and the sign of the tangential force.
 #include <doctest/doctest.h>

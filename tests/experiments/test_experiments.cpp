@@ -1,4 +1,4 @@
-// The paper's two experiments (SPEC section 11; experiments/*.json), run end to end through
+// The paper's two experiments (docs/model.md section 11; experiments/*.json), run end to end through
 // the built `terracut run` on shortened, coarser versions of the committed scenes
 // (--set grid.dx=0.1, --no-render), checking the qualitative results the paper reports:
 // (a) excavator: the tangential FEE force has the sign of delta' and both change sign;
@@ -105,7 +105,7 @@ TEST_CASE("excavator_cut: the tangential FEE force changes sign with delta'") {
   // Shortened to 4.0 s (of 4.8): the windows end at 3.8 s.
   const json f = runScene("excavator_cut", "--set duration=4.0", "excavator");
   // Steps where the plate is well in the soil (d > 0.3 m, 6 cells at dx = 0.1) and no wedge is
-  // singular: the sign of the tangential force must be the sign of delta' (SPEC 5: force . i_b
+  // singular: the sign of the tangential force must be the sign of delta' (docs/model.md section 5: force . i_b
   // = w_s F sin delta' with c_a = 0), and both signs must occur.
   int positive = 0, negative = 0;
   for (const json& s : f["steps"]) {

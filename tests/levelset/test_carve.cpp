@@ -13,7 +13,7 @@ using namespace terracut::testing;
 
 namespace {
 
-// A plate (SPEC frame) at 60 deg to flat ground z = h, its edge at `depth` below the ground,
+// A plate (the tool frame of docs/model.md section 10) at 60 deg to flat ground z = h, its edge at `depth` below the ground,
 // translated by L along +x in steps of `step` [m].
 struct Cut {
   double dx = 0.05;

@@ -41,7 +41,7 @@ TEST_CASE("box SDF is exact inside, outside, at edges and corners") {
   CHECK((b.hi - Vec3(1, 2, 0.5)).norm() == 0.0);
 }
 
-TEST_CASE("plate follows the SPEC frame and meshes into 12 outward triangles") {
+TEST_CASE("plate follows the tool frame of docs/model.md section 10 and meshes into 12 outward triangles") {
   auto plate = makePlateTool(5.0, 2.5, 0.05);
   const Aabb b = plate->localBounds();
   CHECK((b.lo - Vec3(-2.5, 0.0, -0.05)).norm() < 1e-15);
@@ -70,7 +70,7 @@ TEST_CASE("plate follows the SPEC frame and meshes into 12 outward triangles") {
   CHECK(volume == doctest::Approx(5.0 * 2.5 * 0.05).scale(0).epsilon(1e-12));
 }
 
-TEST_CASE("tool pose: SPEC example frame and world/local round trip") {
+TEST_CASE("tool pose: the example frame of docs/model.md section 10 and world/local round trip") {
   const Quat q = toolFrame(Vec3(0.866, 0, 0.5), Vec3(0, 1, 0));
   Pose pose;
   pose.rotation = q;

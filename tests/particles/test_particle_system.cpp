@@ -113,7 +113,7 @@ TEST_CASE("particles: a pile dropped onto the terrain ends above it") {
   for (const ParticleState& p : w.ps->particles()) lowest = std::min(lowest, p.position.z() - w.height);
   MESSAGE("pile: lowest centre above the surface at the end " << lowest / r << " r, during the fall "
           << lowest_transient / r << " r; lost " << w.ps->volumes().lost_count);
-  // The SPEC bound is "never more than its radius below the surface" (centre above the
+  // The bound of docs/model.md section 6 is "never more than its radius below the surface" (centre above the
   // surface); at rest they are within 5 % of resting contact.
   CHECK(lowest_transient > 0.0);
   CHECK(lowest > 0.95 * r);

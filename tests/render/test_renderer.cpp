@@ -75,7 +75,7 @@ class TestBox : public ToolShape {
   Vec3 lo_, hi_;
 };
 
-/// Blade frame of SPEC section 10: local x = width axis, z = front normal, y = z x x.
+/// Blade frame of docs/model.md section 10: local x = width axis, z = front normal, y = z x x.
 Eigen::Matrix4f bladeModel(const Vector3f& edge, const Vector3f& normal, const Vector3f& width) {
   const Vector3f z = normal.normalized();
   const Vector3f x = (width - width.dot(z) * z).normalized();

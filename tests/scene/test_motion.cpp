@@ -1,4 +1,4 @@
-// Tool motion scripts (SPEC section 10) against closed-form poses; velocities against the
+// Tool motion scripts (docs/model.md section 10) against closed-form poses; velocities against the
 // central finite difference of the pose.
 #include <doctest/doctest.h>
 

@@ -1,4 +1,4 @@
-// Scene loading (SPEC sections 1, 4, 10): the SPEC example loads as written, every kind of bad
+// Scene loading (docs/model.md sections 1, 4, 10): the example scene of docs/model.md section 10 loads as written, every kind of bad
 // input is rejected with its key path, --set overrides, and resolvedJson round-trips exactly.
 #include <doctest/doctest.h>
 
@@ -196,7 +196,7 @@ json at(const json& doc, const std::string& dotted) {
 
 }  // namespace
 
-TEST_CASE("the SPEC section 10 example loads with every key as written") {
+TEST_CASE("the docs/model.md section 10 example loads with every key as written") {
   const Scene s = loadScene(kScenes + "/flat_cut.json");
   CHECK(s.name == "flat_cut");
   CHECK(s.dt == 0.01);
@@ -231,7 +231,7 @@ TEST_CASE("the SPEC section 10 example loads with every key as written") {
   CHECK(!s.particles.enabled);
   CHECK(!s.render.enabled);
   CHECK(s.source_path.find("flat_cut.json") != std::string::npos);
-  // SPEC: the blade leans back towards -x, rho = 60 deg against flat ground.
+  // docs/model.md section 10: the blade leans back towards -x, rho = 60 deg against flat ground.
   const Pose p = s.tool.pose.pose();
   const Vec3 up_tool = p.dirToWorld(Vec3::UnitY());
   CHECK(up_tool.x() < 0);

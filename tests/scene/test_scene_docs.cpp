@@ -52,7 +52,7 @@ TEST_CASE("the key table documents every key the loader accepts") {
     CAPTURE(k.path);
     CHECK(!k.description.empty());
     CHECK(terracut::sceneKeysMarkdown().find("`" + k.path + "`") != std::string::npos);
-    // Angles carry _deg in files (SPEC section 1).
+    // Angles carry _deg in files (docs/model.md section 1).
     if (k.unit == "deg" || k.unit == "deg/s") CHECK(k.path.find("_deg") != std::string::npos);
   }
 }

@@ -20,7 +20,7 @@ namespace terracut::simtest {
 
 namespace fs = std::filesystem;
 
-/// A tiny flat-ground cut: a 1 m wide, 1 m long plate at 60 deg rake (SPEC section 10's
+/// A tiny flat-ground cut: a 1 m wide, 1 m long plate at 60 deg rake (docs/model.md section 10's
 /// example pose), 0.3 m deep, moving at 1 m/s through a dx = 0.1 grid. The grid reaches
 /// 3.5 m in front of the tool: the grid's own boundary faces are soil surface too, and a
 /// boundary within the slope march (cutting.slope_march, here 1 m) would bend the slope line.

@@ -1,4 +1,4 @@
-// The soil failure constraint of a dynamic tool (SPEC section 8; sim/dynamic_tool.h): a
+// The soil failure constraint of a dynamic tool (docs/model.md section 8; sim/dynamic_tool.h): a
 // plate driven by a constant force halts when the drive is below the FEE resistance of its
 // cut, accelerates with (drive - resistance) / mass when above, and accelerates freely out
 // of the soil.

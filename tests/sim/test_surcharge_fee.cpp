@@ -1,4 +1,4 @@
-// Particles feed the FEE (SPEC sections 5 and 6; paper Eq. 1 and 2a): the surcharge Q that
+// Particles feed the FEE (docs/model.md sections 5 and 6; paper Eq. 1 and 2a): the surcharge Q that
 // the particles measure on each wedge raises the slice's FEE force by Q N_Q, the rest of
 // the wedge being the same as without particles.
 #include <doctest/doctest.h>

@@ -1,5 +1,5 @@
-// Volume budget of the step loop (SPEC section 6: soil + particles + carried = initial) and
-// the dt-independence of the removed volume (SPEC section 2 step 3), through Simulation.
+// Volume budget of the step loop (docs/model.md section 6: soil + particles + carried = initial) and
+// the dt-independence of the removed volume (docs/model.md section 2 step 3), through Simulation.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -151,7 +151,7 @@ TEST_CASE("volume budget with particles that spawn, merge and leave the grid: cl
   CHECK(buried == 0);
 }
 
-TEST_CASE("a tool 4x faster with a 4x larger dt removes the same volume (no tunnelling, SPEC 2.3)") {
+TEST_CASE("a tool 4x faster with a 4x larger dt removes the same volume (no tunnelling, docs/model.md section 2.3)") {
   // Both travel 0.64 m along the same line: 64 steps of 1 cm, or 4 steps of 0.16 m = 1.6 dx
   // (4 m/s, dt 0.04 s), where the carve must sweep (sub-steps or a swept SDF). 0.5%.
   json slow = tinyCutScene();
