@@ -131,9 +131,9 @@ RunSeries analyticFlatCut(const Scene& sc, const std::vector<double>& t) {
   auto unfit = [&](const std::string& why) {
     throw Error("reference analytic flat_cut does not apply to scene '" + sc.name + "': " + why);
   };
-  if (sc.terrain.type != "plane") unfit("terrain.type is not \"plane\"");
-  if (sc.tool.shape.type != "plate") unfit("tool.shape.type is not \"plate\"");
-  if (sc.tool.motion.type != "linear") unfit("tool.motion.type is not \"linear\"");
+  if (sc.terrain.type != TerrainType::Plane) unfit("terrain.type is not \"plane\"");
+  if (!sc.tool.shape.plate()) unfit("tool.shape.type is not \"plate\"");
+  if (sc.tool.motion.type != MotionType::Linear) unfit("tool.motion.type is not \"linear\"");
   if (sc.particles.enabled) unfit("particles.enabled is true (surcharge)");
   if (sc.tool.motion.angular_velocity.norm() > 0) unfit("tool.motion.angular_velocity is not zero");
   const Vec3 n = sc.tool.pose.normal.normalized();
@@ -146,9 +146,10 @@ RunSeries analyticFlatCut(const Scene& sc, const std::vector<double>& t) {
   const double depth = h - sc.tool.pose.position.z();          // tip depth [m]
   if (!(depth > 0)) unfit("the tip is not below the ground");
   const double rho = std::atan2(n.x(), n.z());                 // tool/soil angle [rad]
-  const double width = sc.tool.shape.width;                    // [m]
+  const PlateShape& plate = *sc.tool.shape.plate();
+  const double width = plate.width;                            // [m]
   const WedgeInput in{0.0, rho, depth, 0.0};
-  const FeeResult r = solveFeeWithVelocity(sc.soil, in, Vec2(v.x(), 0.0), -1.0);
+  const FeeResult r = solveFeeWithVelocity(sc.soil, in, Vec2(v.x(), 0.0), -1.0, sc.cutting.velocity_beta);
   const Vec2 f2 = width * toolForcePerWidth(r, in);            // [N] in (x, z)
   const Vec2 n2(n.x(), n.z());
   const Vec2 o(sc.tool.pose.position.x(), sc.tool.pose.position.z());
@@ -162,8 +163,8 @@ RunSeries analyticFlatCut(const Scene& sc, const std::vector<double>& t) {
     s.depth.push_back(depth);
     s.surcharge.push_back(0.0);
     // Volume swept by the section below the ground, translated by v t (paper Eq. 5's carve).
-    Poly a = clipBelow(plateSection(o, n2, sc.tool.shape.length, sc.tool.shape.thickness), h);
-    Poly b = clipBelow(plateSection(o + Vec2(v.x() * ti, 0.0), n2, sc.tool.shape.length, sc.tool.shape.thickness), h);
+    Poly a = clipBelow(plateSection(o, n2, plate.length, plate.thickness), h);
+    Poly b = clipBelow(plateSection(o + Vec2(v.x() * ti, 0.0), n2, plate.length, plate.thickness), h);
     a.insert(a.end(), b.begin(), b.end());
     s.removed.push_back(width * area(convexHull(a)));
   }

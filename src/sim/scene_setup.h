@@ -3,6 +3,7 @@
 
 #include <memory>
 
+#include "levelset/grid_config.h"
 #include "levelset/terrain.h"
 #include "levelset/tool_shape.h"
 #include "levelset/terrain_config.h"

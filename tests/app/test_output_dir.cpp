@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "app/output_dir.h"
+#include "core/error.h"
 
 namespace fs = std::filesystem;
 using terracut::app::OutputDir;
@@ -29,14 +30,17 @@ fs::path freshDir(const char* name) {
 
 }  // namespace
 
-TEST_CASE("staged files appear in DIR only on commit, replacing old ones and old frames") {
+TEST_CASE("staged files appear in DIR only on commit; a foreign folder needs overwrite and is replaced whole") {
   const fs::path dir = freshDir("terracut_test_output_dir");
   fs::create_directories(dir / "frames");
   { std::ofstream(dir / "frames" / "frame_00099.png") << "old"; }
   { std::ofstream(dir / "forces.json") << "old"; }
   { std::ofstream(dir / "keep.txt") << "mine"; }
+  // Not written by terracut run (no marker): refused without overwrite, DIR untouched.
+  CHECK_THROWS_AS(OutputDir(dir, false), terracut::Error);
+  CHECK(slurp(dir / "keep.txt") == "mine");
   {
-    OutputDir out(dir);
+    OutputDir out(dir, true);
     CHECK(out.staging().parent_path() == fs::absolute(dir).parent_path());
     out.writeJson("forces.json", nlohmann::json{{"a", 1}}, -1);
     fs::create_directories(out.staging() / "frames");
@@ -46,9 +50,17 @@ TEST_CASE("staged files appear in DIR only on commit, replacing old ones and old
     CHECK(!fs::exists(out.staging()));
   }
   CHECK(slurp(dir / "forces.json") == "{\"a\":1}\n");
-  CHECK(slurp(dir / "keep.txt") == "mine");                    // other files stay
+  CHECK(!fs::exists(dir / "keep.txt"));                        // replaced whole
   CHECK(fs::exists(dir / "frames" / "frame_00000.png"));
   CHECK(!fs::exists(dir / "frames" / "frame_00099.png"));      // no stale frame
+  CHECK(fs::exists(dir / OutputDir::kMarker));
+  // A folder a run wrote is replaced without overwrite.
+  {
+    OutputDir again(dir, false);
+    again.writeJson("forces.json", nlohmann::json{{"b", 2}}, -1);
+    again.commit();
+  }
+  CHECK(slurp(dir / "forces.json") == "{\"b\":2}\n");
   fs::remove_all(dir);
 }
 
@@ -56,7 +68,7 @@ TEST_CASE("an uncommitted run leaves DIR untouched and removes its staging folde
   const fs::path dir = freshDir("terracut_test_output_dir_fail");
   fs::path staging;
   {
-    OutputDir out(dir);
+    OutputDir out(dir, false);
     staging = out.staging();
     out.writeJson("summary.json", nlohmann::json::object());
     CHECK(fs::exists(staging / "summary.json"));

@@ -60,16 +60,13 @@ TEST_CASE("study: analytic flat cut = Rankine passive wall and the swept rectang
   // Rankine's, normal force per width 0.5 gamma d^2 Kp, Kp = tan^2(45 + phi/2). The plate's
   // section below the ground is thickness x d; moved by L it sweeps d (t + L) per width.
   Scene sc;
-  sc.terrain.type = "plane";
+  sc.terrain.type = TerrainType::Plane;
   sc.terrain.height = 0.2;
-  sc.tool.shape.type = "plate";
-  sc.tool.shape.width = 2.0;
-  sc.tool.shape.length = 1.5;
-  sc.tool.shape.thickness = 0.05;
+  sc.tool.shape.shape = PlateShape{2.0, 1.5, 0.05};
   sc.tool.pose.position = Vec3(0, 0, 0.2 - 0.4);  // d = 0.4 m
   sc.tool.pose.normal = Vec3(1, 0, 0);
   sc.tool.pose.width_axis = Vec3(0, 1, 0);
-  sc.tool.motion.type = "linear";
+  sc.tool.motion.type = MotionType::Linear;
   sc.tool.motion.velocity = Vec3(0.5, 0, 0);
   sc.particles.enabled = false;
   sc.soil.phi = 30.0 * kPi / 180.0;
@@ -85,6 +82,6 @@ TEST_CASE("study: analytic flat cut = Rankine passive wall and the swept rectang
   CHECK(rel(a.removed[0], 2.0 * 0.4 * 0.05) < 1e-12);
   CHECK(rel(a.removed[1], 2.0 * 0.4 * (0.05 + 0.5 * 2.0)) < 1e-12);
   // Unfit scenes are refused with the reason.
-  sc.terrain.type = "dome";
+  sc.terrain.type = TerrainType::Dome;
   CHECK_THROWS_WITH_AS(analyticFlatCut(sc, {0.0}), doctest::Contains("terrain.type"), Error);
 }

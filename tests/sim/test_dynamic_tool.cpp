@@ -236,7 +236,7 @@ TEST_CASE("dynamic tool, unlocked, out of soil: drive torque / inertia; a force 
   const double I = kMass * (1.0 * 1.0 + 0.05 * 0.05) / 12.0;  // [kg m^2]
   const Vec3 com = pose.toWorld(Vec3(0.0, 0.5, -0.025));
   MotionConfig mc;
-  mc.type = "dynamic";
+  mc.type = MotionType::Dynamic;
   mc.mass = kMass;
   mc.lock_rotation = false;
   mc.hold_weight = true;
@@ -317,7 +317,7 @@ struct BareTool {
   MotionConfig config;
   std::unique_ptr<DynamicTool> tool;
   explicit BareTool(const Vec3& drive) {
-    config.type = "dynamic";
+    config.type = MotionType::Dynamic;
     config.mass = kMass;
     config.drive_force = drive;
     tool = std::make_unique<DynamicTool>(config, *shape, Pose(), Vec3(0, 0, -9.81));
