@@ -63,6 +63,10 @@ pid_t startRun(const fs::path& dir, const json& batch, const json& br) {
   std::error_code ec;
   fs::remove_all(rd, ec);  // a rerun starts from nothing: no stale outputs or record
   fs::create_directories(rd);
+  // The run folder is terracut run's own: its marker (app/output_dir.h, OutputDir::kMarker)
+  // lets the run replace the folder whole when it succeeds (its run.log and worker.pid go
+  // with it; a failed run leaves them, and run.log's last error line is the record's).
+  writeTextAtomic(rd / ".terracut-run", "written by terracut batch for terracut run\n");
   const pid_t pid = spawn(batch["binary"].get<std::string>(), argsFor(br, rd), rd / "run.log");
   writeTextAtomic(rd / "worker.pid", std::to_string(pid) + "\n");
   return pid;

@@ -91,10 +91,23 @@ void applySurcharge(const CuttingStepInput& input, int index, WedgeInput* in) {
   }
 }
 
-// Where the slice force acts (issue 12): the point `fraction` of the way from the tip to the
-// top of the contact segment (FeeResult::lever_fraction), on the slice's mid-plane.
-Vec3 applicationPoint(const SlicingFrame& frame, int index, const SliceGeometry& g, double fraction) {
-  return frame.to3D(index, g.tip + fraction * (g.contact_top - g.tip));
+// Where the slice force acts (issue 12, docs/wedge_physics.md): each FEE term at its own
+// resultant along the contact segment (tip to contact_top, length c) of the submerged
+// segment (tip to the slope line, length L = d / sin rho). The weight term's pressure grows
+// linearly from 0 at L to its maximum at the tip, p(x) ~ L - x (x from the tip), so over the
+// contact its resultant is at x_w = (L c^2 / 2 - c^3 / 3) / (L c - c^2 / 2) (= L / 3 for an
+// emerging tool, c = L); the uniform terms act at c / 2. Weighted by the terms' shares of F
+// (they share cos delta').
+Vec3 applicationPoint(const SlicingFrame& frame, int index, const SliceGeometry& g, const FeeResult& fr) {
+  const double c = (g.contact_top - g.tip).norm();
+  const double L = std::max(g.submerged_length, c);
+  double x = 0.5 * c;
+  if (c > 0.0 && fr.weight_share > 0.0) {
+    const double x_w = (0.5 * L * c * c - c * c * c / 3.0) / (L * c - 0.5 * c * c);
+    x = fr.weight_share * x_w + (1.0 - fr.weight_share) * 0.5 * c;
+  }
+  const Vec2 up = c > 0.0 ? Vec2((g.contact_top - g.tip) / c) : Vec2::Zero();
+  return frame.to3D(index, g.tip + x * up);
 }
 
 // Centre of slice k's strip clipped to the submerged width, relative to its mid-plane [m]
@@ -300,7 +313,7 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
     if (input.gate_approach) fr = gateOnApproach(fr, soil_.c1);
     if (fr.active) previous_beta_[rec.index] = fr.beta;
     rec.Q = fr.Q;
-    rec.application_point = applicationPoint(frame, rec.index, st.geometry[size_t(q)], fr.lever_fraction);
+    rec.application_point = applicationPoint(frame, rec.index, st.geometry[size_t(q)], fr);
     rec.wedge_velocity = fr.v_w * frame.dirTo3D(failurePlaneUp(in.alpha, fr.beta_velocity));
     rec.beta = fr.beta;
     rec.delta_eff = fr.delta_eff;

@@ -117,8 +117,10 @@ FeeResult solveWithFactor(const SoilParams& soil, const WedgeInput& in, double s
       // Weight term: triangular pressure, resultant at 1/3 from the tip; the other terms are
       // uniform along the blade (1/2). All terms share cos(delta'), so their normal parts are
       // in the ratio of their F parts (docs/wedge_physics.md).
-      if (F_fee > 0.0)
+      if (F_fee > 0.0) {
+        r.weight_share = std::clamp(F_weight / F_fee, 0.0, 1.0);
         r.lever_fraction = std::clamp((F_weight / 3.0 + 0.5 * (F_fee - F_weight)) / F_fee, 0.0, 1.0);
+      }
     }
   }
   r.force_per_width = F;

@@ -65,6 +65,10 @@ struct FeeResult {
   /// uniform terms (cohesion, surcharge, adhesion) at 1/2 (docs/wedge_physics.md); 1/2 when
   /// the cap is used or F = 0. In [0, 1].
   double lever_fraction = 0.5;
+  /// Share of F carried by the weight term gamma d^2 N_gamma (the rest is uniform along the
+  /// blade) [-]; 0 when the cap is used or F = 0. The 3D caller needs it to place the force
+  /// on a buried tool, whose contact is only part of the submerged segment.
+  double weight_share = 0.0;
   // Added by the fee implementation (solveFeeWithVelocity only; solveFee leaves the defaults).
   double v_w = 0.0;              ///< a of v_b = a i_w + b i_b: the wedge's speed along i_w [m/s]
   double beta_velocity = 0.0;    ///< the beta the velocity was decomposed with [rad]

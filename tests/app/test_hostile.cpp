@@ -100,9 +100,10 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
     const fs::path s = sceneWith(dir, "dt.json", {{"dt", json::parse(dt)}, {"duration", 1.0}});
     expectRefused(runLimited("run " + q(s) + out, dir), {"dt", "at most 10000000 steps"}, dir);
   }
-  {  // 10^7 steps is within the cap but its in-memory log is estimated at ~60 GB
+  {  // 10^7 steps is within the cap; forces.json streams to disk, but the timing rows kept for
+     // summary.json's medians are estimated at 256 B per step, 2.56 GB
     const fs::path s = sceneWith(dir, "long.json", {{"dt", 1e-5}, {"duration", 100.0}});
-    expectRefused(runLimited("run " + q(s) + out + " --max-memory 1G", dir), {"--max-memory", "step log", "dt, duration"}, dir);
+    expectRefused(runLimited("run " + q(s) + out + " --max-memory 1G", dir), {"--max-memory", "step timings", "dt, duration"}, dir);
   }
   {  // dx 0.001 over 100 m x 100 m: 10^10 vertices passed the block guard, then std::bad_alloc
     const fs::path s = sceneWith(dir, "huge_grid.json", {{"grid", {{"dx", 0.001}, {"min", {-50, -50, -1}}, {"max", {50, 50, 0.5}}}}});

@@ -105,11 +105,12 @@ TEST_CASE("flat cut: the pitch moment about the cutting edge is each FEE term's 
   // adhesion; Q = 0). Each term's force acts normal to the blade as F_t cos(delta') (plus
   // its tangential part along the blade, which has no moment about the edge) at its own
   // resultant, a fraction lambda_t of the submerged length l = d / sin(rho) up from the edge.
-  // The model's choice (docs/model.md section 5, cutting_model.cpp: "the middle of the part of the tool line that is
-  // in the soil"): lambda = 1/2 for every term. [If the weight term moves to its triangular
-  // resultant (lambda_gamma = 1/3), change kLeverWeight.] About the edge (the pose origin,
-  // width axis +y) the soil pushes the blade back: M_y = -w l cos(delta') sum_t lambda_t F_t.
-  constexpr double kLeverWeight = 0.5, kLeverCohesion = 0.5, kLeverAdhesion = 0.5;
+  // The model's choice (docs/wedge_physics.md): the weight term's pressure is triangular
+  // (zero at the surface, largest at the tip), its resultant at lambda = 1/3 from the tip; the
+  // cohesion and adhesion terms are uniform along the blade, lambda = 1/2. About the edge (the
+  // pose origin, width axis +y) the soil pushes the blade back:
+  // M_y = -w l cos(delta') sum_t lambda_t F_t.
+  constexpr double kLeverWeight = 1.0 / 3.0, kLeverCohesion = 0.5, kLeverAdhesion = 0.5;
   SoilParams soil;
   soil.c = 4000.0;   // [Pa]
   soil.ca = 1500.0;  // [Pa]
@@ -135,8 +136,11 @@ TEST_CASE("flat cut: the pitch moment about the cutting edge is each FEE term's 
     // 3% for the force (the flat tests) and dx / (4 d) for the lever (edge and surface
     // each resolved to dx/4 in depth): 4.25% at d = 1 m.
     CHECK(std::abs(r.torque.y() - expected) <= (0.03 + kDx / (4 * d)) * std::abs(expected));
-    // The lever alone, against the model's own normal force: M_y = -N l / 2 to dx / (4 d).
-    CHECK(std::abs(r.torque.y() + r.normal * l / 2) <= kDx / (4 * d) * std::abs(r.normal * l / 2));
+    // The lever alone, against the model's own normal force and the 2D lever of the same
+    // terms: M_y = -N l lambda, lambda = (lambda_g F_g + lambda_c F_c + lambda_a F_a) / F, to
+    // dx / (4 d).
+    const double lambda = (kLeverWeight * Fg + kLeverCohesion * Fc + kLeverAdhesion * Fa) / ref.force_per_width;
+    CHECK(std::abs(r.torque.y() + r.normal * l * lambda) <= kDx / (4 * d) * std::abs(r.normal * l * lambda));
   }
 }
 
@@ -217,9 +221,13 @@ TEST_CASE("fully buried tool: the wedge runs to the surface, the contact covers 
     CHECK(s.depth == doctest::Approx(0.7).scale(0).epsilon(0.02));
     CHECK(s.rho == doctest::Approx(deg(90)).scale(0).epsilon(0.01));
     // Both ends of the contact (the tip, the top of P_t) resolved to dx/4: the length to dx/2,
-    // its middle (the application point, the moment arm) to dx/4.
+    // the application point (the moment arm) to dx/4. Cohesionless soil without adhesion:
+    // only the weight term acts, its pressure grows linearly with depth below the surface
+    // (docs/wedge_physics.md), so on the contact from 0.3 m to 0.7 m deep its resultant lies
+    // at the trapezoid's centroid depth (2/3) (0.7^3 - 0.3^3) / (0.7^2 - 0.3^2) = 0.5267 m.
     CHECK(std::abs(s.submerged_length - 0.4) <= kDx / 2);
-    CHECK(std::abs(s.application_point.z() - (-0.5)) <= kDx / 4);
+    const double z_resultant = -(2.0 / 3.0) * (0.343 - 0.027) / (0.49 - 0.09);
+    CHECK(std::abs(s.application_point.z() - z_resultant) <= kDx / 4);
   }
   CHECK(r.force.x() < 0.0);
 }

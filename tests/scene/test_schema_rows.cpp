@@ -115,6 +115,13 @@ TEST_CASE("every row's default is its member in a default-constructed Scene") {
     // A constant default outside the arrays can only come from the struct (through `get`).
     if (!k.default_value.is_null()) REQUIRE(k.get);
     if (!k.get || k.required || k.kind == schema::Kind::ObjectArray) continue;
+    // A default derived from other keys (particles.density = soil.gamma / |gravity|) has no
+    // constant; tests/sim/test_particle_density.cpp checks it.
+    if (k.derive) {
+      CHECK(k.default_value.is_null());
+      CHECK(!k.default_text.empty());
+      continue;
+    }
     Scene d;
     if (!k.when_key.empty()) schema::find(k.when_key)->set(d, k.when_values.front(), "");
     CHECK(k.get(d) == k.default_value);

@@ -165,11 +165,13 @@ TEST_CASE("dynamic tool: a drive well above the resistance accelerates with (dri
   CHECK(std::abs(a_mean - a_expected) <= 0.03 * a_expected);
 }
 
-TEST_CASE("dynamic tool: an oblique drive (30 and 45 deg to the cutting direction) slides freely along the blade") {
-  // The FEE of a symmetric flat cut has no component along the blade's width (each slice's
-  // wedge lies in its own (h, u) plane), so the constraint's width-axis bound is ~0: the drive's
-  // component along the width axis accelerates the plate freely, D sin(theta) / m, while the
-  // component along the cut meets the FEE resistance, (D cos(theta) - R) / m.
+TEST_CASE("dynamic tool: an oblique drive (30 and 45 deg to the cutting direction) is resisted by |F| against its motion") {
+  // The one-sided failure constraint (docs/wedge_physics.md, docs/model.md section 8): the
+  // soil resists with up to |F| (the previous step's FEE force) in any direction that pushes
+  // into it, and cannot pull. A drive D well above |F| at theta to the cut: the load that
+  // would halt the tool, -m v_free / dt with v_free = v + D dt / m, points against the motion
+  // (into the soil), exceeds |F| and is cut to |F|. So dv = (D - |F| v_free / |v_free|) dt / m:
+  // the plate slides sideways too, but against |F| along its own velocity, not freely.
   const SoilParams soil = loadSceneJson(tinyCutScene(), TERRACUT_TEST_DATA).soil;
   const double R = analyticResistance(soil);
   for (double theta_deg : {30.0, 45.0}) {
@@ -181,22 +183,18 @@ TEST_CASE("dynamic tool: an oblique drive (30 and 45 deg to the cutting directio
     const Track t = runDynamic(doc);
     const size_t n = t.position.size();
     REQUIRE(n == 11);
+    const Vec3 drive(D * std::cos(th), D * std::sin(th), 0.0);
     // Step 1 (no bound yet): free, along the drive.
-    CHECK(std::abs(t.velocity[1].x() - D * std::cos(th) / kMass * kDt) <= 1e-4 * D / kMass * kDt);
-    CHECK(std::abs(t.velocity[1].y() - D * std::sin(th) / kMass * kDt) <= 1e-4 * D / kMass * kDt);
+    CHECK((t.velocity[1] - drive / kMass * kDt).norm() <= 1e-4 * D / kMass * kDt);
     for (size_t k = 2; k < n; ++k) {
       INFO("step " << k);
       REQUIRE(t.active[k - 1] > 0);
-      // Every component: the constraint applies the previous step's FEE force.
-      const Vec3 expected = (Vec3(D * std::cos(th), D * std::sin(th), 0.0) + t.resistance[k - 1]) / kMass * kDt;
+      const Vec3 v_free = t.velocity[k - 1] + drive / kMass * kDt;
+      REQUIRE(v_free.dot(t.resistance[k - 1]) < 0.0);  // the motion pushes into the soil
+      const Vec3 expected = (drive - t.resistance[k - 1].norm() * v_free.normalized()) / kMass * kDt;
       const Vec3 dv = t.velocity[k] - t.velocity[k - 1];
-      CHECK(std::abs(dv.x() - expected.x()) <= 1e-3 * std::abs(expected.x()));
-      // Along the width the motor opposes the sliding with at most |F . e_w| (its bound),
-      // whatever the sign of the FEE's own F_y.
-      CHECK(std::abs(dv.y() - D * std::sin(th) / kMass * kDt) <=
-            std::abs(t.resistance[k - 1].y()) / kMass * kDt * (1 + 1e-3) + 1e-6 * D / kMass * kDt);
-      // ... and that bound is (almost) nothing: free sliding, 1%.
-      CHECK(std::abs(dv.y() - D * std::sin(th) / kMass * kDt) <= 0.01 * D * std::sin(th) / kMass * kDt);
+      // 1e-3 of the drive's dv: Bullet integrates in single precision.
+      CHECK((dv - expected).norm() <= 1e-3 * D / kMass * kDt);
     }
   }
 }
