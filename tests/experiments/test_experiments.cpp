@@ -151,7 +151,13 @@ TEST_CASE("bulldozer_dome: rho against the dome's slope, surcharge, one-sided mo
       for (const json& sl : s["slices"]) {
         if (!sl["active"].get<bool>() || sl["singular"].get<bool>()) continue;
         const Eigen::Vector3d a = vec(sl["line"][0]);
-        if (!flatAhead(a.x() - 0.2, a.x() + 3.5, a.y())) continue;
+        // The slice's march gathers samples within w_s / 2 + dx / 2 of its mid-plane
+        // (docs/model.md section 2), so its whole strip must be flat, not only its centre line:
+        // the slice next to the dome's rim (y = -0.55 m) sees the rim 0.05 m up at y = -0.45 m.
+        const double half = 0.5 * (0.1 + 0.1);  // w_s / 2 + dx / 2 at slice_width 0.1, dx 0.1 [m]
+        if (!flatAhead(a.x() - 0.2, a.x() + 3.5, a.y() - half) || !flatAhead(a.x() - 0.2, a.x() + 3.5, a.y()) ||
+            !flatAhead(a.x() - 0.2, a.x() + 3.5, a.y() + half))
+          continue;
         ++flat;
         worst = std::max(worst, std::abs(sl["rho_deg"].get<double>() - 60.0));
       }
@@ -192,19 +198,17 @@ TEST_CASE("bulldozer_dome: rho against the dome's slope, surcharge, one-sided mo
   }
 }
 
-TEST_CASE("bulldozer_dome: rho = 60 deg + the dome's slope over each slice's wedge (KNOWN FAILURE: look-ahead of the fixed slope window, issue 11)"
-          * doctest::should_fail()) {
+TEST_CASE("bulldozer_dome: rho = 60 deg + the dome's slope over each slice's wedge") {
   // The closed form on the dome, window-independent: rho is the angle inside the soil between
   // the tool line (60 deg to the horizontal) and the slope line L, so rho = 60 deg + alpha,
   // and a slope line fitted to the surface of the wedge (from the tool to its front,
   // d (cot rho + cot beta) ahead, plus a margin of 3 dx) has a slope between the smallest and
   // the largest slope of the analytic dome along that segment at the slice's y. Checked on
   // every active, regular slice, to the 1 deg of flat ground.
-  // Today's fixed window (cutting.slope_march = 3 m) fits terrain beyond the wedge's front:
-  // at dx = 0.1, 4604 of 27500 slices (5.5 s) fall outside the bracket, by up to 24 deg (rho 81 deg
-  // on flat ground 0.6 m before the dome's foot). The check is expected to fail until the
-  // window follows the wedge (issue 11); doctest's should_fail then turns its passing into a
-  // failure, the signal to drop the decorator.
+  // The fixed window (cutting.slope_window = "fixed", slope_march = 3 m) fits terrain beyond
+  // the wedge's front: at dx = 0.1, 4604 of 27500 slices (5.5 s) fell outside the bracket, by
+  // up to 24 deg (rho 81 deg on flat ground 0.6 m before the dome's foot). The window that
+  // follows the wedge (the default, docs/slope_estimation.md) is what makes this pass.
   const json f = runScene("bulldozer_dome", "--slices --set particles.enabled=false --set duration=5.5", "dome_rho");
   int total = 0, outside = 0;
   double worst = 0.0;
@@ -214,11 +218,14 @@ TEST_CASE("bulldozer_dome: rho = 60 deg + the dome's slope over each slice's wed
       const Eigen::Vector3d a = vec(sl["line"][0]), b = vec(sl["line"][1]);
       const double y = 0.5 * (a.y() + b.y());
       double lo = 1e9, hi = -1e9;
-      for (int i = 0; i <= 60; ++i) {
-        const double sd = domeSlopeDeg(a.x() + (b.x() + 0.3 - a.x()) * i / 60.0, y);
-        lo = std::min(lo, sd);
-        hi = std::max(hi, sd);
-      }
+      // Over the slice's strip (w_s / 2 + dx / 2 of its mid-plane, where its march gathers
+      // samples) as well as its centre line.
+      for (double dy : {-0.1, 0.0, 0.1})
+        for (int i = 0; i <= 60; ++i) {
+          const double sd = domeSlopeDeg(a.x() + (b.x() + 0.3 - a.x()) * i / 60.0, y + dy);
+          lo = std::min(lo, sd);
+          hi = std::max(hi, sd);
+        }
       const double rho = sl["rho_deg"].get<double>();
       const double excess = std::max({60.0 + lo - 1.0 - rho, rho - (60.0 + hi + 1.0), 0.0});
       ++total;
