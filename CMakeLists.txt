@@ -171,6 +171,9 @@ target_link_libraries(terracut PRIVATE terracut_sim terracut_batch terracut_rend
 
 install(TARGETS terracut RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY shaders/ DESTINATION ${CMAKE_INSTALL_DATADIR}/terracut/shaders)
+# The study's figure script, found next to the executable like the shaders (batch/study.h).
+configure_file(tools/plot_study.py ${PROJECT_BINARY_DIR}/plot_study.py COPYONLY)
+install(FILES tools/plot_study.py DESTINATION ${CMAKE_INSTALL_DATADIR}/terracut)
 
 # ---- layering check -------------------------------------------------------------------------
 # The transitive link closure of a target (terracut_* targets only).

@@ -127,6 +127,20 @@ RunSeries readSeries(const fs::path& run_dir) {
   return s;
 }
 
+// The figure script (tools/plot_study.py), found like the shaders: $TERRACUT_PLOT_STUDY, else
+// <exe dir>/../share/terracut/plot_study.py (an install), else <exe dir>/plot_study.py (the
+// build tree, where the build copies it). Empty when none exists.
+fs::path defaultPlotScript() {
+  if (const char* env = std::getenv("TERRACUT_PLOT_STUDY"); env && *env) return fs::path(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  for (const fs::path& p : {exe.parent_path() / ".." / "share" / "terracut" / "plot_study.py",
+                            exe.parent_path() / "plot_study.py"})
+    if (fs::is_regular_file(p, ec)) return p.lexically_normal();
+  return {};
+}
+
 RunSeries analyticFlatCut(const Scene& sc, const std::vector<double>& t) {
   auto unfit = [&](const std::string& why) {
     throw Error("reference analytic flat_cut does not apply to scene '" + sc.name + "': " + why);
@@ -445,9 +459,10 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
 
   if (opt.figures) {
     fs::path script = opt.plot_script;
-#ifdef TERRACUT_SOURCE_DIR
-    if (script.empty()) script = fs::path(TERRACUT_SOURCE_DIR) / "tools" / "plot_study.py";
-#endif
+    if (script.empty()) script = defaultPlotScript();
+    if (script.empty())
+      throw Error("study figures: tools/plot_study.py not found: set TERRACUT_PLOT_STUDY, install terracut "
+                  "(<prefix>/share/terracut/plot_study.py) or run it from its build tree (<build>/plot_study.py)");
     const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + fs::absolute(dir).string() + "'";
     const int st = std::system(cmd.c_str());
     if (st != 0) throw Error("study figures: '" + cmd + "' failed (exit " + std::to_string(WEXITSTATUS(st)) + ")");

@@ -36,6 +36,7 @@ RunSeries readSeries(const std::filesystem::path& run_dir);
 /// translated by v t, a Minkowski sum). Throws Error naming what makes the scene unfit
 /// (not a plate, not flat ground, not a straight cut along the plate's normal plane,
 /// particles on).
+std::filesystem::path defaultPlotScript();  ///< $TERRACUT_PLOT_STUDY or next to the executable; empty if none
 RunSeries analyticFlatCut(const Scene& scene, const std::vector<double>& t);
 
 /// Relative error of a run against the reference for one metric:
@@ -53,7 +54,7 @@ double fittedOrder(const std::vector<double>& h, const std::vector<double>& err)
 
 struct StudyOptions {
   bool figures = true;                   ///< run tools/plot_study.py (python3 + matplotlib)
-  std::filesystem::path plot_script;     ///< default: TERRACUT_SOURCE_DIR/tools/plot_study.py
+  std::filesystem::path plot_script;     ///< default: defaultPlotScript() (next to the executable)
   /// The plan whose reference, metrics and pareto_time judge the runs (null: the one in
   /// DIR/batch.json); the runs themselves always come from DIR/batch.json.
   nlohmann::json plan;
