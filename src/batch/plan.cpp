@@ -52,14 +52,15 @@ std::vector<std::string> Plan::runArgs(const RunSpec& run, const fs::path& out) 
   return a;
 }
 
-Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
-  const fs::path path = fs::absolute(path_in);
+namespace {
+
+/// Top-level keys, the base scene and the plain settings (set, repeats, render, timeout_s).
+void parseHeader(const json& doc, const fs::path& path, Plan& p) {
   if (!doc.is_object()) throw PlanError(path.string() + ": a plan must be a JSON object");
   for (auto it = doc.begin(); it != doc.end(); ++it)
     if (!kPlanKeys.count(it.key()))
       bad(path, it.key(), "unknown plan key (known: name, description, scene, set, product, runs, repeats, "
                           "render, timeout_s, slurm, reference, metrics, pareto_time)");
-  Plan p;
   p.path = path;
   p.document = doc;
   if (!doc.contains("scene") || !doc["scene"].is_string()) bad(path, "scene", "missing or not a string");
@@ -81,31 +82,36 @@ Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
     if (!doc["timeout_s"].is_number() || !(doc["timeout_s"].get<double>() >= 0)) bad(path, "timeout_s", "must be a number >= 0");
     p.timeout_s = doc["timeout_s"].get<double>();
   }
-  if (doc.contains("slurm")) {
-    const json& s = doc["slurm"];
-    if (!s.is_object()) bad(path, "slurm", "must be an object");
-    for (auto it = s.begin(); it != s.end(); ++it)
-      if (!kSlurmKeys.count(it.key())) bad(path, "slurm." + it.key(), "unknown key (known: time, mem, max_parallel, partition, extra)");
-    auto str = [&](const char* k, std::string& dst) {
-      if (!s.contains(k)) return;
-      if (!s[k].is_string()) bad(path, std::string("slurm.") + k, "must be a string");
-      dst = s[k].get<std::string>();
-    };
-    str("time", p.slurm.time);
-    str("mem", p.slurm.mem);
-    str("partition", p.slurm.partition);
-    if (s.contains("max_parallel")) {
-      if (!s["max_parallel"].is_number_integer() || s["max_parallel"].get<int>() < 0) bad(path, "slurm.max_parallel", "must be an integer >= 0");
-      p.slurm.max_parallel = s["max_parallel"].get<int>();
-    }
-    if (s.contains("extra")) {
-      if (!s["extra"].is_array()) bad(path, "slurm.extra", "must be a list of strings");
-      for (const auto& l : s["extra"]) {
-        if (!l.is_string()) bad(path, "slurm.extra", "must be a list of strings");
-        p.slurm.extra.push_back(l.get<std::string>());
-      }
+}
+
+/// The "slurm" object; each key keeps its default when absent.
+void parseSlurm(const json& s, const fs::path& path, SlurmSettings& out) {
+  if (!s.is_object()) bad(path, "slurm", "must be an object");
+  for (auto it = s.begin(); it != s.end(); ++it)
+    if (!kSlurmKeys.count(it.key())) bad(path, "slurm." + it.key(), "unknown key (known: time, mem, max_parallel, partition, extra)");
+  auto str = [&](const char* k, std::string& dst) {
+    if (!s.contains(k)) return;
+    if (!s[k].is_string()) bad(path, std::string("slurm.") + k, "must be a string");
+    dst = s[k].get<std::string>();
+  };
+  str("time", out.time);
+  str("mem", out.mem);
+  str("partition", out.partition);
+  if (s.contains("max_parallel")) {
+    if (!s["max_parallel"].is_number_integer() || s["max_parallel"].get<int>() < 0) bad(path, "slurm.max_parallel", "must be an integer >= 0");
+    out.max_parallel = s["max_parallel"].get<int>();
+  }
+  if (s.contains("extra")) {
+    if (!s["extra"].is_array()) bad(path, "slurm.extra", "must be a list of strings");
+    for (const auto& l : s["extra"]) {
+      if (!l.is_string()) bad(path, "slurm.extra", "must be a list of strings");
+      out.extra.push_back(l.get<std::string>());
     }
   }
+}
+
+/// The study keys: metrics, pareto_time and reference (checked in that order).
+void parseStudyKeys(const json& doc, const fs::path& path, Plan& p) {
   if (doc.contains("metrics")) {
     if (!doc["metrics"].is_array()) bad(path, "metrics", "must be a list");
     for (const auto& m : doc["metrics"]) {
@@ -131,8 +137,11 @@ Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
       bad(path, "reference." + r.begin().key(), "unknown reference kind (run, path, analytic)");
     p.reference = r;
   }
+}
 
-  // Expand: every combination of `product`, then every entry of `runs`, each over `set`.
+/// Expand: every combination of `product`, then every entry of `runs` (not yet merged with `set`);
+/// one empty combination when there are neither.
+std::vector<json> expandCombos(const json& doc, const fs::path& path) {
   std::vector<json> combos;
   if (doc.contains("product")) {
     const json& prod = doc["product"];
@@ -161,52 +170,68 @@ Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
     }
   }
   if (combos.empty()) combos.push_back(json::object());
-  auto addRun = [&](const json& c, bool reference_only) {
-    json o = p.set;
-    for (auto it = c.begin(); it != c.end(); ++it) o[it.key()] = it.value();
-    for (int r = 0; r < p.repeats; ++r) {
-      RunSpec s;
-      s.overrides = o;
-      s.repeat = r;
-      s.id = runId(o, r, p.repeats);
-      s.reference_only = reference_only;
-      bool dup = false;
-      for (const auto& e : p.runs) dup |= e.id == s.id;
-      if (dup) {
-        if (reference_only) return;  // the reference is already one of the runs
-        bad(path, "runs", "two runs with the same overrides " + o.dump());
-      }
-      s.index = int(p.runs.size());
-      p.runs.push_back(std::move(s));
-      if (reference_only) return;  // the reference is run once
-    }
-  };
-  for (const auto& c : combos) addRun(c, false);
-  if (p.reference.is_object() && p.reference.contains("run")) addRun(p.reference["run"], true);
+  return combos;
+}
 
-  if (validate_scenes) {
-    // Parse the base scene once; each run only re-applies its overrides.
-    std::ifstream in(p.scene);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    json base;
-    try {
-      base = json::parse(ss.str());
-    } catch (const std::exception& e) {
-      bad(path, "scene", p.scene.string() + " is not valid JSON: " + e.what());
+/// Append combination `c` over `set`, `repeats` times (a reference-only run once, and not at all
+/// when it already is one of the runs).
+void addRun(Plan& p, const fs::path& path, const json& c, bool reference_only) {
+  json o = p.set;
+  for (auto it = c.begin(); it != c.end(); ++it) o[it.key()] = it.value();
+  for (int r = 0; r < p.repeats; ++r) {
+    RunSpec s;
+    s.overrides = o;
+    s.repeat = r;
+    s.id = runId(o, r, p.repeats);
+    s.reference_only = reference_only;
+    bool dup = false;
+    for (const auto& e : p.runs) dup |= e.id == s.id;
+    if (dup) {
+      if (reference_only) return;  // the reference is already one of the runs
+      bad(path, "runs", "two runs with the same overrides " + o.dump());
     }
-    for (auto& r : p.runs) {
-      std::vector<std::string> sets;
-      for (auto it = r.overrides.begin(); it != r.overrides.end(); ++it) sets.push_back(setArgument(it.key(), it.value()));
-      try {
-        const Scene sc = loadSceneJson(base, p.scene.parent_path().string(), sets);
-        r.scene_hash = hex64(fnv1a64(resolvedJson(sc).dump()));
-      } catch (const std::exception& e) {
-        r.valid = false;
-        r.error = "run " + r.id + " " + r.overrides.dump() + ": " + e.what();
-      }
+    s.index = int(p.runs.size());
+    p.runs.push_back(std::move(s));
+    if (reference_only) return;  // the reference is run once
+  }
+}
+
+/// Resolve every run's scene: a bad override marks that run invalid instead of failing the plan.
+void validateScenes(Plan& p, const fs::path& path) {
+  // Parse the base scene once; each run only re-applies its overrides.
+  std::ifstream in(p.scene);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  json base;
+  try {
+    base = json::parse(ss.str());
+  } catch (const std::exception& e) {
+    bad(path, "scene", p.scene.string() + " is not valid JSON: " + e.what());
+  }
+  for (auto& r : p.runs) {
+    std::vector<std::string> sets;
+    for (auto it = r.overrides.begin(); it != r.overrides.end(); ++it) sets.push_back(setArgument(it.key(), it.value()));
+    try {
+      const Scene sc = loadSceneJson(base, p.scene.parent_path().string(), sets);
+      r.scene_hash = hex64(fnv1a64(resolvedJson(sc).dump()));
+    } catch (const std::exception& e) {
+      r.valid = false;
+      r.error = "run " + r.id + " " + r.overrides.dump() + ": " + e.what();
     }
   }
+}
+
+}  // namespace
+
+Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
+  const fs::path path = fs::absolute(path_in);
+  Plan p;
+  parseHeader(doc, path, p);
+  if (doc.contains("slurm")) parseSlurm(doc["slurm"], path, p.slurm);
+  parseStudyKeys(doc, path, p);
+  for (const auto& c : expandCombos(doc, path)) addRun(p, path, c, false);
+  if (p.reference.is_object() && p.reference.contains("run")) addRun(p, path, p.reference["run"], true);
+  if (validate_scenes) validateScenes(p, path);
   return p;
 }
 

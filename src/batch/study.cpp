@@ -237,50 +237,49 @@ std::string fmt(double x, const char* f = "%.4g") {
   return b;
 }
 
-}  // namespace
-
-json buildStudy(const fs::path& dir, const StudyOptions& opt) {
-  const json batch = readBatchJson(dir);
-  const json manifest = collect(dir);
-  const json& plan = opt.plan.is_object() ? opt.plan : batch["plan"];
-  std::vector<std::string> metrics;
-  if (plan.contains("metrics"))
-    for (const auto& m : plan["metrics"]) metrics.push_back(m);
-  if (metrics.empty()) metrics = {"normal_rms", "tangential_rms", "normal_peak", "removed_volume"};
-  if (!plan.contains("reference")) throw PlanError("study: the plan has no \"reference\"");
-  const json& refspec = plan["reference"];
-
-  // The reference: one run of the batch, a finished run folder, or the analytic flat cut.
-  RunSeries ref;
-  std::string ref_id;
+/// The study's reference as resolved from the plan.
+struct Reference {
+  RunSeries series;      ///< empty when analytic (computed per run, on that run's times)
+  std::string id;        ///< the batch run that is the reference; empty otherwise
   bool analytic = false;
-  json ref_desc = refspec;
+  json desc;             ///< the plan's "reference", plus what it resolved to
+};
+
+/// The reference: one run of the batch, a finished run folder, or the analytic flat cut.
+Reference resolveReference(const fs::path& dir, const json& batch, const json& manifest, const json& plan) {
+  const json& refspec = plan["reference"];
+  Reference ref;
+  ref.desc = refspec;
   if (refspec.contains("run")) {
     for (const auto& r : manifest["runs"]) {
       json o = plan.value("set", json::object());
       for (auto it = refspec["run"].begin(); it != refspec["run"].end(); ++it) o[it.key()] = it.value();
-      if (r["overrides"] == o) ref_id = r["id"];
+      if (r["overrides"] == o) ref.id = r["id"];
     }
-    if (ref_id.empty()) throw Error("study: the reference run is not in the batch");
+    if (ref.id.empty()) throw Error("study: the reference run is not in the batch");
     for (const auto& r : manifest["runs"])
-      if (r["id"] == ref_id && r["status"] != "ok")
-        throw Error("study: the reference run " + ref_id + " did not finish ok: " + r["error"].get<std::string>());
-    ref = readSeries(runDir(dir, ref_id));
-    ref_desc["id"] = ref_id;
+      if (r["id"] == ref.id && r["status"] != "ok")
+        throw Error("study: the reference run " + ref.id + " did not finish ok: " + r["error"].get<std::string>());
+    ref.series = readSeries(runDir(dir, ref.id));
+    ref.desc["id"] = ref.id;
   } else if (refspec.contains("path")) {
     fs::path p = refspec["path"].get<std::string>();
     if (p.is_relative()) p = fs::path(batch["plan_path"].get<std::string>()).parent_path() / p;
-    ref = readSeries(p);
-    ref_desc["resolved_path"] = p.string();
+    ref.series = readSeries(p);
+    ref.desc["resolved_path"] = p.string();
   } else {
-    analytic = true;
+    ref.analytic = true;
   }
+  return ref;
+}
 
-  // The Pareto figure's time: the paper's scope (carve + overlap + slope + fee) by default, or
-  // every phase ("pareto_time": "total", e.g. when particles are what is studied).
-  const std::string pareto_time = plan.value("pareto_time", "paper_scope");
+/// One row per run of the manifest: its errors against the reference, its cost, and whether it
+/// is on the Pareto front of (ms per step, first metric's error). An analytic reference's
+/// values are recorded in ref.desc from the first run.
+json scoreRuns(const fs::path& dir, const json& manifest, const std::vector<std::string>& metrics,
+               const std::string& pareto_time, Reference& ref) {
   json runs = json::array();
-  std::vector<double> xs, ys;  // ms per step (paper scope), first metric's error
+  std::vector<double> xs, ys;  // time per step [ms] (per pareto_time), first metric's error
   std::vector<size_t> rows;
   for (const auto& r : manifest["runs"]) {
     json e = {{"id", r["id"]}, {"overrides", r["overrides"]}, {"status", r["status"]}};
@@ -291,14 +290,14 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
     }
     const fs::path rd = runDir(dir, r["id"]);
     const RunSeries s = readSeries(rd);
-    RunSeries rs = ref;
-    if (analytic) {
+    RunSeries rs = ref.series;
+    if (ref.analytic) {
       const Scene sc = loadSceneJson(readJsonFile(rd / "scene.resolved.json"), rd.string());
       rs = analyticFlatCut(sc, s.t);
       if (runs.empty()) {
-        ref_desc["normal_N"] = rs.normal.empty() ? 0.0 : rs.normal.front();
-        ref_desc["tangential_N"] = rs.tangential.empty() ? 0.0 : rs.tangential.front();
-        ref_desc["removed_volume_m3"] = rs.removed.empty() ? 0.0 : rs.removed.back();
+        ref.desc["normal_N"] = rs.normal.empty() ? 0.0 : rs.normal.front();
+        ref.desc["tangential_N"] = rs.tangential.empty() ? 0.0 : rs.tangential.front();
+        ref.desc["removed_volume_m3"] = rs.removed.empty() ? 0.0 : rs.removed.back();
       }
     }
     json errs = json::object();
@@ -307,7 +306,7 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
     e["ms_per_step"] = {{"paper_scope", r["metrics"]["paper_scope_ms_per_step"]},
                         {"total", r["metrics"]["total_ms_per_step"]}};
     e["wall_s"] = r["wall_s"];
-    const bool is_ref = !ref_id.empty() && r["id"] == ref_id;
+    const bool is_ref = !ref.id.empty() && r["id"] == ref.id;
     e["reference"] = is_ref;
     if (!is_ref) {
       xs.push_back(r["metrics"][pareto_time == "total" ? "total_ms_per_step" : "paper_scope_ms_per_step"].get<double>());
@@ -319,75 +318,77 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
     runs.push_back(e);
   }
   for (size_t k : paretoFront(xs, ys)) runs[rows[k]]["pareto"] = true;
+  return runs;
+}
 
-  // The default settings' place: a run whose value on every product axis is the base scene's.
-  if (plan.contains("product")) {
-    const json base = resolvedJson(loadScene(batch["scene"].get<std::string>()));
-    for (auto& e : runs) {
-      if (!e.contains("errors")) continue;
-      bool is_default = true;
-      for (auto ax = plan["product"].begin(); ax != plan["product"].end() && is_default; ++ax) {
-        std::string ptr = "/" + ax.key();
-        for (auto& c : ptr)
-          if (c == '.') c = '/';
-        const json::json_pointer jp(ptr);
-        if (!base.contains(jp) || !e["overrides"].contains(ax.key())) {
-          is_default = false;
-          continue;
-        }
-        const json &b = base[jp], &v = e["overrides"][ax.key()];
-        is_default = (b.is_number() && v.is_number()) ? std::abs(b.get<double>() - v.get<double>()) < 1e-12 : b == v;
+/// The default settings' place: a run whose value on every product axis is the base scene's.
+void markDefaults(json& runs, const json& plan, const json& batch) {
+  const json base = resolvedJson(loadScene(batch["scene"].get<std::string>()));
+  for (auto& e : runs) {
+    if (!e.contains("errors")) continue;
+    bool is_default = true;
+    for (auto ax = plan["product"].begin(); ax != plan["product"].end() && is_default; ++ax) {
+      std::string ptr = "/" + ax.key();
+      for (auto& c : ptr)
+        if (c == '.') c = '/';
+      const json::json_pointer jp(ptr);
+      if (!base.contains(jp) || !e["overrides"].contains(ax.key())) {
+        is_default = false;
+        continue;
       }
-      e["default"] = is_default;
+      const json &b = base[jp], &v = e["overrides"][ax.key()];
+      is_default = (b.is_number() && v.is_number()) ? std::abs(b.get<double>() - v.get<double>()) < 1e-12 : b == v;
+    }
+    e["default"] = is_default;
+  }
+}
+
+/// Convergence: along every numeric axis of the product, the other axes held fixed.
+json convergence(const json& runs, const json& plan, const std::vector<std::string>& metrics) {
+  json conv = json::array();
+  for (auto ax = plan["product"].begin(); ax != plan["product"].end(); ++ax) {
+    bool numeric = ax.value().size() >= 2;
+    for (const auto& v : ax.value()) numeric &= v.is_number() && v.get<double>() > 0;
+    if (!numeric) continue;
+    std::map<std::string, std::vector<size_t>> groups;  // other overrides -> rows
+    for (size_t i = 0; i < runs.size(); ++i) {
+      if (!runs[i].contains("errors") || runs[i].value("reference", false)) continue;
+      if (!runs[i]["overrides"].contains(ax.key())) continue;
+      json other = json::object();  // the other product axes' values (set's keys are common)
+      for (auto k = plan["product"].begin(); k != plan["product"].end(); ++k)
+        if (k.key() != ax.key() && runs[i]["overrides"].contains(k.key())) other[k.key()] = runs[i]["overrides"][k.key()];
+      groups[other.dump()].push_back(i);
+    }
+    for (const auto& [other, idx] : groups) {
+      if (idx.size() < 2) continue;
+      for (const auto& m : metrics) {
+        std::vector<double> h, err;
+        json pts = json::array();
+        int floor_count = 0;
+        for (size_t i : idx) {
+          const json& y = runs[i]["errors"][m];
+          const double e = y.is_null() ? kNaN : y.get<double>();
+          pts.push_back({runs[i]["overrides"][ax.key()].get<double>(), y, runs[i]["ms_per_step"]["paper_scope"]});
+          // Errors at the grid's float round-off are exact results, not points of a power law.
+          if (e < kRoundOff) {
+            ++floor_count;
+            continue;
+          }
+          h.push_back(runs[i]["overrides"][ax.key()].get<double>());
+          err.push_back(e);
+        }
+        conv.push_back({{"axis", ax.key()}, {"fixed", json::parse(other)}, {"metric", m},
+                        {"order", num(fittedOrder(h, err))}, {"points_fitted", h.size()},
+                        {"points_at_round_off", floor_count}, {"points", pts}});
+      }
     }
   }
+  return conv;
+}
 
-  // Convergence: along every numeric axis of the product, the other axes held fixed.
-  json conv = json::array();
-  if (plan.contains("product"))
-    for (auto ax = plan["product"].begin(); ax != plan["product"].end(); ++ax) {
-      bool numeric = ax.value().size() >= 2;
-      for (const auto& v : ax.value()) numeric &= v.is_number() && v.get<double>() > 0;
-      if (!numeric) continue;
-      std::map<std::string, std::vector<size_t>> groups;  // other overrides -> rows
-      for (size_t i = 0; i < runs.size(); ++i) {
-        if (!runs[i].contains("errors") || runs[i].value("reference", false)) continue;
-        if (!runs[i]["overrides"].contains(ax.key())) continue;
-        json other = json::object();  // the other product axes' values (set's keys are common)
-        for (auto k = plan["product"].begin(); k != plan["product"].end(); ++k)
-          if (k.key() != ax.key() && runs[i]["overrides"].contains(k.key())) other[k.key()] = runs[i]["overrides"][k.key()];
-        groups[other.dump()].push_back(i);
-      }
-      for (const auto& [other, idx] : groups) {
-        if (idx.size() < 2) continue;
-        for (const auto& m : metrics) {
-          std::vector<double> h, err;
-          json pts = json::array();
-          int floor_count = 0;
-          for (size_t i : idx) {
-            const json& y = runs[i]["errors"][m];
-            const double e = y.is_null() ? kNaN : y.get<double>();
-            pts.push_back({runs[i]["overrides"][ax.key()].get<double>(), y, runs[i]["ms_per_step"]["paper_scope"]});
-            // Errors at the grid's float round-off are exact results, not points of a power law.
-            if (e < kRoundOff) {
-              ++floor_count;
-              continue;
-            }
-            h.push_back(runs[i]["overrides"][ax.key()].get<double>());
-            err.push_back(e);
-          }
-          conv.push_back({{"axis", ax.key()}, {"fixed", json::parse(other)}, {"metric", m},
-                          {"order", num(fittedOrder(h, err))}, {"points_fitted", h.size()},
-                          {"points_at_round_off", floor_count}, {"points", pts}});
-        }
-      }
-    }
-
-  json study = {{"reference", ref_desc}, {"metrics", metrics}, {"pareto_metric", metrics.front()}, {"pareto_time", pareto_time},
-                {"runs", runs}, {"convergence", conv}};
-  writeTextAtomic(dir / "study.json", study.dump(1) + "\n");
-
-  // study.csv and study.md: one row per run.
+/// study.csv and study.md: one row per run (study.md also lists the fitted orders).
+void writeTables(const fs::path& dir, const json& runs, const json& conv, const json& plan,
+                 const std::vector<std::string>& metrics) {
   std::ostringstream csv, md;
   csv << "id,overrides,status";
   md << "| run | overrides | " ;
@@ -424,7 +425,7 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
       csv << ',' << (y.is_null() ? "" : fmt(y.get<double>(), "%.6g"));
       md << (y.is_null() ? "-" : fmt(100.0 * y.get<double>(), "%.2f") + " %") << " | ";
     }
-    const double ps = e["ms_per_step"]["paper_scope"], tot = e["ms_per_step"]["total"];
+    const double ps = e["ms_per_step"]["paper_scope"], tot = e["ms_per_step"]["total"];  // [ms]
     csv << ',' << fmt(ps, "%.6g") << ',' << fmt(tot, "%.6g") << ',' << (e["pareto"].get<bool>() ? "true" : "false")
         << ',' << (e["reference"].get<bool>() ? "true" : "false") << '\n';
     md << fmt(ps, "%.2f") << " | " << fmt(tot, "%.2f") << " | "
@@ -442,16 +443,45 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
   }
   writeTextAtomic(dir / "study.csv", csv.str());
   writeTextAtomic(dir / "study.md", md.str());
+}
 
-  if (opt.figures) {
-    fs::path script = opt.plot_script;
+/// Figures: the plot script (default tools/plot_study.py) run on the written study folder;
+/// its failure fails the study, so a missing figure is never silent.
+void plotFigures(const fs::path& dir, const StudyOptions& opt) {
+  fs::path script = opt.plot_script;
 #ifdef TERRACUT_SOURCE_DIR
-    if (script.empty()) script = fs::path(TERRACUT_SOURCE_DIR) / "tools" / "plot_study.py";
+  if (script.empty()) script = fs::path(TERRACUT_SOURCE_DIR) / "tools" / "plot_study.py";
 #endif
-    const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + fs::absolute(dir).string() + "'";
-    const int st = std::system(cmd.c_str());
-    if (st != 0) throw Error("study figures: '" + cmd + "' failed (exit " + std::to_string(WEXITSTATUS(st)) + ")");
-  }
+  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + fs::absolute(dir).string() + "'";
+  const int st = std::system(cmd.c_str());
+  if (st != 0) throw Error("study figures: '" + cmd + "' failed (exit " + std::to_string(WEXITSTATUS(st)) + ")");
+}
+
+}  // namespace
+
+json buildStudy(const fs::path& dir, const StudyOptions& opt) {
+  const json batch = readBatchJson(dir);
+  const json manifest = collect(dir);
+  const json& plan = opt.plan.is_object() ? opt.plan : batch["plan"];
+  std::vector<std::string> metrics;
+  if (plan.contains("metrics"))
+    for (const auto& m : plan["metrics"]) metrics.push_back(m);
+  if (metrics.empty()) metrics = {"normal_rms", "tangential_rms", "normal_peak", "removed_volume"};
+  if (!plan.contains("reference")) throw PlanError("study: the plan has no \"reference\"");
+  Reference ref = resolveReference(dir, batch, manifest, plan);
+
+  // The Pareto figure's time: the paper's scope (carve + overlap + slope + fee) by default, or
+  // every phase ("pareto_time": "total", e.g. when particles are what is studied).
+  const std::string pareto_time = plan.value("pareto_time", "paper_scope");
+  json runs = scoreRuns(dir, manifest, metrics, pareto_time, ref);
+  if (plan.contains("product")) markDefaults(runs, plan, batch);
+  const json conv = plan.contains("product") ? convergence(runs, plan, metrics) : json::array();
+
+  json study = {{"reference", ref.desc}, {"metrics", metrics}, {"pareto_metric", metrics.front()}, {"pareto_time", pareto_time},
+                {"runs", runs}, {"convergence", conv}};
+  writeTextAtomic(dir / "study.json", study.dump(1) + "\n");
+  writeTables(dir, runs, conv, plan, metrics);
+  if (opt.figures) plotFigures(dir, opt);
   return study;
 }
 
