@@ -22,8 +22,8 @@ start() {
   if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! command -v munged >/dev/null \
       || ! command -v sbatch >/dev/null; then
     echo "local_slurm: installing slurm-wlm and munge" >&2
-    if ! (apt-get install -y slurm-wlm munge >"$dir/apt.log" 2>&1 \
-          || (apt-get update >>"$dir/apt.log" 2>&1 && apt-get install -y slurm-wlm munge >>"$dir/apt.log" 2>&1)); then
+    if ! (DEBIAN_FRONTEND=noninteractive apt-get install -y -q slurm-wlm munge >"$dir/apt.log" 2>&1 \
+          || (apt-get update >>"$dir/apt.log" 2>&1 && DEBIAN_FRONTEND=noninteractive apt-get install -y -q slurm-wlm munge >>"$dir/apt.log" 2>&1)); then
       die "apt-get install slurm-wlm munge failed (see $dir/apt.log)"
     fi
   fi
