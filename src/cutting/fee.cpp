@@ -23,6 +23,7 @@
 #include "cutting/fee.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -167,7 +168,12 @@ Wedge makeWedge(const SoilParams& soil, const WedgeInput& in, double rho, double
 double wedgeSurcharge(const Wedge& w, double beta, double* dQ) {
   if (dQ) *dQ = 0.0;
   if (w.q_pressure == 0.0 && !w.profile) return w.Q;
-  const double sb = std::sin(beta), cb = std::cos(beta);
+  return wedgeSurchargeAt(w, std::sin(beta), std::cos(beta), dQ);
+}
+
+double wedgeSurchargeAt(const Wedge& w, double sb, double cb, double* dQ) {
+  if (dQ) *dQ = 0.0;
+  if (w.q_pressure == 0.0 && !w.profile) return w.Q;
   const double l = w.d * (w.cot_rho + cb / sb);  // wedge length along L [m]
   double Q = w.Q + w.q_pressure * l, rate = w.q_pressure;
   if (w.profile) {
@@ -179,13 +185,42 @@ double wedgeSurcharge(const Wedge& w, double beta, double* dQ) {
 }
 
 double wedgeForce(const Wedge& w, double beta) {
-  const double sb = std::sin(beta), cb = std::cos(beta);
-  const double D = std::sin(w.beta_max - beta);
+  return wedgeForceAt(w, std::sin(beta), std::cos(beta), std::sin(w.beta_max - beta));
+}
+
+double wedgeForceAt(const Wedge& w, double sb, double cb, double D) {
   const double s_apb = w.s_ap * cb + w.c_ap * sb;  // sin(alpha + phi + beta)
   const double c_rpb = w.c_rp * cb - w.s_rp * sb;  // cos(rho + phi + beta)
-  const double Qb = wedgeSurcharge(w, beta, nullptr);
+  const double Qb = wedgeSurchargeAt(w, sb, cb, nullptr);
   const double A = (w.g2 * (w.cot_rho + cb / sb) + Qb) * s_apb + w.cdcos / sb - w.ka * c_rpb;
   return A / D;
+}
+
+void sampleWedgeForces(const Wedge& w, double lo, double step, double hi, int K, double* f) {
+  // Angle addition instead of three trig calls per sample: (sin, cos) of beta_k and of
+  // beta_max - beta_k turn by +-step each sample, re-anchored exactly every 16 samples (the
+  // recurrence's drift stays within a few ulp there; the refinement after the sampling
+  // evaluates F and its slope directly).
+  const double cs = std::cos(step), ss = std::sin(step);
+  double sb = 0.0, cb = 1.0, sx = 0.0, cx = 1.0;
+  for (int k = 0; k < K - 1; ++k) {
+    if (k % 16 == 0) {
+      const double beta = lo + step * k;
+      sb = std::sin(beta);
+      cb = std::cos(beta);
+      sx = std::sin(w.beta_max - beta);
+      cx = std::cos(w.beta_max - beta);
+    } else {
+      const double sb1 = sb * cs + cb * ss, cb1 = cb * cs - sb * ss;
+      const double sx1 = sx * cs - cx * ss, cx1 = cx * cs + sx * ss;
+      sb = sb1;
+      cb = cb1;
+      sx = sx1;
+      cx = cx1;
+    }
+    f[k] = wedgeForceAt(w, sb, cb, sx);
+  }
+  if (K > 0) f[K - 1] = wedgeForce(w, hi);
 }
 
 double wedgeSlope(const Wedge& w, double beta) {
@@ -241,17 +276,16 @@ double refineSide(const Wedge& w, double lo, double hi, double glo, double ghi) 
 /// multi-modal (a pile at some distance is a step in Q(beta)): every local minimum of the
 /// samples is refined by golden section over its two neighbouring intervals and the best
 /// refined value wins (never worse than the best sample).
-template <class At>
-double minimizeProfiled(const Wedge& w, int K, At&& at) {
-  std::vector<double> f(static_cast<size_t>(K));
-  for (int k = 0; k < K; ++k) f[size_t(k)] = wedgeForce(w, at(k));
+template <size_t K, class At>
+double minimizeProfiled(const Wedge& w, const std::array<double, K>& f, At&& at) {
   double best_x = at(0), best_f = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < K; ++k) {
-    const double fk = f[size_t(k)];
-    if (!(fk <= (k > 0 ? f[size_t(k) - 1] : fk)) || !(fk <= (k < K - 1 ? f[size_t(k) + 1] : fk))) continue;
-    const double x = goldenSection(w, at(std::max(k - 1, 0)), at(std::min(k + 1, K - 1)));
+  for (size_t k = 0; k < K; ++k) {
+    const double fk = f[k];
+    if (!(fk <= (k > 0 ? f[k - 1] : fk)) || !(fk <= (k < K - 1 ? f[k + 1] : fk))) continue;
+    const int ki = int(k);
+    const double x = goldenSection(w, at(std::max(ki - 1, 0)), at(std::min(ki + 1, int(K) - 1)));
     const double fx = wedgeForce(w, x);
-    const double xb = fx <= fk ? x : at(k), fb = std::min(fx, fk);
+    const double xb = fx <= fk ? x : at(ki), fb = std::min(fx, fk);
     if (fb < best_f) {
       best_f = fb;
       best_x = xb;
@@ -263,24 +297,25 @@ double minimizeProfiled(const Wedge& w, int K, At&& at) {
 }  // namespace
 
 double minimizeWedge(const Wedge& w) {
-  const int K = kBetaSamples;
+  constexpr int K = kBetaSamples;
   // The search interval: Eq. 2's poles and the wedge's positive area (betaUpperBound; rho
   // recovered from cot rho, atan2 gives it in (0, pi)).
   const double top = betaUpperBound(std::atan2(1.0, w.cot_rho), w.beta_max);
   const double lo = top * kEndMargin, hi = top * (1.0 - kEndMargin);
   const double step = (hi - lo) / (K - 1);
+  std::array<double, size_t(K)> f;
+  sampleWedgeForces(w, lo, step, hi, K, f.data());
   int best = -1;
   double f_best = std::numeric_limits<double>::infinity();
   for (int k = 0; k < K; ++k) {
-    const double f = wedgeForce(w, k == K - 1 ? hi : lo + step * k);
-    if (f < f_best) {  // NaN never wins; ties keep the first (deterministic)
-      f_best = f;
+    if (f[size_t(k)] < f_best) {  // NaN never wins; ties keep the first (deterministic)
+      f_best = f[size_t(k)];
       best = k;
     }
   }
   if (best < 0) return 0.5 * (lo + hi);  // every sample NaN: cannot happen for finite input
   auto at = [&](int k) { return k == K - 1 ? hi : lo + step * k; };
-  if (w.profile) return minimizeProfiled(w, K, at);
+  if (w.profile) return minimizeProfiled(w, f, at);
   const double m = at(best);
   const double gm = wedgeSlope(w, m);
   double cand = m;

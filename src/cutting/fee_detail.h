@@ -57,8 +57,15 @@ Wedge makeWedge(const SoilParams& soil, const WedgeInput& in, double rho, double
 /// Surcharge carried by the trial wedge beta [N/m]: Q + q_pressure l + profile(l),
 /// l = d (cot rho + cot beta); `dQ` (may be null) receives dQ/dbeta [N/m/rad].
 double wedgeSurcharge(const Wedge& w, double beta, double* dQ);
+/// The same with sin(beta) and cos(beta) given.
+double wedgeSurchargeAt(const Wedge& w, double sb, double cb, double* dQ);
 /// F(beta) [N/m], Eq. 1 before the cap and the clamp.
 double wedgeForce(const Wedge& w, double beta);
+/// The same with sin(beta), cos(beta) and D = sin(beta_max - beta) given.
+double wedgeForceAt(const Wedge& w, double sb, double cb, double D);
+/// f[k] = F(lo + k step) for k < K - 1 and f[K - 1] = F(hi): the minimiser's samples, with
+/// the sines and cosines advanced by angle addition (fee.cpp).
+void sampleWedgeForces(const Wedge& w, double lo, double step, double hi, int K, double* f);
 /// A' D - A D' [N/m]: dF/dbeta times D^2 > 0, so it has the sign of dF/dbeta.
 double wedgeSlope(const Wedge& w, double beta);
 /// The trial wedge: argmin of F over [eta, 1 - eta] beta_max (kBetaSamples samples, then a

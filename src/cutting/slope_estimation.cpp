@@ -135,15 +135,24 @@ bool probeSurfaceAbove(const SparseGrid& grid, const Vec3& from, const Vec3& up,
 }
 
 namespace {
-/// Per marching-cubes corner mask: the distinct neighbour cells across the sign-changing edges,
+/// Per marching-cubes corner mask: the distinct face neighbours across the sign-changing edges,
 /// in the order the march first reaches them (edge axis a, edge o along the other two axes,
-/// then the 3 other cells sharing the edge), so that skipping repeats gives the same queue as
-/// probing all 4 cells of every edge. At most 18 (the face and edge neighbours).
+/// then the 2 face neighbours sharing the edge), so that skipping repeats gives the same queue
+/// as probing the face neighbours of every edge. At most 6.
+/// The diagonal cell across an edge (the 4th cell sharing it) is left out: both face
+/// neighbours share that edge too, so they are surface cells, and every constraint of the
+/// march is convex in the cell centre (half-spaces of the tool plane and the march, the grid
+/// box, and the strip |s - s_mid| < w_s/2 + dx/2, which is at least 2 dx wide while the two
+/// face neighbours' s differ by at most sqrt(2) dx): whenever the cell and its diagonal
+/// neighbour pass, one face neighbour passes too. So the march reaches the same cells as
+/// through all 18 edge-sharing neighbours, with about half the probes. A strip narrower than
+/// sqrt(2) dx (w_s < 0.41 dx) breaks the argument: such frames use the full table (faces_only
+/// false), whose repeats are skipped in the same first-reached order.
 struct NeighbourTable {
   std::array<uint8_t, 256> count{};
   std::array<std::array<std::array<int8_t, 3>, 18>, 256> offset{};
   std::array<std::array<int16_t, 18>, 256> delta{};  ///< the offset as a page-local index step
-  NeighbourTable() {
+  explicit NeighbourTable(bool faces_only) {
     for (int mask = 0; mask < 256; ++mask) {
       std::array<bool, 27> seen{};
       int n = 0;
@@ -156,7 +165,11 @@ struct NeighbourTable {
           const int o1 = o & 1, o2 = (o >> 1) & 1;
           for (int p = 0; p < 4; ++p) {
             const int db = o1 - 1 + (p & 1), de = o2 - 1 + ((p >> 1) & 1);
+            // The cell itself, and the diagonal cell across the edge: that one is reached
+            // through either face neighbour, which shares the same sign-changing edge (see
+            // the table's comment).
             if (db == 0 && de == 0) continue;
+            if (faces_only && db != 0 && de != 0) continue;
             std::array<int8_t, 3> d{0, 0, 0};
             d[size_t(b)] = int8_t(db);
             d[size_t(e)] = int8_t(de);
@@ -172,9 +185,9 @@ struct NeighbourTable {
     }
   }
 };
-const NeighbourTable& neighbourTable() {
-  static const NeighbourTable table;
-  return table;
+const NeighbourTable& neighbourTable(bool faces_only) {
+  static const NeighbourTable faces(true), all(false);
+  return faces_only ? faces : all;
 }
 
 /// Pages kept before the cache is dropped (each holds 8^3 cells of 32 bytes: 2048 pages are
@@ -189,6 +202,7 @@ void SlopeEstimator::clearCache() {
   last_block_ = size_t(-1);
   last_page_ = -1;
   slots_.clear();
+  free_slots_.clear();
   step_ = 0;
   visit_counter_ = 0;
 }
@@ -212,6 +226,7 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
   options_ = options;
   const double dx = grid.dx();
   half_window_ = 0.5 * frame.slice_width + 0.5 * dx;
+  faces_only_ = 2.0 * half_window_ >= std::sqrt(2.0) * dx;  // see NeighbourTable
   march_margin_ = 0.5 * dx * frame.plane_normal.lpNorm<1>();
   sample_margin_ = march_margin_ + dx;
   ++step_;
@@ -299,7 +314,10 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
       if (li < kPage - 1 && lj < kPage - 1 && lk < kPage - 1) {
         // All corners in the page's own block (7/8 of the cells in each direction).
         const float* data = page.data[0];
-        if (!data) return;  // uniform: no surface
+        if (!data) {  // uniform: no surface
+          releaseSlot(c);
+          return;
+        }
         const float* p = data + (lk * kPage + lj) * kPage + li;
         for (int q = 0; q < 8; ++q) v[size_t(q)] = p[(q & 1) + ((q >> 1) & 1) * kPage + ((q >> 2) & 1) * kPage * kPage];
       } else {
@@ -315,14 +333,24 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
         c.mask = uint8_t(mask);
         c.flags = kSurface;
         if (c.slot < 0) {
-          c.slot = int32_t(slots_.size());
-          slots_.emplace_back();
-          slots_.back().corners = v;
+          if (free_slots_.empty()) {
+            c.slot = int32_t(slots_.size());
+            slots_.emplace_back();
+          } else {
+            c.slot = free_slots_.back();
+            free_slots_.pop_back();
+          }
+          slots_[size_t(c.slot)].corners = v;
+          slots_[size_t(c.slot)].valid = false;
         } else if (slots_[size_t(c.slot)].corners != v) {
           slots_[size_t(c.slot)].corners = v;
           slots_[size_t(c.slot)].valid = false;
         }
+      } else {
+        releaseSlot(c);
       }
+    } else {
+      releaseSlot(c);
     }
   }
   c.flags &= kSurface;
@@ -335,6 +363,12 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
     c.flags |= kMarchable;
     if (distance > sample_margin_) c.flags |= kSampleable;
   }
+}
+
+void SlopeEstimator::releaseSlot(Cell& c) {
+  if (c.slot < 0) return;
+  free_slots_.push_back(c.slot);
+  c.slot = -1;
 }
 
 int SlopeEstimator::cellId(int i, int j, int k) {
@@ -392,8 +426,23 @@ int SlopeEstimator::sampleOf(int cell_id) {
 
 void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
   const int seeded = visit_counter_++;  // marks the seeds (estimate() uses later visit ids)
+  // A seed must be marchable, so its centre lies within (-march_margin_, march] of the tool
+  // plane (touch()). The 8 cells around a vertex have centres at the vertex + dx (o - 1/2),
+  // o in {0,1}^3: their distances are the vertex's plus a constant per corner. Cells that
+  // are clearly outside that range (by more than 1e-9 m, far above the round-off of the two
+  // forms) are not touched at all: about half of them lie behind the plane.
+  const double dx = grid_->dx();
+  std::array<double, 8> corner_offset{};
+  for (int q = 0; q < 8; ++q) {
+    const Vec3 o((q & 1) - 0.5, ((q >> 1) & 1) - 0.5, ((q >> 2) & 1) - 0.5);
+    corner_offset[size_t(q)] = dx * o.dot(frame_->plane_normal);
+  }
+  constexpr double kSlack = 1e-9;  // [m]
   for (const RemovedSample& r : removed) {
+    const double base = frame_->planeDistance(r.position);
     for (int q = 0; q < 8; ++q) {
+      const double distance = base + corner_offset[size_t(q)];
+      if (distance <= -march_margin_ - kSlack || distance > options_.march + kSlack) continue;
       const int id = cellId(r.vertex.x() - 1 + (q & 1), r.vertex.y() - 1 + ((q >> 1) & 1),
                             r.vertex.z() - 1 + ((q >> 2) & 1));
       if (id < 0) continue;
@@ -433,7 +482,7 @@ SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fra
 
 template <class Visit>
 void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
-  const NeighbourTable& table = neighbourTable();
+  const NeighbourTable& table = neighbourTable(faces_only_);
   const int mask = cell(id).mask;
   const int page = id / kPageCells, local = id % kPageCells;
   const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
@@ -551,7 +600,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march) f(k);
     }
   };
-  // Asked for every neighbour probe (up to 18 per visited cell): computed once per cell and
+  // Asked for every neighbour probe (up to 6 per visited cell, 18 for strips under 0.41 dx): computed once per cell and
   // step (touch() clears the bits).
   auto wanted = [&](Cell& c) {
     if (!(c.flags & kWantedKnown)) {

@@ -5,7 +5,9 @@
 //    8 cells around every vertex that lost volume this step (CarveResult::removed).
 // 2. March: breadth-first from the seeds to the cells sharing a sign-changing edge (the paper:
 //    "the vertices incident to such an edge have a negative and a positive signed distance
-//    value"), in a fixed neighbour order, while the cell stays
+//    value"), in a fixed neighbour order (through the face neighbours sharing such an edge,
+//    which reaches the same cells with half the probes: NeighbourTable in the .cpp), while the
+//    cell stays
 //      - in the slice: |s(centre) - s_mid| < w_s/2 + dx/2 (a cell half-way into the strip
 //        still belongs to it, and a strip narrower than a cell still sees one column),
 //      - in front of the tool plane: the cell reaches into the front half-space, i.e. its
@@ -157,7 +159,7 @@ double gridValueTrilinear(const SparseGrid& grid, const Vec3& p);
 ///   stored ones. The carve rewrites only the blocks around the tool, so most cells are reused.
 /// - What depends on the frame (s, distance to the tool plane, flags, weight) is computed once
 ///   per step per cell touched, the weight once per sample (shared by overlapping windows).
-/// - The neighbours across the sign-changing edges come from a table per corner mask listing
+/// - The face neighbours across the sign-changing edges come from a table per corner mask listing
 ///   the distinct cells in first-reached order, and each slice starts from its own bucket of
 ///   seeds, so the queue and the order of the sums are those of probing every edge: the
 ///   result is bit-identical to the per-step recomputation (checked on flat, inclined, dome,
@@ -247,6 +249,7 @@ class SlopeEstimator {
   const SlicingFrame* frame_ = nullptr;
   SlopeOptions options_;
   double half_window_ = 0.0;     ///< w_s/2 + dx/2 [m]
+  bool faces_only_ = true;       ///< march through face neighbours only (slope_estimation.cpp, NeighbourTable)
   double march_margin_ = 0.0;    ///< 0.5 dx |n_t|_1: a cell whose centre is closer to the plane is cut by it [m]
   double sample_margin_ = 0.0;   ///< march_margin_ + dx [m]
   // Cache identity: the grid it was built from.
@@ -260,7 +263,28 @@ class SlopeEstimator {
   Cell& cell(int id) { return pages_[size_t(id) / kPageCells].cells[size_t(id) % kPageCells]; }
   size_t last_block_ = size_t(-1);      ///< cellId's last block and its page (neighbours share it)
   int last_page_ = -1;
-  std::vector<Slot> slots_;
+  /// Slots in chunks that never move, so that growth copies nothing (the store grows with the
+  /// surface the march has seen: about 200 slots per step in experiments/flat_cut.json).
+  struct SlotStore {
+    static constexpr size_t kChunk = 4096;
+    std::vector<std::unique_ptr<Slot[]>> chunks;
+    size_t count = 0;
+    Slot& operator[](size_t i) { return chunks[i / kChunk][i % kChunk]; }
+    size_t size() const { return count; }
+    void clear() {
+      chunks.clear();
+      count = 0;
+    }
+    void emplace_back() {
+      if (count % kChunk == 0) chunks.push_back(std::make_unique<Slot[]>(kChunk));
+      ++count;
+    }
+  };
+  SlotStore slots_;
+  /// Slots of cells that a later touch found no longer on the surface, reused before the
+  /// store grows (cells left behind the tool are not touched again and keep theirs).
+  std::vector<int32_t> free_slots_;
+  void releaseSlot(Cell& c);
   int32_t step_ = 0;
   int32_t visit_counter_ = 0;
   long touched_ = 0;
@@ -272,7 +296,7 @@ class SlopeEstimator {
   bool slice_seeds_built_ = false;
   void bucketSeeds();
   std::vector<int> queue_;
-  /// Calls visit(neighbour cell id) for the distinct cells across the sign-changing edges of
+  /// Calls visit(neighbour cell id) for the distinct face neighbours across the sign-changing edges of
   /// cell `id`, in the march order (touching them for this step).
   template <class Visit>
   void forEachNeighbour(int id, Visit&& visit);
