@@ -208,10 +208,13 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
 
 // ---- slope window per slice (docs/slope_estimation.md) --------------------------------------
 // "wedge": the reach l sin rho of the slice's wedge in its previous step; on a slice's first
-// step (or after a step without a wedge) from the tool depth and the Rankine angle: rho0 the
-// angle between the tool line and the horizontal h axis (flat ground assumed), d0 the extent
-// of the slice's P_t along the tool line times sin rho0, beta_R = pi/4 - phi/2, so the reach
-// is d0 (cot rho0 + cot beta_R) sin rho0.
+// step (or after a step without a wedge) that of the static wedge on flat ground: rho0 the
+// angle between the tool line and the horizontal h axis, d0 the extent of the slice's P_t
+// along the tool line plus one cell (P_t stops up to a cell short of the surface) times sin rho0, beta0 the static wedge's beta for (alpha 0, rho0, d0)
+// (solveStaticFee; the Rankine angle pi/4 - phi/2 where it is singular or inactive), so the
+// reach is d0 (cot rho0 + cot beta0) sin rho0. The Rankine angle alone is too steep for a
+// rough blade: a vertical one with delta 20 deg has beta0 = 16 deg against 27.5 deg, a wedge
+// 1.8x longer, which the first window would cut off.
 std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double dx) const {
   const int n = st.frame.count();
   if (config_.slope_window == SlopeWindowMode::Fixed) {
@@ -228,8 +231,17 @@ std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double
       reach = it->second;
     } else {
       const SliceToolPoints& tp = st.tool_points[size_t(q)];
-      const double d0 = std::max(0.0, tp.top_t - tp.tip_t) * std::sin(rho0);
-      reach = d0 * (std::cos(rho0) + std::sin(rho0) / std::tan(beta_r));
+      // + dx: P_t stops up to a cell short of the surface (intersectToolLine).
+      const double d0 = std::max(0.0, tp.top_t - tp.tip_t + dx) * std::sin(rho0);
+      double beta0 = beta_r;
+      if (d0 > 0.0 && rho0 > 1e-6 && rho0 < std::numbers::pi - 1e-6) {
+        WedgeInput in;
+        in.rho = rho0;
+        in.depth = d0;
+        const FeeResult fr = solveStaticFee(soil_, in);
+        if (fr.active && !fr.singular && fr.beta > 1e-3) beta0 = fr.beta;
+      }
+      reach = d0 * (std::cos(rho0) + std::sin(rho0) / std::tan(beta0));
     }
     windows[size_t(q)] = wedgeWindow(reach, dx, config_.slope_margin, config_.slope_decay_fraction);
   }
@@ -349,8 +361,13 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
 // A regular beta (strictly inside (0, min(pi - (delta'+rho+phi), pi - rho)), not singular)
 // gives l = d (cot rho + cot beta). Otherwise (singular: no interval or the cap; beta at an
 // end of its interval) the wedge takes the slice's last regular beta, or the Rankine angle
-// pi/4 - phi/2, and l is at most the slice's march window along L (window.march / sin rho).
-// The slice's next slope window follows this footprint's reach l sin rho.
+// pi/4 - phi/2. Either way l is at most the slice's march window along L (window.march /
+// sin rho): the slope line describes the terrain inside the window only, so a wedge reaching
+// beyond it lies on ground the model has not seen (on a flank inclined near -phi a regular
+// minimum sits at beta of 0.4-3 deg, l = 8-139 m). The slice's next slope window follows
+// the unclipped reach l sin rho, grown by at most kWindowGrowth per step, so that a wedge
+// longer than its window is followed within a few steps while one step's degenerate wedge
+// cannot send the next march over the whole grid.
 void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, SliceRecord& rec) {
   constexpr double kAtBound = 1e-6;  // relative distance to an end counted as "at the bound"
   const double top = betaUpperBound(rec.rho, std::numbers::pi - (fr.delta_eff + rec.rho + soil_.phi));
@@ -366,10 +383,12 @@ void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, S
   beta = std::max(beta, kMinLineBeta);
   const double sin_rho = std::sin(rec.rho);
   double length = std::max(0.0, rec.depth * (std::cos(rec.rho) / sin_rho + 1.0 / std::tan(beta)));
-  if (!regular) length = std::min(length, st.windows[size_t(q)].march / sin_rho);
+  constexpr double kWindowGrowth = 2.0;  // [-]
+  const double march = st.windows[size_t(q)].march;
+  previous_reach_[rec.index] = std::min(length * sin_rho, kWindowGrowth * march);
+  length = std::min(length, march / sin_rho);
   rec.footprint_beta = beta;
   rec.wedge_length = length;
-  previous_reach_[rec.index] = length * sin_rho;
   const SliceGeometry& g = st.geometry[size_t(q)];
   rec.line_a = st.frame.to3D(rec.index, g.intersection);
   rec.line_b = rec.line_a + length * st.frame.dirTo3D(g.slope_dir);

@@ -433,6 +433,11 @@ FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot
   return solveWithFactor(soil, in, std::tanh(-soil.c1 * v_bw_dot_ib), v_bw_dot_ib);
 }
 
+FeeResult solveStaticFee(const SoilParams& soil, const WedgeInput& in) {
+  validate(soil, in);
+  return solveWithFactor(soil, in, 1.0, 0.0);
+}
+
 // The velocity effect needs b = v_bw . i_b, which depends on i_w(beta), while beta depends on
 // delta'(b). We look for the fixed point beta* = B(b(beta*)), B = the trial-wedge argmin:
 // 1. plain iteration beta <- B(b(beta)) from beta_guess (or from the static solution,

@@ -80,6 +80,9 @@ struct FeeResult {
 /// Solve one wedge with a given blade/wedge relative speed v_bw . i_b [m/s] (Eq. 3 applied
 /// directly; `terracut fee --v_bw`).
 FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot_ib);
+/// The static wedge: delta' = delta, no velocity effect (the wedge VelocityBeta::Static
+/// decomposes the velocity with; also a slice's first slope window, cutting_model.cpp).
+FeeResult solveStaticFee(const SoilParams& soil, const WedgeInput& in);
 
 /// Solve one wedge for a slice velocity v_b given in slice coordinates (h, u) [m/s]: the
 /// velocity is decomposed on (i_w(beta), i_b) by the reciprocal basis (Eq. 3) and beta and

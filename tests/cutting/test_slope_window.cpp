@@ -361,3 +361,44 @@ TEST_CASE("beta bound pi - rho: delta' < 0 and delta > phi (phi 20, delta 30, rh
     }
   }
 }
+
+TEST_CASE("a flank falling at nearly phi: regular wedges of a few degrees stay within their window, and the window grows at most 2x per step") {
+  // Flat ground, then a ramp falling at 33 deg (phi = 35 deg) 0.8 m ahead: on the ramp
+  // alpha + phi is 2 deg, Eq. 2's weight term stays finite as beta -> 0 and the minimum
+  // moves to small beta (a wedge tens of metres long over ground the window never saw).
+  SoilParams soil;
+  Ramp terrain(0.8, deg(33), -1.0);
+  PlateCut cut(terrain, Vec3(-1.0, -0.5, -2.6), Vec3(3.2, 0.5, 0.5), kDx, 0.6, 1.4, 0.05);
+  cut.place(platePose(deg(60), Vec3(0, 0, -0.25)));
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  std::vector<double> last_march(64, -1.0);
+  int beyond = 0, checked = 0;
+  for (int n = 0; n < 45; ++n) {
+    cut.move(Vec3(0.04, 0, 0), 1);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    REQUIRE(finiteSlices(r));
+    std::vector<double> march(64, -1.0);
+    for (const SliceRecord& s : r.slices) {
+      if (!s.active) continue;
+      CAPTURE(n);
+      CAPTURE(s.index);
+      const double sin_rho = std::sin(s.rho);
+      // The footprint never leaves the window...
+      CHECK(s.wedge_length * sin_rho <= s.window_march * (1.0 + 1e-12));
+      // ... while the FEE's own wedge may (count those steps: the scene must exercise it).
+      const double l_fee = s.depth * (std::cos(s.rho) / sin_rho + 1.0 / std::tan(s.beta));
+      if (!s.singular && !s.beta_at_bound && l_fee * sin_rho > s.window_march) ++beyond;
+      // The next window follows at most twice this one's march, plus its margin.
+      const size_t slot = size_t(s.index + 32);
+      REQUIRE(slot < march.size());
+      if (last_march[slot] > 0.0) CHECK(s.window_march <= 2.0 * last_march[slot] + cfg.slope_margin * kDx + 1e-12);
+      march[slot] = s.window_march;
+      ++checked;
+    }
+    last_march = march;
+  }
+  MESSAGE(checked << " slice-steps, " << beyond << " with the FEE's wedge beyond the window");
+  CHECK(checked > 100);
+  CHECK(beyond > 0);
+}
