@@ -21,6 +21,9 @@
 //   minimisation), else Q per slice (applySurcharge).
 // - Retreating slices: the passive force is gated on the approach speed (gateOnApproach)
 //   unless the step input turns it off (dynamic tools).
+// - Dynamic tool: Eq. 3 along the motion the tool attempts, at no less than the incipient
+//   speed (CuttingStepInput::attempted, incipientVelocity); the wedge's velocity from the
+//   tool's actual one.
 // - Slice force: toolForcePerWidth (docs/model.md section 5) times the slice's width (w_s clipped to the
 //   submerged width), mapped to 3D by the slice's (h, u) axes.
 // - Buried tool: when the march finds no surface sample in a slice and the soil continues
@@ -309,12 +312,21 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
     applySurcharge(input, rec.index, &in);
     const auto prev = previous_beta_.find(rec.index);
     const double guess = prev != previous_beta_.end() ? prev->second : -1.0;
-    FeeResult fr = solveFeeWithVelocity(soil_, in, frame.dirTo2D(rec.velocity), guess, config_.velocity_beta);
+    const Vec2 v_actual = frame.dirTo2D(rec.velocity);
+    Vec2 v_eq3 = v_actual;
+    if (input.attempted) {
+      const Vec3 v_try = sliceVelocity(input.attempted_velocity, input.attempted_angular_velocity,
+                                       input.pose.position, rec.centre, frame.width_axis);
+      v_eq3 = incipientVelocity(frame.dirTo2D(v_try), soil_.c1);
+    }
+    FeeResult fr = solveFeeWithVelocity(soil_, in, v_eq3, guess, config_.velocity_beta);
     if (input.gate_approach) fr = gateOnApproach(fr, soil_.c1);
     if (fr.active) previous_beta_[rec.index] = fr.beta;
     rec.Q = fr.Q;
     rec.application_point = applicationPoint(frame, rec.index, st.geometry[size_t(q)], fr);
-    rec.wedge_velocity = fr.v_w * frame.dirTo3D(failurePlaneUp(in.alpha, fr.beta_velocity));
+    // The wedge moves with the tool's actual motion (spawn velocity), not the attempted one.
+    const double v_w = input.attempted ? wedgeSpeed(v_actual, in.alpha, in.rho, fr.beta_velocity) : fr.v_w;
+    rec.wedge_velocity = v_w * frame.dirTo3D(failurePlaneUp(in.alpha, fr.beta_velocity));
     rec.beta = fr.beta;
     rec.delta_eff = fr.delta_eff;
     rec.v_bw = fr.v_bw;

@@ -29,7 +29,7 @@ struct SliceRecord {
   double beta = 0.0;             ///< failure angle [rad]
   double delta_eff = 0.0;        ///< delta' [rad]
   double Q = 0.0;                ///< surcharge per width the wedge carries, Q(beta) [N/m]
-  double v_bw = 0.0;             ///< v_bw . i_b [m/s]
+  double v_bw = 0.0;             ///< v_bw . i_b of Eq. 3 [m/s] (a dynamic tool: of the attempted motion)
   Vec3 velocity = Vec3::Zero();  ///< slice velocity projected on the slicing plane [m/s]
   Vec3 force = Vec3::Zero();     ///< force on the tool from this slice [N]
   /// where the slice force acts: tip + FeeResult::lever_fraction of the submerged segment
@@ -96,6 +96,15 @@ struct CuttingStepInput {
   /// for a dynamic tool: at rest it must still meet the full resistance, and its failure
   /// constraint already lets it retreat freely (sim/dynamic_tool.h).
   bool gate_approach = true;
+  /// A dynamic tool (issue 12 item 5, docs/wedge_physics.md "A dynamic tool at rest"): the
+  /// motion it attempts in the next step, v* = v + dt (drive / m + g) of its origin [m/s] and
+  /// w* [rad/s] (DynamicTool::attemptedVelocity). When set, Eq. 3 and its decomposition use
+  /// each slice's attempted velocity raised to at least incipientSpeed(c1) along its
+  /// direction (incipientVelocity) instead of `velocity`; `velocity` still gives
+  /// SliceRecord::velocity and the wedge's (spawn) velocity.
+  bool attempted = false;
+  Vec3 attempted_velocity = Vec3::Zero();          ///< [m/s]
+  Vec3 attempted_angular_velocity = Vec3::Zero();  ///< [rad/s]
 };
 
 /// Keeps what must persist between steps (each slice's previous beta).

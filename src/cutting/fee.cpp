@@ -335,6 +335,17 @@ double wedgeSpeed(const Vec2& v_b, double alpha, double rho, double beta) {
   return (v_b.x() * ib.y() - v_b.y() * ib.x()) / det;
 }
 
+double incipientSpeed(double c1) {
+  return c1 > 0.0 ? detail::kIncipientArgument / c1 : std::numeric_limits<double>::infinity();
+}
+
+Vec2 incipientVelocity(const Vec2& v_b, double c1) {
+  const double speed = v_b.norm();
+  if (!(c1 > 0.0) || !(speed > 0.0)) return v_b;
+  const double floor = incipientSpeed(c1);
+  return speed >= floor ? v_b : Vec2(v_b * (floor / speed));
+}
+
 FeeResult gateOnApproach(const FeeResult& r, double c1) {
   FeeResult g = r;
   if (!r.active) return g;

@@ -96,6 +96,18 @@ FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, con
 /// a = 0); the adhesion term c_a' d / sin rho (the blade dragging soil) is kept. c1 [s/m].
 FeeResult gateOnApproach(const FeeResult& r, double c1);
 
+/// Issue 12 item 5 (docs/wedge_physics.md "A dynamic tool at rest"): the slice velocity
+/// [m/s] at which Eq. 3 is evaluated for a motion that is only attempted (a dynamic tool at
+/// rest or slow): v_b itself when |v_b| >= incipientSpeed(c1), else v_b's direction at that
+/// speed. Eq. 3's tanh regularises the sign of the relative slip; the attempted speed's size
+/// is a numerical artefact (dt times the free acceleration), its direction is not. v_b
+/// unchanged for c1 = 0 (no velocity effect) or v_b = 0 (nothing attempted). c1 [s/m].
+Vec2 incipientVelocity(const Vec2& v_b, double c1);
+/// kIncipientArgument / c1 [m/s]: where tanh(c1 |v| b_hat) is within 4e-4 of the sign for a
+/// relative slip of at least 0.42 of the speed (b_hat, a horizontal push on a 60 deg blade);
+/// infinite for c1 = 0.
+double incipientSpeed(double c1);
+
 /// Upper end of the trial wedges' beta interval [rad]: min(beta_max_fee, pi - rho), with
 /// beta_max_fee = pi - (delta' + rho + phi) the pole of Eq. 2 and pi - rho the wedge's own
 /// geometry: the wedge (tool, slope line, failure plane) has angles rho, beta and

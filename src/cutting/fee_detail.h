@@ -24,6 +24,9 @@ inline constexpr double kMinRho = 1e-9;
 /// |sin(rho + beta)| below this: i_w and i_b are parallel and the reciprocal basis does not
 /// exist; b falls back to the orthogonal projection v_b . i_b.
 inline constexpr double kDegenerateBasis = 1e-12;
+/// c1 |v| at the incipient speed of an attempted motion (incipientSpeed = this / c1): 10,
+/// i.e. 0.1 m/s for the default c1 = 100 s/m, well below the paper's tool speeds (0.5-1 m/s).
+inline constexpr double kIncipientArgument = 10.0;
 /// Fixed point of the velocity effect: tolerance on beta [rad] and iteration limit.
 inline constexpr double kFixedPointTol = 1e-9;
 inline constexpr int kFixedPointMaxIter = 12;

@@ -83,18 +83,14 @@ ToolState DynamicTool::step(double dt) {
   const Vec3 torque_com = resist_torque_ + arm.cross(resist_force_);
   body.clearForces();
   const Vec3 drive_force = config_.drive_force + ext_force_;
-  const Vec3 drive_torque_com = config_.drive_torque + ext_torque_ + arm.cross(ext_force_);
-  // Bullet's step is semi-implicit Euler: v' = v + dt (f / m + g), w' = w + dt I^-1 tau.
+  const Vec3 drive_torque_com = driveTorqueCom();
   const double m = config_.mass;
-  const Vec3 v_free = eig(body.getLinearVelocity()) + dt * (drive_force / m + eig(body.getGravity()));
+  const Vec3 v_free = freeComVelocity(dt);
   applied_force_ = boundedMotor(-m * v_free / dt, resist_force_);
   applied_torque_ = Vec3::Zero();
   if (!config_.lock_rotation) {
-    const btMatrix3x3& bi = body.getInvInertiaTensorWorld();
-    Mat3 inv_inertia;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) inv_inertia(r, c) = bi[r][c];
-    const Vec3 w_free = eig(body.getAngularVelocity()) + dt * (inv_inertia * drive_torque_com);
+    const Mat3 inv_inertia = invInertiaWorld();
+    const Vec3 w_free = freeAngularVelocity(dt);
     applied_torque_ = boundedMotor(-(inv_inertia.inverse() * w_free) / dt, torque_com);
   }
   body.applyCentralForce(bt(drive_force + applied_force_));
@@ -111,6 +107,38 @@ ToolState DynamicTool::step(double dt) {
   state_.velocity = eig(body.getLinearVelocity()) + state_.angular_velocity.cross(state_.pose.position - c);
   return state_;
 }
+
+Vec3 DynamicTool::driveTorqueCom() const {
+  const Vec3 arm = state_.pose.position - state_.pose.toWorld(com_local_);  // origin relative to the centre of mass
+  return config_.drive_torque + ext_torque_ + arm.cross(ext_force_);
+}
+
+Mat3 DynamicTool::invInertiaWorld() const {
+  const btMatrix3x3& bi = bt_->body->getInvInertiaTensorWorld();
+  Mat3 inv_inertia;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) inv_inertia(r, c) = bi[r][c];
+  return inv_inertia;
+}
+
+// Bullet's step is semi-implicit Euler: v' = v + dt (f / m + g), w' = w + dt I^-1 tau.
+Vec3 DynamicTool::freeComVelocity(double dt) const {
+  const btRigidBody& body = *bt_->body;
+  const Vec3 drive_force = config_.drive_force + ext_force_;
+  return eig(body.getLinearVelocity()) + dt * (drive_force / config_.mass + eig(body.getGravity()));
+}
+
+Vec3 DynamicTool::freeAngularVelocity(double dt) const {
+  if (config_.lock_rotation) return Vec3::Zero();
+  return eig(bt_->body->getAngularVelocity()) + dt * (invInertiaWorld() * driveTorqueCom());
+}
+
+Vec3 DynamicTool::attemptedVelocity(double dt) const {
+  const Vec3 com = state_.pose.toWorld(com_local_);
+  return freeComVelocity(dt) + freeAngularVelocity(dt).cross(state_.pose.position - com);
+}
+
+Vec3 DynamicTool::attemptedAngularVelocity(double dt) const { return freeAngularVelocity(dt); }
 
 Vec3 DynamicTool::constraintForce() const { return applied_force_; }
 

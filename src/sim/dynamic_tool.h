@@ -13,6 +13,9 @@
 // likewise (c_h = -I w* / dt, bound |M_com|). Before issue 12 each tool axis was bounded by
 // |F . e_i| in both directions (resisting up to sqrt(3) |F|, also a retreating tool).
 //
+// The FEE that sets the bounds is evaluated for the motion the tool attempts in the next step
+// (attemptedVelocity; issue 12 item 5, docs/wedge_physics.md "A dynamic tool at rest"): a tool
+// at rest meets the resistance of the direction its drive pushes it, not Eq. 3 at v = 0.
 // The bounds come from the FEE result of the last step in which the tool cut (a halted tool
 // carves nothing, but the soil in front of it is still there and still needs the same force
 // to fail); they drop to zero when the tool moves without touching soil. At the very start
@@ -50,6 +53,15 @@ class DynamicTool {
   ToolState step(double dt);
 
   const ToolState& state() const { return state_; }
+  /// The motion the tool attempts in a step of dt [s] from its current state: the velocity
+  /// it would reach without the soil, under the drive, the external load of the last
+  /// setExternalLoad and gravity (unless hold_weight), v* = v + dt (drive / m + g); of the
+  /// tool origin [m/s] (v*_com + w* x (origin - com)) and angular [rad/s] (w* = w + dt I^-1 tau,
+  /// 0 with lock_rotation). step() bounds the soil's motor with these (the halting load is
+  /// -m v*_com / dt); the cutting model evaluates the FEE along them (issue 12 item 5,
+  /// docs/wedge_physics.md "A dynamic tool at rest").
+  Vec3 attemptedVelocity(double dt) const;
+  Vec3 attemptedAngularVelocity(double dt) const;
   /// Force [N] and torque about the origin [N m] that the constraint applied in the last step.
   Vec3 constraintForce() const;
   Vec3 constraintTorque() const;
@@ -66,6 +78,10 @@ class DynamicTool {
   Vec3 applied_torque_ = Vec3::Zero();  ///< soil torque about the centre of mass, last step [N m]
   struct Bullet;
   std::unique_ptr<Bullet> bt_;
+  Vec3 freeComVelocity(double dt) const;      ///< v*_com [m/s]
+  Vec3 freeAngularVelocity(double dt) const;  ///< w* [rad/s]
+  Vec3 driveTorqueCom() const;                ///< drive + external torque about the centre of mass [N m]
+  Mat3 invInertiaWorld() const;               ///< [1/(kg m^2)]
 };
 
 }  // namespace terracut

@@ -107,6 +107,15 @@ void Simulation::cuttingPhase(const Pose& previous) {
     in.gravity = scene_.gravity;
     in.surcharge_profile = surcharge_profiles_.empty() ? nullptr : &surcharge_profiles_;
     in.gate_approach = !dynamic_;  // issue 12: a dynamic tool at rest keeps its resistance
+    if (dynamic_) {
+      // Issue 12 item 5: the bound of the next step is the FEE of the motion the tool
+      // attempts in it (docs/wedge_physics.md "A dynamic tool at rest"). The external load
+      // in it is the last one set (the particles' of the previous step: they are stepped
+      // after this phase).
+      in.attempted = true;
+      in.attempted_velocity = dynamic_->attemptedVelocity(scene_.dt);
+      in.attempted_angular_velocity = dynamic_->attemptedAngularVelocity(scene_.dt);
+    }
     cutting_ = cutting_model_->evaluate(*grid_, carve_, in);
     timings_.add("overlap", cutting_.ms_overlap);
     timings_.add("slope", cutting_.ms_slope);

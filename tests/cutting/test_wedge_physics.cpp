@@ -316,3 +316,78 @@ TEST_CASE("3D: a blade pulled straight back feels no passive force; with the gat
   const CuttingResult held = model.evaluate(*f.cut.grid, f.cut.last, in);
   CHECK(held.normal > 0.0);
 }
+
+// ---- item 5: a dynamic tool at rest meets the resistance of the direction it is pushed ----
+
+TEST_CASE("incipient velocity: an attempted motion below kIncipientArgument / c1 keeps its direction at that speed") {
+  const double vr = incipientSpeed(100.0);
+  CHECK(vr == doctest::Approx(0.1).scale(0).epsilon(1e-15));  // 10 / (100 s/m)
+  const Vec2 dir = Vec2(3, -4).normalized();
+  for (double s : {1e-12, 1e-6, 0.01, 0.0999}) {
+    CAPTURE(s);
+    CHECK((incipientVelocity(s * dir, 100.0) - vr * dir).norm() < 1e-15);
+  }
+  CHECK(incipientVelocity(0.5 * dir, 100.0) == 0.5 * dir);  // above: unchanged
+  CHECK(incipientVelocity(Vec2::Zero(), 100.0) == Vec2::Zero());  // nothing attempted
+  CHECK(incipientVelocity(1e-6 * dir, 0.0) == 1e-6 * dir);        // c1 = 0: no velocity effect
+  // Continuous in the speed at the incipient speed itself.
+  CHECK((incipientVelocity(vr * (1 - 1e-12) * dir, 100.0) - incipientVelocity(vr * (1 + 1e-12) * dir, 100.0)).norm() <
+        1e-12);
+}
+
+TEST_CASE("dynamic tool at rest: the FEE along the attempted motion equals a kinematic tool's moving slowly that way") {
+  // The 60 deg plate 0.3 m deep in flat ground. "At rest": actual velocity 0, the attempted
+  // motion (docs/wedge_physics.md "A dynamic tool at rest") 1e-4 m/s along +x (dt times the
+  // free acceleration of a heavy tool). Reference: the same pose evaluated as a kinematic tool
+  // moving along +x at 0.1 m/s (the incipient speed: the same Eq. 3 input), 0.05 m/s and 1 m/s.
+  Flat f(deg(60), 0.3);
+  SoilParams soil;
+  auto evaluate = [&](const CuttingStepInput& in) {
+    CuttingModel model(soil, CuttingConfig{}, *f.cut.tool);
+    return model.evaluate(*f.cut.grid, f.cut.last, in);
+  };
+  CuttingStepInput rest = f.cut.input(Vec3::Zero());
+  rest.gate_approach = false;
+  rest.attempted = true;
+  rest.attempted_velocity = Vec3(1e-4, 0, 0);
+  const CuttingResult r = evaluate(rest);
+  REQUIRE(r.slices_active == 10);
+  for (const SliceRecord& s : r.slices) {
+    CHECK(s.velocity.norm() == 0.0);        // the record keeps the actual motion
+    CHECK(s.wedge_velocity.norm() == 0.0);  // and so does the wedge (spawn) velocity
+  }
+  const double F = r.force.norm();
+  for (double speed : {0.1, 0.05, 1.0}) {
+    CAPTURE(speed);
+    const CuttingResult k = evaluate(f.cut.input(Vec3(speed, 0, 0)));
+    REQUIRE(k.slices_active == 10);
+    const double tol = speed == 0.1 ? 1e-6 : 0.02;  // 0.05 m/s: tanh(c1 b) 0.98 (delta' 19.6 deg)
+    MESSAGE("at rest |F| " << F << " N, delta' " << r.delta_eff_mean / kDeg << " deg; kinematic at " << speed
+                           << " m/s: |F| " << k.force.norm() << " N, delta' " << k.delta_eff_mean / kDeg << " deg");
+    CHECK(relErr(F, k.force.norm()) < tol);
+    CHECK((r.force - k.force).norm() < tol * F);
+  }
+  // Before issue 12 item 5 the tool at rest was evaluated at v = 0: Eq. 3 gives delta' = 0 and
+  // the wedge of a frictionless blade, a smaller force than the one its drive must overcome.
+  CuttingStepInput zero = f.cut.input(Vec3::Zero());
+  zero.gate_approach = false;
+  const CuttingResult z = evaluate(zero);
+  CHECK(std::abs(z.delta_eff_mean) < 1e-12);
+  CHECK(z.force.norm() < 0.9 * F);
+  MESSAGE("evaluated at v = 0 instead: |F| " << z.force.norm() << " N");
+  // Continuous in the attempted speed (no jump between "at rest" and "moving slowly") and
+  // never NaN. An attempt of exactly 0 (the drive balances the loads) has no direction: Eq. 3
+  // at v = 0; the motor's halting load is 0 then, so the bound does not act.
+  double previous = F;
+  for (int i = 1; i <= 60; ++i) {
+    const double s = 0.005 * i;
+    CAPTURE(s);
+    rest.attempted_velocity = Vec3(s, 0, 0);
+    const CuttingResult q = evaluate(rest);
+    REQUIRE(std::isfinite(q.force.norm()));
+    CHECK(relErr(q.force.norm(), previous) < 2e-3);
+    previous = q.force.norm();
+  }
+  rest.attempted_velocity = Vec3::Zero();
+  CHECK(std::isfinite(evaluate(rest).force.norm()));
+}

@@ -368,3 +368,124 @@ TEST_CASE("dynamic tool: the failure bound is |F| along the motion, not |F . e_i
     CHECK(b.tool->state().velocity.x() == doctest::Approx(-0.5 * F / kMass * 10 * kDt).scale(0).epsilon(1e-4));
   }
 }
+
+// ---- issue 12 item 5: a dynamic tool at rest meets the resistance of the direction it is pushed ----
+namespace {
+
+/// |F| [N] of the 1 m plate's 2D wedge (rho, depth, alpha) pushed horizontally along +x at
+/// 1 m/s (cutting.velocity_beta static, the default): the FEE force for the motion a drive
+/// along +x attempts, computed independently of the 3D model.
+double feeAlongDrive(const SoilParams& soil, double alpha, double rho, double depth) {
+  WedgeInput in;
+  in.alpha = alpha;
+  in.rho = rho;
+  in.depth = depth;
+  const FeeResult r = solveFeeWithVelocity(soil, in, Vec2(1.0, 0.0), -1.0, VelocityBeta::Static);
+  REQUIRE(r.active);
+  REQUIRE_FALSE(r.singular);
+  return 1.0 * toolForcePerWidth(r, in).norm();
+}
+
+struct BoundTrack {
+  std::vector<double> speed, bound, moved;  ///< [m/s], |resistance bound| [N], |dx| of the step [m]
+  std::vector<double> vx;                   ///< [m/s]
+  std::vector<double> rho, depth, alpha;    ///< the step's logged wedge (0 when nothing was cut)
+  std::vector<bool> halted;
+};
+
+BoundTrack runBound(const json& doc) {
+  const Scene scene = loadSceneJson(doc, TERRACUT_TEST_DATA);
+  Simulation sim(scene);
+  BoundTrack t;
+  Vec3 p = sim.toolState().pose.position;
+  while (!sim.done()) {
+    sim.step();
+    const json& dyn = sim.lastRecord()["dynamics"];
+    const Vec3 b(dyn["resistance_force"][0].get<double>(), dyn["resistance_force"][1].get<double>(),
+                 dyn["resistance_force"][2].get<double>());
+    t.speed.push_back(sim.toolState().velocity.norm());
+    t.vx.push_back(sim.toolState().velocity.x());
+    t.bound.push_back(b.norm());
+    t.moved.push_back((sim.toolState().pose.position - p).norm());
+    p = sim.toolState().pose.position;
+    t.rho.push_back(sim.cutting().rho_mean);
+    t.depth.push_back(sim.cutting().depth_mean);
+    t.alpha.push_back(sim.cutting().alpha_mean);
+    t.halted.push_back(sim.dynamicTool()->halted());
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("dynamic tool at rest: a drive of 0.9 of the FEE force along it halts the plate and keeps it halted") {
+  // From rest, the plate's first step is free (documented one-step latency), then the soil's
+  // motor decelerates it at (|F| - D) / m until it stops, and it must stay stopped. The bound
+  // is the FEE of the motion the tool attempts, v* = v + dt D / m: with 2000 kg, dt D / m is
+  // 0.9 cm/s, below the incipient speed (0.1 m/s): Eq. 3 along +x at that speed, delta' = delta.
+  // (Evaluated with the tool's own velocity, as before, the last steps before the halt saw
+  // |v| < 1 cm/s, delta' -> 0 and a bound ~1/3 lower than the drive's: the plate crept on.)
+  const SoilParams soil = loadSceneJson(tinyCutScene(), TERRACUT_TEST_DATA).soil;
+  const double F0 = feeAlongDrive(soil, 0.0, M_PI / 3.0, 0.3);
+  for (double mass : {100.0, 2000.0}) {
+    CAPTURE(mass);
+    const double D = 0.9 * F0;
+    json doc = dynamicScene(D, mass > 1000.0 ? 1.5 : 0.6);
+    doc["tool"]["motion"]["mass"] = mass;
+    const BoundTrack t = runBound(doc);
+    const size_t n = t.speed.size();
+    // The halt: the first step after which the plate never moves again.
+    size_t halt = n;
+    while (halt > 0 && t.halted[halt - 1]) --halt;
+    REQUIRE(halt < n / 2);  // at least half of the run at rest
+    double travel = 0.0;
+    for (size_t k = 0; k < halt; ++k) travel += t.moved[k];
+    for (size_t k = halt; k < n; ++k) {
+      INFO("step " << k + 1);
+      CHECK(t.speed[k] < 1e-4);
+      CHECK(t.moved[k] < 1e-6);
+    }
+    // The bound that holds it: the FEE along the drive of the wedge it last cut (2D, 3%), above D.
+    size_t last_cut = halt;
+    while (last_cut > 0 && t.depth[last_cut - 1] == 0.0) --last_cut;
+    REQUIRE(last_cut > 0);
+    const size_t c = last_cut - 1;
+    const double F2d = feeAlongDrive(soil, t.alpha[c], t.rho[c], t.depth[c]);
+    MESSAGE(mass << " kg: halted after step " << halt << " (" << travel << " m), held " << n - halt
+                 << " steps; bound " << t.bound.back() << " N, 2D FEE along the drive " << F2d << " N (rho "
+                 << t.rho[c] * 180 / M_PI << " deg, depth " << t.depth[c] << " m), drive " << D << " N");
+    CHECK(std::abs(t.bound.back() - F2d) <= 0.03 * F2d);
+    CHECK(t.bound.back() > D);
+  }
+}
+
+TEST_CASE("dynamic tool at rest: a drive of 1.1 of the FEE force along it moves off with (drive - |F|) / m") {
+  const SoilParams soil = loadSceneJson(tinyCutScene(), TERRACUT_TEST_DATA).soil;
+  const double F0 = feeAlongDrive(soil, 0.0, M_PI / 3.0, 0.3);
+  for (double mass : {100.0, 2000.0}) {
+    CAPTURE(mass);
+    const double D = 1.1 * F0;
+    const int steps = mass > 1000.0 ? 30 : 12;
+    json doc = dynamicScene(D, steps * kDt);
+    doc["tool"]["motion"]["mass"] = mass;
+    const BoundTrack t = runBound(doc);
+    const size_t n = t.speed.size();
+    REQUIRE(n == size_t(steps));
+    // Steps 2..n: dv = (D - |F of the previous step|) / m dt along +x; the bound against the
+    // 2D FEE along the drive of each step's logged wedge (3%).
+    double bound_sum = 0.0;
+    for (size_t k = 1; k < n; ++k) {
+      INFO("step " << k + 1);
+      REQUIRE(t.depth[k - 1] > 0.0);
+      const double F2d = feeAlongDrive(soil, t.alpha[k - 1], t.rho[k - 1], t.depth[k - 1]);
+      CHECK(std::abs(t.bound[k - 1] - F2d) <= 0.03 * F2d);
+      bound_sum += t.bound[k - 1];
+      CHECK(t.vx[k] > t.vx[k - 1]);
+    }
+    const double a = (t.vx[n - 1] - t.vx[0]) / (double(n - 1) * kDt);
+    const double a_expected = (D - bound_sum / double(n - 1)) / mass;
+    MESSAGE(mass << " kg: acceleration " << a << " m/s^2, (D - |F|) / m = " << a_expected << " m/s^2, with the 2D |F| "
+                 << (D - F0) / mass << " m/s^2");
+    CHECK(std::abs(a - a_expected) <= 0.10 * a_expected);
+  }
+}
