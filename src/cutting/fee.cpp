@@ -426,75 +426,138 @@ FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot
 // (delta' = delta) or the slice's previous beta, and solve the wedge with the resulting
 // delta': one or two wedge solves, no iteration (docs/wedge_physics.md says why Static is
 // the default).
-FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
-                               double beta_guess, VelocityBeta mode) {
-  validate(soil, in);
-  require(v_b.allFinite(), "slice velocity v_b must be finite [m/s]", v_b.norm());
-  auto solveAt = [&](double beta) {
+//
+// Static at the pole (docs/wedge_physics.md "Static decomposition at the pole"): as
+// delta + rho + phi -> pi the static wedge's beta -> 0, its failure plane turns along L, the
+// decomposition gives b -> 0 and delta' -> 0, which moves the pole away: the force fell from
+// the cap to the regular FEE (228 -> 146 kN/m per width between rho 122 and 124 deg at
+// d = 0.25 m, 11 kN/m at 125 deg where the static wedge has no interval and beta = 0). The
+// static wedge's beta is no failure direction once that wedge is singular. So the Static
+// result is blended into the fixed point's (whose wedge is consistent with its own delta')
+// with the weight w = smoothstep((x - x0) / (1 - x0)), x = F_static / F_sing the static
+// wedge's force relative to the cap (1 when it is singular), x0 = kStaticBlendStart: w = 0
+// (pure Static) for F_static <= x0 F_sing, w = 1 (the fixed point) where the static wedge is
+// singular, continuous between.
+namespace {
+
+struct VelocitySolver {
+  const SoilParams& soil;
+  const WedgeInput& in;
+  const Vec2& v_b;
+  int solves = 0;
+
+  FeeResult at(double beta) {
+    ++solves;
     const double b = bladeWedgeSpeed(v_b, in.alpha, in.rho, beta);
     FeeResult r = solveWithFactor(soil, in, std::tanh(-soil.c1 * b), b);
     r.v_w = wedgeSpeed(v_b, in.alpha, in.rho, beta);
     r.beta_velocity = beta;
     return r;
-  };
-  const bool have_guess = std::isfinite(beta_guess) && beta_guess > 0.0;
-  if (!(in.depth > 0.0)) return solveAt(have_guess ? beta_guess : 0.0);
-  if (mode != VelocityBeta::FixedPoint) {
-    const bool use_previous = mode == VelocityBeta::Previous && have_guess;
-    const double beta_dec = use_previous ? beta_guess : solveWithFactor(soil, in, 1.0, 0.0).beta;
-    FeeResult r = solveAt(beta_dec);
-    r.velocity_iterations = use_previous ? 1 : 2;
-    return r;
   }
 
-  int solves = 0;
-  double beta = beta_guess;
-  if (!have_guess) {
-    beta = solveWithFactor(soil, in, 1.0, 0.0).beta;
-    ++solves;
+  FeeResult fixedPoint(double beta) {
+    double b_pos = 0.0, g_pos = std::numeric_limits<double>::quiet_NaN();  // an iterate with g > 0
+    double b_neg = 0.0, g_neg = std::numeric_limits<double>::quiet_NaN();  // an iterate with g < 0
+    FeeResult r;
+    double g_prev = std::numeric_limits<double>::infinity();
+    for (int it = 0; it < detail::kFixedPointMaxIter; ++it) {
+      r = at(beta);
+      const double g = r.beta - beta;
+      if (std::fabs(g) < detail::kFixedPointTol) return r;
+      if (g > 0.0) {
+        b_pos = beta;
+        g_pos = g;
+      } else {
+        b_neg = beta;
+        g_neg = g;
+      }
+      // Not contracting (gain of the map > 1/2) and already bracketed: go to the root finder.
+      if (std::fabs(g) > 0.5 * std::fabs(g_prev) && !std::isnan(g_pos) && !std::isnan(g_neg)) break;
+      g_prev = g;
+      beta = r.beta;
+    }
+    auto g = [&](double x) { return at(x).beta - x; };
+    if (std::isnan(g_pos)) {
+      b_pos = 0.0;
+      g_pos = g(0.0);
+    }
+    if (std::isnan(g_neg)) {
+      b_neg = std::max(kPi - (std::max(in.rho, detail::kMinRho) + soil.phi - soil.delta), 0.0);
+      g_neg = g(b_neg);
+    }
+    double root = b_pos;
+    if (g_pos * g_neg <= 0.0) root = detail::brentZero(g, b_pos, b_neg, g_pos, g_neg, 1e-15, 200);
+    r = at(root);
+    r.velocity_converged = std::fabs(r.beta - root) < detail::kFixedPointTol;
+    return r;
   }
-  double b_pos = 0.0, g_pos = std::numeric_limits<double>::quiet_NaN();  // an iterate with g > 0
-  double b_neg = 0.0, g_neg = std::numeric_limits<double>::quiet_NaN();  // an iterate with g < 0
+};
+
+/// (1 - w) a + w b for every continuous field; flags from the result with the larger weight.
+FeeResult blend(const FeeResult& a, const FeeResult& b, double w) {
+  FeeResult r = w < 0.5 ? a : b;
+  auto mix = [w](double x, double y) { return (1.0 - w) * x + w * y; };
+  r.beta = mix(a.beta, b.beta);
+  r.N_gamma = mix(a.N_gamma, b.N_gamma);
+  r.N_c = mix(a.N_c, b.N_c);
+  r.N_Q = mix(a.N_Q, b.N_Q);
+  r.N_a = mix(a.N_a, b.N_a);
+  r.force_per_width = mix(a.force_per_width, b.force_per_width);
+  r.normal_per_width = mix(a.normal_per_width, b.normal_per_width);
+  r.tangential_per_width = mix(a.tangential_per_width, b.tangential_per_width);
+  r.delta_eff = mix(a.delta_eff, b.delta_eff);
+  r.ca_eff = mix(a.ca_eff, b.ca_eff);
+  r.v_bw = mix(a.v_bw, b.v_bw);
+  r.Q = mix(a.Q, b.Q);
+  r.wedge_length = mix(a.wedge_length, b.wedge_length);
+  r.lever_fraction = mix(a.lever_fraction, b.lever_fraction);
+  r.weight_share = mix(a.weight_share, b.weight_share);
+  r.v_w = mix(a.v_w, b.v_w);
+  r.beta_velocity = mix(a.beta_velocity, b.beta_velocity);
+  r.velocity_converged = b.velocity_converged;
+  return r;
+}
+
+}  // namespace
+
+FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
+                               double beta_guess, VelocityBeta mode) {
+  validate(soil, in);
+  require(v_b.allFinite(), "slice velocity v_b must be finite [m/s]", v_b.norm());
+  VelocitySolver vs{soil, in, v_b};
+  const bool have_guess = std::isfinite(beta_guess) && beta_guess > 0.0;
+  if (!(in.depth > 0.0)) return vs.at(have_guess ? beta_guess : 0.0);
+  if (mode == VelocityBeta::Previous && have_guess) {
+    FeeResult r = vs.at(beta_guess);
+    r.velocity_iterations = vs.solves;
+    return r;
+  }
+  if (mode == VelocityBeta::FixedPoint && have_guess) {
+    FeeResult r = vs.fixedPoint(beta_guess);
+    r.velocity_iterations = vs.solves;
+    return r;
+  }
+  const FeeResult st = solveWithFactor(soil, in, 1.0, 0.0);  // the static wedge
+  ++vs.solves;
+  if (mode == VelocityBeta::FixedPoint) {
+    FeeResult r = vs.fixedPoint(st.beta);
+    r.velocity_iterations = vs.solves;
+    return r;
+  }
+  const double F_sing = soil.k_sing * in.depth / soil.nominal_depth;
+  const double x = st.singular || !(F_sing > 0.0) ? 1.0 : st.force_per_width / F_sing;
+  const double t = std::clamp((x - detail::kStaticBlendStart) / (1.0 - detail::kStaticBlendStart), 0.0, 1.0);
+  const double w = t * t * (3.0 - 2.0 * t);
   FeeResult r;
-  double g_prev = std::numeric_limits<double>::infinity();
-  for (int it = 0; it < detail::kFixedPointMaxIter; ++it) {
-    r = solveAt(beta);
-    ++solves;
-    const double g = r.beta - beta;
-    if (std::fabs(g) < detail::kFixedPointTol) {
-      r.velocity_iterations = solves;
-      return r;
-    }
-    if (g > 0.0) {
-      b_pos = beta;
-      g_pos = g;
-    } else {
-      b_neg = beta;
-      g_neg = g;
-    }
-    // Not contracting (gain of the map > 1/2) and already bracketed: go to the root finder.
-    if (std::fabs(g) > 0.5 * std::fabs(g_prev) && !std::isnan(g_pos) && !std::isnan(g_neg)) break;
-    g_prev = g;
-    beta = r.beta;
+  if (w <= 0.0) {
+    r = vs.at(st.beta);
+  } else if (w >= 1.0) {
+    r = vs.fixedPoint(st.beta);
+  } else {
+    const FeeResult a = vs.at(st.beta);
+    r = blend(a, vs.fixedPoint(st.beta), w);
   }
-  auto g = [&](double x) {
-    ++solves;
-    return solveAt(x).beta - x;
-  };
-  if (std::isnan(g_pos)) {
-    b_pos = 0.0;
-    g_pos = g(0.0);
-  }
-  if (std::isnan(g_neg)) {
-    b_neg = std::max(kPi - (std::max(in.rho, detail::kMinRho) + soil.phi - soil.delta), 0.0);
-    g_neg = g(b_neg);
-  }
-  double root = b_pos;
-  if (g_pos * g_neg <= 0.0) root = detail::brentZero(g, b_pos, b_neg, g_pos, g_neg, 1e-15, 200);
-  r = solveAt(root);
-  ++solves;
-  r.velocity_iterations = solves;
-  r.velocity_converged = std::fabs(r.beta - root) < detail::kFixedPointTol;
+  r.velocity_iterations = vs.solves;
   return r;
 }
 

@@ -27,6 +27,9 @@ inline constexpr double kDegenerateBasis = 1e-12;
 /// c1 |v| at the incipient speed of an attempted motion (incipientSpeed = this / c1): 10,
 /// i.e. 0.1 m/s for the default c1 = 100 s/m, well below the paper's tool speeds (0.5-1 m/s).
 inline constexpr double kIncipientArgument = 10.0;
+/// Static decomposition near the pole (fee.cpp): the Static result is blended into the
+/// fixed point's as the static wedge's force rises from this fraction of the cap to the cap.
+inline constexpr double kStaticBlendStart = 0.5;
 /// Fixed point of the velocity effect: tolerance on beta [rad] and iteration limit.
 inline constexpr double kFixedPointTol = 1e-9;
 inline constexpr int kFixedPointMaxIter = 12;

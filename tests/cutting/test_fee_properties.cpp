@@ -325,3 +325,49 @@ TEST_CASE("outside the continuity domain: the model's own jump is clamped, not N
   CHECK(pulled.force_per_width == 0.0);
   CHECK(pulled.clamped_negative);
 }
+
+TEST_CASE("velocity modes through the pole delta + rho + phi = pi: continuous, rising into the cap, never falling") {
+  // Flat cohesionless ground, the slice pushed horizontally. Under the static decomposition the
+  // static wedge's beta -> 0 at the pole (rho = 125 deg here), b -> 0 and delta' -> 0 moved the
+  // pole away: the normal force per width fell from 228 to 146 kN/m between rho 122 and 124 deg
+  // and to 11 kN/m at 125 deg. fee.cpp blends Static into the fixed point as the static wedge
+  // approaches the cap (docs/wedge_physics.md "Static decomposition at the pole"); Previous
+  // without a history is Static.
+  const SoilParams soil;
+  for (VelocityBeta mode : {VelocityBeta::Static, VelocityBeta::Previous, VelocityBeta::FixedPoint}) {
+    for (double speed : {1.0, 0.1}) {
+      for (double d : {0.1, 0.25, 1.0}) {
+        CAPTURE(velocityBetaName(mode));
+        CAPTURE(speed);
+        CAPTURE(d);
+        auto solve = [&](double rho_deg) {
+          return solveFeeWithVelocity(soil, wedgeOf(0.0, rho_deg, d, 0.0), Vec2(speed, 0.0), -1.0, mode);
+        };
+        auto normal = [&](double rho_deg) { return solve(rho_deg).normal_per_width; };
+        const Jump j = findJump(normal, [](double) { return true; }, 100.0, 150.0, 500);
+        CHECK_MESSAGE(!j.found, "rho jump at " << j.x << " deg, " << j.size);
+        const double cap = soil.k_sing * d / soil.nominal_depth;
+        double previous = 0.0, worst_fall = 0.0;
+        for (int i = 0; i <= 500; ++i) {
+          const double rho = 100.0 + 0.1 * i;
+          const FeeResult r = solve(rho);
+          REQUIRE(finiteResult(r));
+          CHECK(r.force_per_width <= cap * (1.0 + 1e-12));
+          worst_fall = std::max(worst_fall, (previous - r.normal_per_width) / cap);
+          previous = r.normal_per_width;
+          // Where the static wedge is singular the static modes are the fixed point.
+          if (mode != VelocityBeta::FixedPoint && solveFee(soil, wedgeOf(0.0, rho, d, 0.0), -1e9).singular) {
+            const FeeResult fp = solveFeeWithVelocity(soil, wedgeOf(0.0, rho, d, 0.0), Vec2(speed, 0.0), -1.0,
+                                                      VelocityBeta::FixedPoint);
+            CHECK(r.normal_per_width == fp.normal_per_width);
+          }
+        }
+        // Past the pole every mode ends at the cap with delta' -> 0 (no interval for delta' = 0 either).
+        CHECK(solve(146.0).normal_per_width == doctest::Approx(cap).scale(0).epsilon(1e-12));
+        // Never falls by more than 0.1% of the cap between 0.1 deg neighbours (the blend band
+        // may dip by less: measured 0.09% at 0.1 m/s, d = 0.1 m).
+        CHECK(worst_fall < 1e-3);
+      }
+    }
+  }
+}

@@ -292,42 +292,50 @@ TEST_CASE("singular and near-singular slices: bounded footprints, no NaN, force 
     CHECK(singular == r.slices_active);
     CHECK(singular > 0);
   }
-  double previous = 0.0;
-  for (double rake_deg = 112.0; rake_deg <= 132.0; rake_deg += 2.0) {
-    CAPTURE(rake_deg);
-    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -0.6, -0.8), Vec3(1.6, 0.6, 0.5), kDx, 0.8, 0.9, 0.05);
-    cut.place(platePose(deg(rake_deg), Vec3(0, 0, -0.25)));
-    cut.move(Vec3(0.04, 0, 0), 2);
-    CuttingConfig cfg;
-    // The monotone rise into the cap is checked with delta' consistent with the wedge (the
-    // fixed point, the mode this property was written for). Under the default static
-    // decomposition the normal force per submerged width falls from 228 kN/m to 146 kN/m
-    // between rho 122 and 124 deg (measured after the merge of the velocity modes; cause not
-    // yet analysed): an open item.
-    cfg.velocity_beta = VelocityBeta::FixedPoint;
-    CuttingModel model(soil, cfg, *cut.tool);
-    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
-    REQUIRE(finiteSlices(r));
-    REQUIRE(r.slices_active > 0);
-    for (const SliceRecord& s : r.slices) {
-      if (!s.active) continue;
-      if (s.singular || s.beta_at_bound) CHECK(s.wedge_length * std::sin(s.rho) <= s.window_march * (1.0 + 1e-12));
-      CHECK(s.footprint_beta > 0.0);
-      CHECK(s.footprint_beta < std::numbers::pi - s.rho);
-    }
-    // F = min(F_fee, F_sing) rises monotonically into the cap: the normal force per unit
-    // submerged width never falls and never exceeds the cap (k_sing d / nominal_depth).
-    double width = 0.0, depth = 0.0;
-    for (const SliceRecord& s : r.slices) {
-      if (s.active) {
-        width += s.width;
-        depth += s.width * s.depth;
+  // Every mode of the velocity decomposition (cutting.velocity_beta). Under "static" the
+  // normal force per width fell from 228 to 146 kN/m between rho 122 and 124 deg (and to
+  // ~11 kN/m past 125 deg) while the static wedge, singular there, gave the decomposition its
+  // beta; fee.cpp now takes the fixed point where the static wedge is singular
+  // (docs/wedge_physics.md "Static decomposition at the pole").
+  for (VelocityBeta mode : {VelocityBeta::Static, VelocityBeta::Previous, VelocityBeta::FixedPoint}) {
+    CAPTURE(velocityBetaName(mode));
+    double previous[2] = {0.0, 0.0};  // per pass
+    for (double rake_deg = 112.0; rake_deg <= 132.0; rake_deg += 2.0) {
+      CAPTURE(rake_deg);
+      PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -0.6, -0.8), Vec3(1.6, 0.6, 0.5), kDx, 0.8, 0.9, 0.05);
+      cut.place(platePose(deg(rake_deg), Vec3(0, 0, -0.25)));
+      cut.move(Vec3(0.04, 0, 0), 2);
+      CuttingConfig cfg;
+      cfg.velocity_beta = mode;
+      CuttingModel model(soil, cfg, *cut.tool);
+      // Two evaluations of the same step: the second has each slice's previous beta (the
+      // history "previous" decomposes with); the first has none.
+      for (int pass = 0; pass < 2; ++pass) {
+        CAPTURE(pass);
+        const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+        REQUIRE(finiteSlices(r));
+        REQUIRE(r.slices_active > 0);
+        for (const SliceRecord& s : r.slices) {
+          if (!s.active) continue;
+          if (s.singular || s.beta_at_bound) CHECK(s.wedge_length * std::sin(s.rho) <= s.window_march * (1.0 + 1e-12));
+          CHECK(s.footprint_beta > 0.0);
+          CHECK(s.footprint_beta < std::numbers::pi - s.rho);
+        }
+        // F = min(F_fee, F_sing) rises monotonically into the cap: the normal force per unit
+        // submerged width never falls and never exceeds the cap (k_sing d / nominal_depth).
+        double width = 0.0, depth = 0.0;
+        for (const SliceRecord& s : r.slices) {
+          if (s.active) {
+            width += s.width;
+            depth += s.width * s.depth;
+          }
+        }
+        const double per_width = r.normal / width;
+        CHECK(per_width <= soil.k_sing * (depth / width) / soil.nominal_depth * (1.0 + 1e-9));
+        CHECK(per_width >= 0.97 * previous[pass]);
+        previous[pass] = per_width;
       }
     }
-    const double per_width = r.normal / width;
-    CHECK(per_width <= soil.k_sing * (depth / width) / soil.nominal_depth * (1.0 + 1e-9));
-    CHECK(per_width >= 0.97 * previous);
-    previous = per_width;
   }
 }
 
