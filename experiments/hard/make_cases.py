@@ -92,10 +92,7 @@ case("rho_near_singular", "rho = 105 deg, just below the singular wedge for phi 
                                        "slope estimate (0.43 of the peak per step measured after the merge of the "
                                        "slope window and the wedge physics)"})
 case("rho_past_singular", "rho = 140 deg: past the singularity, the singular resistance k_sing applies.",
-     {"tool": {"pose": {"normal": normal(140)}}},
-     known_failures={"max_jump_ratio": "open: regression of the merge of the wedge-sized window and the velocity "
-                                       "modes: the force jumps by 0.47 of its peak in one step (it held at 0.35 "
-                                       "before); not yet analysed"})
+     {"tool": {"pose": {"normal": normal(140)}}})
 case("slope_up", "The tool cuts into a 25 deg slope rising ahead of it (open OBJ sheet).",
      {"terrain": mesh_terrain("slope_up.obj"), "grid": {"max": [3.5, 1, 2.0]}, "tool": {"pose": {"position": [0, 0, -0.3]}}})
 case("slope_down", "The tool cuts along a 25 deg slope falling ahead of it (open OBJ sheet).",
