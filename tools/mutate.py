@@ -91,6 +91,19 @@ MUTANTS = [
      "config_.drive_torque + ext_torque_ + arm.cross(ext_force_);",
      "config_.drive_torque + ext_torque_ + 0.95 * arm.cross(ext_force_);",
      "dynamic tool: external load moved to the centre of mass with a 5% short arm", [("test_sim", SIM)]),
+    ("M16", "src/cutting/fee.cpp",
+     "return speed >= floor ? v_b : Vec2(v_b * (floor / speed));",
+     "return speed >= floor ? v_b : Vec2(v_b * (0.3 * floor / speed));",
+     "dynamic tool at rest: incipient speed of an attempted motion 0.3x", [("test_cutting", []), ("test_sim", SIM)]),
+    ("M17", "src/cutting/fee.cpp",
+     "const double w = t * t * (3.0 - 2.0 * t);",
+     "const double w = t >= 1.0 ? 1.0 : 0.0;",
+     "static decomposition at the pole: a hard switch to the fixed point instead of the blend",
+     [("test_cutting", [])]),
+    ("M18", "src/cutting/cutting_model.cpp",
+     "v_eq3 = incipientVelocity(frame.dirTo2D(v_try), soil_.c1);",
+     "v_eq3 = frame.dirTo2D(v_try);",
+     "dynamic tool at rest: the attempted motion without the incipient speed", [("test_cutting", []), ("test_sim", SIM)]),
 ]
 
 TIMEOUT_S = 600
