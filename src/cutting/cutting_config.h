@@ -14,7 +14,8 @@ enum class SlopeWindowMode {
 /// (`cutting.velocity_beta`; docs/wedge_physics.md):
 /// - Static: the beta of the static wedge (delta' = delta, c_a' = c_a), decomposed once.
 ///   The default: the paper's Eq. 3 modifies delta in an equilibrium solved for the wedge
-///   sliding up the blade.
+///   sliding up the blade. Near the pole delta + rho + phi = pi, where that wedge collapses,
+///   blended into FixedPoint (docs/wedge_physics.md "Static decomposition at the pole").
 /// - Previous: the slice's beta of its last active step (Static when there is none).
 /// - FixedPoint: beta and delta' iterated to consistency (the behaviour before issue 12).
 enum class VelocityBeta { Static, Previous, FixedPoint };

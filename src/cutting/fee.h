@@ -85,7 +85,10 @@ FeeResult solveFee(const SoilParams& soil, const WedgeInput& in, double v_bw_dot
 /// velocity is decomposed on (i_w(beta), i_b) by the reciprocal basis (Eq. 3) and beta and
 /// delta' are made consistent by the fixed-point iteration documented in fee.cpp, started
 /// at `beta_guess` [rad] (the slice's previous beta, or <= 0 for none). `mode` selects the
-/// beta of the decomposition (VelocityBeta); the 2D default keeps the fixed point.
+/// beta of the decomposition (VelocityBeta); the 2D default keeps the fixed point. Static
+/// (and Previous without a history) is blended into the fixed point as the static wedge's
+/// force rises from half the cap to the cap (fee.cpp; docs/wedge_physics.md "Static
+/// decomposition at the pole").
 FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, const Vec2& v_b,
                                double beta_guess, VelocityBeta mode = VelocityBeta::FixedPoint);
 
