@@ -13,17 +13,18 @@ using bullet::bt;
 using bullet::eig;
 namespace {
 /// The soil's velocity motor along the motion (docs/wedge_physics.md): the Euclidean
-/// projection of the halting load `halt` [N or N m] onto the half ball
-/// {c : |c| <= bound, c . e >= 0}, e = the resisting direction (the FEE force's): the soil
-/// holds the tool with up to |F| in any direction that pushes into it, and cannot pull.
+/// halting load `halt` [N or N m] within the ball |c| <= bound when it pushes the tool back
+/// from the soil (c . e >= 0, e = the resisting direction, the FEE force's): the soil holds
+/// the tool with up to |F| in any direction that pushes into it. A halting load with
+/// c . e < 0 means the attempted motion leaves the soil face: the tool separates from the
+/// soil, which then neither pulls nor holds it sideways (0).
 Vec3 boundedMotor(const Vec3& halt, const Vec3& resist) {
   const double bound = resist.norm();
   if (!(bound > 0.0)) return Vec3::Zero();
   const Vec3 e = resist / bound;
-  Vec3 c = halt;
-  if (c.dot(e) < 0.0) c -= c.dot(e) * e;  // the soil cannot pull: onto the plane c . e = 0
-  const double n = c.norm();
-  return n <= bound ? c : Vec3(c * (bound / n));
+  if (halt.dot(e) < 0.0) return Vec3::Zero();
+  const double n = halt.norm();
+  return n <= bound ? halt : Vec3(halt * (bound / n));
 }
 }  // namespace
 

@@ -7,7 +7,8 @@
 // soil is one velocity motor along the motion, applied here as a force on the body before
 // Bullet integrates it (issue 12, docs/wedge_physics.md): the force that would stop the
 // centre of mass in this step, c_h = -m v* / dt (v* = velocity after the step without the
-// soil), projected onto the half ball {|c| <= |F|, c . F >= 0}: the tool halts when the
+// soil), within the ball |c| <= |F| when c . F >= 0 and 0 otherwise (the tool leaves the soil
+// face and nothing holds it, not even sideways): the tool halts when the
 // drive's push is within |F|; above, it moves with (drive - |F|) / m along the motion; the
 // soil cannot pull a tool that is drawn back out of it. The torque about the centre of mass
 // likewise (c_h = -I w* / dt, bound |M_com|). Before issue 12 each tool axis was bounded by

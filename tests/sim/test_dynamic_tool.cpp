@@ -367,6 +367,20 @@ TEST_CASE("dynamic tool: the failure bound is |F| along the motion, not |F . e_i
     CHECK(b.tool->constraintForce().norm() < 1e-9);
     CHECK(b.tool->state().velocity.x() == doctest::Approx(-0.5 * F / kMass * 10 * kDt).scale(0).epsilon(1e-4));
   }
+  SUBCASE("drawn back obliquely (45 deg to the resisting direction) nothing holds it either, not even sideways") {
+    // The halting load then has a part along e_F < 0 (the tool leaves the soil face) and a
+    // part across it; projecting onto the half ball would keep the cross part (0.35 D here)
+    // as a sideways force from soil the tool no longer touches.
+    const Vec3 drive = 0.5 * F * Vec3(-1, 1, 0).normalized();
+    BareTool b(drive);
+    for (int k = 0; k < 10; ++k) {
+      b.tool->setResistance(resist, Vec3::Zero());
+      b.tool->step(kDt);
+    }
+    CHECK(b.tool->constraintForce().norm() < 1e-9);
+    const Vec3 v_expected = drive / kMass * (10 * kDt);
+    CHECK((b.tool->state().velocity - v_expected).norm() < 1e-4 * v_expected.norm());
+  }
 }
 
 // ---- issue 12 item 5: a dynamic tool at rest meets the resistance of the direction it is pushed ----
