@@ -241,26 +241,61 @@ double wedgeSlope(const Wedge& w, double beta) {
 
 namespace {
 
-double goldenSection(const Wedge& w, double a, double b) {
-  constexpr double r = 0.6180339887498949;
-  double x1 = b - r * (b - a), x2 = a + r * (b - a);
-  double f1 = wedgeForce(w, x1), f2 = wedgeForce(w, x2);
-  for (int it = 0; it < 80 && b - a > 1e-13 * (1.0 + std::fabs(a)); ++it) {
-    if (f1 <= f2) {
-      b = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = b - r * (b - a);
-      f1 = wedgeForce(w, x1);
+/// Minimum of F on [a, b] by Brent's method (Brent 1973, "localmin"; as in Numerical Recipes'
+/// brent): parabolic steps through the three best points, golden-section steps where a
+/// parabola is not trusted, so it also handles the kinks of a load profile. Tolerance
+/// 1e-10 |x| + 1e-12 rad: F is flat at its minimum, so beta is only defined to about
+/// sqrt(eps) ~ 1e-8 relative by F's values; below that the steps are golden and terminate.
+/// Deterministic. About 15-25 evaluations of F against 58 for golden section to 1e-13.
+double brentMinimum(const Wedge& w, double a, double b) {
+  constexpr double kCGold = 0.3819660112501051;  // (3 - sqrt 5) / 2
+  double x = a + kCGold * (b - a), v = x, u = x;
+  double fx = wedgeForce(w, x), fv = fx, fw = fx;
+  double wp = x;  // the second-best point ("w" in Brent's notation)
+  double d = 0.0, e = 0.0;
+  for (int it = 0; it < 100; ++it) {
+    const double xm = 0.5 * (a + b);
+    const double tol1 = 1e-10 * std::fabs(x) + 1e-12, tol2 = 2.0 * tol1;
+    if (std::fabs(x - xm) <= tol2 - 0.5 * (b - a)) break;
+    bool golden = true;
+    if (std::fabs(e) > tol1) {
+      const double r = (x - wp) * (fx - fv);
+      double q = (x - v) * (fx - fw);
+      double p = (x - v) * q - (x - wp) * r;
+      q = 2.0 * (q - r);
+      if (q > 0.0) p = -p;
+      q = std::fabs(q);
+      const double e_prev = e;
+      e = d;
+      if (!(std::fabs(p) >= std::fabs(0.5 * q * e_prev) || p <= q * (a - x) || p >= q * (b - x))) {
+        d = p / q;  // parabolic step
+        u = x + d;
+        if (u - a < tol2 || b - u < tol2) d = std::copysign(tol1, xm - x);
+        golden = false;
+      }
+    }
+    if (golden) {
+      e = (x >= xm) ? a - x : b - x;
+      d = kCGold * e;
+    }
+    u = std::fabs(d) >= tol1 ? x + d : x + std::copysign(tol1, d);
+    const double fu = wedgeForce(w, u);
+    if (fu <= fx) {
+      if (u >= x) a = x; else b = x;
+      v = wp; fv = fw;
+      wp = x; fw = fx;
+      x = u; fx = fu;
     } else {
-      a = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = a + r * (b - a);
-      f2 = wedgeForce(w, x2);
+      if (u < x) a = u; else b = u;
+      if (fu <= fw || wp == x) {
+        v = wp; fv = fw;
+        wp = u; fw = fu;
+      } else if (fu <= fv || v == x || v == wp) {
+        v = u; fv = fu;
+      }
     }
   }
-  return f1 <= f2 ? x1 : x2;
+  return x;
 }
 
 /// Minimum of F in [a, m] (side < 0) or [m, b] (side > 0) given the slope signs.
@@ -269,12 +304,12 @@ double refineSide(const Wedge& w, double lo, double hi, double glo, double ghi) 
     auto g = [&w](double x) { return wedgeSlope(w, x); };
     return brentZero(g, lo, hi, glo, ghi, 1e-15, 100);
   }
-  return goldenSection(w, lo, hi);
+  return brentMinimum(w, lo, hi);
 }
 
 /// A load profile makes F(beta) piecewise smooth (kinks at the bin edges) and possibly
 /// multi-modal (a pile at some distance is a step in Q(beta)): every local minimum of the
-/// samples is refined by golden section over its two neighbouring intervals and the best
+/// samples is refined by Brent's minimiser over its two neighbouring intervals and the best
 /// refined value wins (never worse than the best sample).
 template <size_t K, class At>
 double minimizeProfiled(const Wedge& w, const std::array<double, K>& f, At&& at) {
@@ -283,7 +318,7 @@ double minimizeProfiled(const Wedge& w, const std::array<double, K>& f, At&& at)
     const double fk = f[k];
     if (!(fk <= (k > 0 ? f[k - 1] : fk)) || !(fk <= (k < K - 1 ? f[k + 1] : fk))) continue;
     const int ki = int(k);
-    const double x = goldenSection(w, at(std::max(ki - 1, 0)), at(std::min(ki + 1, int(K) - 1)));
+    const double x = brentMinimum(w, at(std::max(ki - 1, 0)), at(std::min(ki + 1, int(K) - 1)));
     const double fx = wedgeForce(w, x);
     const double xb = fx <= fk ? x : at(ki), fb = std::min(fx, fk);
     if (fb < best_f) {

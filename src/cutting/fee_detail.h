@@ -75,7 +75,7 @@ void sampleWedgeForces(const Wedge& w, double lo, double step, double hi, int K,
 /// A' D - A D' [N/m]: dF/dbeta times D^2 > 0, so it has the sign of dF/dbeta.
 double wedgeSlope(const Wedge& w, double beta);
 /// The trial wedge: argmin of F over [eta, 1 - eta] beta_max (kBetaSamples samples, then a
-/// Brent root of the slope in the best bracket, golden section where the slope does not
+/// Brent root of the slope in the best bracket, Brent's minimiser where the slope does not
 /// bracket). Requires beta_max >= kMinInterval.
 double minimizeWedge(const Wedge& w);
 
