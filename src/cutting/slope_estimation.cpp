@@ -438,13 +438,36 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
     corner_offset[size_t(q)] = dx * o.dot(frame_->plane_normal);
   }
   constexpr double kSlack = 1e-9;  // [m]
+  const Vec3i& d = grid_->dims();
   for (const RemovedSample& r : removed) {
     const double base = frame_->planeDistance(r.position);
+    const int vi = r.vertex.x(), vj = r.vertex.y(), vk = r.vertex.z();
+    // The 8 cells share the vertex's page when its local coordinates are all >= 1 (7/8 of
+    // the vertices along each axis), and all lie inside the grid when 1 <= v < dims - 1:
+    // then one page lookup serves the 8 (what cellId() does per cell).
+    const bool same_page = (vi & (kPage - 1)) && (vj & (kPage - 1)) && (vk & (kPage - 1)) && vi + 1 < d.x() &&
+                           vj + 1 < d.y() && vk + 1 < d.z();
+    Page* page = nullptr;
+    int page_id = -1;
     for (int q = 0; q < 8; ++q) {
       const double distance = base + corner_offset[size_t(q)];
       if (distance <= -march_margin_ - kSlack || distance > options_.march + kSlack) continue;
-      const int id = cellId(r.vertex.x() - 1 + (q & 1), r.vertex.y() - 1 + ((q >> 1) & 1),
-                            r.vertex.z() - 1 + ((q >> 2) & 1));
+      const int ci = vi - 1 + (q & 1), cj = vj - 1 + ((q >> 1) & 1), ck = vk - 1 + ((q >> 2) & 1);
+      int id;
+      if (same_page) {
+        if (!page) {
+          id = cellId(ci, cj, ck);  // validates the page for this step
+          page_id = id / kPageCells;
+          page = &pages_[size_t(page_id)];
+        } else {
+          const int local = ((ck & 7) * kPage + (cj & 7)) * kPage + (ci & 7);
+          Cell& c = page->cells[size_t(local)];
+          if (c.step != step_) touch(c, *page, ci, cj, ck);
+          id = page_id * kPageCells + local;
+        }
+      } else {
+        id = cellId(ci, cj, ck);
+      }
       if (id < 0) continue;
       Cell& c = cell(id);
       if (!(c.flags & kMarchable) || c.visit == seeded) continue;
