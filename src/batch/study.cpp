@@ -11,6 +11,7 @@
 #include "batch/manifest.h"
 #include "batch/plan.h"
 #include "core/error.h"
+#include "core/polygon2d.h"
 #include "cutting/fee.h"
 
 namespace fs = std::filesystem;
@@ -26,58 +27,7 @@ constexpr double kRadToDeg = 57.29577951308232;
 /// exact there, and such points are left out of a fitted order (reported as at round-off).
 constexpr double kRoundOff = 1e-7;
 
-using Poly = std::vector<Vec2>;  // polygon in the (x, z) plane
-
-/// Plate section in its normal plane: edge point o, normal n, up axis (-n_z, n_x), length
-/// along up, thickness behind the front face (the plate of docs/model.md section 10).
-Poly plateSection(const Vec2& o, const Vec2& n, double len, double thick) {
-  const Vec2 up(-n.y(), n.x());
-  return {o - thick * n, o - thick * n + len * up, o + len * up, o};
-}
-
-Poly clipBelow(const Poly& p, double h) {
-  Poly out;
-  for (size_t a = 0; a < p.size(); ++a) {
-    const Vec2& u = p[a];
-    const Vec2& v = p[(a + 1) % p.size()];
-    const bool iu = u.y() <= h, iv = v.y() <= h;
-    if (iu) out.push_back(u);
-    if (iu != iv) out.push_back(u + (v - u) * ((h - u.y()) / (v.y() - u.y())));
-  }
-  return out;
-}
-
-double area(const Poly& p) {
-  double a = 0.0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    const Vec2& u = p[i];
-    const Vec2& v = p[(i + 1) % p.size()];
-    a += u.x() * v.y() - v.x() * u.y();
-  }
-  return 0.5 * std::abs(a);
-}
-
-/// Convex hull (Andrew's monotone chain).
-Poly convexHull(Poly pts) {
-  if (pts.size() < 3) return pts;
-  std::sort(pts.begin(), pts.end(),
-            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
-  auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
-    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-  };
-  Poly h(2 * pts.size());
-  size_t k = 0;
-  for (size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
-    h[k++] = pts[i];
-  }
-  for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
-    h[k++] = pts[i];
-  }
-  h.resize(k - 1);
-  return h;
-}
+using Poly = Polygon2;  // polygon in the (x, z) plane (core/polygon2d.h)
 
 double rms(const std::vector<double>& v) {
   if (v.empty()) return kNaN;
@@ -180,7 +130,7 @@ RunSeries analyticFlatCut(const Scene& sc, const std::vector<double>& t) {
     Poly a = clipBelow(plateSection(o, n2, plate.length, plate.thickness), h);
     Poly b = clipBelow(plateSection(o + Vec2(v.x() * ti, 0.0), n2, plate.length, plate.thickness), h);
     a.insert(a.end(), b.begin(), b.end());
-    s.removed.push_back(width * area(convexHull(a)));
+    s.removed.push_back(width * polygonArea(convexHull(a)));
   }
   return s;
 }

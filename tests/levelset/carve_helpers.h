@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "core/polygon2d.h"
 #include "core/types.h"
 #include "levelset/sparse_grid.h"
 #include "levelset/volume.h"
@@ -40,66 +41,17 @@ inline double sumVolume(const SparseGrid& g, VolumeEstimator e) {
   return v;
 }
 
-using Poly = std::vector<Vec2>;  ///< polygon in the (x, z) plane, counter-clockwise
+using Poly = Polygon2;  ///< polygon in the (x, z) plane, counter-clockwise (core/polygon2d.h)
 
 /// Cross-section of a plate (length, thickness) in the plane of its normal n = (nx, nz) and
 /// up axis (-nz, nx), origin at the edge point (x0, z0): local (y, z) in [0, len] x [-t, 0].
 inline Poly plateSection(double x0, double z0, const Vec2& n, double len, double t) {
-  const Vec2 up(-n.y(), n.x());
-  const Vec2 o(x0, z0);
-  return {o - t * n, o - t * n + len * up, o + len * up, o};
+  return terracut::plateSection(Vec2(x0, z0), n, len, t);
 }
-
-/// Part of a polygon below z = h (Sutherland-Hodgman against one half-plane).
-inline Poly clipBelow(const Poly& p, double h) {
-  Poly out;
-  for (size_t a = 0; a < p.size(); ++a) {
-    const Vec2& u = p[a];
-    const Vec2& v = p[(a + 1) % p.size()];
-    const bool iu = u.y() <= h, iv = v.y() <= h;
-    if (iu) out.push_back(u);
-    if (iu != iv) out.push_back(u + (v - u) * ((h - u.y()) / (v.y() - u.y())));
-  }
-  return out;
-}
-
-inline double area(const Poly& p) {
-  double a = 0.0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    const Vec2& u = p[i];
-    const Vec2& v = p[(i + 1) % p.size()];
-    a += u.x() * v.y() - v.x() * u.y();
-  }
-  return 0.5 * std::abs(a);
-}
-
-inline double perimeter(const Poly& p) {
-  double l = 0.0;
-  for (size_t i = 0; i < p.size(); ++i) l += (p[(i + 1) % p.size()] - p[i]).norm();
-  return l;
-}
-
-/// Convex hull (Andrew's monotone chain), counter-clockwise.
-inline Poly convexHull(Poly pts) {
-  std::sort(pts.begin(), pts.end(), [](const Vec2& a, const Vec2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  const auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
-    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-  };
-  Poly h(2 * pts.size());
-  size_t k = 0;
-  for (size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
-    h[k++] = pts[i];
-  }
-  for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
-    h[k++] = pts[i];
-  }
-  h.resize(k - 1);
-  return h;
-}
+using terracut::clipBelow;
+using terracut::convexHull;
+inline double area(const Poly& p) { return polygonArea(p); }
+inline double perimeter(const Poly& p) { return polygonPerimeter(p); }
 
 /// The cross-section swept by a plate translated by L along +x through ground z <= h
 /// (Minkowski sum of a convex section and a segment = hull of its two end copies).
