@@ -144,8 +144,9 @@ namespace {
 /// march is convex in the cell centre (half-spaces of the tool plane and the march, the grid
 /// box, and the strip |s - s_mid| < w_s/2 + dx/2, which is at least 2 dx wide while the two
 /// face neighbours' s differ by at most sqrt(2) dx): whenever the cell and its diagonal
-/// neighbour pass, one face neighbour passes too. So the march reaches the same cells as
-/// through all 18 edge-sharing neighbours, with about half the probes. A strip narrower than
+/// neighbour pass, one face neighbour passes too. So a slice's own march reaches the same
+/// cells as through all 18 edge-sharing neighbours, with about half the probes (the shared
+/// march's union of windows is not convex at its steps: docs/slope_estimation.md section 2). A strip narrower than
 /// sqrt(2) dx (w_s < 0.41 dx) breaks the argument: such frames use the full table (faces_only
 /// false), whose repeats are skipped in the same first-reached order.
 struct NeighbourTable {
@@ -226,7 +227,7 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
   options_ = options;
   const double dx = grid.dx();
   half_window_ = 0.5 * frame.slice_width + 0.5 * dx;
-  faces_only_ = 2.0 * half_window_ >= std::sqrt(2.0) * dx;  // see NeighbourTable
+  faces_only_ = !all_edge_neighbours_ && 2.0 * half_window_ >= std::sqrt(2.0) * dx;  // see NeighbourTable
   march_margin_ = 0.5 * dx * frame.plane_normal.lpNorm<1>();
   sample_margin_ = march_margin_ + dx;
   ++step_;

@@ -203,6 +203,9 @@ class SlopeEstimator {
   size_t seedCount() const { return seeds_.size(); }
   /// Drop the grid-derived cache (begin() does so itself when the grid changes identity).
   void clearCache();
+  /// March through all 18 edge-sharing neighbours instead of the face neighbours (takes
+  /// effect at the next begin()): the reference for the test that the two reach the same cells.
+  void setAllEdgeNeighbours(bool all) { all_edge_neighbours_ = all; }
 
  private:
   static constexpr int kPage = SparseGrid::kBlock;          ///< cells per page edge
@@ -250,6 +253,7 @@ class SlopeEstimator {
   SlopeOptions options_;
   double half_window_ = 0.0;     ///< w_s/2 + dx/2 [m]
   bool faces_only_ = true;       ///< march through face neighbours only (slope_estimation.cpp, NeighbourTable)
+  bool all_edge_neighbours_ = false;  ///< setAllEdgeNeighbours()
   double march_margin_ = 0.0;    ///< 0.5 dx |n_t|_1: a cell whose centre is closer to the plane is cut by it [m]
   double sample_margin_ = 0.0;   ///< march_margin_ + dx [m]
   // Cache identity: the grid it was built from.

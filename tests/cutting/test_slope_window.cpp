@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -409,4 +410,66 @@ TEST_CASE("a flank falling at nearly phi: regular wedges of a few degrees stay w
   MESSAGE(checked << " slice-steps, " << beyond << " with the FEE's wedge beyond the window");
   CHECK(checked > 100);
   CHECK(beyond > 0);
+}
+
+namespace {
+/// The sample positions of a list of sample ids, sorted (ids differ between estimators).
+std::vector<std::array<double, 3>> positionsOf(const SlopeEstimator& est, const std::vector<int>& ids) {
+  std::vector<std::array<double, 3>> p;
+  for (int id : ids) {
+    const Vec3& x = est.sample(id).position;
+    p.push_back({x.x(), x.y(), x.z()});
+  }
+  std::sort(p.begin(), p.end());
+  return p;
+}
+}  // namespace
+
+TEST_CASE("the march through face neighbours reaches the cells of the march through all 18 edge-sharing neighbours") {
+  // docs/slope_estimation.md section 2: exact for one slice's own march (its region is convex);
+  // the shared march's region is a union of the slices' windows, a staircase where neighbouring
+  // windows differ, whose corners may hold a diagonal-only cell: counted, not assumed away.
+  std::vector<std::pair<std::string, std::unique_ptr<Terrain>>> scenes;
+  scenes.emplace_back("flat", makePlaneTerrain(0.013));
+  scenes.emplace_back("inclined 20 deg", std::make_unique<InclinedPlane>(deg(20), 0.0));
+  scenes.emplace_back("dome", makeDomeTerrain(0.0, Vec2(1.0, 0.3), 0.8, 0.5));
+  for (const auto& [name, terrain] : scenes) {
+    CAPTURE(name);
+    PlateCut cut(*terrain, Vec3(-1.6, -0.7, -1.0), Vec3(2.2, 0.7, 1.2), kDx, 0.8, 1.6, 0.05);
+    // A yawed blade: the width axis is not a grid axis, so strips cut the cells diagonally.
+    Pose pose = platePose(deg(60), Vec3(0, 0, -0.4));
+    pose.rotation = Quat(Eigen::AngleAxisd(deg(25), Vec3::UnitZ())) * pose.rotation;
+    cut.place(pose);
+    cut.move(Vec3(0.05, 0, 0), 5);
+    const SlicingFrame f = makeSlicingFrame(cut.pose.position, cut.pose.dirToWorld(Vec3::UnitZ()), cut.pose,
+                                            Vec3(0, 0, -9.81), 0.1, cut.last.removed);
+    std::vector<SliceWindow> windows;
+    for (int q = 0; q < f.count(); ++q) windows.push_back({0.6 + 0.05 * (q % 4), 0.2 + 0.03 * (q % 3)});
+    SlopeOptions opt;
+    opt.march = 0.75;
+    SlopeEstimator faces, all;
+    all.setAllEdgeNeighbours(true);
+    faces.begin(*cut.grid, f, opt);
+    all.begin(*cut.grid, f, opt);
+    faces.seed(cut.last.removed);
+    all.seed(cut.last.removed);
+    int own_equal = 0, shared_equal = 0;
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      CAPTURE(k);
+      std::vector<int> a, b;
+      faces.estimate(k, windows[size_t(k - f.index_min)], &a);
+      all.estimate(k, windows[size_t(k - f.index_min)], &b);
+      CHECK(a.size() > 10);
+      CHECK(positionsOf(faces, a) == positionsOf(all, b));
+      own_equal += positionsOf(faces, a) == positionsOf(all, b);
+    }
+    faces.marchShared(windows, true);
+    all.marchShared(windows, true);
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      shared_equal += positionsOf(faces, faces.sharedSamples(k)) == positionsOf(all, all.sharedSamples(k));
+    }
+    MESSAGE(name << ": own marches equal in " << own_equal << " of " << f.count() << " slices, shared in "
+                 << shared_equal);
+    CHECK(shared_equal >= f.count() - 2);
+  }
 }
