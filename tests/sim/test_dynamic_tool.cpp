@@ -503,3 +503,128 @@ TEST_CASE("dynamic tool at rest: a drive of 1.1 of the FEE force along it moves 
     CHECK(std::abs(a - a_expected) <= 0.10 * a_expected);
   }
 }
+
+// ---- the rotational half of the one-sided failure constraint (docs/wedge_physics.md, "The failure
+// constraint of the dynamic tool"): an unlocked tool whose moment bound is set by hand ----
+namespace {
+
+/// The BareTool plate (1 m wide along local x, 0.5 m long along y, 0.05 m thick along z), rotation
+/// free, at the identity pose: origin (0, 0, 0), centre of mass at the box centre (0, 0.25, -0.025) m
+/// (makePlateTool: x in [-0.5, 0.5], y in [0, 0.5], z in [-0.05, 0]). The body is Bullet's box of the
+/// full extents (a, b, c) = (1, 0.5, 0.05) m: about the local (= world) x axis, a principal axis,
+/// I_x = m (b^2 + c^2) / 12 (btBoxShape::calculateLocalInertia), so a torque along x gives no
+/// gyroscopic coupling. The machine carries the weight (hold_weight) and pushes with no force.
+struct UnlockedBareTool {
+  std::unique_ptr<ToolShape> shape = makePlateTool(1.0, 0.5, 0.05);
+  MotionConfig config;
+  std::unique_ptr<DynamicTool> tool;
+  explicit UnlockedBareTool(const Vec3& drive_torque) {
+    config.type = MotionType::Dynamic;
+    config.mass = kMass;
+    config.drive_force = Vec3::Zero();
+    config.drive_torque = drive_torque;
+    config.lock_rotation = false;
+    config.hold_weight = true;
+    tool = std::make_unique<DynamicTool>(config, *shape, Pose(), Vec3(0, 0, -9.81));
+  }
+};
+
+constexpr double kIx = kMass * (0.5 * 0.5 + 0.05 * 0.05) / 12.0;  ///< 2.1042 [kg m^2]
+const Vec3 kComLocal(0.0, 0.25, -0.025);                          ///< [m]
+
+}  // namespace
+
+TEST_CASE("dynamic tool, unlocked: a soil moment |M| set about the origin (no force) halts 0.9 |M| and passes 1.1 |M| less |M|") {
+  // The soil resists a rotation about +x with M = -M0 x (a moment about the origin; with no force it
+  // is also the moment about the centre of mass). A drive torque along +x attempts that rotation:
+  // the halting load -I w* / dt points along -x, c . e_M > 0, so the soil holds it within |M|.
+  const double M0 = 400.0;  // [N m]
+  const Vec3 x = Vec3::UnitX();
+  const Vec3 M = -M0 * x;
+  SUBCASE("0.9 |M| halts the rotation; the constraint's torque is minus the drive torque") {
+    UnlockedBareTool b(0.9 * M0 * x);
+    for (int k = 1; k <= 50; ++k) {
+      b.tool->setResistance(Vec3::Zero(), M);
+      const ToolState s = b.tool->step(kDt);
+      INFO("step " << k);
+      CHECK(s.angular_velocity.norm() < 1e-6);
+      CHECK((b.tool->constraintTorque() + 0.9 * M0 * x).norm() <= 1e-6 * M0);
+      CHECK(b.tool->constraintForce().norm() < 1e-9);
+    }
+    CHECK(b.tool->halted());
+    CHECK(b.tool->state().pose.rotation.angularDistance(Quat::Identity()) < 1e-9);
+  }
+  SUBCASE("1.1 |M| spins up with (1.1 - 1) |M| / I_x; the constraint's torque is the bound M") {
+    UnlockedBareTool b(1.1 * M0 * x);
+    const double alpha = (1.1 - 1.0) * M0 / kIx;  // 19.01 rad/s^2
+    for (int k = 1; k <= 20; ++k) {
+      b.tool->setResistance(Vec3::Zero(), M);
+      const ToolState s = b.tool->step(kDt);
+      INFO("step " << k);
+      CHECK(std::abs(s.angular_velocity.x() - alpha * kDt * k) <= 1e-3 * alpha * kDt * k);
+      CHECK((s.angular_velocity - s.angular_velocity.x() * x).norm() <= 1e-6 * alpha * kDt * k);
+      // The soil never resists with more than |M|; here with exactly M.
+      CHECK((b.tool->constraintTorque() - M).norm() <= 1e-6 * M0);
+    }
+  }
+  SUBCASE("turned the other way (away from the soil face, c . e_M < 0) nothing holds it: tau / I_x") {
+    UnlockedBareTool b(-0.5 * M0 * x);
+    const double alpha = -0.5 * M0 / kIx;
+    for (int k = 1; k <= 10; ++k) {
+      b.tool->setResistance(Vec3::Zero(), M);
+      const ToolState s = b.tool->step(kDt);
+      INFO("step " << k);
+      CHECK(b.tool->constraintTorque().norm() < 1e-9);
+      CHECK(std::abs(s.angular_velocity.x() - alpha * kDt * k) <= 1e-3 * std::abs(alpha) * kDt * k);
+    }
+  }
+}
+
+TEST_CASE("dynamic tool, unlocked: a soil force off the centre of mass bounds the moment by |(origin - com) x F|") {
+  // The FEE force F = (0, 0, f) at the tool origin with no moment about the origin. Its moment about
+  // the centre of mass is (origin - com) x F = (0, -0.25, 0.025) m x (0, 0, f) = (-0.25 f, 0, 0):
+  // the bound |M_com| = 0.25 f, resisting a rotation about +x. The drive pushes the centre of mass
+  // with nothing (v*_com = 0), so the force motor holds 0.
+  const double f = 1600.0;  // [N]
+  const Vec3 F(0.0, 0.0, f);
+  const Vec3 x = Vec3::UnitX();
+  const Vec3 M_com(-0.25 * f, 0.0, 0.0);  // -400 N m, hand-computed
+  const double Mb = 0.25 * f;
+  SUBCASE("0.9 |M_com| halts the rotation; the constraint's torque about the origin is minus the drive") {
+    UnlockedBareTool b(0.9 * Mb * x);
+    for (int k = 1; k <= 50; ++k) {
+      b.tool->setResistance(F, Vec3::Zero());
+      const ToolState s = b.tool->step(kDt);
+      INFO("step " << k);
+      CHECK(s.angular_velocity.norm() < 1e-6);
+      CHECK(b.tool->constraintForce().norm() < 1e-9);
+      CHECK((b.tool->constraintTorque() + 0.9 * Mb * x).norm() <= 1e-6 * Mb);
+    }
+    CHECK(b.tool->halted());
+  }
+  SUBCASE("1.1 |M_com|: the constraint's torque is M_com exactly, the rotation (1.1 |M_com| - |M_com|) / I_x") {
+    UnlockedBareTool b(1.1 * Mb * x);
+    b.tool->setResistance(F, Vec3::Zero());
+    ToolState s = b.tool->step(kDt);
+    // First step from the identity pose: the arm is exactly (0, -0.25, 0.025) m.
+    CHECK((b.tool->constraintTorque() - M_com).norm() <= 1e-9 * Mb);
+    CHECK(b.tool->constraintForce().norm() < 1e-9);
+    const double alpha = (1.1 - 1.0) * Mb / kIx;  // 19.01 rad/s^2
+    CHECK(std::abs(s.angular_velocity.x() - alpha * kDt) <= 1e-3 * alpha * kDt);
+    // Further steps: the plate turns about x through its centre of mass, the arm turns with it
+    // (F stays along world z), and the bound follows (origin - com) x F of the pose before each step.
+    double w = s.angular_velocity.x();
+    for (int k = 2; k <= 10; ++k) {
+      const Pose before = b.tool->state().pose;
+      const Vec3 arm = before.position - before.toWorld(kComLocal);
+      const Vec3 m_com = arm.cross(F);
+      REQUIRE(m_com.normalized().dot(-x) > 1.0 - 1e-9);
+      b.tool->setResistance(F, Vec3::Zero());
+      s = b.tool->step(kDt);
+      INFO("step " << k);
+      CHECK((b.tool->constraintTorque() - m_com).norm() <= 1e-6 * Mb);
+      w += kDt * (1.1 * Mb - m_com.norm()) / kIx;
+      CHECK(std::abs(s.angular_velocity.x() - w) <= 1e-3 * std::abs(w));
+    }
+  }
+}
