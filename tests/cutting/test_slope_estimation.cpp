@@ -176,6 +176,17 @@ TEST_CASE("march: samples stay in their slice window, in front of and near the t
       CHECK(s.distance < opt.march + dx);
       CHECK(std::abs(s.position.z() - 0.013) < 1e-6);
     }
+    // The fit weighs each sample exp(-distance / decay) (opt.decay, 0.5 m): its weight sum and
+    // weighted centroid along h, recomputed from the visited samples themselves.
+    double w_sum = 0.0, wh_sum = 0.0;
+    for (int id : ids) {
+      const SurfaceSample& s = est.sample(id);
+      const double w = std::exp(-s.distance / opt.decay);
+      w_sum += w;
+      wh_sum += w * (s.position - f.midOrigin(k)).dot(f.h_axis);
+    }
+    CHECK(std::abs(l.weight_sum - w_sum) <= 1e-12 * w_sum);
+    CHECK(std::abs(l.point.x() - wh_sum / w_sum) <= 1e-9);
     used += long(ids.size());
   }
   // Neighbouring windows overlap by dx: a sample used twice is computed once.
