@@ -47,10 +47,12 @@ MUTANTS = [
      "r.normal_per_width = F * std::cos(r.delta_eff);",
      "r.normal_per_width = F * std::cos(1.05 * r.delta_eff);",
      "normal force F cos(delta'): delta' 5% too large", [("test_cutting", [])]),
+    # applicationPoint: the force's resultant x up the contact from the tip (rec.centre, the
+    # contact's midpoint, no longer carries the moment arm since the per-term levers).
     ("M04", "src/cutting/cutting_model.cpp",
-     "rec.centre = frame.to3D(k, 0.5 * (g.tip + g.contact_top));",
-     "rec.centre = frame.to3D(k, 0.47 * g.tip + 0.53 * g.contact_top);",
-     "application point 6% of the contact further up the blade (moment arm)", [("test_cutting", [])]),
+     "return frame.to3D(index, g.tip + x * up);",
+     "return frame.to3D(index, g.tip + 1.06 * x * up);",
+     "application point: its lever up the blade from the tip 6% long (moment arm)", [("test_cutting", [])]),
     # The shared march (marchShared) weighs the samples of every slice the cutting model fits;
     # estimate(index, window) is its per-slice reference.
     ("M05", "src/cutting/slope_estimation.cpp",
