@@ -174,6 +174,20 @@ TEST_CASE("deep cut: rho 60 deg, d 1.4 m (wedge about 3.5 m long): 3D force with
   CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
 }
 
+namespace {
+/// The frame of a plate cut's last step (0.1 m slices, gravity -z).
+SlicingFrame frameOf(const PlateCut& cut) {
+  return makeSlicingFrame(cut.pose.position, cut.pose.dirToWorld(Vec3::UnitZ()), cut.pose, Vec3(0, 0, -9.81), 0.1,
+                          cut.last.removed);
+}
+/// Windows that differ from slice to slice, as the wedge window gives them (march <= 0.75 m).
+std::vector<SliceWindow> steppedWindows(int count) {
+  std::vector<SliceWindow> windows;
+  for (int q = 0; q < count; ++q) windows.push_back({0.6 + 0.05 * (q % 4), 0.2 + 0.03 * (q % 3)});
+  return windows;
+}
+}  // namespace
+
 TEST_CASE("one shared march equals the per-slice march where both visit the same cells") {
   struct Scene {
     std::string name;
@@ -189,11 +203,8 @@ TEST_CASE("one shared march equals the per-slice march where both visit the same
     PlateCut cut(*sc.terrain, Vec3(-1.6, -0.7, -1.0), Vec3(2.2, 0.7, 1.2), kDx, 0.8, 1.6, 0.05);
     cut.place(platePose(deg(60), Vec3(0, 0, -0.4)));
     cut.move(Vec3(0.05, 0, 0), 5);
-    const SlicingFrame f = makeSlicingFrame(cut.pose.position, cut.pose.dirToWorld(Vec3::UnitZ()), cut.pose,
-                                            Vec3(0, 0, -9.81), 0.1, cut.last.removed);
-    // Different windows per slice, as the wedge window gives them.
-    std::vector<SliceWindow> windows;
-    for (int q = 0; q < f.count(); ++q) windows.push_back({0.6 + 0.05 * (q % 4), 0.2 + 0.03 * (q % 3)});
+    const SlicingFrame f = frameOf(cut);
+    const std::vector<SliceWindow> windows = steppedWindows(f.count());
     SlopeOptions opt;
     opt.march = 0.75;
     SlopeEstimator est(*cut.grid, f, opt);
@@ -441,10 +452,8 @@ TEST_CASE("the march through face neighbours reaches the cells of the march thro
     pose.rotation = Quat(Eigen::AngleAxisd(deg(25), Vec3::UnitZ())) * pose.rotation;
     cut.place(pose);
     cut.move(Vec3(0.05, 0, 0), 5);
-    const SlicingFrame f = makeSlicingFrame(cut.pose.position, cut.pose.dirToWorld(Vec3::UnitZ()), cut.pose,
-                                            Vec3(0, 0, -9.81), 0.1, cut.last.removed);
-    std::vector<SliceWindow> windows;
-    for (int q = 0; q < f.count(); ++q) windows.push_back({0.6 + 0.05 * (q % 4), 0.2 + 0.03 * (q % 3)});
+    const SlicingFrame f = frameOf(cut);
+    const std::vector<SliceWindow> windows = steppedWindows(f.count());
     SlopeOptions opt;
     opt.march = 0.75;
     SlopeEstimator faces, all;
