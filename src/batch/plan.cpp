@@ -1,10 +1,10 @@
 #include "batch/plan.h"
 
-#include <fstream>
 #include <set>
-#include <sstream>
 
+#include "batch/manifest.h"
 #include "batch/run_id.h"
+#include "core/error.h"
 #include "scene/scene.h"
 
 namespace fs = std::filesystem;
@@ -199,14 +199,11 @@ void addRun(Plan& p, const fs::path& path, const json& c, bool reference_only) {
 /// Resolve every run's scene: a bad override marks that run invalid instead of failing the plan.
 void validateScenes(Plan& p, const fs::path& path) {
   // Parse the base scene once; each run only re-applies its overrides.
-  std::ifstream in(p.scene);
-  std::stringstream ss;
-  ss << in.rdbuf();
   json base;
   try {
-    base = json::parse(ss.str());
-  } catch (const std::exception& e) {
-    bad(path, "scene", p.scene.string() + " is not valid JSON: " + e.what());
+    base = readJsonFile(p.scene);
+  } catch (const Error& e) {
+    bad(path, "scene", e.what());
   }
   for (auto& r : p.runs) {
     std::vector<std::string> sets;
@@ -236,15 +233,11 @@ Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
 }
 
 Plan loadPlan(const fs::path& path, bool validate_scenes) {
-  std::ifstream in(path);
-  if (!in) throw PlanError("cannot read plan " + path.string());
-  std::stringstream ss;
-  ss << in.rdbuf();
   json doc;
   try {
-    doc = json::parse(ss.str());
-  } catch (const std::exception& e) {
-    throw PlanError(path.string() + ": not valid JSON: " + e.what());
+    doc = readJsonFile(path);
+  } catch (const Error& e) {
+    throw PlanError(std::string("plan: ") + e.what());
   }
   return parsePlan(doc, path, validate_scenes);
 }

@@ -213,8 +213,9 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
 // "wedge": the reach l sin rho of the slice's wedge in its previous step; on a slice's first
 // step (or after a step without a wedge) that of the static wedge on flat ground: rho0 the
 // angle between the tool line and the horizontal h axis, d0 the extent of the slice's P_t
-// along the tool line plus one cell (P_t stops up to a cell short of the surface) times sin rho0, beta0 the static wedge's beta for (alpha 0, rho0, d0)
-// (solveStaticFee; the Rankine angle pi/4 - phi/2 where it is singular or inactive), so the
+// along the tool line plus one cell (P_t stops up to a cell short of the surface) times
+// sin rho0, beta0 the static wedge's beta for (alpha 0, rho0, d0) (solveStaticFee; the
+// Rankine angle pi/4 - phi/2 where it is singular or inactive), so the
 // reach is d0 (cot rho0 + cot beta0) sin rho0. The Rankine angle alone is too steep for a
 // rough blade: a vertical one with delta 20 deg has beta0 = 16 deg against 27.5 deg, a wedge
 // 1.8x longer, which the first window would cut off.

@@ -479,6 +479,7 @@ TEST_CASE("the march through face neighbours reaches the cells of the march thro
     }
     MESSAGE(name << ": own marches equal in " << own_equal << " of " << f.count() << " slices, shared in "
                  << shared_equal);
-    CHECK(shared_equal >= f.count() - 2);
+    // Measured equal in every slice of these scenes; a staircase corner would show here.
+    CHECK(shared_equal == f.count());
   }
 }
