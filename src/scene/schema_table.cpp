@@ -450,8 +450,8 @@ void cuttingKeys(std::vector<Key>& t) {
       .desc("Slice width w_s: spacing of the slicing planes across the submerged width.");
   add("cutting.slope_window", Kind::Enum).choice(TC_MEMBER(cutting.slope_window), kSlopeWindowNames)
       .desc("Window of the slope estimation per slice: \"wedge\" marches the slice's wedge reach "
-            "(from its previous step; first step: tool depth and the Rankine angle) plus "
-            "cutting.slope_margin, weights decaying over cutting.slope_decay_fraction of the "
+            "(from its previous step, at most twice its march; first step: the static wedge on "
+            "flat ground at the tool depth) plus cutting.slope_margin, weights decaying over cutting.slope_decay_fraction of the "
             "reach; \"fixed\" marches cutting.slope_march with decay cutting.slope_decay "
             "(docs/slope_estimation.md).");
   add("cutting.slope_margin", Kind::Number).unit("dx").field(TC_MEMBER(cutting.slope_margin)).range(0.0, 100.0)
