@@ -44,6 +44,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 struct SubPose {
   Pose pose;
   Mat3 rt;  ///< world -> local rotation
+  Mat3 r;   ///< local -> world rotation (rt transposed: cheaper per point than the quaternion)
 };
 
 // A vertex the tool came within dx of (some f_t < dx) while it held soil or thin air.
@@ -131,6 +132,21 @@ class BlockNeighbourhood {
     lx -= (bx - 1) * kB; ly -= (by - 1) * kB; lz -= (bz - 1) * kB;
     return p[(lz * kB + ly) * kB + lx];
   }
+  // The three values at local (lx .. lx + 2, ly, lz), lx in [-1, kB - 2], ly, lz in [-1, kB].
+  void row(int lx, int ly, int lz, float* out) {
+    const int by = ly < 0 ? 0 : (ly >= kB ? 2 : 1);
+    const int bz = lz < 0 ? 0 : (lz >= kB ? 2 : 1);
+    ly -= (by - 1) * kB;
+    lz -= (bz - 1) * kB;
+    const int base = (bz * 3 + by) * 3;
+    const int off = (lz * kB + ly) * kB;
+    for (int q = 0; q < 3; ++q) {
+      const int x = lx + q;
+      const int bx = x < 0 ? 0 : (x >= kB ? 2 : 1);
+      const float* p = block(base + bx);
+      out[q] = p ? p[off + x - (bx - 1) * kB] : uni_[size_t(base + bx)];
+    }
+  }
 
  private:
   const float* block(int id) {
@@ -153,6 +169,23 @@ class BlockNeighbourhood {
   uint32_t resolved_ = 0;  ///< bit id set: ptr_[id], uni_[id] are valid
   std::array<const float*, 27> ptr_{};
   std::array<float, 27> uni_{};
+};
+
+/// Which vertices of the swept box (grown by one vertex) the CSG changed this call: stamps
+/// instead of flags, so that no call clears the box (160 kB for the 5 m plate at dx = 0.05).
+struct ChangeMap {
+  std::vector<uint16_t> stamp;
+  uint16_t now = 0;
+  void reset(size_t n) {
+    if (stamp.size() < n) stamp.resize(n, 0);
+    if (++now == 0) {  // wrapped: old stamps could equal the new one
+      std::fill(stamp.begin(), stamp.end(), uint16_t(0));
+      now = 1;
+    }
+  }
+  void mark(size_t i) { stamp[i] = now; }
+  /// Any of the three entries from i on marked.
+  bool anyOf3(size_t i) const { return stamp[i] == now || stamp[i + 1] == now || stamp[i + 2] == now; }
 };
 
 struct Offset { int di, dj, dk; double len; int block_offset; };  // len in units of dx
@@ -197,7 +230,7 @@ std::array<Offset, 26> neighbourOffsets() {
 // inclined surface by the looser U; a vertex whose soil neighbour was carved away (a thin
 // plate leaves f ~ t/2 behind its back face, then removes the soil in front) is revisited.
 void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& map_lo,
-                const Vec3i& map_dims, const std::vector<uint8_t>& changed_map) {
+                const Vec3i& map_dims, const ChangeMap& changed_map) {
   static const std::array<Offset, 26> kOff = neighbourOffsets();
   const double dx = grid.dx();
   const float fdx = float(dx);
@@ -219,8 +252,7 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& ma
       const size_t sy = size_t(map_dims.x()), sz = sy * size_t(map_dims.y());
       for (int dk = -1; dk <= 1 && !near_change; ++dk)
         for (int dj = -1; dj <= 1 && !near_change; ++dj) {
-          const uint8_t* row = &changed_map[c + dk * sz + dj * sy - 1];
-          near_change = (row[0] | row[1] | row[2]) != 0;
+          near_change = changed_map.anyOf3(c + dk * sz + dj * sy - 1);
         }
       if (!near_change) continue;
     }
@@ -234,12 +266,24 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& ma
         const float fq = d[o.block_offset];
         if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
       }
+    } else if (interior) {
+      // The neighbourhood crosses into neighbour blocks (58 % of the vertices at kB = 8):
+      // gather it row by row (each row of 3 along x lies in at most two blocks), then the
+      // same minimum over the same 26 values as above.
+      std::array<float, 27> v;
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj) {
+          float* row = &v[size_t((dk + 1) * 9 + (dj + 1) * 3)];
+          nb.row(li - 1, lj + dj, lk + dk, row);
+        }
+      for (const Offset& o : kOff) {
+        const float fq = v[size_t((o.dk + 1) * 9 + (o.dj + 1) * 3 + (o.di + 1))];
+        if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+      }
     } else {
       for (const Offset& o : kOff) {
-        if (!interior) {
-          const int i = t.i + o.di, j = t.j + o.dj, k = t.k + o.dk;
-          if (i < 0 || j < 0 || k < 0 || i >= dims.x() || j >= dims.y() || k >= dims.z()) continue;
-        }
+        const int i = t.i + o.di, j = t.j + o.dj, k = t.k + o.dk;
+        if (i < 0 || j < 0 || k < 0 || i >= dims.x() || j >= dims.y() || k >= dims.z()) continue;
         const float fq = nb.at(li + o.di, lj + o.dj, lk + o.dk);
         if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
       }
@@ -279,7 +323,8 @@ SweptRegion sweptRegion(const SparseGrid& grid, const ToolShape& tool, const Pos
     SubPose& sp = r.sub[size_t(s - first)];
     sp.pose.position = (1.0 - u) * from.position + u * to.position;
     sp.pose.rotation = from.rotation.normalized().slerp(u, to.rotation.normalized()).normalized();
-    sp.rt = sp.pose.rotation.toRotationMatrix().transpose();
+    sp.r = sp.pose.rotation.toRotationMatrix();
+    sp.rt = sp.r.transpose();
   }
   // Local box grown by dx: outside it f_t >= dx and nothing changes.
   const Aabb lb = tool.localBounds();
@@ -341,7 +386,7 @@ double nearestSubstep(const ToolShape& tool, bool box, const Aabb& lb, const std
 
 /// Step 2 (CSG, Eq. 6) over the swept region: every vertex read and written once.
 void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool track_changes,
-             const Vec3i& map_lo, const Vec3i& map_dims, std::vector<uint8_t>& changed_map,
+             const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map,
              std::vector<Touched>& touched, CarveResult& result) {
   const double dx = grid.dx();
   const float fdx = float(dx);
@@ -355,6 +400,14 @@ void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool
     step[s] = dx * r.sub[s].rt.col(2);
     for (int a = 0; a < 3; ++a) inv_step[s][a] = std::abs(step[s][a]) < 1e-14 * dx ? 0.0 : 1.0 / step[s][a];
   }
+  // The column (i, j)'s local line base: rt (origin + dx (i, j, 0) - position), formed as
+  // base00 + i di + j dj (6 multiply-adds instead of a 3x3 product per column and sub-step).
+  std::vector<Vec3> base00(ns), di(ns), dj(ns);
+  for (size_t s = 0; s < ns; ++s) {
+    base00[s] = r.sub[s].rt * (origin - r.sub[s].pose.position);
+    di[s] = dx * r.sub[s].rt.col(0);
+    dj[s] = dx * r.sub[s].rt.col(1);
+  }
   for (int i = r.ilo.x(); i <= r.ihi.x(); ++i) {
     const int bi = i / kB, li = i - bi * kB;
     for (int j = r.ilo.y(); j <= r.ihi.y(); ++j) {
@@ -362,7 +415,7 @@ void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool
       const Vec3 w0(origin.x() + dx * i, origin.y() + dx * j, origin.z());
       int klo = std::numeric_limits<int>::max(), khi = -1;
       for (size_t s = 0; s < ns; ++s) {
-        base[s] = r.sub[s].rt * (w0 - r.sub[s].pose.position);
+        base[s] = base00[s] + double(i) * di[s] + double(j) * dj[s];
         int a, b;
         if (box) {
           clipColumn(base[s], inv_step[s], r.glo, r.ghi, a, b);
@@ -400,7 +453,7 @@ void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool
           data[local] = fn;
           wrote = true;
           if (track_changes)
-            changed_map[(size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() + (i - map_lo.x())] = 1;
+            changed_map.mark((size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() + (i - map_lo.x()));
         }
         if (wrote) grid.touchBlock(bi, bj, bk);
       }
@@ -424,12 +477,18 @@ void collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRe
     RemovedSample rs;
     rs.vertex = Vec3i(t.i, t.j, t.k);
     rs.position = grid.position(t.i, t.j, t.k);
+    // s_t: the tool's material point closest to the vertex at the sub-step that changed it,
+    // carried to the step's end pose (where the cutting model evaluates the tool). Taken at
+    // the sub-step pose itself, the points of a tool moving along its face lag behind its
+    // edge by up to one sub-step's travel (3.5 mm in experiments/excavator_cut.json's exit,
+    // the tip below the edge in every other step).
     const SubPose& sp = r.sub[size_t(t.sub)];
+    const SubPose& end = r.sub.back();
     Vec3 closest;
     const Vec3 local = sp.rt * (rs.position - sp.pose.position);
     if (box) detail::boxSdfClosest(lb.lo, lb.hi, local, &closest);
     else tool.sdf(local, &closest);
-    rs.tool_point = sp.pose.toWorld(closest);
+    rs.tool_point = end.r * closest + end.pose.position;
     rs.volume = dv;
     result.removed_volume += dv;
     result.removed.push_back(rs);
@@ -448,10 +507,10 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
   // Changed flags over the visited box grown by one vertex (for the re-distancing).
   const Vec3i map_lo = region.ilo - Vec3i::Ones();
   const Vec3i map_dims = region.ihi - region.ilo + Vec3i::Constant(3);
-  thread_local std::vector<uint8_t> changed_map;
+  thread_local ChangeMap changed_map;
   thread_local std::vector<Touched> touched;
   touched.clear();
-  if (options.redistance) changed_map.assign(size_t(map_dims.x()) * map_dims.y() * map_dims.z(), 0);
+  if (options.redistance) changed_map.reset(size_t(map_dims.x()) * map_dims.y() * map_dims.z());
   csgPass(grid, tool, region, options.redistance, map_lo, map_dims, changed_map, touched, result);
   if (options.redistance) redistance(grid, touched, map_lo, map_dims, changed_map);
   collectRemoved(grid, tool, region, touched, options.estimator, result);

@@ -17,7 +17,7 @@ namespace terracut {
 struct RemovedSample {
   Vec3i vertex;        ///< grid indices
   Vec3 position;       ///< world position of the vertex [m]
-  Vec3 tool_point;     ///< closest point on the tool surface s_t, world [m] (at the last sub-step that changed it)
+  Vec3 tool_point;     ///< s_t, world [m]: the tool surface point closest to the vertex at the sub-step that changed it, at the step's end pose
   double volume;       ///< dV = V(f_old) - V(f_new) > 0 [m^3]
 };
 
