@@ -41,6 +41,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "core/stopwatch.h"
@@ -165,12 +166,40 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
     plane_point /= double(carve.removed.size());
     plane_normal = pose_normal;
   }
-  // No point in front of a pushing face (all P_t from vertices carved to air): the fit of
-  // edge and back-face points is not the tool plane; the pose normal is.
-  if (!refineToolPlane(carve.removed, grid, pose_normal, plane_point, plane_normal)) plane_normal = pose_normal;
+  // No point in front of a pushing face (all P_t from vertices carved to air, or a tool
+  // moving along its face so that its edge does the cutting): the fit of edge and back-face
+  // points is not the tool plane; the pose normal is, through the tool's front face. The
+  // centroid of P_t lies inside the tool (tip- and back-face points), up to 3.7 cm behind
+  // the 8 cm plate's front face in experiments/excavator_cut.json's first steps, which moved
+  // the slope line's intersection and the depth back and forth from step to step; on a plane
+  // behind the face the tip (edgeBelow) lands on the tip face, lower than the edge by the
+  // offset times the normal's vertical part. So: from the front-most P_t along the normal,
+  // walk with the tool's SDF to where the tool ends (the front face; a tip- or back-face
+  // point lies up to the plate's thickness behind it).
+  const bool fallback = !refineToolPlane(carve.removed, grid, pose_normal, plane_point, plane_normal);
+  const RemovedSample* front_most = nullptr;
+  if (fallback) {
+    plane_normal = pose_normal;
+    double front = -std::numeric_limits<double>::infinity();
+    for (const RemovedSample& r : carve.removed) {
+      const double f = (r.tool_point - plane_point).dot(plane_normal);
+      if (f > front) front = f, front_most = &r;
+    }
+    plane_point += front * plane_normal;
+  }
   StepSlices st;
   st.frame = makeSlicingFrame(plane_point, plane_normal, input.pose, input.gravity, config_.slice_width,
                               carve.removed);
+  if (front_most) {
+    // Probe just inside: a tenth of a cell up the tool line (off a tip face) and along the
+    // normal (off a back face); a front-face point is then already outside, shift 0.
+    const double inset = 0.1 * grid.dx();
+    const Vec3 start = front_most->tool_point + inset * st.frame.plane_normal;
+    if (tool_->sdf(input.pose.toLocal(start + inset * st.frame.tool_up), nullptr) < 0.0)
+      st.frame.plane_point += (inset + edgeBelow(*tool_, input.pose, start, st.frame.plane_normal,
+                                                 -st.frame.tool_up, grid.dx())) *
+                              st.frame.plane_normal;
+  }
   const SlicingFrame& frame = st.frame;
   res.plane_point = frame.plane_point;
   res.plane_normal = frame.plane_normal;
@@ -197,11 +226,15 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
     rec.strip_offset = stripOffset(frame, k);
     SliceToolPoints& tp = st.tool_points[size_t(q)];
     if (tp.count > 0) {
-      // Start at the middle of the slice's overlap with the submerged width, so that a P_t
-      // point on the tool's side face still starts inside the tool.
+      // Start on the tool plane (the lowest P_t may lie on the back face: an air vertex in
+      // the trench behind a plate whose closest tool point is there; inset from the back
+      // face the walk would start outside the tool and not move, leaving the tip up to a
+      // cell above the edge), at the middle of the slice's overlap with the submerged width,
+      // so that a P_t point on the tool's side face still starts inside the tool.
       const double s_lo = std::max(k * frame.slice_width, frame.width_min);
       const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
-      const Vec3 start = tp.tip_point + (0.5 * (s_lo + s_hi) - frame.sCoordinate(tp.tip_point)) * frame.width_axis;
+      const Vec3 on_plane = tp.tip_point - frame.planeDistance(tp.tip_point) * frame.plane_normal;
+      const Vec3 start = on_plane + (0.5 * (s_lo + s_hi) - frame.sCoordinate(on_plane)) * frame.width_axis;
       tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx());
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
@@ -398,7 +431,17 @@ void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, S
   double length = std::max(0.0, rec.depth * (std::cos(rec.rho) / sin_rho + 1.0 / std::tan(beta)));
   constexpr double kWindowGrowth = 2.0;  // [-]
   const double march = st.windows[size_t(q)].march;
-  previous_reach_[rec.index] = std::min(length * sin_rho, kWindowGrowth * march);
+  // The next window also covers the wedge the velocity was decomposed with (the static
+  // wedge by default, cutting.velocity_beta): where v_bw ~ 0 a small change of alpha flips
+  // delta' (Eq. 3) and beta between two branches (23 and 55 deg on the dome's far flank);
+  // a window following beta alone then alternates with it and feeds the flips back through
+  // alpha (period-2 oscillation of the force, docs/slope_estimation.md section 5).
+  double reach = length * sin_rho;
+  if (fr.active && fr.beta_velocity > 0.0) {
+    const double beta_v = std::max(fr.beta_velocity, kMinLineBeta);
+    reach = std::max(reach, rec.depth * (std::cos(rec.rho) + sin_rho / std::tan(beta_v)));
+  }
+  previous_reach_[rec.index] = std::min(reach, kWindowGrowth * march);
   length = std::min(length, march / sin_rho);
   rec.footprint_beta = beta;
   rec.wedge_length = length;
