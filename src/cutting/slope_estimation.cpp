@@ -9,7 +9,8 @@
 
 namespace terracut {
 
-void LineAccumulator::add(const Vec2& p, const Vec2& normal, double weight) {
+void LineAccumulator::add(const Vec2& p, const Vec2& normal, double weight, double rank) {
+  if (rank < 0.0) rank = weight;
   w += weight;
   wx += weight * p.x();
   wy += weight * p.y();
@@ -17,8 +18,8 @@ void LineAccumulator::add(const Vec2& p, const Vec2& normal, double weight) {
   wxy += weight * p.x() * p.y();
   wyy += weight * p.y() * p.y();
   wn += weight * normal;
-  if (weight > best_weight) {
-    best_weight = weight;
+  if (rank > best_weight) {
+    best_weight = rank;
     best = p;
   }
   ++count;
@@ -240,6 +241,20 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
 
 bool SlopeEstimator::inWindow(int index, double s) const {
   return std::abs(s - frame_->midS(index)) < half_window_;
+}
+
+// A row of cells enters or leaves a slice's samples whenever a cell centre crosses one of
+// the march's bounds; with a hard cut each crossing moved L at once. Where the strip's bound
+// falls on cell centres (the blade aligned with the grid) a whole column across the march
+// flipped with a 1e-16 turn of the width axis, and on the dome's far flank alpha jumped by
+// 0.3-0.6 deg from step to step, which flipped delta' (Eq. 3 at v_bw ~ 0).
+double SlopeEstimator::edgeWeight(int index, double s, double distance, const SliceWindow& window) const {
+  const double dx = grid_->dx();
+  const double mid = frame_->midS(index), half = 0.5 * frame_->slice_width;
+  const double lo = std::max(s - 0.5 * dx, mid - half), hi = std::min(s + 0.5 * dx, mid + half);
+  const double strip = std::max(0.0, hi - lo) / dx;  // the cell's share of the strip
+  const double far = window.fade > 0.0 ? std::clamp((window.march - distance) / window.fade, 0.0, 1.0) : 1.0;
+  return nearRamp(distance) * far * strip;
 }
 
 int SlopeEstimator::pageOf(int bi, int bj, int bk) {
@@ -501,7 +516,7 @@ SliceWindow fixedWindow(double march, double decay) {
 
 SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction) {
   const double r = std::max(0.0, reach);
-  return SliceWindow{r + margin_cells * dx, std::max(fraction * r, dx)};
+  return SliceWindow{r + margin_cells * dx, std::max(fraction * r, dx), margin_cells * dx};
 }
 
 template <class Visit>
@@ -589,9 +604,10 @@ SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::ve
       const int sid = sampleOf(id);
       const SurfaceSample& s = samples_[size_t(sid)];
       const Vec3 r = s.position - mid;
+      const double w = std::exp(-std::max(0.0, s.distance) / window.decay);
       acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
               Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)),
-              std::exp(-std::max(0.0, s.distance) / window.decay));
+              w * edgeWeight(index, cell(id).s, cell(id).distance, window), w);
       if (sample_ids) sample_ids->push_back(sid);
     }
     forEachNeighbour(id, [&](int nid) {
@@ -649,11 +665,14 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       const SurfaceSample& smp = samples_[size_t(sid)];
       const Vec2 normal(smp.normal.dot(frame_->h_axis), smp.normal.dot(frame_->up));
       const double dist = std::max(0.0, smp.distance);
+
       forSlices(cell(id).s, cell(id).distance, [&](int k) {
         // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
         const Vec3 r = smp.position - frame_->midOrigin(k);
+        const SliceWindow& window = windows_[size_t(k - k_min)];
+        const double w = std::exp(-dist / window.decay);
         shared_acc_[size_t(k - k_min)].add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
-                                           std::exp(-dist / windows_[size_t(k - k_min)].decay));
+                                           w * edgeWeight(k, cell(id).s, cell(id).distance, window), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
       });
     }

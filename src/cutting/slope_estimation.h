@@ -39,6 +39,7 @@
 // clamped, L turned about its intersection with the tool line (submerged length kept).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -61,6 +62,9 @@ inline constexpr double kMarchDecayLengths = 6.0;
 struct SliceWindow {
   double march = 3.0;  ///< farthest cell centre from the tool plane [m]
   double decay = 0.5;  ///< weight decay length [m]
+  /// The weights fall linearly to 0 over the last `fade` of the march (cell centre distance
+  /// from march - fade to march) [m]; 0: a hard end (the fixed window).
+  double fade = 0.0;
 };
 
 struct SlopeOptions {
@@ -81,10 +85,12 @@ struct SurfaceSample {
 struct LineAccumulator {
   double w = 0.0, wx = 0.0, wy = 0.0, wxx = 0.0, wxy = 0.0, wyy = 0.0;
   Vec2 wn = Vec2::Zero();        ///< weighted sum of the sample normals
-  double best_weight = -1.0;     ///< largest weight seen
-  Vec2 best = Vec2::Zero();      ///< the sample with the largest weight (nearest the tool)
+  double best_weight = -1.0;     ///< largest rank seen
+  Vec2 best = Vec2::Zero();      ///< the sample with the largest rank (nearest the tool)
   int count = 0;
-  void add(const Vec2& p, const Vec2& normal, double weight);
+  /// `rank` picks `best` (the weight itself unless given: the estimator passes the distance
+  /// weight alone, so that the edge factors do not move the "nearest" sample).
+  void add(const Vec2& p, const Vec2& normal, double weight, double rank = -1.0);
 };
 
 /// The slope line L of one slice in (h, u) coordinates.
@@ -106,7 +112,9 @@ SliceWindow fixedWindow(double march, double decay);
 
 /// cutting.slope_window = "wedge" (docs/slope_estimation.md): the window of a slice whose wedge
 /// reaches `reach` [m] in front of the tool plane (l sin rho, l = d (cot rho + cot beta) its
-/// surface length): march = reach + margin_cells dx, decay = max(fraction reach, dx).
+/// surface length): march = reach + margin_cells dx, decay = max(fraction reach, dx), the
+/// weights fading to 0 over the margin (fade = margin_cells dx), so that a row of cells
+/// entering or leaving the window's far end changes the line continuously.
 /// The floor of one cell on the decay keeps a shallow wedge's fit from resting on the one
 /// column of samples nearest the tool.
 SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction);
@@ -247,6 +255,14 @@ class SlopeEstimator {
   void touch(Cell& c, Page& page, int i, int j, int k);
   int sampleOf(int cell_id);
   bool inWindow(int index, double s) const;
+  /// Weight factor of a sampleable cell whose centre lies `distance` from the tool plane:
+  /// 0 at the sample margin, 1 one cell beyond it (docs/slope_estimation.md).
+  double nearRamp(double distance) const { return std::clamp((distance - sample_margin_) / grid_->dx(), 0.0, 1.0); }
+  /// The edge factors of a sample's weight in slice `index` (docs/slope_estimation.md
+  /// section 5): nearRamp(), the window's fade (SliceWindow::fade), and the fraction of the
+  /// cell's width (dx along w, centre s) inside the slice's strip. Each is 0 where the cell
+  /// leaves the march, so that the line changes continuously as the tool moves.
+  double edgeWeight(int index, double s, double distance, const SliceWindow& window) const;
 
   const SparseGrid* grid_ = nullptr;
   const SlicingFrame* frame_ = nullptr;

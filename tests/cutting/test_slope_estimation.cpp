@@ -3,6 +3,7 @@
 // slope (src/cutting/slope_estimation.h).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -176,12 +177,22 @@ TEST_CASE("march: samples stay in their slice window, in front of and near the t
       CHECK(s.distance < opt.march + dx);
       CHECK(std::abs(s.position.z() - 0.013) < 1e-6);
     }
-    // The fit weighs each sample exp(-distance / decay) (opt.decay, 0.5 m): its weight sum and
-    // weighted centroid along h, recomputed from the visited samples themselves.
+    // The fit weighs each sample exp(-distance / decay) (opt.decay, 0.5 m) times its edge
+    // factors (docs/slope_estimation.md section 5; the fixed window has no far fade): a ramp
+    // from 0 at the sample margin (0.5 dx |n|_1 + dx from the tool plane) to 1 one cell
+    // beyond, and the share of the cell's width (dx along w) inside the slice's strip, both
+    // taken at the cell's centre. Recomputed here from the visited samples themselves.
+    const double margin = 0.5 * dx * n.lpNorm<1>() + dx;
     double w_sum = 0.0, wh_sum = 0.0;
     for (int id : ids) {
       const SurfaceSample& s = est.sample(id);
-      const double w = std::exp(-s.distance / opt.decay);
+      const Vec3 o = cut.grid->origin();
+      const Vec3 centre = o + dx * (((s.position - o) / dx).array().floor() + 0.5).matrix();
+      const double ramp = std::clamp((f.planeDistance(centre) - margin) / dx, 0.0, 1.0);
+      const double cs = f.sCoordinate(centre), half = 0.5 * f.slice_width;
+      const double share = std::max(0.0, std::min(cs + 0.5 * dx, f.midS(k) + half) -
+                                              std::max(cs - 0.5 * dx, f.midS(k) - half)) / dx;
+      const double w = std::exp(-s.distance / opt.decay) * ramp * share;
       w_sum += w;
       wh_sum += w * (s.position - f.midOrigin(k)).dot(f.h_axis);
     }

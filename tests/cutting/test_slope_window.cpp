@@ -382,10 +382,14 @@ TEST_CASE("beta bound pi - rho: delta' < 0 and delta > phi (phi 20, delta 30, rh
   }
 }
 
-TEST_CASE("a flank falling at nearly phi: regular wedges of a few degrees stay within their window, and the window grows at most 2x per step") {
+TEST_CASE("a flank falling at nearly phi: footprints stay within their window, the window grows at most 2x per step, alpha follows the ground without oscillating") {
   // Flat ground, then a ramp falling at 33 deg (phi = 35 deg) 0.8 m ahead: on the ramp
-  // alpha + phi is 2 deg, Eq. 2's weight term stays finite as beta -> 0 and the minimum
-  // moves to small beta (a wedge tens of metres long over ground the window never saw).
+  // alpha + phi is 2 deg, Eq. 2's weight term stays finite as beta -> 0, the static wedge's
+  // minimum moves to small beta (a wedge tens of metres long over ground the window never
+  // saw), and v_bw passes through 0, where Eq. 3 flips delta' and beta between branches.
+  // Before the window also covered the decomposition's wedge and the sample weights had
+  // continuous edges, the window followed each flip and alpha oscillated with period 2 on
+  // the ramp's edge (-22.8, -14.8, -24.8, -20.6, -30.0 deg in slice 2).
   SoilParams soil;
   Ramp terrain(0.8, deg(33), -1.0);
   PlateCut cut(terrain, Vec3(-1.0, -0.5, -2.6), Vec3(3.2, 0.5, 0.5), kDx, 0.6, 1.4, 0.05);
@@ -393,7 +397,8 @@ TEST_CASE("a flank falling at nearly phi: regular wedges of a few degrees stay w
   CuttingConfig cfg;
   CuttingModel model(soil, cfg, *cut.tool);
   std::vector<double> last_march(64, -1.0);
-  int beyond = 0, checked = 0;
+  std::vector<std::array<double, 2>> alphas(64, {std::nan(""), std::nan("")});  // n-2, n-1
+  int beyond = 0, checked = 0, curvature_checked = 0;
   for (int n = 0; n < 45; ++n) {
     cut.move(Vec3(0.04, 0, 0), 1);
     const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
@@ -414,13 +419,27 @@ TEST_CASE("a flank falling at nearly phi: regular wedges of a few degrees stay w
       REQUIRE(slot < march.size());
       if (last_march[slot] > 0.0) CHECK(s.window_march <= 2.0 * last_march[slot] + cfg.slope_margin * kDx + 1e-12);
       march[slot] = s.window_march;
+      // alpha turns from 0 to -33 deg over about 8 steps (0.32 m of travel): its second
+      // difference stays near 1 deg per step^2; the oscillation was 10-18 deg.
+      std::array<double, 2>& a = alphas[slot];
+      if (!std::isnan(a[0]) && !std::isnan(a[1])) {
+        CHECK(std::abs(s.alpha - 2.0 * a[1] + a[0]) < deg(2));
+        ++curvature_checked;
+      }
+      a = {a[1], s.alpha};
       ++checked;
     }
     last_march = march;
+    for (size_t q = 0; q < march.size(); ++q) {
+      if (march[q] < 0.0) alphas[q] = {std::nan(""), std::nan("")};  // inactive: restart
+    }
   }
-  MESSAGE(checked << " slice-steps, " << beyond << " with the FEE's wedge beyond the window");
+  // The window covers the static wedge too, which is the longer one on this ramp: the FEE's
+  // wedge stays inside it (the footprint clip itself is checked by the singular cases).
+  MESSAGE(checked << " slice-steps, " << beyond << " with the FEE's wedge beyond the window, "
+                  << curvature_checked << " alpha curvatures checked");
   CHECK(checked > 100);
-  CHECK(beyond > 0);
+  CHECK(curvature_checked > 80);
 }
 
 namespace {
