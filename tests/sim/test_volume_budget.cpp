@@ -35,6 +35,21 @@ double columnSurface(const SparseGrid& g, int i, int j) {
   return g.origin().z();
 }
 
+/// The level set at x [m]: trilinear between the eight surrounding vertices.
+double phiAt(const SparseGrid& g, const Vec3& x) {
+  const Vec3 f = (x - g.origin()) / g.dx();
+  const int i = std::clamp(int(std::floor(f.x())), 0, g.dims().x() - 2);
+  const int j = std::clamp(int(std::floor(f.y())), 0, g.dims().y() - 2);
+  const int k = std::clamp(int(std::floor(f.z())), 0, g.dims().z() - 2);
+  const double u = f.x() - i, v = f.y() - j, w = f.z() - k;
+  double phi = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const int a = c & 1, b = (c >> 1) & 1, e = c >> 2;
+    phi += (a ? u : 1 - u) * (b ? v : 1 - v) * (e ? w : 1 - w) * g.get(i + a, j + b, k + e);
+  }
+  return phi;
+}
+
 /// Soil surface height under (x, y): bilinear between the four surrounding columns.
 double surfaceHeight(const SparseGrid& g, double x, double y) {
   const double fx = (x - g.origin().x()) / g.dx(), fy = (y - g.origin().y()) / g.dx();
@@ -140,13 +155,21 @@ TEST_CASE("volume budget with particles that spawn, merge and leave the grid: cl
   CHECK(worst_budget < 1e-12);
   CHECK(sim.maxBudgetError() < 1e-12);
 
-  // No particle ends inside the soil by more than its radius: centre above the local soil
-  // surface (topmost level-set crossing of its column) minus r.
-  int buried = 0;
+  // No particle ends inside the soil by more than its radius: the level set, trilinear at
+  // its centre, above -r. The band is clamped to [-dx, dx] and r <= dx here, so a centre
+  // deeper than r reads phi = -dx <= -r. The column's topmost crossing is not the measure: a
+  // particle may lie under an overhang of merged soil (the level set carries no gravity, and
+  // a lump merged where particles came to rest on the blade's face stays there; measured:
+  // one of the 43 particles left at the end, 0.17 m under such a lump with phi > 0 at its
+  // centre); those are counted and reported, not called buried.
+  const SparseGrid& g = sim.grid();
+  REQUIRE(r <= g.dx());
+  int buried = 0, overhung = 0;
   for (const ParticleState& p : ps.particles()) {
-    const double depth_below = p.position.z() - surfaceHeight(sim.grid(), p.position.x(), p.position.y());
-    if (depth_below < -r) ++buried;
+    if (phiAt(g, p.position) <= -r) ++buried;
+    if (p.position.z() - surfaceHeight(g, p.position.x(), p.position.y()) < -r) ++overhung;
   }
+  MESSAGE(overhung << " of " << ps.count() << " particles lie more than r below their column's topmost soil surface");
   CHECK(ps.count() > 0);
   CHECK(buried == 0);
 }
