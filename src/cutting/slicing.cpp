@@ -51,7 +51,11 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid
     const RemovedSample& r = removed[q];
     const Vec3 o = r.position - r.tool_point;
     const double on = o.norm();
-    if (!(on > 0.0) || o.dot(n0) < kCos45 * on) continue;
+    // A vertex on the tool's surface (|o| at round-off, e.g. a vertex row on a plate's side
+    // face) has no direction to the tool: its o is noise and passed the 45 deg test at
+    // random, tilting the flat cut's plane by 1e-5 rad (a sliver slice and depth errors
+    // of 5e-5 m).
+    if (!(on > 1e-6 * grid.dx()) || o.dot(n0) < kCos45 * on) continue;
     if (!(grid.get(r.vertex.x(), r.vertex.y(), r.vertex.z()) < 0.0f)) continue;
     keep[q] = 1;
     c += r.tool_point;

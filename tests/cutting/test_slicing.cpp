@@ -124,6 +124,31 @@ TEST_CASE("slice indices are floor(s / w_s) from the tool origin; widths clip to
   CHECK(empty.count() == 0);
 }
 
+TEST_CASE("tool plane refit: a vertex on the tool's surface (|o| at round-off) does not tilt the plane") {
+  // 121 P_t on the plane through 0 with normal n (60 deg plate), each vertex 0.03 m in front
+  // of its point (o = vertex - P_t along n), plus one vertex on the plate's side face 0.03 m
+  // behind the front face whose o is round-off (1e-17 m, here along x, which passes the
+  // 45 deg test): it says nothing about which face pushes it and must not enter the fit.
+  SparseGrid grid(Vec3(-0.1, -0.1, -0.1), Vec3(0.1, 0.1, 0.1), 0.05);
+  grid.set(0, 0, 0, -0.05f);  // the vertex every sample refers to holds soil
+  const Vec3 n = Vec3(std::sqrt(3.0) / 2.0, 0.0, 0.5);
+  const Vec3 w(0, 1, 0), b = w.cross(n);
+  std::vector<RemovedSample> removed;
+  for (int i = -5; i <= 5; ++i)
+    for (int j = -5; j <= 5; ++j) {
+      RemovedSample r = pt(0.5 * i * w + 0.1 * j * b);
+      r.position = r.tool_point + 0.03 * n;
+      removed.push_back(r);
+    }
+  RemovedSample side = pt(2.5 * w - 0.03 * n);
+  side.position = side.tool_point + Vec3(1e-17, 0.0, 0.0);
+  removed.push_back(side);
+  Vec3 point = Vec3::Zero(), normal = Vec3::Zero();
+  REQUIRE(refineToolPlane(removed, grid, Vec3(0.866, 0, 0.5), point, normal));
+  CHECK((normal - n).norm() < 1e-12);
+  CHECK(std::abs(point.dot(n)) < 1e-12);
+}
+
 TEST_CASE("tool points per slice: tip and top along the tool line") {
   const Pose pose = platePose(deg(90), Vec3(0, 0, -0.5));
   const Vec3 n = pose.dirToWorld(Vec3::UnitZ());
