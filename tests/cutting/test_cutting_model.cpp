@@ -40,10 +40,11 @@ void checkFinite(const CuttingResult& r) {
 struct FlatCut {
   PlateCut cut;
   double width;
-  FlatCut(double rake, double depth, double width = 1.0, double march = 1.5, double height = 0.0)
+  FlatCut(double rake, double depth, double width = 1.0, double march = 1.5, double height = 0.0,
+          double thickness = 0.05)
       : cut(*makePlaneTerrain(height),
             Vec3(-0.3 - (depth + 0.4) / std::tan(std::max(rake, deg(30))), -0.5 * width - 0.2, -depth - 0.3),
-            Vec3(0.3 + march, 0.5 * width + 0.2, 0.45), kDx, width, (depth + 0.4) / std::sin(rake), 0.05),
+            Vec3(0.3 + march, 0.5 * width + 0.2, 0.45), kDx, width, (depth + 0.4) / std::sin(rake), thickness),
         width(width) {
     cut.place(platePose(rake, Vec3(0, 0, height - depth)));
     cut.move(Vec3(0.08, 0, 0), 8);  // 0.01 m per step: a 1 m/s cut at dt = 0.01 s
@@ -166,6 +167,26 @@ TEST_CASE("against `terracut fee` (the command's force_per_width for the same we
   REQUIRE(at != std::string::npos);
   const double fpw = std::stod(out.substr(out.find(':', at) + 1));
   CHECK(r.normal / std::cos(s.delta_eff) == doctest::Approx(f.width * fpw).scale(0).epsilon(0.03));
+}
+
+TEST_CASE("a plate thicker than two cells just touching the surface: the depth is the edge's, the force rises") {
+  // 0.3 m thick (6 dx) at 60 deg, the ground lifted off the vertex lattice: at these depths
+  // no P_t lies on the front face, and their centroid lies inside the plate (the tip on its
+  // tip face, below the edge by the offset times the normal's vertical part, 0.5). The plane
+  // goes through the front face found from the front-most P_t (a tip-face point next to the
+  // edge) by walking along the normal with the tool's SDF.
+  double previous = -1.0;
+  for (double depth : {0.01, 0.02, 0.03, 0.04, 0.06}) {
+    CAPTURE(depth);
+    FlatCut f(deg(60), depth, 0.6, 0.8, 0.013, 0.3);
+    const CuttingResult r = evaluateFlat(f, 0.8);
+    checkFinite(r);
+    REQUIRE(r.slices_active > 0);
+    CHECK(std::abs(r.depth_mean - depth) < kDx / 4);
+    const double F = r.force.norm();
+    CHECK(F >= previous);
+    previous = F;
+  }
 }
 
 TEST_CASE("tool just touching the surface: the force falls continuously to 0") {
