@@ -84,13 +84,12 @@ case("reaching_grid_end", "The tool cuts from x = 1.5 m to past the grid's end a
      {"tool": {"pose": {"position": [1.5, 0, -0.3]}}, "duration": 2.6},
      max_over_median=1.3,
      known_failures={"max_jump_ratio": "open: the spike before the grid's end is gone (the slope estimator treats the "
-                                       "grid's faces as unknown), but the force still falls from its peak by 0.90 of it "
-                                       "in one step as the tool's wedge runs out of grid (measured after the merge)"})
+                                       "grid's faces as unknown), but the force falls from its peak to 0 in one step "
+                                       "(1.00 of it; 0.90 before the continuous slope line) at t = 1.92 s, when the "
+                                       "last cells ahead of the edge that are far enough from the tool to be sampled "
+                                       "leave the grid and no slice has a slope line"})
 case("rho_near_singular", "rho = 105 deg, just below the singular wedge for phi 35, delta 20.",
-     {"tool": {"pose": {"normal": normal(105)}}},
-     known_failures={"max_jump_ratio": "open: near the singularity the FEE amplifies the per-step noise of the "
-                                       "slope estimate (0.43 of the peak per step measured after the merge of the "
-                                       "slope window and the wedge physics)"})
+     {"tool": {"pose": {"normal": normal(105)}}})
 case("rho_past_singular", "rho = 140 deg: past the singularity, the singular resistance k_sing applies.",
      {"tool": {"pose": {"normal": normal(140)}}})
 case("slope_up", "The tool cuts into a 25 deg slope rising ahead of it (open OBJ sheet).",
@@ -104,7 +103,8 @@ case("fast_tool", "The tool moves 10 dx (1 m) per step.",
 case("thin_tool", "A plate 0.01 m thick, a tenth of dx.",
      {"tool": {"shape": {"thickness": 0.01}}},
      known_failures={"max_jump_ratio": "open: a plate a tenth of dx thick is under-resolved by the level set; "
-                                       "the carved front and so the force flicker (0.48 of the peak per step measured)"})
+                                       "the carved front and so the force flicker (0.54 of the peak per step measured; "
+                                       "0.48 before the continuous slope line)"})
 case("sideways", "The tool moves along its width axis (1 m/s in y), not into the soil ahead.",
      {"tool": {"motion": {"velocity": [0, 1, 0]}}, "duration": 0.2, "grid": {"min": [-1, -1, -1], "max": [3.5, 1.5, 0.6]}},
      # The blade does not advance into the soil: its slices are active in the first step only
