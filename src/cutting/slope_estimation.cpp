@@ -30,8 +30,11 @@ void LineAccumulator::add(const Vec2& p, const Vec2& normal, double weight, doub
 // eigenproblem). Unlike a y(x) regression it fits a vertical face as well as a flat one.
 SlopeLine fitSlopeLine(const LineAccumulator& acc) {
   SlopeLine line;
-  line.samples = acc.count;
+  // Samples of zero weight (all on the window's edges, where the edge factors vanish) are no
+  // line: samples = 0, so that the caller takes its no-line path instead of the default
+  // line through the slice's origin.
   if (acc.count == 0 || !(acc.w > 0.0)) return line;
+  line.samples = acc.count;
   line.weight_sum = acc.w;
   line.nearest = acc.best;
   line.point = Vec2(acc.wx / acc.w, acc.wy / acc.w);

@@ -45,6 +45,12 @@ TEST_CASE("slope line fit: inclined, vertical both ways, one sample, none, isotr
   CHECK(o.alpha == 0.0);
   CHECK((o.point - Vec2(0.2, 0.4)).norm() < 1e-15);
   CHECK(fitSlopeLine(LineAccumulator()).samples == 0);
+  // Samples whose edge factors are all 0 (weight 0, rank > 0) are no line, not the default
+  // line through the origin.
+  LineAccumulator edge;
+  edge.add(Vec2(0.3, -0.4), Vec2(0, 1), 0.0, 0.8);
+  edge.add(Vec2(0.5, -0.4), Vec2(0, 1), 0.0, 0.7);
+  CHECK(fitSlopeLine(edge).samples == 0);
   // Four points on a square: no preferred direction, the horizontal axis, never NaN.
   LineAccumulator sq;
   for (const Vec2& p : {Vec2(0, 0), Vec2(1, 0), Vec2(0, 1), Vec2(1, 1)}) sq.add(p, Vec2(0, 1), 1.0);

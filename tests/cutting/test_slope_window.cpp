@@ -382,6 +382,42 @@ TEST_CASE("beta bound pi - rho: delta' < 0 and delta > phi (phi 20, delta 30, rh
   }
 }
 
+TEST_CASE("a plate plunging 0.4 m in one step: the FEE's regular wedge outgrows its window, the footprint is clipped to it") {
+  // Flat ground, 60 deg plate at 0.05 m, one horizontal step (the slice windows then follow a
+  // 0.05 m wedge: march 0.31 m), then one step of 0.6 m forward and 0.4 m down (the front face
+  // still leads): the FEE's wedge at 0.45 m depth reaches ~0.96 m, beyond the window. The wedge used for the
+  // white line, the spawn line and the surcharge strip must stay within the window
+  // (docs/slope_estimation.md section 3); the next window grows at most 2x plus its margin.
+  SoilParams soil;
+  PlateCut cut(*makePlaneTerrain(0.013), Vec3(-1.5, -0.7, -1.2), Vec3(2.5, 0.7, 0.45), kDx, 1.0, 1.6, 0.05);
+  cut.place(platePose(deg(60), Vec3(0, 0, 0.013 - 0.05)));
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  cut.move(Vec3(0.01, 0, 0), 1);
+  const CuttingResult first = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+  REQUIRE(first.slices_active > 0);
+  double first_march = 0.0;
+  for (const SliceRecord& s : first.slices) first_march = std::max(first_march, s.window_march);
+  cut.move(Vec3(0.6, 0, -0.4), 1);
+  const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+  REQUIRE(finiteSlices(r));
+  REQUIRE(r.slices_active > 0);
+  int beyond = 0;
+  for (const SliceRecord& s : r.slices) {
+    if (!s.active) continue;
+    CAPTURE(s.index);
+    const double sin_rho = std::sin(s.rho);
+    CHECK(std::abs(s.depth - 0.45) < kDx / 4);
+    CHECK(s.window_march <= 2.0 * first_march + cfg.slope_margin * kDx + 1e-12);
+    CHECK(s.wedge_length * sin_rho <= s.window_march * (1.0 + 1e-12));
+    const double l_fee = s.depth * (std::cos(s.rho) / sin_rho + 1.0 / std::tan(s.beta));
+    if (!s.singular && !s.beta_at_bound && l_fee * sin_rho > s.window_march) ++beyond;
+  }
+  MESSAGE(beyond << " of " << r.slices_active << " regular wedges beyond their window (first march " << first_march
+                 << " m)");
+  CHECK(beyond == r.slices_active);
+}
+
 TEST_CASE("a flank falling at nearly phi: footprints stay within their window, the window grows at most 2x per step, alpha follows the ground without oscillating") {
   // Flat ground, then a ramp falling at 33 deg (phi = 35 deg) 0.8 m ahead: on the ramp
   // alpha + phi is 2 deg, Eq. 2's weight term stays finite as beta -> 0, the static wedge's
