@@ -50,8 +50,8 @@ function(terracut_library name)
 endfunction()
 
 terracut_library(core
-  SOURCES src/core/types.cpp src/core/stopwatch.cpp
-  PUBLIC_LIBS Eigen3::Eigen)
+  SOURCES src/core/types.cpp src/core/stopwatch.cpp src/core/lanes.cpp
+  PUBLIC_LIBS Eigen3::Eigen Threads::Threads)
 target_include_directories(terracut_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
 
@@ -276,6 +276,10 @@ if(TERRACUT_BUILD_TESTS)
     SOURCES test_batch_cli.cpp test_plan.cpp test_study.cpp
     LIBS terracut_batch terracut_sim nlohmann_json::nlohmann_json)
 
+  terracut_test(core
+    SOURCES test_lanes.cpp
+    LIBS terracut_core)
+
   terracut_test(cutting USES_BINARY
     SOURCES test_cutting_model.cpp test_fee.cpp test_fee_properties.cpp
             test_slicing.cpp test_slope_estimation.cpp test_slope_window.cpp test_wedge_physics.cpp
@@ -301,7 +305,7 @@ if(TERRACUT_BUILD_TESTS)
     LIBS terracut_scene)
   terracut_test(sim USES_BINARY
     SOURCES test_dynamic_tool.cpp test_surcharge_fee.cpp
-            test_volume_budget.cpp test_step_log.cpp test_timing.cpp test_particle_density.cpp
+            test_volume_budget.cpp test_step_log.cpp test_timing.cpp test_particle_density.cpp test_threads.cpp
     LIBS terracut_sim)
 
   # The install works: install into the build tree and render one frame with the installed

@@ -1,5 +1,5 @@
 // terracut run SCENE.json --out DIR [--set key.path=value ...] [--no-render] [--slices]
-//              [--quiet] [--overwrite] [--max-memory SIZE]
+//              [--quiet] [--overwrite] [--max-memory SIZE] [--threads N]
 // Steps a scene and writes forces.json, summary.json, scene.resolved.json, timings.json and
 // (unless --no-render or render.enabled is false) frames/frame_%05d.png into DIR.
 // Before the first step: the scene is validated, its memory estimated against --max-memory
@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <thread>
 #include <unistd.h>
 #include <vector>
 
@@ -33,7 +34,13 @@ struct RunArgs {
   std::string scene_path, out_dir, max_memory;
   std::vector<std::string> overrides;
   bool no_render = false, slices = false, quiet = false, overwrite = false;
+  int threads = 0;  ///< 0: 2 where the machine has at least 2 hardware threads, else 1
 };
+
+int resolvedThreads(int asked) {
+  if (asked != 0) return asked;
+  return std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+}
 
 // The signal that asked the run to stop (0: none). The handler only stores it; the step
 // loop checks it between steps and unwinds, so the staging folder is removed by its
@@ -113,6 +120,7 @@ int runScene(const RunArgs& a) {
   opt.log_slices = a.slices;
   opt.need_mesh = render;
   opt.keep_records = false;  // streamed to forces.json below
+  opt.threads = resolvedThreads(a.threads);
   if (!a.quiet)
     std::fprintf(stderr, "terracut: %s, %lld steps of %g s, estimated memory %s\n", scene.name.c_str(),
                  static_cast<long long>(steps), scene.dt, formatBytes(mem.total()).c_str());
@@ -163,6 +171,7 @@ int runScene(const RunArgs& a) {
   nlohmann::json summary = sim.summaryJson();
   summary["frames"] = frames ? frames->count() : 0;
   summary["memory_estimate_bytes"] = mem.total();
+  summary["threads"] = opt.threads;
   if (!frame_ms.empty()) {
     // Per frame, not per step: the first frame includes shader compilation and uploads.
     summary["render_ms_per_frame"] = {{"median_ms", median(frame_ms)},
@@ -204,6 +213,11 @@ void addRunCommand(CLI::App& root, int& exit_code) {
                   "refuse a scene whose estimated memory exceeds SIZE (e.g. 2G, 512M; default half the "
                   "physical memory)")
       ->type_name("SIZE");
+  cmd->add_option("--threads", args->threads,
+                  "threads for a step's parallel parts, 1 or 2 (default: 2 where the machine has 2 hardware "
+                  "threads); results do not depend on it (docs/performance.md)")
+      ->check(CLI::Range(1, 2))
+      ->type_name("N");
   cmd->footer("Exit 0 ok, 2 bad input (the message names the key, flag or file; nothing is written), 1 runtime "
               "failure, 130/143 interrupted by SIGINT/SIGTERM (DIR unchanged). Limits: docs/hostile_input.md.");
   cmd->callback([args, &exit_code] { runCommand("run", exit_code, [&] { return runScene(*args); }); });

@@ -43,7 +43,8 @@ const std::vector<std::string>& knownMetrics() {
 std::string setArgument(const std::string& key, const json& value) { return key + "=" + value.dump(); }
 
 std::vector<std::string> Plan::runArgs(const RunSpec& run, const fs::path& out) const {
-  std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet"};
+  // One thread per job: the pool (or Slurm) runs the jobs side by side.
+  std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet", "--threads", "1"};
   if (!render) a.push_back("--no-render");
   for (auto it = run.overrides.begin(); it != run.overrides.end(); ++it) {
     a.push_back("--set");

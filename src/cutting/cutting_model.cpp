@@ -140,6 +140,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
                                      const CuttingStepInput& input) {
   CuttingResult res;
   if (!config_.enabled || carve.removed.empty()) return res;
+  lanes().prepare();  // the helper wakes while the tool plane is fitted
   const Stopwatch t_overlap;
   StepSlices st = overlapPhase(grid, carve, input, res);
   toolPointsPhase(grid, input, st, res);
@@ -216,7 +217,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
   const SlicingFrame& frame = st.frame;
   const int n = frame.count();
   res.slices.resize(size_t(n));
-  for (int q = 0; q < n; ++q) {
+  lanes().forEach(n, [&](int q) {  // each slice writes its own record and tool points
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
     rec.index = k;
@@ -239,7 +240,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
     rec.centre = rec.tip;
-  }
+  });
 }
 
 // ---- slope window per slice (docs/slope_estimation.md) --------------------------------------
@@ -295,19 +296,27 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   options.decay = config_.slope_decay;
   options.march = 0.0;
   for (const SliceWindow& w : st.windows) options.march = std::max(options.march, w.march);
-  estimator_.begin(grid, frame, options);
-  estimator_.seed(carve.removed);
-  estimator_.marchShared(st.windows);  // one march for all slices (slope_estimation.h)
+  // One march per lane (slope_estimation.h): lane 0 the slices below k_split, lane 1 the rest,
+  // each with its own estimator and cell cache. The split depends on the frame only.
+  const int k_split = frame.index_min + n / 2;
+  auto march = [&](int lane, int k_lo, int k_hi) {
+    if (k_lo > k_hi) return;
+    SlopeEstimator& e = estimators_[size_t(lane)];
+    e.begin(grid, frame, options);
+    e.seed(carve.removed, k_lo, k_hi);
+    e.marchShared(st.windows, false, k_lo, k_hi);
+  };
+  lanes().run([&] { march(0, frame.index_min, k_split - 1); }, [&] { march(1, k_split, frame.index_max); });
   st.geometry.assign(size_t(n), SliceGeometry{});
-  for (int q = 0; q < n; ++q) {
+  lanes().forEach(n, [&](int q) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
     const SliceToolPoints& tp = st.tool_points[size_t(q)];
     rec.window_march = st.windows[size_t(q)].march;
     rec.window_decay = st.windows[size_t(q)].decay;
-    if (tp.count == 0 || !(rec.width > 1e-9 * frame.slice_width)) continue;
+    if (tp.count == 0 || !(rec.width > 1e-9 * frame.slice_width)) return;
     const Vec2 tool_point2 = frame.to2D(k, frame.plane_point);
-    SlopeLine line = estimator_.line(k);
+    SlopeLine line = estimators_[k < k_split ? 0 : 1].line(k);
     rec.samples = line.samples;
     if (line.samples == 0) {
       // Buried tool: no surface is connected to it. Probe upwards from a cell above its top.
@@ -328,7 +337,7 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
     rec.alpha_raw = g.alpha_raw;
     rec.parallel = g.parallel;
     rec.alpha_clamped = g.clamped;
-    if (!g.active) continue;
+    if (!g.active) return;
     rec.active = true;
     rec.alpha = g.alpha;
     rec.rho = g.rho;
@@ -336,21 +345,24 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
     rec.submerged_length = g.contact_length;
     rec.centre = frame.to3D(k, 0.5 * (g.tip + g.contact_top));
     rec.application_point = rec.centre;
-  }
-  res.cells_evaluated = estimator_.cellsEvaluated();
+  });
+  res.cells_evaluated = 0;
+  if (frame.index_min <= k_split - 1) res.cells_evaluated += estimators_[0].cellsEvaluated();
+  if (k_split <= frame.index_max) res.cells_evaluated += estimators_[1].cellsEvaluated();
 }
 
 // ---- FEE per slice, totals (docs/model.md section 2 step 7, docs/model.md section 5) ------------------------------------------
 void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res) {
   const SlicingFrame& frame = st.frame;
   const int n = frame.count();
-  double sum_depth = 0.0, sum_rho = 0.0, sum_alpha = 0.0, sum_delta = 0.0;
-  previous_reach_.clear();  // footprint() keeps this step's active slices only
-  for (int q = 0; q < n; ++q) {
+  // Per slice on the lanes (each writes its own record and result; the per-slice history is
+  // only read here), then the history and the totals in slice order.
+  std::vector<FeeResult> results(static_cast<size_t>(n));
+  lanes().forEach(n, [&](int q) {
     SliceRecord& rec = res.slices[size_t(q)];
     rec.velocity = sliceVelocity(input.velocity, input.angular_velocity, input.pose.position,
                                  rec.centre, frame.width_axis);
-    if (!rec.active) continue;
+    if (!rec.active) return;
     WedgeInput in;
     in.alpha = rec.alpha;
     in.rho = rec.rho;
@@ -367,7 +379,6 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
     }
     FeeResult fr = solveFeeWithVelocity(soil_, in, v_eq3, guess, config_.velocity_beta);
     if (input.gate_approach) fr = gateOnApproach(fr, soil_.c1);
-    if (fr.active) previous_beta_[rec.index] = fr.beta;
     rec.Q = fr.Q;
     rec.application_point = applicationPoint(frame, rec.index, st.geometry[size_t(q)], fr);
     // The wedge moves with the tool's actual motion (spawn velocity), not the attempted one.
@@ -381,6 +392,15 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
     rec.force = rec.width * frame.dirTo3D(toolForcePerWidth(fr, in));
     rec.normal = rec.width * fr.normal_per_width;
     rec.tangential = rec.width * fr.tangential_per_width;
+    results[size_t(q)] = fr;
+  });
+  double sum_depth = 0.0, sum_rho = 0.0, sum_alpha = 0.0, sum_delta = 0.0;
+  previous_reach_.clear();  // footprint() keeps this step's active slices only
+  for (int q = 0; q < n; ++q) {
+    SliceRecord& rec = res.slices[size_t(q)];
+    if (!rec.active) continue;
+    const FeeResult& fr = results[size_t(q)];
+    if (fr.active) previous_beta_[rec.index] = fr.beta;
     footprint(st, fr, q, rec);
 
     res.force += rec.force;

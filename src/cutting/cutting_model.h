@@ -3,9 +3,11 @@
 // wedges, the FEE force of each (cutting/fee.h), and the total force and moment on the tool.
 #pragma once
 
+#include <array>
 #include <map>
 #include <vector>
 
+#include "core/lanes.h"
 #include "core/types.h"
 #include "cutting/cutting_config.h"
 #include "cutting/fee.h"
@@ -111,6 +113,9 @@ struct CuttingStepInput {
 class CuttingModel {
  public:
   CuttingModel(const SoilParams& soil, const CuttingConfig& config, const ToolShape& tool);
+  /// Run the step's parallel parts on `lanes` (core/lanes.h; null: one thread). The results
+  /// are the same for 1 and 2 threads: the split into lanes is fixed.
+  void setLanes(Lanes* lanes) { lanes_ = lanes; }
   CuttingResult evaluate(const SparseGrid& grid, const CarveResult& carve,
                          const CuttingStepInput& input);
 
@@ -131,7 +136,12 @@ class CuttingModel {
   std::map<int, double> previous_beta_;  ///< [rad] per slice index
   std::map<int, double> previous_reach_; ///< wedge reach l sin rho of the slice's previous step [m] (slope window)
   std::map<int, double> regular_beta_;   ///< last beta strictly inside its interval [rad] per slice index (footprints)
-  SlopeEstimator estimator_;             ///< reused between steps: keeps its allocations and the grid-derived cell cache (results do not depend on it)
+  /// One per lane, each marching one half of the frame's slices; reused between steps: each
+  /// keeps its allocations and the grid-derived cell cache (results do not depend on it).
+  std::array<SlopeEstimator, 2> estimators_;
+  Lanes* lanes_ = nullptr;
+  mutable Lanes serial_;                 ///< lanes() when none is set: both lanes on the caller
+  Lanes& lanes() const { return lanes_ ? *lanes_ : serial_; }
  public:
   /// Forget the per-slice history (a new run).
   void reset() {

@@ -444,6 +444,16 @@ int SlopeEstimator::sampleOf(int cell_id) {
 }
 
 void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
+  seed(removed, frame_->index_min, frame_->index_max);
+}
+
+void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi) {
+  // The 8 cells around a vertex have centres within dx sqrt(3) / 2 of it, so their s lies
+  // within that of the vertex's; a cell is wanted only inside a strip of k_lo..k_hi widened
+  // by half_window_ - w_s / 2 (marchShared's forSlices).
+  const double reach = half_window_ - 0.5 * frame_->slice_width + grid_->dx();
+  const double s_lo = k_lo * frame_->slice_width - reach, s_hi = (k_hi + 1) * frame_->slice_width + reach;
+  const bool all = k_lo <= frame_->index_min && k_hi >= frame_->index_max;
   const int seeded = visit_counter_++;  // marks the seeds (estimate() uses later visit ids)
   // A seed must be marchable, so its centre lies within (-march_margin_, march] of the tool
   // plane (touch()). The 8 cells around a vertex have centres at the vertex + dx (o - 1/2),
@@ -459,6 +469,10 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
   constexpr double kSlack = 1e-9;  // [m]
   const Vec3i& d = grid_->dims();
   for (const RemovedSample& r : removed) {
+    if (!all) {
+      const double s = frame_->sCoordinate(r.position);
+      if (s < s_lo || s > s_hi) continue;
+    }
     const double base = frame_->planeDistance(r.position);
     const int vi = r.vertex.x(), vj = r.vertex.y(), vk = r.vertex.z();
     // The 8 cells share the vertex's page when its local coordinates are all >= 1 (7/8 of
@@ -627,8 +641,12 @@ SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::ve
 }
 
 void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool record) {
+  marchShared(windows, record, frame_->index_min, frame_->index_max);
+}
+
+void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool record, int k_lo, int k_hi) {
   const int n = frame_->count();
-  const int k_min = frame_->index_min, k_max = frame_->index_max;
+  const int k_min = frame_->index_min;
   windows_ = windows;
   windows_.resize(size_t(n), SliceWindow{options_.march, options_.decay});
   shared_acc_.assign(size_t(n), LineAccumulator{});
@@ -637,8 +655,8 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   const double ws = frame_->slice_width;
   // The slices whose strip holds s and whose march reaches `distance`: calls f(k) for each.
   auto forSlices = [&](double s, double distance, auto&& f) {
-    const int k0 = std::max(k_min, int(std::floor((s - half_window_) / ws)) - 1);
-    const int k1 = std::min(k_max, int(std::floor((s + half_window_) / ws)) + 1);
+    const int k0 = std::max(k_lo, int(std::floor((s - half_window_) / ws)) - 1);
+    const int k1 = std::min(k_hi, int(std::floor((s + half_window_) / ws)) + 1);
     for (int k = k0; k <= k1; ++k) {
       if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march) f(k);
     }

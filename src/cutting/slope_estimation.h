@@ -186,8 +186,11 @@ class SlopeEstimator {
   /// grid must not change between begin() and the last estimate() of the step.
   void begin(const SparseGrid& grid, const SlicingFrame& frame, const SlopeOptions& options);
 
-  /// Collect the seed cells around the vertices of `removed` (call once per step).
+  /// Collect the seed cells around the vertices of `removed` (call once per step). With a
+  /// slice range (marchShared's), vertices whose cells cannot lie in those slices' strips are
+  /// skipped.
   void seed(const std::vector<RemovedSample>& removed);
+  void seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi);
   /// March slice `index` on its own from its seeds and fit its line, with the window
   /// (options.march, options.decay) or `window`. The visited sample ids are appended to
   /// `sample_ids` when non-null (see sample()). The reference for marchShared().
@@ -202,6 +205,10 @@ class SlopeEstimator {
   /// Then line(index) gives each slice's fit. With `record`, sharedSamples(index) lists them.
   /// Once per step (begin()): it caches per cell whether some window holds it.
   void marchShared(const std::vector<SliceWindow>& windows, bool record = false);
+  /// The same for the slices k_lo..k_hi only (index_min <= k_lo <= k_hi <= index_max): the
+  /// traversal goes through the cells of those slices' windows (the two lanes of the slope
+  /// phase each march one half of the frame with an estimator of their own).
+  void marchShared(const std::vector<SliceWindow>& windows, bool record, int k_lo, int k_hi);
   SlopeLine line(int index) const;
   const std::vector<int>& sharedSamples(int index) const { return shared_ids_[size_t(index - frame_->index_min)]; }
 

@@ -32,11 +32,16 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& options)
   }
   volume_ = std::make_unique<VolumeTracker>(*grid_, scene_.grid.volume);
   budget_ = VolumeBudget(volume_->total(), scene_.particles.enabled);
-  if (scene_.cutting.enabled)
+  lanes_ = std::make_unique<Lanes>(options_.threads);
+  if (scene_.cutting.enabled) {
     cutting_model_ = std::make_unique<CuttingModel>(scene_.soil, scene_.cutting, *tool_);
+    cutting_model_->setLanes(lanes_.get());
+  }
   // Carve the tool's initial placement as step 0 so that a tool that starts buried does
   // not count its own footprint as the first step's cut.
-  carve_ = carve(*grid_, *tool_, tool_state_.pose, tool_state_.pose, CarveOptions{scene_.grid.volume});
+  CarveOptions initial;
+  initial.estimator = scene_.grid.volume;
+  carve_ = carve(*grid_, *tool_, tool_state_.pose, tool_state_.pose, initial);
   initial_carve_volume_ = carve_.removed_volume;
   budget_.addRemoved(carve_.removed_volume);
   budget_.setSoil(volume_->update(*grid_));

@@ -34,6 +34,8 @@ struct SimulationOptions {
   /// Keep every step record for forcesJson(). The command streams lastRecord() instead
   /// (sim/step_log.h), so that memory does not grow with the step count.
   bool keep_records = true;
+  /// Threads for the step's parallel parts: 1 or 2 (core/lanes.h). Results do not depend on it.
+  int threads = 1;
 };
 
 class Simulation {
@@ -111,6 +113,7 @@ class Simulation {
   Vec3 resist_torque_ = Vec3::Zero();         ///< [N m] about the tool origin
   double tool_reach_ = 0.0;                   ///< farthest tool point from its origin [m]
   std::unique_ptr<VolumeTracker> volume_;
+  std::unique_ptr<Lanes> lanes_;              ///< options.threads (before the models that use it)
   std::unique_ptr<CuttingModel> cutting_model_;
   std::unique_ptr<ChunkedMesher> mesher_;
   std::unique_ptr<ParticleSystem> particles_;

@@ -58,6 +58,10 @@ TEST_CASE("plan: product x runs over set, in order, each with its overrides") {
   const auto args = p.runArgs(p.runs[0], "OUT");
   CHECK(std::find(args.begin(), args.end(), "--no-render") != args.end());
   CHECK(std::find(args.begin(), args.end(), "grid.dx=0.2") != args.end());
+  // One thread per run: the pool runs --jobs of them side by side.
+  const auto threads = std::find(args.begin(), args.end(), "--threads");
+  REQUIRE(threads != args.end());
+  CHECK(*(threads + 1) == "1");
 }
 
 TEST_CASE("plan: run ids depend on the overrides only, not on their order or the plan") {

@@ -233,6 +233,70 @@ TEST_CASE("one shared march equals the per-slice march where both visit the same
   }
 }
 
+TEST_CASE("the two lanes' half marches equal the per-slice march where they visit the same cells") {
+  // The slope phase splits the frame at k_split = index_min + n / 2 and marches each half with
+  // an estimator of its own (cutting_model.cpp slopePhase); each half seeds only from the
+  // vertices near its strips. On planar ground every slice's samples must be its own march's.
+  struct Scene {
+    std::string name;
+    std::unique_ptr<Terrain> terrain;
+    bool same_everywhere;
+  };
+  std::vector<Scene> scenes;
+  scenes.push_back({"flat", makePlaneTerrain(0.013), true});
+  scenes.push_back({"inclined 20 deg", std::make_unique<InclinedPlane>(deg(20), 0.0), true});
+  scenes.push_back({"dome across the split", makeDomeTerrain(0.0, Vec2(1.0, 0.0), 0.8, 0.5), false});
+  for (const Scene& sc : scenes) {
+    CAPTURE(sc.name);
+    PlateCut cut(*sc.terrain, Vec3(-1.6, -0.7, -1.0), Vec3(2.2, 0.7, 1.2), kDx, 0.8, 1.6, 0.05);
+    cut.place(platePose(deg(60), Vec3(0, 0, -0.4)));
+    cut.move(Vec3(0.05, 0, 0), 5);
+    const SlicingFrame f = frameOf(cut);
+    const std::vector<SliceWindow> windows = steppedWindows(f.count());
+    SlopeOptions opt;
+    opt.march = 0.75;
+    const int k_split = f.index_min + f.count() / 2;
+    REQUIRE(k_split > f.index_min);
+    SlopeEstimator whole(*cut.grid, f, opt), low(*cut.grid, f, opt), high(*cut.grid, f, opt);
+    whole.seed(cut.last.removed);
+    low.seed(cut.last.removed, f.index_min, k_split - 1);
+    high.seed(cut.last.removed, k_split, f.index_max);
+    CHECK(low.seedCount() < whole.seedCount());  // the halves skip the other half's vertices
+    CHECK(high.seedCount() < whole.seedCount());
+    low.marchShared(windows, true, f.index_min, k_split - 1);
+    high.marchShared(windows, true, k_split, f.index_max);
+    int equal = 0;
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      CAPTURE(k);
+      SlopeEstimator& half = k < k_split ? low : high;
+      std::vector<int> own;
+      const SlopeLine a = whole.estimate(k, windows[size_t(k - f.index_min)], &own);
+      // Sample ids are per estimator: compare the sample positions.
+      std::vector<std::array<double, 3>> p_own, p_half;
+      for (int id : own) {
+        const Vec3& p = whole.sample(id).position;
+        p_own.push_back({p.x(), p.y(), p.z()});
+      }
+      for (int id : half.sharedSamples(k)) {
+        const Vec3& p = half.sample(id).position;
+        p_half.push_back({p.x(), p.y(), p.z()});
+      }
+      std::sort(p_own.begin(), p_own.end());
+      std::sort(p_half.begin(), p_half.end());
+      if (sc.same_everywhere) CHECK(p_own == p_half);
+      if (p_own != p_half) continue;
+      ++equal;
+      const SlopeLine b = half.line(k);
+      CHECK(a.samples == b.samples);
+      CHECK(a.samples > 10);
+      CHECK((a.point - b.point).norm() < 1e-12);
+      CHECK((a.direction - b.direction).norm() < 1e-12);
+    }
+    MESSAGE(std::string(sc.name) << ": " << equal << " of " << f.count() << " slices visit the same cells");
+    CHECK(equal >= f.count() / 2);
+  }
+}
+
 TEST_CASE("samples that coincide in (h, u) are one point: a horizontal line, not round-off's 45 deg") {
   // One column of cells across the strip (the last before the grid's boundary): equal (h, u).
   LineAccumulator acc;
