@@ -2,8 +2,9 @@
 # Sanitizer step of ./test.sh: a separate tree (build-asan/, or $TERRACUT_ASAN_BUILD_DIR) built
 # with -DTERRACUT_SANITIZE=address,undefined -- only terracut and the chosen unit-test
 # executables, no benchmarks -- then those tests and the hard-case suite under ASan + UBSan,
-# each executable under a time limit. Any sanitizer report fails the step (the first report
-# is fatal: -fno-sanitize-recover=all, halt_on_error).
+# each executable under a time limit; then a ThreadSanitizer tree for the two-thread code (see
+# the end). Any sanitizer report fails the step (the first report is fatal:
+# -fno-sanitize-recover=all, halt_on_error).
 #   tools/sanitize.sh [test_executable ...]     default: $TERRACUT_ASAN_TESTS or the list below
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -36,4 +37,25 @@ for t in "${tests[@]}"; do
   fi
   echo "   $t took $(( $(date +%s) - start )) s"
 done
+
+# ThreadSanitizer over the code that runs on two threads (src/core/lanes.h, --threads 2): a
+# third tree (build-tsan/, or $TERRACUT_TSAN_BUILD_DIR) with the lanes' unit tests, the
+# thread-invariance tests (which run the TSan-built terracut) and a short excavator run.
+# TERRACUT_TSAN_STEP=0 skips it.
+if [ "${TERRACUT_TSAN_STEP:-1}" = 1 ]; then
+  tsan="${TERRACUT_TSAN_BUILD_DIR:-$here/build-tsan}"
+  cmake -S "$here" -B "$tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTERRACUT_SANITIZE=thread -DTERRACUT_BUILD_BENCH=OFF >/dev/null
+  cmake --build "$tsan" -j "$jobs" --target terracut test_core test_sim
+  export TSAN_OPTIONS="halt_on_error=1:exitcode=97${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
+  start=$(date +%s)
+  echo "== sanitize (thread): test_core, test_sim --threads cases, excavator_cut 0.6 s on 2 threads"
+  if ! (cd "$tsan" && timeout "$limit" ./test_core --no-intro --duration=false &&
+        timeout "$limit" ./test_sim --no-intro --duration=false -tc='--threads*' &&
+        timeout "$limit" ./terracut run "$here/experiments/excavator_cut.json" --out "$tsan/tsan_run" --overwrite \
+          --no-render --quiet --threads 2 --set duration=0.6); then
+    echo "sanitize (thread): FAILED (a ThreadSanitizer report is printed above)"
+    status=1
+  fi
+  echo "   thread sanitizer took $(( $(date +%s) - start )) s"
+fi
 exit $status
