@@ -195,6 +195,18 @@ const NeighbourTable& neighbourTable(bool faces_only) {
   return faces_only ? faces : all;
 }
 
+/// floor and ceil as int, inline: without SSE4.1 (the default x86-64 target) std::floor is a
+/// call into libm, and forSlices() takes both once per cell and sample (8 % of a flat_cut run
+/// went to those two lines). Exact for |x| < 2^31 (the slice indices are far smaller).
+inline int floorInt(double x) {
+  const int i = int(x);  // truncates towards zero
+  return i - (double(i) > x);
+}
+inline int ceilInt(double x) {
+  const int i = int(x);
+  return i + (double(i) < x);
+}
+
 /// Pages kept before the cache is dropped (each holds 8^3 cells of 32 bytes: 2048 pages are
 /// 32 MB); the flat 5 m cut of experiments/flat_cut.json touches about 500 in 4 m.
 constexpr size_t kMaxPages = 2048;
@@ -206,6 +218,8 @@ void SlopeEstimator::clearCache() {
   pages_.clear();
   last_block_ = size_t(-1);
   last_page_ = -1;
+  recycle_hand_ = 0;
+  pages_recycled_ = 0;
   slots_.clear();
   free_slots_.clear();
   step_ = 0;
@@ -260,17 +274,64 @@ double SlopeEstimator::edgeWeight(int index, double s, double distance, const Sl
   return nearRamp(distance) * far * strip;
 }
 
+// A page none of whose cells was read in the last kIdleSteps steps (the march has left it
+// behind) is given to the next new block instead of a fresh allocation: the estimator's memory
+// then stays that of the region around the tool. Fresh memory costs a page fault per 4 kB on
+// first touch, about 12 us each on this project's virtual machines, and a march moving 1 cm
+// per step allocated 1-2 new pages (20 kB each) and ~200 new slots per step
+// (docs/performance.md). The page forgets its cells (read again on their next touch) and the
+// neighbour links to and from it; results do not depend on the cache.
+int32_t SlopeEstimator::recyclePage() {
+  constexpr int kIdleSteps = 16;
+  constexpr size_t kTries = 64;  // pages looked at per new block (a clock hand over pages_)
+  const size_t n = pages_.size();
+  for (size_t t = 0; t < std::min(n, kTries); ++t) {
+    const size_t id = recycle_hand_++ % n;
+    Page& p = pages_[id];
+    if (p.checked >= step_ - kIdleSteps) continue;
+    const Vec3i& bd = grid_->blockDims();
+    auto blockIndex = [&](const Vec3i& q) {
+      return (size_t(q.z()) * size_t(bd.y()) + size_t(q.y())) * size_t(bd.x()) + size_t(q.x());
+    };
+    page_of_block_[blockIndex(p.block)] = -1;
+    // Links of the neighbour pages to this one (code of the offset from them: 26 - own code).
+    for (int code = 0; code < 27; ++code) {
+      if (code == 13) continue;
+      const Vec3i o(code % 3 - 1, (code / 3) % 3 - 1, code / 9 - 1);
+      const Vec3i q = p.block + o;
+      if ((q.array() < 0).any() || q.x() >= bd.x() || q.y() >= bd.y() || q.z() >= bd.z()) continue;
+      const int32_t qid = page_of_block_[blockIndex(q)];
+      if (qid >= 0) pages_[size_t(qid)].near[size_t(26 - code)] = -2;
+    }
+    for (int c = 0; c < kPageCells; ++c) {
+      releaseSlot(p.cells[size_t(c)]);
+      p.cells[size_t(c)] = Cell{};
+    }
+    p.versions = {};
+    p.generation = 1;
+    p.changed = {};
+    p.checked = -1;
+    if (last_page_ == int(id)) last_block_ = size_t(-1);
+    ++pages_recycled_;
+    return int32_t(id);
+  }
+  return -1;
+}
+
 int SlopeEstimator::pageOf(int bi, int bj, int bk) {
   const Vec3i& bd = grid_->blockDims();
   const size_t b = (size_t(bk) * size_t(bd.y()) + size_t(bj)) * size_t(bd.x()) + size_t(bi);
   int32_t id = page_of_block_[b];
   if (id < 0) {
-    id = int32_t(pages_.size());
+    id = recyclePage();
+    if (id < 0) {
+      id = int32_t(pages_.size());
+      pages_.emplace_back();
+      pages_.back().cells = std::make_unique<Cell[]>(kPageCells);  // generation 0: read on first touch
+    }
     page_of_block_[b] = id;
-    pages_.emplace_back();
-    pages_.back().block = Vec3i(bi, bj, bk);
-    pages_.back().cells = std::make_unique<Cell[]>(kPageCells);  // generation 0: read on first touch
-    pages_.back().near.fill(-2);
+    pages_[size_t(id)].block = Vec3i(bi, bj, bk);
+    pages_[size_t(id)].near.fill(-2);
   }
   Page& page = pages_[size_t(id)];
   if (page.checked != step_) {
@@ -553,7 +614,7 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
         touch(nc, p, p.block.x() * kPage + (nlocal & 7), p.block.y() * kPage + ((nlocal >> 3) & 7),
               p.block.z() * kPage + (nlocal >> 6));
       }
-      visit(page * kPageCells + nlocal);
+      visit(page * kPageCells + nlocal, nc);
     }
     return;
   }
@@ -561,12 +622,14 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
     const std::array<int8_t, 3>& o = table.offset[size_t(mask)][size_t(t)];
     const int x = li + o[0], y = lj + o[1], z = lk + o[2];
     int nid;
+    Cell* ncell;
     if (((x | y | z) & ~7) == 0) {
       // Same page (validated this step with the current cell).
       nid = page * kPageCells + ((z * kPage + y) * kPage + x);
       Page& p = pages_[size_t(page)];
       Cell& same = p.cells[size_t(nid - page * kPageCells)];
       if (same.step != step_) touch(same, p, p.block.x() * kPage + x, p.block.y() * kPage + y, p.block.z() * kPage + z);
+      ncell = &same;
     } else {
       // A neighbour page (blocks -1..1 along each axis): remembered per page. Outside the
       // grid there is none: the march stops at the grid's boundary (unknown ground).
@@ -591,8 +654,9 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
       Cell& other = p.cells[size_t(nlocal)];
       if (other.step != step_) touch(other, p, p.block.x() * kPage + lx, p.block.y() * kPage + ly, p.block.z() * kPage + lz);
       nid = np * kPageCells + nlocal;
+      ncell = &other;
     }
-    visit(nid);
+    visit(nid, *ncell);
   }
 }
 
@@ -627,8 +691,7 @@ SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::ve
               w * edgeWeight(index, cell(id).s, cell(id).distance, window), w);
       if (sample_ids) sample_ids->push_back(sid);
     }
-    forEachNeighbour(id, [&](int nid) {
-      Cell& nc = cell(nid);
+    forEachNeighbour(id, [&](int nid, Cell& nc) {
       if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_) ||
           !(nc.distance <= march)) {
         return;
@@ -655,8 +718,10 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   const double ws = frame_->slice_width;
   // The slices whose strip holds s and whose march reaches `distance`: calls f(k) for each.
   auto forSlices = [&](double s, double distance, auto&& f) {
-    const int k0 = std::max(k_lo, int(std::floor((s - half_window_) / ws)) - 1);
-    const int k1 = std::min(k_hi, int(std::floor((s + half_window_) / ws)) + 1);
+    // Candidates: |s - (k + 1/2) w_s| < half window means k in ((s - hw) / w_s - 1/2, (s + hw) / w_s - 1/2);
+    // floor and ceil of the bounds hold every k that passes (the exact test below decides).
+    const int k0 = std::max(k_lo, floorInt((s - half_window_) / ws - 0.5));
+    const int k1 = std::min(k_hi, ceilInt((s + half_window_) / ws - 0.5));
     for (int k = k0; k <= k1; ++k) {
       if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march) f(k);
     }
@@ -681,24 +746,24 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   }
   for (size_t head = 0; head < queue_.size(); ++head) {
     const int id = queue_[head];
-    if (cell(id).flags & kSampleable) {
+    const Cell& c = cell(id);  // cells never move (their pages own them)
+    if (c.flags & kSampleable) {
       const int sid = sampleOf(id);
       const SurfaceSample& smp = samples_[size_t(sid)];
       const Vec2 normal(smp.normal.dot(frame_->h_axis), smp.normal.dot(frame_->up));
       const double dist = std::max(0.0, smp.distance);
-
-      forSlices(cell(id).s, cell(id).distance, [&](int k) {
+      const double cs = c.s, cd = c.distance;
+      forSlices(cs, cd, [&](int k) {
         // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
         const Vec3 r = smp.position - frame_->midOrigin(k);
         const SliceWindow& window = windows_[size_t(k - k_min)];
         const double w = std::exp(-dist / window.decay);
         shared_acc_[size_t(k - k_min)].add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
-                                           w * edgeWeight(k, cell(id).s, cell(id).distance, window), w);
+                                           w * edgeWeight(k, cs, cd, window), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
       });
     }
-    forEachNeighbour(id, [&](int nid) {
-      Cell& nc = cell(nid);
+    forEachNeighbour(id, [&](int nid, Cell& nc) {
       if (nc.visit == visit || !(nc.flags & kMarchable) || !wanted(nc)) return;
       nc.visit = visit;
       queue_.push_back(nid);

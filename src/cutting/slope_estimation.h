@@ -216,6 +216,8 @@ class SlopeEstimator {
   long cellsEvaluated() const { return touched_; }  ///< cells examined this step (read or cached)
   long samplesComputed() const { return long(samples_.size()); }
   size_t seedCount() const { return seeds_.size(); }
+  size_t pageCount() const { return pages_.size(); }  ///< cell pages allocated (the cache's size)
+  long pagesRecycled() const { return pages_recycled_; }  ///< idle pages given to new blocks so far
   /// Drop the grid-derived cache (begin() does so itself when the grid changes identity).
   void clearCache();
   /// March through all 18 edge-sharing neighbours instead of the face neighbours (takes
@@ -259,6 +261,9 @@ class SlopeEstimator {
   };
   int cellId(int i, int j, int k);  ///< touches the cell for this step; -1 unless all corners are in the grid
   int pageOf(int bi, int bj, int bk);
+  int32_t recyclePage();  ///< a page idle for a while, emptied, or -1 (slope_estimation.cpp)
+  size_t recycle_hand_ = 0;
+  long pages_recycled_ = 0;
   void touch(Cell& c, Page& page, int i, int j, int k);
   int sampleOf(int cell_id);
   bool inWindow(int index, double s) const;
@@ -323,7 +328,7 @@ class SlopeEstimator {
   bool slice_seeds_built_ = false;
   void bucketSeeds();
   std::vector<int> queue_;
-  /// Calls visit(neighbour cell id) for the distinct face neighbours across the sign-changing edges of
+  /// Calls visit(neighbour cell id, its Cell) for the distinct face neighbours across the sign-changing edges of
   /// cell `id`, in the march order (touching them for this step).
   template <class Visit>
   void forEachNeighbour(int id, Visit&& visit);

@@ -297,6 +297,49 @@ TEST_CASE("the two lanes' half marches equal the per-slice march where they visi
   }
 }
 
+TEST_CASE("the cell cache across steps, its recycled pages included, changes no line") {
+  // An estimator kept across steps (cached cells; idle pages given to new blocks) against one
+  // whose cache is dropped before every step: lines must be bit-identical. The plate cuts 1.2 m
+  // forward over a dome (the grid changes under the march every step; pages behind it fall
+  // idle and are recycled), then turns 180 deg about the vertical in 4 deg steps, so that its
+  // march sweeps back over the blocks whose pages were recycled, reached through the
+  // neighbour links of live pages.
+  auto terrain = makeDomeTerrain(0.0, Vec2(1.6, 0.2), 0.9, 0.4);
+  PlateCut cut(*terrain, Vec3(-2.4, -2.4, -1.0), Vec3(3.6, 2.4, 1.2), kDx, 1.0, 1.6, 0.05);
+  cut.place(platePose(deg(60), Vec3(0, 0, -0.3)));
+  SlopeOptions opt;
+  opt.march = 1.0;
+  SlopeEstimator kept, fresh;
+  int compared = 0;
+  for (int n = 0; n < 105; ++n) {
+    if (n < 60) cut.move(Vec3(0.02, 0, 0), 1);
+    else cut.move(Vec3::Zero(), 1, Quat(Eigen::AngleAxisd(deg(4), Vec3::UnitZ())));
+    if (cut.last.removed.empty()) continue;
+    const SlicingFrame f = frameOf(cut);
+    const std::vector<SliceWindow> windows(size_t(f.count()), SliceWindow{opt.march, 0.3});
+    kept.begin(*cut.grid, f, opt);
+    fresh.clearCache();
+    fresh.begin(*cut.grid, f, opt);
+    for (SlopeEstimator* e : {&kept, &fresh}) {
+      e->seed(cut.last.removed);
+      e->marchShared(windows);
+    }
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      CAPTURE(n);
+      CAPTURE(k);
+      const SlopeLine a = kept.line(k), b = fresh.line(k);
+      REQUIRE(a.samples == b.samples);
+      CHECK(a.point == b.point);
+      CHECK(a.direction == b.direction);
+      CHECK(a.weight_sum == b.weight_sum);
+      compared += a.samples > 0;
+    }
+  }
+  MESSAGE("lines compared: " << compared << "; pages " << kept.pageCount() << ", recycled " << kept.pagesRecycled());
+  CHECK(compared > 500);
+  CHECK(kept.pagesRecycled() > 0);  // the march left pages behind and they were reused
+}
+
 TEST_CASE("samples that coincide in (h, u) are one point: a horizontal line, not round-off's 45 deg") {
   // One column of cells across the strip (the last before the grid's boundary): equal (h, u).
   LineAccumulator acc;
