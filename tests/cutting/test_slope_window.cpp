@@ -188,25 +188,48 @@ std::vector<SliceWindow> steppedWindows(int count) {
 }
 }  // namespace
 
-TEST_CASE("one shared march equals the per-slice march where both visit the same cells") {
-  struct Scene {
-    std::string name;
-    std::unique_ptr<Terrain> terrain;
-    bool same_everywhere;  // planar ground: every slice's own march reaches the same cells
-  };
-  std::vector<Scene> scenes;
+namespace {
+/// Ground for the march comparisons: planar ones (every slice's own march reaches the same
+/// cells as any shared one) and a dome (a strip's own march can miss cells connected only
+/// through a neighbouring strip).
+struct MarchScene {
+  std::string name;
+  std::unique_ptr<Terrain> terrain;
+  bool same_everywhere;
+};
+std::vector<MarchScene> marchScenes(const std::string& dome_name, const Vec2& dome_centre) {
+  std::vector<MarchScene> scenes;
   scenes.push_back({"flat", makePlaneTerrain(0.013), true});
   scenes.push_back({"inclined 20 deg", std::make_unique<InclinedPlane>(deg(20), 0.0), true});
-  scenes.push_back({"dome", makeDomeTerrain(0.0, Vec2(1.0, 0.3), 0.8, 0.5), false});
-  for (const Scene& sc : scenes) {
+  scenes.push_back({dome_name, makeDomeTerrain(0.0, dome_centre, 0.8, 0.5), false});
+  return scenes;
+}
+/// A 0.8 m plate at 60 deg, 0.4 m deep, after 5 steps of 1 cm: its last step's frame and
+/// windows that differ from slice to slice (march <= 0.75 m).
+struct MarchCase {
+  std::unique_ptr<PlateCut> cut;
+  SlicingFrame frame;
+  std::vector<SliceWindow> windows;
+  SlopeOptions options;
+};
+MarchCase marchCase(const Terrain& terrain) {
+  MarchCase m;
+  m.cut = std::make_unique<PlateCut>(terrain, Vec3(-1.6, -0.7, -1.0), Vec3(2.2, 0.7, 1.2), kDx, 0.8, 1.6, 0.05);
+  m.cut->place(platePose(deg(60), Vec3(0, 0, -0.4)));
+  m.cut->move(Vec3(0.05, 0, 0), 5);
+  m.frame = frameOf(*m.cut);
+  m.windows = steppedWindows(m.frame.count());
+  m.options.march = 0.75;
+  return m;
+}
+}  // namespace
+
+TEST_CASE("one shared march equals the per-slice march where both visit the same cells") {
+  for (const MarchScene& sc : marchScenes("dome", Vec2(1.0, 0.3))) {
     CAPTURE(sc.name);
-    PlateCut cut(*sc.terrain, Vec3(-1.6, -0.7, -1.0), Vec3(2.2, 0.7, 1.2), kDx, 0.8, 1.6, 0.05);
-    cut.place(platePose(deg(60), Vec3(0, 0, -0.4)));
-    cut.move(Vec3(0.05, 0, 0), 5);
-    const SlicingFrame f = frameOf(cut);
-    const std::vector<SliceWindow> windows = steppedWindows(f.count());
-    SlopeOptions opt;
-    opt.march = 0.75;
+    const MarchCase mc = marchCase(*sc.terrain);
+    const auto& [owned_cut, f, windows, opt] = mc;
+    const PlateCut& cut = *owned_cut;
     SlopeEstimator est(*cut.grid, f, opt);
     est.seed(cut.last.removed);
     est.marchShared(windows, true);
@@ -237,24 +260,11 @@ TEST_CASE("the two lanes' half marches equal the per-slice march where they visi
   // The slope phase splits the frame at k_split = index_min + n / 2 and marches each half with
   // an estimator of its own (cutting_model.cpp slopePhase); each half seeds only from the
   // vertices near its strips. On planar ground every slice's samples must be its own march's.
-  struct Scene {
-    std::string name;
-    std::unique_ptr<Terrain> terrain;
-    bool same_everywhere;
-  };
-  std::vector<Scene> scenes;
-  scenes.push_back({"flat", makePlaneTerrain(0.013), true});
-  scenes.push_back({"inclined 20 deg", std::make_unique<InclinedPlane>(deg(20), 0.0), true});
-  scenes.push_back({"dome across the split", makeDomeTerrain(0.0, Vec2(1.0, 0.0), 0.8, 0.5), false});
-  for (const Scene& sc : scenes) {
+  for (const MarchScene& sc : marchScenes("dome across the split", Vec2(1.0, 0.0))) {
     CAPTURE(sc.name);
-    PlateCut cut(*sc.terrain, Vec3(-1.6, -0.7, -1.0), Vec3(2.2, 0.7, 1.2), kDx, 0.8, 1.6, 0.05);
-    cut.place(platePose(deg(60), Vec3(0, 0, -0.4)));
-    cut.move(Vec3(0.05, 0, 0), 5);
-    const SlicingFrame f = frameOf(cut);
-    const std::vector<SliceWindow> windows = steppedWindows(f.count());
-    SlopeOptions opt;
-    opt.march = 0.75;
+    const MarchCase mc = marchCase(*sc.terrain);
+    const auto& [owned_cut, f, windows, opt] = mc;
+    const PlateCut& cut = *owned_cut;
     const int k_split = f.index_min + f.count() / 2;
     REQUIRE(k_split > f.index_min);
     SlopeEstimator whole(*cut.grid, f, opt), low(*cut.grid, f, opt), high(*cut.grid, f, opt);
