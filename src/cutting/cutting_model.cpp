@@ -286,6 +286,36 @@ std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double
   return windows;
 }
 
+// ---- the split of the slices between the two half marches (docs/performance.md "Threads") ---
+// A half's march costs about the cells of its windows, which grow with each window's march
+// length: the split balances the sums of window.march + one cell per slice (the tool face's
+// cells) over the two halves. It is kept from the previous step while its imbalance stays
+// under a tenth of the total, so that it does not move with every small change of the windows
+// (each move changes which half marches the slices next to it, and on non-planar ground the
+// cells such a slice reaches, docs/slope_estimation.md section 2). It depends on the frame
+// and the windows only, never on the thread count.
+int CuttingModel::splitIndex(const StepSlices& st) {
+  const SlicingFrame& frame = st.frame;
+  const int n = frame.count();
+  std::vector<double> before(static_cast<size_t>(n) + 1, 0.0);  // cost of slices index_min .. index_min + q - 1
+  for (int q = 0; q < n; ++q) before[size_t(q) + 1] = before[size_t(q)] + st.windows[size_t(q)].march + frame.slice_width;
+  const double total = before[size_t(n)];
+  auto imbalance = [&](int k) {
+    const int q = std::clamp(k - frame.index_min, 0, n);
+    return std::abs(total - 2.0 * before[size_t(q)]);
+  };
+  int best = frame.index_min + n / 2;
+  for (int k = frame.index_min + 1; k <= frame.index_max; ++k) {
+    if (imbalance(k) < imbalance(best)) best = k;
+  }
+  if (n >= 2 && previous_split_ > frame.index_min && previous_split_ <= frame.index_max &&
+      imbalance(previous_split_) <= imbalance(best) + 0.1 * total) {
+    best = previous_split_;
+  }
+  previous_split_ = best;
+  return best;
+}
+
 // ---- slope estimation (docs/model.md section 2, step 6) -------------------------------------------------------
 void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, StepSlices& st,
                               CuttingResult& res) {
@@ -297,8 +327,9 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   options.march = 0.0;
   for (const SliceWindow& w : st.windows) options.march = std::max(options.march, w.march);
   // One march per lane (slope_estimation.h): lane 0 the slices below k_split, lane 1 the rest,
-  // each with its own estimator and cell cache. The split depends on the frame only.
-  const int k_split = frame.index_min + n / 2;
+  // each with its own estimator and cell cache. The split depends on the frame and the
+  // windows only (splitIndex).
+  const int k_split = splitIndex(st);
   auto march = [&](int lane, int k_lo, int k_hi) {
     if (k_lo > k_hi) return;
     SlopeEstimator& e = estimators_[size_t(lane)];

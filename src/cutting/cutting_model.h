@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -127,6 +128,7 @@ class CuttingModel {
                        CuttingResult& res) const;
   std::vector<SliceWindow> sliceWindows(const StepSlices& st, double dx) const;
   void slopePhase(const SparseGrid& grid, const CarveResult& carve, StepSlices& st, CuttingResult& res);
+  int splitIndex(const StepSlices& st);  ///< first slice of the second half march
   void feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res);
   void footprint(const StepSlices& st, const FeeResult& fr, int q, SliceRecord& rec);
 
@@ -140,6 +142,7 @@ class CuttingModel {
   /// keeps its allocations and the grid-derived cell cache (results do not depend on it).
   std::array<SlopeEstimator, 2> estimators_;
   Lanes* lanes_ = nullptr;
+  int previous_split_ = std::numeric_limits<int>::min();  ///< splitIndex() of the last step (min: none)
   mutable Lanes serial_;                 ///< lanes() when none is set: both lanes on the caller
   Lanes& lanes() const { return lanes_ ? *lanes_ : serial_; }
  public:
@@ -148,6 +151,7 @@ class CuttingModel {
     previous_beta_.clear();
     previous_reach_.clear();
     regular_beta_.clear();
+    previous_split_ = std::numeric_limits<int>::min();
   }
 };
 
