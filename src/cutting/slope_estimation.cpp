@@ -207,8 +207,9 @@ inline int ceilInt(double x) {
   return i + (double(i) < x);
 }
 
-/// Pages kept before the cache is dropped (each holds 8^3 cells of 32 bytes: 2048 pages are
-/// 32 MB); the flat 5 m cut of experiments/flat_cut.json touches about 500 in 4 m.
+/// Pages kept before the cache is dropped (each holds 8^3 cells of 40 bytes: 2048 pages are
+/// 40 MB). With idle pages recycled (recyclePage) the cache holds the pages around the tool,
+/// not every page a long cut touches (about 500 in experiments/flat_cut.json's 4 m).
 constexpr size_t kMaxPages = 2048;
 }  // namespace
 

@@ -39,9 +39,7 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& options)
   }
   // Carve the tool's initial placement as step 0 so that a tool that starts buried does
   // not count its own footprint as the first step's cut.
-  CarveOptions initial;
-  initial.estimator = scene_.grid.volume;
-  carve_ = carve(*grid_, *tool_, tool_state_.pose, tool_state_.pose, initial);
+  carve_ = carve(*grid_, *tool_, tool_state_.pose, tool_state_.pose, CarveOptions{scene_.grid.volume});
   initial_carve_volume_ = carve_.removed_volume;
   budget_.addRemoved(carve_.removed_volume);
   budget_.setSoil(volume_->update(*grid_));

@@ -81,7 +81,6 @@ TEST_CASE("Lanes: an exception in either lane or in an item reaches the caller, 
 
 TEST_CASE("Lanes: prepare() before work and idle periods between calls change nothing") {
   Lanes lanes(2);
-  int done = 0;
   for (int r = 0; r < 5; ++r) {
     lanes.prepare();
     lanes.prepare();  // twice: harmless
@@ -89,7 +88,5 @@ TEST_CASE("Lanes: prepare() before work and idle periods between calls change no
     std::atomic<int> items{0};
     lanes.forEach(64, [&](int) { ++items; });
     CHECK(items.load() == 64);
-    ++done;
   }
-  CHECK(done == 5);
 }

@@ -257,9 +257,10 @@ TEST_CASE("one shared march equals the per-slice march where both visit the same
 }
 
 TEST_CASE("the two lanes' half marches equal the per-slice march where they visit the same cells") {
-  // The slope phase splits the frame at k_split = index_min + n / 2 and marches each half with
-  // an estimator of its own (cutting_model.cpp slopePhase); each half seeds only from the
-  // vertices near its strips. On planar ground every slice's samples must be its own march's.
+  // The slope phase splits the frame at k_split (CuttingModel::splitIndex; here the middle
+  // slice) and marches each half with an estimator of its own (cutting_model.cpp slopePhase);
+  // each half seeds only from the vertices near its strips. On planar ground every slice's
+  // samples must be its own march's.
   for (const MarchScene& sc : marchScenes("dome across the split", Vec2(1.0, 0.0))) {
     CAPTURE(sc.name);
     const MarchCase mc = marchCase(*sc.terrain);
