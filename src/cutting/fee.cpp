@@ -520,11 +520,22 @@ struct VelocitySolver {
   const WedgeInput& in;
   const Vec2& v_b;
   int solves = 0;
+  /// The static wedge (factor 1, Eq. 3 with delta' = delta) once solved: where tanh
+  /// saturates to exactly 1 (|c1 b| > ~19, b < 0) a solve is that same wedge, since b enters
+  /// solveWithFactor only through the factor and as FeeResult::v_bw.
+  const FeeResult* static_wedge = nullptr;
 
   FeeResult at(double beta) {
     ++solves;
     const double b = bladeWedgeSpeed(v_b, in.alpha, in.rho, beta);
-    FeeResult r = solveWithFactor(soil, in, std::tanh(-soil.c1 * b), b);
+    const double factor = std::tanh(-soil.c1 * b);
+    FeeResult r;
+    if (static_wedge && factor == 1.0) {
+      r = *static_wedge;
+      r.v_bw = b;
+    } else {
+      r = solveWithFactor(soil, in, factor, b);
+    }
     r.v_w = wedgeSpeed(v_b, in.alpha, in.rho, beta);
     r.beta_velocity = beta;
     return r;
@@ -614,6 +625,7 @@ FeeResult solveFeeWithVelocity(const SoilParams& soil, const WedgeInput& in, con
   }
   const FeeResult st = solveWithFactor(soil, in, 1.0, 0.0);  // the static wedge
   ++vs.solves;
+  vs.static_wedge = &st;
   if (mode == VelocityBeta::FixedPoint) {
     FeeResult r = vs.fixedPoint(st.beta);
     r.velocity_iterations = vs.solves;

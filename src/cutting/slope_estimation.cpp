@@ -311,6 +311,7 @@ int32_t SlopeEstimator::recyclePage() {
     p.versions = {};
     p.generation = 1;
     p.changed = {};
+    p.changed_max = {};
     p.checked = -1;
     if (last_page_ == int(id)) last_block_ = size_t(-1);
     ++pages_recycled_;
@@ -362,10 +363,37 @@ int SlopeEstimator::pageOf(int bi, int bj, int bk) {
       for (int t = 0; t < 8; ++t) {
         if ((changed >> t) & 1) page.changed[size_t(t)] = page.generation;
       }
+      for (int code = 0; code < 8; ++code) {
+        uint32_t m = 0;
+        for (int t = 0; t < 8; ++t) {
+          if ((t & code) == t) m = std::max(m, page.changed[size_t(t)]);
+        }
+        page.changed_max[size_t(code)] = m;
+      }
     }
   }
   return id;
 }
+
+namespace {
+/// Local index step from a cell's corner 0 to its corner q, for a cell in the page's last
+/// layer along the axes of `code` (bit a set): along such an axis the corner wraps to local
+/// index 0 of the next block (a step of 1 - kPage), else it steps by 1.
+constexpr std::array<std::array<int, 8>, 8> cornerSteps() {
+  constexpr int kP = SparseGrid::kBlock;
+  std::array<std::array<int, 8>, 8> t{};
+  for (int code = 0; code < 8; ++code)
+    for (int q = 0; q < 8; ++q) {
+      int step = 0, stride = 1;
+      for (int a = 0; a < 3; ++a, stride *= kP) {
+        if ((q >> a) & 1) step += ((code >> a) & 1 ? 1 - kP : 1) * stride;
+      }
+      t[size_t(code)][size_t(q)] = step;
+    }
+  return t;
+}
+constexpr std::array<std::array<int, 8>, 8> kCornerStep = cornerSteps();
+}  // namespace
 
 void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
   ++touched_;
@@ -374,14 +402,8 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
   const int li = i & (kPage - 1), lj = j & (kPage - 1), lk = k & (kPage - 1);
   // The grid data is stale when a block the cell reads changed after it was read: its own
   // block, and the next one along each axis where the cell is in the page's last layer.
-  bool stale = c.generation == 0 || page.changed[0] > c.generation;
-  if (!stale && (li == kPage - 1 || lj == kPage - 1 || lk == kPage - 1)) {
-    const int ax = li == kPage - 1, ay = lj == kPage - 1, az = lk == kPage - 1;
-    for (int t = 1; t < 8 && !stale; ++t) {
-      if (((t & 1) && !ax) || ((t & 2) && !ay) || ((t & 4) && !az)) continue;
-      stale = page.changed[size_t(t)] > c.generation;
-    }
-  }
+  const int code = int(li == kPage - 1) | (int(lj == kPage - 1) << 1) | (int(lk == kPage - 1) << 2);
+  const bool stale = c.generation == 0 || page.changed_max[size_t(code)] > c.generation;
   if (stale) {
     c.generation = page.generation;
     const Vec3i& d = grid_->dims();
@@ -402,11 +424,13 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
         const float* p = data + (lk * kPage + lj) * kPage + li;
         for (int q = 0; q < 8; ++q) v[size_t(q)] = p[(q & 1) + ((q >> 1) & 1) * kPage + ((q >> 2) & 1) * kPage * kPage];
       } else {
+        // A corner q steps into the next block along the axes of `code` it moves along: it
+        // reads block t = q & code, at the local index of the cell plus kCornerStep[code][q].
+        const int base = (lk * kPage + lj) * kPage + li;
         for (int q = 0; q < 8; ++q) {
-          const int x = li + (q & 1), y = lj + ((q >> 1) & 1), z = lk + ((q >> 2) & 1);
-          const int t = (x >> 3) | ((y >> 3) << 1) | ((z >> 3) << 2);
+          const int t = q & code;
           const float* data = page.data[size_t(t)];
-          v[size_t(q)] = data ? data[((z & 7) * kPage + (y & 7)) * kPage + (x & 7)] : page.uniform[size_t(t)];
+          v[size_t(q)] = data ? data[base + kCornerStep[size_t(code)][size_t(q)]] : page.uniform[size_t(t)];
         }
       }
       const int mask = cellMask(v);

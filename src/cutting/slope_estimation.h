@@ -246,6 +246,9 @@ class SlopeEstimator {
     std::array<uint32_t, 8> versions{}; ///< versions of blocks block + {0,1}^3 when last read
     uint32_t generation = 1;            ///< bumped whenever one of those versions changed
     std::array<uint32_t, 8> changed{};  ///< generation in which block t last changed (0: never)
+    /// Per code (bit a: the cell is in the page's last layer along axis a): the largest
+    /// changed[t] over the blocks t (bits of t within the code's) that such a cell reads.
+    std::array<uint32_t, 8> changed_max{};
     int32_t checked = -1;               ///< step in which the versions were last compared
     std::array<const float*, 8> data{}; ///< this step: dense values of the 8 blocks, or null
     std::array<float, 8> uniform{};     ///< this step: the value of a uniform block

@@ -108,67 +108,59 @@ void clipColumn(const Vec3& b, const Vec3& inv_c, const Vec3& lo, const Vec3& hi
   khi = int(std::floor(t1));
 }
 
-// Read access to the 3x3x3 blocks around one block, for the 26-neighbourhood of its vertices.
-// Blocks are looked up lazily: most vertices only reach into the centre block and one or two
-// of its neighbours.
-class BlockNeighbourhood {
+// The 3x3x3 blocks around one block, for the re-distancing's 26-neighbourhoods: resolved
+// once per block (the re-distancing visits its vertices block by block), then a vertex's
+// 27 values are read with per-axis tables (a 3x3x3 neighbourhood crosses into neighbour
+// blocks for 58 % of the vertices at kB = 8). A uniform or missing block points to a block
+// of its uniform value (+dx outside the grid: not soil), so that every read is a load.
+class BlockNeighbours {
  public:
-  explicit BlockNeighbourhood(const SparseGrid& g) : g_(g), fdx_(float(g.dx())) {}
-  void centre(int bi, int bj, int bk) {
-    if (bi == bi_ && bj == bj_ && bk == bk_) return;
-    bi_ = bi; bj_ = bj; bk_ = bk;
-    resolved_ = 0;
-  }
-  const float* centreData() { return block(13); }
-  // Value at local offset (lx, ly, lz) in [-1, kB] relative to the centre block; the caller
-  // has checked that the vertex lies inside the grid.
-  float at(int lx, int ly, int lz) {
-    const int bx = lx < 0 ? 0 : (lx >= kB ? 2 : 1);
-    const int by = ly < 0 ? 0 : (ly >= kB ? 2 : 1);
-    const int bz = lz < 0 ? 0 : (lz >= kB ? 2 : 1);
-    const int id = (bz * 3 + by) * 3 + bx;
-    const float* p = block(id);
-    if (!p) return uni_[id];
-    lx -= (bx - 1) * kB; ly -= (by - 1) * kB; lz -= (bz - 1) * kB;
-    return p[(lz * kB + ly) * kB + lx];
-  }
-  // The three values at local (lx .. lx + 2, ly, lz), lx in [-1, kB - 2], ly, lz in [-1, kB].
-  void row(int lx, int ly, int lz, float* out) {
-    const int by = ly < 0 ? 0 : (ly >= kB ? 2 : 1);
-    const int bz = lz < 0 ? 0 : (lz >= kB ? 2 : 1);
-    ly -= (by - 1) * kB;
-    lz -= (bz - 1) * kB;
-    const int base = (bz * 3 + by) * 3;
-    const int off = (lz * kB + ly) * kB;
-    for (int q = 0; q < 3; ++q) {
-      const int x = lx + q;
-      const int bx = x < 0 ? 0 : (x >= kB ? 2 : 1);
-      const float* p = block(base + bx);
-      out[q] = p ? p[off + x - (bx - 1) * kB] : uni_[size_t(base + bx)];
+  BlockNeighbours(const SparseGrid& g, int bi, int bj, int bk) {
+    const float fdx = float(g.dx());
+    thread_local std::array<float, kB * kB * kB> air, soil;
+    if (air[0] != fdx) {
+      air.fill(fdx);
+      soil.fill(-fdx);
     }
+    const Vec3i& bd = g.blockDims();
+    for (int id = 0; id < 27; ++id) {
+      const int x = bi + id % 3 - 1, y = bj + (id / 3) % 3 - 1, z = bk + id / 9 - 1;
+      const float* p = air.data();
+      if (x >= 0 && y >= 0 && z >= 0 && x < bd.x() && y < bd.y() && z < bd.z()) {
+        p = g.blockData(x, y, z);
+        if (!p) p = g.blockState(x, y, z) == SparseGrid::BlockState::Soil ? soil.data() : air.data();
+      }
+      ptr_[size_t(id)] = p;
+    }
+  }
+  /// The 27 values around local vertex (li, lj, lk) of the centre block, (dk, dj, di) order
+  /// (x fastest). Every neighbour must lie inside the grid (the caller checks).
+  void gather(int li, int lj, int lk, float* v) const {
+    if (li > 0 && lj > 0 && lk > 0 && li + 1 < kB && lj + 1 < kB && lk + 1 < kB) {
+      const float* c = ptr_[13] + (lk * kB + lj) * kB + li;  // inside the centre block
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) *v++ = c[(dk * kB + dj) * kB + di];
+      return;
+    }
+    int bsel[3][3], local[3][3];  // per axis and offset -1, 0, 1: block column 0-2, local index
+    const int l[3] = {li, lj, lk};
+    for (int a = 0; a < 3; ++a)
+      for (int d = 0; d < 3; ++d) {
+        const int x = l[a] + d - 1;
+        bsel[a][d] = x < 0 ? 0 : (x >= kB ? 2 : 1);
+        local[a][d] = x & (kB - 1);
+      }
+    for (int dk = 0; dk < 3; ++dk)
+      for (int dj = 0; dj < 3; ++dj) {
+        const int row_block = (bsel[2][dk] * 3 + bsel[1][dj]) * 3;
+        const int row_local = (local[2][dk] * kB + local[1][dj]) * kB;
+        for (int di = 0; di < 3; ++di) *v++ = ptr_[size_t(row_block + bsel[0][di])][row_local + local[0][di]];
+      }
   }
 
  private:
-  const float* block(int id) {
-    if (resolved_ & (1u << id)) return ptr_[id];
-    resolved_ |= 1u << id;
-    const Vec3i& bd = g_.blockDims();
-    const int x = bi_ + id % 3 - 1, y = bj_ + (id / 3) % 3 - 1, z = bk_ + id / 9 - 1;
-    if (x < 0 || y < 0 || z < 0 || x >= bd.x() || y >= bd.y() || z >= bd.z()) {
-      ptr_[id] = nullptr;
-      uni_[id] = fdx_;
-    } else {
-      ptr_[id] = g_.blockData(x, y, z);
-      uni_[id] = ptr_[id] || g_.blockState(x, y, z) == SparseGrid::BlockState::Air ? fdx_ : -fdx_;
-    }
-    return ptr_[id];
-  }
-  const SparseGrid& g_;
-  float fdx_;
-  int bi_ = -1, bj_ = -1, bk_ = -1;
-  uint32_t resolved_ = 0;  ///< bit id set: ptr_[id], uni_[id] are valid
   std::array<const float*, 27> ptr_{};
-  std::array<float, 27> uni_{};
 };
 
 /// Which vertices of the swept box (grown by one vertex) the CSG changed this call: stamps
@@ -229,22 +221,28 @@ std::array<Offset, 26> neighbourOffsets() {
 // the previous step, so recomputing it would only replace an exact old value on an untouched
 // inclined surface by the looser U; a vertex whose soil neighbour was carved away (a thin
 // plate leaves f ~ t/2 behind its back face, then removes the soil in front) is revisited.
-void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& map_lo,
-                const Vec3i& map_dims, const ChangeMap& changed_map) {
+void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& region_lo, const Vec3i& region_hi,
+                const Vec3i& map_lo, const Vec3i& map_dims, const ChangeMap& changed_map) {
   static const std::array<Offset, 26> kOff = neighbourOffsets();
   const double dx = grid.dx();
   const float fdx = float(dx);
-  const Vec3i& dims = grid.dims();
-  BlockNeighbourhood nb(grid);
   const auto mapIndex = [&](int i, int j, int k) {
     return (size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() + (i - map_lo.x());
   };
-  for (Touched& t : touched) {
-    const int bi = t.i / kB, bj = t.j / kB, bk = t.k / kB;
-    nb.centre(bi, bj, bk);
-    const int li = t.i - bi * kB, lj = t.j - bj * kB, lk = t.k - bk * kB;
-    const float f = t.f_now;
-    if (!(f > 0.0f) || !(f < fdx)) continue;
+  // 1. The vertices to revisit, bucketed by block (a counting sort over the blocks of the
+  //    swept region, which holds every touched vertex), so that each block's neighbourhood
+  //    is copied once (BlockHalo). The result does not depend on the order (see above).
+  const Vec3i blo = region_lo / kB, bn = region_hi / kB - blo + Vec3i::Ones();
+  const auto bucket = [&](const Touched& t) {
+    return (size_t(t.k / kB - blo.z()) * size_t(bn.y()) + size_t(t.j / kB - blo.y())) * size_t(bn.x()) +
+           size_t(t.i / kB - blo.x());
+  };
+  thread_local std::vector<int32_t> start, order;
+  start.assign(size_t(bn.x()) * size_t(bn.y()) * size_t(bn.z()) + 1, 0);
+  order.clear();
+  for (size_t n = 0; n < touched.size(); ++n) {
+    const Touched& t = touched[n];
+    if (!(t.f_now > 0.0f) || !(t.f_now < fdx)) continue;
     // The map spans the visited box grown by one vertex, so every neighbour has an entry.
     bool near_change = t.changed;
     if (!near_change) {
@@ -256,46 +254,65 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& ma
         }
       if (!near_change) continue;
     }
-    const bool interior = t.i > 0 && t.j > 0 && t.k > 0 && t.i + 1 < dims.x() && t.j + 1 < dims.y() &&
-                          t.k + 1 < dims.z();
-    double u = kInf;
-    if (li > 0 && lj > 0 && lk > 0 && li + 1 < kB && lj + 1 < kB && lk + 1 < kB) {
-      // Whole neighbourhood inside the (dense) centre block: direct offsets.
-      const float* d = nb.centreData() + (lk * kB + lj) * kB + li;
-      for (const Offset& o : kOff) {
-        const float fq = d[o.block_offset];
-        if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
-      }
-    } else if (interior) {
-      // The neighbourhood crosses into neighbour blocks (58 % of the vertices at kB = 8):
-      // gather it row by row (each row of 3 along x lies in at most two blocks), then the
-      // same minimum over the same 26 values as above.
-      std::array<float, 27> v;
-      for (int dk = -1; dk <= 1; ++dk)
-        for (int dj = -1; dj <= 1; ++dj) {
-          float* row = &v[size_t((dk + 1) * 9 + (dj + 1) * 3)];
-          nb.row(li - 1, lj + dj, lk + dk, row);
+    ++start[bucket(t) + 1];
+    order.push_back(int32_t(n));
+  }
+  if (order.empty()) return;
+  for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
+  thread_local std::vector<int32_t> sorted;
+  sorted.resize(order.size());
+  {
+    thread_local std::vector<int32_t> next;
+    next.assign(start.begin(), start.end() - 1);
+    for (int32_t n : order) sorted[size_t(next[bucket(touched[size_t(n)])]++)] = n;
+  }
+  // 2. Per block: U = min over the soil neighbours q of |p - q| + f(q), f = max(L, min(U, dx)).
+  // The vertex itself (f > 0) never counts, so a gathered neighbourhood is scanned whole;
+  // len_dx: |offset| dx in gather() order, padded to 32 with values that never count.
+  constexpr size_t kPad = 32;
+  std::array<double, kPad> len_dx{};
+  for (size_t n = 0; n < 27; ++n) {
+    const int di = int(n % 3) - 1, dj = int(n / 3 % 3) - 1, dk = int(n / 9) - 1;
+    len_dx[n] = std::sqrt(double(di * di + dj * dj + dk * dk)) * dx;
+  }
+  const Vec3i& dims = grid.dims();
+  for (size_t b = 0; b + 1 < start.size(); ++b) {
+    if (start[b] == start[b + 1]) continue;
+    const Touched& first = touched[size_t(sorted[size_t(start[b])])];
+    const int bi = first.i / kB, bj = first.j / kB, bk = first.k / kB;
+    const BlockNeighbours nb(grid, bi, bj, bk);
+    float* data = nullptr;
+    bool wrote = false;
+    for (int32_t m = start[b]; m < start[b + 1]; ++m) {
+      Touched& t = touched[size_t(sorted[size_t(m)])];
+      const float f = t.f_now;
+      const int li = t.i - bi * kB, lj = t.j - bj * kB, lk = t.k - bk * kB;
+      double u = kInf;
+      if (t.i > 0 && t.j > 0 && t.k > 0 && t.i + 1 < dims.x() && t.j + 1 < dims.y() && t.k + 1 < dims.z()) {
+        std::array<float, kPad> v;
+        nb.gather(li, lj, lk, v.data());
+        for (size_t n = 0; n < 27; ++n) {
+          if (v[n] < 0.0f) u = std::min(u, len_dx[n] + double(v[n]));
         }
-      for (const Offset& o : kOff) {
-        const float fq = v[size_t((o.dk + 1) * 9 + (o.dj + 1) * 3 + (o.di + 1))];
-        if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+      } else {
+        // On the grid's boundary: the neighbours outside the grid are not terrain.
+        for (const Offset& o : kOff) {
+          const int i = t.i + o.di, j = t.j + o.dj, k = t.k + o.dk;
+          if (!grid.inside(i, j, k)) continue;
+          const float fq = grid.get(i, j, k);
+          if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+        }
       }
-    } else {
-      for (const Offset& o : kOff) {
-        const int i = t.i + o.di, j = t.j + o.dj, k = t.k + o.dk;
-        if (i < 0 || j < 0 || k < 0 || i >= dims.x() || j >= dims.y() || k >= dims.z()) continue;
-        const float fq = nb.at(li + o.di, lj + o.dj, lk + o.dk);
-        if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+      const float fn = float(std::max(double(f), std::min(u, dx)));
+      if (fn > f) {
+        if (!data) data = grid.denseBlock(bi, bj, bk);  // dense already: 0 < f < dx
+        data[(lk * kB + lj) * kB + li] = fn;
+        wrote = true;
+        t.changed = true;
+        t.f_now = fn;
       }
     }
-    const float fn = float(std::max(double(f), std::min(u, dx)));
-    if (fn > f) {
-      float* data = grid.denseBlock(bi, bj, bk);  // dense already: 0 < f < dx
-      data[(lk * kB + lj) * kB + li] = fn;
-      grid.touchBlock(bi, bj, bk);
-      t.changed = true;
-      t.f_now = fn;
-    }
+    if (wrote) grid.touchBlock(bi, bj, bk);
   }
 }
 
@@ -512,7 +529,7 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
   touched.clear();
   if (options.redistance) changed_map.reset(size_t(map_dims.x()) * map_dims.y() * map_dims.z());
   csgPass(grid, tool, region, options.redistance, map_lo, map_dims, changed_map, touched, result);
-  if (options.redistance) redistance(grid, touched, map_lo, map_dims, changed_map);
+  if (options.redistance) redistance(grid, touched, region.ilo, region.ihi, map_lo, map_dims, changed_map);
   collectRemoved(grid, tool, region, touched, options.estimator, result);
   return result;
 }

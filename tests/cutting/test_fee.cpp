@@ -325,3 +325,42 @@ TEST_CASE("input validation throws terracut::Error") {
   CHECK_THROWS_AS(solveFee(soil, wedge(0, 60, 0.5, 0), 0.0), Error);
   CHECK_THROWS_AS(solveFeeWithVelocity(SoilParams{}, wedge(0, 60, 0.5, 0), Vec2(NAN, 0), 0), Error);
 }
+
+TEST_CASE("a saturated velocity factor reuses the static wedge: every field equals a fresh solve") {
+  // solveFeeWithVelocity solves the static wedge first (Static mode, and FixedPoint without a
+  // guess); a later solve whose factor tanh(-c1 b) is exactly 1 is that wedge with v_bw = b
+  // (fee.cpp, VelocitySolver::at). It must equal solveFee(b) field by field, bit for bit.
+  const SoilParams soil = soilWith(35, 20, 17658, 500, 1000);
+  int saturated = 0;
+  for (double alpha_deg : {-15.0, 0.0, 20.0})
+    for (double rho_deg : {45.0, 60.0, 90.0})
+      for (double speed : {0.05, 1.0, 3.0})
+        for (VelocityBeta mode : {VelocityBeta::Static, VelocityBeta::FixedPoint}) {
+          CAPTURE(alpha_deg);
+          CAPTURE(rho_deg);
+          CAPTURE(speed);
+          const WedgeInput in = wedge(alpha_deg, rho_deg, 0.5, 100);
+          const FeeResult r = solveFeeWithVelocity(soil, in, Vec2(speed, 0.0), 0.0, mode);
+          if (std::tanh(-soil.c1 * r.v_bw) != 1.0) continue;
+          ++saturated;
+          const FeeResult f = solveFee(soil, in, r.v_bw);
+          CHECK(r.v_bw == f.v_bw);
+          CHECK(r.beta == f.beta);
+          CHECK(r.force_per_width == f.force_per_width);
+          CHECK(r.normal_per_width == f.normal_per_width);
+          CHECK(r.tangential_per_width == f.tangential_per_width);
+          CHECK(r.delta_eff == f.delta_eff);
+          CHECK(r.ca_eff == f.ca_eff);
+          CHECK(r.N_gamma == f.N_gamma);
+          CHECK(r.N_c == f.N_c);
+          CHECK(r.N_Q == f.N_Q);
+          CHECK(r.N_a == f.N_a);
+          CHECK(r.Q == f.Q);
+          CHECK(r.wedge_length == f.wedge_length);
+          CHECK(r.lever_fraction == f.lever_fraction);
+          CHECK(r.weight_share == f.weight_share);
+          CHECK(r.singular == f.singular);
+          CHECK(r.clamped_negative == f.clamped_negative);
+        }
+  CHECK(saturated >= 20);  // the regime is exercised (horizontal pushes at c1 = 500 /(m/s))
+}

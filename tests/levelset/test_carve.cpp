@@ -295,3 +295,47 @@ TEST_CASE("mesh tools take the generic path and carve like the equivalent box") 
   CHECK(removed[1] == doctest::Approx(removed[0]).scale(0).epsilon(1e-6));
   CHECK(changed[1] == changed[0]);
 }
+
+TEST_CASE("the carve does not depend on where the block borders fall (grids shifted by 1-7 cells)") {
+  // dx a power of two and origins on its multiples: every vertex position is exact, so grids
+  // whose origins differ by whole cells hold the same world vertices, with the block borders
+  // (every SparseGrid::kBlock vertices) elsewhere. The re-distancing reads 3x3x3
+  // neighbourhoods across block borders; the values must agree up to the round-off of the
+  // tool's local coordinates (formed from another origin), far below a value's resolution.
+  const double dx = 0.0625;
+  Cut c;
+  c.dx = dx;
+  auto plate = makePlateTool(c.width, c.length, c.thickness);
+  const Vec3 lo(-1.0, -1.0, -1.0), hi(1.5, 1.0, 0.5);
+  auto cut = [&](SparseGrid& g) {
+    fillFlat(g, c.h);
+    double removed = 0.0;
+    for (int s = 0; s < 20; ++s) {
+      CarveOptions opt;
+      opt.start_carved = s > 0;
+      removed += carve(g, *plate, platePose(c, 0.03 * s), platePose(c, 0.03 * (s + 1)), opt).removed_volume;
+    }
+    return removed;
+  };
+  SparseGrid ref(lo, hi, dx);
+  const double removed_ref = cut(ref);
+  REQUIRE(removed_ref > 0.05);
+  for (int shift : {1, 3, 5, 7}) {
+    CAPTURE(shift);
+    SparseGrid g(lo - Vec3::Constant(shift * dx), hi, dx);
+    REQUIRE(g.dims() == ref.dims() + Vec3i::Constant(shift));
+    const double removed = cut(g);
+    CHECK(removed == doctest::Approx(removed_ref).epsilon(1e-9));
+    double worst = 0.0;
+    long differ = 0;
+    for (int k = 0; k < ref.dims().z(); ++k)
+      for (int j = 0; j < ref.dims().y(); ++j)
+        for (int i = 0; i < ref.dims().x(); ++i) {
+          const double d = std::abs(double(g.get(i + shift, j + shift, k + shift)) - double(ref.get(i, j, k)));
+          worst = std::max(worst, d);
+          differ += d > 1e-6;
+        }
+    CHECK(differ == 0);
+    CHECK(worst < 1e-6);
+  }
+}
