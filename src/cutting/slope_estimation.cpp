@@ -190,10 +190,10 @@ struct NeighbourTable {
     }
   }
 };
-const NeighbourTable& neighbourTable(bool faces_only) {
-  static const NeighbourTable faces(true), all(false);
-  return faces_only ? faces : all;
-}
+// At namespace scope, built when the library loads: a function-local static costs a guard
+// check per call, and the march asks once per visited cell.
+const NeighbourTable kFaceTable(true), kEdgeTable(false);
+inline const NeighbourTable& neighbourTable(bool faces_only) { return faces_only ? kFaceTable : kEdgeTable; }
 
 /// floor and ceil as int, inline: without SSE4.1 (the default x86-64 target) std::floor is a
 /// call into libm, and forSlices() takes both once per cell and sample (8 % of a flat_cut run

@@ -7,11 +7,6 @@
 
 namespace terracut {
 
-namespace {
-constexpr int32_t kAir = -1;
-constexpr int32_t kSoil = -2;
-}  // namespace
-
 SparseGrid::SparseGrid(const Vec3& min, const Vec3& max, double dx) : dx_(dx), fdx_(float(dx)), origin_(min) {
   if (!(dx > 0.0) || !std::isfinite(dx)) throw Error("grid: dx must be positive, got " + std::to_string(dx));
   for (int a = 0; a < 3; ++a) {
@@ -23,32 +18,20 @@ SparseGrid::SparseGrid(const Vec3& min, const Vec3& max, double dx) : dx_(dx), f
   }
   const size_t nb = size_t(block_dims_.x()) * block_dims_.y() * block_dims_.z();
   if (nb > (size_t(1) << 31)) throw Error("grid: too many blocks (" + std::to_string(nb) + ")");
-  block_index_.assign(nb, kAir);
+  block_index_.assign(nb, kAirSlot);
   block_version_.assign(nb, 0u);
 }
 
-static inline size_t blockId(const Vec3i& bd, int bi, int bj, int bk) {
-  return (size_t(bk) * bd.y() + bj) * bd.x() + bi;
-}
-
-float SparseGrid::get(int i, int j, int k) const {
-  if (!inside(i, j, k)) return fdx_;
-  const int32_t s = block_index_[blockId(block_dims_, i / kBlock, j / kBlock, k / kBlock)];
-  if (s == kAir) return fdx_;
-  if (s == kSoil) return -fdx_;
-  const int li = i % kBlock, lj = j % kBlock, lk = k % kBlock;
-  return dense_[size_t(s) * kBlockVolume + (lk * kBlock + lj) * kBlock + li];
-}
 
 float SparseGrid::set(int i, int j, int k, float value) {
   if (!inside(i, j, k)) return fdx_;
   value = std::clamp(value, -fdx_, fdx_);
   const int bi = i / kBlock, bj = j / kBlock, bk = k / kBlock;
-  const size_t b = blockId(block_dims_, bi, bj, bk);
+  const size_t b = blockId(bi, bj, bk);
   int32_t s = block_index_[b];
   const int local = ((k % kBlock) * kBlock + (j % kBlock)) * kBlock + (i % kBlock);
   if (s < 0) {
-    const float u = (s == kAir) ? fdx_ : -fdx_;
+    const float u = (s == kAirSlot) ? fdx_ : -fdx_;
     if (value == u) return u;
     denseBlock(bi, bj, bk);
     s = block_index_[b];
@@ -64,8 +47,8 @@ float SparseGrid::set(int i, int j, int k, float value) {
 
 void SparseGrid::setBlockUniform(int bi, int bj, int bk, BlockState state) {
   if (state == BlockState::Dense) throw Error("setBlockUniform: state must be Air or Soil");
-  const size_t b = blockId(block_dims_, bi, bj, bk);
-  const int32_t want = state == BlockState::Air ? kAir : kSoil;
+  const size_t b = blockId(bi, bj, bk);
+  const int32_t want = state == BlockState::Air ? kAirSlot : kSoilSlot;
   const int32_t s = block_index_[b];
   if (s == want) return;
   if (s >= 0) free_slots_.push_back(s);
@@ -73,21 +56,11 @@ void SparseGrid::setBlockUniform(int bi, int bj, int bk, BlockState state) {
   bump(b);
 }
 
-SparseGrid::BlockState SparseGrid::blockState(int bi, int bj, int bk) const {
-  const int32_t s = block_index_[blockId(block_dims_, bi, bj, bk)];
-  return s == kAir ? BlockState::Air : (s == kSoil ? BlockState::Soil : BlockState::Dense);
-}
-
-const float* SparseGrid::blockData(int bi, int bj, int bk) const {
-  const int32_t s = block_index_[blockId(block_dims_, bi, bj, bk)];
-  return s >= 0 ? dense_.data() + size_t(s) * kBlockVolume : nullptr;
-}
-
-float* SparseGrid::denseBlock(int bi, int bj, int bk) {
-  const size_t b = blockId(block_dims_, bi, bj, bk);
+float* SparseGrid::densify(int bi, int bj, int bk) {
+  const size_t b = blockId(bi, bj, bk);
   int32_t s = block_index_[b];
   if (s >= 0) return dense_.data() + size_t(s) * kBlockVolume;
-  const float u = (s == kAir) ? fdx_ : -fdx_;
+  const float u = (s == kAirSlot) ? fdx_ : -fdx_;
   int32_t slot;
   if (!free_slots_.empty()) {
     slot = free_slots_.back();
@@ -101,7 +74,6 @@ float* SparseGrid::denseBlock(int bi, int bj, int bk) {
   return dense_.data() + size_t(slot) * kBlockVolume;
 }
 
-void SparseGrid::touchBlock(int bi, int bj, int bk) { bump(blockId(block_dims_, bi, bj, bk)); }
 
 void SparseGrid::bump(size_t b) {
   ++block_version_[b];
@@ -127,10 +99,6 @@ bool SparseGrid::changedBlocksSince(uint64_t cursor, std::vector<int32_t>& out) 
   return true;
 }
 
-uint32_t SparseGrid::blockVersion(int bi, int bj, int bk) const {
-  return block_version_[blockId(block_dims_, bi, bj, bk)];
-}
-
 void SparseGrid::compact() {
   for (size_t b = 0; b < block_index_.size(); ++b) {
     const int32_t s = block_index_[b];
@@ -154,7 +122,7 @@ void SparseGrid::compact() {
                               [&](float v) { return v == first; });
     if (!uniform) continue;
     free_slots_.push_back(s);
-    block_index_[b] = first > 0 ? kAir : kSoil;
+    block_index_[b] = first > 0 ? kAirSlot : kSoilSlot;
   }
 }
 

@@ -41,7 +41,14 @@ class SparseGrid {
   }
 
   /// Value at a vertex [m]; +dx outside the grid.
-  float get(int i, int j, int k) const;
+  float get(int i, int j, int k) const {
+    if (!inside(i, j, k)) return fdx_;
+    const int32_t s = block_index_[blockId(i / kBlock, j / kBlock, k / kBlock)];
+    if (s == kAirSlot) return fdx_;
+    if (s == kSoilSlot) return -fdx_;
+    const int li = i % kBlock, lj = j % kBlock, lk = k % kBlock;
+    return dense_[size_t(s) * kBlockVolume + size_t((lk * kBlock + lj) * kBlock + li)];
+  }
   /// Store a value [m], clamped to [-dx, dx]. Densifies a uniform block only when the value
   /// differs from the block's uniform value; bumps the block version when the value changes.
   /// Returns the previous value.
@@ -49,14 +56,25 @@ class SparseGrid {
 
   /// Set a whole block to uniform air or soil (releases its dense storage).
   void setBlockUniform(int bi, int bj, int bk, BlockState state);
-  BlockState blockState(int bi, int bj, int bk) const;
+  // The block accessors are inline: the carve and the slope march call them per block
+  // column and per page (docs/performance.md).
+  BlockState blockState(int bi, int bj, int bk) const {
+    const int32_t s = block_index_[blockId(bi, bj, bk)];
+    return s == kAirSlot ? BlockState::Air : (s == kSoilSlot ? BlockState::Soil : BlockState::Dense);
+  }
   /// Dense values of a block (x fastest, then y, then z), nullptr when uniform.
-  const float* blockData(int bi, int bj, int bk) const;
+  const float* blockData(int bi, int bj, int bk) const {
+    const int32_t s = block_index_[blockId(bi, bj, bk)];
+    return s >= 0 ? dense_.data() + size_t(s) * kBlockVolume : nullptr;
+  }
   /// Mutable dense values; densifies the block first. The caller must call touchBlock().
-  float* denseBlock(int bi, int bj, int bk);
+  float* denseBlock(int bi, int bj, int bk) {
+    const int32_t s = block_index_[blockId(bi, bj, bk)];
+    return s >= 0 ? dense_.data() + size_t(s) * kBlockVolume : densify(bi, bj, bk);
+  }
   /// Bump the version of a block after writing to denseBlock().
-  void touchBlock(int bi, int bj, int bk);
-  uint32_t blockVersion(int bi, int bj, int bk) const;
+  void touchBlock(int bi, int bj, int bk) { bump(blockId(bi, bj, bk)); }
+  uint32_t blockVersion(int bi, int bj, int bk) const { return block_version_[blockId(bi, bj, bk)]; }
   /// Incremented whenever any block changes.
   uint64_t version() const { return version_; }
 
@@ -82,6 +100,12 @@ class SparseGrid {
 
  private:
   // implementation detail: see sparse_grid.cpp
+  static constexpr int32_t kAirSlot = -1;   ///< block_index_ of a uniform air block
+  static constexpr int32_t kSoilSlot = -2;  ///< block_index_ of a uniform soil block
+  size_t blockId(int bi, int bj, int bk) const {
+    return (size_t(bk) * size_t(block_dims_.y()) + size_t(bj)) * size_t(block_dims_.x()) + size_t(bi);
+  }
+  float* densify(int bi, int bj, int bk);  ///< denseBlock() of a uniform block
   double dx_;
   float fdx_;
   Vec3 origin_;
