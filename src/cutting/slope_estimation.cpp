@@ -157,6 +157,8 @@ struct NeighbourTable {
   std::array<uint8_t, 256> count{};
   std::array<std::array<std::array<int8_t, 3>, 18>, 256> offset{};
   std::array<std::array<int16_t, 18>, 256> delta{};  ///< the offset as a page-local index step
+  /// The directions the offsets step in: bit 2a for -1 along axis a, bit 2a + 1 for +1.
+  std::array<uint8_t, 256> directions{};
   explicit NeighbourTable(bool faces_only) {
     for (int mask = 0; mask < 256; ++mask) {
       std::array<bool, 27> seen{};
@@ -182,6 +184,9 @@ struct NeighbourTable {
             if (seen[size_t(code)]) continue;
             seen[size_t(code)] = true;
             delta[size_t(mask)][size_t(n)] = int16_t(d[0] + 8 * d[1] + 64 * d[2]);
+            for (int ax = 0; ax < 3; ++ax) {
+              if (d[size_t(ax)] != 0) directions[size_t(mask)] |= uint8_t(1 << (2 * ax + (d[size_t(ax)] > 0)));
+            }
             offset[size_t(mask)][size_t(n++)] = d;
           }
         }
@@ -629,7 +634,10 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
   const int page = id / kPageCells, local = id % kPageCells;
   const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
   const int n = table.count[size_t(mask)];
-  if (li >= 1 && li <= kPage - 2 && lj >= 1 && lj <= kPage - 2 && lk >= 1 && lk <= kPage - 2) {
+  // The cell's sides on the page's border, as in NeighbourTable::directions.
+  const int border = int(li == 0) | int(li == kPage - 1) << 1 | int(lj == 0) << 2 | int(lj == kPage - 1) << 3 |
+                     int(lk == 0) << 4 | int(lk == kPage - 1) << 5;
+  if ((table.directions[size_t(mask)] & border) == 0) {
     // Every neighbour is in the same page (validated this step with the current cell).
     Page& p = pages_[size_t(page)];
     for (int t = 0; t < n; ++t) {
