@@ -325,7 +325,7 @@ TEST_CASE("the carve does not depend on where the block borders fall (grids shif
     SparseGrid g(lo - Vec3::Constant(shift * dx), hi, dx);
     REQUIRE(g.dims() == ref.dims() + Vec3i::Constant(shift));
     const double removed = cut(g);
-    CHECK(removed == doctest::Approx(removed_ref).epsilon(1e-9));
+    CHECK(removed == doctest::Approx(removed_ref).scale(0).epsilon(1e-9));
     double worst = 0.0;
     long differ = 0;
     for (int k = 0; k < ref.dims().z(); ++k)
