@@ -288,32 +288,39 @@ std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double
 
 // ---- the split of the slices between the two half marches (docs/performance.md "Threads") ---
 // A half's march costs about the cells of its windows, which grow with each window's march
-// length: the split balances the sums of window.march + one cell per slice (the tool face's
+// length: the split balances the sums of window.march + one slice width per slice (the tool face's
 // cells) over the two halves. It is kept from the previous step while its imbalance stays
 // under a tenth of the total, so that it does not move with every small change of the windows
 // (each move changes which half marches the slices next to it, and on non-planar ground the
 // cells such a slice reaches, docs/slope_estimation.md section 2). It depends on the frame
 // and the windows only, never on the thread count.
-int CuttingModel::splitIndex(const StepSlices& st) {
-  const SlicingFrame& frame = st.frame;
-  const int n = frame.count();
+int balancedSplit(const std::vector<double>& cost, int index_min, int previous) {
+  const int n = int(cost.size());
   std::vector<double> before(static_cast<size_t>(n) + 1, 0.0);  // cost of slices index_min .. index_min + q - 1
-  for (int q = 0; q < n; ++q) before[size_t(q) + 1] = before[size_t(q)] + st.windows[size_t(q)].march + frame.slice_width;
+  for (int q = 0; q < n; ++q) before[size_t(q) + 1] = before[size_t(q)] + cost[size_t(q)];
   const double total = before[size_t(n)];
   auto imbalance = [&](int k) {
-    const int q = std::clamp(k - frame.index_min, 0, n);
+    const int q = std::clamp(k - index_min, 0, n);
     return std::abs(total - 2.0 * before[size_t(q)]);
   };
-  int best = frame.index_min + n / 2;
-  for (int k = frame.index_min + 1; k <= frame.index_max; ++k) {
+  const int index_max = index_min + n - 1;
+  int best = index_min + n / 2;
+  for (int k = index_min + 1; k <= index_max; ++k) {
     if (imbalance(k) < imbalance(best)) best = k;
   }
-  if (n >= 2 && previous_split_ > frame.index_min && previous_split_ <= frame.index_max &&
-      imbalance(previous_split_) <= imbalance(best) + 0.1 * total) {
-    best = previous_split_;
+  if (n >= 2 && previous > index_min && previous <= index_max &&
+      imbalance(previous) <= imbalance(best) + kSplitKeep * total) {
+    best = previous;
   }
-  previous_split_ = best;
   return best;
+}
+
+int CuttingModel::splitIndex(const StepSlices& st) {
+  const int n = st.frame.count();
+  std::vector<double> cost(static_cast<size_t>(n));
+  for (int q = 0; q < n; ++q) cost[size_t(q)] = st.windows[size_t(q)].march + st.frame.slice_width;
+  previous_split_ = balancedSplit(cost, st.frame.index_min, previous_split_);
+  return previous_split_;
 }
 
 // ---- slope estimation (docs/model.md section 2, step 6) -------------------------------------------------------

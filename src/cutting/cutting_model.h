@@ -111,6 +111,17 @@ struct CuttingStepInput {
 };
 
 /// Keeps what must persist between steps (each slice's previous beta).
+/// The split of a frame's slices between the two half marches of the slope phase
+/// (docs/performance.md "Threads"): `cost[q]` is slice index_min + q's share of the march
+/// (cutting_model.cpp: its window's march length plus one slice width). Returns the first
+/// slice of the second half, k in [index_min, index_min + n - 1]: the one in
+/// index_min + 1 .. index_min + n - 1 whose two halves' cost sums differ least (ties: the
+/// middle, index_min + n / 2, then the lowest k), except that `previous` (the last step's
+/// split) is kept while it lies in that range and its imbalance exceeds the best one by at
+/// most kSplitKeep of the total. n = 1 gives index_min (the second half takes the slice).
+inline constexpr double kSplitKeep = 0.1;  ///< [-] of the total cost
+int balancedSplit(const std::vector<double>& cost, int index_min, int previous);
+
 class CuttingModel {
  public:
   CuttingModel(const SoilParams& soil, const CuttingConfig& config, const ToolShape& tool);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -655,4 +656,31 @@ TEST_CASE("the march through face neighbours reaches the cells of the march thro
     // Measured equal in every slice of these scenes; a staircase corner would show here.
     CHECK(shared_equal == f.count());
   }
+}
+
+TEST_CASE("balancedSplit: the halves' costs balanced, the previous split kept within a tenth of the total") {
+  // Equal costs: the middle. Slices -5..4, split 0: 5 against 5.
+  CHECK(balancedSplit(std::vector<double>(10, 1.0), -5, std::numeric_limits<int>::min()) == 0);
+  // One heavy slice first (10 + nine of 1, total 19): the second half starts right after it
+  // (10 against 9); the middle (q = 5) would give 14 against 5.
+  std::vector<double> heavy(10, 1.0);
+  heavy[0] = 10.0;
+  CHECK(balancedSplit(heavy, 3, std::numeric_limits<int>::min()) == 4);
+  // Hysteresis, 20 slices of 1 (total 20, a tenth is 2; the best split q = 10 balances exactly):
+  // the previous split at q = 11 is 2 off and kept, at q = 12 it is 4 off and replaced.
+  const std::vector<double> even(20, 1.0);
+  CHECK(balancedSplit(even, 0, 11) == 11);
+  CHECK(balancedSplit(even, 0, 9) == 9);
+  CHECK(balancedSplit(even, 0, 12) == 10);
+  CHECK(balancedSplit(even, 0, 8) == 10);
+  // A previous split outside index_min + 1 .. index_max (another frame) is not kept.
+  CHECK(balancedSplit(even, 0, 0) == 10);
+  CHECK(balancedSplit(even, 0, 20) == 10);
+  CHECK(balancedSplit(even, 100, 121) == 110);
+  CHECK(balancedSplit(even, 100, 111) == 111);
+  // Ties go to the middle: costs 1, 0, 0, 1 balance at q = 1, 2 and 3; n / 2 = 2 wins.
+  CHECK(balancedSplit({1.0, 0.0, 0.0, 1.0}, 0, std::numeric_limits<int>::min()) == 2);
+  // One slice: the second half takes it; two: one each.
+  CHECK(balancedSplit({3.0}, 7, 8) == 7);
+  CHECK(balancedSplit({3.0, 1.0}, 7, std::numeric_limits<int>::min()) == 8);
 }
