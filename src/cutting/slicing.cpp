@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/error.h"
+#include "core/int_round.h"
 
 namespace terracut {
 
@@ -85,7 +86,7 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid
   return true;
 }
 
-int SlicingFrame::sliceIndex(double s) const { return int(std::floor(s / slice_width)); }
+int SlicingFrame::sliceIndex(double s) const { return floorInt(s / slice_width); }
 
 double SlicingFrame::overlapWidth(int index) const {
   const double lo = std::max(index * slice_width, width_min);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/int_round.h"
 #include "mesh/marching_cubes.h"
 
 namespace terracut {
@@ -199,18 +200,6 @@ struct NeighbourTable {
 // check per call, and the march asks once per visited cell.
 const NeighbourTable kFaceTable(true), kEdgeTable(false);
 inline const NeighbourTable& neighbourTable(bool faces_only) { return faces_only ? kFaceTable : kEdgeTable; }
-
-/// floor and ceil as int, inline: without SSE4.1 (the default x86-64 target) std::floor is a
-/// call into libm, and forSlices() takes both once per cell and sample (8 % of a flat_cut run
-/// went to those two lines). Exact for |x| < 2^31 (the slice indices are far smaller).
-inline int floorInt(double x) {
-  const int i = int(x);  // truncates towards zero
-  return i - (double(i) > x);
-}
-inline int ceilInt(double x) {
-  const int i = int(x);
-  return i + (double(i) < x);
-}
 
 /// Pages kept before the cache is dropped (each holds 8^3 cells of 40 bytes: 2048 pages are
 /// 40 MB). With idle pages recycled (recyclePage) the cache holds the pages around the tool,

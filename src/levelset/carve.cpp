@@ -32,6 +32,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "core/error.h"
+#include "core/int_round.h"
 #include "levelset/carve_detail.h"
 
 namespace terracut {
@@ -104,18 +105,22 @@ void clipColumn(const Vec3& b, const Vec3& inv_c, const Vec3& lo, const Vec3& hi
     t1 = std::min(t1, tb);
   }
   if (t0 > t1 || t1 < -1e9 || t0 > 1e9) { klo = 1; khi = 0; return; }
-  klo = int(std::ceil(t0));
-  khi = int(std::floor(t1));
+  // Clamped first: a line nearly parallel to a slab gives |t| far beyond any grid index.
+  klo = ceilInt(std::max(t0, -1e9));
+  khi = floorInt(std::min(t1, 1e9));
 }
 
-// The 3x3x3 blocks around one block, for the re-distancing's 26-neighbourhoods: resolved
-// once per block (the re-distancing visits its vertices block by block), then a vertex's
-// 27 values are read with per-axis tables (a 3x3x3 neighbourhood crosses into neighbour
-// blocks for 58 % of the vertices at kB = 8). A uniform or missing block points to a block
-// of its uniform value (+dx outside the grid: not soil), so that every read is a load.
-class BlockNeighbours {
+// One block's values and the layer of vertices around it, copied into a (kB + 2)^3 array
+// (x fastest) for the re-distancing's 26-neighbourhoods: one copy per block, about 100 rows
+// of kB + 2 values, instead of a block lookup per neighbour value (a 3x3x3 neighbourhood
+// crosses into a neighbour block for 58 % of the vertices at kB = 8). A uniform or missing
+// block reads as its uniform value (+dx outside the grid); the copy beyond the grid's last
+// vertex is never read (the re-distancing reads it only for vertices off the grid's
+// boundary, whose neighbours are all grid vertices).
+class BlockHalo {
  public:
-  BlockNeighbours(const SparseGrid& g, int bi, int bj, int bk) {
+  static constexpr int kH = kB + 2;
+  void fill(const SparseGrid& g, int bi, int bj, int bk) {
     const float fdx = float(g.dx());
     thread_local std::array<float, kB * kB * kB> air, soil;
     if (air[0] != fdx) {
@@ -123,6 +128,7 @@ class BlockNeighbours {
       soil.fill(-fdx);
     }
     const Vec3i& bd = g.blockDims();
+    std::array<const float*, 27> ptr;
     for (int id = 0; id < 27; ++id) {
       const int x = bi + id % 3 - 1, y = bj + (id / 3) % 3 - 1, z = bk + id / 9 - 1;
       const float* p = air.data();
@@ -130,37 +136,30 @@ class BlockNeighbours {
         p = g.blockData(x, y, z);
         if (!p) p = g.blockState(x, y, z) == SparseGrid::BlockState::Soil ? soil.data() : air.data();
       }
-      ptr_[size_t(id)] = p;
+      ptr[size_t(id)] = p;
+    }
+    // Halo index h in 0..kB + 1 along an axis: block column 0 (h = 0: the last layer of the
+    // lower neighbour), 1 (local h - 1) or 2 (h = kB + 1: the first layer of the upper one).
+    const auto column = [](int h) { return h == 0 ? 0 : (h == kH - 1 ? 2 : 1); };
+    const auto local = [](int h) { return h == 0 ? kB - 1 : (h == kH - 1 ? 0 : h - 1); };
+    float* d = v_.data();
+    for (int hz = 0; hz < kH; ++hz) {
+      const int cz = column(hz), lz = local(hz);
+      for (int hy = 0; hy < kH; ++hy, d += kH) {
+        const int cy = column(hy), ly = local(hy);
+        const int base = (cz * 3 + cy) * 3, off = (lz * kB + ly) * kB;
+        d[0] = ptr[size_t(base)][off + kB - 1];
+        std::memcpy(d + 1, ptr[size_t(base + 1)] + off, sizeof(float) * kB);
+        d[kH - 1] = ptr[size_t(base + 2)][off];
+      }
     }
   }
-  /// The 27 values around local vertex (li, lj, lk) of the centre block, (dk, dj, di) order
-  /// (x fastest). Every neighbour must lie inside the grid (the caller checks).
-  void gather(int li, int lj, int lk, float* v) const {
-    if (li > 0 && lj > 0 && lk > 0 && li + 1 < kB && lj + 1 < kB && lk + 1 < kB) {
-      const float* c = ptr_[13] + (lk * kB + lj) * kB + li;  // inside the centre block
-      for (int dk = -1; dk <= 1; ++dk)
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int di = -1; di <= 1; ++di) *v++ = c[(dk * kB + dj) * kB + di];
-      return;
-    }
-    int bsel[3][3], local[3][3];  // per axis and offset -1, 0, 1: block column 0-2, local index
-    const int l[3] = {li, lj, lk};
-    for (int a = 0; a < 3; ++a)
-      for (int d = 0; d < 3; ++d) {
-        const int x = l[a] + d - 1;
-        bsel[a][d] = x < 0 ? 0 : (x >= kB ? 2 : 1);
-        local[a][d] = x & (kB - 1);
-      }
-    for (int dk = 0; dk < 3; ++dk)
-      for (int dj = 0; dj < 3; ++dj) {
-        const int row_block = (bsel[2][dk] * 3 + bsel[1][dj]) * 3;
-        const int row_local = (local[2][dk] * kB + local[1][dj]) * kB;
-        for (int di = 0; di < 3; ++di) *v++ = ptr_[size_t(row_block + bsel[0][di])][row_local + local[0][di]];
-      }
-  }
+  /// The copy of local vertex (li, lj, lk), each in [0, kB - 1]; its neighbours are at the
+  /// offsets (dk kH + dj) kH + di.
+  const float* at(int li, int lj, int lk) const { return &v_[size_t(((lk + 1) * kH + (lj + 1)) * kH + (li + 1))]; }
 
  private:
-  std::array<const float*, 27> ptr_{};
+  std::array<float, size_t(kH * kH * kH)> v_;
 };
 
 /// Which vertices of the swept box (grown by one vertex) the CSG changed this call: stamps
@@ -180,14 +179,14 @@ struct ChangeMap {
   bool anyOf3(size_t i) const { return stamp[i] == now || stamp[i + 1] == now || stamp[i + 2] == now; }
 };
 
-struct Offset { int di, dj, dk; double len; int block_offset; };  // len in units of dx
+struct Offset { int di, dj, dk; double len; int halo_offset; };  // len in units of dx
 std::array<Offset, 26> neighbourOffsets() {
   std::array<Offset, 26> o{};
   int n = 0;
   for (int dk = -1; dk <= 1; ++dk)
     for (int dj = -1; dj <= 1; ++dj)
       for (int di = -1; di <= 1; ++di)
-        if (di || dj || dk) o[n++] = {di, dj, dk, std::sqrt(double(di * di + dj * dj + dk * dk)), (dk * kB + dj) * kB + di};
+        if (di || dj || dk) o[n++] = {di, dj, dk, std::sqrt(double(di * di + dj * dj + dk * dk)), (dk * BlockHalo::kH + dj) * BlockHalo::kH + di};
   return o;
 }
 
@@ -267,20 +266,13 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
     for (int32_t n : order) sorted[size_t(next[bucket(touched[size_t(n)])]++)] = n;
   }
   // 2. Per block: U = min over the soil neighbours q of |p - q| + f(q), f = max(L, min(U, dx)).
-  // The vertex itself (f > 0) never counts, so a gathered neighbourhood is scanned whole;
-  // len_dx: |offset| dx in gather() order, padded to 32 with values that never count.
-  constexpr size_t kPad = 32;
-  std::array<double, kPad> len_dx{};
-  for (size_t n = 0; n < 27; ++n) {
-    const int di = int(n % 3) - 1, dj = int(n / 3 % 3) - 1, dk = int(n / 9) - 1;
-    len_dx[n] = std::sqrt(double(di * di + dj * dj + dk * dk)) * dx;
-  }
   const Vec3i& dims = grid.dims();
+  BlockHalo halo;
   for (size_t b = 0; b + 1 < start.size(); ++b) {
     if (start[b] == start[b + 1]) continue;
     const Touched& first = touched[size_t(sorted[size_t(start[b])])];
     const int bi = first.i / kB, bj = first.j / kB, bk = first.k / kB;
-    const BlockNeighbours nb(grid, bi, bj, bk);
+    halo.fill(grid, bi, bj, bk);
     float* data = nullptr;
     bool wrote = false;
     for (int32_t m = start[b]; m < start[b + 1]; ++m) {
@@ -289,10 +281,10 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
       const int li = t.i - bi * kB, lj = t.j - bj * kB, lk = t.k - bk * kB;
       double u = kInf;
       if (t.i > 0 && t.j > 0 && t.k > 0 && t.i + 1 < dims.x() && t.j + 1 < dims.y() && t.k + 1 < dims.z()) {
-        std::array<float, kPad> v;
-        nb.gather(li, lj, lk, v.data());
-        for (size_t n = 0; n < 27; ++n) {
-          if (v[n] < 0.0f) u = std::min(u, len_dx[n] + double(v[n]));
+        const float* p = halo.at(li, lj, lk);
+        for (const Offset& o : kOff) {
+          const float fq = p[o.halo_offset];
+          if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
         }
       } else {
         // On the grid's boundary: the neighbours outside the grid are not terrain.
