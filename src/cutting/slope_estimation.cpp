@@ -739,13 +739,14 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   for (int q = 0; q < n; ++q) shared_ids_[size_t(q)].clear();
   const double ws = frame_->slice_width;
   // The slices whose strip holds s and whose march reaches `distance`: calls f(k) for each.
+  // f returns true to stop at that slice (wanted() needs only the first).
   auto forSlices = [&](double s, double distance, auto&& f) {
     // Candidates: |s - (k + 1/2) w_s| < half window means k in ((s - hw) / w_s - 1/2, (s + hw) / w_s - 1/2);
     // floor and ceil of the bounds hold every k that passes (the exact test below decides).
     const int k0 = std::max(k_lo, floorInt((s - half_window_) / ws - 0.5));
     const int k1 = std::min(k_hi, ceilInt((s + half_window_) / ws - 0.5));
     for (int k = k0; k <= k1; ++k) {
-      if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march) f(k);
+      if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march && f(k)) return;
     }
   };
   // Asked for every neighbour probe (up to 6 per visited cell, 18 for strips under 0.41 dx): computed once per cell and
@@ -753,7 +754,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   auto wanted = [&](Cell& c) {
     if (!(c.flags & kWantedKnown)) {
       bool any = false;
-      forSlices(c.s, c.distance, [&](int) { any = true; });
+      forSlices(c.s, c.distance, [&](int) { return any = true; });
       c.flags |= kWantedKnown | (any ? kWanted : 0);
     }
     return (c.flags & kWanted) != 0;
@@ -775,14 +776,19 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       const Vec2 normal(smp.normal.dot(frame_->h_axis), smp.normal.dot(frame_->up));
       const double dist = std::max(0.0, smp.distance);
       const double cs = c.s, cd = c.distance;
+      double last_decay = -1.0, w = 0.0;  // neighbouring slices mostly share a decay: one exp()
       forSlices(cs, cd, [&](int k) {
         // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
         const Vec3 r = smp.position - frame_->midOrigin(k);
         const SliceWindow& window = windows_[size_t(k - k_min)];
-        const double w = std::exp(-dist / window.decay);
+        if (window.decay != last_decay) {
+          last_decay = window.decay;
+          w = std::exp(-dist / window.decay);
+        }
         shared_acc_[size_t(k - k_min)].add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
                                            w * edgeWeight(k, cs, cd, window), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
+        return false;
       });
     }
     forEachNeighbour(id, [&](int nid, Cell& nc) {
