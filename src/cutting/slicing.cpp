@@ -158,14 +158,22 @@ std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
     const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
     const int k = frame.sliceIndex(s);
     if (k >= frame.index_min && k <= frame.index_max) add(strip[size_t(k - frame.index_min)], r, t);
-    if (window_half_width <= 0.5 * frame.slice_width) continue;
+  }
+  // A strip narrower than the vertex spacing may hold no point: use its window then (a second
+  // pass, only when some strip is empty).
+  if (window_half_width <= 0.5 * frame.slice_width ||
+      std::none_of(strip.begin(), strip.end(), [](const SliceToolPoints& p) { return p.count == 0; })) {
+    return strip;
+  }
+  for (const RemovedSample& r : removed) {
+    const double s = frame.sCoordinate(r.tool_point);
+    const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
     const int k0 = std::max(frame.index_min, frame.sliceIndex(s - window_half_width));
     const int k1 = std::min(frame.index_max, frame.sliceIndex(s + window_half_width));
     for (int q = k0; q <= k1; ++q) {
       if (std::abs(s - frame.midS(q)) < window_half_width) add(window[size_t(q - frame.index_min)], r, t);
     }
   }
-  // A strip narrower than the vertex spacing may hold no point: use its window then.
   for (size_t q = 0; q < n; ++q) {
     if (strip[q].count == 0) strip[q] = window[q];
   }

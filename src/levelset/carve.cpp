@@ -421,15 +421,15 @@ void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool
     const int bi = i / kB, li = i - bi * kB;
     for (int j = r.ilo.y(); j <= r.ihi.y(); ++j) {
       const int bj = j / kB, lj = j - bj * kB;
-      const Vec3 w0(origin.x() + dx * i, origin.y() + dx * j, origin.z());
+      const double wx = origin.x() + dx * i, wy = origin.y() + dx * j;  // the column (non-box tools)
       int klo = std::numeric_limits<int>::max(), khi = -1;
       for (size_t s = 0; s < ns; ++s) {
         base[s] = base00[s] + double(i) * di[s] + double(j) * dj[s];
         int a, b;
         if (box) {
           clipColumn(base[s], inv_step[s], r.glo, r.ghi, a, b);
-        } else if (w0.x() >= r.sub_world[s].lo.x() && w0.x() <= r.sub_world[s].hi.x() &&
-                   w0.y() >= r.sub_world[s].lo.y() && w0.y() <= r.sub_world[s].hi.y()) {
+        } else if (wx >= r.sub_world[s].lo.x() && wx <= r.sub_world[s].hi.x() && wy >= r.sub_world[s].lo.y() &&
+                   wy <= r.sub_world[s].hi.y()) {
           a = lowIndex(grid, r.sub_world[s].lo.z(), 2);
           b = highIndex(grid, r.sub_world[s].hi.z(), 2);
         } else {
