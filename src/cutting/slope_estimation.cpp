@@ -548,6 +548,11 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
   }
   constexpr double kSlack = 1e-9;  // [m]
   const Vec3i& d = grid_->dims();
+  // The removed vertices come in (i, j, k) order, k fastest (CarveResult::removed): when the
+  // vertex just processed lies directly below, the lower four of these 8 cells were its
+  // upper four, and a second look at them would push nothing (each is a seed already, or not
+  // marchable), so they are skipped.
+  Vec3i previous(-2, -2, -2);
   for (const RemovedSample& r : removed) {
     if (!all) {
       const double s = frame_->sCoordinate(r.position);
@@ -555,6 +560,8 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
     }
     const double base = frame_->planeDistance(r.position);
     const int vi = r.vertex.x(), vj = r.vertex.y(), vk = r.vertex.z();
+    const int q_first = previous == Vec3i(vi, vj, vk - 1) ? 4 : 0;
+    previous = r.vertex;
     // The 8 cells share the vertex's page when its local coordinates are all >= 1 (7/8 of
     // the vertices along each axis), and all lie inside the grid when 1 <= v < dims - 1:
     // then one page lookup serves the 8 (what cellId() does per cell).
@@ -562,7 +569,7 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
                            vj + 1 < d.y() && vk + 1 < d.z();
     Page* page = nullptr;
     int page_id = -1;
-    for (int q = 0; q < 8; ++q) {
+    for (int q = q_first; q < 8; ++q) {
       const double distance = base + corner_offset[size_t(q)];
       if (distance <= -march_margin_ - kSlack || distance > options_.march + kSlack) continue;
       const int ci = vi - 1 + (q & 1), cj = vj - 1 + ((q >> 1) & 1), ck = vk - 1 + ((q >> 2) & 1);

@@ -7,6 +7,9 @@
 
 #include <array>
 #include <cstdint>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/types.h"
 
@@ -20,10 +23,19 @@ int polygonizeCell(const std::array<float, 8>& values, const Vec3& origin, doubl
                    std::array<std::array<Vec3, 3>, 5>& triangles);
 
 /// Corner sign mask: bit c set when corner c is inside. 0 and 255: no surface in the cell.
+/// (SSE2: two compares and two sign masks instead of eight compares; the slope march takes
+/// one per cell it reads. The same results: -0 and NaN are not inside in either.)
 inline int cellMask(const std::array<float, 8>& v) {
+#if defined(__SSE2__)
+  const __m128 zero = _mm_setzero_ps();
+  const int lo = _mm_movemask_ps(_mm_cmplt_ps(_mm_loadu_ps(v.data()), zero));
+  const int hi = _mm_movemask_ps(_mm_cmplt_ps(_mm_loadu_ps(v.data() + 4), zero));
+  return lo | (hi << 4);
+#else
   int m = 0;
   for (int c = 0; c < 8; ++c) m |= (v[c] < 0.0f) << c;
   return m;
+#endif
 }
 
 namespace detail {

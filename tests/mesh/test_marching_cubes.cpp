@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <random>
 #include <vector>
@@ -217,4 +218,20 @@ TEST_CASE("polygonizeCell: a random sign field gives a closed, consistently orie
   // the open box (0, N - 1)^3 that holds every crossing.
   CHECK(volume > 0.0);
   CHECK(volume < double((N - 1) * (N - 1) * (N - 1)));
+}
+
+TEST_CASE("cellMask: bit c set exactly when corner c is below zero, for all 256 masks; -0 and NaN are air") {
+  for (int mask = 0; mask < 256; ++mask) {
+    std::array<float, 8> v;
+    for (int c = 0; c < 8; ++c) v[size_t(c)] = (mask >> c) & 1 ? -0.25f * float(c + 1) : 0.125f * float(c);
+    CHECK(cellMask(v) == mask);
+    // Corners at +0, -0 or NaN instead of the positive values: still air.
+    for (float air : {0.0f, -0.0f, std::numeric_limits<float>::quiet_NaN()}) {
+      std::array<float, 8> w = v;
+      for (int c = 0; c < 8; ++c) {
+        if (!((mask >> c) & 1)) w[size_t(c)] = air;
+      }
+      CHECK(cellMask(w) == mask);
+    }
+  }
 }
