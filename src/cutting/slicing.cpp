@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -153,9 +154,12 @@ std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
     p.top_t = p.count == 0 ? t : std::max(p.top_t, t);
     ++p.count;
   };
+  // A point's width coordinate s and its position t along the tool line.
+  auto st = [&frame](const RemovedSample& r) {
+    return std::pair<double, double>(frame.sCoordinate(r.tool_point), (r.tool_point - frame.plane_point).dot(frame.tool_up));
+  };
   for (const RemovedSample& r : removed) {
-    const double s = frame.sCoordinate(r.tool_point);
-    const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
+    const auto [s, t] = st(r);
     const int k = frame.sliceIndex(s);
     if (k >= frame.index_min && k <= frame.index_max) add(strip[size_t(k - frame.index_min)], r, t);
   }
@@ -166,8 +170,7 @@ std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
     return strip;
   }
   for (const RemovedSample& r : removed) {
-    const double s = frame.sCoordinate(r.tool_point);
-    const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
+    const auto [s, t] = st(r);
     const int k0 = std::max(frame.index_min, frame.sliceIndex(s - window_half_width));
     const int k1 = std::min(frame.index_max, frame.sliceIndex(s + window_half_width));
     for (int q = k0; q <= k1; ++q) {
