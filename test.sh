@@ -7,8 +7,13 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 extra=1
 if [ $# -gt 0 ]; then extra=0; fi
+# Each step prints its wall time, so that a slow CI run shows where its minutes went.
+step_start=$(date +%s)
+step_done() { echo "== test.sh: $1 took $(( $(date +%s) - step_start )) s"; step_start=$(date +%s); }
 TERRACUT_NEED_CLANG="${TERRACUT_FUZZ_STEP:-$extra}" "$here/tools/setup.sh"
+step_done "set-up and build"
 build="${TERRACUT_BUILD_DIR:-$here/build}"
 (cd "$build" && ctest --output-on-failure -j "${TERRACUT_JOBS:-$(nproc)}" "$@")
-if [ "${TERRACUT_SANITIZE_STEP:-$extra}" = 1 ]; then "$here/tools/sanitize.sh"; fi
-if [ "${TERRACUT_FUZZ_STEP:-$extra}" = 1 ]; then "$here/tools/fuzz.sh"; fi
+step_done "ctest"
+if [ "${TERRACUT_SANITIZE_STEP:-$extra}" = 1 ]; then "$here/tools/sanitize.sh"; step_done "sanitizer step"; fi
+if [ "${TERRACUT_FUZZ_STEP:-$extra}" = 1 ]; then "$here/tools/fuzz.sh"; step_done "fuzzing step"; fi
