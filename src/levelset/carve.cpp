@@ -20,6 +20,11 @@
 //     is clipped against the box grown by dx (three slabs in local coordinates) at every
 //     sub-step; uniform-air blocks are skipped whole.
 //  3. Re-distancing (see redistance() below), then dV = V(f_start) - V(f_final) per vertex.
+// With CarveOptions::lanes each of the three passes runs in two lanes that only read the grid
+// (the CSG by halves of the columns, the re-distancing by blocks, the samples by halves of the
+// vertex list); the caller then writes the values, bumps the block versions and forms the
+// samples' list and sum in the order of a single pass, so the grid and the result are the same
+// bit for bit (tests/levelset/test_carve.cpp).
 #include "levelset/carve.h"
 
 #include <algorithm>
@@ -33,6 +38,7 @@
 
 #include "core/error.h"
 #include "core/int_round.h"
+#include "core/lanes.h"
 #include "levelset/carve_detail.h"
 
 namespace terracut {
@@ -221,7 +227,7 @@ std::array<Offset, 26> neighbourOffsets() {
 // inclined surface by the looser U; a vertex whose soil neighbour was carved away (a thin
 // plate leaves f ~ t/2 behind its back face, then removes the soil in front) is revisited.
 void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& region_lo, const Vec3i& region_hi,
-                const Vec3i& map_lo, const Vec3i& map_dims, const ChangeMap& changed_map) {
+                const Vec3i& map_lo, const Vec3i& map_dims, const ChangeMap& changed_map, Lanes* lanes) {
   static const std::array<Offset, 26> kOff = neighbourOffsets();
   const double dx = grid.dx();
   const float fdx = float(dx);
@@ -266,46 +272,82 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
     for (int32_t n : order) sorted[size_t(next[bucket(touched[size_t(n)])]++)] = n;
   }
   // 2. Per block: U = min over the soil neighbours q of |p - q| + f(q), f = max(L, min(U, dx)).
+  //    In two lanes of blocks when `lanes` is given (lane 0 the buckets holding the first half
+  //    of the vertices): they read the grid only and record the vertices they raised; the
+  //    values are written after, block by block in bucket order, as a single pass would. A
+  //    lane never needs a value another one raises: U reads soil values only, and a raised
+  //    value is air before and after (0 < f < fn).
   const Vec3i& dims = grid.dims();
-  BlockHalo halo;
-  for (size_t b = 0; b + 1 < start.size(); ++b) {
-    if (start[b] == start[b + 1]) continue;
-    const Touched& first = touched[size_t(sorted[size_t(start[b])])];
-    const int bi = first.i / kB, bj = first.j / kB, bk = first.k / kB;
-    halo.fill(grid, bi, bj, bk);
-    float* data = nullptr;
-    bool wrote = false;
-    for (int32_t m = start[b]; m < start[b + 1]; ++m) {
-      Touched& t = touched[size_t(sorted[size_t(m)])];
-      const float f = t.f_now;
-      const int li = t.i - bi * kB, lj = t.j - bj * kB, lk = t.k - bk * kB;
-      double u = kInf;
-      if (t.i > 0 && t.j > 0 && t.k > 0 && t.i + 1 < dims.x() && t.j + 1 < dims.y() && t.k + 1 < dims.z()) {
-        const float* p = halo.at(li, lj, lk);
-        for (const Offset& o : kOff) {
-          const float fq = p[o.halo_offset];
-          if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+  const size_t buckets = start.size() - 1;
+  // Named through references: inside a lambda a thread_local name is the running thread's
+  // own object, and lane 1 may run on the helper.
+  const std::vector<int32_t>& first_of = start;
+  const std::vector<int32_t>& by_block = sorted;
+  auto solve = [&](size_t b_from, size_t b_to, std::vector<int32_t>& raised) {
+    raised.clear();
+    BlockHalo halo;
+    for (size_t b = b_from; b < b_to; ++b) {
+      if (first_of[b] == first_of[b + 1]) continue;
+      const Touched& first = touched[size_t(by_block[size_t(first_of[b])])];
+      const int bi = first.i / kB, bj = first.j / kB, bk = first.k / kB;
+      halo.fill(grid, bi, bj, bk);
+      for (int32_t m = first_of[b]; m < first_of[b + 1]; ++m) {
+        Touched& t = touched[size_t(by_block[size_t(m)])];
+        const float f = t.f_now;
+        const int li = t.i - bi * kB, lj = t.j - bj * kB, lk = t.k - bk * kB;
+        double u = kInf;
+        if (t.i > 0 && t.j > 0 && t.k > 0 && t.i + 1 < dims.x() && t.j + 1 < dims.y() && t.k + 1 < dims.z()) {
+          const float* p = halo.at(li, lj, lk);
+          for (const Offset& o : kOff) {
+            const float fq = p[o.halo_offset];
+            if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+          }
+        } else {
+          // On the grid's boundary: the neighbours outside the grid are not terrain.
+          for (const Offset& o : kOff) {
+            const int i = t.i + o.di, j = t.j + o.dj, k = t.k + o.dk;
+            if (!grid.inside(i, j, k)) continue;
+            const float fq = grid.get(i, j, k);
+            if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+          }
         }
-      } else {
-        // On the grid's boundary: the neighbours outside the grid are not terrain.
-        for (const Offset& o : kOff) {
-          const int i = t.i + o.di, j = t.j + o.dj, k = t.k + o.dk;
-          if (!grid.inside(i, j, k)) continue;
-          const float fq = grid.get(i, j, k);
-          if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+        const float fn = float(std::max(double(f), std::min(u, dx)));
+        if (fn > f) {
+          t.changed = true;
+          t.f_now = fn;
+          raised.push_back(by_block[size_t(m)]);
         }
-      }
-      const float fn = float(std::max(double(f), std::min(u, dx)));
-      if (fn > f) {
-        if (!data) data = grid.denseBlock(bi, bj, bk);  // dense already: 0 < f < dx
-        data[(lk * kB + lj) * kB + li] = fn;
-        wrote = true;
-        t.changed = true;
-        t.f_now = fn;
       }
     }
-    if (wrote) grid.touchBlock(bi, bj, bk);
+  };
+  thread_local std::vector<int32_t> raised[2];
+  int lane_count = 1;
+  if (lanes && order.size() > 1) {
+    // The first bucket at or past half the vertices (a bucket's vertices cost about alike).
+    const size_t half = order.size() / 2;
+    const size_t b_mid = size_t(std::upper_bound(start.begin(), start.end(), int32_t(half)) - start.begin()) - 1;
+    std::vector<int32_t>* out = raised;  // this thread's: run() orders the helper's writes before the reads
+    lanes->run([&] { solve(0, b_mid, out[0]); }, [&] { solve(b_mid, buckets, out[1]); });
+    lane_count = 2;
+  } else {
+    solve(0, buckets, raised[0]);
   }
+  // The writes: the lanes' lists follow the bucket order, so blocks come one after another.
+  float* data = nullptr;
+  Vec3i block(-1, -1, -1);
+  for (int l = 0; l < lane_count; ++l) {
+    for (int32_t n : raised[l]) {
+      const Touched& t = touched[size_t(n)];
+      const Vec3i b(t.i / kB, t.j / kB, t.k / kB);
+      if (b != block) {
+        if (data) grid.touchBlock(block.x(), block.y(), block.z());
+        block = b;
+        data = grid.denseBlock(b.x(), b.y(), b.z());  // dense already: 0 < f < dx
+      }
+      data[((t.k - b.z() * kB) * kB + (t.j - b.y() * kB)) * kB + (t.i - b.x() * kB)] = t.f_now;
+    }
+  }
+  if (data) grid.touchBlock(block.x(), block.y(), block.z());
 }
 
 }  // namespace
@@ -394,15 +436,27 @@ double nearestSubstep(const ToolShape& tool, bool box, const Aabb& lb, const std
 }
 
 /// Step 2 (CSG, Eq. 6) over the swept region: every vertex read and written once.
-void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool track_changes,
-             const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map,
-             std::vector<Touched>& touched, CarveResult& result) {
+// Step 2 on the columns j_lo..j_hi of the swept region (every i): reads the grid only, so the
+// two lanes of carve() can run it side by side. Appends each vertex the tool came within dx
+// of to out.touched, in (i, j, k) order, k fastest, with its value after the CSG (f_now),
+// and the end offset of each row i to out.row_end; applyCsg() then writes the values.
+struct CsgLane {
+  std::vector<Touched> touched;
+  std::vector<size_t> row_end;  ///< per i - ilo: touched.size() after row i
+  long visited = 0;             ///< vertices whose tool SDF was evaluated
+};
+
+void csgColumns(const SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, int j_lo, int j_hi,
+                CsgLane& out) {
   const double dx = grid.dx();
   const float fdx = float(dx);
   const Vec3& origin = grid.origin();
   const Aabb lb = tool.localBounds();
   const bool box = tool.isBox();
   const size_t ns = r.sub.size();
+  out.touched.clear();
+  out.row_end.clear();
+  out.visited = 0;
   std::vector<int> col_lo(ns), col_hi(ns);
   std::vector<Vec3> base(ns), step(ns), inv_step(ns);
   for (size_t s = 0; s < ns; ++s) {
@@ -419,7 +473,7 @@ void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool
   }
   for (int i = r.ilo.x(); i <= r.ihi.x(); ++i) {
     const int bi = i / kB, li = i - bi * kB;
-    for (int j = r.ilo.y(); j <= r.ihi.y(); ++j) {
+    for (int j = j_lo; j <= j_hi; ++j) {
       const int bj = j / kB, lj = j - bj * kB;
       const double wx = origin.x() + dx * i, wy = origin.y() + dx * j;  // the column (non-box tools)
       int klo = std::numeric_limits<int>::max(), khi = -1;
@@ -444,43 +498,79 @@ void csgPass(SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, bool
         const int kend = std::min(khi, bk * kB + kB - 1);
         const SparseGrid::BlockState state = grid.blockState(bi, bj, bk);
         if (state == SparseGrid::BlockState::Air) { k = kend + 1; continue; }
-        float* data = state == SparseGrid::BlockState::Dense ? grid.denseBlock(bi, bj, bk) : nullptr;
-        bool wrote = false;
+        const float* data = grid.blockData(bi, bj, bk);  // null: uniform soil
         for (; k <= kend; ++k) {
-          const int local = ((k - bk * kB) * kB + lj) * kB + li;
-          const float f = data ? data[local] : -fdx;
+          const float f = data ? data[((k - bk * kB) * kB + lj) * kB + li] : -fdx;
           if (f >= fdx) continue;  // air beyond the band: max(dx, -f_t) = dx
-          ++result.vertices_visited;
+          ++out.visited;
           int best_s;
           const double best = nearestSubstep(tool, box, lb, base, step, col_lo, col_hi, k, dx, &best_s);
           if (best_s < 0 || !(best < dx)) continue;
           const float fn = float(std::min(dx, std::max(double(f), -best)));
           const bool changed = fn > f;
-          touched.push_back({i, j, k, f, changed ? fn : f, int16_t(best_s), best < 0.0, changed});
-          if (!changed) continue;
-          if (!data) data = grid.denseBlock(bi, bj, bk);
-          data[local] = fn;
-          wrote = true;
-          if (track_changes)
-            changed_map.mark((size_t(k - map_lo.z()) * map_dims.y() + (j - map_lo.y())) * map_dims.x() + (i - map_lo.x()));
+          out.touched.push_back({i, j, k, f, changed ? fn : f, int16_t(best_s), best < 0.0, changed});
         }
-        if (wrote) grid.touchBlock(bi, bj, bk);
       }
     }
+    out.row_end.push_back(out.touched.size());
   }
 }
 
-/// Step 3's volumes and the samples s_t: dV per changed vertex after the re-distancing
-/// (touched is in (i, j, k) order, k fastest).
-void collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRegion& r,
-                    const std::vector<Touched>& touched, VolumeEstimator estimator, CarveResult& result) {
+// Step 2's writes, in the order a single pass over the columns makes them: the lanes' vertices
+// merged row by row (lane 0's columns of row i, then lane 1's), each changed value stored,
+// and each block's version bumped once per column segment that wrote to it, as before the
+// pass was split. Every vertex is read once and written once, and no lane reads a value
+// another one writes, so the grid ends the same for any split.
+void applyCsg(SparseGrid& grid, const SweptRegion& r, CsgLane* lanes, int lane_count, bool track_changes,
+              const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map, std::vector<Touched>& touched,
+              CarveResult& result) {
+  touched.clear();
+  if (lane_count == 1) {
+    touched.swap(lanes[0].touched);  // one lane: already in order
+  } else {
+    const int rows = r.ihi.x() - r.ilo.x() + 1;
+    for (int q = 0; q < rows; ++q) {
+      for (int l = 0; l < lane_count; ++l) {
+        const CsgLane& lane = lanes[l];
+        const size_t from = q == 0 ? 0 : lane.row_end[size_t(q - 1)], to = lane.row_end[size_t(q)];
+        touched.insert(touched.end(), lane.touched.begin() + std::ptrdiff_t(from), lane.touched.begin() + std::ptrdiff_t(to));
+      }
+    }
+  }
+  for (int l = 0; l < lane_count; ++l) result.vertices_visited += lanes[l].visited;
+  const size_t n = touched.size();
+  for (size_t m = 0; m < n;) {
+    const Touched& head = touched[m];
+    const int bi = head.i / kB, bj = head.j / kB, bk = head.k / kB;
+    float* data = nullptr;
+    size_t e = m;
+    for (; e < n && touched[e].i == head.i && touched[e].j == head.j && touched[e].k / kB == bk; ++e) {
+      const Touched& t = touched[e];
+      if (!t.changed) continue;
+      if (!data) data = grid.denseBlock(bi, bj, bk);
+      data[((t.k - bk * kB) * kB + (t.j - bj * kB)) * kB + (t.i - bi * kB)] = t.f_now;
+      if (track_changes)
+        changed_map.mark((size_t(t.k - map_lo.z()) * map_dims.y() + (t.j - map_lo.y())) * map_dims.x() + (t.i - map_lo.x()));
+    }
+    if (data) grid.touchBlock(bi, bj, bk);
+    m = e;
+  }
+}
+
+/// Step 3's volumes and the samples s_t: dV per changed vertex after the re-distancing, for
+/// touched[from, to) (touched is in (i, j, k) order, k fastest), appended to `out`; returns
+/// the number of changed vertices.
+long collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRegion& r,
+                    const std::vector<Touched>& touched, size_t from, size_t to, VolumeEstimator estimator,
+                    std::vector<RemovedSample>& out) {
   const double dx = grid.dx();
   const Aabb lb = tool.localBounds();
   const bool box = tool.isBox();
-  result.removed.reserve(touched.size());
-  for (const Touched& t : touched) {
+  long changed = 0;
+  for (size_t n = from; n < to; ++n) {
+    const Touched& t = touched[n];
     if (!t.changed) continue;
-    ++result.vertices_changed;
+    ++changed;
     const double dv = vertexVolume(t.f_start, dx, estimator) - vertexVolume(t.f_now, dx, estimator);
     if (!(dv > 0.0)) continue;
     RemovedSample rs;
@@ -499,9 +589,9 @@ void collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRe
     else tool.sdf(local, &closest);
     rs.tool_point = end.r * closest + end.pose.position;
     rs.volume = dv;
-    result.removed_volume += dv;
-    result.removed.push_back(rs);
+    out.push_back(rs);
   }
+  return changed;
 }
 
 }  // namespace
@@ -516,13 +606,48 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
   // Changed flags over the visited box grown by one vertex (for the re-distancing).
   const Vec3i map_lo = region.ilo - Vec3i::Ones();
   const Vec3i map_dims = region.ihi - region.ilo + Vec3i::Constant(3);
-  thread_local ChangeMap changed_map;
-  thread_local std::vector<Touched> touched;
-  touched.clear();
+  // Scratch kept across calls. Named through references below: inside a lambda a
+  // thread_local name is the running thread's own object, and lane 1 may run on the helper.
+  thread_local ChangeMap changed_map_store;
+  thread_local std::vector<Touched> touched_store;
+  thread_local CsgLane lane_store[2];
+  thread_local std::vector<RemovedSample> second_store;
+  ChangeMap& changed_map = changed_map_store;
+  std::vector<Touched>& touched = touched_store;
+  CsgLane* lane_out = lane_store;
   if (options.redistance) changed_map.reset(size_t(map_dims.x()) * map_dims.y() * map_dims.z());
-  csgPass(grid, tool, region, options.redistance, map_lo, map_dims, changed_map, touched, result);
-  if (options.redistance) redistance(grid, touched, region.ilo, region.ihi, map_lo, map_dims, changed_map);
-  collectRemoved(grid, tool, region, touched, options.estimator, result);
+  // One thread: one lane, without the merges (the same result, one pass cheaper).
+  Lanes* const lanes = options.lanes && options.lanes->threads() > 1 ? options.lanes : nullptr;
+  // Step 2 in two lanes of columns (j below / from the middle of the region), read-only, then
+  // written in one pass (applyCsg): the same grid and the same order for 1 and 2 threads.
+  const int j_lo = region.ilo.y(), j_hi = region.ihi.y();
+  if (lanes && j_hi > j_lo) {
+    const int j_mid = j_lo + (j_hi - j_lo + 1) / 2;
+    lanes->run([&] { csgColumns(grid, tool, region, j_lo, j_mid - 1, lane_out[0]); },
+                       [&] { csgColumns(grid, tool, region, j_mid, j_hi, lane_out[1]); });
+    applyCsg(grid, region, lane_out, 2, options.redistance, map_lo, map_dims, changed_map, touched, result);
+  } else {
+    csgColumns(grid, tool, region, j_lo, j_hi, lane_out[0]);
+    applyCsg(grid, region, lane_out, 1, options.redistance, map_lo, map_dims, changed_map, touched, result);
+  }
+  if (options.redistance) redistance(grid, touched, region.ilo, region.ihi, map_lo, map_dims, changed_map, lanes);
+  // Step 3 in two lanes of the touched list (halves), concatenated in order; the removed
+  // volume is summed after, in that order, so that it does not depend on the split.
+  result.removed.reserve(touched.size());
+  if (lanes && touched.size() > 1) {
+    const size_t half = touched.size() / 2;
+    std::vector<RemovedSample>& second = second_store;
+    second.clear();
+    long changed[2] = {0, 0};
+    lanes->run(
+        [&] { changed[0] = collectRemoved(grid, tool, region, touched, 0, half, options.estimator, result.removed); },
+        [&] { changed[1] = collectRemoved(grid, tool, region, touched, half, touched.size(), options.estimator, second); });
+    result.removed.insert(result.removed.end(), second.begin(), second.end());
+    result.vertices_changed += changed[0] + changed[1];
+  } else {
+    result.vertices_changed += collectRemoved(grid, tool, region, touched, 0, touched.size(), options.estimator, result.removed);
+  }
+  for (const RemovedSample& rs : result.removed) result.removed_volume += rs.volume;
   return result;
 }
 

@@ -13,6 +13,8 @@
 
 namespace terracut {
 
+class Lanes;  // core/lanes.h
+
 /// One vertex that lost soil in a step.
 struct RemovedSample {
   Vec3i vertex;        ///< grid indices
@@ -34,6 +36,9 @@ struct CarveOptions {
   /// evaluated: one pose fewer per vertex (half the tool SDF work at one sub-step per step).
   /// Leave false for a path whose start was never carved.
   bool start_carved = false;
+  /// Run the CSG pass (step 2) in two lanes of columns (core/lanes.h; null: one lane on the
+  /// caller). The result does not depend on it (carve.cpp, applyCsg).
+  Lanes* lanes = nullptr;
 };
 
 struct CarveResult {

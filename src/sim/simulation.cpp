@@ -61,6 +61,7 @@ void Simulation::step() {
   if (done()) throw Error("simulation: step() after the last step");
   timings_.beginStep();
   const Pose previous = tool_state_.pose;
+  lanes_->prepare();  // the helper wakes while the tool advances (the carve's CSG uses it)
   carvePhase(advanceTool());
   cuttingPhase(previous);
   meshPhase();
@@ -95,6 +96,7 @@ void Simulation::carvePhase(const ToolState& next) {
   CarveOptions copt;
   copt.estimator = scene_.grid.volume;
   copt.start_carved = true;  // the constructor's carve, then every step's, ended at this pose
+  copt.lanes = lanes_.get();  // the CSG pass in two lanes; results do not depend on it
   carve_ = carve(*grid_, *tool_, tool_state_.pose, next.pose, copt);
   tool_state_ = next;
   budget_.addRemoved(carve_.removed_volume);

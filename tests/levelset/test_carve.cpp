@@ -3,8 +3,10 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
+#include "core/lanes.h"
 #include "levelset/carve.h"
 #include "levelset/carve_helpers.h"
 
@@ -338,4 +340,72 @@ TEST_CASE("the carve does not depend on where the block borders fall (grids shif
     CHECK(differ == 0);
     CHECK(worst < 1e-6);
   }
+}
+
+TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as one lane") {
+  // With CarveOptions::lanes the CSG (columns), the re-distancing (blocks) and the removed
+  // samples (halves of the list) each run in two lanes that only read the grid; the writes
+  // follow in the single pass's order (carve.cpp). Everything the later phases read must come
+  // out bit for bit as from a single lane: the values, each block's version and the grid's
+  // version (the slope cache and the mesher compare them), and the removed samples in their
+  // order (the slope march's seeds follow it) with the removed volume.
+  auto plate = makePlateTool(1.0, 1.0, 0.05);
+  auto cube = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
+  struct Run {
+    SparseGrid grid{Vec3(-1.0, -1.0, -1.0), Vec3(1.5, 1.0, 0.5), 0.05};
+    std::vector<CarveResult> results;
+  };
+  auto run = [&](Lanes* lanes) {
+    Run r;
+    fillFlat(r.grid, 0.013);
+    Cut c;
+    for (int s = 0; s < 12; ++s) {  // the plate sliding and then turning about y
+      CarveOptions opt;
+      opt.start_carved = s > 0;
+      opt.lanes = lanes;
+      Pose a = platePose(c, 0.04 * s), b = platePose(c, 0.04 * (s + 1));
+      if (s >= 6) b.rotation = Quat(Eigen::AngleAxisd(0.05 * (s - 5), Vec3::UnitY())) * b.rotation;
+      if (s > 6) a.rotation = Quat(Eigen::AngleAxisd(0.05 * (s - 6), Vec3::UnitY())) * a.rotation;
+      r.results.push_back(carve(r.grid, *plate, a, b, opt));
+    }
+    Pose a, b;  // a rotating cube through the cut's side, off the grid's axes
+    a.position = Vec3(-0.3, 0.41, 0.05);
+    a.rotation = Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()));
+    b.position = Vec3(0.3, -0.37, -0.04);
+    b.rotation = Quat(Eigen::AngleAxisd(0.5, Vec3(-1, 2, 1).normalized()));
+    CarveOptions opt;
+    opt.lanes = lanes;
+    r.results.push_back(carve(r.grid, *cube, a, b, opt));
+    return r;
+  };
+  Lanes two(2);
+  const Run ref = run(nullptr), split = run(&two);
+  REQUIRE(ref.results.size() == split.results.size());
+  for (size_t s = 0; s < ref.results.size(); ++s) {
+    CAPTURE(s);
+    const CarveResult &x = ref.results[s], &y = split.results[s];
+    REQUIRE(x.removed.size() > 50);
+    CHECK(y.removed_volume == x.removed_volume);
+    CHECK(y.vertices_visited == x.vertices_visited);
+    CHECK(y.vertices_changed == x.vertices_changed);
+    REQUIRE(y.removed.size() == x.removed.size());
+    long differ = 0;
+    for (size_t n = 0; n < x.removed.size(); ++n) {
+      differ += x.removed[n].vertex != y.removed[n].vertex || x.removed[n].volume != y.removed[n].volume ||
+                x.removed[n].tool_point != y.removed[n].tool_point;
+    }
+    CHECK(differ == 0);
+  }
+  CHECK(split.grid.version() == ref.grid.version());
+  long values = 0, versions = 0;
+  const Vec3i& d = ref.grid.dims();
+  for (int k = 0; k < d.z(); ++k)
+    for (int j = 0; j < d.y(); ++j)
+      for (int i = 0; i < d.x(); ++i) values += split.grid.get(i, j, k) != ref.grid.get(i, j, k);
+  const Vec3i& b = ref.grid.blockDims();
+  for (int k = 0; k < b.z(); ++k)
+    for (int j = 0; j < b.y(); ++j)
+      for (int i = 0; i < b.x(); ++i) versions += split.grid.blockVersion(i, j, k) != ref.grid.blockVersion(i, j, k);
+  CHECK(values == 0);
+  CHECK(versions == 0);
 }
