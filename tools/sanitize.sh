@@ -39,17 +39,19 @@ for t in "${tests[@]}"; do
 done
 
 # ThreadSanitizer over the code that runs on two threads (src/core/lanes.h, --threads 2): a
-# third tree (build-tsan/, or $TERRACUT_TSAN_BUILD_DIR) with the lanes' unit tests, the
-# thread-invariance tests (which run the TSan-built terracut) and a short excavator run.
+# third tree (build-tsan/, or $TERRACUT_TSAN_BUILD_DIR) with the lanes' unit tests, the carve
+# in two lanes (test_levelset), the thread-invariance tests (which run the TSan-built
+# terracut) and a short excavator run.
 # TERRACUT_TSAN_STEP=0 skips it.
 if [ "${TERRACUT_TSAN_STEP:-1}" = 1 ]; then
   tsan="${TERRACUT_TSAN_BUILD_DIR:-$here/build-tsan}"
   cmake -S "$here" -B "$tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTERRACUT_SANITIZE=thread -DTERRACUT_BUILD_BENCH=OFF >/dev/null
-  cmake --build "$tsan" -j "$jobs" --target terracut test_core test_sim
+  cmake --build "$tsan" -j "$jobs" --target terracut test_core test_levelset test_sim
   export TSAN_OPTIONS="halt_on_error=1:exitcode=97${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
   start=$(date +%s)
-  echo "== sanitize (thread): test_core, test_sim --threads cases, excavator_cut 0.6 s on 2 threads"
+  echo "== sanitize (thread): test_core, the carve in two lanes, test_sim --threads cases, excavator_cut 0.6 s on 2 threads"
   if ! (cd "$tsan" && timeout "$limit" ./test_core --no-intro --duration=false &&
+        timeout "$limit" ./test_levelset --no-intro --duration=false -tc='*two lanes*' &&
         timeout "$limit" ./test_sim --no-intro --duration=false -tc='--threads*' &&
         timeout "$limit" ./terracut run "$here/experiments/excavator_cut.json" --out "$tsan/tsan_run" --overwrite \
           --no-render --quiet --threads 2 --set duration=0.6); then
