@@ -5,14 +5,19 @@
 //      against the analytic swept volume, and the carving time per step;
 //  (b) "target": the same cut at dx = 0.05 (centred estimator, re-distancing on): median and
 //      max time per step and the vertices visited / changed per step, with and without
-//      CarveOptions::start_carved (the step loop sets it: the start pose is not re-carved).
-// Single thread; times are wall clock of carve() alone.
+//      CarveOptions::start_carved (the step loop sets it: the start pose is not re-carved);
+//  (c) "lanes": the target cut carved side by side into two grids, step by step alternating
+//      which goes first, one with CarveOptions::lanes on two threads (core/lanes.h) and one
+//      without: the median time per step of each, the median of the per-step ratios, and
+//      whether the two grids' removed volumes agree bit for bit. Needs two idle cores.
+// Single thread except (c); times are wall clock of carve() alone.
 #include <algorithm>
 #include <ctime>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "core/lanes.h"
 #include "core/stopwatch.h"
 #include "../tests/levelset/carve_helpers.h"
 #include "levelset/carve.h"
@@ -72,6 +77,56 @@ Run trench(double dx, VolumeEstimator e, bool start_carved = true) {
   return r;
 }
 
+// Case (c): the target cut into two grids in lock-step, one carved in two lanes.
+void lanesSideBySide() {
+  const double dx = 0.05, width = 5.0, length = 2.5, thickness = 0.05, depth = 0.5, travel = 2.0;
+  const double dt = 1.0 / 60.0;
+  const Vec3 n = Vec3(0.866, 0.0, 0.5).normalized();
+  SparseGrid one(Vec3(-1.6, -2.8, -1.0), Vec3(2.6, 2.8, 0.6), dx), two = one;
+  testing::fillFlat(one, 0.0);
+  testing::fillFlat(two, 0.0);
+  auto plate = makePlateTool(width, length, thickness);
+  Lanes lanes(2);
+  Pose pose;
+  pose.rotation = toolFrame(n, Vec3::UnitY());
+  pose.position = Vec3(0.0, 0.0, -depth);
+  const int steps = int(std::lround(travel / dt));
+  std::vector<double> ms_one, ms_two, ratio;
+  double removed_one = 0.0, removed_two = 0.0;
+  for (int s = 0; s < steps; ++s) {
+    Pose next = pose;
+    next.position.x() = travel * (s + 1) / steps;
+    CarveOptions opt;
+    opt.start_carved = s > 0;
+    double t_one = 0.0, t_two = 0.0;
+    for (int q = 0; q < 2; ++q) {
+      const bool split = (q == 0) == (s % 2 == 0);  // alternate which grid goes first
+      opt.lanes = split ? &lanes : nullptr;
+      if (split) {
+        // In the step loop the helper is awake when the carve starts (it polls for 250 us
+        // after each job, and the step wakes it early); here the other grid's carve ran in
+        // between, so wake it first, untimed.
+        lanes.prepare();
+        const Stopwatch wait;
+        while (wait.ms() < 0.2) {
+        }
+      }
+      const Stopwatch watch;
+      const CarveResult c = carve(split ? two : one, *plate, pose, next, opt);
+      (split ? t_two : t_one) = watch.ms();
+      (split ? removed_two : removed_one) += c.removed_volume;
+    }
+    ms_one.push_back(t_one);
+    ms_two.push_back(t_two);
+    ratio.push_back(t_two / t_one);
+    pose = next;
+  }
+  std::printf(
+      "{\"case\": \"lanes\", \"dx\": 0.05, \"steps\": %d, \"median_ms_one_lane\": %.4f, \"median_ms_two_lanes\": %.4f, "
+      "\"median_ratio_two_over_one\": %.3f, \"removed_identical\": %s}\n",
+      steps, median(ms_one), median(ms_two), median(ratio), removed_one == removed_two ? "true" : "false");
+}
+
 template <class T>
 double mean(const std::vector<T>& v) {
   double s = 0.0;
@@ -108,5 +163,6 @@ int main(int argc, char** argv) {
       *std::max_element(t.cpu.begin(), t.cpu.end()), mean(t.visited), mean(t.changed),
       t.substeps, t.dense_blocks);
   }
+  lanesSideBySide();
   return 0;
 }
