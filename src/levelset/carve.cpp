@@ -624,7 +624,7 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
   if (lanes && j_hi > j_lo) {
     const int j_mid = j_lo + (j_hi - j_lo + 1) / 2;
     lanes->run([&] { csgColumns(grid, tool, region, j_lo, j_mid - 1, lane_out[0]); },
-                       [&] { csgColumns(grid, tool, region, j_mid, j_hi, lane_out[1]); });
+               [&] { csgColumns(grid, tool, region, j_mid, j_hi, lane_out[1]); });
     applyCsg(grid, region, lane_out, 2, options.redistance, map_lo, map_dims, changed_map, touched, result);
   } else {
     csgColumns(grid, tool, region, j_lo, j_hi, lane_out[0]);
