@@ -48,11 +48,19 @@ if [ "${TERRACUT_TSAN_STEP:-1}" = 1 ]; then
   cmake -S "$here" -B "$tsan" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTERRACUT_SANITIZE=thread -DTERRACUT_BUILD_BENCH=OFF >/dev/null
   cmake --build "$tsan" -j "$jobs" --target terracut test_core test_levelset test_sim
   export TSAN_OPTIONS="halt_on_error=1:exitcode=97${TSAN_OPTIONS:+:$TSAN_OPTIONS}"
+  # A test filter (-tc) that matches nothing passes in doctest: a renamed test would leave this
+  # step checking nothing, so a selection that ran no test case fails it.
+  selected() {  # selected EXECUTABLE FILTER
+    local log="$tsan/$1.tsan.log"
+    timeout "$limit" "./$1" --no-intro --duration=false -tc="$2" 2>&1 | tee "$log"
+    [ "${PIPESTATUS[0]}" = 0 ] || return 1
+    if grep -Eq 'test cases: +0 \|' "$log"; then echo "sanitize (thread): no test of $1 matches '$2'"; return 1; fi
+  }
   start=$(date +%s)
   echo "== sanitize (thread): test_core, the carve in two lanes, test_sim --threads cases, excavator_cut 0.6 s on 2 threads"
   if ! (cd "$tsan" && timeout "$limit" ./test_core --no-intro --duration=false &&
-        timeout "$limit" ./test_levelset --no-intro --duration=false -tc='*two lanes*' &&
-        timeout "$limit" ./test_sim --no-intro --duration=false -tc='--threads*' &&
+        selected test_levelset '*two lanes*' &&
+        selected test_sim '--threads*' &&
         timeout "$limit" ./terracut run "$here/experiments/excavator_cut.json" --out "$tsan/tsan_run" --overwrite \
           --no-render --quiet --threads 2 --set duration=0.6); then
     echo "sanitize (thread): FAILED (a ThreadSanitizer report is printed above)"
