@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <ctime>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,27 +42,40 @@ struct Run {
   size_t dense_blocks = 0;
 };
 
+// The cut of cases (a)-(c): a 5 m x 2.5 m x 0.05 m plate at 60 deg, its edge 0.5 m below flat
+// ground z = 0, moving 2 m along +x at 1 m/s in steps of 1/60 s.
+struct TrenchCut {
+  static constexpr double kWidth = 5.0, kLength = 2.5, kThickness = 0.05;  // [m]
+  static constexpr double kDepth = 0.5, kTravel = 2.0, kSpeed = 1.0, kDt = 1.0 / 60.0;  // [m], [m], [m/s], [s]
+  const Vec3 normal = Vec3(0.866, 0.0, 0.5).normalized();
+  const int steps = int(std::lround(kTravel / (kSpeed * kDt)));
+  static SparseGrid grid(double dx) {
+    SparseGrid g(Vec3(-1.6, -2.8, -1.0), Vec3(2.6, 2.8, 0.6), dx);
+    testing::fillFlat(g, 0.0);
+    return g;
+  }
+  static std::unique_ptr<ToolShape> plate() { return makePlateTool(kWidth, kLength, kThickness); }
+  /// The plate's pose at the end of step s (s = -1: the start).
+  Pose pose(int s) const {
+    Pose p;
+    p.rotation = toolFrame(normal, Vec3::UnitY());
+    p.position = Vec3(kTravel * (s + 1) / steps, 0.0, -kDepth);
+    return p;
+  }
+};
+
 Run trench(double dx, VolumeEstimator e, bool start_carved = true) {
-  const double width = 5.0, length = 2.5, thickness = 0.05, depth = 0.5, travel = 2.0, h = 0.0;
-  const double v = 1.0, dt = 1.0 / 60.0;
-  const Vec3 n = Vec3(0.866, 0.0, 0.5).normalized();
-  SparseGrid grid(Vec3(-1.6, -2.8, -1.0), Vec3(2.6, 2.8, 0.6), dx);
-  testing::fillFlat(grid, h);
-  auto plate = makePlateTool(width, length, thickness);
+  const TrenchCut cut;
+  SparseGrid grid = TrenchCut::grid(dx);
+  auto plate = TrenchCut::plate();
   CarveOptions opt;
   opt.estimator = e;
-  Pose pose;
-  pose.rotation = toolFrame(n, Vec3::UnitY());
-  pose.position = Vec3(0.0, 0.0, h - depth);
   Run r;
-  const int steps = int(std::lround(travel / (v * dt)));
-  for (int s = 0; s < steps; ++s) {
-    Pose next = pose;
-    next.position.x() = travel * (s + 1) / steps;
-    opt.start_carved = start_carved && s > 0;  // as the step loop does: the previous step ended at `pose`
+  for (int s = 0; s < cut.steps; ++s) {
+    opt.start_carved = start_carved && s > 0;  // as the step loop does: the previous step ended at pose(s - 1)
     const double c0 = cpuMs();
     const Stopwatch watch;
-    const CarveResult c = carve(grid, *plate, pose, next, opt);
+    const CarveResult c = carve(grid, *plate, cut.pose(s - 1), cut.pose(s), opt);
     const double wall_ms = watch.ms();
     r.cpu.push_back(cpuMs() - c0);
     r.ms.push_back(wall_ms);
@@ -69,33 +83,24 @@ Run trench(double dx, VolumeEstimator e, bool start_carved = true) {
     r.changed.push_back(c.vertices_changed);
     r.removed += c.removed_volume;
     r.substeps = c.substeps;
-    pose = next;
   }
   r.dense_blocks = grid.denseBlockCount();
-  const Vec2 n2(n.x(), n.z());
-  r.expected = width * testing::area(testing::sweptSection(0.0, h - depth, n2, length, thickness, travel, h));
+  const Vec2 n2(cut.normal.x(), cut.normal.z());
+  r.expected = TrenchCut::kWidth * testing::area(testing::sweptSection(0.0, -TrenchCut::kDepth, n2, TrenchCut::kLength,
+                                                                       TrenchCut::kThickness, TrenchCut::kTravel, 0.0));
   return r;
 }
 
 // Case (c): the target cut into two grids in lock-step, one carved in two lanes.
 void lanesSideBySide() {
-  const double dx = 0.05, width = 5.0, length = 2.5, thickness = 0.05, depth = 0.5, travel = 2.0;
-  const double dt = 1.0 / 60.0;
-  const Vec3 n = Vec3(0.866, 0.0, 0.5).normalized();
-  SparseGrid one(Vec3(-1.6, -2.8, -1.0), Vec3(2.6, 2.8, 0.6), dx), two = one;
-  testing::fillFlat(one, 0.0);
-  testing::fillFlat(two, 0.0);
-  auto plate = makePlateTool(width, length, thickness);
+  const TrenchCut cut;
+  SparseGrid one = TrenchCut::grid(0.05), two = TrenchCut::grid(0.05);
+  auto plate = TrenchCut::plate();
   Lanes lanes(2);
-  Pose pose;
-  pose.rotation = toolFrame(n, Vec3::UnitY());
-  pose.position = Vec3(0.0, 0.0, -depth);
-  const int steps = int(std::lround(travel / dt));
   std::vector<double> ms_one, ms_two, ratio;
   double removed_one = 0.0, removed_two = 0.0;
-  for (int s = 0; s < steps; ++s) {
-    Pose next = pose;
-    next.position.x() = travel * (s + 1) / steps;
+  for (int s = 0; s < cut.steps; ++s) {
+    const Pose pose = cut.pose(s - 1), next = cut.pose(s);
     CarveOptions opt;
     opt.start_carved = s > 0;
     double t_one = 0.0, t_two = 0.0;
@@ -119,12 +124,11 @@ void lanesSideBySide() {
     ms_one.push_back(t_one);
     ms_two.push_back(t_two);
     ratio.push_back(t_two / t_one);
-    pose = next;
   }
   std::printf(
       "{\"case\": \"lanes\", \"dx\": 0.05, \"steps\": %d, \"median_ms_one_lane\": %.4f, \"median_ms_two_lanes\": %.4f, "
       "\"median_ratio_two_over_one\": %.3f, \"removed_identical\": %s}\n",
-      steps, median(ms_one), median(ms_two), median(ratio), removed_one == removed_two ? "true" : "false");
+      cut.steps, median(ms_one), median(ms_two), median(ratio), removed_one == removed_two ? "true" : "false");
 }
 
 template <class T>
