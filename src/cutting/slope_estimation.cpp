@@ -261,8 +261,12 @@ bool SlopeEstimator::inWindow(int index, double s) const {
 // flipped with a 1e-16 turn of the width axis, and on the dome's far flank alpha jumped by
 // 0.3-0.6 deg from step to step, which flipped delta' (Eq. 3 at v_bw ~ 0).
 double SlopeEstimator::edgeWeight(int index, double s, double distance, const SliceWindow& window) const {
+  return edgeWeightAt(frame_->midS(index), s, distance, window);
+}
+
+double SlopeEstimator::edgeWeightAt(double mid, double s, double distance, const SliceWindow& window) const {
   const double dx = grid_->dx();
-  const double mid = frame_->midS(index), half = 0.5 * frame_->slice_width;
+  const double half = 0.5 * frame_->slice_width;
   const double lo = std::max(s - 0.5 * dx, mid - half), hi = std::min(s + 0.5 * dx, mid + half);
   const double strip = std::max(0.0, hi - lo) / dx;  // the cell's share of the strip
   const double far = window.fade > 0.0 ? std::clamp((window.march - distance) / window.fade, 0.0, 1.0) : 1.0;
@@ -389,6 +393,46 @@ constexpr std::array<std::array<int, 8>, 8> cornerSteps() {
 constexpr std::array<std::array<int, 8>, 8> kCornerStep = cornerSteps();
 }  // namespace
 
+inline bool SlopeEstimator::readCorners(const Page& page, int li, int lj, int lk, std::array<float, 8>& v) const {
+  if (li < kPage - 1 && lj < kPage - 1 && lk < kPage - 1) {
+    // All corners in the page's own block (7/8 of the cells in each direction).
+    const float* data = page.data[0];
+    if (!data) return false;
+    const float* p = data + (lk * kPage + lj) * kPage + li;
+    for (int q = 0; q < 8; ++q) v[size_t(q)] = p[(q & 1) + ((q >> 1) & 1) * kPage + ((q >> 2) & 1) * kPage * kPage];
+    return true;
+  }
+  // A corner q steps into the next block along the axes of `code` (bit a: the cell is in the
+  // page's last layer along axis a) it moves along: it reads block t = q & code, at the local
+  // index of the cell plus kCornerStep[code][q].
+  const int code = int(li == kPage - 1) | (int(lj == kPage - 1) << 1) | (int(lk == kPage - 1) << 2);
+  const int base = (lk * kPage + lj) * kPage + li;
+  for (int q = 0; q < 8; ++q) {
+    const int t = q & code;
+    const float* data = page.data[size_t(t)];
+    v[size_t(q)] = data ? data[base + kCornerStep[size_t(code)][size_t(q)]] : page.uniform[size_t(t)];
+  }
+  return true;
+}
+
+inline void SlopeEstimator::recheckSlot(Cell& c, const std::array<float, 8>& v) {
+  if (c.slot < 0) {
+    if (free_slots_.empty()) {
+      c.slot = int32_t(slots_.size());
+      slots_.emplace_back();
+    } else {
+      c.slot = free_slots_.back();
+      free_slots_.pop_back();
+    }
+    slots_[size_t(c.slot)].corners = v;
+    slots_[size_t(c.slot)].valid = false;
+  } else if (slots_[size_t(c.slot)].corners != v) {
+    slots_[size_t(c.slot)].corners = v;
+    slots_[size_t(c.slot)].valid = false;
+  }
+  c.flags &= uint8_t(~kRecheck);
+}
+
 void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
   ++touched_;
   c.step = step_;
@@ -398,6 +442,7 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
   // block, and the next one along each axis where the cell is in the page's last layer.
   const int code = int(li == kPage - 1) | (int(lj == kPage - 1) << 1) | (int(lk == kPage - 1) << 2);
   const bool stale = c.generation == 0 || page.changed_max[size_t(code)] > c.generation;
+  std::array<float, 8> v;  // read when stale
   if (stale) {
     c.generation = page.generation;
     const Vec3i& d = grid_->dims();
@@ -407,44 +452,17 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
     c.mask = 0;
     c.flags = 0;
     if (interior) {
-      std::array<float, 8> v;
-      if (li < kPage - 1 && lj < kPage - 1 && lk < kPage - 1) {
-        // All corners in the page's own block (7/8 of the cells in each direction).
-        const float* data = page.data[0];
-        if (!data) {  // uniform: no surface
-          releaseSlot(c);
-          return;
-        }
-        const float* p = data + (lk * kPage + lj) * kPage + li;
-        for (int q = 0; q < 8; ++q) v[size_t(q)] = p[(q & 1) + ((q >> 1) & 1) * kPage + ((q >> 2) & 1) * kPage * kPage];
-      } else {
-        // A corner q steps into the next block along the axes of `code` it moves along: it
-        // reads block t = q & code, at the local index of the cell plus kCornerStep[code][q].
-        const int base = (lk * kPage + lj) * kPage + li;
-        for (int q = 0; q < 8; ++q) {
-          const int t = q & code;
-          const float* data = page.data[size_t(t)];
-          v[size_t(q)] = data ? data[base + kCornerStep[size_t(code)][size_t(q)]] : page.uniform[size_t(t)];
-        }
+      if (!readCorners(page, li, lj, lk, v)) {  // uniform: no surface
+        releaseSlot(c);
+        return;
       }
       const int mask = cellMask(v);
       if (mask != 0 && mask != 255) {
         c.mask = uint8_t(mask);
-        c.flags = kSurface;
-        if (c.slot < 0) {
-          if (free_slots_.empty()) {
-            c.slot = int32_t(slots_.size());
-            slots_.emplace_back();
-          } else {
-            c.slot = free_slots_.back();
-            free_slots_.pop_back();
-          }
-          slots_[size_t(c.slot)].corners = v;
-          slots_[size_t(c.slot)].valid = false;
-        } else if (slots_[size_t(c.slot)].corners != v) {
-          slots_[size_t(c.slot)].corners = v;
-          slots_[size_t(c.slot)].valid = false;
-        }
+        // The sample's store (the slot) is compared with these corners below when the cell
+        // can be sampled this step, else when it is sampled (sampleOf): the cells of the
+        // carved face change every step and are marched through but not sampled.
+        c.flags = kSurface | kRecheck;
       } else {
         releaseSlot(c);
       }
@@ -452,15 +470,18 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
       releaseSlot(c);
     }
   }
-  c.flags &= kSurface;
-  if (!c.flags) return;
+  c.flags &= kSurface | kRecheck;
+  if (!(c.flags & kSurface)) return;
   const Vec3 centre = grid_->position(i, j, k) + Vec3::Constant(0.5 * grid_->dx());
   c.s = frame_->sCoordinate(centre);
   const double distance = frame_->planeDistance(centre);
   c.distance = distance;
   if (distance > -march_margin_ && distance <= options_.march) {
     c.flags |= kMarchable;
-    if (distance > sample_margin_) c.flags |= kSampleable;
+    if (distance > sample_margin_) {
+      c.flags |= kSampleable;
+      if (stale && (c.flags & kRecheck)) recheckSlot(c, v);
+    }
   }
 }
 
@@ -496,6 +517,13 @@ int SlopeEstimator::sampleOf(int cell_id) {
   const int local = cell_id % kPageCells;
   const Vec3i q(page.block.x() * kPage + (local & 7), page.block.y() * kPage + ((local >> 3) & 7),
                 page.block.z() * kPage + (local >> 6));
+  if (c.flags & kRecheck) {
+    // The corners read by the last touch that found the cell stale (the grid has not changed
+    // around it since: a change makes the cell stale again), against those of the sample.
+    std::array<float, 8> v;
+    readCorners(page, local & 7, (local >> 3) & 7, local >> 6, v);  // not uniform: a surface cell
+    recheckSlot(c, v);
+  }
   Slot& slot = slots_[size_t(c.slot)];
   if (!slot.valid) {
     const std::array<float, 8>& v = slot.corners;
@@ -548,19 +576,40 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
   }
   constexpr double kSlack = 1e-9;  // [m]
   const Vec3i& d = grid_->dims();
-  // The removed vertices come in (i, j, k) order, k fastest (CarveResult::removed): when the
-  // vertex just processed lies directly below, the lower four of these 8 cells were its
-  // upper four, and a second look at them would push nothing (each is a seed already, or not
-  // marchable), so they are skipped.
+  // A cell around vertex v is also a cell around its neighbours v - e_a along each axis a (the
+  // cells whose offset along a is 0 are, for v - e_a, those whose offset is 1). A second look
+  // at a cell pushes nothing: it is a seed already, or it is not marchable (the distance
+  // filter below only drops cells that are not). So the cells that a neighbour v - e_a which
+  // was looked at before (earlier in the list and inside the slice range) has already seen
+  // are skipped. The removed vertices come in (i, j, k) order, k fastest
+  // (CarveResult::removed): v - e_z is the entry just before v, and v - e_y, v - e_x are found
+  // by two cursors that only move forward. For a list in another order the cursors find fewer
+  // neighbours and fewer cells are skipped; the seeds are the same.
+  const size_t count = removed.size();
+  looked_.assign(count, 0);
+  auto before = [](const Vec3i& a, const Vec3i& b) {
+    return a.x() != b.x() ? a.x() < b.x() : a.y() != b.y() ? a.y() < b.y() : a.z() < b.z();
+  };
+  size_t cursor_y = 0, cursor_x = 0;  // first entries not before v - e_y, v - e_x
+  auto seenBefore = [&](size_t& cursor, const Vec3i& target, size_t n) {
+    while (cursor < n && before(removed[cursor].vertex, target)) ++cursor;
+    return cursor < n && removed[cursor].vertex == target && looked_[cursor];
+  };
   Vec3i previous(-2, -2, -2);
-  for (const RemovedSample& r : removed) {
+  for (size_t n = 0; n < count; ++n) {
+    const RemovedSample& r = removed[n];
     if (!all) {
       const double s = frame_->sCoordinate(r.position);
       if (s < s_lo || s > s_hi) continue;
     }
+    looked_[n] = 1;
     const double base = frame_->planeDistance(r.position);
     const int vi = r.vertex.x(), vj = r.vertex.y(), vk = r.vertex.z();
-    const int q_first = previous == Vec3i(vi, vj, vk - 1) ? 4 : 0;
+    // Bit a of `skip`: the cells with offset 0 along axis a were seen from v - e_a.
+    unsigned skip = 0;
+    if (previous == Vec3i(vi, vj, vk - 1)) skip |= 4u;
+    if (seenBefore(cursor_y, Vec3i(vi, vj - 1, vk), n)) skip |= 2u;
+    if (seenBefore(cursor_x, Vec3i(vi - 1, vj, vk), n)) skip |= 1u;
     previous = r.vertex;
     // The 8 cells share the vertex's page when its local coordinates are all >= 1 (7/8 of
     // the vertices along each axis), and all lie inside the grid when 1 <= v < dims - 1:
@@ -569,7 +618,8 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
                            vj + 1 < d.y() && vk + 1 < d.z();
     Page* page = nullptr;
     int page_id = -1;
-    for (int q = q_first; q < 8; ++q) {
+    for (int q = 0; q < 8; ++q) {
+      if (~unsigned(q) & skip) continue;  // an offset 0 along an axis whose neighbour saw it
       const double distance = base + corner_offset[size_t(q)];
       if (distance <= -march_margin_ - kSlack || distance > options_.march + kSlack) continue;
       const int ci = vi - 1 + (q & 1), cj = vj - 1 + ((q >> 1) & 1), ck = vk - 1 + ((q >> 2) & 1);
@@ -745,15 +795,32 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   if (shared_ids_.size() < size_t(n)) shared_ids_.resize(size_t(n));
   for (int q = 0; q < n; ++q) shared_ids_[size_t(q)].clear();
   const double ws = frame_->slice_width;
+  // Per slice, what the tests and sums below read, formed once per step with the frame's own
+  // expressions (so the same values): the mid-plane s, the mid origin and the march.
+  mid_s_.resize(size_t(n));
+  mid_origin_.resize(size_t(n));
+  march_.resize(size_t(n));
+  for (int q = 0; q < n; ++q) {
+    mid_s_[size_t(q)] = frame_->midS(k_min + q);
+    mid_origin_[size_t(q)] = frame_->midOrigin(k_min + q);
+    march_[size_t(q)] = windows_[size_t(q)].march;
+  }
+  const double inv_ws = 1.0 / ws, hw_ws = half_window_ * inv_ws;
   // The slices whose strip holds s and whose march reaches `distance`: calls f(k) for each.
   // f returns true to stop at that slice (wanted() needs only the first).
   auto forSlices = [&](double s, double distance, auto&& f) {
-    // Candidates: |s - (k + 1/2) w_s| < half window means k in ((s - hw) / w_s - 1/2, (s + hw) / w_s - 1/2);
-    // floor and ceil of the bounds hold every k that passes (the exact test below decides).
-    const int k0 = std::max(k_lo, floorInt((s - half_window_) / ws - 0.5));
-    const int k1 = std::min(k_hi, ceilInt((s + half_window_) / ws - 0.5));
+    // Candidates: |s - (k + 1/2) w_s| < half window means x - hw / w_s < k < x + hw / w_s,
+    // x = s / w_s - 1/2, so ceil and floor of those bounds. The bounds are formed with a
+    // product by 1 / w_s (no division), off by a few ulps of |s| / w_s (as is the exact
+    // test's difference, in units of w_s), and widened by 1e-9, which covers both for any
+    // |s| / w_s below 10^6: the candidates hold every k that passes (the exact test below
+    // decides, as before), two or three of them rather than the four of floor and ceil.
+    const double x = s * inv_ws - 0.5;
+    const int k0 = std::max(k_lo, ceilInt(x - hw_ws - 1e-9));
+    const int k1 = std::min(k_hi, floorInt(x + hw_ws + 1e-9));
     for (int k = k0; k <= k1; ++k) {
-      if (std::abs(s - frame_->midS(k)) < half_window_ && distance <= windows_[size_t(k - k_min)].march && f(k)) return;
+      const size_t q = size_t(k - k_min);
+      if (std::abs(s - mid_s_[q]) < half_window_ && distance <= march_[q] && f(k)) return;
     }
   };
   // Asked for every neighbour probe (up to 6 per visited cell, 18 for strips under 0.41 dx): computed once per cell and
@@ -786,14 +853,15 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       double last_decay = -1.0, w = 0.0;  // neighbouring slices mostly share a decay: one exp()
       forSlices(cs, cd, [&](int k) {
         // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
-        const Vec3 r = smp.position - frame_->midOrigin(k);
-        const SliceWindow& window = windows_[size_t(k - k_min)];
+        const size_t q = size_t(k - k_min);
+        const Vec3 r = smp.position - mid_origin_[q];
+        const SliceWindow& window = windows_[q];
         if (window.decay != last_decay) {
           last_decay = window.decay;
           w = std::exp(-dist / window.decay);
         }
-        shared_acc_[size_t(k - k_min)].add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
-                                           w * edgeWeight(k, cs, cd, window), w);
+        shared_acc_[q].add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
+                           w * edgeWeightAt(mid_s_[q], cs, cd, window), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
         return false;
       });

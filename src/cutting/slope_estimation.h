@@ -216,6 +216,7 @@ class SlopeEstimator {
   long cellsEvaluated() const { return touched_; }  ///< cells examined this step (read or cached)
   long samplesComputed() const { return long(samples_.size()); }
   size_t seedCount() const { return seeds_.size(); }
+  const std::vector<int>& seedCells() const { return seeds_; }  ///< this step's seed cell ids, first-seen order
   size_t pageCount() const { return pages_.size(); }  ///< cell pages allocated (the cache's size)
   long pagesRecycled() const { return pages_recycled_; }  ///< idle pages given to new blocks so far
   /// Drop the grid-derived cache (begin() does so itself when the grid changes identity).
@@ -236,11 +237,14 @@ class SlopeEstimator {
     int32_t slot = -1;       ///< index into slots_ (grid-derived sample, kept across steps)
     uint32_t generation = 0; ///< page generation its grid data was read in (0: never)
     uint8_t mask = 0;        ///< marching-cubes corner mask (bit c: corner c in soil)
-    uint8_t flags = 0;       ///< kSurface | kMarchable | kSampleable
+    uint8_t flags = 0;       ///< kSurface | kMarchable | kSampleable (this step), kRecheck (kept)
   };
   static constexpr uint8_t kSurface = 1, kMarchable = 2, kSampleable = 4;
   /// marchShared(): whether some slice's strip and march hold the cell, once known this step.
   static constexpr uint8_t kWanted = 8, kWantedKnown = 16;
+  /// The cell's corners changed since its slot was compared with them (kept across steps
+  /// until sampleOf() compares them).
+  static constexpr uint8_t kRecheck = 32;
   struct Page {
     Vec3i block = Vec3i::Zero();        ///< grid block of its corner-0 vertices
     std::array<uint32_t, 8> versions{}; ///< versions of blocks block + {0,1}^3 when last read
@@ -268,6 +272,12 @@ class SlopeEstimator {
   size_t recycle_hand_ = 0;
   long pages_recycled_ = 0;
   void touch(Cell& c, Page& page, int i, int j, int k);
+  /// The 8 corner values of the cell at local (li, lj, lk) of `page` (validated this step);
+  /// false, without values, for a cell inside a uniform block (no surface).
+  bool readCorners(const Page& page, int li, int lj, int lk, std::array<float, 8>& v) const;
+  /// Compare the slot of cell `c` with its corners `v` (a new slot if it has none): an
+  /// unequal one is marked for recomputation. Clears kRecheck.
+  void recheckSlot(Cell& c, const std::array<float, 8>& v);
   int sampleOf(int cell_id);
   bool inWindow(int index, double s) const;
   /// Weight factor of a sampleable cell whose centre lies `distance` from the tool plane:
@@ -278,6 +288,7 @@ class SlopeEstimator {
   /// cell's width (dx along w, centre s) inside the slice's strip. Each is 0 where the cell
   /// leaves the march, so that the line changes continuously as the tool moves.
   double edgeWeight(int index, double s, double distance, const SliceWindow& window) const;
+  double edgeWeightAt(double mid_s, double s, double distance, const SliceWindow& window) const;  ///< mid_s: frame_->midS(index)
 
   const SparseGrid* grid_ = nullptr;
   const SlicingFrame* frame_ = nullptr;
@@ -325,6 +336,7 @@ class SlopeEstimator {
   long touched_ = 0;
   std::vector<SurfaceSample> samples_;
   std::vector<int> seeds_;       ///< marchable seed cells, first-seen order
+  std::vector<uint8_t> looked_;  ///< seed(): per removed vertex, whether its cells were looked at
   /// Per slice index_min..index_max of the frame: its seeds (those in its window), in seeds_
   /// order, so a slice does not scan every seed of the blade. Built on the first estimate().
   std::vector<std::vector<int>> slice_seeds_;
@@ -339,6 +351,8 @@ class SlopeEstimator {
   std::vector<SliceWindow> windows_;
   std::vector<LineAccumulator> shared_acc_;
   std::vector<std::vector<int>> shared_ids_;
+  std::vector<double> mid_s_, march_;  ///< marchShared(): per slice, frame_->midS(k) and its window's march [m]
+  std::vector<Vec3> mid_origin_;       ///< marchShared(): per slice, frame_->midOrigin(k) [m]
 };
 
 }  // namespace terracut

@@ -257,6 +257,38 @@ TEST_CASE("one shared march equals the per-slice march where both visit the same
   }
 }
 
+TEST_CASE("seeding skips the cells a neighbour vertex saw: the same seeds as the list in reverse order") {
+  // seed() skips the cells around a removed vertex that its neighbour v - e_a, earlier in the
+  // (i, j, k)-ordered list and inside the slice range, has looked at. In reverse order no
+  // neighbour comes first, so nothing is skipped: the reference. The halves' ranges cut the
+  // list along the width axis (y), where a vertex outside the range must not stand in for
+  // its neighbour inside it.
+  for (const MarchScene& sc : marchScenes("dome", Vec2(1.0, 0.3))) {
+    CAPTURE(sc.name);
+    const MarchCase mc = marchCase(*sc.terrain);
+    const auto& [owned_cut, f, windows, opt] = mc;
+    const PlateCut& cut = *owned_cut;
+    const std::vector<RemovedSample>& removed = cut.last.removed;
+    const std::vector<RemovedSample> reversed(removed.rbegin(), removed.rend());
+    const int k_split = f.index_min + f.count() / 2;
+    const std::array<std::array<int, 2>, 3> ranges{{{f.index_min, f.index_max}, {f.index_min, k_split - 1}, {k_split, f.index_max}}};
+    SlopeEstimator est(*cut.grid, f, opt);
+    for (const auto& [k_lo, k_hi] : ranges) {
+      CAPTURE(k_lo);
+      est.begin(*cut.grid, f, opt);  // a new step on the same grid: the same cell ids
+      est.seed(removed, k_lo, k_hi);
+      std::vector<int> forward = est.seedCells();
+      est.begin(*cut.grid, f, opt);
+      est.seed(reversed, k_lo, k_hi);
+      std::vector<int> backward = est.seedCells();
+      CHECK(forward.size() > 50);
+      std::sort(forward.begin(), forward.end());
+      std::sort(backward.begin(), backward.end());
+      CHECK(forward == backward);
+    }
+  }
+}
+
 TEST_CASE("the two lanes' half marches equal the per-slice march where they visit the same cells") {
   // The slope phase splits the frame at k_split (CuttingModel::splitIndex; here the middle
   // slice) and marches each half with an estimator of its own (cutting_model.cpp slopePhase);
