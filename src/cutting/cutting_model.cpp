@@ -140,7 +140,7 @@ CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& 
                                      const CuttingStepInput& input) {
   CuttingResult res;
   if (!config_.enabled || carve.removed.empty()) return res;
-  lanes().prepare();  // the helper wakes while the tool plane is fitted
+  lanes().prepare();  // wakes the helper if it went to sleep: the tool plane fit is the first parallel part
   const Stopwatch t_overlap;
   StepSlices st = overlapPhase(grid, carve, input, res);
   toolPointsPhase(grid, input, st, res);
@@ -159,7 +159,12 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                                                     const CuttingStepInput& input, CuttingResult& res) const {
   const Vec3 pose_normal = input.pose.dirToWorld(Vec3::UnitZ());
   const Vec3 pose_width = input.pose.dirToWorld(Vec3::UnitX());
-  res.plane = fitToolPlane(carve.removed, input.gravity, pose_normal, pose_width);
+  // The fit (Eq. 9's plane, logged) and its refinement from the pushing face's points read
+  // the removed samples and the grid only, not each other's results: one lane each.
+  Vec3 refined_point = Vec3::Zero(), refined_normal = Vec3::Zero();
+  bool refined = false;
+  lanes().run([&] { res.plane = fitToolPlane(carve.removed, input.gravity, pose_normal, pose_width); },
+              [&] { refined = refineToolPlane(carve.removed, grid, pose_normal, refined_point, refined_normal); });
   Vec3 plane_point = res.plane.point, plane_normal = res.plane.normal;
   if (!res.plane.valid) {
     plane_point = Vec3::Zero();
@@ -177,7 +182,11 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
   // offset times the normal's vertical part. So: from the front-most P_t along the normal,
   // walk with the tool's SDF to where the tool ends (the front face; a tip- or back-face
   // point lies up to the plate's thickness behind it).
-  const bool fallback = !refineToolPlane(carve.removed, grid, pose_normal, plane_point, plane_normal);
+  if (refined) {
+    plane_point = refined_point;
+    plane_normal = refined_normal;
+  }
+  const bool fallback = !refined;
   const RemovedSample* front_most = nullptr;
   if (fallback) {
     plane_normal = pose_normal;

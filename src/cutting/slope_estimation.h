@@ -167,6 +167,10 @@ double gridValueTrilinear(const SparseGrid& grid, const Vec3& p);
 ///   stored ones. The carve rewrites only the blocks around the tool, so most cells are reused.
 /// - What depends on the frame (s, distance to the tool plane, flags, weight) is computed once
 ///   per step per cell touched, the weight once per sample (shared by overlapping windows).
+/// - A stale cell's corners are compared with its stored sample only when it can be sampled
+///   (kRecheck): the carved face's cells change every step but are only marched through.
+/// - seed() looks at each cell around the removed vertices once: the cells a neighbour vertex
+///   v - e_a (earlier in the (i, j, k)-ordered list) has seen are skipped.
 /// - The face neighbours across the sign-changing edges come from a table per corner mask listing
 ///   the distinct cells in first-reached order, and each slice starts from its own bucket of
 ///   seeds, so the queue and the order of the sums are those of probing every edge: the
