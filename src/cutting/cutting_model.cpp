@@ -159,8 +159,9 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                                                     const CuttingStepInput& input, CuttingResult& res) const {
   const Vec3 pose_normal = input.pose.dirToWorld(Vec3::UnitZ());
   const Vec3 pose_width = input.pose.dirToWorld(Vec3::UnitX());
-  // The fit (Eq. 9's plane, logged) and its refinement from the pushing face's points read
-  // the removed samples and the grid only, not each other's results: one lane each.
+  // The fit (the least-squares plane of P_t, logged) and its refinement from the pushing
+  // face's points read the removed samples and the grid only, not each other's results: one
+  // lane each.
   Vec3 refined_point = Vec3::Zero(), refined_normal = Vec3::Zero();
   bool refined = false;
   lanes().run([&] { res.plane = fitToolPlane(carve.removed, input.gravity, pose_normal, pose_width); },
