@@ -308,6 +308,14 @@ if(TERRACUT_BUILD_TESTS)
             test_volume_budget.cpp test_step_log.cpp test_timing.cpp test_particle_density.cpp test_threads.cpp
     LIBS terracut_sim)
 
+  # tools/phase_instructions.sh (docs/performance.md "Instruction counts per phase") still
+  # parses callgrind's profile: five steps of flat_cut give a line with every phase, none
+  # negative. Skipped (77) where valgrind is not installed.
+  add_test(NAME phase_instructions_five_steps
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/phase_instructions.sh -b $<TARGET_FILE:terracut> -d 0.05 flat_cut)
+  set_tests_properties(phase_instructions_five_steps PROPERTIES SKIP_RETURN_CODE 77
+    PASS_REGULAR_EXPRESSION "flat_cut: 5 steps, M instructions per step: carve [0-9]+[.][0-9]+ overlap [0-9]+[.][0-9]+ slope [0-9]+[.][0-9]+ fee [0-9]+[.][0-9]+ paper scope [0-9]+[.][0-9]+")
+
   # The install works: install into the build tree and render one frame with the installed
   # command, from outside the source and build trees' shader directories.
   add_test(NAME install_renders_a_frame

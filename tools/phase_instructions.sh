@@ -7,7 +7,8 @@
 #   tools/phase_instructions.sh [-b TERRACUT] [-d DURATION] EXPERIMENT...
 # e.g. tools/phase_instructions.sh -d 1.5 flat_cut bulldozer_dome excavator_cut
 # Prints one line per experiment: millions of instructions per step for each phase.
-# Needs valgrind (apt-get install valgrind) and python3; the run is ~50x slower than native.
+# Needs valgrind (apt-get install valgrind; exit code 77 without it) and python3; the run is
+# ~50x slower than native. CTest runs it on five steps of flat_cut (phase_instructions_five_steps).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="$here/build/terracut"
@@ -21,7 +22,8 @@ while getopts "b:d:" opt; do
 done
 shift $((OPTIND - 1))
 if [ $# -eq 0 ]; then echo "usage: $0 [-b TERRACUT] [-d DURATION] EXPERIMENT..." >&2; exit 2; fi
-command -v valgrind >/dev/null || { echo "$0: valgrind not found (apt-get install valgrind)" >&2; exit 2; }
+# 77: the CTest test reports itself skipped on a machine without valgrind.
+command -v valgrind >/dev/null || { echo "$0: valgrind not found (apt-get install valgrind)" >&2; exit 77; }
 [ -x "$bin" ] || { echo "$0: no executable $bin (build first, or pass -b)" >&2; exit 2; }
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
