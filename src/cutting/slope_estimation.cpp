@@ -811,13 +811,14 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   auto forSlices = [&](double s, double distance, auto&& f) {
     // Candidates: |s - (k + 1/2) w_s| < half window means x - hw / w_s < k < x + hw / w_s,
     // x = s / w_s - 1/2, so ceil and floor of those bounds. The bounds are formed with a
-    // product by 1 / w_s (no division), off by a few ulps of |s| / w_s (as is the exact
-    // test's difference, in units of w_s), and widened by 1e-9, which covers both for any
-    // |s| / w_s below 10^6: the candidates hold every k that passes (the exact test below
+    // product by 1 / w_s (no division), off by a few ulps of |x| (as is the exact test's
+    // difference, in units of w_s: under 10^-14 |x| together), and widened by 1e-9 + 10^-14 |x|,
+    // which covers both: the candidates hold every k that passes (the exact test below
     // decides, as before), two or three of them rather than the four of floor and ceil.
     const double x = s * inv_ws - 0.5;
-    const int k0 = std::max(k_lo, ceilInt(x - hw_ws - 1e-9));
-    const int k1 = std::min(k_hi, floorInt(x + hw_ws + 1e-9));
+    const double slack = 1e-9 + 1e-14 * std::abs(x);
+    const int k0 = std::max(k_lo, ceilInt(x - hw_ws - slack));
+    const int k1 = std::min(k_hi, floorInt(x + hw_ws + slack));
     for (int k = k0; k <= k1; ++k) {
       const size_t q = size_t(k - k_min);
       if (std::abs(s - mid_s_[q]) < half_window_ && distance <= march_[q] && f(k)) return;
