@@ -18,7 +18,9 @@
 //     Only vertices with f_s < dx and f_t < dx can change (f_s >= dx: -f_t <= dx; f_t >= dx:
 //     -f_t <= -dx <= f_s). Box tools are scan-converted: per grid column, the vertical line
 //     is clipped against the box grown by dx (three slabs in local coordinates) at every
-//     sub-step; uniform-air blocks are skipped whole.
+//     sub-step; uniform-air blocks are skipped whole, and so is a run of columns within one
+//     block column whose tool range starts above its highest block that is not uniform air
+//     at every sub-step (a lower bound from the run's two end columns, before any clipping).
 //  3. Re-distancing (see redistance() below), then dV = V(f_start) - V(f_final) per vertex.
 // With CarveOptions::lanes each of the three passes runs in two lanes that only read the grid
 // (the CSG by halves of the columns, the re-distancing by blocks, the samples by halves of the
@@ -471,10 +473,69 @@ void csgColumns(const SparseGrid& grid, const ToolShape& tool, const SweptRegion
     di[s] = dx * r.sub[s].rt.col(0);
     dj[s] = dx * r.sub[s].rt.col(1);
   }
+  // Per block column (bi, bj) of the region: the highest vertex index of its blocks within
+  // ilo.z..ihi.z that are not uniform air (-1: none). The CSG reads only such blocks, so a
+  // run of columns whose tool range starts above that vertex at every sub-step appends
+  // nothing and is skipped whole (columnsAbove): for a tool reaching high out of the ground
+  // (the excavator's 5 m plate) most of the swept region's columns meet the tool in the air.
+  const int bk_lo = r.ilo.z() / kB, bk_hi = r.ihi.z() / kB, bj_lo = j_lo / kB;
+  std::vector<int> top(size_t(std::max(0, j_hi / kB - bj_lo + 1)), -1);
+  int top_bi = -1;
+  // For a box tool, a lower bound on the first k of the clipped range (clipColumn) over the
+  // columns ja..jb of row i at sub-step s: a slab's entry min(ta, tb) is linear in j (the line's
+  // base is), so its least value is at an end, and the clip's entry t0 is at least the largest
+  // of them. Slabs the line runs nearly parallel to (|step| < 1e-3 dx: the entries' round-off
+  // grows with |inv_step|) are left out, which only lowers the bound; the bound is lowered by
+  // 1e-6 + 1e-9 |t| for the round-off of the other slabs (under 1e-9 index units here).
+  const auto entryBound = [&](size_t s, int i, int ja, int jb) {
+    double t0 = -kInf;
+    for (int a = 0; a < 3; ++a) {
+      if (std::abs(step[s][a]) < 1e-3 * dx) continue;
+      double lo = kInf;
+      for (const int j : {ja, jb}) {
+        const double b = (base00[s] + double(i) * di[s] + double(j) * dj[s])[a];
+        lo = std::min(lo, std::min((r.glo[a] - b) * inv_step[s][a], (r.ghi[a] - b) * inv_step[s][a]));
+      }
+      t0 = std::max(t0, lo);
+    }
+    return t0 - (1e-6 + 1e-9 * std::abs(t0));
+  };
+  const auto columnsAbove = [&](int i, int ja, int jb, int top_k) {
+    for (size_t s = 0; s < ns; ++s) {
+      if (box) {
+        if (!(entryBound(s, i, ja, jb) > double(top_k))) return false;
+      } else if (std::max(lowIndex(grid, r.sub_world[s].lo.z(), 2), r.ilo.z()) <= top_k) {
+        return false;
+      }
+    }
+    return true;
+  };
   for (int i = r.ilo.x(); i <= r.ihi.x(); ++i) {
     const int bi = i / kB, li = i - bi * kB;
+    if (bi != top_bi) {
+      top_bi = bi;
+      for (size_t q = 0; q < top.size(); ++q) {
+        top[q] = -1;
+        for (int bk = bk_hi; bk >= bk_lo; --bk) {
+          if (grid.blockState(bi, bj_lo + int(q), bk) != SparseGrid::BlockState::Air) {
+            top[q] = std::min(r.ihi.z(), bk * kB + kB - 1);
+            break;
+          }
+        }
+      }
+    }
     for (int j = j_lo; j <= j_hi; ++j) {
       const int bj = j / kB, lj = j - bj * kB;
+      if (j == j_lo || lj == 0) {
+        // The first column of a run within one block column: skip the run when the tool
+        // cannot reach down to its non-air blocks.
+        const int jend = std::min(j_hi, bj * kB + kB - 1);
+        const int top_k = top[size_t(bj - bj_lo)];
+        if (top_k < 0 || columnsAbove(i, j, jend, top_k)) {
+          j = jend;
+          continue;
+        }
+      }
       const double wx = origin.x() + dx * i, wy = origin.y() + dx * j;  // the column (non-box tools)
       int klo = std::numeric_limits<int>::max(), khi = -1;
       for (size_t s = 0; s < ns; ++s) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error.h"
@@ -408,4 +409,98 @@ TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as 
       for (int i = 0; i < b.x(); ++i) versions += split.grid.blockVersion(i, j, k) != ref.grid.blockVersion(i, j, k);
   CHECK(values == 0);
   CHECK(versions == 0);
+}
+
+TEST_CASE("the CSG reaches soil high above the ground: pillars under a tall plate and a floating cube") {
+  // The CSG skips runs of columns whose tool range starts above their highest block that is
+  // not uniform air (carve.cpp, csgColumns). Pillars of soil standing 1.2 m high under the
+  // upper part of a tilted 2 m plate, and under a mesh cube passing 0.8 m above the ground,
+  // must be cut there all the same: after each call every vertex holds at least
+  // max(f_before, -f_t) at the end pose (the CSG, Eq. 6; the re-distancing only raises air).
+  const double dx = 0.05;
+  auto fill = [&](SparseGrid& g) {
+    fillFlat(g, 0.013);
+    // Pillars: boxes [x, x + 0.17] x [-0.43, 0.41] x [.., top], off the vertex layers (the
+    // plate leans back, so its upper part passes over the two at x < 0).
+    // Their tops end a cell or less below the top vertex of a block (z = 1.35 and 0.95).
+    for (const auto& [x0, top] : {std::pair{-0.71, 1.33}, std::pair{-0.38, 0.93}, std::pair{0.21, 1.2}}) {
+      const Vec3 lo(x0, -0.43, -0.5), hi(x0 + 0.17, 0.41, top);
+      for (int k = 0; k < g.dims().z(); ++k)
+        for (int j = 0; j < g.dims().y(); ++j)
+          for (int i = 0; i < g.dims().x(); ++i) {
+            const Vec3 p = g.position(i, j, k);
+            const Vec3 q = (p - 0.5 * (lo + hi)).cwiseAbs() - 0.5 * (hi - lo);
+            const double box = q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+            const double f = std::clamp(std::min(double(g.get(i, j, k)), box), -dx, dx);
+            if (float(f) != g.get(i, j, k)) g.set(i, j, k, float(f));
+          }
+    }
+  };
+  const std::string path = "/tmp/terracut_test_carve_pillars_cube.obj";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    REQUIRE(f != nullptr);
+    std::fputs(
+        "v -0.2 -0.2 -0.2\nv 0.2 -0.2 -0.2\nv -0.2 0.2 -0.2\nv 0.2 0.2 -0.2\n"
+        "v -0.2 -0.2 0.2\nv 0.2 -0.2 0.2\nv -0.2 0.2 0.2\nv 0.2 0.2 0.2\n"
+        "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
+        f);
+    std::fclose(f);
+  }
+  auto cube = makeMeshTool(path);
+  std::remove(path.c_str());
+  auto plate = makePlateTool(1.0, 2.0, 0.05);
+  auto box = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
+  for (int tool = 0; tool < 3; ++tool) {
+    CAPTURE(tool);
+    SparseGrid grid(Vec3(-1.0, -1.0, -1.0), Vec3(1.6, 1.0, 1.6), dx);
+    fill(grid);
+    const ToolShape& shape = tool == 0 ? *plate : (tool == 1 ? *cube : *box);
+    long high_cut = 0;  // pillar vertices above 0.4 m turned to air
+    for (int s = 0; s < 10; ++s) {
+      CAPTURE(s);
+      Pose a, b;
+      if (tool == 0) {  // the 60 deg plate from 0.3 m below the ground, yawed 0.2 rad about z
+        // (so that its clipped ranges change along y), sliding and then turning
+        Cut c;
+        const Quat yaw(Eigen::AngleAxisd(0.2, Vec3::UnitZ()));
+        a = platePose(c, 0.06 * s - 0.3);
+        b = platePose(c, 0.06 * (s + 1) - 0.3);
+        a.rotation = yaw * a.rotation;
+        b.rotation = yaw * b.rotation;
+        if (s >= 5) b.rotation = Quat(Eigen::AngleAxisd(0.03 * (s - 4), Vec3::UnitY())) * b.rotation;
+        if (s > 5) a.rotation = Quat(Eigen::AngleAxisd(0.03 * (s - 5), Vec3::UnitY())) * a.rotation;
+      } else if (tool == 2) {
+        // A box cube tilted 0.05 rad, its bottom 6 +- 1 cm below the top of the pillar at
+        // x < -0.5 (1.33 m): its range grown by dx starts at z = 1.25 there, two vertices below
+        // the top vertex of the pillar's highest block (z = 1.35).
+        const Quat tilt(Eigen::AngleAxisd(0.05, Vec3::UnitX()));
+        a.position = Vec3(-1.0 + 0.07 * s, 0.013, 1.47);
+        b.position = Vec3(-1.0 + 0.07 * (s + 1), 0.013, 1.47);
+        a.rotation = b.rotation = tilt;
+      } else {  // the cube 0.8 m above the ground, turning as it moves along x
+        a.position = Vec3(0.12 * s, 0.013, 0.8);
+        b.position = Vec3(0.12 * (s + 1), 0.013, 0.8);
+        a.rotation = Quat(Eigen::AngleAxisd(0.1 * s, Vec3(1, 2, 3).normalized()));
+        b.rotation = Quat(Eigen::AngleAxisd(0.1 * (s + 1), Vec3(1, 2, 3).normalized()));
+      }
+      SparseGrid before = grid;
+      CarveOptions opt;
+      opt.start_carved = s > 0;
+      carve(grid, shape, a, b, opt);
+      long below = 0;
+      const Vec3i& d = grid.dims();
+      for (int k = 0; k < d.z(); ++k)
+        for (int j = 0; j < d.y(); ++j)
+          for (int i = 0; i < d.x(); ++i) {
+            const Vec3 p = grid.position(i, j, k);
+            const double ft = shape.sdf(b.toLocal(p), nullptr);
+            const double want = std::min(dx, std::max(double(before.get(i, j, k)), -ft));
+            below += double(grid.get(i, j, k)) < want - 1e-6;
+            high_cut += p.z() > 0.4 && before.get(i, j, k) < 0.0f && grid.get(i, j, k) > 0.0f;
+          }
+      CHECK(below == 0);
+    }
+    CHECK(high_cut > (tool == 0 ? 300 : (tool == 1 ? 100 : 30)));
+  }
 }
