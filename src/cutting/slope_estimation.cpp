@@ -10,20 +10,29 @@
 
 namespace terracut {
 
-void LineAccumulator::add(const Vec2& p, const Vec2& normal, double weight, double rank) {
+namespace {
+// LineAccumulator::add's body, inlined into the shared march (about 6,800 calls per step for
+// the excavator, where a call's register saves cost a fifth of the sum itself).
+[[gnu::always_inline]] inline void accumulate(LineAccumulator& a, const Vec2& p, const Vec2& normal, double weight,
+                                              double rank) {
   if (rank < 0.0) rank = weight;
-  w += weight;
-  wx += weight * p.x();
-  wy += weight * p.y();
-  wxx += weight * p.x() * p.x();
-  wxy += weight * p.x() * p.y();
-  wyy += weight * p.y() * p.y();
-  wn += weight * normal;
-  if (rank > best_weight) {
-    best_weight = rank;
-    best = p;
+  a.w += weight;
+  a.wx += weight * p.x();
+  a.wy += weight * p.y();
+  a.wxx += weight * p.x() * p.x();
+  a.wxy += weight * p.x() * p.y();
+  a.wyy += weight * p.y() * p.y();
+  a.wn += weight * normal;
+  if (rank > a.best_weight) {
+    a.best_weight = rank;
+    a.best = p;
   }
-  ++count;
+  ++a.count;
+}
+}  // namespace
+
+void LineAccumulator::add(const Vec2& p, const Vec2& normal, double weight, double rank) {
+  accumulate(*this, p, normal, weight, rank);
 }
 
 // Weighted total least squares: the line through the weighted centroid along the principal
@@ -264,7 +273,9 @@ double SlopeEstimator::edgeWeight(int index, double s, double distance, const Sl
   return edgeWeightAt(frame_->midS(index), s, distance, window);
 }
 
-double SlopeEstimator::edgeWeightAt(double mid, double s, double distance, const SliceWindow& window) const {
+// Inline: only this file calls it, once per sample and slice in the shared march.
+[[gnu::always_inline]] inline double SlopeEstimator::edgeWeightAt(double mid, double s, double distance,
+                                                                  const SliceWindow& window) const {
   const double dx = grid_->dx();
   const double half = 0.5 * frame_->slice_width;
   const double lo = std::max(s - 0.5 * dx, mid - half), hi = std::min(s + 0.5 * dx, mid + half);
@@ -433,45 +444,9 @@ inline void SlopeEstimator::recheckSlot(Cell& c, const std::array<float, 8>& v) 
   c.flags &= uint8_t(~kRecheck);
 }
 
-void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
-  ++touched_;
-  c.step = step_;
-  c.sample = -1;
-  const int li = i & (kPage - 1), lj = j & (kPage - 1), lk = k & (kPage - 1);
-  // The grid data is stale when a block the cell reads changed after it was read: its own
-  // block, and the next one along each axis where the cell is in the page's last layer.
-  const int code = int(li == kPage - 1) | (int(lj == kPage - 1) << 1) | (int(lk == kPage - 1) << 2);
-  const bool stale = c.generation == 0 || page.changed_max[size_t(code)] > c.generation;
-  std::array<float, 8> v;  // read when stale
-  if (stale) {
-    c.generation = page.generation;
-    const Vec3i& d = grid_->dims();
-    // Cells with a corner outside the grid are not marched: outside reads as air, so the
-    // grid's side faces would look like vertical soil faces.
-    const bool interior = i >= 0 && j >= 0 && k >= 0 && i + 1 < d.x() && j + 1 < d.y() && k + 1 < d.z();
-    c.mask = 0;
-    c.flags = 0;
-    if (interior) {
-      if (!readCorners(page, li, lj, lk, v)) {  // uniform: no surface
-        releaseSlot(c);
-        return;
-      }
-      const int mask = cellMask(v);
-      if (mask != 0 && mask != 255) {
-        c.mask = uint8_t(mask);
-        // The sample's store (the slot) is compared with these corners below when the cell
-        // can be sampled this step, else when it is sampled (sampleOf): the cells of the
-        // carved face change every step and are marched through but not sampled.
-        c.flags = kSurface | kRecheck;
-      } else {
-        releaseSlot(c);
-      }
-    } else {
-      releaseSlot(c);
-    }
-  }
-  c.flags &= kSurface | kRecheck;
-  if (!(c.flags & kSurface)) return;
+// The frame data of a surface cell for this step: s, distance, kMarchable and kSampleable;
+// true when sampleable.
+[[gnu::always_inline]] inline bool SlopeEstimator::placeCell(Cell& c, int i, int j, int k) {
   const Vec3 centre = grid_->position(i, j, k) + Vec3::Constant(0.5 * grid_->dx());
   c.s = frame_->sCoordinate(centre);
   const double distance = frame_->planeDistance(centre);
@@ -480,9 +455,56 @@ void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
     c.flags |= kMarchable;
     if (distance > sample_margin_) {
       c.flags |= kSampleable;
-      if (stale && (c.flags & kRecheck)) recheckSlot(c, v);
+      return true;
     }
   }
+  return false;
+}
+
+// touch() of a cell whose grid data is stale (out of line: about half the touches).
+void SlopeEstimator::touchStale(Cell& c, Page& page, int i, int j, int k) {
+  const int li = i & (kPage - 1), lj = j & (kPage - 1), lk = k & (kPage - 1);
+  c.generation = page.generation;
+  const Vec3i& d = grid_->dims();
+  // Cells with a corner outside the grid are not marched: outside reads as air, so the
+  // grid's side faces would look like vertical soil faces.
+  const bool interior = i >= 0 && j >= 0 && k >= 0 && i + 1 < d.x() && j + 1 < d.y() && k + 1 < d.z();
+  c.mask = 0;
+  c.flags = 0;
+  std::array<float, 8> v;
+  if (!interior || !readCorners(page, li, lj, lk, v)) {  // uniform: no surface
+    releaseSlot(c);
+    return;
+  }
+  const int mask = cellMask(v);
+  if (mask == 0 || mask == 255) {
+    releaseSlot(c);
+    return;
+  }
+  c.mask = uint8_t(mask);
+  // The sample's store (the slot) is compared with these corners below when the cell can be
+  // sampled this step, else when it is sampled (sampleOf): the cells of the carved face
+  // change every step and are marched through but not sampled.
+  c.flags = kSurface | kRecheck;
+  if (placeCell(c, i, j, k)) recheckSlot(c, v);
+}
+
+// Inlined into its callers (the march touches each cell it probes once per step): the cells
+// whose grid data is current only compute their frame data.
+[[gnu::always_inline]] inline void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
+  ++touched_;
+  c.step = step_;
+  c.sample = -1;
+  // The grid data is stale when a block the cell reads changed after it was read: its own
+  // block, and the next one along each axis where the cell is in the page's last layer.
+  const int code = int((i & (kPage - 1)) == kPage - 1) | (int((j & (kPage - 1)) == kPage - 1) << 1) |
+                   (int((k & (kPage - 1)) == kPage - 1) << 2);
+  if (c.generation == 0 || page.changed_max[size_t(code)] > c.generation) {
+    touchStale(c, page, i, j, k);
+    return;
+  }
+  c.flags &= kSurface | kRecheck;
+  if (c.flags & kSurface) placeCell(c, i, j, k);
 }
 
 void SlopeEstimator::releaseSlot(Cell& c) {
@@ -555,6 +577,24 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
   seed(removed, frame_->index_min, frame_->index_max);
 }
 
+namespace {
+/// Per skip pattern of seed() (bit a: the cells with offset 0 along axis a were seen from
+/// v - e_a), the corners q it still looks at, those with every bit of the pattern set, in
+/// increasing order: entry 0 is their count.
+constexpr std::array<std::array<uint8_t, 9>, 8> seedCorners() {
+  std::array<std::array<uint8_t, 9>, 8> t{};
+  for (unsigned skip = 0; skip < 8; ++skip) {
+    uint8_t n = 0;
+    for (unsigned q = 0; q < 8; ++q) {
+      if ((q & skip) == skip) t[skip][++n] = uint8_t(q);
+    }
+    t[skip][0] = n;
+  }
+  return t;
+}
+constexpr std::array<std::array<uint8_t, 9>, 8> kSeedCorners = seedCorners();
+}  // namespace
+
 void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi) {
   // The 8 cells around a vertex have centres within dx sqrt(3) / 2 of it, so their s lies
   // within that of the vertex's; a cell is wanted only inside a strip of k_lo..k_hi widened
@@ -618,8 +658,9 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
                            vj + 1 < d.y() && vk + 1 < d.z();
     Page* page = nullptr;
     int page_id = -1;
-    for (int q = 0; q < 8; ++q) {
-      if (~unsigned(q) & skip) continue;  // an offset 0 along an axis whose neighbour saw it
+    const std::array<uint8_t, 9>& corners = kSeedCorners[skip];
+    for (int m = 1; m <= corners[0]; ++m) {
+      const int q = corners[m];
       const double distance = base + corner_offset[size_t(q)];
       if (distance <= -march_margin_ - kSlack || distance > options_.march + kSlack) continue;
       const int ci = vi - 1 + (q & 1), cj = vj - 1 + ((q >> 1) & 1), ck = vk - 1 + ((q >> 2) & 1);
@@ -861,8 +902,8 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
           last_decay = window.decay;
           w = std::exp(-dist / window.decay);
         }
-        shared_acc_[q].add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
-                           w * edgeWeightAt(mid_s_[q], cs, cd, window), w);
+        accumulate(shared_acc_[q], Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
+                   w * edgeWeightAt(mid_s_[q], cs, cd, window), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
         return false;
       });

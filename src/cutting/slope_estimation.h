@@ -276,6 +276,8 @@ class SlopeEstimator {
   size_t recycle_hand_ = 0;
   long pages_recycled_ = 0;
   void touch(Cell& c, Page& page, int i, int j, int k);
+  void touchStale(Cell& c, Page& page, int i, int j, int k);  ///< touch() of a cell whose grid data changed
+  bool placeCell(Cell& c, int i, int j, int k);  ///< a surface cell's s, distance and flags this step
   /// The 8 corner values of the cell at local (li, lj, lk) of `page` (validated this step);
   /// false, without values, for a cell inside a uniform block (no surface).
   bool readCorners(const Page& page, int li, int lj, int lk, std::array<float, 8>& v) const;
