@@ -37,6 +37,9 @@
 #include <string>
 
 #include <Eigen/Eigenvalues>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/error.h"
 #include "core/int_round.h"
@@ -285,6 +288,16 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
   // own object, and lane 1 may run on the helper.
   const std::vector<int32_t>& first_of = start;
   const std::vector<int32_t>& by_block = sorted;
+  // The 26 neighbours' distances |p - q| [m] and halo offsets as flat arrays: the interior
+  // loop below takes its minimum without a branch on the sign of each neighbour (about half
+  // of a surface vertex's neighbours are soil, a branch the processor cannot predict); min
+  // is exact, so the value is the same.
+  std::array<double, 26> len_dx;
+  std::array<int, 26> halo_offset;
+  for (size_t n = 0; n < kOff.size(); ++n) {
+    len_dx[n] = kOff[n].len * dx;
+    halo_offset[n] = kOff[n].halo_offset;
+  }
   auto solve = [&](size_t b_from, size_t b_to, std::vector<int32_t>& raised) {
     raised.clear();
     BlockHalo halo;
@@ -300,10 +313,24 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
         double u = kInf;
         if (t.i > 0 && t.j > 0 && t.k > 0 && t.i + 1 < dims.x() && t.j + 1 < dims.y() && t.k + 1 < dims.z()) {
           const float* p = halo.at(li, lj, lk);
-          for (const Offset& o : kOff) {
-            const float fq = p[o.halo_offset];
-            if (fq < 0.0f) u = std::min(u, o.len * dx + double(fq));
+#if defined(__SSE2__)
+          // Two neighbours at a time: len + fq where the neighbour is soil, else +inf,
+          // selected with the comparison's mask.
+          const __m128d zero = _mm_setzero_pd(), inf = _mm_set1_pd(kInf);
+          __m128d um = inf;
+          for (size_t n = 0; n < 26; n += 2) {
+            const __m128d fq = _mm_set_pd(double(p[halo_offset[n + 1]]), double(p[halo_offset[n]]));
+            const __m128d soil = _mm_cmplt_pd(fq, zero);
+            const __m128d cand = _mm_add_pd(_mm_loadu_pd(&len_dx[n]), fq);
+            um = _mm_min_pd(um, _mm_or_pd(_mm_and_pd(soil, cand), _mm_andnot_pd(soil, inf)));
           }
+          u = std::min(_mm_cvtsd_f64(um), _mm_cvtsd_f64(_mm_unpackhi_pd(um, um)));
+#else
+          for (size_t n = 0; n < 26; ++n) {
+            const float fq = p[halo_offset[n]];
+            if (fq < 0.0f) u = std::min(u, len_dx[n] + double(fq));
+          }
+#endif
         } else {
           // On the grid's boundary: the neighbours outside the grid are not terrain.
           for (const Offset& o : kOff) {
