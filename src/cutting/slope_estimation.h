@@ -171,6 +171,8 @@ double gridValueTrilinear(const SparseGrid& grid, const Vec3& p);
 ///   (kRecheck): the carved face's cells change every step but are only marched through.
 /// - seed() looks at each cell around the removed vertices once: the cells a neighbour vertex
 ///   v - e_a (earlier in the (i, j, k)-ordered list) has seen are skipped.
+/// - The sums, the edge weights and the touch of a cell whose grid data is current are
+///   inlined into the march (the stale path, touchStale, is not).
 /// - The face neighbours across the sign-changing edges come from a table per corner mask listing
 ///   the distinct cells in first-reached order, and each slice starts from its own bucket of
 ///   seeds, so the queue and the order of the sums are those of probing every edge: the
