@@ -78,6 +78,21 @@ Outcome runCut(const Cut& c) {
   return o;
 }
 
+/// The cube [-0.2, 0.2]^3 as a mesh tool, read from an OBJ file written to `path` (removed after).
+std::unique_ptr<ToolShape> cubeMeshTool(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  REQUIRE(f != nullptr);
+  std::fputs(
+      "v -0.2 -0.2 -0.2\nv 0.2 -0.2 -0.2\nv -0.2 0.2 -0.2\nv 0.2 0.2 -0.2\n"
+      "v -0.2 -0.2 0.2\nv 0.2 -0.2 0.2\nv -0.2 0.2 0.2\nv 0.2 0.2 0.2\n"
+      "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
+      f);
+  std::fclose(f);
+  auto mesh = makeMeshTool(path);
+  std::remove(path.c_str());
+  return mesh;
+}
+
 }  // namespace
 
 TEST_CASE("analytic swept section: hull area = insertion section + L x lowest depth") {
@@ -266,20 +281,8 @@ TEST_CASE("rotation: sub-steps bound the motion of the farthest corner") {
 }
 
 TEST_CASE("mesh tools take the generic path and carve like the equivalent box") {
-  const std::string path = "/tmp/terracut_test_carve_cube.obj";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    REQUIRE(f != nullptr);
-    std::fputs(
-        "v -0.2 -0.2 -0.2\nv 0.2 -0.2 -0.2\nv -0.2 0.2 -0.2\nv 0.2 0.2 -0.2\n"
-        "v -0.2 -0.2 0.2\nv 0.2 -0.2 0.2\nv -0.2 0.2 0.2\nv 0.2 0.2 0.2\n"
-        "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
-        f);
-    std::fclose(f);
-  }
-  auto mesh = makeMeshTool(path);
+  auto mesh = cubeMeshTool("/tmp/terracut_test_carve_cube.obj");
   auto box = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
-  std::remove(path.c_str());
   Pose a, b;
   a.position = Vec3(-0.3, 0.013, 0.05);
   a.rotation = Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()));
@@ -436,19 +439,7 @@ TEST_CASE("the CSG reaches soil high above the ground: pillars under a tall plat
           }
     }
   };
-  const std::string path = "/tmp/terracut_test_carve_pillars_cube.obj";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    REQUIRE(f != nullptr);
-    std::fputs(
-        "v -0.2 -0.2 -0.2\nv 0.2 -0.2 -0.2\nv -0.2 0.2 -0.2\nv 0.2 0.2 -0.2\n"
-        "v -0.2 -0.2 0.2\nv 0.2 -0.2 0.2\nv -0.2 0.2 0.2\nv 0.2 0.2 0.2\n"
-        "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
-        f);
-    std::fclose(f);
-  }
-  auto cube = makeMeshTool(path);
-  std::remove(path.c_str());
+  auto cube = cubeMeshTool("/tmp/terracut_test_carve_pillars_cube.obj");
   auto plate = makePlateTool(1.0, 2.0, 0.05);
   auto box = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
   for (int tool = 0; tool < 3; ++tool) {
