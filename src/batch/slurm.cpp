@@ -4,7 +4,6 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <regex>
 #include <sstream>
 
 #include "batch/manifest.h"
@@ -38,11 +37,41 @@ std::string shellQuote(const std::string& s) {
 
 }  // namespace
 
+namespace {
+bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r'; }
+bool isDigit(char c) { return c >= '0' && c <= '9'; }
+}  // namespace
+
+// Hand-written rather than std::regex: libstdc++'s regex draws -Wmaybe-uninitialized warnings
+// from GCC 12 in the sanitizer builds (tools/sanitize.sh).
 int parseMaxArraySize(const std::string& text) {
-  static const std::regex re(R"(MaxArraySize\s*=\s*(\d+))");
-  std::smatch m;
-  if (std::regex_search(text, m, re)) return std::stoi(m[1].str());
+  // The first "MaxArraySize", optional white space, "=", optional white space and digits.
+  static const std::string key = "MaxArraySize";
+  for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+    size_t i = at + key.size();
+    while (i < text.size() && isSpace(text[i])) ++i;
+    if (i >= text.size() || text[i] != '=') continue;
+    ++i;
+    while (i < text.size() && isSpace(text[i])) ++i;
+    size_t end = i;
+    while (end < text.size() && isDigit(text[end])) ++end;
+    if (end > i) return std::stoi(text.substr(i, end - i));
+  }
   return 0;
+}
+
+std::string parseSubmitJobId(const std::string& out) {
+  // The first whole line (ended by a newline) that is digits, optionally followed by
+  // ";cluster": sbatch may print warnings before it.
+  for (size_t line = 0; line < out.size();) {
+    const size_t end = out.find('\n', line);
+    if (end == std::string::npos) break;
+    size_t i = line;
+    while (i < end && isDigit(out[i])) ++i;
+    if (i > line && (i == end || out[i] == ';')) return out.substr(line, i - line);
+    line = end + 1;
+  }
+  return "";
 }
 
 int queryMaxArraySize(bool* from_cluster) {
@@ -115,9 +144,8 @@ std::string submit(const fs::path& script, bool wait) {
                           shellQuote(fs::absolute(script).string()) + " 2>&1";
   const int st = capture(cmd, out);
   // --parsable prints "jobid[;cluster]" first; with --wait sbatch exits with the job's worst code.
-  std::smatch m;
-  static const std::regex re(R"((^|\n)(\d+)(;[^\n]*)?\n)");
-  if (std::regex_search(out, m, re)) return m[2].str();
+  const std::string job = parseSubmitJobId(out);
+  if (!job.empty()) return job;
   throw Error("sbatch failed (exit " + std::to_string(st) + "): " + out);
 }
 

@@ -44,6 +44,9 @@ std::string sbatchScript(const std::filesystem::path& dir, const std::filesystem
 std::filesystem::path writeSbatch(const std::filesystem::path& dir, const nlohmann::json& batch,
                                   const SlurmOptions& opt, ArrayLayout* layout_out = nullptr);
 
+/// The job id in `sbatch --parsable` output: the first line that is digits, optionally followed
+/// by ";cluster" (sbatch may print warning lines before it); "" when there is none.
+std::string parseSubmitJobId(const std::string& sbatch_output);
 /// `sbatch --parsable [--wait] script`: returns the job id. Throws Error when sbatch fails;
 /// with wait, a non-zero sbatch exit after submission (a task failed) is not an error here:
 /// the run records say which runs failed.

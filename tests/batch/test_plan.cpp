@@ -123,6 +123,11 @@ TEST_CASE("plan: a study's reference run is added once, not duplicated") {
 TEST_CASE("slurm: MaxArraySize parsed from scontrol, array tasks cover every run once") {
   CHECK(parseMaxArraySize("AuthType                = auth/munge\nMaxArraySize            = 40001\nMaxJobCount = 10000\n") == 40001);
   CHECK(parseMaxArraySize("nothing here") == 0);
+  CHECK(parseMaxArraySize("MaxArraySize=7") == 7);
+  CHECK(parseMaxArraySize("MaxArraySize = \n") == 0);
+  // The first occurrence followed by "= digits" counts.
+  CHECK(parseMaxArraySize("MaxArraySizeX\nMaxArraySize\t=\t12 \n") == 12);
+  CHECK(parseMaxArraySize("MaxArraySize : 5\nMaxArraySize = 9\n") == 9);
   for (int m : {1, 2, 7, 1001}) {
     for (int n : {1, 5, 1000, 1001, 1002, 2003, 10000}) {
       const ArrayLayout l = arrayLayout(n, m);
@@ -153,4 +158,15 @@ TEST_CASE("slurm: the sbatch script carries the array, limits and extra lines") 
   CHECK(s.find("'/opt/terracut' batch task '/tmp/b' --task \"$SLURM_ARRAY_TASK_ID\"") != std::string::npos);
   o.settings.max_parallel = 0;
   CHECK(sbatchScript("/tmp/b", "/opt/terracut", arrayLayout(2003, 1001), o).find("#SBATCH --array=0-667\n") != std::string::npos);
+}
+
+TEST_CASE("slurm: the job id of sbatch --parsable, after warning lines and with a cluster") {
+  CHECK(parseSubmitJobId("4711\n") == "4711");
+  CHECK(parseSubmitJobId("4711;cluster-a\n") == "4711");
+  CHECK(parseSubmitJobId("sbatch: warning: 12 nodes requested\n803\n") == "803");
+  CHECK(parseSubmitJobId("12 of them\n42\n") == "42");  // a line must be digits only, or digits;cluster
+  CHECK(parseSubmitJobId("4711") == "");                  // no line end yet
+  CHECK(parseSubmitJobId("sbatch: error: Batch job submission failed\n") == "");
+  CHECK(parseSubmitJobId("") == "");
+  CHECK(parseSubmitJobId("\n;x\n") == "");
 }
