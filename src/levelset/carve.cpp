@@ -687,10 +687,20 @@ long collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRe
 CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
                   const CarveOptions& options) {
   CarveResult result;
+  carve(grid, tool, from, to, options, result);
+  return result;
+}
+
+void carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to, const CarveOptions& options,
+           CarveResult& result) {
   const int n = substepCount(tool, from, to, grid.dx(), options);
+  result.removed.clear();  // keeps its storage
+  result.removed_volume = 0.0;
+  result.vertices_visited = 0;
+  result.vertices_changed = 0;
   result.substeps = n;
   const SweptRegion region = sweptRegion(grid, tool, from, to, n, options.start_carved);
-  if ((region.ilo.array() > region.ihi.array()).any()) return result;
+  if ((region.ilo.array() > region.ihi.array()).any()) return;
   // Changed flags over the visited box grown by one vertex (for the re-distancing).
   const Vec3i map_lo = region.ilo - Vec3i::Ones();
   const Vec3i map_dims = region.ihi - region.ilo + Vec3i::Constant(3);
@@ -721,7 +731,10 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
   if (options.redistance) redistance(grid, touched, region.ilo, region.ihi, map_lo, map_dims, changed_map, lanes);
   // Step 3 in two lanes of the touched list (halves), concatenated in order; the removed
   // volume is summed after, in that order, so that it does not depend on the split.
-  result.removed.reserve(touched.size());
+  // Grown geometrically: the list is reused from step to step (the in-place carve()), and
+  // growing it to each step's exact size reallocated it in most steps of a deepening cut.
+  if (result.removed.capacity() < touched.size())
+    result.removed.reserve(std::max(touched.size(), 2 * result.removed.capacity()));
   if (lanes && touched.size() > 1) {
     const size_t half = touched.size() / 2;
     std::vector<RemovedSample>& second = second_store;
@@ -736,7 +749,6 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
     result.vertices_changed += collectRemoved(grid, tool, region, touched, 0, touched.size(), options.estimator, result.removed);
   }
   for (const RemovedSample& rs : result.removed) result.removed_volume += rs.volume;
-  return result;
 }
 
 // Plane through P_t by weighted least squares, each s_t weighted by the volume dV its vertex

@@ -53,6 +53,11 @@ struct CarveResult {
 /// Carve the tool moving from pose `from` to pose `to` in this step out of the grid.
 CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
                   const CarveOptions& options);
+/// The same into `out`, whose removed list keeps its storage from call to call: a step loop
+/// that passes the same result then allocates nothing for it once it is large enough
+/// (a fresh list is fresh memory, and each new page faults: docs/performance.md).
+void carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to, const CarveOptions& options,
+           CarveResult& out);
 
 /// Least-squares plane through the tool points P_t of a carve result (docs/model.md section 2, step 4).
 struct ToolPlaneFit {

@@ -80,9 +80,12 @@ void SparseGrid::bump(size_t b) {
   ++version_;
   // Consecutive writes mostly hit the same block: log it once per run of writes.
   if (change_log_.empty() || change_log_.back() != int32_t(b)) {
+    if (change_log_.capacity() < kChangeLogCapacity) change_log_.reserve(kChangeLogCapacity);
     if (change_log_.size() >= kChangeLogCapacity) {
-      log_base_ += change_log_.size();
-      change_log_.clear();
+      // Keep the newer half: cursors into it stay valid.
+      const size_t drop = change_log_.size() / 2;
+      change_log_.erase(change_log_.begin(), change_log_.begin() + std::ptrdiff_t(drop));
+      log_base_ += drop;
     }
     change_log_.push_back(int32_t(b));
   }

@@ -85,6 +85,11 @@ class SparseGrid {
   /// blocks by version).
   uint64_t changeCursor() const { return log_base_ + change_log_.size(); }
   bool changedBlocksSince(uint64_t cursor, std::vector<int32_t>& out) const;
+  /// Entries the log holds at most (256 kB). A full log drops its older half, so a consumer
+  /// that reads it every step or every few frames stays within it; its storage is allocated
+  /// once and reused, so that a long run's steps do not fault in fresh pages for it (a fault
+  /// costs microseconds on a virtual machine; docs/performance.md).
+  static constexpr size_t kChangeLogCapacity = size_t(1) << 16;
 
   /// Convert dense blocks whose values are all exactly -dx or all exactly +dx back to
   /// uniform blocks (frees memory after large cuts). Does not change any value.
@@ -116,7 +121,6 @@ class SparseGrid {
   std::vector<float> dense_;           ///< dense slots, kBlockVolume floats each
   std::vector<int32_t> free_slots_;
   uint64_t version_ = 0;
-  static constexpr size_t kChangeLogCapacity = size_t(1) << 22;
   std::vector<int32_t> change_log_;    ///< block ids in the order they changed
   uint64_t log_base_ = 0;              ///< entries dropped from the front of the log
   void bump(size_t block);

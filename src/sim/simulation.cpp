@@ -97,7 +97,7 @@ void Simulation::carvePhase(const ToolState& next) {
   copt.estimator = scene_.grid.volume;
   copt.start_carved = true;  // the constructor's carve, then every step's, ended at this pose
   copt.lanes = lanes_.get();  // the CSG pass in two lanes; results do not depend on it
-  carve_ = carve(*grid_, *tool_, tool_state_.pose, next.pose, copt);
+  carve(*grid_, *tool_, tool_state_.pose, next.pose, copt, carve_);  // reuses carve_'s storage
   tool_state_ = next;
   budget_.addRemoved(carve_.removed_volume);
   timings_.add("carve", sw.ms());

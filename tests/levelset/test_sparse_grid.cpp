@@ -126,3 +126,25 @@ TEST_CASE("sparse grid: memory scales with the dense block count, not the box") 
   CHECK(g.get(0, 0, 0) == 0.0f);
   CHECK(g.get(1, 0, 0) == float(g.dx()));
 }
+
+TEST_CASE("sparse grid: a full change log keeps its newer half; cursors before it report false") {
+  // Blocks 0 and 1 written in turn: every write logs an entry (the log merges only repeats of
+  // the block just logged). A cursor taken just before the log fills must still be served
+  // after it has overflowed; the first one must not.
+  SparseGrid g(Vec3(0, 0, 0), Vec3(1.55, 0.35, 0.35), 0.05);  // 32 x 8 x 8 vertices: 4 x 1 x 1 blocks
+  const uint64_t start = g.changeCursor();
+  const size_t cap = SparseGrid::kChangeLogCapacity;
+  uint64_t recent = 0;
+  for (size_t n = 0; n < cap + cap / 8; ++n) {
+    if (n == cap - 10) recent = g.changeCursor();
+    g.set(n % 2 ? 8 : 0, 0, 0, (n / 2) % 2 ? 0.01f : -0.01f);  // each block's value flips on every visit
+  }
+  g.set(24, 0, 0, 0.01f);  // block 3, once
+  CHECK(g.changeCursor() - start == cap + cap / 8 + 1);
+  std::vector<int32_t> out;
+  CHECK_FALSE(g.changedBlocksSince(start, out));  // dropped with the older half
+  REQUIRE(g.changedBlocksSince(recent, out));     // kept (a log emptied when full would drop it)
+  CHECK(out == std::vector<int32_t>{0, 1, 3});
+  REQUIRE(g.changedBlocksSince(g.changeCursor() - 1, out));
+  CHECK(out == std::vector<int32_t>{3});
+}
