@@ -35,11 +35,9 @@ std::string shellQuote(const std::string& s) {
   return o + "'";
 }
 
-}  // namespace
-
-namespace {
 bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r'; }
 bool isDigit(char c) { return c >= '0' && c <= '9'; }
+
 }  // namespace
 
 // Hand-written rather than std::regex: libstdc++'s regex draws -Wmaybe-uninitialized warnings

@@ -277,15 +277,17 @@ class SlopeEstimator {
   int32_t recyclePage();  ///< a page idle for a while, emptied, or -1 (slope_estimation.cpp)
   size_t recycle_hand_ = 0;
   long pages_recycled_ = 0;
-  void touch(Cell& c, Page& page, int i, int j, int k);
+  // touch, placeCell, readCorners, recheckSlot and edgeWeightAt are defined inline in
+  // slope_estimation.cpp, the only file that calls them.
+  inline void touch(Cell& c, Page& page, int i, int j, int k);
   void touchStale(Cell& c, Page& page, int i, int j, int k);  ///< touch() of a cell whose grid data changed
-  bool placeCell(Cell& c, int i, int j, int k);  ///< a surface cell's s, distance and flags this step
+  inline bool placeCell(Cell& c, int i, int j, int k);  ///< a surface cell's s, distance and flags this step
   /// The 8 corner values of the cell at local (li, lj, lk) of `page` (validated this step);
   /// false, without values, for a cell inside a uniform block (no surface).
-  bool readCorners(const Page& page, int li, int lj, int lk, std::array<float, 8>& v) const;
+  inline bool readCorners(const Page& page, int li, int lj, int lk, std::array<float, 8>& v) const;
   /// Compare the slot of cell `c` with its corners `v` (a new slot if it has none): an
   /// unequal one is marked for recomputation. Clears kRecheck.
-  void recheckSlot(Cell& c, const std::array<float, 8>& v);
+  inline void recheckSlot(Cell& c, const std::array<float, 8>& v);
   int sampleOf(int cell_id);
   bool inWindow(int index, double s) const;
   /// Weight factor of a sampleable cell whose centre lies `distance` from the tool plane:
@@ -296,7 +298,7 @@ class SlopeEstimator {
   /// cell's width (dx along w, centre s) inside the slice's strip. Each is 0 where the cell
   /// leaves the march, so that the line changes continuously as the tool moves.
   double edgeWeight(int index, double s, double distance, const SliceWindow& window) const;
-  double edgeWeightAt(double mid_s, double s, double distance, const SliceWindow& window) const;  ///< mid_s: frame_->midS(index)
+  inline double edgeWeightAt(double mid_s, double s, double distance, const SliceWindow& window) const;  ///< mid_s: frame_->midS(index)
 
   const SparseGrid* grid_ = nullptr;
   const SlicingFrame* frame_ = nullptr;

@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -493,5 +494,44 @@ TEST_CASE("the CSG reaches soil high above the ground: pillars under a tall plat
       CHECK(below == 0);
     }
     CHECK(high_cut > (tool == 0 ? 300 : (tool == 1 ? 100 : 30)));
+  }
+}
+
+TEST_CASE("carve into a reused result gives what a fresh result holds, an empty step included") {
+  // The in-place carve() keeps the removed list's storage; every field must still be the
+  // step's own: a deep first step, a shallower one, then a pose pair that misses the grid.
+  auto plate = makePlateTool(1.0, 1.0, 0.05);
+  SparseGrid a(Vec3(-0.8, -0.75, -0.8), Vec3(1.5, 0.75, 0.3), 0.05), b = a;
+  fillFlat(a, 0.013);
+  fillFlat(b, 0.013);
+  Cut deep, shallow;
+  deep.depth = 0.4;
+  shallow.depth = 0.1;
+  Pose far_a = platePose(deep, 0.0), far_b = far_a;
+  far_a.position = Vec3(0.0, 0.0, 5.0);
+  far_b.position = Vec3(0.1, 0.0, 5.0);
+  const std::array<std::pair<Pose, Pose>, 3> steps = {
+      std::pair{platePose(deep, 0.0), platePose(deep, 0.2)}, std::pair{platePose(shallow, 0.3), platePose(shallow, 0.35)},
+      std::pair{far_a, far_b}};
+  CarveResult reused;
+  for (size_t s = 0; s < steps.size(); ++s) {
+    CAPTURE(s);
+    const CarveResult fresh = carve(a, *plate, steps[s].first, steps[s].second, CarveOptions{});
+    carve(b, *plate, steps[s].first, steps[s].second, CarveOptions{}, reused);
+    CHECK(reused.removed_volume == fresh.removed_volume);
+    CHECK(reused.substeps == fresh.substeps);
+    CHECK(reused.vertices_visited == fresh.vertices_visited);
+    CHECK(reused.vertices_changed == fresh.vertices_changed);
+    REQUIRE(reused.removed.size() == fresh.removed.size());
+    long differ = 0;
+    for (size_t n = 0; n < fresh.removed.size(); ++n) {
+      differ += reused.removed[n].vertex != fresh.removed[n].vertex || reused.removed[n].volume != fresh.removed[n].volume ||
+                reused.removed[n].tool_point != fresh.removed[n].tool_point;
+    }
+    CHECK(differ == 0);
+    // Each step leaves fewer samples than the one before it, so a list not emptied shows.
+    if (s == 0) CHECK(fresh.removed.size() > 500);
+    if (s == 1) CHECK((fresh.removed.size() > 20 && fresh.removed.size() < 400));
+    if (s == 2) CHECK((fresh.removed.empty() && fresh.substeps > 0));
   }
 }
