@@ -79,6 +79,21 @@ Outcome runCut(const Cut& c) {
   return o;
 }
 
+/// Every field of two carve results equal, the removed samples in order (vertex, dV, s_t).
+void checkSameResult(const CarveResult& y, const CarveResult& x) {
+  CHECK(y.removed_volume == x.removed_volume);
+  CHECK(y.substeps == x.substeps);
+  CHECK(y.vertices_visited == x.vertices_visited);
+  CHECK(y.vertices_changed == x.vertices_changed);
+  REQUIRE(y.removed.size() == x.removed.size());
+  long differ = 0;
+  for (size_t n = 0; n < x.removed.size(); ++n) {
+    differ += x.removed[n].vertex != y.removed[n].vertex || x.removed[n].volume != y.removed[n].volume ||
+              x.removed[n].tool_point != y.removed[n].tool_point;
+  }
+  CHECK(differ == 0);
+}
+
 /// The cube [-0.2, 0.2]^3 as a mesh tool, read from an OBJ file written to `path` (removed after).
 std::unique_ptr<ToolShape> cubeMeshTool(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "w");
@@ -390,16 +405,7 @@ TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as 
     CAPTURE(s);
     const CarveResult &x = ref.results[s], &y = split.results[s];
     REQUIRE(x.removed.size() > 50);
-    CHECK(y.removed_volume == x.removed_volume);
-    CHECK(y.vertices_visited == x.vertices_visited);
-    CHECK(y.vertices_changed == x.vertices_changed);
-    REQUIRE(y.removed.size() == x.removed.size());
-    long differ = 0;
-    for (size_t n = 0; n < x.removed.size(); ++n) {
-      differ += x.removed[n].vertex != y.removed[n].vertex || x.removed[n].volume != y.removed[n].volume ||
-                x.removed[n].tool_point != y.removed[n].tool_point;
-    }
-    CHECK(differ == 0);
+    checkSameResult(y, x);
   }
   CHECK(split.grid.version() == ref.grid.version());
   long values = 0, versions = 0;
@@ -518,17 +524,7 @@ TEST_CASE("carve into a reused result gives what a fresh result holds, an empty 
     CAPTURE(s);
     const CarveResult fresh = carve(a, *plate, steps[s].first, steps[s].second, CarveOptions{});
     carve(b, *plate, steps[s].first, steps[s].second, CarveOptions{}, reused);
-    CHECK(reused.removed_volume == fresh.removed_volume);
-    CHECK(reused.substeps == fresh.substeps);
-    CHECK(reused.vertices_visited == fresh.vertices_visited);
-    CHECK(reused.vertices_changed == fresh.vertices_changed);
-    REQUIRE(reused.removed.size() == fresh.removed.size());
-    long differ = 0;
-    for (size_t n = 0; n < fresh.removed.size(); ++n) {
-      differ += reused.removed[n].vertex != fresh.removed[n].vertex || reused.removed[n].volume != fresh.removed[n].volume ||
-                reused.removed[n].tool_point != fresh.removed[n].tool_point;
-    }
-    CHECK(differ == 0);
+    checkSameResult(reused, fresh);
     // Each step leaves fewer samples than the one before it, so a list not emptied shows.
     if (s == 0) CHECK(fresh.removed.size() > 500);
     if (s == 1) CHECK((fresh.removed.size() > 20 && fresh.removed.size() < 400));
