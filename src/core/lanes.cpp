@@ -132,4 +132,14 @@ void Lanes::forEach(int n, const std::function<void(int)>& f) {
   run(work, work);
 }
 
+void Lanes::forRanges(int n, int split, const std::function<void(int)>& f) {
+  if (n <= 0) return;
+  const int m = split < 0 ? 0 : split > n ? n : split;
+  if (!helper_.joinable() || m == 0 || m == n) {
+    for (int i = 0; i < n; ++i) f(i);
+    return;
+  }
+  run([&] { for (int i = 0; i < m; ++i) f(i); }, [&] { for (int i = m; i < n; ++i) f(i); });
+}
+
 }  // namespace terracut

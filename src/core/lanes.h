@@ -39,6 +39,14 @@ class Lanes {
   /// only item i's own results (the order items run in is not fixed with two threads).
   void forEach(int n, const std::function<void(int)>& f);
 
+  /// f(i) for i in [0, n): lane 0 the items below `split` (clamped to [0, n]), lane 1 the
+  /// rest, each range in increasing order. For items of a few microseconds or less, where
+  /// forEach's claims cost more than the items: each claim moves the shared counter's cache
+  /// line between the cores, and neighbouring items' results, written by either thread, share
+  /// lines. Contiguous ranges keep each thread's writes together. f must write only item i's
+  /// own results.
+  void forRanges(int n, int split, const std::function<void(int)>& f);
+
   /// A hint that run() or forEach() follows soon: a sleeping helper wakes now, so that it
   /// is polling when the work comes (the wake-up takes tens of microseconds on a virtual
   /// machine). Does nothing with one thread.

@@ -227,7 +227,10 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
   const SlicingFrame& frame = st.frame;
   const int n = frame.count();
   res.slices.resize(size_t(n));
-  lanes().forEach(n, [&](int q) {  // each slice writes its own record and tool points
+  // Each slice writes its own record and tool points. The walks take a fraction of a
+  // microsecond each: two contiguous halves (forRanges), not one claim per slice
+  // (docs/performance.md "Small per-slice loops").
+  lanes().forRanges(n, n / 2, [&](int q) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
     rec.index = k;
@@ -347,16 +350,12 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   // each with its own estimator and cell cache. The split depends on the frame and the
   // windows only (splitIndex).
   const int k_split = splitIndex(st);
-  auto march = [&](int lane, int k_lo, int k_hi) {
-    if (k_lo > k_hi) return;
-    SlopeEstimator& e = estimators_[size_t(lane)];
-    e.begin(grid, frame, options);
-    e.seed(carve.removed, k_lo, k_hi);
-    e.marchShared(st.windows, false, k_lo, k_hi);
-  };
-  lanes().run([&] { march(0, frame.index_min, k_split - 1); }, [&] { march(1, k_split, frame.index_max); });
   st.geometry.assign(size_t(n), SliceGeometry{});
-  lanes().forEach(n, [&](int q) {
+  // Per slice: the line of its lane's march, its intersection with the tool line and the
+  // record (each slice writes its own). In the lane that marched it, right after the march:
+  // the sums are still in that core's cache, and a loop of its own over the slices cost more
+  // on two threads than the lines themselves (docs/performance.md "Small per-slice loops").
+  auto sliceLine = [&](int q, const SlopeEstimator& estimator) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
     const SliceToolPoints& tp = st.tool_points[size_t(q)];
@@ -364,7 +363,7 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
     rec.window_decay = st.windows[size_t(q)].decay;
     if (tp.count == 0 || !(rec.width > 1e-9 * frame.slice_width)) return;
     const Vec2 tool_point2 = frame.to2D(k, frame.plane_point);
-    SlopeLine line = estimators_[k < k_split ? 0 : 1].line(k);
+    SlopeLine line = estimator.line(k);
     rec.samples = line.samples;
     if (line.samples == 0) {
       // Buried tool: no surface is connected to it. Probe upwards from a cell above its top.
@@ -393,7 +392,16 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
     rec.submerged_length = g.contact_length;
     rec.centre = frame.to3D(k, 0.5 * (g.tip + g.contact_top));
     rec.application_point = rec.centre;
-  });
+  };
+  auto march = [&](int lane, int k_lo, int k_hi) {
+    if (k_lo > k_hi) return;
+    SlopeEstimator& e = estimators_[size_t(lane)];
+    e.begin(grid, frame, options);
+    e.seed(carve.removed, k_lo, k_hi);
+    e.marchShared(st.windows, false, k_lo, k_hi);
+    for (int k = k_lo; k <= k_hi; ++k) sliceLine(k - frame.index_min, e);
+  };
+  lanes().run([&] { march(0, frame.index_min, k_split - 1); }, [&] { march(1, k_split, frame.index_max); });
   res.cells_evaluated = 0;
   if (frame.index_min <= k_split - 1) res.cells_evaluated += estimators_[0].cellsEvaluated();
   if (k_split <= frame.index_max) res.cells_evaluated += estimators_[1].cellsEvaluated();
@@ -406,7 +414,14 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
   // Per slice on the lanes (each writes its own record and result; the per-slice history is
   // only read here), then the history and the totals in slice order.
   std::vector<FeeResult> results(static_cast<size_t>(n));
-  lanes().forEach(n, [&](int q) {
+  // A solve takes about a microsecond: two contiguous ranges (forRanges), split where each
+  // holds half of the active slices (the inactive ones cost next to nothing), not one claim
+  // per slice (docs/performance.md "Small per-slice loops").
+  int active = 0;
+  for (const SliceRecord& rec : res.slices) active += rec.active ? 1 : 0;
+  int split = 0;
+  for (int seen = 0; split < n && seen < (active + 1) / 2; ++split) seen += res.slices[size_t(split)].active ? 1 : 0;
+  lanes().forRanges(n, split, [&](int q) {
     SliceRecord& rec = res.slices[size_t(q)];
     rec.velocity = sliceVelocity(input.velocity, input.angular_velocity, input.pose.position,
                                  rec.centre, frame.width_axis);

@@ -22,11 +22,12 @@
 //     block column whose tool range starts above its highest block that is not uniform air
 //     at every sub-step (a lower bound from the run's two end columns, before any clipping).
 //  3. Re-distancing (see redistance() below), then dV = V(f_start) - V(f_final) per vertex.
-// With CarveOptions::lanes each of the three passes runs in two lanes that only read the grid
-// (the CSG by halves of the columns, the re-distancing by blocks, the samples by halves of the
-// vertex list); the caller then writes the values, bumps the block versions and forms the
-// samples' list and sum in the order of a single pass, so the grid and the result are the same
-// bit for bit (tests/levelset/test_carve.cpp).
+// With CarveOptions::lanes the CSG and the removed-sample pass run in two lanes that only read
+// the grid (the CSG by halves of the columns, the samples by halves of the vertex list); the
+// caller then writes the values, bumps the block versions and forms the samples' list and sum
+// in the order of a single pass, so the grid and the result are the same bit for bit
+// (tests/levelset/test_carve.cpp). The re-distancing runs as one lane: in two it took longer
+// than in one (docs/performance.md "Small per-slice loops").
 #include "levelset/carve.h"
 
 #include <algorithm>
@@ -232,7 +233,7 @@ std::array<Offset, 26> neighbourOffsets() {
 // inclined surface by the looser U; a vertex whose soil neighbour was carved away (a thin
 // plate leaves f ~ t/2 behind its back face, then removes the soil in front) is revisited.
 void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& region_lo, const Vec3i& region_hi,
-                const Vec3i& map_lo, const Vec3i& map_dims, const ChangeMap& changed_map, Lanes* lanes) {
+                const Vec3i& map_lo, const Vec3i& map_dims, const ChangeMap& changed_map) {
   static const std::array<Offset, 26> kOff = neighbourOffsets();
   const double dx = grid.dx();
   const float fdx = float(dx);
@@ -277,15 +278,14 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
     for (int32_t n : order) sorted[size_t(next[bucket(touched[size_t(n)])]++)] = n;
   }
   // 2. Per block: U = min over the soil neighbours q of |p - q| + f(q), f = max(L, min(U, dx)).
-  //    In two lanes of blocks when `lanes` is given (lane 0 the buckets holding the first half
-  //    of the vertices): they read the grid only and record the vertices they raised; the
-  //    values are written after, block by block in bucket order, as a single pass would. A
-  //    lane never needs a value another one raises: U reads soil values only, and a raised
-  //    value is air before and after (0 < f < fn).
+  //    The pass reads the grid only and records the vertices it raised; the values are
+  //    written after, block by block in bucket order. No vertex needs a value raised in the
+  //    pass: U reads soil values only, and a raised value is air before and after (0 < f < fn).
+  //    (In two lanes of blocks, as commit d5ef277 ran it, the pass took 1.3-1.4x as long on two
+  //    threads: the helper's half read blocks the caller had just written, and both wrote
+  //    into the touched list. docs/performance.md "Small per-slice loops".)
   const Vec3i& dims = grid.dims();
   const size_t buckets = start.size() - 1;
-  // Named through references: inside a lambda a thread_local name is the running thread's
-  // own object, and lane 1 may run on the helper.
   const std::vector<int32_t>& first_of = start;
   const std::vector<int32_t>& by_block = sorted;
   // The 26 neighbours' distances |p - q| [m] and halo offsets as flat arrays: the interior
@@ -298,10 +298,11 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
     len_dx[n] = kOff[n].len * dx;
     halo_offset[n] = kOff[n].halo_offset;
   }
-  auto solve = [&](size_t b_from, size_t b_to, std::vector<int32_t>& raised) {
-    raised.clear();
+  thread_local std::vector<int32_t> raised;
+  raised.clear();
+  {
     BlockHalo halo;
-    for (size_t b = b_from; b < b_to; ++b) {
+    for (size_t b = 0; b < buckets; ++b) {
       if (first_of[b] == first_of[b + 1]) continue;
       const Touched& first = touched[size_t(by_block[size_t(first_of[b])])];
       const int bi = first.i / kB, bj = first.j / kB, bk = first.k / kB;
@@ -348,33 +349,19 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
         }
       }
     }
-  };
-  thread_local std::vector<int32_t> raised[2];
-  int lane_count = 1;
-  if (lanes && order.size() > 1) {
-    // The first bucket at or past half the vertices (a bucket's vertices cost about alike).
-    const size_t half = order.size() / 2;
-    const size_t b_mid = size_t(std::upper_bound(start.begin(), start.end(), int32_t(half)) - start.begin()) - 1;
-    std::vector<int32_t>* out = raised;  // this thread's: run() orders the helper's writes before the reads
-    lanes->run([&] { solve(0, b_mid, out[0]); }, [&] { solve(b_mid, buckets, out[1]); });
-    lane_count = 2;
-  } else {
-    solve(0, buckets, raised[0]);
   }
-  // The writes: the lanes' lists follow the bucket order, so blocks come one after another.
+  // The writes: the list follows the bucket order, so blocks come one after another.
   float* data = nullptr;
   Vec3i block(-1, -1, -1);
-  for (int l = 0; l < lane_count; ++l) {
-    for (int32_t n : raised[l]) {
-      const Touched& t = touched[size_t(n)];
-      const Vec3i b(t.i / kB, t.j / kB, t.k / kB);
-      if (b != block) {
-        if (data) grid.touchBlock(block.x(), block.y(), block.z());
-        block = b;
-        data = grid.denseBlock(b.x(), b.y(), b.z());  // dense already: 0 < f < dx
-      }
-      data[((t.k - b.z() * kB) * kB + (t.j - b.y() * kB)) * kB + (t.i - b.x() * kB)] = t.f_now;
+  for (int32_t n : raised) {
+    const Touched& t = touched[size_t(n)];
+    const Vec3i b(t.i / kB, t.j / kB, t.k / kB);
+    if (b != block) {
+      if (data) grid.touchBlock(block.x(), block.y(), block.z());
+      block = b;
+      data = grid.denseBlock(b.x(), b.y(), b.z());  // dense already: 0 < f < dx
     }
+    data[((t.k - b.z() * kB) * kB + (t.j - b.y() * kB)) * kB + (t.i - b.x() * kB)] = t.f_now;
   }
   if (data) grid.touchBlock(block.x(), block.y(), block.z());
 }
@@ -728,7 +715,7 @@ void carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose
     csgColumns(grid, tool, region, j_lo, j_hi, lane_out[0]);
     applyCsg(grid, region, lane_out, 1, options.redistance, map_lo, map_dims, changed_map, touched, result);
   }
-  if (options.redistance) redistance(grid, touched, region.ilo, region.ihi, map_lo, map_dims, changed_map, lanes);
+  if (options.redistance) redistance(grid, touched, region.ilo, region.ihi, map_lo, map_dims, changed_map);
   // Step 3 in two lanes of the touched list (halves), concatenated in order; the removed
   // volume is summed after, in that order, so that it does not depend on the split.
   // Grown geometrically: the list is reused from step to step (the in-place carve()), and

@@ -36,7 +36,7 @@ struct CarveOptions {
   /// evaluated: one pose fewer per vertex (half the tool SDF work at one sub-step per step).
   /// Leave false for a path whose start was never carved.
   bool start_carved = false;
-  /// Run the CSG, re-distancing and removed-sample passes each in two lanes (core/lanes.h;
+  /// Run the CSG and removed-sample passes each in two lanes (core/lanes.h;
   /// null, or one thread: one lane on the caller). The grid and the result do not depend on
   /// it (carve.cpp). Not from inside a lane of the same Lanes (run() is not re-entrant).
   Lanes* lanes = nullptr;
