@@ -61,7 +61,9 @@ void Simulation::step() {
   if (done()) throw Error("simulation: step() after the last step");
   timings_.beginStep();
   const Pose previous = tool_state_.pose;
-  lanes_->prepare();  // the helper wakes while the tool advances (the carve's CSG uses it)
+  // The helper wakes while the tool advances and the soil is carved, so that it is polling
+  // when the overlap phase's tool plane fit comes (the step's first parallel part).
+  lanes_->prepare();
   carvePhase(advanceTool());
   cuttingPhase(previous);
   meshPhase();
@@ -96,7 +98,10 @@ void Simulation::carvePhase(const ToolState& next) {
   CarveOptions copt;
   copt.estimator = scene_.grid.volume;
   copt.start_carved = true;  // the constructor's carve, then every step's, ended at this pose
-  copt.lanes = lanes_.get();  // the CSG pass in two lanes; results do not depend on it
+  // One lane on the caller, also with two threads: CarveOptions::lanes made the step's carve
+  // slower, not faster, once the rest of the step ran on both threads (its second lane reads
+  // blocks the caller has just written, docs/performance.md "Small per-slice loops").
+  copt.lanes = nullptr;
   carve(*grid_, *tool_, tool_state_.pose, next.pose, copt, carve_);  // reuses carve_'s storage
   tool_state_ = next;
   budget_.addRemoved(carve_.removed_volume);
