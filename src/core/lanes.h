@@ -1,12 +1,13 @@
 // Two lanes of work per step (docs/performance.md "Threads"): the step's parallel parts (the
-// carve's three passes; the slope march's two halves; the tip walk, line fit and FEE per
-// slice) are written as work for lane 0 and lane 1, or as a loop over items whose results do
-// not depend on the lane that computes them. With one thread both lanes run on the caller,
-// one after the other; with two, lane 1 runs on a helper thread. The split is fixed, never the
-// thread count's, so results are bit-identical for 1 and 2 threads (tests/core/test_lanes.cpp,
-// tests/sim/test_threads.cpp). The carve alone runs as one lane on one thread: its lanes only
-// read and the caller writes in single-pass order, so one lane gives the same bits
-// (src/levelset/carve.cpp, tests/levelset/test_carve.cpp).
+// tool plane fit and its refinement; the slope march's two halves, each with its slices'
+// lines; the tip walk and FEE per slice) are written as work for lane 0 and lane 1, or as a
+// loop over items whose results do not depend on the lane that computes them. With one thread
+// both lanes run on the caller, one after the other; with two, lane 1 runs on a helper thread.
+// The split is fixed, never the thread count's, so results are bit-identical for 1 and 2
+// threads (tests/core/test_lanes.cpp, tests/sim/test_threads.cpp). The carve can run its CSG
+// and removed-sample passes in two lanes (CarveOptions::lanes; the step loop does not, being
+// faster in one): its lanes only read and the caller writes in single-pass order, so one lane
+// gives the same bits (src/levelset/carve.cpp, tests/levelset/test_carve.cpp).
 #pragma once
 
 #include <atomic>
