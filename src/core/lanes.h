@@ -48,7 +48,7 @@ class Lanes {
   /// own results.
   void forRanges(int n, int split, const std::function<void(int)>& f);
 
-  /// A hint that run() or forEach() follows soon: a sleeping helper wakes now, so that it
+  /// A hint that run(), forEach() or forRanges() follows soon: a sleeping helper wakes now, so that it
   /// is polling when the work comes (the wake-up takes tens of microseconds on a virtual
   /// machine). Does nothing with one thread.
   void prepare();

@@ -229,7 +229,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
   res.slices.resize(size_t(n));
   // Each slice writes its own record and tool points. The walks take a fraction of a
   // microsecond each: two contiguous halves (forRanges), not one claim per slice
-  // (docs/performance.md "Small per-slice loops").
+  // (docs/performance.md, "Small per-slice loops and the carve's lanes on two threads").
   lanes().forRanges(n, n / 2, [&](int q) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
@@ -354,7 +354,8 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   // Per slice: the line of its lane's march, its intersection with the tool line and the
   // record (each slice writes its own). In the lane that marched it, right after the march:
   // the sums are still in that core's cache, and a loop of its own over the slices cost more
-  // on two threads than the lines themselves (docs/performance.md "Small per-slice loops").
+  // on two threads than the lines themselves (docs/performance.md, "Small per-slice loops and
+  // the carve's lanes on two threads").
   auto sliceLine = [&](int q, const SlopeEstimator& estimator) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
@@ -416,7 +417,8 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
   std::vector<FeeResult> results(static_cast<size_t>(n));
   // A solve takes about a microsecond: two contiguous ranges (forRanges), split where each
   // holds half of the active slices (the inactive ones cost next to nothing), not one claim
-  // per slice (docs/performance.md "Small per-slice loops").
+  // per slice (docs/performance.md, "Small per-slice loops and the carve's lanes on two
+  // threads").
   int active = 0;
   for (const SliceRecord& rec : res.slices) active += rec.active ? 1 : 0;
   int split = 0;

@@ -27,7 +27,8 @@
 // caller then writes the values, bumps the block versions and forms the samples' list and sum
 // in the order of a single pass, so the grid and the result are the same bit for bit
 // (tests/levelset/test_carve.cpp). The re-distancing runs as one lane: in two it took longer
-// than in one (docs/performance.md "Small per-slice loops").
+// than in one (docs/performance.md, "Small per-slice loops and the carve's lanes on two
+// threads").
 #include "levelset/carve.h"
 
 #include <algorithm>
@@ -283,7 +284,8 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
   //    pass: U reads soil values only, and a raised value is air before and after (0 < f < fn).
   //    (In two lanes of blocks, as commit d5ef277 ran it, the pass took 1.3-1.4x as long on two
   //    threads: the helper's half read blocks the caller had just written, and both wrote
-  //    into the touched list. docs/performance.md "Small per-slice loops".)
+  //    into the touched list; docs/performance.md, "Small per-slice loops and the carve's
+  //    lanes on two threads".)
   const Vec3i& dims = grid.dims();
   const size_t buckets = start.size() - 1;
   const std::vector<int32_t>& first_of = start;

@@ -100,7 +100,8 @@ void Simulation::carvePhase(const ToolState& next) {
   copt.start_carved = true;  // the constructor's carve, then every step's, ended at this pose
   // One lane on the caller, also with two threads: CarveOptions::lanes made the step's carve
   // slower, not faster, once the rest of the step ran on both threads (its second lane reads
-  // blocks the caller has just written, docs/performance.md "Small per-slice loops").
+  // blocks the caller has just written; docs/performance.md, "Small per-slice loops and the
+  // carve's lanes on two threads").
   copt.lanes = nullptr;
   carve(*grid_, *tool_, tool_state_.pose, next.pose, copt, carve_);  // reuses carve_'s storage
   tool_state_ = next;
