@@ -277,7 +277,7 @@ if(TERRACUT_BUILD_TESTS)
     LIBS terracut_batch terracut_sim nlohmann_json::nlohmann_json)
 
   terracut_test(core
-    SOURCES test_lanes.cpp
+    SOURCES test_lanes.cpp test_types.cpp
     LIBS terracut_core)
 
   terracut_test(cutting USES_BINARY

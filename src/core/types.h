@@ -32,6 +32,27 @@ struct Aabb {
   bool empty() const { return (lo.array() > hi.array()).any(); }
 };
 
+/// Sums of outer products u v^T over a point set, element by element: m(a, b) += u_a v_b,
+/// the same products and sums as `m += u * v.transpose()` (bit for bit). Written as that
+/// matrix expression in a loop, g++ 12 at -O2 kept the product on the stack and read it back
+/// across its own stores, a store-forwarding stall per point that took about 70 % of the tool
+/// plane fits' time (docs/performance.md "Outer-product sums").
+struct OuterSum {
+  double m[3][3] = {};
+  void add(const Vec3& u, const Vec3& v) {
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) m[a][b] += u[a] * v[b];
+    }
+  }
+  Mat3 matrix() const {
+    Mat3 r;
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) r(a, b) = m[a][b];
+    }
+    return r;
+  }
+};
+
 /// Tool frame from the scene's pose convention (docs/model.md section 10): local +x is the width
 /// axis, +z the front normal (cutting face), +y = +z x +x runs from the edge up the tool.
 /// `normal` and `width_axis` need not be exactly orthogonal: the width axis is

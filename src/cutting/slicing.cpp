@@ -65,12 +65,13 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid
   }
   if (count == 0) return false;
   c /= double(count);
-  Mat3 cov = Mat3::Zero();
+  OuterSum sum;
   for (size_t q = 0; q < removed.size(); ++q) {
     if (!keep[q]) continue;
     const Vec3 d = removed[q].tool_point - c;
-    cov += d * d.transpose();
+    sum.add(d, d);
   }
+  Mat3 cov = sum.matrix();
   cov /= double(count);
   const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);  // ascending eigenvalues
   const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);

@@ -757,11 +757,12 @@ ToolPlaneFit fitToolPlane(const std::vector<RemovedSample>& removed, const Vec3&
   const auto weight = [&](const RemovedSample& r) { return weighted ? std::max(r.volume, 0.0) / wsum : 1.0 / double(removed.size()); };
   Vec3 c = Vec3::Zero();
   for (const RemovedSample& r : removed) c += weight(r) * r.tool_point;
-  Mat3 cov = Mat3::Zero();
+  OuterSum sum;  // the weighted covariance: sum of (w d) d^T
   for (const RemovedSample& r : removed) {
     const Vec3 d = r.tool_point - c;
-    cov += weight(r) * d * d.transpose();
+    sum.add(weight(r) * d, d);
   }
+  const Mat3 cov = sum.matrix();
   const Eigen::SelfAdjointEigenSolver<Mat3> eig(cov);  // eigenvalues ascending
   const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);
   // Spread scale: sqrt of the largest eigenvalue [m]. All points (nearly) coincident: no plane.
