@@ -87,6 +87,17 @@ struct SlicingFrame {
   double overlapWidth(int index) const;
   /// Signed distance of a point to the tool plane, positive in front (into the soil) [m].
   double planeDistance(const Vec3& x) const { return (x - plane_point).dot(plane_normal); }
+  /// sCoordinate(Vec3(x, y, z)) and planeDistance(Vec3(x, y, z)) from the components, bit for
+  /// bit: Eigen's 3-vector dot sums (p0 + p1) + p2, and so do these (tests/cutting/
+  /// test_slicing.cpp). For the slope march's cells, where building the Vec3 cost a
+  /// store-forwarding stall per cell (docs/performance.md "Outer-product sums").
+  double sCoordinate(double x, double y, double z) const {
+    return ((x - origin.x()) * width_axis.x() + (y - origin.y()) * width_axis.y()) + (z - origin.z()) * width_axis.z();
+  }
+  double planeDistance(double x, double y, double z) const {
+    return ((x - plane_point.x()) * plane_normal.x() + (y - plane_point.y()) * plane_normal.y()) +
+           (z - plane_point.z()) * plane_normal.z();
+  }
 };
 
 /// Build the frame from the tool plane fit (its point and normal; width axis and extent are

@@ -447,9 +447,15 @@ inline void SlopeEstimator::recheckSlot(Cell& c, const std::array<float, 8>& v) 
 // The frame data of a surface cell for this step: s, distance, kMarchable and kSampleable;
 // true when sampleable.
 [[gnu::always_inline]] inline bool SlopeEstimator::placeCell(Cell& c, int i, int j, int k) {
-  const Vec3 centre = grid_->position(i, j, k) + Vec3::Constant(0.5 * grid_->dx());
-  c.s = frame_->sCoordinate(centre);
-  const double distance = frame_->planeDistance(centre);
+  // The centre, grid_->position(i, j, k) + (dx / 2)(1, 1, 1), per component: as a Vec3 it was
+  // stored in two 8-byte halves and read back in one 16-byte load, a store-forwarding stall
+  // per cell (docs/performance.md "Outer-product sums"). The same values.
+  const double dx = grid_->dx(), half = 0.5 * dx;
+  const Vec3& o = grid_->origin();
+  const double x = (o.x() + dx * double(i)) + half, y = (o.y() + dx * double(j)) + half,
+               z = (o.z() + dx * double(k)) + half;
+  c.s = frame_->sCoordinate(x, y, z);
+  const double distance = frame_->planeDistance(x, y, z);
   c.distance = distance;
   if (distance > -march_margin_ && distance <= options_.march) {
     c.flags |= kMarchable;

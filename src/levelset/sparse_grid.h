@@ -35,7 +35,12 @@ class SparseGrid {
   const Vec3i& dims() const { return dims_; }        ///< vertex count per axis
   const Vec3i& blockDims() const { return block_dims_; }  ///< block count per axis
 
-  Vec3 position(int i, int j, int k) const { return origin_ + dx_ * Vec3(i, j, k); }
+  /// Per component origin + dx index, the value of `origin_ + dx_ * Vec3(i, j, k)`; formed
+  /// without that temporary, which g++ 12 built with two 8-byte stores and read back with one
+  /// 16-byte load (a store-forwarding stall per call; docs/performance.md "Outer-product sums").
+  Vec3 position(int i, int j, int k) const {
+    return Vec3(origin_.x() + dx_ * double(i), origin_.y() + dx_ * double(j), origin_.z() + dx_ * double(k));
+  }
   bool inside(int i, int j, int k) const {
     return i >= 0 && j >= 0 && k >= 0 && i < dims_.x() && j < dims_.y() && k < dims_.z();
   }

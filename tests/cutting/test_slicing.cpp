@@ -3,6 +3,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "cutting/cutting_scenario.h"
 #include "core/error.h"
@@ -173,4 +175,25 @@ TEST_CASE("slice velocity: v + omega x r, projected on the slicing plane") {
   const Vec3 full = v + omega.cross(at - origin);
   CHECK(std::abs(got.dot(w)) < 1e-14);
   CHECK((got - (full - full.dot(w) * w)).norm() < 1e-14);
+}
+
+TEST_CASE("frame coordinates from components equal those of the Vec3, bit for bit") {
+  // The slope march forms cell centres per component (SlicingFrame::sCoordinate(x, y, z),
+  // planeDistance(x, y, z)); a different rounding would move cells across the strips' bounds.
+  std::mt19937_64 rng(1222);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int f = 0; f < 50; ++f) {
+    SlicingFrame frame;
+    frame.origin = Vec3(40 * uni(rng), 40 * uni(rng), 5 * uni(rng));
+    frame.width_axis = Vec3(uni(rng), uni(rng), 0.3 * uni(rng)).normalized();
+    frame.plane_point = Vec3(40 * uni(rng), 40 * uni(rng), 5 * uni(rng));
+    frame.plane_normal = Vec3(uni(rng), uni(rng), uni(rng)).normalized();
+    for (int n = 0; n < 2000; ++n) {
+      const double x = 50 * uni(rng), y = 50 * uni(rng), z = 0.05 * std::floor(100 * uni(rng)) + 0.025;
+      const double s1 = frame.sCoordinate(Vec3(x, y, z)), s2 = frame.sCoordinate(x, y, z);
+      const double d1 = frame.planeDistance(Vec3(x, y, z)), d2 = frame.planeDistance(x, y, z);
+      REQUIRE(std::memcmp(&s1, &s2, sizeof(double)) == 0);
+      REQUIRE(std::memcmp(&d1, &d2, sizeof(double)) == 0);
+    }
+  }
 }
