@@ -36,7 +36,7 @@ struct Aabb {
 /// the same products and sums as `m += u * v.transpose()` (bit for bit). Written as that
 /// matrix expression in a loop, g++ 12 at -O2 kept the product on the stack and read it back
 /// across its own stores, a store-forwarding stall per point that took about 70 % of the tool
-/// plane fits' time (docs/performance.md "Outer-product sums").
+/// plane fits' time (docs/performance.md "Store-forwarding stalls").
 struct OuterSum {
   double m[3][3] = {};
   void add(const Vec3& u, const Vec3& v) {

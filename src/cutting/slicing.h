@@ -90,7 +90,7 @@ struct SlicingFrame {
   /// sCoordinate(Vec3(x, y, z)) and planeDistance(Vec3(x, y, z)) from the components, bit for
   /// bit: Eigen's 3-vector dot sums (p0 + p1) + p2, and so do these (tests/cutting/
   /// test_slicing.cpp). For the slope march's cells, where building the Vec3 cost a
-  /// store-forwarding stall per cell (docs/performance.md "Outer-product sums").
+  /// store-forwarding stall per cell (docs/performance.md "Store-forwarding stalls").
   double sCoordinate(double x, double y, double z) const {
     return ((x - origin.x()) * width_axis.x() + (y - origin.y()) * width_axis.y()) + (z - origin.z()) * width_axis.z();
   }

@@ -449,7 +449,7 @@ inline void SlopeEstimator::recheckSlot(Cell& c, const std::array<float, 8>& v) 
 [[gnu::always_inline]] inline bool SlopeEstimator::placeCell(Cell& c, int i, int j, int k) {
   // The centre, grid_->position(i, j, k) + (dx / 2)(1, 1, 1), per component: as a Vec3 it was
   // stored in two 8-byte halves and read back in one 16-byte load, a store-forwarding stall
-  // per cell (docs/performance.md "Outer-product sums"). The same values.
+  // per cell (docs/performance.md "Store-forwarding stalls"). The same values.
   const double dx = grid_->dx(), half = 0.5 * dx;
   const Vec3& o = grid_->origin();
   const double x = (o.x() + dx * double(i)) + half, y = (o.y() + dx * double(j)) + half,

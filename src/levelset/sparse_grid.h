@@ -37,7 +37,8 @@ class SparseGrid {
 
   /// Per component origin + dx index, the value of `origin_ + dx_ * Vec3(i, j, k)`; formed
   /// without that temporary, which g++ 12 built with two 8-byte stores and read back with one
-  /// 16-byte load (a store-forwarding stall per call; docs/performance.md "Outer-product sums").
+  /// 16-byte load (a store-forwarding stall per call; docs/performance.md "Store-forwarding
+  /// stalls").
   Vec3 position(int i, int j, int k) const {
     return Vec3(origin_.x() + dx_ * double(i), origin_.y() + dx_ * double(j), origin_.z() + dx_ * double(k));
   }
