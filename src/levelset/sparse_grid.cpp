@@ -137,7 +137,8 @@ size_t SparseGrid::denseBlockCount() const {
 
 size_t SparseGrid::memoryBytes() const {
   return block_index_.capacity() * sizeof(int32_t) + block_version_.capacity() * sizeof(uint32_t) +
-         dense_.capacity() * sizeof(float) + free_slots_.capacity() * sizeof(int32_t);
+         dense_.capacity() * sizeof(float) + free_slots_.capacity() * sizeof(int32_t) +
+         change_log_.capacity() * sizeof(int32_t);
 }
 
 }  // namespace terracut

@@ -106,7 +106,8 @@ class SparseGrid {
   void reserveDenseBlocks(size_t n);
 
   size_t denseBlockCount() const;
-  /// Bytes held by the grid (block table + dense storage).
+  /// Bytes held by the grid: block table, dense storage, its free list and the change log
+  /// (kChangeLogCapacity entries, reserved at the first change).
   size_t memoryBytes() const;
 
  private:

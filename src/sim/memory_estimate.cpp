@@ -39,7 +39,9 @@ MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
   // (the band is +-dx), twice that for the tool's carved surface and meshing headroom.
   const double dense = std::min(blocks, 4.0 * bd[0] * bd[1]);
   const double block_bytes = B * B * B * sizeof(float);
-  e.terms.push_back({"grid", "grid.dx, grid.min, grid.max", blocks * 9.0 + dense * block_bytes * 1.5});
+  // Plus the change log's fixed storage (SparseGrid::kChangeLogCapacity block ids).
+  const double log_bytes = double(SparseGrid::kChangeLogCapacity) * sizeof(int32_t);
+  e.terms.push_back({"grid", "grid.dx, grid.min, grid.max", blocks * 9.0 + dense * block_bytes * 1.5 + log_bytes});
   if (s.particles.enabled) {
     // btRigidBody, its motion state and broadphase proxy, the sphere shape: ~1.5 kB.
     e.terms.push_back({"particles", "particles.max_count", double(s.particles.max_count) * 1.5e3});

@@ -121,8 +121,10 @@ TEST_CASE("sparse grid: memory scales with the dense block count, not the box") 
   for (int b = 0; b < 100; ++b) g.set((b % 16) * 8, ((b / 16) % 16) * 8, 0, 0.0f);
   CHECK(g.denseBlockCount() == 100);
   const size_t block_bytes = SparseGrid::kBlockVolume * sizeof(float);
-  CHECK(g.memoryBytes() >= base + 100 * block_bytes);
-  CHECK(g.memoryBytes() <= base + 100 * block_bytes + 64);  // reserved exactly
+  // The change log, reserved at the first change, is counted too.
+  const size_t log_bytes = SparseGrid::kChangeLogCapacity * sizeof(int32_t);
+  CHECK(g.memoryBytes() >= base + 100 * block_bytes + log_bytes);
+  CHECK(g.memoryBytes() <= base + 100 * block_bytes + log_bytes + 64);  // reserved exactly
   CHECK(g.get(0, 0, 0) == 0.0f);
   CHECK(g.get(1, 0, 0) == float(g.dx()));
 }
