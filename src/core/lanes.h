@@ -48,9 +48,9 @@ class Lanes {
   /// own results.
   void forRanges(int n, int split, const std::function<void(int)>& f);
 
-  /// A hint that run(), forEach() or forRanges() follows soon: a sleeping helper wakes now, so that it
-  /// is polling when the work comes (the wake-up takes tens of microseconds on a virtual
-  /// machine). Does nothing with one thread.
+  /// A hint that run(), forEach() or forRanges() follows soon: a sleeping helper wakes now,
+  /// so that it is polling when the work comes (the wake-up takes tens of microseconds on a
+  /// virtual machine). Does nothing with one thread.
   void prepare();
 
  private:

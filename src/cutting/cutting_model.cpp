@@ -422,7 +422,9 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
   int active = 0;
   for (const SliceRecord& rec : res.slices) active += rec.active ? 1 : 0;
   int split = 0;
-  for (int seen = 0; split < n && seen < (active + 1) / 2; ++split) seen += res.slices[size_t(split)].active ? 1 : 0;
+  for (int seen = 0; split < n && seen < (active + 1) / 2; ++split) {
+    seen += res.slices[size_t(split)].active ? 1 : 0;
+  }
   lanes().forRanges(n, split, [&](int q) {
     SliceRecord& rec = res.slices[size_t(q)];
     rec.velocity = sliceVelocity(input.velocity, input.angular_velocity, input.pose.position,

@@ -92,7 +92,8 @@ struct SlicingFrame {
   /// test_slicing.cpp). For the slope march's cells, where building the Vec3 cost a
   /// store-forwarding stall per cell (docs/performance.md "Store-forwarding stalls").
   double sCoordinate(double x, double y, double z) const {
-    return ((x - origin.x()) * width_axis.x() + (y - origin.y()) * width_axis.y()) + (z - origin.z()) * width_axis.z();
+    return ((x - origin.x()) * width_axis.x() + (y - origin.y()) * width_axis.y()) +
+           (z - origin.z()) * width_axis.z();
   }
   double planeDistance(double x, double y, double z) const {
     return ((x - plane_point.x()) * plane_normal.x() + (y - plane_point.y()) * plane_normal.y()) +
