@@ -316,6 +316,35 @@ if(TERRACUT_BUILD_TESTS)
   set_tests_properties(phase_instructions_five_steps PROPERTIES SKIP_RETURN_CODE 77
     PASS_REGULAR_EXPRESSION "flat_cut: 5 steps, M instructions per step: carve [0-9]+[.][0-9]+ overlap [0-9]+[.][0-9]+ slope [0-9]+[.][0-9]+ fee [0-9]+[.][0-9]+ paper scope [0-9]+[.][0-9]+")
 
+  # The side-by-side tools of docs/performance.md ("Measuring on a virtual machine"), on
+  # scenes cut to a few steps: tools/same_forces.py finds the same binary the same in its ten
+  # configurations, and a binary computing with lighter soil different (exit 1);
+  # tools/ab_rounds.py prints its table. Left out without python3 (./test.sh installs it).
+  find_program(TERRACUT_PYTHON3 python3)
+  if(TERRACUT_PYTHON3)
+    add_test(NAME same_forces_same_binary
+      COMMAND ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/same_forces.py $<TARGET_FILE:terracut>
+              $<TARGET_FILE:terracut> --set duration=0.1 --out ${PROJECT_BINARY_DIR}/same_forces_same)
+    set_tests_properties(same_forces_same_binary PROPERTIES
+      PASS_REGULAR_EXPRESSION "same       bulldozer_dome_slices_no_particles"
+      FAIL_REGULAR_EXPRESSION "DIFFERENT|failed")
+    add_test(NAME same_forces_finds_a_change
+      COMMAND sh -c "\"$0\" \"$1\" \"$2\" \"$3\" --set duration=0.1 --out \"$4\"; echo exit=$?"
+              ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/same_forces.py $<TARGET_FILE:terracut>
+              ${PROJECT_SOURCE_DIR}/tests/data/terracut_lighter_soil.sh ${PROJECT_BINARY_DIR}/same_forces_change)
+    set_tests_properties(same_forces_finds_a_change PROPERTIES
+      ENVIRONMENT "TERRACUT_WRAPPED=$<TARGET_FILE:terracut>"
+      PASS_REGULAR_EXPRESSION "DIFFERENT  flat_cut_threads1 [(]first at step 1[)].*exit=1")
+    add_test(NAME ab_rounds_prints_its_table
+      COMMAND ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/ab_rounds.py $<TARGET_FILE:terracut>
+              $<TARGET_FILE:terracut> --rounds 2 --scene ${PROJECT_SOURCE_DIR}/tests/data/scenes/flat_cut.json
+              --set duration=0.05 --out ${PROJECT_BINARY_DIR}/ab_rounds)
+    set_tests_properties(ab_rounds_prints_its_table PROPERTIES
+      PASS_REGULAR_EXPRESSION "[|] paper scope [|] [0-9.]+ [(][0-9.]+-[0-9.]+[)] [|] [0-9.]+ [(][0-9.]+-[0-9.]+[)] [|] [0-9.]+ [(][0-9.]+-[0-9.]+[)] [|]")
+  else()
+    message(STATUS "python3 not found: the tests of tools/same_forces.py and tools/ab_rounds.py are left out")
+  endif()
+
   # The install works: install into the build tree and render one frame with the installed
   # command, from outside the source and build trees' shader directories.
   add_test(NAME install_renders_a_frame

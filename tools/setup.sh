@@ -9,6 +9,8 @@ packages=(cmake g++ make pkg-config libeigen3-dev libbullet-dev libosmesa6-dev l
 # The fuzzing step of ./test.sh (tools/fuzz.sh) needs clang and its libFuzzer runtime.
 if [ "${TERRACUT_NEED_CLANG:-0}" = 1 ]; then packages+=(clang libclang-rt-14-dev); fi
 if [ "${TERRACUT_WITH_PLOTS:-0}" = 1 ]; then packages+=(python3-matplotlib); fi
+# The tests of tools/ab_rounds.py and tools/same_forces.py (./test.sh) run them with python3.
+if [ "${TERRACUT_NEED_PYTHON:-0}" = 1 ]; then packages+=(python3); fi
 
 missing=()
 for p in "${packages[@]}"; do
