@@ -100,11 +100,12 @@ case("slope_down", "The tool cuts along a 25 deg slope falling ahead of it (open
 case("fast_tool", "The tool moves 10 dx (1 m) per step.",
      {"tool": {"pose": {"position": [-0.5, 0, -0.3]}, "motion": {"velocity": [50, 0, 0]}}, "duration": 0.06},
      max_jump_ratio=EVENT)
+# Until the tip walk's inset adapted to thin plates (edgeBelow, src/cutting/cutting_model.cpp),
+# the walk started on the plate's back face in one step of every five, the tip stayed a cell
+# up and the force fell by half (0.54-0.56 of the peak per step); now 0.20, from the slices
+# whose walk, parallel to a plane fitted to few P_t, leaves the 1 cm plate before its edge.
 case("thin_tool", "A plate 0.01 m thick, a tenth of dx.",
-     {"tool": {"shape": {"thickness": 0.01}}},
-     known_failures={"max_jump_ratio": "open: a plate a tenth of dx thick is under-resolved by the level set; "
-                                       "the carved front and so the force flicker (0.54 of the peak per step measured; "
-                                       "0.48 before the continuous slope line)"})
+     {"tool": {"shape": {"thickness": 0.01}}})
 case("sideways", "The tool moves along its width axis (1 m/s in y), not into the soil ahead.",
      {"tool": {"motion": {"velocity": [0, 1, 0]}}, "duration": 0.2, "grid": {"min": [-1, -1, -1], "max": [3.5, 1.5, 0.6]}},
      # The blade does not advance into the soil: its slices are active in the first step only

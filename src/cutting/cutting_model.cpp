@@ -59,13 +59,20 @@ constexpr double kMinLineBeta = 1e-3;
 // vertices below the edge then lose no volume): walk from that point down the tool line, just
 // inside the tool's front face, while the point stays inside the tool (its SDF at the end
 // pose), and return how far the edge lies below [m], at most two cells. 0 when the start is
-// not inside the tool (a P_t point of an earlier sub-step, or a tool thinner than the offset).
+// not inside the tool (a P_t point of an earlier sub-step).
+// The walk runs a tenth of a cell behind the front face. A plate thinner than that (a tenth of
+// dx and less) has its back face there, where the SDF is not negative. Then the inset is
+// halved, down to 1/160 of a cell, until the start is inside. Without this the edge was not
+// found in one step of every dx / (v dt): the tip stayed a cell up and the force fell by half
+// (hard case thin_tool, docs/hostile_input.md). Where 0.1 dx is inside, nothing changes.
 double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
                  const Vec3& normal, double dx) {
-  const double inset = 0.1 * dx;  // just inside the face: the SDF is negative there
+  double inset = 0.1 * dx;  // just inside the face: the SDF is negative there
   auto inside = [&](double t) {
     return tool.sdf(pose.toLocal(start + t * down - inset * normal), nullptr) < 0.0;
   };
+  constexpr int kHalvings = 4;  // 0.1 dx / 2^4: 1/160 of a cell
+  for (int h = 0; h < kHalvings && !inside(0.0); ++h) inset *= 0.5;
   if (!inside(0.0)) return 0.0;
   const double step = 0.125 * dx, limit = 2.0 * dx;
   double lo = 0.0;
