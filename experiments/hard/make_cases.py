@@ -101,9 +101,9 @@ case("fast_tool", "The tool moves 10 dx (1 m) per step.",
      {"tool": {"pose": {"position": [-0.5, 0, -0.3]}, "motion": {"velocity": [50, 0, 0]}}, "duration": 0.06},
      max_jump_ratio=EVENT)
 # Until the tip walk's inset adapted to thin plates (edgeBelow, src/cutting/cutting_model.cpp),
-# the walk started on the plate's back face in one step of every five, the tip stayed a cell
-# up and the force fell by half (0.54-0.56 of the peak per step); now 0.20, from the slices
-# whose walk, parallel to a plane fitted to few P_t, leaves the 1 cm plate before its edge.
+# the walk started on the plate's back face, or ran along its front face at SDF ~ 0 where the
+# plane fitted to few P_t lay in front of it, in one step of every five: the tip stayed a cell
+# up and the force fell by half (0.54-0.56 of the peak per step). Now 0.026.
 case("thin_tool", "A plate 0.01 m thick, a tenth of dx.",
      {"tool": {"shape": {"thickness": 0.01}}})
 case("sideways", "The tool moves along its width axis (1 m/s in y), not into the soil ahead.",

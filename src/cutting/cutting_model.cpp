@@ -60,19 +60,30 @@ constexpr double kMinLineBeta = 1e-3;
 // inside the tool's front face, while the point stays inside the tool (its SDF at the end
 // pose), and return how far the edge lies below [m], at most two cells. 0 when the start is
 // not inside the tool (a P_t point of an earlier sub-step).
-// The walk runs a tenth of a cell behind the front face. A plate thinner than that (a tenth of
-// dx and less) has its back face there, where the SDF is not negative. Then the inset is
-// halved, down to 1/160 of a cell, until the start is inside. Without this the edge was not
-// found in one step of every dx / (v dt): the tip stayed a cell up and the force fell by half
-// (hard case thin_tool, docs/hostile_input.md). Where 0.1 dx is inside, nothing changes.
+// The walk runs `inset` = a tenth of a cell behind the plane through the start (the tool plane
+// fitted to P_t). Where that point is not clearly inside (its SDF above -inset / 100: a plate
+// a tenth of dx thick, whose back face lies there, or a fitted plane that many P_t short of a
+// thin plate put in front of its face, so that the walk ran along the face at SDF ~ 0 and
+// stopped on round-off), the inset is the deepest point of the tool along the normal within
+// 0.3 dx of the start (24 samples). Without this the edge was missed in one step of every
+// dx / (v dt) for a 1 cm plate at dx 0.1 m: the tip stayed a cell up and the force fell by half
+// (hard case thin_tool, docs/hostile_input.md). Where 0.1 dx is clearly inside, nothing changes.
 double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
                  const Vec3& normal, double dx) {
   double inset = 0.1 * dx;  // just inside the face: the SDF is negative there
-  auto inside = [&](double t) {
-    return tool.sdf(pose.toLocal(start + t * down - inset * normal), nullptr) < 0.0;
+  auto sdfAt = [&](double t, double behind) {
+    return tool.sdf(pose.toLocal(start + t * down - behind * normal), nullptr);
   };
-  constexpr int kHalvings = 4;  // 0.1 dx / 2^4: 1/160 of a cell
-  for (int h = 0; h < kHalvings && !inside(0.0); ++h) inset *= 0.5;
+  if (!(sdfAt(0.0, inset) < -0.01 * inset)) {
+    constexpr int kSamples = 24;
+    double deepest = sdfAt(0.0, inset);
+    for (int m = 1; m <= kSamples; ++m) {
+      const double behind = 0.3 * dx * m / kSamples;
+      const double v = sdfAt(0.0, behind);
+      if (v < deepest) deepest = v, inset = behind;
+    }
+  }
+  auto inside = [&](double t) { return sdfAt(t, inset) < 0.0; };
   if (!inside(0.0)) return 0.0;
   const double step = 0.125 * dx, limit = 2.0 * dx;
   double lo = 0.0;

@@ -189,6 +189,35 @@ TEST_CASE("a plate thicker than two cells just touching the surface: the depth i
   }
 }
 
+TEST_CASE("plates a tenth of dx thick and thinner find their edge in every step: every slice's depth is the cut's") {
+  // 0.3 m deep at 60 deg, dx 0.1, 2 cm per step (the hard case thin_tool). The lowest P_t lags
+  // the edge by up to a cell, and the tip walk runs a tenth of a cell behind the fitted plane:
+  // on the back face of a 1 cm plate, or along its front face when the plane lies in front of
+  // it. The walk then missed the edge in one step of five, and some slices were a cell or two
+  // short (depth 0.11-0.24 m, the force half); now it runs through the deepest point of the plate.
+  const double dx = 0.1, depth = 0.3;
+  for (double thickness : {0.002, 0.005, 0.01}) {
+    CAPTURE(thickness);
+    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -1.0, -1.0), Vec3(3.5, 1.0, 0.6), dx, 1.0, 1.0, thickness);
+    cut.place(platePose(deg(60), Vec3(0, 0, -depth)));
+    SoilParams soil;
+    CuttingConfig cfg;
+    CuttingModel model(soil, cfg, *cut.tool);
+    for (int n = 0; n < 20; ++n) {
+      CAPTURE(n);
+      cut.move(Vec3(0.02, 0, 0), 1);
+      const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+      checkFinite(r);
+      CHECK(r.slices_active == 10);
+      for (const SliceRecord& sl : r.slices) {
+        if (!sl.active) continue;
+        CAPTURE(sl.index);
+        CHECK(std::abs(sl.depth - depth) < dx / 4);
+      }
+    }
+  }
+}
+
 TEST_CASE("tool just touching the surface: the force falls continuously to 0") {
   const SoilParams soil;
   double previous = -1.0, first = 0.0, last = 0.0;
