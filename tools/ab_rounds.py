@@ -80,7 +80,13 @@ def main(argv):
     args = parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     rows = []  # {round, scene, binary ("old"/"new"), scope, carve, ...}
-    names = [os.path.splitext(os.path.basename(s))[0] for s in args.scene]
+    names = []
+    for s in args.scene:  # a name per scene for its output folders; repeated names get a number
+        base = os.path.splitext(os.path.basename(s))[0]
+        name, k = base, 2
+        while name in names:
+            name, k = f"{base}_{k}", k + 1
+        names.append(name)
     total = args.rounds * len(args.scene) * 2
     done = 0
     for r in range(args.rounds):
