@@ -11,17 +11,21 @@ slope / carve ratio of each binary, the target of issue 11. docs/performance.md 
 a virtual machine" says why rounds, and why tools/cpu_speed.sh should run before and after.
 
   tools/ab_rounds.py OLD NEW [--rounds 5] [--threads 2] [--scene FILE ...] [--set KEY=VALUE ...]
-                     [--no-default-set] [--out DIR]
+                     [--no-default-set] [--no-cpu-check] [--out DIR]
 
 OLD and NEW are terracut executables. Scenes default to experiments/flat_cut.json,
 bulldozer_dome.json and excavator_cut.json; every run gets --no-render --quiet --overwrite
 --threads T and `--set particles.enabled=false` (unless --no-default-set) plus the --set
-options given. The raw rows go to DIR/rounds.json (default /tmp/terracut_ab). Nothing is
-asserted: these are measurements. Exit status 2 for bad arguments, 1 when a run fails.
+options given. With two threads, tools/cpu_speed.sh runs once before the rounds and once after
+(unless --no-cpu-check, or taskset is missing), and its slowest/fastest ratio is printed: a
+vCPU running at a fraction of the other's speed makes a two-thread comparison meaningless.
+The raw rows go to DIR/rounds.json (default /tmp/terracut_ab). Nothing is asserted: these are
+measurements. Exit status 2 for bad arguments, 1 when a run fails.
 """
 import argparse
 import json
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -40,6 +44,7 @@ def parse_args(argv):
     p.add_argument("--scene", action="append", default=None, help="scene file (repeatable)")
     p.add_argument("--set", action="append", default=[], dest="overrides", metavar="KEY=VALUE")
     p.add_argument("--no-default-set", action="store_true", help="do not turn particles off")
+    p.add_argument("--no-cpu-check", action="store_true", help="do not run tools/cpu_speed.sh")
     p.add_argument("--out", default="/tmp/terracut_ab")
     a = p.parse_args(argv)
     if a.rounds < 1:
@@ -72,6 +77,15 @@ def run_once(binary, scene, out_dir, args):
     return row
 
 
+def cpu_check(args):
+    """tools/cpu_speed.sh's last line ("slowest/fastest R"), or None when it is not run."""
+    if args.no_cpu_check or args.threads < 2 or shutil.which("taskset") is None:
+        return None
+    r = subprocess.run([os.path.join(HERE, "tools", "cpu_speed.sh"), "1"], capture_output=True, text=True)
+    lines = r.stdout.strip().splitlines()
+    return lines[-1] if r.returncode == 0 and lines else f"tools/cpu_speed.sh failed ({r.returncode})"
+
+
 def span(values):
     return f"{statistics.median(values):.3f} ({min(values):.3f}-{max(values):.3f})"
 
@@ -89,6 +103,7 @@ def main(argv):
         names.append(name)
     total = args.rounds * len(args.scene) * 2
     done = 0
+    cpu_before = cpu_check(args)
     for r in range(args.rounds):
         order = ("old", "new") if r % 2 == 0 else ("new", "old")
         for scene, name in zip(args.scene, names):
@@ -101,11 +116,14 @@ def main(argv):
                 done += 1
                 sys.stderr.write(f"ab_rounds: {done}/{total} round {r + 1} {name} {which}: "
                                  f"paper scope {row['scope']:.3f} ms\n")
+    cpu_after = cpu_check(args)
     with open(os.path.join(args.out, "rounds.json"), "w") as f:
         json.dump({"old": os.path.abspath(args.old), "new": os.path.abspath(args.new),
                    "threads": args.threads, "overrides": args.overrides, "rows": rows}, f, indent=1)
     print(f"{args.rounds} interleaved rounds, {args.threads} thread(s); medians over the rounds [ms], "
           "ratios new / old within each round")
+    if cpu_before is not None:
+        print(f"vCPU speeds (tools/cpu_speed.sh): before {cpu_before}, after {cpu_after}")
     for name in names:
         print(f"\n{name}\n")
         print("| quantity | old | new | new / old |")
