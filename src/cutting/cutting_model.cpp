@@ -55,35 +55,51 @@ namespace {
 /// minimiser returns; it only guards an inactive or degenerate result.
 constexpr double kMinLineBeta = 1e-3;
 
+// A tool whose local box is at most 0.3 dx thick along an axis (a thin plate): edgeBelow's
+// `thin` for the tip walk, formed once per step.
+bool thinTool(const ToolShape& tool, double dx) {
+  const Aabb b = tool.localBounds();
+  return (b.hi - b.lo).minCoeff() <= 0.3 * dx;
+}
+
 // The lowest P_t lags the tool's real edge when the tool moves along its own line (the
 // vertices below the edge then lose no volume): walk from that point down the tool line, just
 // inside the tool's front face, while the point stays inside the tool (its SDF at the end
 // pose), and return how far the edge lies below [m], at most two cells. 0 when the start is
 // not inside the tool (a P_t point of an earlier sub-step).
 // The walk runs `inset` = a tenth of a cell behind the plane through the start (the tool plane
-// fitted to P_t). Where that point is not clearly inside (its SDF above -inset / 100: a plate
-// a tenth of dx thick, whose back face lies there, or a fitted plane that many P_t short of a
-// thin plate put in front of its face, so that the walk ran along the face at SDF ~ 0 and
-// stopped on round-off), the inset is the deepest point of the tool along the normal within
-// 0.3 dx of the start (24 samples). Without this the edge was missed in one step of every
-// dx / (v dt) for a 1 cm plate at dx 0.1 m: the tip stayed a cell up and the force fell by half
-// (hard case thin_tool, docs/hostile_input.md). Where 0.1 dx is clearly inside, nothing changes.
-double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
-                 const Vec3& normal, double dx) {
-  double inset = 0.1 * dx;  // just inside the face: the SDF is negative there
-  auto sdfAt = [&](double t, double behind) {
-    return tool.sdf(pose.toLocal(start + t * down - behind * normal), nullptr);
-  };
-  if (!(sdfAt(0.0, inset) < -0.01 * inset)) {
-    constexpr int kSamples = 24;
-    double deepest = sdfAt(0.0, inset);
-    for (int m = 1; m <= kSamples; ++m) {
-      const double behind = 0.3 * dx * m / kSamples;
-      const double v = sdfAt(0.0, behind);
-      if (v < deepest) deepest = v, inset = behind;
-    }
+// fitted to P_t). With `thin` (thinTool, for the tip walk), where that point is not clearly
+// inside (its SDF above -inset / 100: the plate's back face lies there, or a plane fitted to a
+// few P_t lies in front of the plate's face, so that the walk ran along the face at SDF ~ 0
+// and stopped on round-off), the inset is the deepest point of the tool along the normal
+// within 0.3 dx of the start (24 samples). Without this the edge was missed in one step of
+// every dx / (v dt) for a 1 cm plate at dx 0.1 m: the tip stayed a cell up and the force fell
+// by half (hard case thin_tool, docs/hostile_input.md). Thicker tools walk as before: for them
+// the start is often not inside at 0.1 dx (a lowest P_t at the edge), and searching there cost
+// 24 SDF evaluations per slice for nothing (the overlap phase 1.3-2x slower, same forces). A
+// mesh tool with thin walls in a thick box is not covered.
+// edgeBelow's inset for a thin tool (see there): 0.1 dx where that is clearly inside, else the
+// deepest of 24 points along -normal within 0.3 dx of the start.
+double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& normal, double dx) {
+  double inset = 0.1 * dx;
+  double deepest = tool.sdf(pose.toLocal(start - inset * normal), nullptr);
+  if (deepest < -0.01 * inset) return inset;
+  constexpr int kSamples = 24;
+  for (int m = 1; m <= kSamples; ++m) {
+    const double behind = 0.3 * dx * m / kSamples;
+    const double v = tool.sdf(pose.toLocal(start - behind * normal), nullptr);
+    if (v < deepest) deepest = v, inset = behind;
   }
-  auto inside = [&](double t) { return sdfAt(t, inset) < 0.0; };
+  return inset;
+}
+
+double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
+                 const Vec3& normal, double dx, bool thin) {
+  // just inside the face: the SDF is negative there
+  const double inset = thin ? thinInset(tool, pose, start, normal, dx) : 0.1 * dx;
+  auto inside = [&](double t) {
+    return tool.sdf(pose.toLocal(start + t * down - inset * normal), nullptr) < 0.0;
+  };
   if (!inside(0.0)) return 0.0;
   const double step = 0.125 * dx, limit = 2.0 * dx;
   double lo = 0.0;
@@ -226,7 +242,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
     const Vec3 start = front_most->tool_point + inset * st.frame.plane_normal;
     if (tool_->sdf(input.pose.toLocal(start + inset * st.frame.tool_up), nullptr) < 0.0)
       st.frame.plane_point += (inset + edgeBelow(*tool_, input.pose, start, st.frame.plane_normal,
-                                                 -st.frame.tool_up, grid.dx())) *
+                                                 -st.frame.tool_up, grid.dx(), false)) *
                               st.frame.plane_normal;
   }
   const SlicingFrame& frame = st.frame;
@@ -248,6 +264,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
   // Each slice writes its own record and tool points. The walks take a fraction of a
   // microsecond each: two contiguous halves (forRanges), not one claim per slice
   // (docs/performance.md, "Small per-slice loops and the carve's lanes on two threads").
+  const bool thin = thinTool(*tool_, grid.dx());
   lanes().forRanges(n, n / 2, [&](int q) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
@@ -267,7 +284,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
       const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
       const Vec3 on_plane = tp.tip_point - frame.planeDistance(tp.tip_point) * frame.plane_normal;
       const Vec3 start = on_plane + (0.5 * (s_lo + s_hi) - frame.sCoordinate(on_plane)) * frame.width_axis;
-      tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx());
+      tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx(), thin);
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
     rec.centre = rec.tip;
