@@ -62,6 +62,21 @@ bool thinTool(const ToolShape& tool, double dx) {
   return (b.hi - b.lo).minCoeff() <= 0.3 * dx;
 }
 
+// edgeBelow's inset for a thin tool (below): 0.1 dx where that is clearly inside, else the
+// deepest of 24 points along -normal within 0.3 dx of the start.
+double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& normal, double dx) {
+  double inset = 0.1 * dx;
+  double deepest = tool.sdf(pose.toLocal(start - inset * normal), nullptr);
+  if (deepest < -0.01 * inset) return inset;
+  constexpr int kSamples = 24;
+  for (int m = 1; m <= kSamples; ++m) {
+    const double behind = 0.3 * dx * m / kSamples;
+    const double v = tool.sdf(pose.toLocal(start - behind * normal), nullptr);
+    if (v < deepest) deepest = v, inset = behind;
+  }
+  return inset;
+}
+
 // The lowest P_t lags the tool's real edge when the tool moves along its own line (the
 // vertices below the edge then lose no volume): walk from that point down the tool line, just
 // inside the tool's front face, while the point stays inside the tool (its SDF at the end
@@ -78,21 +93,6 @@ bool thinTool(const ToolShape& tool, double dx) {
 // the start is often not inside at 0.1 dx (a lowest P_t at the edge), and searching there cost
 // 24 SDF evaluations per slice for nothing (the overlap phase 1.3-2x slower, same forces). A
 // mesh tool with thin walls in a thick box is not covered.
-// edgeBelow's inset for a thin tool (see there): 0.1 dx where that is clearly inside, else the
-// deepest of 24 points along -normal within 0.3 dx of the start.
-double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& normal, double dx) {
-  double inset = 0.1 * dx;
-  double deepest = tool.sdf(pose.toLocal(start - inset * normal), nullptr);
-  if (deepest < -0.01 * inset) return inset;
-  constexpr int kSamples = 24;
-  for (int m = 1; m <= kSamples; ++m) {
-    const double behind = 0.3 * dx * m / kSamples;
-    const double v = tool.sdf(pose.toLocal(start - behind * normal), nullptr);
-    if (v < deepest) deepest = v, inset = behind;
-  }
-  return inset;
-}
-
 double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
                  const Vec3& normal, double dx, bool thin) {
   // just inside the face: the SDF is negative there
