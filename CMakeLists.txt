@@ -316,6 +316,15 @@ if(TERRACUT_BUILD_TESTS)
   set_tests_properties(phase_instructions_five_steps PROPERTIES SKIP_RETURN_CODE 77
     PASS_REGULAR_EXPRESSION "flat_cut: 5 steps, M instructions per step: carve [0-9]+[.][0-9]+ overlap [0-9]+[.][0-9]+ slope [0-9]+[.][0-9]+ fee [0-9]+[.][0-9]+ paper scope [0-9]+[.][0-9]+")
 
+  # tools/cpu_speed.sh prints each CPU's time and the slowest/fastest ratio, and refuses a round
+  # count that is not a positive integer (exit 2).
+  add_test(NAME cpu_speed_prints_its_ratio COMMAND ${PROJECT_SOURCE_DIR}/tools/cpu_speed.sh 1)
+  set_tests_properties(cpu_speed_prints_its_ratio PROPERTIES
+    PASS_REGULAR_EXPRESSION "cpu [0-9]+: [0-9]+[.][0-9]+ s [(]median [0-9]+[.][0-9]+[)].*slowest/fastest [0-9]+[.][0-9][0-9]")
+  add_test(NAME cpu_speed_refuses_zero_rounds
+    COMMAND sh -c "\"$0\" 0; echo exit=$?" ${PROJECT_SOURCE_DIR}/tools/cpu_speed.sh)
+  set_tests_properties(cpu_speed_refuses_zero_rounds PROPERTIES PASS_REGULAR_EXPRESSION "usage: .*exit=2")
+
   # The side-by-side tools of docs/performance.md ("Measuring on a virtual machine"), on
   # scenes cut to a few steps: tools/same_forces.py finds the same binary the same in its ten
   # configurations, and a binary computing with lighter soil different (exit 1);
