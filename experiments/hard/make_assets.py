@@ -27,10 +27,11 @@ def signed_volume(verts, faces):
     return vol
 
 
-def extrude(profile, caps):
-    """profile: x-z polygon; caps: convex pieces as index lists into profile."""
+def extrude(profile, caps, place=lambda a, b, y: (a, y, b), y0=Y0, y1=Y1):
+    """profile: a polygon in the plane (a, b) (x-z unless `place` says otherwise: it maps
+    (a, b, extrusion coordinate) to a vertex); caps: convex pieces as index lists into profile."""
     n = len(profile)
-    verts = [(x, Y0, z) for x, z in profile] + [(x, Y1, z) for x, z in profile]
+    verts = [place(a, b, y0) for a, b in profile] + [place(a, b, y1) for a, b in profile]
     faces = []
     for cap in caps:
         # The walls traverse each profile edge i -> j at y = Y0: the Y0 cap must run the other
@@ -70,5 +71,12 @@ write("vertical_face.obj", *extrude([(1, -1), (4, -1), (4, 0), (1, 0)], [[0, 1, 
 # An overhang: the same block plus a shelf x in [0.5, 1], z in [-0.3, 0] over air.
 prof = [(0.5, -0.3), (1, -0.3), (1, -1), (4, -1), (4, 0), (1, 0), (0.5, 0)]
 write("overhang.obj", *extrude(prof, [[0, 1, 5, 6], [3, 4, 5, 1, 2]]))
+# A tool (local coordinates, docs/model.md section 10: +x width, +y up the tool, +z the front
+# normal) welded from 1 cm plates: the cutting plate y in [0, 1], z in [-0.01, 0], and a top
+# plate at y in [0.99, 1] reaching 0.6 m back (z down to -0.6), 1 m wide. Its box is 0.6 m
+# thick, its walls 0.01 m (ToolShape::thinnest). Profile in (y, z), extruded along x.
+T = 0.01
+write("thin_walled_tool.obj", *extrude([(0, 0), (1, 0), (1, -0.6), (1 - T, -0.6), (1 - T, -T), (0, -T)],
+                                       [[0, 1, 4, 5], [1, 2, 3, 4]], lambda a, b, x: (x, a, b), -0.5, 0.5))
 write("slope_up.obj", *sheet(math.tan(math.radians(25))))
 write("slope_down.obj", *sheet(-math.tan(math.radians(25))))

@@ -103,9 +103,19 @@ case("fast_tool", "The tool moves 10 dx (1 m) per step.",
 # Until the tip walk's inset adapted to thin plates (edgeBelow, src/cutting/cutting_model.cpp),
 # the walk started on the plate's back face, or ran along its front face at SDF ~ 0 where the
 # plane fitted to few P_t lay in front of it, in one step of every five: the tip stayed a cell
-# up and the force fell by half (0.54-0.56 of the peak per step). Now 0.026.
+# up and the force fell by half (0.54-0.56 of the peak per step). Then 0.026: a thin plate's
+# P_t are sparse, and in one slice of two steps the lowest lay beyond the walk's two cells,
+# which thin tools now pass while the soil in front of the face goes on. Now 0.000.
 case("thin_tool", "A plate 0.01 m thick, a tenth of dx.",
      {"tool": {"shape": {"thickness": 0.01}}})
+# The same 1 cm cutting plate as the lip of a mesh tool whose box is 0.6 m thick (a top plate
+# reaching back, experiments/hard/assets/thin_walled_tool.obj). Until the carve and the tip walk
+# were sized by the tool's thinnest wall instead of its box (ToolShape::thinnest), the walk
+# missed the edge in two steps of five (jump 0.56 of the peak) and one sub-step of 0.2 dx per
+# step let the lip pass vertices (1.3 % less volume removed). Now 0.000.
+case("thin_walled_mesh", "A mesh tool of 1 cm plates in a 0.6 m box: its cutting lip is a tenth of dx.",
+     {"tool": {"shape": {"type": "mesh", "path": "assets/thin_walled_tool.obj", "width": None, "length": None,
+                         "thickness": None}}})
 case("sideways", "The tool moves along its width axis (1 m/s in y), not into the soil ahead.",
      {"tool": {"motion": {"velocity": [0, 1, 0]}}, "duration": 0.2, "grid": {"min": [-1, -1, -1], "max": [3.5, 1.5, 0.6]}},
      # The blade does not advance into the soil: its slices are active in the first step only

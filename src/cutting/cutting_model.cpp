@@ -55,12 +55,9 @@ namespace {
 /// minimiser returns; it only guards an inactive or degenerate result.
 constexpr double kMinLineBeta = 1e-3;
 
-// A tool whose local box is at most 0.3 dx thick along an axis (a thin plate): edgeBelow's
-// `thin` for the tip walk, formed once per step.
-bool thinTool(const ToolShape& tool, double dx) {
-  const Aabb b = tool.localBounds();
-  return (b.hi - b.lo).minCoeff() <= 0.3 * dx;
-}
+// A tool whose thinnest wall (ToolShape::thinnest: a plate's thickness, a mesh's thinnest
+// wall) is at most 0.3 dx: edgeBelow's `thin` for the tip walk, formed once per step.
+bool thinTool(const ToolShape& tool, double dx) { return tool.thinnest() <= 0.3 * dx; }
 
 // edgeBelow's inset for a thin tool (below): 0.1 dx where that is clearly inside, else the
 // deepest of 24 points along -normal within 0.3 dx of the start.
@@ -80,7 +77,7 @@ double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // The lowest P_t lags the tool's real edge when the tool moves along its own line (the
 // vertices below the edge then lose no volume): walk from that point down the tool line, just
 // inside the tool's front face, while the point stays inside the tool (its SDF at the end
-// pose), and return how far the edge lies below [m], at most two cells. 0 when the start is
+// pose), and return how far the edge lies below [m], at most two cells (thin tools: below). 0 when the start is
 // not inside the tool (a P_t point of an earlier sub-step).
 // The walk runs `inset` = a tenth of a cell behind the plane through the start (the tool plane
 // fitted to P_t). With `thin` (thinTool, for the tip walk), where that point is not clearly
@@ -89,19 +86,34 @@ double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // and stopped on round-off), the inset is the deepest point of the tool along the normal
 // within 0.3 dx of the start (24 samples). Without this the edge was missed in one step of
 // every dx / (v dt) for a 1 cm plate at dx 0.1 m: the tip stayed a cell up and the force fell
-// by half (hard case thin_tool, docs/hostile_input.md). Thicker tools walk as before: for them
-// the start is often not inside at 0.1 dx (a lowest P_t at the edge), and searching there cost
-// 24 SDF evaluations per slice for nothing (the overlap phase 1.3-2x slower, same forces). A
-// mesh tool with thin walls in a thick box is not covered.
+// by half (hard cases thin_tool and thin_walled_mesh, docs/hostile_input.md). Thicker tools walk
+// as before: for them the start is often not inside at 0.1 dx (a lowest P_t at the edge), and
+// searching there cost 24 SDF evaluations per slice for nothing (the overlap phase 1.3-2x
+// slower, same forces).
+//
+// A thin tool's P_t are also sparse: its front sweeps a sliver of about v dt + its thickness
+// per step, about one vertex per slice and step for a 1 cm plate at dx 0.1 m and 2 cm per
+// step, anywhere along the submerged length. So the lowest P_t can lie many cells above the
+// edge (2.35 dx in one slice in two steps of twenty in the hard case thin_tool, where the walk
+// of two cells ended 0.48 dx short: depth 0.259 m instead of 0.300, the step's force 2.6 %
+// low). With `thin` and `grid` the walk may go on past two cells, to the tool's whole length
+// (its local box's diagonal), while the soil in front of the face goes on too (the grid value
+// 0.5 dx in front of the plane negative): a tool whose lower part hangs in a trench touches
+// soil only above it. The first two cells are walked as before.
 double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
-                 const Vec3& normal, double dx, bool thin) {
+                 const Vec3& normal, double dx, bool thin, const SparseGrid* grid = nullptr) {
   // just inside the face: the SDF is negative there
   const double inset = thin ? thinInset(tool, pose, start, normal, dx) : 0.1 * dx;
+  const bool far = thin && grid;
+  const double near_limit = 2.0 * dx;
   auto inside = [&](double t) {
-    return tool.sdf(pose.toLocal(start + t * down - inset * normal), nullptr) < 0.0;
+    const Vec3 p = start + t * down;
+    if (tool.sdf(pose.toLocal(p - inset * normal), nullptr) >= 0.0) return false;
+    return t <= near_limit || gridValueTrilinear(*grid, p + 0.5 * dx * normal) < 0.0;
   };
   if (!inside(0.0)) return 0.0;
-  const double step = 0.125 * dx, limit = 2.0 * dx;
+  const Aabb box = tool.localBounds();
+  const double step = 0.125 * dx, limit = far ? std::max(near_limit, (box.hi - box.lo).norm()) : near_limit;
   double lo = 0.0;
   while (lo + step <= limit && inside(lo + step)) lo += step;
   if (lo + step > limit) return lo;
@@ -284,7 +296,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
       const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
       const Vec3 on_plane = tp.tip_point - frame.planeDistance(tp.tip_point) * frame.plane_normal;
       const Vec3 start = on_plane + (0.5 * (s_lo + s_hi) - frame.sCoordinate(on_plane)) * frame.width_axis;
-      tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx(), thin);
+      tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx(), thin, &grid);
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
     rec.centre = rec.tip;

@@ -93,7 +93,7 @@ int substepCount(const ToolShape& tool, const Pose& from, const Pose& to, double
   const double dot = std::min(1.0, std::abs(from.rotation.normalized().dot(to.rotation.normalized())));
   const double theta = 2.0 * std::acos(dot);  // rotation angle between the poses [rad]
   const double path = theta * r + (to.position - from.position).norm();
-  const double thinnest = (b.hi - b.lo).minCoeff();
+  const double thinnest = tool.thinnest();  // a mesh's walls, not its box
   const double limit = std::min(options.max_substep_fraction * dx, 0.5 * thinnest);
   if (!(limit > 0.0)) throw Error("carve: the tool has an empty local bounding box");
   const double n = std::ceil(path / limit);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 
@@ -253,6 +254,62 @@ MeshSdf::Hit MeshSdf::closest(const Vec3& p) const {
     }
   }
   return best;
+}
+
+double MeshSdf::rayHit(const Vec3& origin, const Vec3& dir, double t_min, double t_max) const {
+  // Slab test of the ray against a node's box: the entry parameter, or +inf when the ray
+  // misses it within (t_min, best].
+  Vec3 inv;
+  for (int a = 0; a < 3; ++a) inv[a] = 1.0 / dir[a];  // +-inf along an axis the ray is parallel to
+  auto enter = [&](const Node& n, double best) {
+    double t0 = t_min, t1 = best;
+    for (int a = 0; a < 3; ++a) {
+      double lo = (n.lo[a] - origin[a]) * inv[a], hi = (n.hi[a] - origin[a]) * inv[a];
+      if (std::isnan(lo) || std::isnan(hi)) {  // parallel and on the slab's plane: inside it
+        lo = -std::numeric_limits<double>::infinity();
+        hi = std::numeric_limits<double>::infinity();
+      }
+      if (lo > hi) std::swap(lo, hi);
+      t0 = std::max(t0, lo);
+      t1 = std::min(t1, hi);
+    }
+    return t0 <= t1 ? t0 : std::numeric_limits<double>::infinity();
+  };
+  // Barycentric slack: a ray through an edge shared by two triangles hits one of them.
+  constexpr double kEdge = 1e-12;
+  double best = t_max;
+  bool hit = false;
+  std::array<int, 128> stack;
+  int top = 0;
+  if (std::isfinite(enter(nodes_[0], best))) stack[top++] = 0;
+  while (top > 0) {
+    const Node& node = nodes_[stack[--top]];
+    if (!(enter(node, best) <= best)) continue;
+    if (node.count > 0) {
+      for (int i = node.first; i < node.first + node.count; ++i) {
+        const Vec3 e1 = tri_b_[i] - tri_a_[i], e2 = tri_c_[i] - tri_a_[i];
+        const Vec3 pv = dir.cross(e2);
+        const double det = e1.dot(pv);
+        if (det == 0.0) continue;  // the ray is parallel to the triangle
+        const double inv_det = 1.0 / det;
+        const Vec3 tv = origin - tri_a_[i];
+        const double u = tv.dot(pv) * inv_det;
+        if (u < -kEdge || u > 1.0 + kEdge) continue;
+        const Vec3 qv = tv.cross(e1);
+        const double v = dir.dot(qv) * inv_det;
+        if (v < -kEdge || u + v > 1.0 + kEdge) continue;
+        const double t = e2.dot(qv) * inv_det;
+        if (t > t_min && t <= best) {
+          best = t;
+          hit = true;
+        }
+      }
+      continue;
+    }
+    stack[top++] = node.first;      // depth <= 49 keeps top < 128
+    stack[top++] = node.first + 1;
+  }
+  return hit ? best : std::numeric_limits<double>::infinity();
 }
 
 double MeshSdf::distance(const Vec3& p, Vec3* closest_point) const {

@@ -35,6 +35,11 @@ class MeshSdf {
   /// Unsigned distance [m]; cheaper (no pseudonormal lookup).
   double distance(const Vec3& p, Vec3* closest = nullptr) const;
 
+  /// The smallest t in (t_min, t_max] at which the ray origin + t dir (dir a unit vector)
+  /// meets a triangle (Moller and Trumbore 1997, "Fast, minimum storage ray/triangle
+  /// intersection", through the hierarchy), or +infinity when it meets none there [m].
+  double rayHit(const Vec3& origin, const Vec3& dir, double t_min, double t_max) const;
+
   /// Bounding box of the mesh [m].
   Aabb bounds() const { return bounds_; }
   /// True when every edge is shared by exactly two triangles traversed in opposite

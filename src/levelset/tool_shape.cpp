@@ -2,6 +2,7 @@
 
 #include "levelset/mesh_validity.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -53,12 +54,34 @@ class BoxTool final : public ToolShape {
   Vec3 lo_, hi_;  ///< local corners [m]
 };
 
+// A closed mesh's thinnest wall (ToolShape::thinnest): from every triangle's centroid along
+// its inward normal, the distance to the next triangle; at most the box's smallest extent.
+// Centroids measure a wall's thickness, not the taper of a sharpened edge towards 0 at the
+// edge itself. A ray that leaves through nothing (only for a mesh that is not closed, which
+// makeMeshTool then rejects) is ignored.
+double meshThinnest(const MeshSdf& sdf) {
+  const Aabb b = sdf.bounds();
+  double thinnest = (b.hi - b.lo).minCoeff();
+  const double diagonal = (b.hi - b.lo).norm();
+  const double t_min = 1e-9 * diagonal;  // past the triangle the ray starts on [m]
+  const std::vector<Vec3>& v = sdf.vertices();
+  for (const Eigen::Vector3i& t : sdf.triangles()) {
+    const Vec3 &a = v[size_t(t[0])], &bb = v[size_t(t[1])], &c = v[size_t(t[2])];
+    const Vec3 n = (bb - a).cross(c - a).normalized();  // outward (counter-clockwise seen from outside)
+    const double wall = sdf.rayHit((a + bb + c) / 3.0, -n, t_min, diagonal);
+    if (std::isfinite(wall)) thinnest = std::min(thinnest, wall);
+  }
+  return thinnest;
+}
+
 // Closed triangle mesh, signed distance by angle-weighted pseudonormals (MeshSdf).
 class MeshTool final : public ToolShape {
  public:
-  MeshTool(std::vector<Vec3> v, std::vector<Eigen::Vector3i> t) : sdf_(std::move(v), std::move(t)) {}
+  MeshTool(std::vector<Vec3> v, std::vector<Eigen::Vector3i> t)
+      : sdf_(std::move(v), std::move(t)), thinnest_(meshThinnest(sdf_)) {}
   double sdf(const Vec3& p, Vec3* closest) const override { return sdf_.signedDistance(p, closest); }
   Aabb localBounds() const override { return sdf_.bounds(); }
+  double thinnest() const override { return thinnest_; }
   void triangles(std::vector<Vec3>& vertices, std::vector<int>& indices) const override {
     vertices = sdf_.vertices();
     indices.clear();
@@ -69,6 +92,7 @@ class MeshTool final : public ToolShape {
 
  private:
   MeshSdf sdf_;
+  double thinnest_;  ///< meshThinnest() [m]
 };
 
 }  // namespace

@@ -18,6 +18,16 @@ class ToolShape {
   virtual double sdf(const Vec3& p_local, Vec3* closest) const = 0;
   /// Local bounding box of the solid [m].
   virtual Aabb localBounds() const = 0;
+  /// The tool's thinnest wall [m]. The carve's sub-steps (substepCount, levelset/carve.cpp)
+  /// and the tip walk's search for thin tools (cutting/cutting_model.cpp) are sized by it:
+  /// a wall thinner than a sub-step's travel would pass vertices without containing them.
+  /// A box: its smallest extent. A mesh: the smallest distance from a triangle's centroid
+  /// along its inward normal to the next triangle, at most the box's smallest extent (a
+  /// bucket of 1 cm plates has a thick box but 1 cm walls; docs/model.md section 10).
+  virtual double thinnest() const {
+    const Aabb b = localBounds();
+    return (b.hi - b.lo).minCoeff();
+  }
   /// Convex solids that are an oriented box can be scan-converted column by column.
   virtual bool isBox() const { return false; }
   /// Triangles (local coordinates) for rendering and Bullet collision.

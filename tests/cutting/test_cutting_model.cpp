@@ -195,10 +195,21 @@ TEST_CASE("plates a tenth of dx thick and thinner find their edge in every step:
   // on the back face of a 1 cm plate, or along its front face when the plane lies in front of
   // it. The walk then missed the edge in one step of five, and some slices were a cell or two
   // short (depth 0.11-0.24 m, the force half); now it runs through the deepest point of the plate.
+  // The last run has the 1 cm plate as the lip of a mesh tool whose box is 0.6 m thick (a top
+  // plate reaching back, experiments/hard/assets/thin_walled_tool.obj): the walk is sized by
+  // the tool's thinnest wall, not its box (ToolShape::thinnest).
   const double dx = 0.1, depth = 0.3;
-  for (double thickness : {0.002, 0.005, 0.01}) {
-    CAPTURE(thickness);
-    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -1.0, -1.0), Vec3(3.5, 1.0, 0.6), dx, 1.0, 1.0, thickness);
+  struct Plate {
+    double thickness;  ///< [m]
+    bool mesh;         ///< the lip of the thin-walled mesh tool instead of a plate
+  };
+  for (const Plate plate : {Plate{0.002, false}, Plate{0.005, false}, Plate{0.01, false}, Plate{0.01, true}}) {
+    CAPTURE(plate.thickness);
+    CAPTURE(plate.mesh);
+    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -1.0, -1.0), Vec3(3.5, 1.0, 0.6), dx, 1.0, 1.0, plate.thickness);
+    if (plate.mesh) {
+      cut.tool = makeMeshTool(std::string(TERRACUT_SOURCE_DIR) + "/experiments/hard/assets/thin_walled_tool.obj");
+    }
     cut.place(platePose(deg(60), Vec3(0, 0, -depth)));
     SoilParams soil;
     CuttingConfig cfg;

@@ -49,10 +49,12 @@ Pose platePose(const Cut& c, double x) {
   return p;
 }
 
-Outcome runCut(const Cut& c) {
+/// `tool`: another tool in the plate's place (the expectation is still the plate's).
+Outcome runCut(const Cut& c, const ToolShape* tool = nullptr) {
   SparseGrid grid(Vec3(-0.8, -0.75, -0.8), Vec3(c.L + 0.5, 0.75, 0.3), c.dx);
   fillFlat(grid, c.h);
-  auto plate = makePlateTool(c.width, c.length, c.thickness);
+  auto own = makePlateTool(c.width, c.length, c.thickness);
+  const ToolShape* plate = tool ? tool : own.get();
   CarveOptions opt;
   opt.estimator = c.estimator;
   opt.redistance = c.redistance;
@@ -144,6 +146,61 @@ TEST_CASE("centred estimator: a 1 cm plate (thinner than dx) removes its swept v
   const Outcome raw = runCut(c);
   INFO("without re-distancing " << raw.removed);
   CHECK(raw.removed < 0.8 * o.expected);
+}
+
+TEST_CASE("a mesh tool of 1 cm plates in a 0.6 m box removes what its 1 cm lip sweeps, at any step length") {
+  // experiments/hard/assets/thin_walled_tool.obj: the 1 m x 1 m x 1 cm plate of the test above
+  // plus a top plate reaching 0.6 m back, which stays above the ground here. Sub-steps sized by
+  // its box (0.6 m) instead of its walls (ToolShape::thinnest) let the lip pass vertices
+  // without containing them once a sub-step exceeds 1 cm (1 dx per step: 4 sub-steps of 1.25 cm).
+  auto mesh = makeMeshTool(std::string(TERRACUT_SOURCE_DIR) + "/experiments/hard/assets/thin_walled_tool.obj");
+  CHECK(mesh->thinnest() == doctest::Approx(0.01).scale(0).epsilon(1e-9));
+  for (double step : {1.0 / 60.0, 0.05, 0.2}) {
+    CAPTURE(step);
+    Cut c;
+    c.thickness = 0.01;
+    c.step = step;
+    const Outcome plate = runCut(c);
+    const Outcome o = runCut(c, mesh.get());
+    INFO("removed " << o.removed << " plate " << plate.removed << " expected " << o.expected);
+    CHECK(o.last.substeps == plate.last.substeps);
+    CHECK(std::abs(o.removed / o.expected - 1.0) < 0.01);
+    CHECK(std::abs(o.removed / plate.removed - 1.0) < 1e-3);
+  }
+}
+
+TEST_CASE("an L-shaped tool of 1 cm plates removes the same volume at 0.2 dx and 0.05 dx per step") {
+  // The 1 cm cutting plate plus a 1 cm floor reaching 0.6 m back from the edge (box 1 x 1 x
+  // 0.6 m), which sweeps sideways through the soil below the cut. Sub-steps sized by its box
+  // took one sub-step of 0.2 dx per step, and the floor passed vertices without containing
+  // them: 6.4 % less removed than at 0.05 dx per step.
+  const std::string path = "/tmp/terracut_test_carve_l_tool.obj";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    REQUIRE(f != nullptr);
+    std::fputs(
+        "v -0.5 0 0\nv -0.5 1 0\nv -0.5 1 -0.01\nv -0.5 0.01 -0.01\nv -0.5 0.01 -0.6\nv -0.5 0 -0.6\n"
+        "v 0.5 0 0\nv 0.5 1 0\nv 0.5 1 -0.01\nv 0.5 0.01 -0.01\nv 0.5 0.01 -0.6\nv 0.5 0 -0.6\n"
+        "f 4 1 2 3\nf 7 10 9 8\nf 6 1 4 5\nf 7 12 11 10\nf 1 7 8 2\nf 2 8 9 3\nf 3 9 10 4\n"
+        "f 4 10 11 5\nf 5 11 12 6\nf 6 12 7 1\n",
+        f);
+    std::fclose(f);
+  }
+  auto tool = makeMeshTool(path);
+  std::remove(path.c_str());
+  CHECK(tool->thinnest() == doctest::Approx(0.01).scale(0).epsilon(1e-9));
+  Cut c;
+  c.dx = 0.1;
+  c.thickness = 0.01;
+  c.L = 0.4;
+  c.step = 0.02;
+  const Outcome coarse = runCut(c, tool.get());
+  c.step = 0.005;
+  const Outcome fine = runCut(c, tool.get());
+  INFO("removed at 0.2 dx per step " << coarse.removed << ", at 0.05 dx " << fine.removed);
+  CHECK(coarse.last.substeps >= 4);  // 0.02 m in sub-steps of at most half the 1 cm wall
+  CHECK(fine.removed > coarse.expected);  // the floor's sweep comes on top of the lip's
+  CHECK(std::abs(coarse.removed / fine.removed - 1.0) < 2e-3);
 }
 
 TEST_CASE("removed volume does not depend on the step length (0.2 dx, 1/60 m, 4 dx per step)") {
