@@ -812,10 +812,12 @@ SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::ve
       const SurfaceSample& s = samples_[size_t(sid)];
       const Vec3 r = s.position - mid;
       const double w = std::exp(-std::max(0.0, s.distance) / window.decay);
+      const double facing = facingWeight(s.normal.dot(frame_->up));
       acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
               Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)),
-              w * edgeWeight(index, cell(id).s, cell(id).distance, window), w);
+              w * facing * edgeWeight(index, cell(id).s, cell(id).distance, window), w);
       if (sample_ids) sample_ids->push_back(sid);
+      if (facing == 0.0) continue;  // an underside: the march does not go on through it
     }
     forEachNeighbour(id, [&](int nid, Cell& nc) {
       if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_) ||
@@ -896,6 +898,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       const int sid = sampleOf(id);
       const SurfaceSample& smp = samples_[size_t(sid)];
       const Vec2 normal(smp.normal.dot(frame_->h_axis), smp.normal.dot(frame_->up));
+      const double facing = facingWeight(normal.y());
       const double dist = std::max(0.0, smp.distance);
       const double cs = c.s, cd = c.distance;
       double last_decay = -1.0, w = 0.0;  // neighbouring slices mostly share a decay: one exp()
@@ -909,10 +912,11 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
           w = std::exp(-dist / window.decay);
         }
         accumulate(shared_acc_[q], Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
-                   w * edgeWeightAt(mid_s_[q], cs, cd, window), w);
+                   w * facing * edgeWeightAt(mid_s_[q], cs, cd, window), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
         return false;
       });
+      if (facing == 0.0) continue;  // an underside: the march does not go on through it
     }
     forEachNeighbour(id, [&](int nid, Cell& nc) {
       if (nc.visit == visit || !(nc.flags & kMarchable) || !wanted(nc)) return;

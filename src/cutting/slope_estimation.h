@@ -25,8 +25,12 @@
 //    out every cell the plane cuts (the carved tool face); the second every cell with a corner
 //    in the band the carve rewrote (|f_t| < dx), whose crossings are rounded towards the tool.
 //    Cells nearer than that are still marched through (they connect the seeds to the ground).
+//    A sampled cell that faces down by 30 deg or more below the horizontal (facingWeight 0:
+//    the underside of an overhang or of a slab over a void) is a dead end: the march does not
+//    go on through it (docs/slope_estimation.md section 4).
 // 4. Fit: weighted total least squares (weighted PCA) in the slice's (h, u) coordinates,
-//    weights exp(-distance to the tool plane / window.decay), so vertical faces work.
+//    weights exp(-distance to the tool plane / window.decay) times the edge factors
+//    (edgeWeight) and facingWeight(normal . up), so vertical faces work.
 //    The line is oriented by the samples' SDF gradients: its up normal points to the air side,
 //    so a vertical face with soil in +h has alpha = +90 deg.
 // 5. Intersection with the tool line (the tool plane in the slice), see intersectToolLine.
@@ -51,6 +55,12 @@
 #include "levelset/sparse_grid.h"
 
 namespace terracut {
+
+/// Weight factor of a surface sample whose unit normal has the component `up` along the
+/// slice's up axis: 1 for a surface facing up or sideways (up >= 0), falling linearly to 0 at
+/// up = -1/2 (facing 30 deg below the horizontal). The underside of an overhang or of a slab
+/// over a void is not the free surface the wedge rises through.
+inline double facingWeight(double up) { return up >= 0.0 ? 1.0 : std::max(0.0, 1.0 + 2.0 * up); }
 
 /// The fixed window's march stops at this many decay lengths even when cutting.slope_march is
 /// longer (fixedWindow()).

@@ -229,6 +229,37 @@ TEST_CASE("plates a tenth of dx thick and thinner find their edge in every step:
   }
 }
 
+TEST_CASE("a thin plate whose lower part hangs in a slot under the soil: the walk stops where the soil in front ends") {
+  // Soil 0.2 m thick (z in [-0.2, 0]) over a slot of air down to z = -0.8; a 1 cm plate at
+  // 60 deg (thin at dx 0.05) with its edge at z = -0.6 cuts the soil layer only. Its P_t lie
+  // in the layer; the walk for thin tools may go past two cells, but only while the soil in
+  // front of the face goes on: at most two cells below the layer, never to the edge, where
+  // the depth would be 0.6 m.
+  const double dx = 0.05;
+  PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -1.0, -1.0), Vec3(2.5, 1.0, 0.6), dx, 1.0, 1.2, 0.01);
+  auto slot = makeBoxTool(Vec3(-0.9, -0.9, -0.8), Vec3(2.4, 0.9, -0.2));
+  carve(*cut.grid, *slot, Pose{}, Pose{}, cut.options);
+  cut.place(platePose(deg(60), Vec3(0, 0, -0.6)));
+  SoilParams soil;
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  int active = 0;
+  for (int n = 0; n < 20; ++n) {
+    CAPTURE(n);
+    cut.move(Vec3(0.02, 0, 0), 1);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    checkFinite(r);
+    for (const SliceRecord& sl : r.slices) {
+      if (!sl.active) continue;
+      CAPTURE(sl.index);
+      ++active;
+      CHECK(sl.depth > 0.2 - dx);
+      CHECK(sl.depth < 0.2 + 2 * dx + dx / 4);
+    }
+  }
+  CHECK(active >= 100);
+}
+
 TEST_CASE("tool just touching the surface: the force falls continuously to 0") {
   const SoilParams soil;
   double previous = -1.0, first = 0.0, last = 0.0;
