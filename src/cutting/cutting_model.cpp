@@ -98,29 +98,52 @@ double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // of two cells ended 0.48 dx short: depth 0.259 m instead of 0.300, the step's force 2.6 %
 // low). With `thin` and `grid` the walk may go on past two cells, to the tool's whole length
 // (its local box's diagonal), while the soil in front of the face goes on too (the grid value
-// 0.5 dx in front of the plane negative): a tool whose lower part hangs in a trench touches
-// soil only above it. The first two cells are walked as before.
+// a cell in front of the plane negative). The first two cells are walked as before; for every
+// tool the walk's end is then checked for soil in front (below): a tool whose lower part
+// hangs in a void touches soil only above it.
 double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
                  const Vec3& normal, double dx, bool thin, const SparseGrid* grid = nullptr) {
   // just inside the face: the SDF is negative there
   const double inset = thin ? thinInset(tool, pose, start, normal, dx) : 0.1 * dx;
   const bool far = thin && grid;
   const double near_limit = 2.0 * dx;
+  // Soil a cell in front of the face at the walk's point t. Outside the grid the ground is
+  // unknown (docs/slope_estimation.md section 4): it does not end the walk.
+  auto soil = [&](double t) {
+    const Vec3 q = start + t * down + dx * normal;
+    const Vec3 g = (q - grid->origin()) / dx;
+    const Vec3 hi = (grid->dims() - Vec3i::Ones()).cast<double>();
+    if (!(g.array() >= 0.0).all() || !(g.array() <= hi.array()).all()) return true;
+    return gridValueTrilinear(*grid, q) < 0.0;
+  };
   auto inside = [&](double t) {
     const Vec3 p = start + t * down;
     if (tool.sdf(pose.toLocal(p - inset * normal), nullptr) >= 0.0) return false;
-    return t <= near_limit || gridValueTrilinear(*grid, p + 0.5 * dx * normal) < 0.0;
+    return t <= near_limit || soil(t);
   };
   if (!inside(0.0)) return 0.0;
   const Aabb box = tool.localBounds();
   const double step = 0.125 * dx, limit = far ? std::max(near_limit, (box.hi - box.lo).norm()) : near_limit;
   double lo = 0.0;
   while (lo + step <= limit && inside(lo + step)) lo += step;
-  if (lo + step > limit) return lo;
-  double hi = lo + step;
-  for (int i = 0; i < 20; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (inside(mid) ? lo : hi) = mid;
+  if (lo + step <= limit) {
+    double hi = lo + step;
+    for (int i = 0; i < 20; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (inside(mid) ? lo : hi) = mid;
+    }
+  }
+  // The walk's end must have soil in front of it (checked once: in the common case the
+  // edge is in soil); else the tool's lower part hangs in a void, and the walk ends where
+  // the soil in front ends. Where the start has none in front either (a contact within a
+  // cell of the surface, where a cell's values do not resolve it), the walk stands.
+  if (grid && lo > 0.0 && !soil(lo) && soil(0.0)) {
+    double a = 0.0, b = lo;
+    for (int i = 0; i < 20; ++i) {
+      const double mid = 0.5 * (a + b);
+      (soil(mid) ? a : b) = mid;
+    }
+    lo = a;
   }
   return lo;
 }

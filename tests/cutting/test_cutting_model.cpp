@@ -231,10 +231,11 @@ TEST_CASE("plates a tenth of dx thick and thinner find their edge in every step:
 
 TEST_CASE("a thin plate whose lower part hangs in a slot under the soil: the walk stops where the soil in front ends") {
   // Soil 0.2 m thick (z in [-0.2, 0]) over a slot of air down to z = -0.8; a 1 cm plate at
-  // 60 deg (thin at dx 0.05) with its edge at z = -0.6 cuts the soil layer only. Its P_t lie
-  // in the layer; the walk for thin tools may go past two cells, but only while the soil in
-  // front of the face goes on: at most two cells below the layer, never to the edge, where
-  // the depth would be 0.6 m.
+  // 60 deg (thin at dx 0.05) with its edge at z = -0.6 cuts the soil layer only. The slope
+  // line is the layer's top (its underside faces down: facingWeight), and the tip walk from
+  // the lowest P_t ends where the soil in front of the face ends: the depth is the layer's,
+  // to a cell (without that check the walk's first two cells went into the void: 0.23-0.29
+  // m; the far walk of thin tools would reach the edge, 0.6 m).
   const double dx = 0.05;
   PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1.0, -1.0, -1.0), Vec3(2.5, 1.0, 0.6), dx, 1.0, 1.2, 0.01);
   auto slot = makeBoxTool(Vec3(-0.9, -0.9, -0.8), Vec3(2.4, 0.9, -0.2));
@@ -253,8 +254,7 @@ TEST_CASE("a thin plate whose lower part hangs in a slot under the soil: the wal
       if (!sl.active) continue;
       CAPTURE(sl.index);
       ++active;
-      CHECK(sl.depth > 0.2 - dx);
-      CHECK(sl.depth < 0.2 + 2 * dx + dx / 4);
+      CHECK(std::abs(sl.depth - 0.2) < dx);
     }
   }
   CHECK(active >= 100);
