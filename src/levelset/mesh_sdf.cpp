@@ -306,8 +306,16 @@ double MeshSdf::rayHit(const Vec3& origin, const Vec3& dir, double t_min, double
       }
       continue;
     }
-    stack[top++] = node.first;      // depth <= 49 keeps top < 128
-    stack[top++] = node.first + 1;
+    // The nearer child is popped first, so that `best` shrinks early.
+    const int l = node.first, r = node.first + 1;
+    const double tl = enter(nodes_[l], best), tr = enter(nodes_[r], best);
+    if (tl <= tr) {
+      if (std::isfinite(tr)) stack[top++] = r;  // depth <= 49 keeps top < 128
+      if (std::isfinite(tl)) stack[top++] = l;
+    } else {
+      if (std::isfinite(tl)) stack[top++] = l;
+      if (std::isfinite(tr)) stack[top++] = r;
+    }
   }
   return hit ? best : std::numeric_limits<double>::infinity();
 }

@@ -62,13 +62,13 @@ class BoxTool final : public ToolShape {
 double meshThinnest(const MeshSdf& sdf) {
   const Aabb b = sdf.bounds();
   double thinnest = (b.hi - b.lo).minCoeff();
-  const double diagonal = (b.hi - b.lo).norm();
-  const double t_min = 1e-9 * diagonal;  // past the triangle the ray starts on [m]
+  const double t_min = 1e-9 * (b.hi - b.lo).norm();  // past the triangle the ray starts on [m]
   const std::vector<Vec3>& v = sdf.vertices();
   for (const Eigen::Vector3i& t : sdf.triangles()) {
     const Vec3 &a = v[size_t(t[0])], &bb = v[size_t(t[1])], &c = v[size_t(t[2])];
     const Vec3 n = (bb - a).cross(c - a).normalized();  // outward (counter-clockwise seen from outside)
-    const double wall = sdf.rayHit((a + bb + c) / 3.0, -n, t_min, diagonal);
+    // Only a wall thinner than the thinnest so far matters: the ray stops there (fewer nodes).
+    const double wall = sdf.rayHit((a + bb + c) / 3.0, -n, t_min, thinnest);
     if (std::isfinite(wall)) thinnest = std::min(thinnest, wall);
   }
   return thinnest;

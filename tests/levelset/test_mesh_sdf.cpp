@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -205,6 +206,66 @@ TEST_CASE("mesh sdf: the BVH finds the same distance as brute force") {
     CAPTURE(p.transpose());
     CHECK(sdf.distance(p) == doctest::Approx(bruteDistance(v, t, p)).scale(0).epsilon(1e-14));
   }
+}
+
+// First hit of the ray o + t d, t in (t_min, t_max], by brute force: each triangle's plane,
+// then the hit point inside the triangle by the signs of three edge cross products (not the
+// barycentric solve of MeshSdf::rayHit).
+double bruteRay(const std::vector<Vec3>& v, const std::vector<Tri>& t, const Vec3& o, const Vec3& d,
+                double t_min, double t_max) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Tri& f : t) {
+    const Vec3 &a = v[f[0]], &b = v[f[1]], &c = v[f[2]];
+    const Vec3 n = (b - a).cross(c - a);
+    const double den = n.dot(d);
+    if (den == 0.0) continue;
+    const double s = n.dot(a - o) / den;
+    if (!(s > t_min && s <= t_max)) continue;
+    const Vec3 q = o + s * d;
+    const double e0 = (b - a).cross(q - a).dot(n), e1 = (c - b).cross(q - b).dot(n), e2 = (a - c).cross(q - c).dot(n);
+    if (e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0) best = std::min(best, s);
+  }
+  return best;
+}
+
+TEST_CASE("mesh sdf: ray hits on a box, through a shared edge, and against brute force on an ellipsoid") {
+  std::vector<Vec3> v;
+  std::vector<Tri> t;
+  boxMesh(Vec3::Zero(), Vec3::Ones(), v, t);
+  const MeshSdf box(v, t);
+  const double inf = std::numeric_limits<double>::infinity();
+  CHECK(box.rayHit(Vec3::Constant(0.5), Vec3::UnitX(), 1e-9, 10.0) == doctest::Approx(0.5).scale(0).epsilon(1e-15));
+  CHECK(box.rayHit(Vec3(0.2, 0.3, 0.5), Vec3(1, 1, 0).normalized(), 1e-9, 10.0) ==
+        doctest::Approx(0.7 * std::sqrt(2.0)).scale(0).epsilon(1e-14));
+  // (0.3, 0.3) lies on the diagonal that the two triangles of the face z = 0 share.
+  CHECK(box.rayHit(Vec3(0.3, 0.3, -1.0), Vec3::UnitZ(), 1e-9, 10.0) == doctest::Approx(1.0).scale(0).epsilon(1e-15));
+  CHECK(box.rayHit(Vec3(0.3, 0.3, -1.0), Vec3::UnitZ(), 1e-9, 0.9) == inf);  // beyond t_max
+  CHECK(box.rayHit(Vec3(2.0, 2.0, 2.0), Vec3::UnitX(), 1e-9, 10.0) == inf);  // misses
+  CHECK(box.rayHit(Vec3(0.5, 0.5, 0.0), -Vec3::UnitZ(), 1e-9, 10.0) == inf);  // leaves the face it starts on
+  CHECK(box.rayHit(Vec3(0.5, 0.5, 0.0), Vec3::UnitZ(), 1e-9, 10.0) == doctest::Approx(1.0).scale(0).epsilon(1e-15));
+  icosphere(3, v, t);
+  for (auto& p : v) p = p.cwiseProduct(Vec3(1.0, 0.6, 0.3));
+  const MeshSdf ellipsoid(v, t);
+  Rng rng{777};
+  int hits = 0;
+  for (int s = 0; s < 300; ++s) {
+    const Vec3 o(rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5));
+    // Aimed at a point of the ellipsoid's box: most rays hit, some pass its rim.
+    const Vec3 aim(rng.uniform(-1, 1), rng.uniform(-0.6, 0.6), rng.uniform(-0.3, 0.3));
+    const Vec3 d = (aim - o).normalized();
+    CAPTURE(o.transpose());
+    CAPTURE(d.transpose());
+    const double want = bruteRay(v, t, o, d, 1e-9, 5.0);
+    const double got = ellipsoid.rayHit(o, d, 1e-9, 5.0);
+    if (std::isfinite(want)) {
+      ++hits;
+      CHECK(got == doctest::Approx(want).scale(0).epsilon(1e-12));
+    } else {
+      CHECK(got == inf);
+    }
+  }
+  CHECK(hits > 150);
+  CHECK(hits < 300);
 }
 
 TEST_CASE("mesh sdf: concave edges of an L-shaped prism") {
