@@ -127,6 +127,13 @@ case("backwards", "The blade moves backwards (-x, away from its front face).",
      # Held since the approach gate of issue 12 (docs/wedge_physics.md): no force on a
      # retreating blade.
      )
+case("yawed", "The blade yawed 30 deg about the vertical (oblique cutting: the width axis 30 deg off y).",
+     {"tool": {"pose": {"width_axis": [0.5, 0.866, 0]}}})
+case("rolled", "The blade rolled 20 deg about its direction of travel (one side deeper).",
+     {"tool": {"pose": {"width_axis": [0, 0.94, 0.342]}}})
+case("vertical_blade", "A vertical blade (rake 90 deg).", {"tool": {"pose": {"normal": [1, 0, 0]}}})
+case("spinning", "The blade turns about the vertical at 3 rad/s while it cuts forward.",
+     {"tool": {"motion": {"angular_velocity": [0, 0, 3.0]}}})
 case("phi_0", "phi = 0: a frictionless soil (with cohesion, so that there is a force).",
      {"soil": {"phi_deg": 0, "c": 2000}})
 case("phi_60", "phi = 60 deg.", {"soil": {"phi_deg": 60}})
