@@ -11,6 +11,7 @@
 #include "core/lanes.h"
 #include "levelset/carve.h"
 #include "levelset/carve_helpers.h"
+#include "levelset/obj_tool.h"
 
 using namespace terracut;
 using namespace terracut::testing;
@@ -98,17 +99,10 @@ void checkSameResult(const CarveResult& y, const CarveResult& x) {
 
 /// The cube [-0.2, 0.2]^3 as a mesh tool, read from an OBJ file written to `path` (removed after).
 std::unique_ptr<ToolShape> cubeMeshTool(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  REQUIRE(f != nullptr);
-  std::fputs(
-      "v -0.2 -0.2 -0.2\nv 0.2 -0.2 -0.2\nv -0.2 0.2 -0.2\nv 0.2 0.2 -0.2\n"
-      "v -0.2 -0.2 0.2\nv 0.2 -0.2 0.2\nv -0.2 0.2 0.2\nv 0.2 0.2 0.2\n"
-      "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
-      f);
-  std::fclose(f);
-  auto mesh = makeMeshTool(path);
-  std::remove(path.c_str());
-  return mesh;
+  return objTool(path,
+                 "v -0.2 -0.2 -0.2\nv 0.2 -0.2 -0.2\nv -0.2 0.2 -0.2\nv 0.2 0.2 -0.2\n"
+                 "v -0.2 -0.2 0.2\nv 0.2 -0.2 0.2\nv -0.2 0.2 0.2\nv 0.2 0.2 0.2\n"
+                 "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n");
 }
 
 }  // namespace
@@ -174,20 +168,11 @@ TEST_CASE("an L-shaped tool of 1 cm plates removes the same volume at 0.2 dx and
   // 0.6 m), which sweeps sideways through the soil below the cut. Sub-steps sized by its box
   // took one sub-step of 0.2 dx per step, and the floor passed vertices without containing
   // them: 6.4 % less removed than at 0.05 dx per step.
-  const std::string path = "/tmp/terracut_test_carve_l_tool.obj";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    REQUIRE(f != nullptr);
-    std::fputs(
-        "v -0.5 0 0\nv -0.5 1 0\nv -0.5 1 -0.01\nv -0.5 0.01 -0.01\nv -0.5 0.01 -0.6\nv -0.5 0 -0.6\n"
-        "v 0.5 0 0\nv 0.5 1 0\nv 0.5 1 -0.01\nv 0.5 0.01 -0.01\nv 0.5 0.01 -0.6\nv 0.5 0 -0.6\n"
-        "f 4 1 2 3\nf 7 10 9 8\nf 6 1 4 5\nf 7 12 11 10\nf 1 7 8 2\nf 2 8 9 3\nf 3 9 10 4\n"
-        "f 4 10 11 5\nf 5 11 12 6\nf 6 12 7 1\n",
-        f);
-    std::fclose(f);
-  }
-  auto tool = makeMeshTool(path);
-  std::remove(path.c_str());
+  auto tool = objTool("/tmp/terracut_test_carve_l_tool.obj",
+                      "v -0.5 0 0\nv -0.5 1 0\nv -0.5 1 -0.01\nv -0.5 0.01 -0.01\nv -0.5 0.01 -0.6\nv -0.5 0 -0.6\n"
+                      "v 0.5 0 0\nv 0.5 1 0\nv 0.5 1 -0.01\nv 0.5 0.01 -0.01\nv 0.5 0.01 -0.6\nv 0.5 0 -0.6\n"
+                      "f 4 1 2 3\nf 7 10 9 8\nf 6 1 4 5\nf 7 12 11 10\nf 1 7 8 2\nf 2 8 9 3\nf 3 9 10 4\n"
+                      "f 4 10 11 5\nf 5 11 12 6\nf 6 12 7 1\n");
   CHECK(tool->thinnest() == doctest::Approx(0.01).scale(0).epsilon(1e-9));
   Cut c;
   c.dx = 0.1;

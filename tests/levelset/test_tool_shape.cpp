@@ -1,11 +1,11 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 #include "core/error.h"
 #include "core/types.h"
+#include "levelset/obj_tool.h"
 #include "levelset/tool_shape.h"
 
 using namespace terracut;
@@ -98,18 +98,7 @@ TEST_CASE("tool shapes reject bad input") {
 }
 
 TEST_CASE("mesh tool: a closed OBJ cube has the box's signed distance") {
-  const std::string path = "/tmp/terracut_test_tool_cube.obj";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    REQUIRE(f != nullptr);
-    // Unit cube [0,1]^3, quads counter-clockwise seen from outside.
-    std::fputs(
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n"
-        "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
-        f);
-    std::fclose(f);
-  }
-  auto mesh = makeMeshTool(path);
+  auto mesh = testing::objTool("/tmp/terracut_test_tool_cube.obj", testing::kUnitCubeObj);
   auto box = makeBoxTool(Vec3(0, 0, 0), Vec3(1, 1, 1));
   CHECK_FALSE(mesh->isBox());
   const Vec3 pts[] = {Vec3(0.5, 0.5, 0.5), Vec3(0.2, 0.6, 0.9), Vec3(1.5, 0.5, 0.5),
@@ -125,25 +114,14 @@ TEST_CASE("mesh tool: a closed OBJ cube has the box's signed distance") {
   std::vector<int> idx;
   mesh->triangles(v, idx);
   CHECK(idx.size() == 36);
-  std::remove(path.c_str());
 }
 
 TEST_CASE("thinnest wall: a box's smallest extent, a mesh's thinnest plate however thick its box") {
   CHECK(makePlateTool(1.0, 0.8, 0.03)->thinnest() == 0.03);
   CHECK(makeBoxTool(Vec3(0, 0, 0), Vec3(0.5, 0.2, 0.7))->thinnest() == 0.2);
   // The unit cube as a mesh: every ray from a face's centroid leaves through the opposite face.
-  const std::string path = "/tmp/terracut_test_tool_thinnest_cube.obj";
-  {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    REQUIRE(f != nullptr);
-    std::fputs(
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n"
-        "f 1 5 7 3\nf 2 4 8 6\nf 1 2 6 5\nf 3 7 8 4\nf 1 3 4 2\nf 5 6 8 7\n",
-        f);
-    std::fclose(f);
-  }
-  CHECK(makeMeshTool(path)->thinnest() == doctest::Approx(1.0).scale(0).epsilon(1e-12));
-  std::remove(path.c_str());
+  CHECK(testing::objTool("/tmp/terracut_test_tool_thinnest_cube.obj", testing::kUnitCubeObj)->thinnest() ==
+        doctest::Approx(1.0).scale(0).epsilon(1e-12));
   // 1 cm plates: a cutting plate and a top plate reaching 0.6 m back (box 1 x 1 x 0.6 m).
   auto bucket = makeMeshTool(std::string(TERRACUT_SOURCE_DIR) + "/experiments/hard/assets/thin_walled_tool.obj");
   const Aabb b = bucket->localBounds();
