@@ -77,8 +77,8 @@ double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // The lowest P_t lags the tool's real edge when the tool moves along its own line (the
 // vertices below the edge then lose no volume): walk from that point down the tool line, just
 // inside the tool's front face, while the point stays inside the tool (its SDF at the end
-// pose), and return how far the edge lies below [m], at most two cells (thin tools: below). 0 when the start is
-// not inside the tool (a P_t point of an earlier sub-step).
+// pose), and return how far the edge lies below [m], at most two cells (thin tools: below).
+// 0 when the start is not inside the tool (a P_t point of an earlier sub-step).
 // The walk runs `inset` = a tenth of a cell behind the plane through the start (the tool plane
 // fitted to P_t). With `thin` (thinTool, for the tip walk), where that point is not clearly
 // inside (its SDF above -inset / 100: the plate's back face lies there, or a plane fitted to a
