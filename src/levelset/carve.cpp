@@ -34,6 +34,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -97,8 +98,16 @@ int substepCount(const ToolShape& tool, const Pose& from, const Pose& to, double
   const double limit = std::min(options.max_substep_fraction * dx, 0.5 * thinnest);
   if (!(limit > 0.0)) throw Error("carve: the tool has an empty local bounding box");
   const double n = std::ceil(path / limit);
-  if (!std::isfinite(n) || n > 1.0e5)
-    throw Error("carve: the tool moves too far in one step (" + std::to_string(path) + " m)");
+  if (!std::isfinite(n) || n > 1.0e5) {
+    // Name what sets the sub-step: a tool a micrometre thin needs as many as one moving far.
+    char text[320];
+    std::snprintf(text, sizeof text,
+                  "carve: the tool moves %.6g m in one step, more than 10^5 sub-steps of %.3g m (the "
+                  "smaller of %.3g dx and half the tool's thinnest wall, %.3g m): shorten dt, or "
+                  "thicken the tool",
+                  path, limit, options.max_substep_fraction, thinnest);
+    throw Error(text);
+  }
   return std::max(1, int(n));
 }
 

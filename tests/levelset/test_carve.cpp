@@ -338,6 +338,24 @@ TEST_CASE("rotation: sub-steps bound the motion of the farthest corner") {
   CHECK_THROWS_AS(carve(grid, *box, a, b, opt), Error);
 }
 
+TEST_CASE("a step that needs more than 10^5 sub-steps is refused, naming the step's travel and the tool's thinnest wall") {
+  SparseGrid grid(Vec3(-1, -1, -1), Vec3(1, 1, 0.5), 0.05);
+  fillFlat(grid, 0.0);
+  Pose a, b;
+  b.position = Vec3(0.02, 0, 0);
+  // 2 cm in sub-steps of half a 1e-7 m wall: 4 10^5 of them.
+  auto foil = makePlateTool(1.0, 1.0, 1e-7);
+  CHECK_THROWS_WITH_AS(carve(grid, *foil, a, b, CarveOptions{}),
+                       doctest::Contains("half the tool's thinnest wall, 1e-07 m"), Error);
+  // 3 km in one step, sub-steps of dx/4.
+  b.position = Vec3(3000.0, 0, 0);
+  auto plate = makePlateTool(1.0, 1.0, 0.05);
+  CHECK_THROWS_WITH_AS(carve(grid, *plate, a, b, CarveOptions{}), doctest::Contains("moves 3000 m in one step"), Error);
+  // 2 cm with a 1 mm plate: 40 sub-steps, accepted.
+  b.position = Vec3(0.02, 0, 0);
+  CHECK(carve(grid, *makePlateTool(1.0, 1.0, 0.001), a, b, CarveOptions{}).substeps == 40);
+}
+
 TEST_CASE("mesh tools take the generic path and carve like the equivalent box") {
   auto mesh = cubeMeshTool("/tmp/terracut_test_carve_cube.obj");
   auto box = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
