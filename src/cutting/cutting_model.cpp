@@ -234,7 +234,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
   Vec3 refined_point = Vec3::Zero(), refined_normal = Vec3::Zero();
   bool refined = false;
   lanes().run([&] { res.plane = fitToolPlane(carve.removed, input.gravity, pose_normal, pose_width); },
-              [&] { refined = refineToolPlane(carve.removed, grid, pose_normal, refined_point, refined_normal); });
+              [&] { refined = refineToolPlane(carve.removed, grid.dx(), pose_normal, refined_point, refined_normal); });
   Vec3 plane_point = res.plane.point, plane_normal = res.plane.normal;
   if (!res.plane.valid) {
     plane_point = Vec3::Zero();

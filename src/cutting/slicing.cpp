@@ -40,8 +40,8 @@ Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& 
   return Vec3::UnitY();  // unreachable: UnitX and UnitY cannot both be parallel to g
 }
 
-bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid& grid,
-                     const Vec3& reference_normal, Vec3& point, Vec3& normal) {
+bool refineToolPlane(const std::vector<RemovedSample>& removed, double dx, const Vec3& reference_normal,
+                     Vec3& point, Vec3& normal) {
   const double rn = reference_normal.norm();
   if (!(rn > 0.0)) return false;
   const Vec3 n0 = reference_normal / rn;
@@ -57,8 +57,8 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid
     // face) has no direction to the tool: its o is noise and passed the 45 deg test at
     // random, tilting the flat cut's plane by 1e-5 rad (a sliver slice and depth errors
     // of 5e-5 m).
-    if (!(on > 1e-6 * grid.dx()) || o.dot(n0) < kCos45 * on) continue;
-    if (!(grid.get(r.vertex.x(), r.vertex.y(), r.vertex.z()) < 0.0f)) continue;
+    if (!(on > 1e-6 * dx) || o.dot(n0) < kCos45 * on) continue;
+    if (!(r.value < 0.0f)) continue;  // the vertex's grid value after the carve
     keep[q] = 1;
     c += r.tool_point;
     ++count;
@@ -78,7 +78,7 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid
   point = c;
   // The plane needs a spread (std dev) of a cell in a second direction: a shallow cut gives a
   // strip of points across the width, one or two vertices high, whose normal is noise.
-  if (count < 3 || !(std::sqrt(ev(1)) >= grid.dx())) {
+  if (count < 3 || !(std::sqrt(ev(1)) >= dx)) {
     normal = n0;
     return true;
   }

@@ -36,8 +36,8 @@ Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& 
                       bool* fallback = nullptr);
 
 /// Refine the least-squares tool plane (docs/model.md section 2 step 4) to the points P_t on the face that
-/// pushes the soil: a point is kept when its vertex is still soil after the carve (f < 0, so it
-/// lies outside the tool) and the offset from the point to the vertex is within 45 deg of
+/// pushes the soil: a point is kept when its vertex is still soil after the carve
+/// (RemovedSample::value < 0, so it lies outside the tool) and the offset from the point to the vertex is within 45 deg of
 /// `reference_normal` (the pose's front normal: the vertex is in front of that face).
 /// Vertices inside the tool (carved to air) take their closest point on whichever face is
 /// nearest, the back face of a plate thinner than dx included, and the plate's edge faces have
@@ -48,8 +48,8 @@ Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& 
 /// 3.5 dx high, e.g. a shallow cut: a strip of a few vertices plus the edge, whose fitted
 /// normal is noise). Returns false, leaving both unchanged, when
 /// no point is kept.
-bool refineToolPlane(const std::vector<RemovedSample>& removed, const SparseGrid& grid,
-                     const Vec3& reference_normal, Vec3& point, Vec3& normal);
+bool refineToolPlane(const std::vector<RemovedSample>& removed, double dx, const Vec3& reference_normal,
+                     Vec3& point, Vec3& normal);
 
 /// The frame shared by every slice of one step.
 struct SlicingFrame {

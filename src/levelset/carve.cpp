@@ -661,6 +661,7 @@ long collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRe
     if (!(dv > 0.0)) continue;
     RemovedSample rs;
     rs.vertex = Vec3i(t.i, t.j, t.k);
+    rs.value = t.f_now;  // written to the grid as well (applyCsg, redistance)
     rs.position = grid.position(t.i, t.j, t.k);
     // s_t: the tool's material point closest to the vertex at the sub-step that changed it,
     // carried to the step's end pose (where the cutting model evaluates the tool). Taken at

@@ -18,6 +18,11 @@ class Lanes;  // core/lanes.h
 /// One vertex that lost soil in a step.
 struct RemovedSample {
   Vec3i vertex;        ///< grid indices
+  /// The vertex's grid value after the carve (its CSG, then its re-distancing) [m]: what
+  /// grid.get(vertex) returns until the grid changes again. Kept here (it fills the padding
+  /// before `position`) so that the cutting model's refit need not read the grid, whose lines
+  /// the carve has just written on another core (docs/performance.md).
+  float value = 0.0f;
   Vec3 position;       ///< world position of the vertex [m]
   Vec3 tool_point;     ///< s_t, world [m]: the tool surface point closest to the vertex at the sub-step that changed it, at the step's end pose
   double volume;       ///< dV = V(f_old) - V(f_new) > 0 [m^3]

@@ -19,6 +19,7 @@ const Vec3 kG(0, 0, -9.81);
 RemovedSample pt(const Vec3& tool_point) {
   RemovedSample r;
   r.vertex = Vec3i::Zero();
+  r.value = -0.05f;  // soil after the carve
   r.position = tool_point;
   r.tool_point = tool_point;
   r.volume = 1e-6;
@@ -131,8 +132,6 @@ TEST_CASE("tool plane refit: a vertex on the tool's surface (|o| at round-off) d
   // of its point (o = vertex - P_t along n), plus one vertex on the plate's side face 0.03 m
   // behind the front face whose o is round-off (1e-17 m, here along x, which passes the
   // 45 deg test): it says nothing about which face pushes it and must not enter the fit.
-  SparseGrid grid(Vec3(-0.1, -0.1, -0.1), Vec3(0.1, 0.1, 0.1), 0.05);
-  grid.set(0, 0, 0, -0.05f);  // the vertex every sample refers to holds soil
   const Vec3 n = Vec3(std::sqrt(3.0) / 2.0, 0.0, 0.5);
   const Vec3 w(0, 1, 0), b = w.cross(n);
   std::vector<RemovedSample> removed;
@@ -146,7 +145,7 @@ TEST_CASE("tool plane refit: a vertex on the tool's surface (|o| at round-off) d
   side.position = side.tool_point + Vec3(1e-17, 0.0, 0.0);
   removed.push_back(side);
   Vec3 point = Vec3::Zero(), normal = Vec3::Zero();
-  REQUIRE(refineToolPlane(removed, grid, Vec3(0.866, 0, 0.5), point, normal));
+  REQUIRE(refineToolPlane(removed, 0.05, Vec3(0.866, 0, 0.5), point, normal));
   CHECK((normal - n).norm() < 1e-12);
   CHECK(std::abs(point.dot(n)) < 1e-12);
 }

@@ -92,7 +92,7 @@ void checkSameResult(const CarveResult& y, const CarveResult& x) {
   long differ = 0;
   for (size_t n = 0; n < x.removed.size(); ++n) {
     differ += x.removed[n].vertex != y.removed[n].vertex || x.removed[n].volume != y.removed[n].volume ||
-              x.removed[n].tool_point != y.removed[n].tool_point;
+              x.removed[n].tool_point != y.removed[n].tool_point || x.removed[n].value != y.removed[n].value;
   }
   CHECK(differ == 0);
 }
@@ -260,6 +260,29 @@ TEST_CASE("removed samples: unique vertices in (i, j, k) order with tool points 
     CHECK(std::abs(d) < c.step + 1e-9);
   }
   CHECK(sum == doctest::Approx(o.last.removed_volume).scale(0).epsilon(1e-12));
+}
+
+TEST_CASE("removed samples carry their vertex's grid value after the carve, re-distancing included") {
+  // A 1 cm plate (re-distancing rewrites the air vertices of its trench) and a 5 cm one.
+  for (double thickness : {0.01, 0.05}) {
+    CAPTURE(thickness);
+    Cut c;
+    c.thickness = thickness;
+    SparseGrid grid(Vec3(-0.8, -0.75, -0.8), Vec3(1.5, 0.75, 0.3), c.dx);
+    fillFlat(grid, c.h);
+    auto plate = makePlateTool(c.width, c.length, c.thickness);
+    int soil = 0, air = 0;
+    for (int s = 0; s < 6; ++s) {
+      const CarveResult r = carve(grid, *plate, platePose(c, 0.02 * s), platePose(c, 0.02 * (s + 1)), CarveOptions{});
+      REQUIRE(!r.removed.empty());
+      for (const RemovedSample& rs : r.removed) {
+        CHECK(rs.value == grid.get(rs.vertex.x(), rs.vertex.y(), rs.vertex.z()));
+        (rs.value < 0.0f ? soil : air) += 1;
+      }
+    }
+    CHECK(soil > 0);  // vertices in front of the face, still soil
+    CHECK(air > 0);   // vertices inside the swept plate, carved to air
+  }
 }
 
 TEST_CASE("fitToolPlane recovers the 60 deg plate's normal and width") {
