@@ -229,12 +229,31 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
   const Vec3 pose_normal = input.pose.dirToWorld(Vec3::UnitZ());
   const Vec3 pose_width = input.pose.dirToWorld(Vec3::UnitX());
   // The fit (the least-squares plane of P_t, logged) and its refinement from the pushing
-  // face's points read the removed samples and the grid only, not each other's results: one
-  // lane each.
+  // face's points read the removed samples only, not each other's results: one lane each.
+  // Where the refinement succeeds, the frame and the per-slice tool points follow from it
+  // alone (below), so its lane forms them too while the fit, the longer of the two, runs on
+  // the caller (docs/performance.md).
   Vec3 refined_point = Vec3::Zero(), refined_normal = Vec3::Zero();
   bool refined = false;
+  StepSlices st;
+  const double tool_point_window = 0.5 * (config_.slice_width + grid.dx());
   lanes().run([&] { res.plane = fitToolPlane(carve.removed, input.gravity, pose_normal, pose_width); },
-              [&] { refined = refineToolPlane(carve.removed, grid.dx(), pose_normal, refined_point, refined_normal); });
+              [&] {
+                refined = refineToolPlane(carve.removed, grid.dx(), pose_normal, refined_point, refined_normal);
+                if (!refined) return;
+                st.frame = makeSlicingFrame(refined_point, refined_normal, input.pose, input.gravity,
+                                            config_.slice_width, carve.removed);
+                st.tool_points = sliceToolPoints(st.frame, carve.removed, tool_point_window);
+              });
+  if (refined) {
+    const SlicingFrame& frame = st.frame;
+    res.plane_point = frame.plane_point;
+    res.plane_normal = frame.plane_normal;
+    res.width_axis = frame.width_axis;
+    res.width_fallback = frame.width_fallback;
+    st.tool_up2 = frame.dirTo2D(frame.tool_up);
+    return st;
+  }
   Vec3 plane_point = res.plane.point, plane_normal = res.plane.normal;
   if (!res.plane.valid) {
     plane_point = Vec3::Zero();
@@ -242,7 +261,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
     plane_point /= double(carve.removed.size());
     plane_normal = pose_normal;
   }
-  // No point in front of a pushing face (all P_t from vertices carved to air, or a tool
+  // Not refined: no point in front of a pushing face (all P_t from vertices carved to air, or a tool
   // moving along its face so that its edge does the cutting): the fit of edge and back-face
   // points is not the tool plane; the pose normal is, through the tool's front face. The
   // centroid of P_t lies inside the tool (tip- and back-face points), up to 3.7 cm behind
@@ -252,22 +271,14 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
   // offset times the normal's vertical part. So: from the front-most P_t along the normal,
   // walk with the tool's SDF to where the tool ends (the front face; a tip- or back-face
   // point lies up to the plate's thickness behind it).
-  if (refined) {
-    plane_point = refined_point;
-    plane_normal = refined_normal;
-  }
-  const bool fallback = !refined;
   const RemovedSample* front_most = nullptr;
-  if (fallback) {
-    plane_normal = pose_normal;
-    double front = -std::numeric_limits<double>::infinity();
-    for (const RemovedSample& r : carve.removed) {
-      const double f = (r.tool_point - plane_point).dot(plane_normal);
-      if (f > front) front = f, front_most = &r;
-    }
-    plane_point += front * plane_normal;
+  plane_normal = pose_normal;
+  double front = -std::numeric_limits<double>::infinity();
+  for (const RemovedSample& r : carve.removed) {
+    const double f = (r.tool_point - plane_point).dot(plane_normal);
+    if (f > front) front = f, front_most = &r;
   }
-  StepSlices st;
+  plane_point += front * plane_normal;
   st.frame = makeSlicingFrame(plane_point, plane_normal, input.pose, input.gravity, config_.slice_width,
                               carve.removed);
   if (front_most) {
@@ -285,7 +296,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
   res.plane_normal = frame.plane_normal;
   res.width_axis = frame.width_axis;
   res.width_fallback = frame.width_fallback;
-  st.tool_points = sliceToolPoints(frame, carve.removed, 0.5 * (config_.slice_width + grid.dx()));
+  st.tool_points = sliceToolPoints(frame, carve.removed, tool_point_window);
   st.tool_up2 = frame.dirTo2D(frame.tool_up);
   return st;
 }
