@@ -124,27 +124,22 @@ double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, con
   if (!inside(0.0)) return 0.0;
   const Aabb box = tool.localBounds();
   const double step = 0.125 * dx, limit = far ? std::max(near_limit, (box.hi - box.lo).norm()) : near_limit;
-  double lo = 0.0;
-  while (lo + step <= limit && inside(lo + step)) lo += step;
-  if (lo + step <= limit) {
-    double hi = lo + step;
+  // The last t in [lo, hi] where `holds` is true, given it holds at lo and not at hi (20 halvings).
+  auto lastTrue = [](double lo, double hi, auto&& holds) {
     for (int i = 0; i < 20; ++i) {
       const double mid = 0.5 * (lo + hi);
-      (inside(mid) ? lo : hi) = mid;
+      (holds(mid) ? lo : hi) = mid;
     }
-  }
+    return lo;
+  };
+  double lo = 0.0;
+  while (lo + step <= limit && inside(lo + step)) lo += step;
+  if (lo + step <= limit) lo = lastTrue(lo, lo + step, inside);
   // The walk's end must have soil in front of it (checked once: in the common case the
   // edge is in soil); else the tool's lower part hangs in a void, and the walk ends where
   // the soil in front ends. Where the start has none in front either (a contact within a
   // cell of the surface, where a cell's values do not resolve it), the walk stands.
-  if (grid && lo > 0.0 && !soil(lo) && soil(0.0)) {
-    double a = 0.0, b = lo;
-    for (int i = 0; i < 20; ++i) {
-      const double mid = 0.5 * (a + b);
-      (soil(mid) ? a : b) = mid;
-    }
-    lo = a;
-  }
+  if (grid && lo > 0.0 && !soil(lo) && soil(0.0)) lo = lastTrue(0.0, lo, soil);
   return lo;
 }
 
@@ -261,8 +256,8 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
     plane_point /= double(carve.removed.size());
     plane_normal = pose_normal;
   }
-  // Not refined: no point in front of a pushing face (all P_t from vertices carved to air, or a tool
-  // moving along its face so that its edge does the cutting): the fit of edge and back-face
+  // Not refined: no point in front of a pushing face (all P_t from vertices carved to air, or
+  // a tool moving along its face so that its edge does the cutting): the fit of edge and back-face
   // points is not the tool plane; the pose normal is, through the tool's front face. The
   // centroid of P_t lies inside the tool (tip- and back-face points), up to 3.7 cm behind
   // the 8 cm plate's front face in experiments/excavator_cut.json's first steps, which moved

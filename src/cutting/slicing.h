@@ -37,8 +37,9 @@ Vec3 slicingWidthAxis(const Vec3& tool_normal, const Vec3& gravity, const Vec3& 
 
 /// Refine the least-squares tool plane (docs/model.md section 2 step 4) to the points P_t on the face that
 /// pushes the soil: a point is kept when its vertex is still soil after the carve
-/// (RemovedSample::value < 0, so it lies outside the tool) and the offset from the point to the vertex is within 45 deg of
-/// `reference_normal` (the pose's front normal: the vertex is in front of that face).
+/// (RemovedSample::value < 0, so it lies outside the tool) and the offset from the point to
+/// the vertex is within 45 deg of `reference_normal` (the pose's front normal: the vertex is
+/// in front of that face). It reads no grid value (docs/performance.md).
 /// Vertices inside the tool (carved to air) take their closest point on whichever face is
 /// nearest, the back face of a plate thinner than dx included, and the plate's edge faces have
 /// offsets across the normal: both would tilt the plane, by about 2 deg for a 0.05 m plate at

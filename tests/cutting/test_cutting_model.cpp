@@ -260,6 +260,38 @@ TEST_CASE("a thin plate whose lower part hangs in a slot under the soil: the wal
   CHECK(active >= 100);
 }
 
+TEST_CASE("a plate cutting a shelf over air: the line is the shelf's top, the depth the shelf's") {
+  // The hard case overhang (experiments/hard/assets/overhang.obj): soil is a block x in [1, 4],
+  // z in [-1, 0] with a 0.3 m shelf over air at x in [0.5, 1]. A 5 cm plate at 60 deg, its
+  // edge at z = -0.5, cuts the shelf; its lower part hangs in the air below it. The march
+  // reaches the shelf's underside and, through it, the block's face below the shelf: with
+  // them in the line (no facing weight, no dead end) the slices were singular or clamped at
+  // 80 deg (peaks of 2.35 MN) or had no line at all; the tip walk's two cells into the air
+  // gave depths of 0.28-0.46 m. Now: the shelf's top (alpha 0) and its thickness, to a cell.
+  const double dx = 0.1;
+  const auto terrain = makeMeshTerrain(std::string(TERRACUT_SOURCE_DIR) + "/experiments/hard/assets/overhang.obj");
+  PlateCut cut(*terrain, Vec3(-1.0, -1.0, -1.0), Vec3(3.5, 1.0, 0.6), dx, 1.0, 1.0, 0.05);
+  cut.place(platePose(deg(60), Vec3(0, 0, -0.5)));
+  SoilParams soil;
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  int active_steps = 0;
+  for (int n = 0; n < 40; ++n) {
+    CAPTURE(n);
+    cut.move(Vec3(0.02, 0, 0), 1);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    checkFinite(r);
+    active_steps += r.slices_active > 0;
+    for (const SliceRecord& sl : r.slices) {
+      if (!sl.active) continue;
+      CAPTURE(sl.index);
+      CHECK(std::abs(sl.alpha) < 1e-6);
+      CHECK(std::abs(sl.depth - 0.3) < dx);
+    }
+  }
+  CHECK(active_steps >= 5);  // the plate meets the shelf at about x = 0.62 m (step 31)
+}
+
 TEST_CASE("tool just touching the surface: the force falls continuously to 0") {
   const SoilParams soil;
   double previous = -1.0, first = 0.0, last = 0.0;
