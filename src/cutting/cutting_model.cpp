@@ -344,6 +344,16 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
 // 1.8x longer, which the first window would cut off.
 std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double dx) const {
   const int n = st.frame.count();
+  std::vector<SliceWindow> windows = wedgeWindows(st, dx);
+  // The seeds' floor (docs/slope_estimation.md section 2, "The face below the lip"): the
+  // march starts from the cells of the carved face down to a cell below the slice's highest
+  // P_t, not from the whole face (and does not go down it: SlopeEstimator::begin).
+  for (int q = 0; q < n; ++q) windows[size_t(q)].face_floor = faceFloor(st.tool_points[size_t(q)], dx);
+  return windows;
+}
+
+std::vector<SliceWindow> CuttingModel::wedgeWindows(const StepSlices& st, double dx) const {
+  const int n = st.frame.count();
   if (config_.slope_window == SlopeWindowMode::Fixed) {
     return std::vector<SliceWindow>(size_t(n), fixedWindow(config_.slope_march, config_.slope_decay));
   }
@@ -474,7 +484,7 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
     if (k_lo > k_hi) return;
     SlopeEstimator& e = estimators_[size_t(lane)];
     e.begin(grid, frame, options);
-    e.seed(carve.removed, k_lo, k_hi);
+    e.seed(carve.removed, k_lo, k_hi, st.windows);
     e.marchShared(st.windows, false, k_lo, k_hi);
     for (int k = k_lo; k <= k_hi; ++k) sliceLine(k - frame.index_min, e);
   };

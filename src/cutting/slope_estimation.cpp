@@ -167,6 +167,7 @@ struct NeighbourTable {
   std::array<uint8_t, 256> count{};
   std::array<std::array<std::array<int8_t, 3>, 18>, 256> offset{};
   std::array<std::array<int16_t, 18>, 256> delta{};  ///< the offset as a page-local index step
+  std::array<std::array<uint8_t, 18>, 256> code{};   ///< the offset's code (d + 1) . (1, 3, 9)
   /// The directions the offsets step in: bit 2a for -1 along axis a, bit 2a + 1 for +1.
   std::array<uint8_t, 256> directions{};
   explicit NeighbourTable(bool faces_only) {
@@ -194,6 +195,7 @@ struct NeighbourTable {
             if (seen[size_t(code)]) continue;
             seen[size_t(code)] = true;
             delta[size_t(mask)][size_t(n)] = int16_t(d[0] + 8 * d[1] + 64 * d[2]);
+            this->code[size_t(mask)][size_t(n)] = uint8_t(code);
             for (int ax = 0; ax < 3; ++ax) {
               if (d[size_t(ax)] != 0) directions[size_t(mask)] |= uint8_t(1 << (2 * ax + (d[size_t(ax)] > 0)));
             }
@@ -205,6 +207,23 @@ struct NeighbourTable {
     }
   }
 };
+/// Per marching-cubes corner mask, the direction from its soil corners to its air corners
+/// (unit; zero when they balance): the side its surface faces, to within the cell.
+struct MaskNormals {
+  std::array<Vec3, 256> n;
+  MaskNormals() {
+    for (int mask = 0; mask < 256; ++mask) {
+      Vec3 m = Vec3::Zero();
+      for (int q = 0; q < 8; ++q) {
+        const Vec3 o((q & 1) - 0.5, ((q >> 1) & 1) - 0.5, ((q >> 2) & 1) - 0.5);
+        m += ((mask >> q) & 1) ? Vec3(-o) : o;
+      }
+      const double norm = m.norm();
+      n[size_t(mask)] = norm > 1e-12 ? Vec3(m / norm) : Vec3(Vec3::Zero());
+    }
+  }
+};
+const MaskNormals kMaskNormal;
 // At namespace scope, built when the library loads: a function-local static costs a guard
 // check per call, and the march asks once per visited cell.
 const NeighbourTable kFaceTable(true), kEdgeTable(false);
@@ -252,6 +271,15 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
   faces_only_ = !all_edge_neighbours_ && 2.0 * half_window_ >= std::sqrt(2.0) * dx;  // see NeighbourTable
   march_margin_ = 0.5 * dx * frame.plane_normal.lpNorm<1>();
   sample_margin_ = march_margin_ + dx;
+  // A step between two cells too near the tool plane to be sampled goes down the face when it
+  // goes down the tool line b and not away from the plane (docs/slope_estimation.md section 2,
+  // "The face below the lip"); 1e-6 of the step keeps round-off in n_t and b from deciding.
+  for (int code = 0; code < 27; ++code) {
+    const Vec3 o(double(code % 3 - 1), double((code / 3) % 3 - 1), double(code / 9 - 1));
+    const double length = o.norm(), tol = 1e-6 * length;
+    descends_[size_t(code)] = !whole_face_ && o.dot(frame.tool_up) < -tol && o.dot(frame.plane_normal) <= tol;
+  }
+  for (int mask = 0; mask < 256; ++mask) faces_tool_[size_t(mask)] = kMaskNormal.n[size_t(mask)].dot(frame.plane_normal) < -0.5;
   ++step_;
   touched_ = 0;
   samples_.clear();
@@ -538,9 +566,8 @@ int SlopeEstimator::cellId(int i, int j, int k) {
   return page * kPageCells + local;
 }
 
-int SlopeEstimator::sampleOf(int cell_id) {
+const SlopeEstimator::Slot& SlopeEstimator::slotOf(int cell_id) {
   Cell& c = cell(cell_id);
-  if (c.sample >= 0) return c.sample;
   const Page& page = pages_[size_t(cell_id / kPageCells)];
   const int local = cell_id % kPageCells;
   const Vec3i q(page.block.x() * kPage + (local & 7), page.block.y() * kPage + ((local >> 3) & 7),
@@ -570,6 +597,13 @@ int SlopeEstimator::sampleOf(int cell_id) {
     slot.normal = gn > 0.0 ? Vec3(grad / gn) : Vec3(Vec3::Zero());
     slot.valid = true;
   }
+  return slot;
+}
+
+int SlopeEstimator::sampleOf(int cell_id) {
+  Cell& c = cell(cell_id);
+  if (c.sample >= 0) return c.sample;
+  const Slot& slot = slotOf(cell_id);
   SurfaceSample s;
   s.position = slot.position;
   s.normal = slot.normal;
@@ -581,6 +615,34 @@ int SlopeEstimator::sampleOf(int cell_id) {
 
 void SlopeEstimator::seed(const std::vector<RemovedSample>& removed) {
   seed(removed, frame_->index_min, frame_->index_max);
+}
+
+void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi) {
+  seed_floor_.clear();
+  seedCells(removed, k_lo, k_hi);
+}
+
+void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi,
+                          const std::vector<SliceWindow>& windows) {
+  // Per slice, the lowest face floor of the slices whose strips can hold a cell around a
+  // vertex in it (a cell's s lies within dx sqrt(3) / 2 of its vertex's; the strips reach
+  // half_window_ from their mid-planes): a vertex's cells below it are not seeded.
+  const int n = frame_->count();
+  const double ws = frame_->slice_width, reach = half_window_ + grid_->dx();
+  const int spread = int(std::ceil(reach / ws)) + 1;
+  seed_floor_.assign(size_t(n), std::numeric_limits<double>::infinity());
+  for (int q = 0; q < n; ++q) {
+    const int k = frame_->index_min + q;
+    if (k < k_lo - spread || k > k_hi + spread) continue;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int m = std::max(k_lo, k - spread); m <= std::min(k_hi, k + spread); ++m) {
+      lowest = std::min(lowest, m - frame_->index_min < int(windows.size())
+                                    ? windows[size_t(m - frame_->index_min)].face_floor
+                                    : -std::numeric_limits<double>::infinity());
+    }
+    seed_floor_[size_t(q)] = lowest;
+  }
+  seedCells(removed, k_lo, k_hi);
 }
 
 namespace {
@@ -601,7 +663,7 @@ constexpr std::array<std::array<uint8_t, 9>, 8> seedCorners() {
 constexpr std::array<std::array<uint8_t, 9>, 8> kSeedCorners = seedCorners();
 }  // namespace
 
-void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi) {
+void SlopeEstimator::seedCells(const std::vector<RemovedSample>& removed, int k_lo, int k_hi) {
   // The 8 cells around a vertex have centres within dx sqrt(3) / 2 of it, so their s lies
   // within that of the vertex's; a cell is wanted only inside a strip of k_lo..k_hi widened
   // by half_window_ - w_s / 2 (marchShared's forSlices).
@@ -615,11 +677,13 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
   // are clearly outside that range (by more than 1e-9 m, far above the round-off of the two
   // forms) are not touched at all: about half of them lie behind the plane.
   const double dx = grid_->dx();
-  std::array<double, 8> corner_offset{};
+  std::array<double, 8> corner_offset{}, corner_t{};
   for (int q = 0; q < 8; ++q) {
     const Vec3 o((q & 1) - 0.5, ((q >> 1) & 1) - 0.5, ((q >> 2) & 1) - 0.5);
     corner_offset[size_t(q)] = dx * o.dot(frame_->plane_normal);
+    corner_t[size_t(q)] = dx * o.dot(frame_->tool_up);
   }
+  const bool floors = !seed_floor_.empty();
   constexpr double kSlack = 1e-9;  // [m]
   const Vec3i& d = grid_->dims();
   // A cell around vertex v is also a cell around its neighbours v - e_a along each axis a (the
@@ -650,6 +714,15 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
     }
     looked_[n] = 1;
     const double base = frame_->planeDistance(r.position);
+    // The face floor below which the vertex's cells that cannot be sampled are not marched
+    // (marchShared's wanted()); the exact test there decides, this one only skips cells
+    // clearly below it.
+    double floor = -std::numeric_limits<double>::infinity(), base_t = 0.0;
+    if (floors) {
+      const int k = std::clamp(frame_->sliceIndex(frame_->sCoordinate(r.position)), frame_->index_min, frame_->index_max);
+      floor = seed_floor_[size_t(k - frame_->index_min)];
+      base_t = (r.position - frame_->plane_point).dot(frame_->tool_up);
+    }
     const int vi = r.vertex.x(), vj = r.vertex.y(), vk = r.vertex.z();
     // Bit a of `skip`: the cells with offset 0 along axis a were seen from v - e_a.
     unsigned skip = 0;
@@ -669,6 +742,7 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
       const int q = corners[m];
       const double distance = base + corner_offset[size_t(q)];
       if (distance <= -march_margin_ - kSlack || distance > options_.march + kSlack) continue;
+      if (distance <= sample_margin_ - kSlack && base_t + corner_t[size_t(q)] < floor - kSlack) continue;
       const int ci = vi - 1 + (q & 1), cj = vj - 1 + ((q >> 1) & 1), ck = vk - 1 + ((q >> 2) & 1);
       int id;
       if (same_page) {
@@ -740,7 +814,7 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
         touch(nc, p, p.block.x() * kPage + (nlocal & 7), p.block.y() * kPage + ((nlocal >> 3) & 7),
               p.block.z() * kPage + (nlocal >> 6));
       }
-      visit(page * kPageCells + nlocal, nc);
+      visit(page * kPageCells + nlocal, nc, int(table.code[size_t(mask)][size_t(t)]));
     }
     return;
   }
@@ -782,7 +856,7 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
       nid = np * kPageCells + nlocal;
       ncell = &other;
     }
-    visit(nid, *ncell);
+    visit(nid, *ncell, int(table.code[size_t(mask)][size_t(t)]));
   }
 }
 
@@ -819,9 +893,10 @@ SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::ve
       if (sample_ids) sample_ids->push_back(sid);
       if (facing == 0.0) continue;  // an underside: the march does not go on through it
     }
-    forEachNeighbour(id, [&](int nid, Cell& nc) {
+    const bool face = !(cell(id).flags & kSampleable) && faces_tool_[cell(id).mask];
+    forEachNeighbour(id, [&](int nid, Cell& nc, int code) __attribute__((always_inline)) {
       if (nc.visit == visit || !(nc.flags & kMarchable) || !(std::abs(nc.s - mid_s) < half_window_) ||
-          !(nc.distance <= march)) {
+          !(nc.distance <= march) || (face && !(nc.flags & kSampleable) && descends_[size_t(code)])) {
         return;
       }
       nc.visit = visit;
@@ -895,11 +970,13 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
     const int id = queue_[head];
     const Cell& c = cell(id);  // cells never move (their pages own them)
     if (c.flags & kSampleable) {
-      const int sid = sampleOf(id);
-      const SurfaceSample& smp = samples_[size_t(sid)];
+      // The cell's sample: stored (samples_, sample()) only when the ids are recorded; the
+      // march visits each cell once, so nothing else reads it again this step.
+      const int sid = record ? sampleOf(id) : -1;
+      const Slot& smp = record ? slots_[size_t(cell(id).slot)] : slotOf(id);
       const Vec2 normal(smp.normal.dot(frame_->h_axis), smp.normal.dot(frame_->up));
       const double facing = facingWeight(normal.y());
-      const double dist = std::max(0.0, smp.distance);
+      const double dist = std::max(0.0, frame_->planeDistance(smp.position));
       const double cs = c.s, cd = c.distance;
       double last_decay = -1.0, w = 0.0;  // neighbouring slices mostly share a decay: one exp()
       forSlices(cs, cd, [&](int k) {
@@ -918,8 +995,12 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       });
       if (facing == 0.0) continue;  // an underside: the march does not go on through it
     }
-    forEachNeighbour(id, [&](int nid, Cell& nc) {
+    // A cell of the carved face: too near the tool plane to be sampled, its surface facing
+    // the tool.
+    const bool face = !(c.flags & kSampleable) && faces_tool_[c.mask];
+    forEachNeighbour(id, [&](int nid, Cell& nc, int code) __attribute__((always_inline)) {
       if (nc.visit == visit || !(nc.flags & kMarchable) || !wanted(nc)) return;
+      if (face && !(nc.flags & kSampleable) && descends_[size_t(code)]) return;  // not down the face
       nc.visit = visit;
       queue_.push_back(nid);
     });

@@ -2,7 +2,9 @@
 // docs/model.md section 2 step 6 and section 3).
 //
 // 1. Seeds: the surface cells (corner signs differ, marching-cubes mask not 0/255) among the
-//    8 cells around every vertex that lost volume this step (CarveResult::removed).
+//    8 cells around every vertex that lost volume this step (CarveResult::removed); in the
+//    slope phase only those of the carved face down to a cell below each slice's highest P_t
+//    (SliceWindow::face_floor, faceFloor: the face's top, where it meets the ground).
 // 2. March: breadth-first from the seeds to the cells sharing a sign-changing edge (the paper:
 //    "the vertices incident to such an edge have a negative and a positive signed distance
 //    value"), in a fixed neighbour order (through the face neighbours sharing such an edge,
@@ -24,7 +26,10 @@
 //    centre's distance to the tool plane exceeds dx (0.5 |n_t|_1 + 1). The first term keeps
 //    out every cell the plane cuts (the carved tool face); the second every cell with a corner
 //    in the band the carve rewrote (|f_t| < dx), whose crossings are rounded towards the tool.
-//    Cells nearer than that are still marched through (they connect the seeds to the ground).
+//    Cells nearer than that are still marched through (they connect the seeds to the ground),
+//    but not down the tool line from a cell whose surface faces the tool (the carved face):
+//    the march goes up the face to its lip and out onto the ground, not down the face, which
+//    has no sample (docs/slope_estimation.md section 2, "The face below the lip").
 //    A sampled cell that faces down by 30 deg or more below the horizontal (facingWeight 0:
 //    the underside of an overhang or of a slab over a void) is a dead end: the march does not
 //    go on through it (docs/slope_estimation.md section 4).
@@ -46,6 +51,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -75,7 +81,18 @@ struct SliceWindow {
   /// The weights fall linearly to 0 over the last `fade` of the march (cell centre distance
   /// from march - fade to march) [m]; 0: a hard end (the fixed window).
   double fade = 0.0;
+  /// The seeds' floor on the tool face [m, along the frame's tool line b from p_t]: seed()
+  /// with windows leaves out the cells too near the tool plane to be sampled (the carved face)
+  /// whose centre lies lower. -inf: the whole face (docs/slope_estimation.md section 2, "The
+  /// face below the lip").
+  double face_floor = -std::numeric_limits<double>::infinity();
 };
+
+/// SliceWindow::face_floor of a slice with tool points `tp`: a cell below its highest P_t
+/// (P_t stops up to a cell short of the surface, so the lip lies above), +inf without P_t.
+inline double faceFloor(const SliceToolPoints& tp, double dx) {
+  return tp.count > 0 ? tp.top_t - dx : std::numeric_limits<double>::infinity();
+}
 
 struct SlopeOptions {
   double decay = 0.5;         ///< default window's weight exp(-distance / decay) [m] (estimate(index))
@@ -207,6 +224,9 @@ class SlopeEstimator {
   /// skipped.
   void seed(const std::vector<RemovedSample>& removed);
   void seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi);
+  /// The same, leaving out cells that no window's face floor admits (windows[q] is the window
+  /// of slice index_min + q, as marchShared's): they would not be marched.
+  void seed(const std::vector<RemovedSample>& removed, int k_lo, int k_hi, const std::vector<SliceWindow>& windows);
   /// March slice `index` on its own from its seeds and fit its line, with the window
   /// (options.march, options.decay) or `window`. The visited sample ids are appended to
   /// `sample_ids` when non-null (see sample()). The reference for marchShared().
@@ -240,6 +260,9 @@ class SlopeEstimator {
   /// March through all 18 edge-sharing neighbours instead of the face neighbours (takes
   /// effect at the next begin()): the reference for the test that the two reach the same cells.
   void setAllEdgeNeighbours(bool all) { all_edge_neighbours_ = all; }
+  /// March down the carved face as well, as the march did before its face rule (takes effect
+  /// at the next begin()): the tests' reference.
+  void setWholeFace(bool whole) { whole_face_ = whole; }
 
  private:
   static constexpr int kPage = SparseGrid::kBlock;          ///< cells per page edge
@@ -299,6 +322,7 @@ class SlopeEstimator {
   /// unequal one is marked for recomputation. Clears kRecheck.
   inline void recheckSlot(Cell& c, const std::array<float, 8>& v);
   int sampleOf(int cell_id);
+  const Slot& slotOf(int cell_id);  ///< the cell's slot, its sample computed (a sampleable surface cell)
   bool inWindow(int index, double s) const;
   /// Weight factor of a sampleable cell whose centre lies `distance` from the tool plane:
   /// 0 at the sample margin, 1 one cell beyond it (docs/slope_estimation.md).
@@ -316,6 +340,7 @@ class SlopeEstimator {
   double half_window_ = 0.0;     ///< w_s/2 + dx/2 [m]
   bool faces_only_ = true;       ///< march through face neighbours only (slope_estimation.cpp, NeighbourTable)
   bool all_edge_neighbours_ = false;  ///< setAllEdgeNeighbours()
+  bool whole_face_ = false;           ///< setWholeFace()
   double march_margin_ = 0.0;    ///< 0.5 dx |n_t|_1: a cell whose centre is closer to the plane is cut by it [m]
   double sample_margin_ = 0.0;   ///< march_margin_ + dx [m]
   // Cache identity: the grid it was built from.
@@ -357,6 +382,14 @@ class SlopeEstimator {
   std::vector<SurfaceSample> samples_;
   std::vector<int> seeds_;       ///< marchable seed cells, first-seen order
   std::vector<uint8_t> looked_;  ///< seed(): per removed vertex, whether its cells were looked at
+  /// seed(): per slice of the frame, the lowest face floor of the lane's slices whose strips
+  /// can hold a cell around a vertex in it; empty: no floor.
+  std::vector<double> seed_floor_;
+  /// This step, per neighbour offset code (d + 1) . (1, 3, 9): whether a step between two
+  /// cells of the face band goes down the face (begin()); the march does not take it.
+  std::array<bool, 27> descends_{};
+  std::array<bool, 256> faces_tool_{};  ///< this step, per corner mask: its surface faces the tool (begin())
+  void seedCells(const std::vector<RemovedSample>& removed, int k_lo, int k_hi);
   /// Per slice index_min..index_max of the frame: its seeds (those in its window), in seeds_
   /// order, so a slice does not scan every seed of the blade. Built on the first estimate().
   std::vector<std::vector<int>> slice_seeds_;

@@ -341,6 +341,71 @@ TEST_CASE("the two lanes' half marches equal the per-slice march where they visi
   }
 }
 
+TEST_CASE("the march starts at the lip and does not go down the carved face: the whole face's samples, fewer cells") {
+  // The slope phase seeds only from the cells within a cell below each slice's highest P_t
+  // (faceFloor) and does not step down the tool line between cells of the face band whose
+  // surface faces the tool (docs/slope_estimation.md section 2, "The face below the lip").
+  // The reference seeds from every removed vertex and marches the whole face, as before.
+  // Plates 1.4 m deep (0.96 m at 30 deg) at rakes 30, 60, 90 and 100 deg (the last leans over the soil, so a step
+  // down its face moves away from it), on flat ground and on ground falling at 30 deg (the
+  // free surface at the lip goes down the tool line, and the march must follow it).
+  struct Ground {
+    std::string name;
+    std::unique_ptr<Terrain> terrain;
+    double height;  ///< of the ground at x = 0 [m]
+  };
+  std::vector<Ground> grounds;
+  grounds.push_back({"flat", makePlaneTerrain(0.013), 0.013});
+  grounds.push_back({"falling 30 deg", std::make_unique<Ramp>(-2.5, deg(30), -1.0), -2.5 * std::tan(deg(30))});
+  for (const Ground& g : grounds) {
+    for (const double rake_deg : {30.0, 60.0, 90.0, 100.0}) {
+      if (g.height < 0.0 && rake_deg < 45.0) continue;  // a plate along the falling ground: no wedge
+      CAPTURE(g.name);
+      CAPTURE(rake_deg);
+      PlateCut cut(*g.terrain, Vec3(-1.8, -0.5, g.height - 2.0), Vec3(2.2, 0.5, g.height + 1.0), kDx, 0.6, 2.4, 0.05);
+      const double depth = std::min(1.4, 0.8 * 2.4 * std::sin(deg(rake_deg)));  // the plate's top out of the ground
+      cut.place(platePose(deg(rake_deg), Vec3(0, 0, g.height - depth)));
+      cut.move(Vec3(0.05, 0, 0), 5);
+      const SlicingFrame f = frameOf(cut);
+      const std::vector<SliceToolPoints> tp = sliceToolPoints(f, cut.last.removed);
+      std::vector<SliceWindow> windows(size_t(f.count()), SliceWindow{1.0, 0.3});
+      SlopeOptions opt;
+      opt.march = 1.0;
+      SlopeEstimator whole(*cut.grid, f, opt), lip(*cut.grid, f, opt);
+      whole.setWholeFace(true);
+      whole.begin(*cut.grid, f, opt);
+      whole.seed(cut.last.removed);
+      whole.marchShared(windows, true);
+      for (int q = 0; q < f.count(); ++q) windows[size_t(q)].face_floor = faceFloor(tp[size_t(q)], kDx);
+      lip.seed(cut.last.removed, f.index_min, f.index_max, windows);
+      lip.marchShared(windows, true);
+      MESSAGE(g.name << ", rake " << rake_deg << " deg: seeds " << whole.seedCount() << " -> " << lip.seedCount()
+                     << ", cells " << whole.cellsEvaluated() << " -> " << lip.cellsEvaluated());
+      CHECK(lip.seedCount() * 4 < whole.seedCount());
+      CHECK(lip.cellsEvaluated() * 10 < whole.cellsEvaluated() * 7);
+      for (int k = f.index_min; k <= f.index_max; ++k) {
+        CAPTURE(k);
+        std::vector<std::array<double, 3>> p_whole, p_lip;
+        for (int id : whole.sharedSamples(k)) {
+          const Vec3& p = whole.sample(id).position;
+          p_whole.push_back({p.x(), p.y(), p.z()});
+        }
+        for (int id : lip.sharedSamples(k)) {
+          const Vec3& p = lip.sample(id).position;
+          p_lip.push_back({p.x(), p.y(), p.z()});
+        }
+        std::sort(p_whole.begin(), p_whole.end());
+        std::sort(p_lip.begin(), p_lip.end());
+        CHECK(p_whole.size() > 20);
+        CHECK(p_whole == p_lip);
+        const SlopeLine a = whole.line(k), b = lip.line(k);
+        CHECK((a.point - b.point).norm() < 1e-12);
+        CHECK((a.direction - b.direction).norm() < 1e-12);
+      }
+    }
+  }
+}
+
 TEST_CASE("the cell cache across steps, its recycled pages included, changes no line") {
   // An estimator kept across steps (cached cells; idle pages given to new blocks) against one
   // whose cache is dropped before every step: lines must be bit-identical. The plate cuts 1.2 m
