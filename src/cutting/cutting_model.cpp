@@ -386,14 +386,16 @@ std::vector<SliceWindow> CuttingModel::wedgeWindows(const StepSlices& st, double
 }
 
 // ---- the split of the slices between the two half marches (docs/performance.md "Threads") ---
-// A half's march costs about the cells of its windows, which grow with each window's march
-// length: the split balances the sums of window.march + one slice width per slice (the tool face's
-// cells) over the two halves. It is kept from the previous step while its imbalance stays
-// under a tenth of the total, so that it does not move with every small change of the windows
-// (each move changes which half marches the slices next to it, and on non-planar ground the
-// cells such a slice reaches, docs/slope_estimation.md section 2). It depends on the frame
-// and the windows only, never on the thread count.
-int balancedSplit(const std::vector<double>& cost, int index_min, int previous) {
+// A half's march costs about the samples of its slices: the split balances the sums over the
+// two halves of each slice's samples in its previous step (splitIndex; a slice without one
+// counts the cells of its window on flat ground). Window lengths alone left the dome's lanes
+// 1.2-1.3x apart: the side of the blade on the dome samples a steeper, larger surface per
+// metre of window. The split is kept from the previous step while its imbalance stays within
+// kSampleSplitKeep of the best one's, so that it does not move with every small change of the
+// counts (each move changes which half marches the slices next to it, and on non-planar
+// ground the cells such a slice reaches, docs/slope_estimation.md section 2). It depends on
+// the frame and the previous step's lines only, never on the thread count.
+int balancedSplit(const std::vector<double>& cost, int index_min, int previous, double keep) {
   const int n = int(cost.size());
   std::vector<double> before(static_cast<size_t>(n) + 1, 0.0);  // cost of slices index_min .. index_min + q - 1
   for (int q = 0; q < n; ++q) before[size_t(q) + 1] = before[size_t(q)] + cost[size_t(q)];
@@ -408,17 +410,24 @@ int balancedSplit(const std::vector<double>& cost, int index_min, int previous) 
     if (imbalance(k) < imbalance(best)) best = k;
   }
   if (n >= 2 && previous > index_min && previous <= index_max &&
-      imbalance(previous) <= imbalance(best) + kSplitKeep * total) {
+      imbalance(previous) <= imbalance(best) + keep * total) {
     best = previous;
   }
   return best;
 }
 
-int CuttingModel::splitIndex(const StepSlices& st) {
+int CuttingModel::splitIndex(const StepSlices& st, double dx) {
   const int n = st.frame.count();
   std::vector<double> cost(static_cast<size_t>(n));
-  for (int q = 0; q < n; ++q) cost[size_t(q)] = st.windows[size_t(q)].march + st.frame.slice_width;
-  previous_split_ = balancedSplit(cost, st.frame.index_min, previous_split_);
+  for (int q = 0; q < n; ++q) {
+    const auto it = previous_samples_.find(st.frame.index_min + q);
+    // Without a previous line: the samples of its window on flat ground, a cell per dx^2 of
+    // the strip (w_s + dx wide) up to the window's march.
+    cost[size_t(q)] = it != previous_samples_.end()
+                          ? double(it->second)
+                          : st.windows[size_t(q)].march * (st.frame.slice_width + dx) / (dx * dx);
+  }
+  previous_split_ = balancedSplit(cost, st.frame.index_min, previous_split_, kSampleSplitKeep);
   return previous_split_;
 }
 
@@ -435,7 +444,7 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   // One march per lane (slope_estimation.h): lane 0 the slices below k_split, lane 1 the rest,
   // each with its own estimator and cell cache. The split depends on the frame and the
   // windows only (splitIndex).
-  const int k_split = splitIndex(st);
+  const int k_split = splitIndex(st, grid.dx());
   st.geometry.assign(size_t(n), SliceGeometry{});
   // Per slice: the line of its lane's march, its intersection with the tool line and the
   // record (each slice writes its own). In the lane that marched it, right after the march:
@@ -489,6 +498,10 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
     for (int k = k_lo; k <= k_hi; ++k) sliceLine(k - frame.index_min, e);
   };
   lanes().run([&] { march(0, frame.index_min, k_split - 1); }, [&] { march(1, k_split, frame.index_max); });
+  previous_samples_.clear();
+  for (int q = 0; q < n; ++q) {
+    if (st.tool_points[size_t(q)].count > 0) previous_samples_[frame.index_min + q] = res.slices[size_t(q)].samples;
+  }
   res.cells_evaluated = 0;
   if (frame.index_min <= k_split - 1) res.cells_evaluated += estimators_[0].cellsEvaluated();
   if (k_split <= frame.index_max) res.cells_evaluated += estimators_[1].cellsEvaluated();

@@ -113,14 +113,17 @@ struct CuttingStepInput {
 /// Keeps what must persist between steps (each slice's previous beta).
 /// The split of a frame's slices between the two half marches of the slope phase
 /// (docs/performance.md "Threads"): `cost[q]` is slice index_min + q's share of the march
-/// (cutting_model.cpp: its window's march length plus one slice width). Returns the first
+/// (cutting_model.cpp: the samples of its previous step's line). Returns the first
 /// slice of the second half, k in [index_min, index_min + n - 1]: the one in
 /// index_min + 1 .. index_min + n - 1 whose two halves' cost sums differ least (ties: the
 /// middle, index_min + n / 2, then the lowest k), except that `previous` (the last step's
 /// split) is kept while it lies in that range and its imbalance exceeds the best one by at
-/// most kSplitKeep of the total. n = 1 gives index_min (the second half takes the slice).
+/// most `keep` of the total. n = 1 gives index_min (the second half takes the slice).
 inline constexpr double kSplitKeep = 0.1;  ///< [-] of the total cost
-int balancedSplit(const std::vector<double>& cost, int index_min, int previous);
+/// The keep fraction of the slope phase's split by samples (splitIndex): with a tenth the
+/// dome's split stayed where its halves' samples differed by a tenth.
+inline constexpr double kSampleSplitKeep = 0.05;
+int balancedSplit(const std::vector<double>& cost, int index_min, int previous, double keep = kSplitKeep);
 
 class CuttingModel {
  public:
@@ -140,7 +143,7 @@ class CuttingModel {
   std::vector<SliceWindow> sliceWindows(const StepSlices& st, double dx) const;
   std::vector<SliceWindow> wedgeWindows(const StepSlices& st, double dx) const;  ///< sliceWindows without the face floors
   void slopePhase(const SparseGrid& grid, const CarveResult& carve, StepSlices& st, CuttingResult& res);
-  int splitIndex(const StepSlices& st);  ///< first slice of the second half march
+  int splitIndex(const StepSlices& st, double dx);  ///< first slice of the second half march
   void feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res);
   void footprint(const StepSlices& st, const FeeResult& fr, int q, SliceRecord& rec);
 
@@ -149,6 +152,7 @@ class CuttingModel {
   const ToolShape* tool_;
   std::map<int, double> previous_beta_;  ///< [rad] per slice index
   std::map<int, double> previous_reach_; ///< wedge reach l sin rho of the slice's previous step [m] (slope window)
+  std::map<int, int> previous_samples_;  ///< samples of the slice's line in its previous step (the lanes' split)
   std::map<int, double> regular_beta_;   ///< last beta strictly inside its interval [rad] per slice index (footprints)
   /// One per lane, each marching one half of the frame's slices; reused between steps: each
   /// keeps its allocations and the grid-derived cell cache (results do not depend on it).
@@ -162,6 +166,7 @@ class CuttingModel {
   void reset() {
     previous_beta_.clear();
     previous_reach_.clear();
+    previous_samples_.clear();
     regular_beta_.clear();
     previous_split_ = std::numeric_limits<int>::min();
   }

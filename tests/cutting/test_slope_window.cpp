@@ -770,6 +770,10 @@ TEST_CASE("balancedSplit: the halves' costs balanced, the previous split kept wi
   CHECK(balancedSplit(even, 0, 9) == 9);
   CHECK(balancedSplit(even, 0, 12) == 10);
   CHECK(balancedSplit(even, 0, 8) == 10);
+  // The slope phase's keep of kSampleSplitKeep (a twentieth: 1 of 20): q = 11 is 2 off and
+  // replaced; with a keep of 0.1, q = 11 is kept.
+  CHECK(balancedSplit(even, 0, 11, kSampleSplitKeep) == 10);
+  CHECK(balancedSplit(even, 0, 11, 0.1) == 11);
   // A previous split outside index_min + 1 .. index_max (another frame) is not kept.
   CHECK(balancedSplit(even, 0, 0) == 10);
   CHECK(balancedSplit(even, 0, 20) == 10);
