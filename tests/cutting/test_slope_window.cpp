@@ -181,6 +181,16 @@ SlicingFrame frameOf(const PlateCut& cut) {
   return makeSlicingFrame(cut.pose.position, cut.pose.dirToWorld(Vec3::UnitZ()), cut.pose, Vec3(0, 0, -9.81), 0.1,
                           cut.last.removed);
 }
+/// The sample positions of a list of sample ids, sorted (ids differ between estimators).
+std::vector<std::array<double, 3>> positionsOf(const SlopeEstimator& est, const std::vector<int>& ids) {
+  std::vector<std::array<double, 3>> p;
+  for (int id : ids) {
+    const Vec3& x = est.sample(id).position;
+    p.push_back({x.x(), x.y(), x.z()});
+  }
+  std::sort(p.begin(), p.end());
+  return p;
+}
 /// Windows that differ from slice to slice, as the wedge window gives them (march <= 0.75 m).
 std::vector<SliceWindow> steppedWindows(int count) {
   std::vector<SliceWindow> windows;
@@ -315,18 +325,8 @@ TEST_CASE("the two lanes' half marches equal the per-slice march where they visi
       SlopeEstimator& half = k < k_split ? low : high;
       std::vector<int> own;
       const SlopeLine a = whole.estimate(k, windows[size_t(k - f.index_min)], &own);
-      // Sample ids are per estimator: compare the sample positions.
-      std::vector<std::array<double, 3>> p_own, p_half;
-      for (int id : own) {
-        const Vec3& p = whole.sample(id).position;
-        p_own.push_back({p.x(), p.y(), p.z()});
-      }
-      for (int id : half.sharedSamples(k)) {
-        const Vec3& p = half.sample(id).position;
-        p_half.push_back({p.x(), p.y(), p.z()});
-      }
-      std::sort(p_own.begin(), p_own.end());
-      std::sort(p_half.begin(), p_half.end());
+      const std::vector<std::array<double, 3>> p_own = positionsOf(whole, own),
+                                               p_half = positionsOf(half, half.sharedSamples(k));
       if (sc.same_everywhere) CHECK(p_own == p_half);
       if (p_own != p_half) continue;
       ++equal;
@@ -385,17 +385,8 @@ TEST_CASE("the march starts at the lip and does not go down the carved face: the
       CHECK(lip.cellsEvaluated() * 10 < whole.cellsEvaluated() * 7);
       for (int k = f.index_min; k <= f.index_max; ++k) {
         CAPTURE(k);
-        std::vector<std::array<double, 3>> p_whole, p_lip;
-        for (int id : whole.sharedSamples(k)) {
-          const Vec3& p = whole.sample(id).position;
-          p_whole.push_back({p.x(), p.y(), p.z()});
-        }
-        for (int id : lip.sharedSamples(k)) {
-          const Vec3& p = lip.sample(id).position;
-          p_lip.push_back({p.x(), p.y(), p.z()});
-        }
-        std::sort(p_whole.begin(), p_whole.end());
-        std::sort(p_lip.begin(), p_lip.end());
+        const std::vector<std::array<double, 3>> p_whole = positionsOf(whole, whole.sharedSamples(k)),
+                                                 p_lip = positionsOf(lip, lip.sharedSamples(k));
         CHECK(p_whole.size() > 20);
         CHECK(p_whole == p_lip);
         const SlopeLine a = whole.line(k), b = lip.line(k);
@@ -694,18 +685,6 @@ TEST_CASE("a flank falling at nearly phi: footprints stay within their window, t
   CHECK(curvature_checked > 80);
 }
 
-namespace {
-/// The sample positions of a list of sample ids, sorted (ids differ between estimators).
-std::vector<std::array<double, 3>> positionsOf(const SlopeEstimator& est, const std::vector<int>& ids) {
-  std::vector<std::array<double, 3>> p;
-  for (int id : ids) {
-    const Vec3& x = est.sample(id).position;
-    p.push_back({x.x(), x.y(), x.z()});
-  }
-  std::sort(p.begin(), p.end());
-  return p;
-}
-}  // namespace
 
 TEST_CASE("the march through face neighbours reaches the cells of the march through all 18 edge-sharing neighbours") {
   // docs/slope_estimation.md section 2: exact for one slice's own march (its region is convex);
