@@ -694,7 +694,11 @@ void SlopeEstimator::seedCells(const std::vector<RemovedSample>& removed, int k_
   // are skipped. The removed vertices come in (i, j, k) order, k fastest
   // (CarveResult::removed): v - e_z is the entry just before v, and v - e_y, v - e_x are found
   // by two cursors that only move forward. For a list in another order the cursors find fewer
-  // neighbours and fewer cells are skipped; the seeds are the same.
+  // neighbours and fewer cells are skipped; the seeds are the same. With face floors a cell
+  // that v - e_a dropped for its floor may pass the lower floor of a neighbour in another
+  // slice and is still skipped: a vertex's floor is the lowest of every slice whose strip can
+  // hold one of its cells, so a cell it drops lies below the floor of each slice that holds
+  // it, and is no seed that any slice wants (the seeds then may depend on the list's order).
   const size_t count = removed.size();
   looked_.assign(count, 0);
   auto before = [](const Vec3i& a, const Vec3i& b) {
