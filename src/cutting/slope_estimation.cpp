@@ -684,6 +684,8 @@ void SlopeEstimator::seedCells(const std::vector<RemovedSample>& removed, int k_
     corner_t[size_t(q)] = dx * o.dot(frame_->tool_up);
   }
   const bool floors = !seed_floor_.empty();
+  const double max_corner_offset = *std::max_element(corner_offset.begin(), corner_offset.end()),
+               max_corner_t = *std::max_element(corner_t.begin(), corner_t.end());
   constexpr double kSlack = 1e-9;  // [m]
   const Vec3i& d = grid_->dims();
   // A cell around vertex v is also a cell around its neighbours v - e_a along each axis a (the
@@ -712,20 +714,22 @@ void SlopeEstimator::seedCells(const std::vector<RemovedSample>& removed, int k_
   Vec3i previous(-2, -2, -2);
   for (size_t n = 0; n < count; ++n) {
     const RemovedSample& r = removed[n];
-    if (!all) {
-      const double s = frame_->sCoordinate(r.position);
-      if (s < s_lo || s > s_hi) continue;
-    }
+    const double s = (!all || floors) ? frame_->sCoordinate(r.position) : 0.0;
+    if (!all && (s < s_lo || s > s_hi)) continue;
     looked_[n] = 1;
     const double base = frame_->planeDistance(r.position);
-    // The face floor below which the vertex's cells that cannot be sampled are not marched
-    // (marchShared's wanted()); the exact test there decides, this one only skips cells
-    // clearly below it.
+    // The face floor below which the vertex's cells that cannot be sampled are not seeded.
     double floor = -std::numeric_limits<double>::infinity(), base_t = 0.0;
     if (floors) {
-      const int k = std::clamp(frame_->sliceIndex(frame_->sCoordinate(r.position)), frame_->index_min, frame_->index_max);
+      const int k = std::clamp(frame_->sliceIndex(s), frame_->index_min, frame_->index_max);
       floor = seed_floor_[size_t(k - frame_->index_min)];
       base_t = (r.position - frame_->plane_point).dot(frame_->tool_up);
+      // Every cell of the vertex below the floor and too near the plane to be sampled (the
+      // corner loop below would drop each of them): nothing to look at (most of a deep face).
+      if (base_t + max_corner_t < floor - kSlack && base + max_corner_offset <= sample_margin_ - kSlack) {
+        previous = r.vertex;
+        continue;
+      }
     }
     const int vi = r.vertex.x(), vj = r.vertex.y(), vk = r.vertex.z();
     // Bit a of `skip`: the cells with offset 0 along axis a were seen from v - e_a.
