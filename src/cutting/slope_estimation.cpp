@@ -986,7 +986,10 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       const double facing = facingWeight(normal.y());
       const double dist = std::max(0.0, frame_->planeDistance(smp.position));
       const double cs = c.s, cd = c.distance;
-      double last_decay = -1.0, w = 0.0;  // neighbouring slices mostly share a decay: one exp()
+      // One exp() per run of slices with one decay: the fixed window's slices share it; the
+      // wedge window's decays differ from slice to slice, and the experiments take an exp()
+      // for 92-98 % of their sums (counted, 2026-12-23).
+      double last_decay = -1.0, w = 0.0;
       forSlices(cs, cd, [&](int k) {
         // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
         const size_t q = size_t(k - k_min);
