@@ -442,8 +442,8 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   options.march = 0.0;
   for (const SliceWindow& w : st.windows) options.march = std::max(options.march, w.march);
   // One march per lane (slope_estimation.h): lane 0 the slices below k_split, lane 1 the rest,
-  // each with its own estimator and cell cache. The split depends on the frame and the
-  // windows only (splitIndex).
+  // each with its own estimator and cell cache. The split depends on the frame, the windows
+  // and the previous step's sample counts only, never on the thread count (splitIndex).
   const int k_split = splitIndex(st, grid.dx());
   st.geometry.assign(size_t(n), SliceGeometry{});
   // Per slice: the line of its lane's march, its intersection with the tool line and the
