@@ -346,9 +346,10 @@ TEST_CASE("the march starts at the lip and does not go down the carved face: the
   // (faceFloor) and does not step down the tool line between cells of the face band whose
   // surface faces the tool (docs/slope_estimation.md section 2, "The face below the lip").
   // The reference seeds from every removed vertex and marches the whole face, as before.
-  // Plates 1.4 m deep (0.96 m at 30 deg) at rakes 30, 60, 90 and 100 deg (the last leans over the soil, so a step
-  // down its face moves away from it), on flat ground and on ground falling at 30 deg (the
-  // free surface at the lip goes down the tool line, and the march must follow it).
+  // Plates 1.4 m deep (0.87 m at 30 deg) at rakes 30, 60, 90, 100 and 120 deg (the last two
+  // lean over the soil, so a step down their face moves away from it), on flat ground and on
+  // ground falling at 30 deg (the free surface at the lip goes down the tool line, and the
+  // march must follow it).
   struct Ground {
     std::string name;
     std::unique_ptr<Terrain> terrain;
@@ -358,12 +359,15 @@ TEST_CASE("the march starts at the lip and does not go down the carved face: the
   grounds.push_back({"flat", makePlaneTerrain(0.013), 0.013});
   grounds.push_back({"falling 30 deg", std::make_unique<Ramp>(-2.5, deg(30), -1.0), -2.5 * std::tan(deg(30))});
   for (const Ground& g : grounds) {
-    for (const double rake_deg : {30.0, 60.0, 90.0, 100.0}) {
+    for (const double rake_deg : {30.0, 60.0, 90.0, 100.0, 120.0}) {
       if (g.height < 0.0 && rake_deg < 45.0) continue;  // a plate along the falling ground: no wedge
       CAPTURE(g.name);
       CAPTURE(rake_deg);
       PlateCut cut(*g.terrain, Vec3(-1.8, -0.5, g.height - 2.0), Vec3(2.2, 0.5, g.height + 1.0), kDx, 0.6, 2.4, 0.05);
-      const double depth = std::min(1.4, 0.8 * 2.4 * std::sin(deg(rake_deg)));  // the plate's top out of the ground
+      // The plate's top out of the ground, and the lip (depth / tan(rake) behind the edge)
+      // inside the grid.
+      double depth = std::min(1.4, 0.8 * 2.4 * std::sin(deg(rake_deg)));
+      if (rake_deg < 90.0) depth = std::min(depth, 1.5 * std::tan(deg(rake_deg)));
       cut.place(platePose(deg(rake_deg), Vec3(0, 0, g.height - depth)));
       cut.move(Vec3(0.05, 0, 0), 5);
       const SlicingFrame f = frameOf(cut);
