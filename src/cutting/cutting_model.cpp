@@ -344,7 +344,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
 // 1.8x longer, which the first window would cut off.
 std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double dx) const {
   const int n = st.frame.count();
-  std::vector<SliceWindow> windows = wedgeWindows(st, dx);
+  std::vector<SliceWindow> windows = reachWindows(st, dx);
   // The seeds' floor (docs/slope_estimation.md section 2, "The face below the lip"): the
   // march starts from the cells of the carved face down to a cell below the slice's highest
   // P_t, not from the whole face (and does not go down it: SlopeEstimator::begin).
@@ -352,7 +352,7 @@ std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double
   return windows;
 }
 
-std::vector<SliceWindow> CuttingModel::wedgeWindows(const StepSlices& st, double dx) const {
+std::vector<SliceWindow> CuttingModel::reachWindows(const StepSlices& st, double dx) const {
   const int n = st.frame.count();
   if (config_.slope_window == SlopeWindowMode::Fixed) {
     return std::vector<SliceWindow>(size_t(n), fixedWindow(config_.slope_march, config_.slope_decay));

@@ -141,7 +141,9 @@ class CuttingModel {
   void toolPointsPhase(const SparseGrid& grid, const CuttingStepInput& input, StepSlices& st,
                        CuttingResult& res) const;
   std::vector<SliceWindow> sliceWindows(const StepSlices& st, double dx) const;
-  std::vector<SliceWindow> wedgeWindows(const StepSlices& st, double dx) const;  ///< sliceWindows without the face floors
+  /// Each slice's march and decay (the wedge window or the fixed one): sliceWindows without the
+  /// face floors.
+  std::vector<SliceWindow> reachWindows(const StepSlices& st, double dx) const;
   void slopePhase(const SparseGrid& grid, const CarveResult& carve, StepSlices& st, CuttingResult& res);
   int splitIndex(const StepSlices& st, double dx);  ///< first slice of the second half march
   void feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res);
