@@ -4,10 +4,10 @@
 // loop over items whose results do not depend on the lane that computes them. With one thread
 // both lanes run on the caller, one after the other; with two, lane 1 runs on a helper thread.
 // The split is fixed, never the thread count's, so results are bit-identical for 1 and 2
-// threads (tests/core/test_lanes.cpp, tests/sim/test_threads.cpp). The carve can run its CSG
-// and removed-sample passes in two lanes (CarveOptions::lanes; the step loop does not, being
-// faster in one): its lanes only read and the caller writes in single-pass order, so one lane
-// gives the same bits (src/levelset/carve.cpp, tests/levelset/test_carve.cpp).
+// threads (tests/core/test_lanes.cpp, tests/sim/test_threads.cpp). The carve runs in two lanes
+// of block columns (CarveOptions::lanes), each lane writing only its own blocks, and orders
+// what it returns as a single pass does, so one lane gives the same bits
+// (src/levelset/carve.cpp, tests/levelset/test_carve.cpp).
 #pragma once
 
 #include <atomic>

@@ -445,6 +445,9 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   // each with its own estimator and cell cache. The split depends on the frame, the windows
   // and the previous step's sample counts only, never on the thread count (splitIndex).
   const int k_split = splitIndex(st, grid.dx());
+  has_boundary_ = true;
+  boundary_point_ = frame.origin + (double(k_split) * frame.slice_width) * frame.width_axis;
+  boundary_normal_ = frame.width_axis;
   st.geometry.assign(size_t(n), SliceGeometry{});
   // Per slice: the line of its lane's march, its intersection with the tool line and the
   // record (each slice writes its own). In the lane that marched it, right after the march:

@@ -133,6 +133,15 @@ class CuttingModel {
   void setLanes(Lanes* lanes) { lanes_ = lanes; }
   CuttingResult evaluate(const SparseGrid& grid, const CarveResult& carve,
                          const CuttingStepInput& input);
+  /// The plane between the slope march's two lanes in the last step: a point on it [m] and
+  /// its normal, the width axis w (lane 0's slices on its negative side). False before a step
+  /// with slices. The step loop carves in two lanes split near it (CarveOptions::split_point).
+  bool laneBoundary(Vec3& point, Vec3& normal) const {
+    if (!has_boundary_) return false;
+    point = boundary_point_;
+    normal = boundary_normal_;
+    return true;
+  }
 
  private:
   struct StepSlices;  // the step's slicing frame and per-slice tool points (cutting_model.cpp)
@@ -161,6 +170,9 @@ class CuttingModel {
   std::array<SlopeEstimator, 2> estimators_;
   Lanes* lanes_ = nullptr;
   int previous_split_ = std::numeric_limits<int>::min();  ///< splitIndex() of the last step (min: none)
+  bool has_boundary_ = false;            ///< laneBoundary()
+  Vec3 boundary_point_ = Vec3::Zero();   ///< [m]
+  Vec3 boundary_normal_ = Vec3::Zero();
   mutable Lanes serial_;                 ///< lanes() when none is set: both lanes on the caller
   Lanes& lanes() const { return lanes_ ? *lanes_ : serial_; }
  public:
@@ -171,6 +183,7 @@ class CuttingModel {
     previous_samples_.clear();
     regular_beta_.clear();
     previous_split_ = std::numeric_limits<int>::min();
+    has_boundary_ = false;
   }
 };
 

@@ -22,13 +22,12 @@
 //     block column whose tool range starts above its highest block that is not uniform air
 //     at every sub-step (a lower bound from the run's two end columns, before any clipping).
 //  3. Re-distancing (see redistance() below), then dV = V(f_start) - V(f_final) per vertex.
-// With CarveOptions::lanes the CSG and the removed-sample pass run in two lanes that only read
-// the grid (the CSG by halves of the columns, the samples by halves of the vertex list); the
-// caller then writes the values, bumps the block versions and forms the samples' list and sum
-// in the order of a single pass, so the grid and the result are the same bit for bit
-// (tests/levelset/test_carve.cpp). The re-distancing runs as one lane: in two it took longer
-// than in one (docs/performance.md, "Small per-slice loops and the carve's lanes on two
-// threads").
+// With CarveOptions::lanes on two threads, each of two lanes carves, re-distances and samples
+// its own whole block columns (carveInLanes), and the block versions, the samples' list and
+// their volume sum follow in the order of a single pass, so the grid and the result are the
+// same bit for bit as from one lane (tests/levelset/test_carve.cpp; docs/performance.md,
+// "The carve in two lanes of block columns"). An earlier two-lane form, whose lanes only
+// read and whose caller wrote everything, was slower than one lane in the step loop.
 #include "levelset/carve.h"
 
 #include <algorithm>
@@ -242,8 +241,19 @@ std::array<Offset, 26> neighbourOffsets() {
 // the previous step, so recomputing it would only replace an exact old value on an untouched
 // inclined surface by the looser U; a vertex whose soil neighbour was carved away (a thin
 // plate leaves f ~ t/2 behind its back face, then removes the soil in front) is revisited.
-void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& region_lo, const Vec3i& region_hi,
-                const Vec3i& map_lo, const Vec3i& map_dims, const ChangeMap& changed_map) {
+// Scratch of one lane's re-distancing, kept across calls (explicit, not thread_local: with
+// one thread both lanes of the two-lane carve run on the caller, one after the other).
+struct RedistanceScratch {
+  std::vector<int32_t> start, order, sorted, next;
+  std::vector<int32_t> raised;  ///< touched indices whose value the pass raised, in bucket order
+  std::vector<size_t> raised_bucket;  ///< the bucket (block of the swept region) of each
+};
+
+// The pass (steps 1 and 2 below) over `touched`: reads the grid only, raises t.f_now (and
+// sets t.changed) of the vertices it re-distances, and lists them in bucket order.
+void redistanceCompute(const SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& region_lo,
+                       const Vec3i& region_hi, const Vec3i& map_lo, const Vec3i& map_dims,
+                       const ChangeMap& changed_map, RedistanceScratch& scratch) {
   static const std::array<Offset, 26> kOff = neighbourOffsets();
   const double dx = grid.dx();
   const float fdx = float(dx);
@@ -258,9 +268,12 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
     return (size_t(t.k / kB - blo.z()) * size_t(bn.y()) + size_t(t.j / kB - blo.y())) * size_t(bn.x()) +
            size_t(t.i / kB - blo.x());
   };
-  thread_local std::vector<int32_t> start, order;
+  std::vector<int32_t>& start = scratch.start;
+  std::vector<int32_t>& order = scratch.order;
   start.assign(size_t(bn.x()) * size_t(bn.y()) * size_t(bn.z()) + 1, 0);
   order.clear();
+  scratch.raised.clear();
+  scratch.raised_bucket.clear();
   for (size_t n = 0; n < touched.size(); ++n) {
     const Touched& t = touched[n];
     if (!(t.f_now > 0.0f) || !(t.f_now < fdx)) continue;
@@ -280,10 +293,10 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
   }
   if (order.empty()) return;
   for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
-  thread_local std::vector<int32_t> sorted;
+  std::vector<int32_t>& sorted = scratch.sorted;
   sorted.resize(order.size());
   {
-    thread_local std::vector<int32_t> next;
+    std::vector<int32_t>& next = scratch.next;
     next.assign(start.begin(), start.end() - 1);
     for (int32_t n : order) sorted[size_t(next[bucket(touched[size_t(n)])]++)] = n;
   }
@@ -309,8 +322,7 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
     len_dx[n] = kOff[n].len * dx;
     halo_offset[n] = kOff[n].halo_offset;
   }
-  thread_local std::vector<int32_t> raised;
-  raised.clear();
+  std::vector<int32_t>& raised = scratch.raised;
   {
     BlockHalo halo;
     for (size_t b = 0; b < buckets; ++b) {
@@ -357,24 +369,49 @@ void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& re
           t.changed = true;
           t.f_now = fn;
           raised.push_back(by_block[size_t(m)]);
+          scratch.raised_bucket.push_back(b);
         }
       }
     }
   }
-  // The writes: the list follows the bucket order, so blocks come one after another.
+}
+
+// The pass's writes: the list follows the bucket order, so blocks come one after another.
+// Each block's version is bumped once, after its values, when `bump` (the two-lane carve
+// bumps them itself, from redistanceBumps).
+void redistanceWrite(SparseGrid& grid, const std::vector<Touched>& touched, const RedistanceScratch& scratch,
+                     bool bump) {
   float* data = nullptr;
   Vec3i block(-1, -1, -1);
-  for (int32_t n : raised) {
+  for (const int32_t n : scratch.raised) {
     const Touched& t = touched[size_t(n)];
     const Vec3i b(t.i / kB, t.j / kB, t.k / kB);
     if (b != block) {
-      if (data) grid.touchBlock(block.x(), block.y(), block.z());
+      if (data && bump) grid.touchBlock(block.x(), block.y(), block.z());
       block = b;
       data = grid.denseBlock(b.x(), b.y(), b.z());  // dense already: 0 < f < dx
     }
     data[((t.k - b.z() * kB) * kB + (t.j - b.y() * kB)) * kB + (t.i - b.x() * kB)] = t.f_now;
   }
-  if (data) grid.touchBlock(block.x(), block.y(), block.z());
+  if (data && bump) grid.touchBlock(block.x(), block.y(), block.z());
+}
+
+// The blocks redistanceWrite bumps, with their buckets, in its order.
+void redistanceBumps(const std::vector<Touched>& touched, const RedistanceScratch& scratch,
+                     std::vector<std::pair<size_t, Vec3i>>& bumps) {
+  bumps.clear();
+  for (size_t r = 0; r < scratch.raised.size(); ++r) {
+    const Touched& t = touched[size_t(scratch.raised[r])];
+    const Vec3i b(t.i / kB, t.j / kB, t.k / kB);
+    if (bumps.empty() || bumps.back().second != b) bumps.emplace_back(scratch.raised_bucket[r], b);
+  }
+}
+
+void redistance(SparseGrid& grid, std::vector<Touched>& touched, const Vec3i& region_lo, const Vec3i& region_hi,
+                const Vec3i& map_lo, const Vec3i& map_dims, const ChangeMap& changed_map) {
+  thread_local RedistanceScratch scratch;
+  redistanceCompute(grid, touched, region_lo, region_hi, map_lo, map_dims, changed_map, scratch);
+  redistanceWrite(grid, touched, scratch, true);
 }
 
 }  // namespace
@@ -463,18 +500,18 @@ double nearestSubstep(const ToolShape& tool, bool box, const Aabb& lb, const std
 }
 
 /// Step 2 (CSG, Eq. 6) over the swept region: every vertex read and written once.
-// Step 2 on the columns j_lo..j_hi of the swept region (every i): reads the grid only, so the
-// two lanes of carve() can run it side by side. Appends each vertex the tool came within dx
-// of to out.touched, in (i, j, k) order, k fastest, with its value after the CSG (f_now),
-// and the end offset of each row i to out.row_end; applyCsg() then writes the values.
+// Step 2 on the columns (i_lo..i_hi) x (j_lo..j_hi) of the swept region: reads the grid only
+// (and only those columns' vertices). Appends each vertex the tool came within dx of to
+// out.touched, in (i, j, k) order, k fastest, with its value after the CSG (f_now), and the
+// end offset of each row i of the region to out.row_end (rows outside i_lo..i_hi are empty).
 struct CsgLane {
   std::vector<Touched> touched;
   std::vector<size_t> row_end;  ///< per i - ilo: touched.size() after row i
   long visited = 0;             ///< vertices whose tool SDF was evaluated
 };
 
-void csgColumns(const SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, int j_lo, int j_hi,
-                CsgLane& out) {
+void csgColumns(const SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, int i_lo, int i_hi, int j_lo,
+                int j_hi, CsgLane& out) {
   const double dx = grid.dx();
   const float fdx = float(dx);
   const Vec3& origin = grid.origin();
@@ -536,6 +573,10 @@ void csgColumns(const SparseGrid& grid, const ToolShape& tool, const SweptRegion
     return true;
   };
   for (int i = r.ilo.x(); i <= r.ihi.x(); ++i) {
+    if (i < i_lo || i > i_hi) {  // another lane's row: empty here
+      out.row_end.push_back(out.touched.size());
+      continue;
+    }
     const int bi = i / kB, li = i - bi * kB;
     if (bi != top_bi) {
       top_bi = bi;
@@ -602,28 +643,13 @@ void csgColumns(const SparseGrid& grid, const ToolShape& tool, const SweptRegion
   }
 }
 
-// Step 2's writes, in the order a single pass over the columns makes them: the lanes' vertices
-// merged row by row (lane 0's columns of row i, then lane 1's), each changed value stored,
-// and each block's version bumped once per column segment that wrote to it, as before the
-// pass was split. Every vertex is read once and written once, and no lane reads a value
-// another one writes, so the grid ends the same for any split.
-void applyCsg(SparseGrid& grid, const SweptRegion& r, CsgLane* lanes, int lane_count, bool track_changes,
-              const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map, std::vector<Touched>& touched,
-              CarveResult& result) {
+// Step 2's writes for the one-lane carve: each changed value stored, and each block's version
+// bumped once per column segment that wrote to it. The lane's list becomes `touched`.
+void applyCsg(SparseGrid& grid, CsgLane& lane, bool track_changes, const Vec3i& map_lo, const Vec3i& map_dims,
+              ChangeMap& changed_map, std::vector<Touched>& touched, CarveResult& result) {
   touched.clear();
-  if (lane_count == 1) {
-    touched.swap(lanes[0].touched);  // one lane: already in order
-  } else {
-    const int rows = r.ihi.x() - r.ilo.x() + 1;
-    for (int q = 0; q < rows; ++q) {
-      for (int l = 0; l < lane_count; ++l) {
-        const CsgLane& lane = lanes[l];
-        const size_t from = q == 0 ? 0 : lane.row_end[size_t(q - 1)], to = lane.row_end[size_t(q)];
-        touched.insert(touched.end(), lane.touched.begin() + std::ptrdiff_t(from), lane.touched.begin() + std::ptrdiff_t(to));
-      }
-    }
-  }
-  for (int l = 0; l < lane_count; ++l) result.vertices_visited += lanes[l].visited;
+  touched.swap(lane.touched);
+  result.vertices_visited += lane.visited;
   const size_t n = touched.size();
   for (size_t m = 0; m < n;) {
     const Touched& head = touched[m];
@@ -640,6 +666,78 @@ void applyCsg(SparseGrid& grid, const SweptRegion& r, CsgLane* lanes, int lane_c
     }
     if (data) grid.touchBlock(bi, bj, bk);
     m = e;
+  }
+}
+
+// One lane of the two-lane carve (carveInLanes): its columns of the swept region, whole block
+// columns, so that no block holds another lane's vertices. Its scratch persists from call to
+// call.
+struct CarveLane {
+  CsgLane csg;                          ///< the lane's touched vertices, (i, j, k) order, with row ends
+  /// The blocks of the written column segments, in order, with the count of consecutive
+  /// segments of each row in the same block (touchBlock(..., times)).
+  std::vector<std::pair<Vec3i, uint32_t>> csg_bumps;
+  std::vector<size_t> csg_bump_row_end; ///< per row i - ilo: csg_bumps.size() after it
+  std::vector<std::pair<size_t, size_t>> deferred;  ///< segments [from, to) in a block not yet dense
+  RedistanceScratch redistance;
+  std::vector<std::pair<size_t, Vec3i>> redistance_bumps;  ///< (bucket, block), bucket order
+  std::vector<RemovedSample> removed;   ///< the lane's samples, (i, j, k) order
+  std::vector<size_t> removed_row_end;  ///< per row: removed.size() after it
+  std::vector<double> volumes;          ///< removed[n].volume, compact (the caller sums them in order) [m^3]
+  long changed = 0;
+};
+
+// The changed values of one column segment touched[from, to) (one column's vertices in one
+// block) stored in its block (densified first if it is uniform), and marked changed.
+void writeSegment(SparseGrid& grid, const std::vector<Touched>& touched, size_t from, size_t to, bool track_changes,
+                  const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map) {
+  const int bi = touched[from].i / kB, bj = touched[from].j / kB, bk = touched[from].k / kB;
+  float* data = grid.denseBlock(bi, bj, bk);
+  for (size_t n = from; n < to; ++n) {
+    const Touched& t = touched[n];
+    if (!t.changed) continue;
+    data[((t.k - bk * kB) * kB + (t.j - bj * kB)) * kB + (t.i - bi * kB)] = t.f_now;
+    if (track_changes)
+      changed_map.mark((size_t(t.k - map_lo.z()) * map_dims.y() + (t.j - map_lo.y())) * map_dims.x() +
+                       (t.i - map_lo.x()));
+  }
+}
+
+// Step 2's writes within one lane: the changed values of the lane's column segments (a
+// segment: one column's vertices in one block) stored and marked, each written segment's
+// block listed for its version bump (carveInLanes bumps them in single-pass order after both
+// lanes). A segment in a block that is not dense yet is deferred: densifying allocates from the
+// grid's shared storage, so the caller does it between the lanes' passes.
+void writeCsgLane(SparseGrid& grid, const SweptRegion& r, bool track_changes, const Vec3i& map_lo,
+                  const Vec3i& map_dims, ChangeMap& changed_map, CarveLane& lane) {
+  const std::vector<Touched>& touched = lane.csg.touched;
+  lane.csg_bumps.clear();
+  lane.csg_bump_row_end.clear();
+  lane.deferred.clear();
+  const int rows = r.ihi.x() - r.ilo.x() + 1;
+  size_t m = 0;
+  for (int q = 0; q < rows; ++q) {
+    const size_t row_end = lane.csg.row_end[size_t(q)];
+    while (m < row_end) {
+      const Touched& head = touched[m];
+      const int bi = head.i / kB, bj = head.j / kB, bk = head.k / kB;
+      size_t e = m;
+      bool any = false;
+      while (e < row_end && touched[e].j == head.j && touched[e].k / kB == bk) any |= touched[e++].changed;
+      if (any) {
+        const Vec3i block(bi, bj, bk);
+        const size_t row_start = q == 0 ? 0 : lane.csg_bump_row_end[size_t(q - 1)];
+        if (lane.csg_bumps.size() > row_start && lane.csg_bumps.back().first == block) ++lane.csg_bumps.back().second;
+        else lane.csg_bumps.emplace_back(block, 1u);
+        if (grid.blockState(bi, bj, bk) != SparseGrid::BlockState::Dense) {
+          lane.deferred.emplace_back(m, e);
+        } else {
+          writeSegment(grid, touched, m, e, track_changes, map_lo, map_dims, changed_map);
+        }
+      }
+      m = e;
+    }
+    lane.csg_bump_row_end.push_back(lane.csg_bumps.size());
   }
 }
 
@@ -681,6 +779,165 @@ long collectRemoved(const SparseGrid& grid, const ToolShape& tool, const SweptRe
   return changed;
 }
 
+// Step 3 for one lane's touched list, row by row, with the row ends of its samples.
+void collectRemovedLane(const SparseGrid& grid, const ToolShape& tool, const SweptRegion& r, VolumeEstimator estimator,
+                        CarveLane& lane) {
+  lane.removed.clear();
+  lane.removed_row_end.clear();
+  lane.changed = 0;
+  size_t from = 0;
+  for (const size_t to : lane.csg.row_end) {
+    lane.changed += collectRemoved(grid, tool, r, lane.csg.touched, from, to, estimator, lane.removed);
+    lane.removed_row_end.push_back(lane.removed.size());
+    from = to;
+  }
+  lane.volumes.resize(lane.removed.size());
+  for (size_t n = 0; n < lane.removed.size(); ++n) lane.volumes[n] = lane.removed[n].volume;
+}
+
+// Where the two lanes of carveInLanes meet: at vertex index `cut` (a multiple of kB) along grid
+// axis `axis` (0: x, 1: y); lane 0 takes the indices below the cut when lane0_low.
+struct LaneSplit {
+  int axis = 1;
+  int cut = 0;
+  bool lane0_low = true;
+};
+
+// The split for CarveOptions::split_normal/split_point: along x or y, whichever the normal is
+// nearer, at the block boundary nearest the plane's point, lane 0 on the normal's negative
+// side; without a hint (or a plane outside the region's columns), along y at the block
+// boundary nearest the region's middle. False when no block boundary lies strictly inside the
+// region along the chosen axis (then one lane does it all).
+bool chooseSplit(const SparseGrid& grid, const SweptRegion& r, const CarveOptions& options, LaneSplit& split) {
+  const Vec3& n = options.split_normal;
+  const bool hint = n.allFinite() && options.split_point.allFinite() && n.head<2>().norm() > 0.0;
+  split.axis = hint && std::abs(n.x()) > std::abs(n.y()) ? 0 : 1;
+  split.lane0_low = !hint || n[split.axis] > 0.0;
+  const int a = split.axis, lo = r.ilo[a], hi = r.ihi[a];
+  const auto nearestBoundary = [](double index) { return int(std::lround(index / kB)) * kB; };
+  split.cut = hint ? nearestBoundary((options.split_point[a] - grid.origin()[a]) / grid.dx()) : lo - 1;
+  if (!(split.cut > lo && split.cut <= hi)) split.cut = nearestBoundary(0.5 * double(lo + hi + 1));
+  return split.cut > lo && split.cut <= hi;
+}
+
+// The carve in two lanes of whole block columns, split along x or y (chooseSplit), each
+// lane reading and writing only its own blocks' values, so that the data a lane carves stays in
+// its core's cache (the slope march's lanes, split along the tool's width, then read mostly
+// what their own core wrote: docs/performance.md, "The carve in two lanes of block columns").
+// Three passes, each in both lanes, with the hand-overs between them as barriers:
+//  A. CSG and its writes (writeCsgLane); then, on the caller, the deferred segments (their
+//     blocks densified in row order).
+//  B. Re-distancing's read pass (it reads the other lane's soil values, final after A) and the
+//     lane's removed samples (they read only the lane's own touched vertices).
+//  C. Re-distancing's writes (B's reads of the other lane's blocks are over).
+// Then, on the caller, in the order of a single pass: the block versions (the CSG's per
+// segment, row by row, lane 0 before lane 1; the re-distancing's per block in bucket order),
+// the samples row by row and their volume sum. Everything equals the one-lane carve bit for
+// bit, the change log and the dense slots' order included (tests/levelset/test_carve.cpp).
+void carveInLanes(SparseGrid& grid, const ToolShape& tool, const SweptRegion& region, const LaneSplit& split,
+                  const CarveOptions& options, const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map,
+                  CarveLane* lane, Lanes& lanes, CarveResult& result) {
+  // Lane l's columns [i_lo, i_hi] x [j_lo, j_hi].
+  std::array<std::array<int, 4>, 2> ranges;
+  for (int l = 0; l < 2; ++l) {
+    ranges[size_t(l)] = {region.ilo.x(), region.ihi.x(), region.ilo.y(), region.ihi.y()};
+    const bool low = (l == 0) == split.lane0_low;  // this lane takes the indices below the cut
+    ranges[size_t(l)][size_t(2 * split.axis + (low ? 1 : 0))] = low ? split.cut - 1 : split.cut;
+  }
+  const bool track = options.redistance;
+  // Within a row, the single pass takes the lower indices first: lane `first`'s part, then
+  // lane `second`'s (with a split along x each row is one lane's).
+  const int first = split.lane0_low ? 0 : 1, second = 1 - first;
+  const auto passA = [&](int l) {
+    const std::array<int, 4>& c = ranges[size_t(l)];
+    csgColumns(grid, tool, region, c[0], c[1], c[2], c[3], lane[l].csg);
+    writeCsgLane(grid, region, track, map_lo, map_dims, changed_map, lane[l]);
+  };
+  lanes.run([&] { passA(0); }, [&] { passA(1); });
+  // The deferred segments, in the single pass's order (row by row, lane `first`'s part of a
+  // row first): densify takes free slots in that order, as the one-lane carve does.
+  {
+    size_t next[2] = {0, 0};
+    const auto rowOf = [&](int l, size_t d) { return lane[l].csg.touched[lane[l].deferred[d].first].i; };
+    const auto left = [&](int l) { return next[l] < lane[l].deferred.size(); };
+    while (left(0) || left(1)) {
+      const int l = !left(first) || (left(second) && rowOf(second, next[second]) < rowOf(first, next[first])) ? second
+                                                                                                                : first;
+      const auto [from, to] = lane[l].deferred[next[l]++];
+      writeSegment(grid, lane[l].csg.touched, from, to, track, map_lo, map_dims, changed_map);  // densifies
+    }
+  }
+  const auto passB = [&](int l) {
+    if (track) {
+      redistanceCompute(grid, lane[l].csg.touched, region.ilo, region.ihi, map_lo, map_dims, changed_map,
+                        lane[l].redistance);
+      redistanceBumps(lane[l].csg.touched, lane[l].redistance, lane[l].redistance_bumps);
+    }
+    collectRemovedLane(grid, tool, region, options.estimator, lane[l]);
+  };
+  lanes.run([&] { passB(0); }, [&] { passB(1); });
+  // Where each lane's samples of each row go in the single pass's order (row by row, lane
+  // `first`'s part first). The list keeps its size from the last call where it can: growing it constructs
+  // the new entries, which pass C then overwrites.
+  const int rows = region.ihi.x() - region.ilo.x() + 1;
+  const auto rowRange = [&](int l, int q) {
+    const std::vector<size_t>& end = lane[l].removed_row_end;
+    return std::pair<size_t, size_t>(q == 0 ? 0 : end[size_t(q - 1)], end[size_t(q)]);
+  };
+  const size_t total = lane[0].removed.size() + lane[1].removed.size();
+  if (result.removed.capacity() < total) result.removed.reserve(std::max(total, 2 * result.removed.capacity()));
+  result.removed.resize(total);
+  // The versions in single-pass order: the CSG's per row (lane `first`'s segments, then the
+  // other's), then the re-distancing's in bucket order (the lanes' lists merged by bucket).
+  const auto bumpAll = [&] {
+    for (int q = 0; q < rows; ++q)
+      for (const int l : {first, second}) {
+        const size_t from = q == 0 ? 0 : lane[l].csg_bump_row_end[size_t(q - 1)];
+        for (size_t n = from; n < lane[l].csg_bump_row_end[size_t(q)]; ++n) {
+          const auto& [b, times] = lane[l].csg_bumps[n];
+          grid.touchBlock(b.x(), b.y(), b.z(), times);
+        }
+      }
+    if (!track) return;
+    const auto& b0 = lane[0].redistance_bumps;
+    const auto& b1 = lane[1].redistance_bumps;
+    size_t x = 0, y = 0;
+    while (x < b0.size() || y < b1.size()) {
+      const bool first = y == b1.size() || (x < b0.size() && b0[x].first < b1[y].first);
+      const Vec3i& b = first ? b0[x++].second : b1[y++].second;
+      grid.touchBlock(b.x(), b.y(), b.z());
+    }
+  };
+  // Pass C: the re-distancing's writes and each lane's samples copied to their places; lane 0
+  // also bumps the versions (the helper's writes touch no version or log).
+  const auto passC = [&](int l) {
+    if (track) redistanceWrite(grid, lane[l].csg.touched, lane[l].redistance, false);
+    size_t at = 0;
+    for (int q = 0; q < rows; ++q) {
+      const auto [a0, e0] = rowRange(first, q);
+      const auto [a1, e1] = rowRange(second, q);
+      const bool is_first = l == first;
+      const auto [from, to] = is_first ? std::pair(a0, e0) : std::pair(a1, e1);
+      if (!is_first) at += e0 - a0;
+      std::copy(lane[l].removed.begin() + std::ptrdiff_t(from), lane[l].removed.begin() + std::ptrdiff_t(to),
+                result.removed.begin() + std::ptrdiff_t(at));
+      at += is_first ? (e0 - a0) + (e1 - a1) : e1 - a1;
+    }
+    if (l == 0) bumpAll();
+  };
+  lanes.run([&] { passC(0); }, [&] { passC(1); });
+  // The counts, and the volume in the samples' order.
+  for (int l = 0; l < 2; ++l) {
+    result.vertices_visited += lane[l].csg.visited;
+    result.vertices_changed += lane[l].changed;
+  }
+  for (int q = 0; q < rows; ++q)
+    for (const int l : {first, second}) {
+      const auto [from, to] = rowRange(l, q);
+      for (size_t n = from; n < to; ++n) result.removed_volume += lane[l].volumes[n];
+    }
+}
+
 }  // namespace
 
 CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to,
@@ -693,13 +950,15 @@ CarveResult carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, con
 void carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose& to, const CarveOptions& options,
            CarveResult& result) {
   const int n = substepCount(tool, from, to, grid.dx(), options);
-  result.removed.clear();  // keeps its storage
   result.removed_volume = 0.0;
   result.vertices_visited = 0;
   result.vertices_changed = 0;
   result.substeps = n;
   const SweptRegion region = sweptRegion(grid, tool, from, to, n, options.start_carved);
-  if ((region.ilo.array() > region.ihi.array()).any()) return;
+  if ((region.ilo.array() > region.ihi.array()).any()) {
+    result.removed.clear();
+    return;
+  }
   // Changed flags over the visited box grown by one vertex (for the re-distancing).
   const Vec3i map_lo = region.ilo - Vec3i::Ones();
   const Vec3i map_dims = region.ihi - region.ilo + Vec3i::Constant(3);
@@ -707,46 +966,31 @@ void carve(SparseGrid& grid, const ToolShape& tool, const Pose& from, const Pose
   // thread_local name is the running thread's own object, and lane 1 may run on the helper.
   thread_local ChangeMap changed_map_store;
   thread_local std::vector<Touched> touched_store;
-  thread_local CsgLane lane_store[2];
-  thread_local std::vector<RemovedSample> second_store;
+  thread_local CsgLane lane_store[1];
   ChangeMap& changed_map = changed_map_store;
   std::vector<Touched>& touched = touched_store;
   CsgLane* lane_out = lane_store;
   if (options.redistance) changed_map.reset(size_t(map_dims.x()) * map_dims.y() * map_dims.z());
-  // One thread: one lane, without the merges (the same result, one pass cheaper).
+  // One thread: one lane (the same result, without the merges).
   Lanes* const lanes = options.lanes && options.lanes->threads() > 1 ? options.lanes : nullptr;
-  // Step 2 in two lanes of columns (j below / from the middle of the region), read-only, then
-  // written in one pass (applyCsg): the same grid and the same order for 1 and 2 threads.
-  const int j_lo = region.ilo.y(), j_hi = region.ihi.y();
-  if (lanes && j_hi > j_lo) {
-    const int j_mid = j_lo + (j_hi - j_lo + 1) / 2;
-    lanes->run([&] { csgColumns(grid, tool, region, j_lo, j_mid - 1, lane_out[0]); },
-               [&] { csgColumns(grid, tool, region, j_mid, j_hi, lane_out[1]); });
-    applyCsg(grid, region, lane_out, 2, options.redistance, map_lo, map_dims, changed_map, touched, result);
-  } else {
-    csgColumns(grid, tool, region, j_lo, j_hi, lane_out[0]);
-    applyCsg(grid, region, lane_out, 1, options.redistance, map_lo, map_dims, changed_map, touched, result);
+  // Two lanes of whole block columns (chooseSplit), when a block boundary lies inside the region.
+  LaneSplit split;
+  if (lanes && chooseSplit(grid, region, options, split)) {
+    thread_local CarveLane lane_store[2];
+    CarveLane* lane = lane_store;
+    carveInLanes(grid, tool, region, split, options, map_lo, map_dims, changed_map, lane, *lanes, result);
+    return;
   }
+  result.removed.clear();  // keeps its storage
+  const int j_lo = region.ilo.y(), j_hi = region.ihi.y();
+  csgColumns(grid, tool, region, region.ilo.x(), region.ihi.x(), j_lo, j_hi, lane_out[0]);
+  applyCsg(grid, lane_out[0], options.redistance, map_lo, map_dims, changed_map, touched, result);
   if (options.redistance) redistance(grid, touched, region.ilo, region.ihi, map_lo, map_dims, changed_map);
-  // Step 3 in two lanes of the touched list (halves), concatenated in order; the removed
-  // volume is summed after, in that order, so that it does not depend on the split.
-  // Grown geometrically: the list is reused from step to step (the in-place carve()), and
-  // growing it to each step's exact size reallocated it in most steps of a deepening cut.
+  // Step 3. Grown geometrically: the list is reused from step to step (the in-place carve()),
+  // and growing it to each step's exact size reallocated it in most steps of a deepening cut.
   if (result.removed.capacity() < touched.size())
     result.removed.reserve(std::max(touched.size(), 2 * result.removed.capacity()));
-  if (lanes && touched.size() > 1) {
-    const size_t half = touched.size() / 2;
-    std::vector<RemovedSample>& second = second_store;
-    second.clear();
-    long changed[2] = {0, 0};
-    lanes->run(
-        [&] { changed[0] = collectRemoved(grid, tool, region, touched, 0, half, options.estimator, result.removed); },
-        [&] { changed[1] = collectRemoved(grid, tool, region, touched, half, touched.size(), options.estimator, second); });
-    result.removed.insert(result.removed.end(), second.begin(), second.end());
-    result.vertices_changed += changed[0] + changed[1];
-  } else {
-    result.vertices_changed += collectRemoved(grid, tool, region, touched, 0, touched.size(), options.estimator, result.removed);
-  }
+  result.vertices_changed += collectRemoved(grid, tool, region, touched, 0, touched.size(), options.estimator, result.removed);
   for (const RemovedSample& rs : result.removed) result.removed_volume += rs.volume;
 }
 

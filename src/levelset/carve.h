@@ -4,6 +4,7 @@
 // steps 2-4).
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "core/types.h"
@@ -41,10 +42,17 @@ struct CarveOptions {
   /// evaluated: one pose fewer per vertex (half the tool SDF work at one sub-step per step).
   /// Leave false for a path whose start was never carved.
   bool start_carved = false;
-  /// Run the CSG and removed-sample passes each in two lanes (core/lanes.h;
-  /// null, or one thread: one lane on the caller). The grid and the result do not depend on
-  /// it (carve.cpp). Not from inside a lane of the same Lanes (run() is not re-entrant).
+  /// Carve in two lanes of block columns (core/lanes.h; null, or one thread: one lane on the
+  /// caller), each lane carving, re-distancing and sampling its own blocks. The grid and the
+  /// result do not depend on it, nor on the split below (carve.cpp). Not from inside a lane of
+  /// the same Lanes (run() is not re-entrant).
   Lanes* lanes = nullptr;
+  /// Where the lanes should meet: a plane through split_point [m] with normal split_normal,
+  /// lane 0 on its negative side (the step loop passes the slope march's split of its last
+  /// step, so that each core carves what its own half march then reads). Not finite (the
+  /// default): the middle of the swept region's columns. Speed only.
+  Vec3 split_point = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  Vec3 split_normal = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 struct CarveResult {

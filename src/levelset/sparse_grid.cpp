@@ -75,9 +75,10 @@ float* SparseGrid::densify(int bi, int bj, int bk) {
 }
 
 
-void SparseGrid::bump(size_t b) {
-  ++block_version_[b];
-  ++version_;
+void SparseGrid::bump(size_t b, uint32_t times) {
+  if (times == 0) return;
+  block_version_[b] += times;
+  version_ += times;
   // Consecutive writes mostly hit the same block: log it once per run of writes.
   if (change_log_.empty() || change_log_.back() != int32_t(b)) {
     if (change_log_.capacity() < kChangeLogCapacity) change_log_.reserve(kChangeLogCapacity);

@@ -80,6 +80,8 @@ class SparseGrid {
   }
   /// Bump the version of a block after writing to denseBlock().
   void touchBlock(int bi, int bj, int bk) { bump(blockId(bi, bj, bk)); }
+  /// The same as `times` calls of touchBlock(bi, bj, bk) one after another.
+  void touchBlock(int bi, int bj, int bk, uint32_t times) { bump(blockId(bi, bj, bk), times); }
   uint32_t blockVersion(int bi, int bj, int bk) const { return block_version_[blockId(bi, bj, bk)]; }
   /// Incremented whenever any block changes.
   uint64_t version() const { return version_; }
@@ -130,7 +132,7 @@ class SparseGrid {
   uint64_t version_ = 0;
   std::vector<int32_t> change_log_;    ///< block ids in the order they changed
   uint64_t log_base_ = 0;              ///< entries dropped from the front of the log
-  void bump(size_t block);
+  void bump(size_t block, uint32_t times = 1);
 };
 
 }  // namespace terracut

@@ -98,11 +98,10 @@ void Simulation::carvePhase(const ToolState& next) {
   CarveOptions copt;
   copt.estimator = scene_.grid.volume;
   copt.start_carved = true;  // the constructor's carve, then every step's, ended at this pose
-  // One lane on the caller, also with two threads: CarveOptions::lanes made the step's carve
-  // slower, not faster, once the rest of the step ran on both threads (its second lane reads
-  // blocks the caller has just written; docs/performance.md, "Small per-slice loops and the
-  // carve's lanes on two threads").
-  copt.lanes = nullptr;
+  // Two lanes of block columns on two threads (src/levelset/carve.cpp), split where the slope
+  // march split its slices in the last step: each core then marches mostly what it carved.
+  copt.lanes = lanes_.get();
+  if (cutting_model_) cutting_model_->laneBoundary(copt.split_point, copt.split_normal);
   carve(*grid_, *tool_, tool_state_.pose, next.pose, copt, carve_);  // reuses carve_'s storage
   tool_state_ = next;
   budget_.addRemoved(carve_.removed_volume);

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -446,19 +447,21 @@ TEST_CASE("the carve does not depend on where the block borders fall (grids shif
 }
 
 TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as one lane") {
-  // With CarveOptions::lanes the CSG (columns), the re-distancing (blocks) and the removed
-  // samples (halves of the list) each run in two lanes that only read the grid; the writes
-  // follow in the single pass's order (carve.cpp). Everything the later phases read must come
-  // out bit for bit as from a single lane: the values, each block's version and the grid's
-  // version (the slope cache and the mesher compare them), and the removed samples in their
-  // order (the slope march's seeds follow it) with the removed volume.
+  // With CarveOptions::lanes each lane carves, re-distances and samples its own block columns
+  // (split along x or y near CarveOptions::split_point, lane 0 on the normal's negative side),
+  // and the versions and the samples follow in the single pass's order (carve.cpp).
+  // Everything the later phases read must come out bit for bit as from a single lane, for any
+  // split: the values, each block's version and the grid's version (the slope cache and the
+  // mesher compare them), the blocks changed, the dense block count, and the removed samples
+  // in their order (the slope march's seeds follow it) with the removed volume.
   auto plate = makePlateTool(1.0, 1.0, 0.05);
   auto cube = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
   struct Run {
     SparseGrid grid{Vec3(-1.0, -1.0, -1.0), Vec3(1.5, 1.0, 0.5), 0.05};
     std::vector<CarveResult> results;
   };
-  auto run = [&](Lanes* lanes) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  auto run = [&](Lanes* lanes, const Vec3& split_point, const Vec3& split_normal) {
     Run r;
     fillFlat(r.grid, 0.013);
     Cut c;
@@ -466,6 +469,8 @@ TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as 
       CarveOptions opt;
       opt.start_carved = s > 0;
       opt.lanes = lanes;
+      opt.split_point = split_point;
+      opt.split_normal = split_normal;
       Pose a = platePose(c, 0.04 * s), b = platePose(c, 0.04 * (s + 1));
       if (s >= 6) b.rotation = Quat(Eigen::AngleAxisd(0.05 * (s - 5), Vec3::UnitY())) * b.rotation;
       if (s > 6) a.rotation = Quat(Eigen::AngleAxisd(0.05 * (s - 6), Vec3::UnitY())) * a.rotation;
@@ -478,30 +483,48 @@ TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as 
     b.rotation = Quat(Eigen::AngleAxisd(0.5, Vec3(-1, 2, 1).normalized()));
     CarveOptions opt;
     opt.lanes = lanes;
+    opt.split_point = split_point;
+    opt.split_normal = split_normal;
     r.results.push_back(carve(r.grid, *cube, a, b, opt));
     return r;
   };
   Lanes two(2);
-  const Run ref = run(nullptr), split = run(&two);
-  REQUIRE(ref.results.size() == split.results.size());
-  for (size_t s = 0; s < ref.results.size(); ++s) {
-    CAPTURE(s);
-    const CarveResult &x = ref.results[s], &y = split.results[s];
-    REQUIRE(x.removed.size() > 50);
-    checkSameResult(y, x);
+  const Run ref = run(nullptr, Vec3::Constant(nan), Vec3::Constant(nan));
+  std::vector<int32_t> ref_changed;
+  REQUIRE(ref.grid.changedBlocksSince(0, ref_changed));
+  // The splits: none (the region's middle along y), along y with lane 0 below and above, along
+  // x both ways, and a plane outside every region (the middle again).
+  const std::vector<std::pair<Vec3, Vec3>> splits = {
+      {Vec3::Constant(nan), Vec3::Constant(nan)},   {Vec3(0.0, 0.02, 0.0), Vec3(0.0, 1.0, 0.0)},
+      {Vec3(0.0, 0.02, 0.0), Vec3(0.1, -1.0, 0.0)}, {Vec3(-0.1, 0.0, 0.0), Vec3(1.0, 0.2, 0.3)},
+      {Vec3(0.3, 0.0, 0.0), Vec3(-1.0, 0.0, 0.0)},  {Vec3(0.0, 30.0, 0.0), Vec3(0.0, 1.0, 0.0)}};
+  for (size_t c = 0; c < splits.size(); ++c) {
+    CAPTURE(c);
+    const Run split = run(&two, splits[c].first, splits[c].second);
+    REQUIRE(ref.results.size() == split.results.size());
+    for (size_t s = 0; s < ref.results.size(); ++s) {
+      CAPTURE(s);
+      const CarveResult &x = ref.results[s], &y = split.results[s];
+      REQUIRE(x.removed.size() > 50);
+      checkSameResult(y, x);
+    }
+    CHECK(split.grid.version() == ref.grid.version());
+    CHECK(split.grid.denseBlockCount() == ref.grid.denseBlockCount());
+    std::vector<int32_t> changed;
+    REQUIRE(split.grid.changedBlocksSince(0, changed));
+    CHECK(changed == ref_changed);
+    long values = 0, versions = 0;
+    const Vec3i& d = ref.grid.dims();
+    for (int k = 0; k < d.z(); ++k)
+      for (int j = 0; j < d.y(); ++j)
+        for (int i = 0; i < d.x(); ++i) values += split.grid.get(i, j, k) != ref.grid.get(i, j, k);
+    const Vec3i& b = ref.grid.blockDims();
+    for (int k = 0; k < b.z(); ++k)
+      for (int j = 0; j < b.y(); ++j)
+        for (int i = 0; i < b.x(); ++i) versions += split.grid.blockVersion(i, j, k) != ref.grid.blockVersion(i, j, k);
+    CHECK(values == 0);
+    CHECK(versions == 0);
   }
-  CHECK(split.grid.version() == ref.grid.version());
-  long values = 0, versions = 0;
-  const Vec3i& d = ref.grid.dims();
-  for (int k = 0; k < d.z(); ++k)
-    for (int j = 0; j < d.y(); ++j)
-      for (int i = 0; i < d.x(); ++i) values += split.grid.get(i, j, k) != ref.grid.get(i, j, k);
-  const Vec3i& b = ref.grid.blockDims();
-  for (int k = 0; k < b.z(); ++k)
-    for (int j = 0; j < b.y(); ++j)
-      for (int i = 0; i < b.x(); ++i) versions += split.grid.blockVersion(i, j, k) != ref.grid.blockVersion(i, j, k);
-  CHECK(values == 0);
-  CHECK(versions == 0);
 }
 
 TEST_CASE("the CSG reaches soil high above the ground: pillars under a tall plate and a floating cube") {

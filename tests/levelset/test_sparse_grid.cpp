@@ -1,6 +1,9 @@
 // SparseGrid: storage, clamping, versions, compaction, memory (src/levelset/sparse_grid.*).
 #include <doctest/doctest.h>
 
+#include <utility>
+#include <vector>
+
 #include "core/error.h"
 #include "levelset/sparse_grid.h"
 
@@ -75,6 +78,32 @@ TEST_CASE("sparse grid: versions change exactly when a value changes") {
   CHECK(g.blockVersion(1, 1, 0) != before);
   CHECK(g.get(8, 8, 0) == -0.05f);
   CHECK_THROWS_AS(g.setBlockUniform(0, 0, 0, BS::Dense), Error);
+}
+
+TEST_CASE("sparse grid: touchBlock(..., times) is that many touchBlock calls in a row") {
+  // The two-lane carve bumps a block once per run of its column segments with a count
+  // (src/levelset/carve.cpp): the block's version, the grid's version and the change log
+  // must come out as from the single calls.
+  SparseGrid a(Vec3(0, 0, 0), Vec3(2, 2, 2), 0.1), b(Vec3(0, 0, 0), Vec3(2, 2, 2), 0.1);
+  const uint64_t cursor_a = a.changeCursor(), cursor_b = b.changeCursor();
+  const std::vector<std::pair<Vec3i, uint32_t>> runs = {{Vec3i(0, 0, 0), 3}, {Vec3i(1, 0, 0), 1}, {Vec3i(1, 0, 0), 2},
+                                                        {Vec3i(0, 1, 2), 0}, {Vec3i(0, 0, 0), 5}};
+  for (const auto& [blk, times] : runs) {
+    a.touchBlock(blk.x(), blk.y(), blk.z(), times);
+    for (uint32_t t = 0; t < times; ++t) b.touchBlock(blk.x(), blk.y(), blk.z());
+  }
+  CHECK(a.version() == 11);
+  CHECK(a.version() == b.version());
+  CHECK(a.blockVersion(0, 0, 0) == 8);
+  CHECK(a.blockVersion(1, 0, 0) == 3);
+  CHECK(a.blockVersion(0, 1, 2) == 0);
+  CHECK(a.changeCursor() - cursor_a == 3);  // blocks (0,0,0), (1,0,0), (0,0,0): runs logged once
+  CHECK(a.changeCursor() - cursor_a == b.changeCursor() - cursor_b);
+  std::vector<int32_t> ca, cb;
+  REQUIRE(a.changedBlocksSince(cursor_a, ca));
+  REQUIRE(b.changedBlocksSince(cursor_b, cb));
+  CHECK(ca == cb);
+  CHECK(ca.size() == 2);
 }
 
 TEST_CASE("sparse grid: compact turns uniform dense blocks back into flags, values unchanged") {
