@@ -456,18 +456,20 @@ TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as 
   // in their order (the slope march's seeds follow it) with the removed volume.
   auto plate = makePlateTool(1.0, 1.0, 0.05);
   auto cube = makeBoxTool(Vec3::Constant(-0.2), Vec3::Constant(0.2));
+  auto mesh_cube = cubeMeshTool("/tmp/terracut_test_carve_lanes_cube.obj");  // the CSG's path for mesh tools
   struct Run {
     SparseGrid grid{Vec3(-1.0, -1.0, -1.0), Vec3(1.5, 1.0, 0.5), 0.05};
     std::vector<CarveResult> results;
   };
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  auto run = [&](Lanes* lanes, const Vec3& split_point, const Vec3& split_normal) {
+  auto run = [&](Lanes* lanes, const Vec3& split_point, const Vec3& split_normal, bool redistance) {
     Run r;
     fillFlat(r.grid, 0.013);
     Cut c;
     for (int s = 0; s < 12; ++s) {  // the plate sliding and then turning about y
       CarveOptions opt;
       opt.start_carved = s > 0;
+      opt.redistance = redistance;
       opt.lanes = lanes;
       opt.split_point = split_point;
       opt.split_normal = split_normal;
@@ -482,48 +484,55 @@ TEST_CASE("the carve in two lanes leaves the same grid, versions and samples as 
     b.position = Vec3(0.3, -0.37, -0.04);
     b.rotation = Quat(Eigen::AngleAxisd(0.5, Vec3(-1, 2, 1).normalized()));
     CarveOptions opt;
+    opt.redistance = redistance;
     opt.lanes = lanes;
     opt.split_point = split_point;
     opt.split_normal = split_normal;
     r.results.push_back(carve(r.grid, *cube, a, b, opt));
+    a.position = Vec3(0.9, -0.45, 0.12);  // the mesh cube, through untouched ground
+    b.position = Vec3(0.7, 0.35, -0.05);
+    r.results.push_back(carve(r.grid, *mesh_cube, a, b, opt));
     return r;
   };
   Lanes two(2);
-  const Run ref = run(nullptr, Vec3::Constant(nan), Vec3::Constant(nan));
-  std::vector<int32_t> ref_changed;
-  REQUIRE(ref.grid.changedBlocksSince(0, ref_changed));
-  // The splits: none (the region's middle along y), along y with lane 0 below and above, along
-  // x both ways, and a plane outside every region (the middle again).
-  const std::vector<std::pair<Vec3, Vec3>> splits = {
-      {Vec3::Constant(nan), Vec3::Constant(nan)},   {Vec3(0.0, 0.02, 0.0), Vec3(0.0, 1.0, 0.0)},
-      {Vec3(0.0, 0.02, 0.0), Vec3(0.1, -1.0, 0.0)}, {Vec3(-0.1, 0.0, 0.0), Vec3(1.0, 0.2, 0.3)},
-      {Vec3(0.3, 0.0, 0.0), Vec3(-1.0, 0.0, 0.0)},  {Vec3(0.0, 30.0, 0.0), Vec3(0.0, 1.0, 0.0)}};
-  for (size_t c = 0; c < splits.size(); ++c) {
-    CAPTURE(c);
-    const Run split = run(&two, splits[c].first, splits[c].second);
-    REQUIRE(ref.results.size() == split.results.size());
-    for (size_t s = 0; s < ref.results.size(); ++s) {
-      CAPTURE(s);
-      const CarveResult &x = ref.results[s], &y = split.results[s];
-      REQUIRE(x.removed.size() > 50);
-      checkSameResult(y, x);
+  for (const bool redistance : {true, false}) {
+    CAPTURE(redistance);
+    const Run ref = run(nullptr, Vec3::Constant(nan), Vec3::Constant(nan), redistance);
+    std::vector<int32_t> ref_changed;
+    REQUIRE(ref.grid.changedBlocksSince(0, ref_changed));
+    // The splits: none (the region's middle along y), along y with lane 0 below and above, along
+    // x both ways, and a plane outside every region (the middle again).
+    const std::vector<std::pair<Vec3, Vec3>> splits = {
+        {Vec3::Constant(nan), Vec3::Constant(nan)},   {Vec3(0.0, 0.02, 0.0), Vec3(0.0, 1.0, 0.0)},
+        {Vec3(0.0, 0.02, 0.0), Vec3(0.1, -1.0, 0.0)}, {Vec3(-0.1, 0.0, 0.0), Vec3(1.0, 0.2, 0.3)},
+        {Vec3(0.3, 0.0, 0.0), Vec3(-1.0, 0.0, 0.0)},  {Vec3(0.0, 30.0, 0.0), Vec3(0.0, 1.0, 0.0)}};
+    for (size_t c = 0; c < splits.size(); ++c) {
+      CAPTURE(c);
+      const Run split = run(&two, splits[c].first, splits[c].second, redistance);
+      REQUIRE(ref.results.size() == split.results.size());
+      for (size_t s = 0; s < ref.results.size(); ++s) {
+        CAPTURE(s);
+        const CarveResult &x = ref.results[s], &y = split.results[s];
+        REQUIRE(x.removed.size() > 50);
+        checkSameResult(y, x);
+      }
+      CHECK(split.grid.version() == ref.grid.version());
+      CHECK(split.grid.denseBlockCount() == ref.grid.denseBlockCount());
+      std::vector<int32_t> changed;
+      REQUIRE(split.grid.changedBlocksSince(0, changed));
+      CHECK(changed == ref_changed);
+      long values = 0, versions = 0;
+      const Vec3i& d = ref.grid.dims();
+      for (int k = 0; k < d.z(); ++k)
+        for (int j = 0; j < d.y(); ++j)
+          for (int i = 0; i < d.x(); ++i) values += split.grid.get(i, j, k) != ref.grid.get(i, j, k);
+      const Vec3i& b = ref.grid.blockDims();
+      for (int k = 0; k < b.z(); ++k)
+        for (int j = 0; j < b.y(); ++j)
+          for (int i = 0; i < b.x(); ++i) versions += split.grid.blockVersion(i, j, k) != ref.grid.blockVersion(i, j, k);
+      CHECK(values == 0);
+      CHECK(versions == 0);
     }
-    CHECK(split.grid.version() == ref.grid.version());
-    CHECK(split.grid.denseBlockCount() == ref.grid.denseBlockCount());
-    std::vector<int32_t> changed;
-    REQUIRE(split.grid.changedBlocksSince(0, changed));
-    CHECK(changed == ref_changed);
-    long values = 0, versions = 0;
-    const Vec3i& d = ref.grid.dims();
-    for (int k = 0; k < d.z(); ++k)
-      for (int j = 0; j < d.y(); ++j)
-        for (int i = 0; i < d.x(); ++i) values += split.grid.get(i, j, k) != ref.grid.get(i, j, k);
-    const Vec3i& b = ref.grid.blockDims();
-    for (int k = 0; k < b.z(); ++k)
-      for (int j = 0; j < b.y(); ++j)
-        for (int i = 0; i < b.x(); ++i) versions += split.grid.blockVersion(i, j, k) != ref.grid.blockVersion(i, j, k);
-    CHECK(values == 0);
-    CHECK(versions == 0);
   }
 }
 
