@@ -903,8 +903,8 @@ void carveInLanes(SparseGrid& grid, const ToolShape& tool, const SweptRegion& re
     const auto& b1 = lane[1].redistance_bumps;
     size_t x = 0, y = 0;
     while (x < b0.size() || y < b1.size()) {
-      const bool first = y == b1.size() || (x < b0.size() && b0[x].first < b1[y].first);
-      const Vec3i& b = first ? b0[x++].second : b1[y++].second;
+      const bool from_lane0 = y == b1.size() || (x < b0.size() && b0[x].first < b1[y].first);
+      const Vec3i& b = from_lane0 ? b0[x++].second : b1[y++].second;
       grid.touchBlock(b.x(), b.y(), b.z());
     }
   };
