@@ -643,6 +643,22 @@ void csgColumns(const SparseGrid& grid, const ToolShape& tool, const SweptRegion
   }
 }
 
+// The changed values of one column segment touched[from, to) (one column's vertices in one
+// block) stored in its block (densified first if it is uniform), and marked changed.
+void writeSegment(SparseGrid& grid, const std::vector<Touched>& touched, size_t from, size_t to, bool track_changes,
+                  const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map) {
+  const int bi = touched[from].i / kB, bj = touched[from].j / kB, bk = touched[from].k / kB;
+  float* data = grid.denseBlock(bi, bj, bk);
+  for (size_t n = from; n < to; ++n) {
+    const Touched& t = touched[n];
+    if (!t.changed) continue;
+    data[((t.k - bk * kB) * kB + (t.j - bj * kB)) * kB + (t.i - bi * kB)] = t.f_now;
+    if (track_changes)
+      changed_map.mark((size_t(t.k - map_lo.z()) * map_dims.y() + (t.j - map_lo.y())) * map_dims.x() +
+                       (t.i - map_lo.x()));
+  }
+}
+
 // Step 2's writes for the one-lane carve: each changed value stored, and each block's version
 // bumped once per column segment that wrote to it. The lane's list becomes `touched`.
 void applyCsg(SparseGrid& grid, CsgLane& lane, bool track_changes, const Vec3i& map_lo, const Vec3i& map_dims,
@@ -653,18 +669,14 @@ void applyCsg(SparseGrid& grid, CsgLane& lane, bool track_changes, const Vec3i& 
   const size_t n = touched.size();
   for (size_t m = 0; m < n;) {
     const Touched& head = touched[m];
-    const int bi = head.i / kB, bj = head.j / kB, bk = head.k / kB;
-    float* data = nullptr;
+    const int bk = head.k / kB;
     size_t e = m;
-    for (; e < n && touched[e].i == head.i && touched[e].j == head.j && touched[e].k / kB == bk; ++e) {
-      const Touched& t = touched[e];
-      if (!t.changed) continue;
-      if (!data) data = grid.denseBlock(bi, bj, bk);
-      data[((t.k - bk * kB) * kB + (t.j - bj * kB)) * kB + (t.i - bi * kB)] = t.f_now;
-      if (track_changes)
-        changed_map.mark((size_t(t.k - map_lo.z()) * map_dims.y() + (t.j - map_lo.y())) * map_dims.x() + (t.i - map_lo.x()));
+    bool any = false;
+    while (e < n && touched[e].i == head.i && touched[e].j == head.j && touched[e].k / kB == bk) any |= touched[e++].changed;
+    if (any) {
+      writeSegment(grid, touched, m, e, track_changes, map_lo, map_dims, changed_map);
+      grid.touchBlock(head.i / kB, head.j / kB, bk);
     }
-    if (data) grid.touchBlock(bi, bj, bk);
     m = e;
   }
 }
@@ -686,22 +698,6 @@ struct CarveLane {
   std::vector<double> volumes;          ///< removed[n].volume, compact (the caller sums them in order) [m^3]
   long changed = 0;
 };
-
-// The changed values of one column segment touched[from, to) (one column's vertices in one
-// block) stored in its block (densified first if it is uniform), and marked changed.
-void writeSegment(SparseGrid& grid, const std::vector<Touched>& touched, size_t from, size_t to, bool track_changes,
-                  const Vec3i& map_lo, const Vec3i& map_dims, ChangeMap& changed_map) {
-  const int bi = touched[from].i / kB, bj = touched[from].j / kB, bk = touched[from].k / kB;
-  float* data = grid.denseBlock(bi, bj, bk);
-  for (size_t n = from; n < to; ++n) {
-    const Touched& t = touched[n];
-    if (!t.changed) continue;
-    data[((t.k - bk * kB) * kB + (t.j - bj * kB)) * kB + (t.i - bi * kB)] = t.f_now;
-    if (track_changes)
-      changed_map.mark((size_t(t.k - map_lo.z()) * map_dims.y() + (t.j - map_lo.y())) * map_dims.x() +
-                       (t.i - map_lo.x()));
-  }
-}
 
 // Step 2's writes within one lane: the changed values of the lane's column segments (a
 // segment: one column's vertices in one block) stored and marked, each written segment's
