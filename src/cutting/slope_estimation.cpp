@@ -227,6 +227,19 @@ const MaskNormals kMaskNormal;
 // At namespace scope, built when the library loads: a function-local static costs a guard
 // check per call, and the march asks once per visited cell.
 const NeighbourTable kFaceTable(true), kEdgeTable(false);
+/// Per page-local cell index (x fastest): its sides on the page's border, bit 2a for the low
+/// side along axis a and bit 2a + 1 for the high one, as in NeighbourTable::directions.
+struct BorderTable {
+  std::array<uint8_t, 512> sides{};
+  BorderTable() {
+    for (int local = 0; local < 512; ++local) {
+      const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
+      sides[size_t(local)] = uint8_t(int(li == 0) | int(li == 7) << 1 | int(lj == 0) << 2 | int(lj == 7) << 3 |
+                                     int(lk == 0) << 4 | int(lk == 7) << 5);
+    }
+  }
+};
+const BorderTable kBorder;
 inline const NeighbourTable& neighbourTable(bool faces_only) { return faces_only ? kFaceTable : kEdgeTable; }
 
 /// Pages kept before the cache is dropped (each holds 8^3 cells of 40 bytes: 2048 pages are
@@ -261,6 +274,8 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
     cache_dims_ = grid.dims();
     cache_origin_ = grid.origin();
     cache_dx_ = grid.dx();
+    uniform_air_.assign(size_t(kPageCells), float(grid.dx()));
+    uniform_soil_.assign(size_t(kPageCells), -float(grid.dx()));
   }
   cache_version_ = grid.version();
   grid_ = &grid;
@@ -390,6 +405,9 @@ int SlopeEstimator::pageOf(int bi, int bj, int bk) {
         page.data[size_t(t)] = grid_->blockData(x, y, z);
         if (grid_->blockState(x, y, z) == SparseGrid::BlockState::Soil) page.uniform[size_t(t)] = -air;
       }
+      page.read[size_t(t)] = page.data[size_t(t)]       ? page.data[size_t(t)]
+                             : page.uniform[size_t(t)] < 0.0f ? uniform_soil_.data()
+                                                          : uniform_air_.data();
       if (version != page.versions[size_t(t)]) {
         page.versions[size_t(t)] = version;
         changed |= 1u << t;
@@ -444,13 +462,12 @@ inline bool SlopeEstimator::readCorners(const Page& page, int li, int lj, int lk
   // A corner q steps into the next block along the axes of `code` (bit a: the cell is in the
   // page's last layer along axis a) it moves along: it reads block t = q & code, at the local
   // index of the cell plus kCornerStep[code][q].
+  // A uniform block reads from a block of its value (Page::read), so that the loop has no
+  // branch: the same values.
   const int code = int(li == kPage - 1) | (int(lj == kPage - 1) << 1) | (int(lk == kPage - 1) << 2);
   const int base = (lk * kPage + lj) * kPage + li;
-  for (int q = 0; q < 8; ++q) {
-    const int t = q & code;
-    const float* data = page.data[size_t(t)];
-    v[size_t(q)] = data ? data[base + kCornerStep[size_t(code)][size_t(q)]] : page.uniform[size_t(t)];
-  }
+  const std::array<int, 8>& step = kCornerStep[size_t(code)];
+  for (int q = 0; q < 8; ++q) v[size_t(q)] = page.read[size_t(q & code)][base + step[size_t(q)]];
   return true;
 }
 
@@ -566,7 +583,7 @@ int SlopeEstimator::cellId(int i, int j, int k) {
   return page * kPageCells + local;
 }
 
-const SlopeEstimator::Slot& SlopeEstimator::slotOf(int cell_id) {
+const SlopeEstimator::Slot& SlopeEstimator::slotOfSlow(int cell_id) {
   Cell& c = cell(cell_id);
   const Page& page = pages_[size_t(cell_id / kPageCells)];
   const int local = cell_id % kPageCells;
@@ -809,9 +826,8 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
   const int page = id / kPageCells, local = id % kPageCells;
   const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
   const int n = table.count[size_t(mask)];
-  // The cell's sides on the page's border, as in NeighbourTable::directions.
-  const int border = int(li == 0) | int(li == kPage - 1) << 1 | int(lj == 0) << 2 | int(lj == kPage - 1) << 3 |
-                     int(lk == 0) << 4 | int(lk == kPage - 1) << 5;
+  static_assert(kPage == 8, "kBorder is built for pages of 8^3 cells");
+  const int border = kBorder.sides[size_t(local)];  // the cell's sides on the page's border
   if ((table.directions[size_t(mask)] & border) == 0) {
     // Every neighbour is in the same page (validated this step with the current cell).
     Page& p = pages_[size_t(page)];

@@ -295,6 +295,9 @@ class SlopeEstimator {
     int32_t checked = -1;               ///< step in which the versions were last compared
     std::array<const float*, 8> data{}; ///< this step: dense values of the 8 blocks, or null
     std::array<float, 8> uniform{};     ///< this step: the value of a uniform block
+    /// This step: the values to read for each of the 8 blocks, data or a block of its uniform
+    /// value (uniform_air_, uniform_soil_).
+    std::array<const float*, 8> read{};
     std::unique_ptr<Cell[]> cells;      ///< kPageCells, x fastest (own allocation: never moves)
     std::array<int32_t, 27> near;       ///< pages of the 26 neighbour blocks: -1 none (outside), -2 not looked up
   };
@@ -322,7 +325,17 @@ class SlopeEstimator {
   /// unequal one is marked for recomputation. Clears kRecheck.
   inline void recheckSlot(Cell& c, const std::array<float, 8>& v);
   int sampleOf(int cell_id);
-  const Slot& slotOf(int cell_id);  ///< the cell's slot, its sample computed (a sampleable surface cell)
+  /// The cell's slot, its sample computed (a sampleable surface cell). Inline: the march asks
+  /// once per sample, and almost always finds the slot current.
+  const Slot& slotOf(int cell_id) {
+    const Cell& c = cell(cell_id);
+    if (!(c.flags & kRecheck)) {
+      const Slot& slot = slots_[size_t(c.slot)];
+      if (slot.valid) return slot;
+    }
+    return slotOfSlow(cell_id);
+  }
+  const Slot& slotOfSlow(int cell_id);  ///< slotOf(): the corners compared again, or the sample computed
   bool inWindow(int index, double s) const;
   /// Weight factor of a sampleable cell whose centre lies `distance` from the tool plane:
   /// 0 at the sample margin, 1 one cell beyond it (docs/slope_estimation.md).
@@ -350,6 +363,8 @@ class SlopeEstimator {
   double cache_dx_ = 0.0;
   uint64_t cache_version_ = 0;
   std::vector<int32_t> page_of_block_;  ///< per grid block: index into pages_, -1 none
+  /// A block of +dx (air) and one of -dx (soil) values: what a uniform block reads as.
+  std::vector<float> uniform_air_, uniform_soil_;
   std::vector<Page> pages_;
   Cell& cell(int id) { return pages_[size_t(id) / kPageCells].cells[size_t(id) % kPageCells]; }
   size_t last_block_ = size_t(-1);      ///< cellId's last block and its page (neighbours share it)
