@@ -229,13 +229,16 @@ const MaskNormals kMaskNormal;
 const NeighbourTable kFaceTable(true), kEdgeTable(false);
 /// Per page-local cell index (x fastest): its sides on the page's border, bit 2a for the low
 /// side along axis a and bit 2a + 1 for the high one, as in NeighbourTable::directions.
+/// Also the axes along which it lies in the page's last layer (bit a), as touch() reads.
 struct BorderTable {
   std::array<uint8_t, 512> sides{};
+  std::array<uint8_t, 512> last{};
   BorderTable() {
     for (int local = 0; local < 512; ++local) {
       const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
       sides[size_t(local)] = uint8_t(int(li == 0) | int(li == 7) << 1 | int(lj == 0) << 2 | int(lj == 7) << 3 |
                                      int(lk == 0) << 4 | int(lk == 7) << 5);
+      last[size_t(local)] = uint8_t(int(li == 7) | int(lj == 7) << 1 | int(lk == 7) << 2);
     }
   }
 };
@@ -274,6 +277,14 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
     cache_dims_ = grid.dims();
     cache_origin_ = grid.origin();
     cache_dx_ = grid.dx();
+    // Cell centres per axis, grid_->position(i, j, k) + (dx / 2)(1, 1, 1) per component.
+    const double dx = grid.dx(), half = 0.5 * dx;
+    const Vec3& o = grid.origin();
+    for (int a = 0; a < 3; ++a) {
+      std::vector<double>& centre = a == 0 ? centre_x_ : a == 1 ? centre_y_ : centre_z_;
+      centre.resize(size_t(grid.dims()[a]));
+      for (int i = 0; i < grid.dims()[a]; ++i) centre[size_t(i)] = (o[a] + dx * double(i)) + half;
+    }
     uniform_air_.assign(size_t(kPageCells), float(grid.dx()));
     uniform_soil_.assign(size_t(kPageCells), -float(grid.dx()));
   }
@@ -495,10 +506,8 @@ inline void SlopeEstimator::recheckSlot(Cell& c, const std::array<float, 8>& v) 
   // The centre, grid_->position(i, j, k) + (dx / 2)(1, 1, 1), per component: as a Vec3 it was
   // stored in two 8-byte halves and read back in one 16-byte load, a store-forwarding stall
   // per cell (docs/performance.md "Store-forwarding stalls"). The same values.
-  const double dx = grid_->dx(), half = 0.5 * dx;
-  const Vec3& o = grid_->origin();
-  const double x = (o.x() + dx * double(i)) + half, y = (o.y() + dx * double(j)) + half,
-               z = (o.z() + dx * double(k)) + half;
+  // Read from tables of those values (centre_x_ ..., formed with the same expression).
+  const double x = centre_x_[size_t(i)], y = centre_y_[size_t(j)], z = centre_z_[size_t(k)];
   c.s = frame_->sCoordinate(x, y, z);
   const double distance = frame_->planeDistance(x, y, z);
   c.distance = distance;
@@ -542,14 +551,13 @@ void SlopeEstimator::touchStale(Cell& c, Page& page, int i, int j, int k) {
 
 // Inlined into its callers (the march touches each cell it probes once per step): the cells
 // whose grid data is current only compute their frame data.
-[[gnu::always_inline]] inline void SlopeEstimator::touch(Cell& c, Page& page, int i, int j, int k) {
+[[gnu::always_inline]] inline void SlopeEstimator::touch(Cell& c, Page& page, int local, int i, int j, int k) {
   ++touched_;
   c.step = step_;
   c.sample = -1;
   // The grid data is stale when a block the cell reads changed after it was read: its own
   // block, and the next one along each axis where the cell is in the page's last layer.
-  const int code = int((i & (kPage - 1)) == kPage - 1) | (int((j & (kPage - 1)) == kPage - 1) << 1) |
-                   (int((k & (kPage - 1)) == kPage - 1) << 2);
+  const int code = kBorder.last[size_t(local)];
   if (c.generation == 0 || page.changed_max[size_t(code)] > c.generation) {
     touchStale(c, page, i, j, k);
     return;
@@ -579,7 +587,7 @@ int SlopeEstimator::cellId(int i, int j, int k) {
   const int local = ((k & 7) * kPage + (j & 7)) * kPage + (i & 7);
   Page& p = pages_[size_t(page)];
   Cell& c = p.cells[size_t(local)];
-  if (c.step != step_) touch(c, p, i, j, k);
+  if (c.step != step_) touch(c, p, local, i, j, k);
   return page * kPageCells + local;
 }
 
@@ -778,7 +786,7 @@ void SlopeEstimator::seedCells(const std::vector<RemovedSample>& removed, int k_
         } else {
           const int local = ((ck & 7) * kPage + (cj & 7)) * kPage + (ci & 7);
           Cell& c = page->cells[size_t(local)];
-          if (c.step != step_) touch(c, *page, ci, cj, ck);
+          if (c.step != step_) touch(c, *page, local, ci, cj, ck);
           id = page_id * kPageCells + local;
         }
       } else {
@@ -835,7 +843,7 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
       const int nlocal = local + table.delta[size_t(mask)][size_t(t)];
       Cell& nc = p.cells[size_t(nlocal)];
       if (nc.step != step_) {
-        touch(nc, p, p.block.x() * kPage + (nlocal & 7), p.block.y() * kPage + ((nlocal >> 3) & 7),
+        touch(nc, p, nlocal, p.block.x() * kPage + (nlocal & 7), p.block.y() * kPage + ((nlocal >> 3) & 7),
               p.block.z() * kPage + (nlocal >> 6));
       }
       visit(page * kPageCells + nlocal, nc, int(table.code[size_t(mask)][size_t(t)]));
@@ -852,7 +860,7 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
       nid = page * kPageCells + ((z * kPage + y) * kPage + x);
       Page& p = pages_[size_t(page)];
       Cell& same = p.cells[size_t(nid - page * kPageCells)];
-      if (same.step != step_) touch(same, p, p.block.x() * kPage + x, p.block.y() * kPage + y, p.block.z() * kPage + z);
+      if (same.step != step_) touch(same, p, (z * kPage + y) * kPage + x, p.block.x() * kPage + x, p.block.y() * kPage + y, p.block.z() * kPage + z);
       ncell = &same;
     } else {
       // A neighbour page (blocks -1..1 along each axis): remembered per page. Outside the
@@ -876,7 +884,7 @@ void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
       const int lx = x & 7, ly = y & 7, lz = z & 7;
       const int nlocal = (lz * kPage + ly) * kPage + lx;
       Cell& other = p.cells[size_t(nlocal)];
-      if (other.step != step_) touch(other, p, p.block.x() * kPage + lx, p.block.y() * kPage + ly, p.block.z() * kPage + lz);
+      if (other.step != step_) touch(other, p, nlocal, p.block.x() * kPage + lx, p.block.y() * kPage + ly, p.block.z() * kPage + lz);
       nid = np * kPageCells + nlocal;
       ncell = &other;
     }

@@ -315,7 +315,7 @@ class SlopeEstimator {
   long pages_recycled_ = 0;
   // touch, placeCell, readCorners, recheckSlot and edgeWeightAt are defined inline in
   // slope_estimation.cpp, the only file that calls them.
-  inline void touch(Cell& c, Page& page, int i, int j, int k);
+  inline void touch(Cell& c, Page& page, int local, int i, int j, int k);  ///< local: (i, j, k)'s index in the page
   void touchStale(Cell& c, Page& page, int i, int j, int k);  ///< touch() of a cell whose grid data changed
   inline bool placeCell(Cell& c, int i, int j, int k);  ///< a surface cell's s, distance and flags this step
   /// The 8 corner values of the cell at local (li, lj, lk) of `page` (validated this step);
@@ -365,6 +365,8 @@ class SlopeEstimator {
   std::vector<int32_t> page_of_block_;  ///< per grid block: index into pages_, -1 none
   /// A block of +dx (air) and one of -dx (soil) values: what a uniform block reads as.
   std::vector<float> uniform_air_, uniform_soil_;
+  /// Cell centres along each axis [m]: (origin + dx i) + dx / 2 per component (placeCell).
+  std::vector<double> centre_x_, centre_y_, centre_z_;
   std::vector<Page> pages_;
   Cell& cell(int id) { return pages_[size_t(id) / kPageCells].cells[size_t(id) % kPageCells]; }
   size_t last_block_ = size_t(-1);      ///< cellId's last block and its page (neighbours share it)
