@@ -962,6 +962,10 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
     march_[size_t(q)] = windows_[size_t(q)].march;
   }
   const double inv_ws = 1.0 / ws, hw_ws = half_window_ * inv_ws;
+  // The slice tests read through local pointers: the arrays do not change during the march,
+  // and the compiler cannot tell that the sums' stores leave the vectors' own pointers alone.
+  const double* const mid_s = mid_s_.data();
+  const double* const march = march_.data();
   // The slices whose strip holds s and whose march reaches `distance`: calls f(k) for each.
   // f returns true to stop at that slice (wanted() needs only the first).
   auto forSlices = [&](double s, double distance, auto&& f) {
@@ -977,7 +981,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
     const int k1 = std::min(k_hi, floorInt(x + hw_ws + slack));
     for (int k = k0; k <= k1; ++k) {
       const size_t q = size_t(k - k_min);
-      if (std::abs(s - mid_s_[q]) < half_window_ && distance <= march_[q] && f(k)) return;
+      if (std::abs(s - mid_s[q]) < half_window_ && distance <= march[q] && f(k)) return;
     }
   };
   // Asked for every neighbour probe (up to 6 per visited cell, 18 for strips under 0.41 dx): computed once per cell and
