@@ -362,10 +362,10 @@ std::vector<SliceWindow> CuttingModel::reachWindows(const StepSlices& st, double
   const double beta_r = 0.25 * std::numbers::pi - 0.5 * soil_.phi;
   for (int q = 0; q < n; ++q) {
     const int k = st.frame.index_min + q;
-    const auto it = previous_reach_.find(k);
+    const double* previous = previous_reach_.find(k);
     double reach;
-    if (it != previous_reach_.end()) {
-      reach = it->second;
+    if (previous) {
+      reach = *previous;
     } else {
       const SliceToolPoints& tp = st.tool_points[size_t(q)];
       // + dx: P_t stops up to a cell short of the surface (intersectToolLine).
@@ -420,11 +420,11 @@ int CuttingModel::splitIndex(const StepSlices& st, double dx) {
   const int n = st.frame.count();
   std::vector<double> cost(static_cast<size_t>(n));
   for (int q = 0; q < n; ++q) {
-    const auto it = previous_samples_.find(st.frame.index_min + q);
+    const int* previous = previous_samples_.find(st.frame.index_min + q);
     // Without a previous line: the samples of its window on flat ground, a cell per dx^2 of
     // the strip (w_s + dx wide) up to the window's march.
-    cost[size_t(q)] = it != previous_samples_.end()
-                          ? double(it->second)
+    cost[size_t(q)] = previous
+                          ? double(*previous)
                           : st.windows[size_t(q)].march * (st.frame.slice_width + dx) / (dx * dx);
   }
   previous_split_ = balancedSplit(cost, st.frame.index_min, previous_split_, kSampleSplitKeep);
@@ -503,7 +503,7 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
   lanes().run([&] { march(0, frame.index_min, k_split - 1); }, [&] { march(1, k_split, frame.index_max); });
   previous_samples_.clear();
   for (int q = 0; q < n; ++q) {
-    if (st.tool_points[size_t(q)].count > 0) previous_samples_[frame.index_min + q] = res.slices[size_t(q)].samples;
+    if (st.tool_points[size_t(q)].count > 0) previous_samples_.set(frame.index_min + q, res.slices[size_t(q)].samples);
   }
   res.cells_evaluated = 0;
   if (frame.index_min <= k_split - 1) res.cells_evaluated += estimators_[0].cellsEvaluated();
@@ -537,8 +537,8 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
     in.rho = rec.rho;
     in.depth = rec.depth;
     applySurcharge(input, rec.index, &in);
-    const auto prev = previous_beta_.find(rec.index);
-    const double guess = prev != previous_beta_.end() ? prev->second : -1.0;
+    const double* prev = previous_beta_.find(rec.index);
+    const double guess = prev ? *prev : -1.0;
     const Vec2 v_actual = frame.dirTo2D(rec.velocity);
     Vec2 v_eq3 = v_actual;
     if (input.attempted) {
@@ -569,7 +569,7 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
     SliceRecord& rec = res.slices[size_t(q)];
     if (!rec.active) continue;
     const FeeResult& fr = results[size_t(q)];
-    if (fr.active) previous_beta_[rec.index] = fr.beta;
+    if (fr.active) previous_beta_.set(rec.index, fr.beta);
     footprint(st, fr, q, rec);
 
     res.force += rec.force;
@@ -610,10 +610,10 @@ void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, S
   const bool regular = fr.active && !fr.singular && !rec.beta_at_bound;
   double beta = fr.beta;
   if (regular) {
-    regular_beta_[rec.index] = fr.beta;
+    regular_beta_.set(rec.index, fr.beta);
   } else {
-    const auto it = regular_beta_.find(rec.index);
-    beta = it != regular_beta_.end() ? it->second : 0.25 * std::numbers::pi - 0.5 * soil_.phi;
+    const double* last = regular_beta_.find(rec.index);
+    beta = last ? *last : 0.25 * std::numbers::pi - 0.5 * soil_.phi;
   }
   beta = std::max(beta, kMinLineBeta);
   const double sin_rho = std::sin(rec.rho);
@@ -630,7 +630,7 @@ void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, S
     const double beta_v = std::max(fr.beta_velocity, kMinLineBeta);
     reach = std::max(reach, rec.depth * (std::cos(rec.rho) + sin_rho / std::tan(beta_v)));
   }
-  previous_reach_[rec.index] = std::min(reach, kWindowGrowth * march);
+  previous_reach_.set(rec.index, std::min(reach, kWindowGrowth * march));
   length = std::min(length, march / sin_rho);
   rec.footprint_beta = beta;
   rec.wedge_length = length;

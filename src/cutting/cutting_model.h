@@ -3,7 +3,9 @@
 // wedges, the FEE force of each (cutting/fee.h), and the total force and moment on the tool.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <map>
 #include <vector>
@@ -125,6 +127,44 @@ inline constexpr double kSplitKeep = 0.1;  ///< [-] of the total cost
 inline constexpr double kSampleSplitKeep = 0.05;
 int balancedSplit(const std::vector<double>& cost, int index_min, int previous, double keep = kSplitKeep);
 
+/// A value per slice index, for the per-step histories of CuttingModel (a step's slices are a
+/// contiguous range of indices, and the range moves little from step to step): a flat array
+/// over the range of indices set so far, instead of a tree of nodes (a std::map cost an
+/// allocation per slice and step, on the caller, between the two lanes' parts).
+template <class T>
+class SliceTable {
+ public:
+  /// The value of slice k, or null when none is set.
+  const T* find(int k) const {
+    const long i = long(k) - long(first_);
+    return i >= 0 && i < long(values_.size()) && set_[size_t(i)] ? &values_[size_t(i)] : nullptr;
+  }
+  void set(int k, const T& value) {
+    if (values_.empty()) {
+      first_ = k;
+    } else if (k < first_) {
+      const size_t grow = size_t(long(first_) - long(k));
+      values_.insert(values_.begin(), grow, T{});
+      set_.insert(set_.begin(), grow, uint8_t(0));
+      first_ = k;
+    }
+    const size_t i = size_t(long(k) - long(first_));
+    if (i >= values_.size()) {
+      values_.resize(i + 1, T{});
+      set_.resize(i + 1, uint8_t(0));
+    }
+    values_[i] = value;
+    set_[i] = 1;
+  }
+  /// Forget every value (the storage stays).
+  void clear() { std::fill(set_.begin(), set_.end(), uint8_t(0)); }
+
+ private:
+  int first_ = 0;           ///< slice index of values_[0]
+  std::vector<T> values_;
+  std::vector<uint8_t> set_;  ///< 1 where values_ holds a value
+};
+
 class CuttingModel {
  public:
   CuttingModel(const SoilParams& soil, const CuttingConfig& config, const ToolShape& tool);
@@ -161,10 +201,10 @@ class CuttingModel {
   SoilParams soil_;
   CuttingConfig config_;
   const ToolShape* tool_;
-  std::map<int, double> previous_beta_;  ///< [rad] per slice index
-  std::map<int, double> previous_reach_; ///< wedge reach l sin rho of the slice's previous step [m] (slope window)
-  std::map<int, int> previous_samples_;  ///< samples of the slice's line in its previous step (the lanes' split)
-  std::map<int, double> regular_beta_;   ///< last beta strictly inside its interval [rad] per slice index (footprints)
+  SliceTable<double> previous_beta_;  ///< [rad] per slice index
+  SliceTable<double> previous_reach_; ///< wedge reach l sin rho of the slice's previous step [m] (slope window)
+  SliceTable<int> previous_samples_;  ///< samples of the slice's line in its previous step (the lanes' split)
+  SliceTable<double> regular_beta_;   ///< last beta strictly inside its interval [rad] per slice index (footprints)
   /// One per lane, each marching one half of the frame's slices; reused between steps: each
   /// keeps its allocations and the grid-derived cell cache (results do not depend on it).
   std::array<SlopeEstimator, 2> estimators_;

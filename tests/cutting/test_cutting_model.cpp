@@ -463,3 +463,26 @@ TEST_CASE("rotating tool: v + omega x r per slice, v_bw and delta' change sign")
   CHECK(up > 0);
   CHECK(down > 0);
 }
+
+TEST_CASE("SliceTable: per slice index a value or none, over indices below, inside and above those set") {
+  SliceTable<double> t;
+  CHECK(t.find(0) == nullptr);
+  t.set(3, 1.5);
+  REQUIRE(t.find(3) != nullptr);
+  CHECK(*t.find(3) == 1.5);
+  CHECK(t.find(2) == nullptr);
+  CHECK(t.find(4) == nullptr);
+  t.set(-2, -7.0);  // below the first index: the table grows at its front, the values stay
+  t.set(6, 2.5);    // beyond the last
+  CHECK(*t.find(-2) == -7.0);
+  CHECK(*t.find(3) == 1.5);
+  CHECK(*t.find(6) == 2.5);
+  for (int k : {-3, -1, 0, 1, 2, 4, 5, 7}) CHECK(t.find(k) == nullptr);
+  t.set(3, 4.0);  // a new value replaces the old one
+  CHECK(*t.find(3) == 4.0);
+  t.clear();
+  for (int k = -3; k <= 7; ++k) CHECK(t.find(k) == nullptr);
+  t.set(0, 9.0);  // after clear(): set again
+  CHECK(*t.find(0) == 9.0);
+  CHECK(t.find(3) == nullptr);
+}
