@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <emmintrin.h>
+
 #include "core/int_round.h"
 #include "mesh/marching_cubes.h"
 
@@ -482,6 +484,16 @@ inline bool SlopeEstimator::readCorners(const Page& page, int li, int lj, int lk
   return true;
 }
 
+namespace {
+/// a == b element by element (the floats' ==, as std::array's: -0 equals +0), in two SSE2
+/// compares instead of a loop of eight.
+inline bool sameCorners(const std::array<float, 8>& a, const std::array<float, 8>& b) {
+  const __m128 lo = _mm_cmpeq_ps(_mm_loadu_ps(a.data()), _mm_loadu_ps(b.data()));
+  const __m128 hi = _mm_cmpeq_ps(_mm_loadu_ps(a.data() + 4), _mm_loadu_ps(b.data() + 4));
+  return _mm_movemask_ps(_mm_and_ps(lo, hi)) == 0xF;
+}
+}  // namespace
+
 inline void SlopeEstimator::recheckSlot(Cell& c, const std::array<float, 8>& v) {
   if (c.slot < 0) {
     if (free_slots_.empty()) {
@@ -493,7 +505,7 @@ inline void SlopeEstimator::recheckSlot(Cell& c, const std::array<float, 8>& v) 
     }
     slots_[size_t(c.slot)].corners = v;
     slots_[size_t(c.slot)].valid = false;
-  } else if (slots_[size_t(c.slot)].corners != v) {
+  } else if (!sameCorners(slots_[size_t(c.slot)].corners, v)) {
     slots_[size_t(c.slot)].corners = v;
     slots_[size_t(c.slot)].valid = false;
   }
@@ -593,8 +605,8 @@ int SlopeEstimator::cellId(int i, int j, int k) {
 
 const SlopeEstimator::Slot& SlopeEstimator::slotOfSlow(int cell_id) {
   Cell& c = cell(cell_id);
-  const Page& page = pages_[size_t(cell_id / kPageCells)];
-  const int local = cell_id % kPageCells;
+  const Page& page = pages_[size_t(cell_id) / kPageCells];
+  const int local = int(size_t(cell_id) % kPageCells);
   const Vec3i q(page.block.x() * kPage + (local & 7), page.block.y() * kPage + ((local >> 3) & 7),
                 page.block.z() * kPage + (local >> 6));
   if (c.flags & kRecheck) {
@@ -831,7 +843,8 @@ template <class Visit>
 void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
   const NeighbourTable& table = neighbourTable(faces_only_);
   const int mask = cell(id).mask;
-  const int page = id / kPageCells, local = id % kPageCells;
+  // Cell ids are never negative: unsigned division by the page size is a shift.
+  const int page = int(unsigned(id) / unsigned(kPageCells)), local = int(unsigned(id) % unsigned(kPageCells));
   const int li = local & 7, lj = (local >> 3) & 7, lk = local >> 6;
   const int n = table.count[size_t(mask)];
   static_assert(kPage == 8, "kBorder is built for pages of 8^3 cells");
