@@ -257,6 +257,7 @@ void SlopeEstimator::clearCache() {
   cache_grid_ = nullptr;
   page_of_block_.clear();
   pages_.clear();
+  page_cells_.clear();
   last_block_ = size_t(-1);
   last_page_ = -1;
   recycle_hand_ = 0;
@@ -395,6 +396,7 @@ int SlopeEstimator::pageOf(int bi, int bj, int bk) {
       id = int32_t(pages_.size());
       pages_.emplace_back();
       pages_.back().cells = std::make_unique<Cell[]>(kPageCells);  // generation 0: read on first touch
+      page_cells_.push_back(pages_.back().cells.get());
     }
     page_of_block_[b] = id;
     pages_[size_t(id)].block = Vec3i(bi, bj, bk);

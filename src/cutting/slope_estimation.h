@@ -368,7 +368,9 @@ class SlopeEstimator {
   /// Cell centres along each axis [m]: (origin + dx i) + dx / 2 per component (placeCell).
   std::vector<double> centre_x_, centre_y_, centre_z_;
   std::vector<Page> pages_;
-  Cell& cell(int id) { return pages_[size_t(id) / kPageCells].cells[size_t(id) % kPageCells]; }
+  /// Per page (index as in pages_), its cells: cell(id) reads one pointer, not the page's.
+  std::vector<Cell*> page_cells_;
+  Cell& cell(int id) { return page_cells_[size_t(id) / kPageCells][size_t(id) % kPageCells]; }
   size_t last_block_ = size_t(-1);      ///< cellId's last block and its page (neighbours share it)
   int last_page_ = -1;
   /// Slots in chunks that never move, so that growth copies nothing (the store grows with the
