@@ -50,8 +50,9 @@ function(terracut_library name)
 endfunction()
 
 terracut_library(core
-  SOURCES src/core/types.cpp src/core/stopwatch.cpp src/core/lanes.cpp
-  PUBLIC_LIBS Eigen3::Eigen Threads::Threads)
+  SOURCES src/core/types.cpp src/core/stopwatch.cpp src/core/lanes.cpp src/core/exp_no_errno.cpp
+  PUBLIC_LIBS Eigen3::Eigen Threads::Threads
+  PRIVATE_LIBS ${CMAKE_DL_LIBS})
 target_include_directories(terracut_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
 
@@ -277,7 +278,7 @@ if(TERRACUT_BUILD_TESTS)
     LIBS terracut_batch terracut_sim nlohmann_json::nlohmann_json)
 
   terracut_test(core
-    SOURCES test_lanes.cpp test_types.cpp
+    SOURCES test_exp_no_errno.cpp test_lanes.cpp test_types.cpp
     LIBS terracut_core)
 
   terracut_test(cutting USES_BINARY

@@ -7,6 +7,7 @@
 
 #include <emmintrin.h>
 
+#include "core/exp_no_errno.h"
 #include "core/int_round.h"
 #include "mesh/marching_cubes.h"
 
@@ -932,7 +933,7 @@ SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::ve
       const int sid = sampleOf(id);
       const SurfaceSample& s = samples_[size_t(sid)];
       const Vec3 r = s.position - mid;
-      const double w = std::exp(-std::max(0.0, s.distance) / window.decay);
+      const double w = expNoErrno(-std::max(0.0, s.distance) / window.decay);
       const double facing = facingWeight(s.normal.dot(frame_->up));
       acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
               Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)),
@@ -1040,7 +1041,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
         const SliceWindow& window = windows_[q];
         if (window.decay != last_decay) {
           last_decay = window.decay;
-          w = std::exp(-dist / window.decay);
+          w = expNoErrno(-dist / window.decay);  // std::exp's value (core/exp_no_errno.h)
         }
         accumulate(shared_acc_[q], Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
                    w * facing * edgeWeightAt(mid_s_[q], cs, cd, window), w);
