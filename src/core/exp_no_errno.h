@@ -1,6 +1,6 @@
 // exp(x) without the errno wrapper: the same function, and so the same value, as std::exp,
-// called one level lower where the C library allows it (docs/performance.md, "exp() without
-// its errno wrapper").
+// called one level lower where the C library allows it (docs/performance.md, "Fewer
+// instructions in the slope march").
 //
 // glibc's exp is a wrapper: it calls the exponential proper (chosen for the CPU when the
 // library loads: an FMA version on this project's machines) and then sets errno on overflow
