@@ -207,7 +207,7 @@ double gridValueTrilinear(const SparseGrid& grid, const Vec3& p);
 ///   cliff and buried scenes, and experiments/flat_cut.json's forces.json).
 /// The cache assumes that a grid object passed to begin() again is the same grid (same
 /// address, dims, origin and dx, version() not decreased); otherwise it is dropped, and it is
-/// dropped when it exceeds 2048 pages (32 MB).
+/// dropped when it exceeds 2048 pages (40 MB of cells: 8^3 cells of 40 bytes each).
 class SlopeEstimator {
  public:
   SlopeEstimator() = default;

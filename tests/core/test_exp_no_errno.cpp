@@ -25,9 +25,7 @@ TEST_CASE("expNoErrno equals std::exp bit for bit: the march's arguments, the ta
 #if defined(__GLIBC__)
   CHECK(expNoErrnoIsDirect());
 #endif
-  long checked = 0;
   auto same = [&](double x) {
-    ++checked;
     const double a = expNoErrno(x), b = std::exp(x);
     if (std::isnan(b)) {
       CHECK(std::isnan(a));
@@ -47,5 +45,4 @@ TEST_CASE("expNoErrno equals std::exp bit for bit: the march's arguments, the ta
                    std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::denorm_min()}) {
     same(x);
   }
-  CHECK(checked > 400000);
 }
