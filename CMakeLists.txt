@@ -351,8 +351,28 @@ if(TERRACUT_BUILD_TESTS)
               --set duration=0.05 --out ${PROJECT_BINARY_DIR}/ab_rounds)
     set_tests_properties(ab_rounds_prints_its_table PROPERTIES
       PASS_REGULAR_EXPRESSION "[|] paper scope [|] [0-9.]+ [(][0-9.]+-[0-9.]+[)] [|] [0-9.]+ [(][0-9.]+-[0-9.]+[)] [|] [0-9.]+ [(][0-9.]+-[0-9.]+[)] [|]")
+    # tools/phase_profile.py on ten steps of known times (tests/data/timings_ten_steps.json:
+    # carve 0.1 ms throughout, slope 0.05 ms but 0.2 ms in steps 4-7): the medians, the count
+    # of steps under the other phase's median, and the steps that set the median; a pair that
+    # misses; a file that is not a timings.json is refused with exit 2. (No ";" in the
+    # expressions: CMake would split them into a list, of which any one passes.)
+    add_test(NAME phase_profile_ten_steps
+      COMMAND ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/phase_profile.py
+              ${PROJECT_SOURCE_DIR}/tests/data/timings_ten_steps.json --segments 5 --around 1)
+    set_tests_properties(phase_profile_ten_steps PROPERTIES PASS_REGULAR_EXPRESSION
+      "slope: median 50[.]0. per segment 50 50 200 200 50\nslope <= median carve [(]100[.]0[)]: 6 of 10 steps. 6 make median[(]slope[)] <= median[(]carve[)] [(]met[)]\nsteps that set the median of slope [(]ranks 3-6, 50[.]0-200[.]0[)]: 3-4, 8-9")
+    add_test(NAME phase_profile_a_miss
+      COMMAND ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/phase_profile.py
+              ${PROJECT_SOURCE_DIR}/tests/data/timings_ten_steps.json --pair carve/slope)
+    set_tests_properties(phase_profile_a_miss PROPERTIES PASS_REGULAR_EXPRESSION
+      "carve <= median slope [(]50[.]0[)]: 0 of 10 steps. 6 make median[(]carve[)] <= median[(]slope[)] [(]missed. 6 more steps under it would meet it[)]")
+    add_test(NAME phase_profile_refuses_a_non_timings_file
+      COMMAND sh -c "\"$0\" \"$1\" \"$2\"; echo exit=$?" ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/phase_profile.py
+              ${PROJECT_SOURCE_DIR}/tests/data/scenes/flat_cut.json)
+    set_tests_properties(phase_profile_refuses_a_non_timings_file PROPERTIES
+      PASS_REGULAR_EXPRESSION "not a timings.json.*exit=2")
   else()
-    message(STATUS "python3 not found: the tests of tools/same_forces.py and tools/ab_rounds.py are left out")
+    message(STATUS "python3 not found: the tests of tools/same_forces.py, tools/ab_rounds.py and tools/phase_profile.py are left out")
   endif()
 
   # The install works: install into the build tree and render one frame with the installed
