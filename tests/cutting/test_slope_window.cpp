@@ -768,3 +768,60 @@ TEST_CASE("balancedSplit: the halves' costs balanced, the previous split kept wi
   CHECK(balancedSplit({3.0}, 7, 8) == 7);
   CHECK(balancedSplit({3.0, 1.0}, 7, std::numeric_limits<int>::min()) == 8);
 }
+
+TEST_CASE("the slope lanes' split balances the previous step's samples per slice (the dome on one side of the blade)") {
+  // The experiment's 5 m blade and off-centre dome (centre (4, 1.5)): once the wedge climbs
+  // the dome, the slices on its side (+y) sample several times the cells of those on flat
+  // ground, and the split between the two half marches moves towards them
+  // (CuttingModel::splitIndex). The split of a step is formed from the samples of the step
+  // before: the halves' sums of those samples must differ by at most kSampleSplitKeep of the
+  // total (the kept split) plus one slice (the best split's granularity). A split by slice
+  // count alone, the middle, leaves the halves 3.6x apart in the last step.
+  const Vec2 centre(4.0, 1.5);
+  auto dome = makeDomeTerrain(0.0, centre, 2.0, 0.8);
+  PlateCut cut(*dome, Vec3(-1.2, -2.8, -0.6), Vec3(5.6, 2.8, 1.2), kDx, 5.0, 2.5, 0.08);
+  cut.place(platePose(deg(60), Vec3(0, 0, -0.25)));
+  SoilParams soil;
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  CuttingResult previous;
+  int checked = 0;
+  double widest = 1.0;  // largest ratio of the two halves' sums seen
+  for (int n = 0; n < 70; ++n) {  // the tip from x = 0 to 3.5 m (the dome's top at 4 m)
+    cut.move(Vec3(0.05, 0, 0), 1);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    REQUIRE(finiteSlices(r));
+    Vec3 point = Vec3::Zero(), normal = Vec3::Zero();
+    REQUIRE(model.laneBoundary(point, normal));
+    // Every slice had a line in the step before (no fallback cost by window): the split of
+    // this step balanced those samples.
+    bool all = !previous.slices.empty() && previous.slices.size() == r.slices.size();
+    for (const SliceRecord& s : previous.slices) all = all && s.active && s.samples > 0;
+    if (all) {
+      double below = 0.0, above = 0.0, largest = 0.0;
+      for (const SliceRecord& s : previous.slices) {
+        (normal.dot(s.centre - point) < 0.0 ? below : above) += double(s.samples);
+        largest = std::max(largest, double(s.samples));
+      }
+      CAPTURE(n);
+      CAPTURE(below);
+      CAPTURE(above);
+      CHECK(std::abs(below - above) <= kSampleSplitKeep * (below + above) + largest);
+      widest = std::max(widest, std::max(below, above) / std::min(below, above));
+      ++checked;
+    }
+    previous = r;
+  }
+  // The samples per slice became uneven enough that a split by slice count would fail the
+  // check above (the +y half holds the dome's slices).
+  double even_split_ratio = 0.0;
+  {
+    double minus = 0.0, plus = 0.0;
+    for (const SliceRecord& s : previous.slices) (s.centre.y() < 0.0 ? minus : plus) += double(s.samples);
+    even_split_ratio = plus / minus;
+  }
+  MESSAGE("split: " << checked << " steps checked, largest half ratio " << widest
+          << ", the middle split's ratio in the last step " << even_split_ratio);
+  CHECK(checked > 60);
+  CHECK(even_split_ratio > 2.0);
+}
