@@ -79,8 +79,9 @@ void SparseGrid::bump(size_t b, uint32_t times) {
   if (times == 0) return;
   block_version_[b] += times;
   version_ += times;
-  // Consecutive writes mostly hit the same block: log it once per run of writes.
-  if (change_log_.empty() || change_log_.back() != int32_t(b)) {
+  // Consecutive writes mostly hit the same block: log it once per run of writes, and again
+  // after a changeCursor() (a consumer's cursor must find the block after it).
+  if (change_log_.empty() || change_log_.back() != int32_t(b) || log_base_ + change_log_.size() <= cursor_mark_) {
     if (change_log_.capacity() < kChangeLogCapacity) change_log_.reserve(kChangeLogCapacity);
     if (change_log_.size() >= kChangeLogCapacity) {
       // Keep the newer half: cursors into it stay valid.

@@ -91,7 +91,10 @@ class SparseGrid {
   /// linear ids (x fastest) of the blocks changed since, sorted and unique, and returns
   /// false when the log no longer reaches back that far (the consumer then scans all
   /// blocks by version).
-  uint64_t changeCursor() const { return log_base_ + change_log_.size(); }
+  uint64_t changeCursor() const {
+    cursor_mark_ = log_base_ + change_log_.size();
+    return cursor_mark_;
+  }
   bool changedBlocksSince(uint64_t cursor, std::vector<int32_t>& out) const;
   /// Entries the log holds at most (256 kB). A full log drops its older half, so a consumer
   /// that reads it every step or every few frames stays within it; its storage is allocated
@@ -132,6 +135,10 @@ class SparseGrid {
   uint64_t version_ = 0;
   std::vector<int32_t> change_log_;    ///< block ids in the order they changed
   uint64_t log_base_ = 0;              ///< entries dropped from the front of the log
+  /// The latest changeCursor() [absolute log position]: a write to the block of the last
+  /// entry is logged again when that entry lies before it, or a consumer holding that cursor
+  /// would not see the write.
+  mutable uint64_t cursor_mark_ = 0;
   void bump(size_t block, uint32_t times = 1);
 };
 

@@ -106,6 +106,25 @@ TEST_CASE("sparse grid: touchBlock(..., times) is that many touchBlock calls in 
   CHECK(ca.size() == 2);
 }
 
+TEST_CASE("sparse grid: a write to the last logged block after a cursor is found from that cursor") {
+  // A consumer reads the log, then the same block changes again (a particle merging where
+  // the last write went): the change must be in the log after the consumer's cursor.
+  SparseGrid g(Vec3(0, 0, 0), Vec3(2, 2, 2), 0.1);
+  g.set(3, 3, 3, 0.01f);
+  const uint64_t cursor = g.changeCursor();
+  g.set(4, 3, 3, -0.01f);  // the same block (0, 0, 0)
+  g.set(5, 3, 3, -0.01f);  // and again: one entry for the run
+  std::vector<int32_t> out;
+  REQUIRE(g.changedBlocksSince(cursor, out));
+  CHECK(out == std::vector<int32_t>{0});
+  CHECK(g.changeCursor() - cursor == 1);
+  // An unchanged value is no write: nothing logged.
+  const uint64_t again = g.changeCursor();
+  g.set(5, 3, 3, -0.01f);
+  REQUIRE(g.changedBlocksSince(again, out));
+  CHECK(out.empty());
+}
+
 TEST_CASE("sparse grid: compact turns uniform dense blocks back into flags, values unchanged") {
   SparseGrid g(Vec3(0, 0, 0), Vec3(2, 2, 2), 0.1);  // 21^3 vertices, 3^3 blocks
   const float fdx = float(g.dx());
