@@ -111,6 +111,10 @@ void FrameWriter::write(Simulation& sim) {
   if (const ParticleSystem* ps = sim.particles()) {
     const float r = float(ps->radius());
     for (const auto& p : ps->particles()) fs.spheres.push_back({f3(p.position), r, kParticleColour});
+    // The carried soil (a bucket's, docs/model.md section 6): its particles where they came
+    // to rest in the tool, moving with it.
+    for (const Vec3& local : ps->carriedLocal())
+      fs.spheres.push_back({f3(sim.toolState().pose.toWorld(local)), r, kParticleColour});
   }
   if (sc.render.slope_lines) {
     for (const auto& s : sim.cutting().slices)

@@ -68,7 +68,7 @@ struct ParticleSystem::Impl {
   bool terrain_synced = false;
 
   // Tool: shape pieces and the kinematic body.
-  std::unique_ptr<btBoxShape> tool_box;
+  std::vector<std::unique_ptr<btBoxShape>> tool_boxes;
   std::unique_ptr<btCompoundShape> tool_compound;
   std::vector<btScalar> tool_vertices;
   std::vector<int> tool_indices;
@@ -195,23 +195,29 @@ void ParticleSystem::setTool(const ToolShape& shape, const ToolState& state) {
     m.tool_body.reset();
   }
   m.tool_compound.reset();
-  m.tool_box.reset();
+  m.tool_boxes.clear();
   m.tool_mesh.reset();
   m.tool_array.reset();
   tool_shape_ = &shape;
+  carries_ = shape.carryRegion(&carry_region_);
   btCollisionShape* cs = nullptr;
-  if (shape.isBox()) {
-    const Aabb b = shape.localBounds();
-    const Vec3 half = 0.5 * (b.hi - b.lo);
-    m.tool_box = std::make_unique<btBoxShape>(bt(half));
-    // Bullet's default 0.04 m margin lies inside the box and must not exceed a thin plate's
-    // half thickness; the outer size stays exact whatever the margin.
-    m.tool_box->setMargin(btScalar(std::min(0.04, 0.2 * half.minCoeff())));
+  const std::vector<Aabb> boxes = shape.boxes();
+  if (!boxes.empty()) {
+    // A box, or a union of boxes (a bucket's plates): one btBoxShape per box, offset to its
+    // centre (a plate's box is not centred on the tool's origin).
     m.tool_compound = std::make_unique<btCompoundShape>();
-    btTransform child;
-    child.setIdentity();
-    child.setOrigin(bt(0.5 * (b.lo + b.hi)));
-    m.tool_compound->addChildShape(child, m.tool_box.get());
+    for (const Aabb& b : boxes) {
+      const Vec3 half = 0.5 * (b.hi - b.lo);
+      auto box = std::make_unique<btBoxShape>(bt(half));
+      // Bullet's default 0.04 m margin lies inside the box and must not exceed a thin plate's
+      // half thickness; the outer size stays exact whatever the margin.
+      box->setMargin(btScalar(std::min(0.04, 0.2 * half.minCoeff())));
+      btTransform child;
+      child.setIdentity();
+      child.setOrigin(bt(0.5 * (b.lo + b.hi)));
+      m.tool_compound->addChildShape(child, box.get());
+      m.tool_boxes.push_back(std::move(box));
+    }
     cs = m.tool_compound.get();
   } else {
     std::vector<Vec3> v;
@@ -420,18 +426,41 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
     gatherContacts(dt, s == 0);
   }
 
-  // Rest timers, leavers and merging, in creation order.
+  // Rest timers, leavers, carrying and merging, in creation order. A particle whose centre
+  // lies in the tool's cavity (a bucket's, ToolShape::carryRegion) rests when it is slower
+  // than rest_speed relative to the tool (the tool's velocity at its centre), and then joins
+  // the carried soil; any other rests when slower than rest_speed, and merges into the
+  // terrain when it touches it and not the tool (docs/model.md section 6).
   std::vector<size_t> remove;
   for (size_t n = 0; n < particles_.size(); ++n) {
     Particle& p = particles_[n];
     const Vec3 c = eig(p.body->getCenterOfMassPosition());
-    const double speed = eig(p.body->getLinearVelocity()).norm();
+    const Vec3 v = eig(p.body->getLinearVelocity());
+    bool in_cavity = false;
+    Vec3 local = Vec3::Zero();
+    if (carries_) {
+      local = tool_state_.pose.toLocal(c);
+      in_cavity = (local.array() > carry_region_.lo.array()).all() && (local.array() < carry_region_.hi.array()).all();
+    }
+    const Vec3 v_ref = in_cavity ? Vec3(tool_state_.velocity + tool_state_.angular_velocity.cross(c - tool_state_.pose.position))
+                                 : Vec3(Vec3::Zero());
+    const double speed = (v - v_ref).norm();
     p.rest_time = speed < config_.rest_speed ? p.rest_time + dt : 0.0;
     if (c.z() < grid_box_.lo.z() || c.x() < grid_box_.lo.x() || c.x() > grid_box_.hi.x() ||
         c.y() < grid_box_.lo.y() || c.y() > grid_box_.hi.y()) {
       volumes_.lost += particle_volume_;
       ++volumes_.lost_count;
       remove.push_back(n);
+      continue;
+    }
+    if (in_cavity) {
+      if (p.rest_time >= config_.rest_time) {
+        volumes_.carried += particle_volume_;
+        ++volumes_.carried_count;
+        carried_local_sum_ += local;
+        carried_local_.push_back(local);
+        remove.push_back(n);
+      }
       continue;
     }
     if (p.rest_time >= config_.rest_time && p.touches_terrain && !p.touches_tool) {
@@ -443,6 +472,14 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
       ++volumes_.merged_count;
       remove.push_back(n);
     }
+  }
+  // The carried soil's weight, m g per carried particle, acts on the tool at the carried
+  // particles' mean position in the tool frame (quasi-static: no inertial forces).
+  if (volumes_.carried_count > 0) {
+    const Vec3 weight = mass_ * double(volumes_.carried_count) * gravity_;
+    const Vec3 at = tool_state_.pose.toWorld(carried_local_sum_ / double(volumes_.carried_count));
+    tool_contacts_.emplace_back(at, weight);
+    tool_force_ += weight;
   }
   for (auto it = remove.rbegin(); it != remove.rend(); ++it) removeParticle(*it);
   refreshVolumes();

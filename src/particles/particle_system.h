@@ -23,9 +23,9 @@
 // - Friction: Bullet multiplies the two bodies' coefficients, so every body (particles,
 //   terrain, tool) gets sqrt(friction): each pair then has `friction`. Rolling friction is
 //   combined as r_a mu_b + r_b mu_a: each body gets rolling_friction / (2 sqrt(friction)).
-// - Tool: a kinematic body (box tools: a compound holding a btBoxShape offset to the box
-//   centre, since a plate's box is not centred on its origin; mesh tools: a
-//   btBvhTriangleMeshShape of ToolShape::triangles). Its world transform is the given pose;
+// - Tool: a kinematic body (box and bucket tools: a compound holding a btBoxShape per box of
+//   ToolShape::boxes, offset to its centre, since a plate's box is not centred on its origin;
+//   mesh tools: a btBvhTriangleMeshShape of ToolShape::triangles). Its world transform is the given pose;
 //   Bullet derives a kinematic body's velocity from its previous and current transforms, so
 //   the previous transform is set to the pose extrapolated back by (velocity, angular
 //   velocity) * dt: the contacts then see exactly the scripted velocities.
@@ -36,13 +36,16 @@
 // Volume: one particle holds V_p = 4/3 pi r^3 of soil (no packing correction: the spheres'
 // mass density * V_p is the weight of that soil when density = gamma / g, so the surcharge of
 // a pile equals the weight of the removed soil it stands for). Invariant, to round-off:
-//   deposited = live + pending + merged + lost.
+//   deposited = live + pending + merged + lost + carried.
 // Removed volume waits per slice index in a reservoir ("pending") until it holds V_p, the
 // slice has an active wedge, a free spot exists and fewer than max_count particles live;
 // otherwise it stays pending (reported in the particles' volume, never dropped). Merging
 // adds exactly V_p by the grid's estimator (particles/merge.h); the float round-off left
 // (~1e-11 relative) is carried in `pending`. Particles leaving the grid's box (below its
-// min z, outside its x/y extent) are removed and counted as `lost`.
+// min z, outside its x/y extent) are removed and counted as `lost`. A tool with a cavity (a
+// bucket: ToolShape::carryRegion) carries the particles that come to rest in it relative to
+// the tool: they are removed and counted as `carried`, and their weight m g stays on the tool
+// (in toolForce(), at their mean tool-local position), docs/model.md section 6.
 //
 // Determinism: particles live in creation order, Bullet objects are added in that order,
 // chunks in ChunkKey order, one thread; the same call sequence gives bit-identical states.
@@ -75,11 +78,13 @@ struct ParticleVolumes {
   double deposited = 0.0;  ///< total given to deposit()/addParticle() [m^3]
   double merged = 0.0;     ///< total merged into the grid, by its estimator [m^3]
   double lost = 0.0;       ///< total removed when leaving the grid [m^3]
+  double carried = 0.0;    ///< total at rest in the tool's cavity (a bucket's), carried with it [m^3]
   int count = 0;           ///< live particles
   int peak = 0;            ///< most live particles so far
   long spawned = 0;        ///< particles created so far
   long merged_count = 0;   ///< particles merged so far
   long lost_count = 0;     ///< particles lost so far
+  long carried_count = 0;  ///< particles carried so far
   /// What the budget counts as "particles" (docs/model.md section 6): live + pending [m^3].
   double particles() const { return live + pending; }
 };
@@ -136,9 +141,11 @@ class ParticleSystem {
 
   // ---- stepping ----
   /// Advance the world by dt [s] (see the header comment), gather the contact forces, then
-  /// remove particles that left the grid (lost) and merge those that rested: slower than
-  /// rest_speed for rest_time, touching terrain, not touching the tool, and the grid can take
-  /// their volume (mergeSphereVolume with a radius up to 4 r around the centre).
+  /// remove particles that left the grid (lost), carry those that rested in the tool's cavity
+  /// (slower than rest_speed relative to the tool for rest_time, centre in
+  /// ToolShape::carryRegion) and merge those that rested elsewhere: slower than rest_speed
+  /// for rest_time, touching terrain, not touching the tool, and the grid can take their
+  /// volume (mergeSphereVolume with a radius up to 4 r around the centre).
   void step(double dt, SparseGrid& grid);
 
   // ---- forces of the last step (means over dt) ----
@@ -146,7 +153,8 @@ class ParticleSystem {
   std::map<int, double> surcharge(const std::vector<SliceRecord>& slices, double slice_width) const;
   const std::vector<TerrainContact>& terrainContacts() const { return terrain_contacts_; }
   Vec3 terrainForce() const;                 ///< total force of particles on the terrain [N]
-  Vec3 toolForce() const { return tool_force_; }   ///< force of particles on the tool [N]
+  /// Force of the particles on the tool, with the carried soil's weight [N].
+  Vec3 toolForce() const { return tool_force_; }
   /// Torque of the particle contact forces on the tool about `origin` [N m].
   Vec3 toolTorque(const Vec3& origin) const;
 
@@ -154,6 +162,9 @@ class ParticleSystem {
   const ParticleVolumes& volumes() const { return volumes_; }
   int count() const { return int(particles_.size()); }
   std::vector<ParticleState> particles() const;   ///< in creation order
+  /// Where the carried particles came to rest, in the tool's frame [m], in the order they
+  /// were carried (for rendering: they move with the tool).
+  const std::vector<Vec3>& carriedLocal() const { return carried_local_; }
   double particleVolume() const { return particle_volume_; }  ///< V_p [m^3]
   double radius() const { return config_.radius; }             ///< [m]
   const std::map<int, double>& reservoirs() const { return reservoir_; }  ///< [m^3] per slice
@@ -188,6 +199,10 @@ class ParticleSystem {
   Vec3 tool_force_ = Vec3::Zero();
   const ToolShape* tool_shape_ = nullptr;
   ToolState tool_state_;
+  bool carries_ = false;             ///< the tool has a cavity (ToolShape::carryRegion)
+  Aabb carry_region_;                ///< the cavity, tool-local [m]
+  Vec3 carried_local_sum_ = Vec3::Zero();  ///< sum of the carried particles' tool-local centres [m]
+  std::vector<Vec3> carried_local_;        ///< the carried particles' tool-local centres [m]
 };
 
 }  // namespace terracut

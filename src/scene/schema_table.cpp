@@ -39,6 +39,12 @@ void fromJson(const json& j, Vec3& v) { v = scene_values::vec3(j); }
 #define TC_MEMBER(expr) [](auto& s) -> auto& { return s.expr; }
 // A member of one alternative of the tool shape variant (valid only when that shape is chosen).
 #define TC_SHAPE(Alt, m) [](auto& s) -> auto& { return std::get<Alt>(s.tool.shape.shape).m; }
+// A field that the plate and the bucket share (tool.shape.width, length, thickness).
+#define TC_PLATE_OR_BUCKET(m)                                                     \
+  [](auto& s) -> auto& {                                                          \
+    if (auto* b = std::get_if<BucketShape>(&s.tool.shape.shape)) return b->m;     \
+    return std::get<PlateShape>(s.tool.shape.shape).m;                            \
+  }
 
 // Fluent editing of the entry just appended, so that each key reads as one sentence.
 class Def {
@@ -164,7 +170,7 @@ const std::vector<std::pair<std::string, MotionType>> kMotionNames = {
 // tool.shape.type selects the alternative of the shape variant; choosing another one starts
 // from that alternative's defaults.
 Def toolShapeType(Def d) {
-  static const std::vector<std::string> names = {"plate", "box", "mesh"};  // ToolShapeType order
+  static const std::vector<std::string> names = {"plate", "box", "mesh", "bucket"};  // ToolShapeType order
   d.choices(names).bind(
       [](const Scene& s) { return json(names[s.tool.shape.shape.index()]); },
       [](Scene& s, const json& v, const std::string&) {
@@ -174,6 +180,7 @@ Def toolShapeType(Def d) {
         if (n == "plate") shape = PlateShape{};
         if (n == "box") shape = BoxShape{};
         if (n == "mesh") shape = MeshShape{};
+        if (n == "bucket") shape = BucketShape{};
       });
   return d;
 }
@@ -337,13 +344,32 @@ void toolKeys(std::vector<Key>& t) {
   toolShapeType(add("tool.shape.type", Kind::Enum)).desc(
       "`plate`: the box x in [-width/2, width/2], y in [0, length], z in [-thickness, 0] (front "
       "face = cutting face); `box`: an axis-aligned local box; `mesh`: a closed OBJ mesh in "
-      "local coordinates.");
-  add("tool.shape.width", Kind::Number).unit("m").field(TC_SHAPE(PlateShape, width)).positive()
-      .when("tool.shape.type", {"plate"}).desc("Plate width (local x).");
-  add("tool.shape.length", Kind::Number).unit("m").field(TC_SHAPE(PlateShape, length)).positive()
-      .when("tool.shape.type", {"plate"}).desc("Plate length from the cutting edge up (local y).");
-  add("tool.shape.thickness", Kind::Number).unit("m").field(TC_SHAPE(PlateShape, thickness)).positive()
-      .when("tool.shape.type", {"plate"}).desc("Plate thickness behind the cutting face (local -z).");
+      "local coordinates; `bucket`: an open bucket of plates, the plate as its floor (its inner "
+      "face z = 0 cuts), a back wall at y = length and two side walls at x = +-width/2, all up "
+      "to z = height; the soil that comes to rest in its cavity is carried (docs/model.md "
+      "sections 6 and 10).");
+  add("tool.shape.width", Kind::Number).unit("m").field(TC_PLATE_OR_BUCKET(width)).positive()
+      .when("tool.shape.type", {"plate", "bucket"})
+      .desc("Plate width (local x); a bucket's outer width.");
+  add("tool.shape.length", Kind::Number).unit("m").field(TC_PLATE_OR_BUCKET(length)).positive()
+      .when("tool.shape.type", {"plate", "bucket"})
+      .desc("Plate length from the cutting edge up (local y); a bucket's floor from the cutting edge to "
+            "the back of its back wall.");
+  add("tool.shape.thickness", Kind::Number).unit("m").field(TC_PLATE_OR_BUCKET(thickness)).positive()
+      .check([](const Scene& s) {
+        if (const BucketShape* b = s.tool.shape.bucket()) {
+          if (!(b->width > 2.0 * b->thickness))
+            throw SceneError("tool.shape.thickness", "a bucket's walls leave no cavity: width must exceed twice the thickness");
+          if (!(b->length > b->thickness))
+            throw SceneError("tool.shape.thickness", "a bucket's back wall leaves no cavity: length must exceed the thickness");
+        }
+      })
+      .when("tool.shape.type", {"plate", "bucket"})
+      .desc("Plate thickness behind the cutting face (local -z); a bucket's plates, every one. A "
+            "bucket needs width > 2 thickness and length > thickness.");
+  add("tool.shape.height", Kind::Number).unit("m").field(TC_SHAPE(BucketShape, height)).positive()
+      .when("tool.shape.type", {"bucket"})
+      .desc("Bucket: height of the back and side walls above the floor's inner face (local z).");
   add("tool.shape.min", Kind::Vec3).unit("m").field(TC_SHAPE(BoxShape, min))
       .when("tool.shape.type", {"box"}).desc("Box: local lower corner.");
   add("tool.shape.max", Kind::Vec3).unit("m").field(TC_SHAPE(BoxShape, max))

@@ -29,6 +29,8 @@ std::unique_ptr<ToolShape> makeTool(const ToolShapeConfig& c) {
           return makePlateTool(s.width, s.length, s.thickness);
         } else if constexpr (std::is_same_v<T, BoxShape>) {
           return makeBoxTool(s.min, s.max);
+        } else if constexpr (std::is_same_v<T, BucketShape>) {
+          return makeBucketTool(s.width, s.length, s.height, s.thickness);
         } else {
           return makeMeshTool(s.path);
         }

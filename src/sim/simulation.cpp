@@ -184,7 +184,10 @@ void Simulation::particlePhase() {
 void Simulation::volumePhase() {
   Stopwatch sw;
   budget_.setSoil(volume_->update(*grid_));
-  if (particles_) budget_.setParticles(particles_->volumes().particles(), pending_initial_, particles_->volumes().lost);
+  if (particles_) {
+    const ParticleVolumes& pv = particles_->volumes();
+    budget_.setParticles(pv.particles(), pending_initial_, pv.lost, pv.carried);
+  }
   budget_.endStep();
   timings_.add("volume", sw.ms());
 }
@@ -215,10 +218,9 @@ nlohmann::json Simulation::stepRecord() const {
                      {"constraint_torque", rb.vec(dynamic_->constraintTorque())},
                      {"resistance_force", rb.vec(resist_force_)}};
   }
-  // "carried" is 0 by definition (no bucket model; sim/volume_budget.h), kept for the schema.
   r["volume"] = {{"soil", budget_.soil()},
                  {"particles", budget_.particles()},
-                 {"carried", VolumeBudget::carried()},
+                 {"carried", budget_.carried()},
                  {"removed_total", budget_.removedTotal()},
                  {"removed_step", carve_.removed_volume},
                  {"lost", budget_.lost()},
@@ -283,7 +285,7 @@ nlohmann::json Simulation::summaryJson() const {
   s["volume"] = {{"initial", budget_.initial()},
                  {"soil", budget_.soil()},
                  {"particles", budget_.particles()},
-                 {"carried", VolumeBudget::carried()},
+                 {"carried", budget_.carried()},
                  {"removed_total", budget_.removedTotal()},
                  {"discarded", budget_.discarded()},
                  {"lost", budget_.lost()},

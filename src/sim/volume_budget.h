@@ -1,15 +1,15 @@
 // The soil volume budget of a run (docs/model.md section 9, forces.json "volume"): every
 // cubic metre of the initial soil is in exactly one place, and the relative error of
-//   soil + particles + pending + lost + discarded = initial
+//   soil + particles + pending + carried + lost + discarded = initial
 // is the one closure figure of summary.json. The terms:
 //  - soil: what the level set measures (VolumeTracker);
 //  - particles: the volume of the live particles;
 //  - pending: removed soil waiting to become particles (the tool's initial footprint until
 //    the first wedge exists); logged together with particles as "particles";
+//  - carried: particles that came to rest in the tool's cavity (a bucket's), carried with
+//    the tool (particles/particle_system.h); 0 for a tool without a cavity;
 //  - lost: particles that left the grid;
 //  - discarded: without particles, the removed soil leaves the model (= removed_total).
-// "carried" (soil inside a bucket) is not a term: there is no bucket model, so it is 0 by
-// definition; forces.json keeps the key volume.carried (docs/outputs.md) with that value.
 #pragma once
 
 #include <algorithm>
@@ -25,10 +25,12 @@ class VolumeBudget {
 
   void addRemoved(double v) { removed_total_ += v; }              ///< carved this step [m^3]
   void setSoil(double v) { soil_ = v; }                            ///< [m^3]
-  /// Particle terms [m^3] (only with particles): live particles, pending deposit, lost.
-  void setParticles(double live, double pending, double lost) {
+  /// Particle terms [m^3] (only with particles): live particles, pending deposit, lost,
+  /// carried in the tool's cavity.
+  void setParticles(double live, double pending, double lost, double carried) {
     particles_ = live + pending;
     lost_ = lost;
+    carried_ = carried;
   }
   /// Close the budget after a step: track the largest relative error.
   void endStep() { max_error_ = std::max(max_error_, relativeError()); }
@@ -39,9 +41,9 @@ class VolumeBudget {
   double lost() const { return lost_; }
   double removedTotal() const { return removed_total_; }
   double discarded() const { return with_particles_ ? 0.0 : removed_total_; }
-  static constexpr double carried() { return 0.0; }  ///< no bucket model: 0 by definition
-  /// soil + particles + lost + discarded [m^3]
-  double total() const { return soil_ + particles_ + lost_ + discarded(); }
+  double carried() const { return carried_; }  ///< in the tool's cavity [m^3]
+  /// soil + particles + carried + lost + discarded [m^3]
+  double total() const { return soil_ + particles_ + carried_ + lost_ + discarded(); }
   double relativeError() const { return initial_ > 0.0 ? std::abs(total() - initial_) / initial_ : 0.0; }
   double maxRelativeError() const { return max_error_; }
 
@@ -50,6 +52,7 @@ class VolumeBudget {
   double soil_ = 0.0;
   double particles_ = 0.0;
   double lost_ = 0.0;
+  double carried_ = 0.0;
   double removed_total_ = 0.0;
   double max_error_ = 0.0;
   bool with_particles_ = false;

@@ -128,3 +128,60 @@ TEST_CASE("thinnest wall: a box's smallest extent, a mesh's thinnest plate howev
   CHECK((b.hi - b.lo).minCoeff() == doctest::Approx(0.6).scale(0).epsilon(1e-12));
   CHECK(bucket->thinnest() == doctest::Approx(0.01).scale(0).epsilon(1e-12));
 }
+
+TEST_CASE("bucket: floor, back and side walls of docs/model.md section 10, the union's exact distance, its cavity") {
+  // width 1, length 0.8, height 0.5, plates 0.05: the cavity is x in [-0.45, 0.45],
+  // y in [0, 0.75], z in [0, 0.5].
+  auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+  CHECK_FALSE(bucket->isBox());
+  CHECK(bucket->thinnest() == 0.05);
+  const Aabb b = bucket->localBounds();
+  CHECK((b.lo - Vec3(-0.5, 0.0, -0.05)).norm() < 1e-15);
+  CHECK((b.hi - Vec3(0.5, 0.8, 0.5)).norm() < 1e-15);
+  // In the cavity: the floor's inner face (the cutting face z = 0) is nearest at its middle,
+  // a side wall's inner face near the side.
+  checkSdf(*bucket, Vec3(0.0, 0.3, 0.2), 0.2, Vec3(0.0, 0.3, 0.0));
+  checkSdf(*bucket, Vec3(0.4, 0.3, 0.3), 0.05, Vec3(0.45, 0.3, 0.3));
+  checkSdf(*bucket, Vec3(0.1, 0.7, 0.3), 0.05, Vec3(0.1, 0.75, 0.3));
+  // Inside a plate: the floor below the cavity, a side wall, and a joint of the two (inside
+  // both: 0.015 from the outer face x = -0.5, 0.02 from z = -0.05).
+  checkSdf(*bucket, Vec3(0.0, 0.3, -0.01), -0.01, Vec3(0.0, 0.3, 0.0));
+  checkSdf(*bucket, Vec3(-0.48, 0.4, 0.2), -0.02, Vec3(-0.5, 0.4, 0.2));
+  checkSdf(*bucket, Vec3(-0.485, 0.4, -0.03), -0.015, Vec3(-0.5, 0.4, -0.03));
+  // Outside: behind the back wall, above a side wall's rim, below the floor, and in front of
+  // the open lip (nearest: the cutting edge's middle).
+  checkSdf(*bucket, Vec3(0.0, 1.0, 0.2), 0.2, Vec3(0.0, 0.8, 0.2));
+  checkSdf(*bucket, Vec3(-0.475, 0.4, 0.6), 0.1, Vec3(-0.475, 0.4, 0.5));
+  checkSdf(*bucket, Vec3(0.1, 0.3, -0.15), 0.1, Vec3(0.1, 0.3, -0.05));
+  checkSdf(*bucket, Vec3(0.0, -0.1, 0.2), std::sqrt(0.05), Vec3(0.0, 0.0, 0.0));
+
+  const std::vector<Aabb> parts = bucket->boxes();
+  REQUIRE(parts.size() == 4);
+  // The boxes are the solid: a point is inside the bucket exactly when inside one of them.
+  for (const Vec3& p : {Vec3(0.0, 0.3, 0.2), Vec3(-0.48, 0.4, 0.2), Vec3(0.0, 0.78, 0.4), Vec3(0.3, 0.5, -0.02),
+                        Vec3(0.0, -0.1, 0.2), Vec3(0.49, 0.79, 0.49)}) {
+    bool in = false;
+    for (const Aabb& a : parts) in = in || ((p.array() > a.lo.array()).all() && (p.array() < a.hi.array()).all());
+    INFO("p = " << p.transpose());
+    CHECK(in == (bucket->sdf(p, nullptr) < 0.0));
+  }
+  Aabb cavity;
+  REQUIRE(bucket->carryRegion(&cavity));
+  CHECK((cavity.lo - Vec3(-0.45, 0.0, 0.0)).norm() < 1e-15);
+  CHECK((cavity.hi - Vec3(0.45, 0.75, 0.5)).norm() < 1e-15);
+  std::vector<Vec3> v;
+  std::vector<int> idx;
+  bucket->triangles(v, idx);
+  CHECK(v.size() == 32);
+  CHECK(idx.size() == 4 * 36);
+  for (int i : idx) CHECK((i >= 0 && i < int(v.size())));
+  // A plate and a box carry nothing; a box is its own single box.
+  CHECK_FALSE(makePlateTool(1.0, 1.0, 0.05)->carryRegion(nullptr));
+  REQUIRE(makeBoxTool(Vec3(0, 0, 0), Vec3(1, 2, 3))->boxes().size() == 1);
+  CHECK((makeBoxTool(Vec3(0, 0, 0), Vec3(1, 2, 3))->boxes()[0].hi - Vec3(1, 2, 3)).norm() == 0.0);
+
+  CHECK_THROWS_AS(makeBucketTool(0.1, 0.8, 0.5, 0.05), Error);   // width = 2 thickness: no cavity
+  CHECK_THROWS_AS(makeBucketTool(1.0, 0.05, 0.5, 0.05), Error);  // length = thickness
+  CHECK_THROWS_AS(makeBucketTool(1.0, 0.8, 0.0, 0.05), Error);
+  CHECK_THROWS_AS(makeBucketTool(1.0, 0.8, 0.5, std::nan("")), Error);
+}

@@ -304,3 +304,79 @@ TEST_CASE("particles: a resting pile gives Q within 2% of its weight through the
   CHECK(q.at(3).total() * ws == doctest::Approx(weight).scale(0).epsilon(0.02));
   CHECK(max_ratio <= 1.0 + 1e-12);  // the column bound holds in every step
 }
+
+namespace {
+double carriedBudgetError(const ParticleVolumes& v) {
+  return std::abs(v.deposited - (v.live + v.pending + v.merged + v.lost + v.carried));
+}
+}  // namespace
+
+TEST_CASE("particles: at rest in a bucket's cavity they are carried, with their exact volume and weight; beside it they merge") {
+  // A bucket held above the ground with its cavity open upwards (tool frame = world frame):
+  // the cavity is x in [-0.25, 0.65], y in [-0.3, 0.45], z in [0.3, 0.8].
+  ParticleConfig cfg;
+  cfg.enabled = true;
+  cfg.rest_time = 0.3;
+  World w(cfg);
+  auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+  ToolState ts;
+  ts.pose.position = Vec3(0.2, -0.3, 0.3);
+  ts.pose.rotation = toolFrame(Vec3(0, 0, 1), Vec3(1, 0, 0));
+  REQUIRE((ts.pose.toWorld(Vec3(0, 1, 0)) - ts.pose.position - Vec3(0, 1, 0)).norm() < 1e-12);
+  w.ps->setTool(*bucket, ts);
+  const double r = w.ps->radius();
+  for (int i = 0; i < 3; ++i) w.ps->addParticle(Vec3(0.0 + 0.2 * i, 0.05, 0.3 + r + 0.01));
+  w.ps->addParticle(Vec3(1.2, 0.0, w.height + r + 0.002));  // on the ground beside the bucket
+  w.run(100);
+  const ParticleVolumes& v = w.ps->volumes();
+  CHECK(v.carried_count == 3);
+  CHECK(v.merged_count == 1);
+  CHECK(v.count == 0);
+  const double vp = w.ps->particleVolume();
+  CHECK(v.carried == 3 * vp);  // whole particles, no estimator involved
+  CHECK(carriedBudgetError(v) <= 1e-15);
+  // Nothing touches the bucket any more: the force on it is the carried soil's weight alone,
+  // acting at the carried particles' mean centre (x = 0.2, y = 0.05 in the world).
+  const double m = 1800.0 * vp;
+  CHECK((w.ps->toolForce() - 3 * m * kGravity).norm() <= 1e-9 * 3 * m * 9.81);
+  const Vec3 torque = w.ps->toolTorque(ts.pose.position);
+  CHECK(torque.x() == doctest::Approx(0.35 * 3 * m * -9.81).scale(0).epsilon(1e-3));  // (y - y0) F_z
+  CHECK(torque.y() == doctest::Approx(-0.0 * 3 * m * -9.81).scale(1.0).epsilon(1e-3));  // -(x - x0) F_z
+  CHECK(std::abs(torque.z()) < 1e-9);
+}
+
+TEST_CASE("particles: a bucket moving at constant speed carries the particles resting in it (at rest relative to it)") {
+  ParticleConfig cfg;
+  cfg.enabled = true;
+  cfg.rest_time = 0.3;
+  auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+  auto plate = makePlateTool(1.0, 0.8, 0.05);
+  const Vec3 velocity(0.5, 0, 0);
+  for (const bool carries : {true, false}) {
+    World world(cfg);
+    const double r = world.ps->radius();
+    ToolState ts;
+    ts.pose.rotation = toolFrame(Vec3(0, 0, 1), Vec3(1, 0, 0));
+    ts.velocity = velocity;
+    // The cavity starts at x in [-0.65, 0.25] and ends 0.4 m further on.
+    for (int i = 0; i < 2; ++i) world.ps->addParticle(Vec3(-0.4 + 0.3 * i, 0.05, 0.3 + r + 0.01), velocity);
+    for (int s = 0; s < 80; ++s) {
+      ts.pose.position = Vec3(-0.2, -0.3, 0.3) + velocity * (s + 1) * 0.01;
+      world.ps->setTool(carries ? *bucket : *plate, ts);
+      world.run(1);
+    }
+    const ParticleVolumes& v = world.ps->volumes();
+    CAPTURE(carries);
+    CHECK(carriedBudgetError(v) <= 1e-15);
+    if (carries) {
+      CHECK(v.carried_count == 2);
+      CHECK(v.count == 0);
+    } else {
+      // On the plate (the bucket's floor alone) they ride along at 0.5 m/s: never at rest
+      // in the world, no cavity to be carried in.
+      CHECK(v.carried_count == 0);
+      CHECK(v.count == 2);
+      for (const ParticleState& p : world.ps->particles()) CHECK(p.velocity.x() == doctest::Approx(0.5).scale(0).epsilon(0.05));
+    }
+  }
+}

@@ -177,6 +177,9 @@ std::vector<json> variants() {
   v.push_back(json::parse(R"({
     "tool": {"motion": {"type": "linear", "velocity": [0.5, 0.1, 0], "angular_velocity": [0, 0.2, 0]}}
   })"));
+  // A bucket with its defaults but for the height (tool.shape.width, length and thickness
+  // then resolve to their table defaults, as for the plate).
+  v.push_back(json::parse(R"({"tool": {"shape": {"type": "bucket", "height": 0.6}}})"));
   return v;
 }
 
@@ -377,7 +380,9 @@ TEST_CASE("keys of a type other than the chosen one are rejected") {
   checkError(json::parse(R"({"terrain": {"type": "mesh", "path": "assets/wedge.obj", "height": 0}})"),
              "terrain.height", "only valid when terrain.type is \"plane\" or \"dome\"");
   checkError(json::parse(R"({"tool": {"shape": {"type": "box", "width": 1}}})"), "tool.shape.width",
-             "only valid when tool.shape.type is \"plate\"");
+             "only valid when tool.shape.type is \"plate\" or \"bucket\" (it is \"box\")");
+  checkError(json::parse(R"({"tool": {"shape": {"height": 1}}})"), "tool.shape.height",
+             "only valid when tool.shape.type is \"bucket\" (it is \"plate\")");
   checkError(json::parse(R"({"tool": {"motion": {"type": "joints", "velocity": [1, 0, 0]}}})"),
              "tool.motion.velocity", "only valid when tool.motion.type is \"linear\" (it is \"joints\")");
   checkError(json::parse(R"({"tool": {"motion": {"keyframes": []}}})"), "tool.motion.keyframes",
@@ -432,6 +437,24 @@ TEST_CASE("duplicate keys and syntax errors are rejected with their place") {
   CHECK(m3.find("line 4, column") != std::string::npos);
   auto [p4, m4] = message("no_such_scene.json");
   CHECK(m4.find("cannot open scene file") != std::string::npos);
+}
+
+TEST_CASE("a bucket's sizes: loaded into its own shape, and rejected where they leave no cavity") {
+  const Scene s = loadSceneJson(
+      json::parse(R"({"tool": {"shape": {"type": "bucket", "width": 1.2, "length": 0.9, "height": 0.7, "thickness": 0.04}}})"), "");
+  REQUIRE(s.tool.shape.bucket());
+  CHECK(s.tool.shape.bucket()->width == 1.2);
+  CHECK(s.tool.shape.bucket()->length == 0.9);
+  CHECK(s.tool.shape.bucket()->height == 0.7);
+  CHECK(s.tool.shape.bucket()->thickness == 0.04);
+  checkError(json::parse(R"({"tool": {"shape": {"type": "bucket", "height": 0}}})"), "tool.shape.height",
+             "0 is outside (0, inf)");
+  checkError(json::parse(R"({"tool": {"shape": {"type": "bucket", "width": 0.1, "thickness": 0.05}}})"),
+             "tool.shape.thickness", "width must exceed twice the thickness");
+  checkError(json::parse(R"({"tool": {"shape": {"type": "bucket", "length": 0.05, "thickness": 0.05}}})"),
+             "tool.shape.thickness", "length must exceed the thickness");
+  // The plate takes the same three keys without the cavity's conditions.
+  CHECK(loadSceneJson(json::parse(R"({"tool": {"shape": {"width": 0.1, "thickness": 0.05}}})"), "").tool.shape.plate());
 }
 
 TEST_CASE("cross-field checks") {

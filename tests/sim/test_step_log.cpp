@@ -62,15 +62,27 @@ TEST_CASE("VolumeBudget: the terms close on the initial volume; discarded only w
   b.endStep();
   CHECK(b.relativeError() == doctest::Approx(0.025).scale(0).epsilon(1e-12));
   CHECK(b.maxRelativeError() == doctest::Approx(0.025).scale(0).epsilon(1e-12));
-  CHECK(VolumeBudget::carried() == 0.0);
+  CHECK(b.carried() == 0.0);
 
   VolumeBudget p(8.0, true);
   p.addRemoved(1.0);
   p.setSoil(7.0);
-  p.setParticles(0.5, 0.25, 0.25);  // live + pending + lost = removed
+  p.setParticles(0.5, 0.25, 0.25, 0.0);  // live + pending + lost = removed
   p.endStep();
   CHECK(p.discarded() == 0.0);
   CHECK(p.particles() == 0.75);
   CHECK(p.total() == 8.0);
   CHECK(p.maxRelativeError() == 0.0);
+
+  // Carried soil (a bucket's) is a term of its own: the same removal, a quarter of it carried.
+  VolumeBudget q(8.0, true);
+  q.addRemoved(1.0);
+  q.setSoil(7.0);
+  q.setParticles(0.25, 0.25, 0.25, 0.25);
+  q.endStep();
+  CHECK(q.carried() == 0.25);
+  CHECK(q.total() == 8.0);
+  CHECK(q.relativeError() == 0.0);
+  q.setParticles(0.25, 0.25, 0.25, 0.0);  // the carried quarter unaccounted: 1/32 of the initial
+  CHECK(q.relativeError() == doctest::Approx(0.25 / 8.0).scale(0).epsilon(1e-12));
 }

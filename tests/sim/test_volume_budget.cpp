@@ -60,6 +60,21 @@ double surfaceHeight(const SparseGrid& g, double x, double y) {
          (1 - u) * v * columnSurface(g, i, j + 1) + u * v * columnSurface(g, i + 1, j + 1);
 }
 
+/// The budget of the step just taken, from independent numbers, relative to the initial soil:
+///   |fresh soil + (live + lost + carried) 4/3 pi r^3 + pending - initial| / initial,
+/// the soil measured from scratch (totalVolume), the particles counted, the pending volume the
+/// step's record logs beyond the live particles.
+double independentBudgetError(const Simulation& sim, const Scene& scene) {
+  const ParticleSystem& ps = *sim.particles();
+  const ParticleVolumes& v = ps.volumes();
+  const double r = ps.radius();
+  const double vp = 4.0 / 3.0 * M_PI * r * r * r;
+  const double soil = totalVolume(sim.grid(), scene.grid.volume);
+  const double pending = sim.lastRecord()["volume"]["particles"].get<double>() - v.live;
+  const double budget = soil + (double(ps.count()) + double(v.lost_count) + double(v.carried_count)) * vp + pending;
+  return std::abs(budget - sim.initialVolume()) / sim.initialVolume();
+}
+
 }  // namespace
 
 TEST_CASE("volume budget without particles: logged soil = the grid's volume from scratch, each cell of travel removes w dx (d + t n_z)") {
@@ -131,18 +146,12 @@ TEST_CASE("volume budget with particles that spawn, merge and leave the grid: cl
   Simulation sim(scene);
   REQUIRE(sim.particles() != nullptr);
   const ParticleSystem& ps = *sim.particles();
-  const double initial = sim.initialVolume();
   const double r = ps.radius();
-  const double vp = 4.0 / 3.0 * M_PI * r * r * r;
   double worst_budget = 0.0;
   int peak = 0;
   while (!sim.done()) {
     sim.step();
-    const ParticleVolumes& v = ps.volumes();
-    const double soil = totalVolume(sim.grid(), scene.grid.volume);
-    const double pending = sim.forcesJson()["steps"].back()["volume"]["particles"].get<double>() - v.live;
-    const double budget = soil + (double(ps.count()) + double(v.lost_count)) * vp + pending;
-    worst_budget = std::max(worst_budget, std::abs(budget - initial) / initial);
+    worst_budget = std::max(worst_budget, independentBudgetError(sim, scene));
     peak = std::max(peak, ps.count());
   }
   const ParticleVolumes& v = ps.volumes();
@@ -208,4 +217,50 @@ TEST_CASE("a tool 4x faster with a 4x larger dt removes the same volume (no tunn
   const double cut = va - a.forcesJson()["meta"]["initial_tool_carve"].get<double>();
   INFO("cut " << cut << " m^3, analytic " << 0.64 * 0.325);
   CHECK(std::abs(cut - 1.0 * 0.64 * (0.3 + 0.05 * 0.5)) <= 0.01 * 0.64 * 0.325);
+}
+
+TEST_CASE("volume budget with a bucket: the soil it scoops is carried, closed to 1e-12 with the carried term") {
+  // A 1 m bucket drags 0.15 m deep through flat soil for 1.5 s with its floor at 30 deg,
+  // then lifts out and tilts its cavity upwards; particles on. Every step the budget is
+  // recomputed from independent numbers, as in the test above, now with the carried ones:
+  //   fresh soil + (live + lost + carried) 4/3 pi r^3 + pending == initial   (1e-12 relative).
+  // The grid's change log must report every merge into the block it last logged (a missed
+  // one left the budget a particle short for 50 steps here: sparse_grid.h, changeCursor()).
+  const json doc = json::parse(R"({
+    "name": "bucket_scoop", "dt": 0.01, "duration": 3.5,
+    "grid": {"dx": 0.05, "min": [-1, -0.8, -0.8], "max": [3, 0.8, 1.2]},
+    "terrain": {"type": "plane", "height": 0.0},
+    "tool": {
+      "shape": {"type": "bucket", "width": 1.0, "length": 0.8, "height": 0.5, "thickness": 0.05},
+      "pose": {"position": [0, 0, -0.15], "normal": [0.5, 0, 0.866], "width_axis": [0, 1, 0]},
+      "motion": {"type": "keyframes", "keyframes": [
+        {"t": 0},
+        {"t": 1.5, "pose": {"position": [0.75, 0, -0.15]}},
+        {"t": 2.5, "pose": {"position": [1.2, 0, 0.4], "normal": [-0.2, 0, 0.98]}}]}
+    },
+    "cutting": {"slice_width": 0.1},
+    "particles": {"enabled": true},
+    "render": {"enabled": false}
+  })");
+  const Scene scene = sceneFrom(doc);
+  Simulation sim(scene);
+  REQUIRE(sim.particles() != nullptr);
+  const ParticleSystem& ps = *sim.particles();
+  double worst_budget = 0.0;
+  while (!sim.done()) {
+    sim.step();
+    worst_budget = std::max(worst_budget, independentBudgetError(sim, scene));
+    CHECK(sim.lastRecord()["volume"]["carried"].get<double>() == ps.volumes().carried);
+  }
+  const ParticleVolumes& v = ps.volumes();
+  MESSAGE("bucket: spawned " << v.spawned << ", carried " << v.carried_count << ", merged " << v.merged_count
+          << ", lost " << v.lost_count << ", live " << ps.count() << ", independent budget error " << worst_budget);
+  REQUIRE(v.carried_count >= 5);
+  CHECK(std::abs(v.carried - double(v.carried_count) * ps.particleVolume()) <= 1e-14 * v.carried);
+  CHECK(worst_budget < 1e-12);
+  CHECK(sim.maxBudgetError() < 1e-12);
+  // Held still at the end, the bucket bears the carried soil's weight (and what still rests
+  // on it): at least the carried particles' m g downwards.
+  const double m = scene.particles.density * ps.particleVolume();
+  CHECK(-ps.toolForce().z() >= 0.999 * double(v.carried_count) * m * 9.81);
 }
