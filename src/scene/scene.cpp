@@ -202,6 +202,7 @@ void checkRepresentable(const Scene& s) {
   double tool_width = 0.0;  // [m]; a mesh tool's width is known only once it is loaded
   if (const PlateShape* plate = s.tool.shape.plate()) tool_width = plate->width;
   if (const BoxShape* box = s.tool.shape.box()) tool_width = box->max.x() - box->min.x();
+  if (const BucketShape* bucket = s.tool.shape.bucket()) tool_width = bucket->width;
   if (tool_width / s.cutting.slice_width > double(kMaxSlices)) {
     throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m cuts the " +
                                                 schema::formatNumber(tool_width) + " m wide tool into more than " +

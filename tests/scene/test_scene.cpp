@@ -453,6 +453,9 @@ TEST_CASE("a bucket's sizes: loaded into its own shape, and rejected where they 
              "tool.shape.thickness", "width must exceed twice the thickness");
   checkError(json::parse(R"({"tool": {"shape": {"type": "bucket", "length": 0.05, "thickness": 0.05}}})"),
              "tool.shape.thickness", "length must exceed the thickness");
+  // The slice count is bounded by the bucket's width as by a plate's.
+  checkError(json::parse(R"({"tool": {"shape": {"type": "bucket", "width": 1}}, "cutting": {"slice_width": 1e-7}})"),
+             "cutting.slice_width", "more than 100000 slices");
   // The plate takes the same three keys without the cavity's conditions.
   CHECK(loadSceneJson(json::parse(R"({"tool": {"shape": {"width": 0.1, "thickness": 0.05}}})"), "").tool.shape.plate());
 }
