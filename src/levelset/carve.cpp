@@ -97,11 +97,14 @@ int substepCount(const ToolShape& tool, const Pose& from, const Pose& to, double
   const double limit = std::min(options.max_substep_fraction * dx, 0.5 * thinnest);
   if (!(limit > 0.0)) throw Error("carve: the tool has an empty local bounding box");
   const double n = std::ceil(path / limit);
-  if (!std::isfinite(n) || n > 1.0e5) {
+  // Touched::sub holds a sub-step's index in 16 bits: more sub-steps would wrap it (a plate
+  // 2.5e-7 m thin moving 1 cm needed 40,000 and read past the sub-step poses).
+  constexpr double kMaxSubsteps = double(std::numeric_limits<int16_t>::max());
+  if (!std::isfinite(n) || n > kMaxSubsteps) {
     // Name what sets the sub-step: a tool a micrometre thin needs as many as one moving far.
     char text[320];
     std::snprintf(text, sizeof text,
-                  "carve: the tool moves %.6g m in one step, more than 10^5 sub-steps of %.3g m (the "
+                  "carve: the tool moves %.6g m in one step, more than 32767 sub-steps of %.3g m (the "
                   "smaller of %.3g dx and half the tool's thinnest wall, %.3g m): shorten dt, or "
                   "thicken the tool",
                   path, limit, options.max_substep_fraction, thinnest);

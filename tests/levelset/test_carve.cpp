@@ -362,7 +362,7 @@ TEST_CASE("rotation: sub-steps bound the motion of the farthest corner") {
   CHECK_THROWS_AS(carve(grid, *box, a, b, opt), Error);
 }
 
-TEST_CASE("a step that needs more than 10^5 sub-steps is refused, naming the step's travel and the tool's thinnest wall") {
+TEST_CASE("a step that needs more than 32767 sub-steps is refused, naming the step's travel and the tool's thinnest wall") {
   SparseGrid grid(Vec3(-1, -1, -1), Vec3(1, 1, 0.5), 0.05);
   fillFlat(grid, 0.0);
   Pose a, b;
@@ -375,8 +375,14 @@ TEST_CASE("a step that needs more than 10^5 sub-steps is refused, naming the ste
   b.position = Vec3(3000.0, 0, 0);
   auto plate = makePlateTool(1.0, 1.0, 0.05);
   CHECK_THROWS_WITH_AS(carve(grid, *plate, a, b, CarveOptions{}), doctest::Contains("moves 3000 m in one step"), Error);
-  // 2 cm with a 1 mm plate: 40 sub-steps, accepted.
   b.position = Vec3(0.02, 0, 0);
+  // 2 cm in sub-steps of half a 1e-6 m wall: 40,000, beyond the 16 bits of a vertex's
+  // sub-step index (accepted before, and read past the sub-step poses).
+  CHECK_THROWS_WITH_AS(carve(grid, *makePlateTool(1.0, 1.0, 1e-6), a, b, CarveOptions{}),
+                       doctest::Contains("more than 32767 sub-steps"), Error);
+  // 2 cm in 32,000 sub-steps of half a 1.25e-6 m wall: accepted.
+  CHECK(carve(grid, *makePlateTool(1.0, 1.0, 1.25e-6), a, b, CarveOptions{}).substeps == 32000);
+  // 2 cm with a 1 mm plate: 40 sub-steps, accepted.
   CHECK(carve(grid, *makePlateTool(1.0, 1.0, 0.001), a, b, CarveOptions{}).substeps == 40);
 }
 
