@@ -218,6 +218,12 @@ void ParticleSystem::setTool(const ToolShape& shape, const ToolState& state) {
       m.tool_compound->addChildShape(child, box.get());
       m.tool_boxes.push_back(std::move(box));
     }
+    for (const Vec3& local : carried_local_) {  // a new shape: the carried soil stays in it
+      btTransform at;
+      at.setIdentity();
+      at.setOrigin(bt(local));
+      m.tool_compound->addChildShape(at, m.sphere.get());
+    }
     cs = m.tool_compound.get();
   } else {
     std::vector<Vec3> v;
@@ -426,26 +432,30 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
     gatherContacts(dt, s == 0);
   }
 
-  // Rest timers, leavers, carrying and merging, in creation order. A particle whose centre
-  // lies in the tool's cavity (a bucket's, ToolShape::carryRegion) rests when it is slower
-  // than rest_speed relative to the tool (the tool's velocity at its centre), and then joins
-  // the carried soil; any other rests when slower than rest_speed, and merges into the
-  // terrain when it touches it and not the tool (docs/model.md section 6).
+  // Rest timers, leavers, carrying and merging, in creation order. A particle is held by the
+  // tool when its centre lies in the tool's cavity (a bucket's, ToolShape::carryRegion), it
+  // touches the tool (its walls or the carried soil, which is part of the tool's body) and not
+  // the terrain, and it is slower than rest_speed relative to the tool (the tool's velocity at
+  // its centre); held for rest_time, it joins the carried soil. Any other particle rests when
+  // slower than rest_speed, and merges into the terrain when it touches it and not the tool
+  // (docs/model.md section 6).
   std::vector<size_t> remove;
   for (size_t n = 0; n < particles_.size(); ++n) {
     Particle& p = particles_[n];
     const Vec3 c = eig(p.body->getCenterOfMassPosition());
     const Vec3 v = eig(p.body->getLinearVelocity());
-    bool in_cavity = false;
-    Vec3 local = Vec3::Zero();
-    if (carries_) {
-      local = tool_state_.pose.toLocal(c);
-      in_cavity = (local.array() > carry_region_.lo.array()).all() && (local.array() < carry_region_.hi.array()).all();
-    }
-    const Vec3 v_ref = in_cavity ? Vec3(tool_state_.velocity + tool_state_.angular_velocity.cross(c - tool_state_.pose.position))
-                                 : Vec3(Vec3::Zero());
-    const double speed = (v - v_ref).norm();
+    const double speed = v.norm();
     p.rest_time = speed < config_.rest_speed ? p.rest_time + dt : 0.0;
+    bool held = false;
+    Vec3 local = Vec3::Zero();
+    if (carries_ && p.touches_tool && !p.touches_terrain) {
+      local = tool_state_.pose.toLocal(c);
+      const bool in_cavity =
+          (local.array() > carry_region_.lo.array()).all() && (local.array() < carry_region_.hi.array()).all();
+      const Vec3 v_tool = tool_state_.velocity + tool_state_.angular_velocity.cross(c - tool_state_.pose.position);
+      held = in_cavity && (v - v_tool).norm() < config_.rest_speed;
+    }
+    p.carry_time = held ? p.carry_time + dt : 0.0;
     if (c.z() < grid_box_.lo.z() || c.x() < grid_box_.lo.x() || c.x() > grid_box_.hi.x() ||
         c.y() < grid_box_.lo.y() || c.y() > grid_box_.hi.y()) {
       volumes_.lost += particle_volume_;
@@ -453,14 +463,13 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
       remove.push_back(n);
       continue;
     }
-    if (in_cavity) {
-      if (p.rest_time >= config_.rest_time) {
-        volumes_.carried += particle_volume_;
-        ++volumes_.carried_count;
-        carried_local_sum_ += local;
-        carried_local_.push_back(local);
-        remove.push_back(n);
-      }
+    if (held && p.carry_time >= config_.rest_time) {
+      volumes_.carried += particle_volume_;
+      ++volumes_.carried_count;
+      carried_local_sum_ += local;
+      carried_local_.push_back(local);
+      addCarriedSphere(local);
+      remove.push_back(n);
       continue;
     }
     if (p.rest_time >= config_.rest_time && p.touches_terrain && !p.touches_tool) {
@@ -483,6 +492,19 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
   }
   for (auto it = remove.rbegin(); it != remove.rend(); ++it) removeParticle(*it);
   refreshVolumes();
+}
+
+// The carried particle stays a sphere of the tool's collision compound, fixed at `local` in the
+// tool frame: the soil in a bucket takes its room, so what comes after rests on it (or, the
+// cavity full, spills), and the contacts on it are contacts on the tool. Only a tool with
+// boxes has a compound; a tool with a cavity has boxes (ToolShape::carryRegion).
+void ParticleSystem::addCarriedSphere(const Vec3& local) {
+  Impl& m = *impl_;
+  if (!m.tool_compound) return;
+  btTransform at;
+  at.setIdentity();
+  at.setOrigin(bt(local));
+  m.tool_compound->addChildShape(at, m.sphere.get());
 }
 
 void ParticleSystem::removeParticle(size_t n) {

@@ -43,9 +43,12 @@
 // adds exactly V_p by the grid's estimator (particles/merge.h); the float round-off left
 // (~1e-11 relative) is carried in `pending`. Particles leaving the grid's box (below its
 // min z, outside its x/y extent) are removed and counted as `lost`. A tool with a cavity (a
-// bucket: ToolShape::carryRegion) carries the particles that come to rest in it relative to
-// the tool: they are removed and counted as `carried`, and their weight m g stays on the tool
-// (in toolForce(), at their mean tool-local position), docs/model.md section 6.
+// bucket: ToolShape::carryRegion) carries the particles it holds at rest (in the cavity,
+// touching the tool and not the terrain, slower than rest_speed relative to the tool, for
+// rest_time): they leave the world as bodies, stay as spheres of the tool's collision shape
+// where they came to rest (so the cavity fills and can overflow), are counted as `carried`,
+// and their weight m g stays on the tool (in toolForce(), at their mean tool-local position),
+// docs/model.md section 6.
 //
 // Determinism: particles live in creation order, Bullet objects are added in that order,
 // chunks in ChunkKey order, one thread; the same call sequence gives bit-identical states.
@@ -141,11 +144,11 @@ class ParticleSystem {
 
   // ---- stepping ----
   /// Advance the world by dt [s] (see the header comment), gather the contact forces, then
-  /// remove particles that left the grid (lost), carry those that rested in the tool's cavity
-  /// (slower than rest_speed relative to the tool for rest_time, centre in
-  /// ToolShape::carryRegion) and merge those that rested elsewhere: slower than rest_speed
-  /// for rest_time, touching terrain, not touching the tool, and the grid can take their
-  /// volume (mergeSphereVolume with a radius up to 4 r around the centre).
+  /// remove particles that left the grid (lost), carry those the tool held at rest (centre
+  /// in ToolShape::carryRegion, touching the tool and not the terrain, slower than rest_speed
+  /// relative to the tool, for rest_time) and merge those that rested elsewhere: slower than
+  /// rest_speed for rest_time, touching terrain, not touching the tool, and the grid can take
+  /// their volume (mergeSphereVolume with a radius up to 4 r around the centre).
   void step(double dt, SparseGrid& grid);
 
   // ---- forces of the last step (means over dt) ----
@@ -175,11 +178,13 @@ class ParticleSystem {
     uint64_t id = 0;
     btRigidBody* body = nullptr;   ///< owned by Impl (deleted in removeParticle / ~Impl)
     double rest_time = 0.0;        ///< [s]
+    double carry_time = 0.0;       ///< time held at rest in the tool's cavity [s]
     bool touches_terrain = false;
     bool touches_tool = false;
   };
   void gatherContacts(double dt_sub, bool first_substep);
   void removeParticle(size_t n);
+  void addCarriedSphere(const Vec3& local);
   void refreshVolumes();
 
   ParticleConfig config_;

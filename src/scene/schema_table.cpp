@@ -521,9 +521,11 @@ void particleKeys(std::vector<Key>& t) {
   add("particles.friction", Kind::Number).field(TC_MEMBER(particles.friction)).nonNegative()
       .desc("Coulomb friction coefficient of particle contacts.");
   add("particles.rest_speed", Kind::Number).unit("m/s").field(TC_MEMBER(particles.rest_speed)).nonNegative()
-      .desc("A particle slower than this ...");
+      .desc("A particle slower than this (relative to the tool, in a bucket's cavity) ...");
   add("particles.rest_time", Kind::Number).unit("s").field(TC_MEMBER(particles.rest_time)).nonNegative()
-      .desc("... for this long, touching terrain and not the tool, merges back into the soil.");
+      .desc("... for this long, touching terrain and not the tool, merges back into the soil; in a "
+            "bucket's cavity, touching the bucket (or the soil it carries) and not the terrain, it "
+            "is carried (docs/model.md section 6).");
   add("particles.rolling_friction", Kind::Number).unit("m").field(TC_MEMBER(particles.rolling_friction)).nonNegative()
       .desc("Rolling-resistance lever arm of each contact pair.");
   add("particles.surcharge_tau", Kind::Number).unit("s").field(TC_MEMBER(particles.surcharge_tau)).nonNegative()

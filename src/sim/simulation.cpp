@@ -208,7 +208,8 @@ nlohmann::json Simulation::stepRecord() const {
                       {"terrain_force", rb.vec(particles_->terrainForce())},
                       {"spawned", pv.spawned},
                       {"merged", pv.merged_count},
-                      {"lost", pv.lost_count}};
+                      {"lost", pv.lost_count},
+                      {"carried", pv.carried_count}};
   } else {
     r["particles"] = {{"count", 0}, {"tool_force", rb.vec(Vec3::Zero())}};
   }

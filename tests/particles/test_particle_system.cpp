@@ -380,3 +380,70 @@ TEST_CASE("particles: a bucket moving at constant speed carries the particles re
     }
   }
 }
+
+TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and overflows, a particle it does not touch stays out") {
+  ParticleConfig cfg;
+  cfg.enabled = true;
+  cfg.rest_time = 0.2;
+  {
+    // 40 particles dropped one by one, every 0.1 s, over a still bucket whose cavity is
+    // 0.4 x 0.45 x 0.3 m (0.054 m^3; a 0.2 m sphere's cube is 0.008 m^3, so at most 6 whole
+    // cubes fit): the carried ones stay as spheres of the bucket, so the cavity fills, and
+    // what comes later rests on the pile or spills over the walls.
+    World w(cfg);
+    auto bucket = makeBucketTool(0.5, 0.5, 0.3, 0.05);
+    ToolState ts;
+    ts.pose.position = Vec3(0.5, -0.2, 0.2);
+    ts.pose.rotation = toolFrame(Vec3(0, 0, 1), Vec3(1, 0, 0));
+    w.ps->setTool(*bucket, ts);
+    const double r = w.ps->radius();
+    for (int n = 0; n < 40; ++n) {
+      w.ps->addParticle(Vec3(0.5 + 0.01 * (n % 3), 0.03 + 0.01 * (n % 2), 0.2 + 0.3 + 2.5 * r));
+      w.run(10);
+    }
+    w.run(150);
+    const ParticleVolumes& v = w.ps->volumes();
+    MESSAGE("carried " << v.carried_count << ", merged " << v.merged_count << ", lost " << v.lost_count << ", live " << v.count);
+    CHECK(v.carried_count >= 2);
+    CHECK(v.carried <= 0.4 * 0.45 * 0.3);  // never more than the cavity holds
+    CHECK(v.carried_count + v.merged_count + v.lost_count + v.count == 40);
+    CHECK(v.merged_count + v.lost_count + v.count > 0);  // the rest spilled or lies on the pile
+    CHECK(carriedBudgetError(v) <= 1e-15);
+  }
+  {
+    // A bucket upside down just above the ground: a particle resting on the ground lies in
+    // its cavity's box but touches the terrain, not the bucket. It merges into the terrain.
+    World w(cfg);
+    auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+    ToolState ts;
+    ts.pose.position = Vec3(0.2, 0.3, w.height + 0.55);  // its +y (up the floor) is world -y
+    ts.pose.rotation = toolFrame(Vec3(0, 0, -1), Vec3(1, 0, 0));
+    w.ps->setTool(*bucket, ts);
+    const double r = w.ps->radius();
+    Aabb cavity;
+    REQUIRE(bucket->carryRegion(&cavity));
+    const Vec3 c(0.2, 0.1, w.height + r + 0.002);
+    const Vec3 local = ts.pose.toLocal(c);
+    REQUIRE(((local.array() > cavity.lo.array()).all() && (local.array() < cavity.hi.array()).all()));
+    w.ps->addParticle(c);
+    w.run(60);
+    CHECK(w.ps->volumes().carried_count == 0);
+    CHECK(w.ps->volumes().merged_count == 1);
+  }
+  {
+    // With rest_time 0, a particle thrown through a still bucket's cavity at 5 m/s without
+    // touching it is not carried.
+    ParticleConfig fast = cfg;
+    fast.rest_time = 0.0;
+    World w(fast);
+    auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+    ToolState ts;
+    ts.pose.position = Vec3(0.2, -0.3, 0.3);
+    ts.pose.rotation = toolFrame(Vec3(0, 0, 1), Vec3(1, 0, 0));
+    w.ps->setTool(*bucket, ts);
+    w.ps->addParticle(Vec3(0.2, 0.05, 0.6), Vec3(0, 0, 5.0));
+    w.run(1);
+    CHECK(w.ps->volumes().carried_count == 0);
+    CHECK(w.ps->count() == 1);
+  }
+}
