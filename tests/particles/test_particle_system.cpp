@@ -309,21 +309,34 @@ namespace {
 double carriedBudgetError(const ParticleVolumes& v) {
   return std::abs(v.deposited - (v.live + v.pending + v.merged + v.lost + v.carried));
 }
+
+/// Particles on, merging or carried after `rest_time` [s] at rest.
+ParticleConfig restingAfter(double rest_time) {
+  ParticleConfig c;
+  c.enabled = true;
+  c.rest_time = rest_time;
+  return c;
+}
+
+/// A still bucket with its origin at `position` and its cavity open along `normal` (its width
+/// along world x), set as the world's tool; returns its state.
+ToolState holdBucket(World& w, const ToolShape& bucket, const Vec3& position, const Vec3& normal) {
+  ToolState ts;
+  ts.pose.position = position;
+  ts.pose.rotation = toolFrame(normal, Vec3(1, 0, 0));
+  w.ps->setTool(bucket, ts);
+  return ts;
+}
 }  // namespace
 
 TEST_CASE("particles: at rest in a bucket's cavity they are carried, with their exact volume and weight; beside it they merge") {
   // A bucket held above the ground with its cavity open upwards (tool frame = world frame):
   // the cavity is x in [-0.25, 0.65], y in [-0.3, 0.45], z in [0.3, 0.8].
-  ParticleConfig cfg;
-  cfg.enabled = true;
-  cfg.rest_time = 0.3;
+  const ParticleConfig cfg = restingAfter(0.3);
   World w(cfg);
   auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
-  ToolState ts;
-  ts.pose.position = Vec3(0.2, -0.3, 0.3);
-  ts.pose.rotation = toolFrame(Vec3(0, 0, 1), Vec3(1, 0, 0));
+  const ToolState ts = holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.3), Vec3(0, 0, 1));
   REQUIRE((ts.pose.toWorld(Vec3(0, 1, 0)) - ts.pose.position - Vec3(0, 1, 0)).norm() < 1e-12);
-  w.ps->setTool(*bucket, ts);
   const double r = w.ps->radius();
   for (int i = 0; i < 3; ++i) w.ps->addParticle(Vec3(0.0 + 0.2 * i, 0.05, 0.3 + r + 0.01));
   w.ps->addParticle(Vec3(1.2, 0.0, w.height + r + 0.002));  // on the ground beside the bucket
@@ -346,9 +359,7 @@ TEST_CASE("particles: at rest in a bucket's cavity they are carried, with their 
 }
 
 TEST_CASE("particles: a bucket moving at constant speed carries the particles resting in it (at rest relative to it)") {
-  ParticleConfig cfg;
-  cfg.enabled = true;
-  cfg.rest_time = 0.3;
+  const ParticleConfig cfg = restingAfter(0.3);
   auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
   auto plate = makePlateTool(1.0, 0.8, 0.05);
   const Vec3 velocity(0.5, 0, 0);
@@ -382,9 +393,7 @@ TEST_CASE("particles: a bucket moving at constant speed carries the particles re
 }
 
 TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and overflows, a particle it does not touch stays out") {
-  ParticleConfig cfg;
-  cfg.enabled = true;
-  cfg.rest_time = 0.2;
+  const ParticleConfig cfg = restingAfter(0.2);
   {
     // 40 particles dropped one by one, every 0.1 s, over a still bucket whose cavity is
     // 0.4 x 0.45 x 0.3 m (0.054 m^3; a 0.2 m sphere's cube is 0.008 m^3, so at most 6 whole
@@ -392,10 +401,7 @@ TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and 
     // what comes later rests on the pile or spills over the walls.
     World w(cfg);
     auto bucket = makeBucketTool(0.5, 0.5, 0.3, 0.05);
-    ToolState ts;
-    ts.pose.position = Vec3(0.5, -0.2, 0.2);
-    ts.pose.rotation = toolFrame(Vec3(0, 0, 1), Vec3(1, 0, 0));
-    w.ps->setTool(*bucket, ts);
+    holdBucket(w, *bucket, Vec3(0.5, -0.2, 0.2), Vec3(0, 0, 1));
     const double r = w.ps->radius();
     for (int n = 0; n < 40; ++n) {
       w.ps->addParticle(Vec3(0.5 + 0.01 * (n % 3), 0.03 + 0.01 * (n % 2), 0.2 + 0.3 + 2.5 * r));
@@ -415,10 +421,8 @@ TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and 
     // its cavity's box but touches the terrain, not the bucket. It merges into the terrain.
     World w(cfg);
     auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
-    ToolState ts;
-    ts.pose.position = Vec3(0.2, 0.3, w.height + 0.55);  // its +y (up the floor) is world -y
-    ts.pose.rotation = toolFrame(Vec3(0, 0, -1), Vec3(1, 0, 0));
-    w.ps->setTool(*bucket, ts);
+    // Its +y (up the floor) is world -y.
+    const ToolState ts = holdBucket(w, *bucket, Vec3(0.2, 0.3, w.height + 0.55), Vec3(0, 0, -1));
     const double r = w.ps->radius();
     Aabb cavity;
     REQUIRE(bucket->carryRegion(&cavity));
@@ -433,14 +437,9 @@ TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and 
   {
     // With rest_time 0, a particle thrown through a still bucket's cavity at 5 m/s without
     // touching it is not carried.
-    ParticleConfig fast = cfg;
-    fast.rest_time = 0.0;
-    World w(fast);
+    World w(restingAfter(0.0));
     auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
-    ToolState ts;
-    ts.pose.position = Vec3(0.2, -0.3, 0.3);
-    ts.pose.rotation = toolFrame(Vec3(0, 0, 1), Vec3(1, 0, 0));
-    w.ps->setTool(*bucket, ts);
+    holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.3), Vec3(0, 0, 1));
     w.ps->addParticle(Vec3(0.2, 0.05, 0.6), Vec3(0, 0, 5.0));
     w.run(1);
     CHECK(w.ps->volumes().carried_count == 0);
