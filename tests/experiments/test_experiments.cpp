@@ -277,3 +277,32 @@ TEST_CASE("excavator_cut: delta' = -delta within 1 deg after the boom stops (vel
   CHECK(after_fp > -15.0);
   CHECK(after_fp < -5.0);
 }
+
+TEST_CASE("the bucket example scoops soil and carries it out of the ground, the budget closed every step") {
+  // experiments/bucket_scoop.json at its own dx (0.05 m): the bucket drags, lifts and turns
+  // its cavity up; the particles it holds at rest are carried (docs/model.md section 6).
+  const json f = runScene("bucket_scoop", "--set grid.dx=0.05", "bucket");
+  const double initial = f["meta"]["initial_soil_volume"].get<double>();
+  double worst = 0.0;
+  for (const json& s : f["steps"]) {
+    const json& v = s["volume"];
+    const double total = v["soil"].get<double>() + v["particles"].get<double>() + v["carried"].get<double>() +
+                         v["lost"].get<double>() + v["discarded"].get<double>();
+    worst = std::max(worst, std::abs(total - initial) / initial);
+  }
+  CHECK(worst < 1e-12);
+  const json& last = f["steps"].back();
+  const json& p = last["particles"];
+  const long carried = p["carried"].get<long>();
+  MESSAGE("bucket_scoop: spawned " << p["spawned"] << ", carried " << carried << ", merged " << p["merged"] << ", lost "
+          << p["lost"] << ", live " << p["count"]);
+  CHECK(carried >= 5);
+  CHECK(p["spawned"].get<long>() == p["count"].get<long>() + p["merged"].get<long>() + p["lost"].get<long>() + carried);
+  // Whole particles of radius 0.1 m (particles.radius's default), no more than the cavity
+  // (0.9 x 0.75 x 0.5 m) holds.
+  const double vp = 4.0 / 3.0 * M_PI * 0.1 * 0.1 * 0.1;
+  CHECK(last["volume"]["carried"].get<double>() == doctest::Approx(carried * vp).scale(0).epsilon(1e-12));
+  CHECK(last["volume"]["carried"].get<double>() <= 0.9 * 0.75 * 0.5);
+  // Held still at the end, above the ground: the tool bears at least the carried soil's weight.
+  CHECK(-last["particles"]["tool_force"][2].get<double>() >= 0.999 * carried * 1800.0 * vp * 9.81);
+}
