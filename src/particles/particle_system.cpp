@@ -218,12 +218,7 @@ void ParticleSystem::setTool(const ToolShape& shape, const ToolState& state) {
       m.tool_compound->addChildShape(child, box.get());
       m.tool_boxes.push_back(std::move(box));
     }
-    for (const Vec3& local : carried_local_) {  // a new shape: the carried soil stays in it
-      btTransform at;
-      at.setIdentity();
-      at.setOrigin(bt(local));
-      m.tool_compound->addChildShape(at, m.sphere.get());
-    }
+    for (const Vec3& local : carried_local_) addCarriedSphere(local);  // a new shape keeps the carried soil
     cs = m.tool_compound.get();
   } else {
     std::vector<Vec3> v;
