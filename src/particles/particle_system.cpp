@@ -461,7 +461,6 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
     if (held && p.carry_time >= config_.rest_time) {
       volumes_.carried += particle_volume_;
       ++volumes_.carried_count;
-      carried_local_sum_ += local;
       carried_local_.push_back(local);
       addCarriedSphere(local);
       remove.push_back(n);
@@ -479,9 +478,11 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
   }
   // The carried soil's weight, m g per carried particle, acts on the tool at the carried
   // particles' mean position in the tool frame (quasi-static: no inertial forces).
-  if (volumes_.carried_count > 0) {
-    const Vec3 weight = mass_ * double(volumes_.carried_count) * gravity_;
-    const Vec3 at = tool_state_.pose.toWorld(carried_local_sum_ / double(volumes_.carried_count));
+  if (!carried_local_.empty()) {
+    Vec3 sum = Vec3::Zero();
+    for (const Vec3& local : carried_local_) sum += local;
+    const Vec3 weight = mass_ * double(carried_local_.size()) * gravity_;
+    const Vec3 at = tool_state_.pose.toWorld(sum / double(carried_local_.size()));
     tool_contacts_.emplace_back(at, weight);
     tool_force_ += weight;
   }

@@ -206,7 +206,6 @@ class ParticleSystem {
   ToolState tool_state_;
   bool carries_ = false;             ///< the tool has a cavity (ToolShape::carryRegion)
   Aabb carry_region_;                ///< the cavity, tool-local [m]
-  Vec3 carried_local_sum_ = Vec3::Zero();  ///< sum of the carried particles' tool-local centres [m]
   std::vector<Vec3> carried_local_;        ///< the carried particles' tool-local centres [m]
 };
 

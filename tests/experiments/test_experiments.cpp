@@ -6,6 +6,8 @@
 //     (closed form; a known failure of the fixed slope window, see that test case);
 // (c) dome: the surcharge from particles raises the FEE normal force;
 // (d) dome: a large moment about the blade normal while only one side touches the dome.
+// And the bucket example (experiments/bucket_scoop.json, not one of the paper's): the soil it
+// holds at rest is carried, the volume budget closed every step.
 //
 // doctest_discover_tests runs every TEST_CASE in its own process: the dome checks are SUBCASEs
 // of one TEST_CASE sharing two runs (function statics), and each run stops at the end of the

@@ -354,7 +354,7 @@ TEST_CASE("particles: at rest in a bucket's cavity they are carried, with their 
   CHECK((w.ps->toolForce() - 3 * m * kGravity).norm() <= 1e-9 * 3 * m * 9.81);
   const Vec3 torque = w.ps->toolTorque(ts.pose.position);
   CHECK(torque.x() == doctest::Approx(0.35 * 3 * m * -9.81).scale(0).epsilon(1e-3));  // (y - y0) F_z
-  CHECK(torque.y() == doctest::Approx(-0.0 * 3 * m * -9.81).scale(1.0).epsilon(1e-3));  // -(x - x0) F_z
+  CHECK(std::abs(torque.y()) < 1e-3);  // -(x - x0) F_z, the mean x is the bucket's x0 [N m]
   CHECK(std::abs(torque.z()) < 1e-9);
 }
 
