@@ -4,6 +4,7 @@
 
 #include "batch/manifest.h"
 #include "batch/run_id.h"
+#include "batch/study.h"
 #include "core/error.h"
 #include "scene/scene.h"
 
@@ -209,12 +210,23 @@ void validateScenes(Plan& p, const fs::path& path) {
   for (auto& r : p.runs) {
     std::vector<std::string> sets;
     for (auto it = r.overrides.begin(); it != r.overrides.end(); ++it) sets.push_back(setArgument(it.key(), it.value()));
+    Scene sc;
     try {
-      const Scene sc = loadSceneJson(base, p.scene.parent_path().string(), sets);
+      sc = loadSceneJson(base, p.scene.parent_path().string(), sets);
       r.scene_hash = hex64(fnv1a64(resolvedJson(sc).dump()));
     } catch (const std::exception& e) {
       r.valid = false;
       r.error = "run " + r.id + " " + r.overrides.dump() + ": " + e.what();
+      continue;
+    }
+    // The analytic reference judges every run: a run it does not apply to would only fail
+    // after the whole batch had run, so the plan is refused before anything runs.
+    if (p.reference.is_object() && p.reference.contains("analytic")) {
+      try {
+        (void)analyticFlatCut(sc, {});
+      } catch (const Error& e) {
+        bad(path, "reference.analytic", std::string(e.what()) + " (run " + r.id + " " + r.overrides.dump() + ")");
+      }
     }
   }
 }

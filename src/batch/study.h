@@ -35,9 +35,10 @@ RunSeries readSeries(const std::filesystem::path& run_dir);
 /// volume is width x the area swept by the plate's section below the ground (the section
 /// translated by v t, a Minkowski sum). Throws Error naming what makes the scene unfit
 /// (not a plate, not flat ground, not a straight cut along the plate's normal plane,
-/// particles on).
-std::filesystem::path defaultPlotScript();  ///< $TERRACUT_PLOT_STUDY or next to the executable; empty if none
+/// particles on). A plan with this reference is refused before it runs when one of its runs'
+/// scenes is unfit (batch::parsePlan).
 RunSeries analyticFlatCut(const Scene& scene, const std::vector<double>& t);
+std::filesystem::path defaultPlotScript();  ///< $TERRACUT_PLOT_STUDY or next to the executable; empty if none
 
 /// Relative error of a run against the reference for one metric:
 ///   *_rms: RMS over the run's steps of (run - reference at the same t) / RMS of the reference;

@@ -98,6 +98,26 @@ TEST_CASE("plan: a malformed plan is refused whole, naming the key") {
   CHECK(errorOf(d, R"({"scene": "scene.json", "runs": [{"soil.c": 1}, {"soil.c": 1}]})").find("same overrides") != std::string::npos);
 }
 
+TEST_CASE("plan: an analytic reference that does not apply to one run refuses the plan before it runs") {
+  PlanDir d;
+  // The tiny scene is a plate in a straight cut on flat ground: the reference applies.
+  const Plan ok = d.parse(R"({"scene": "scene.json", "reference": {"analytic": "flat_cut"}, "runs": [{"grid.dx": 0.05}]})");
+  CHECK(ok.runs.size() == 1);
+  // One run a bucket, one with particles: each names the key that makes it unfit and the run.
+  const std::string bucket = errorOf(d, R"({"scene": "scene.json", "reference": {"analytic": "flat_cut"},
+      "runs": [{"grid.dx": 0.05}, {"tool.shape.type": "bucket"}]})");
+  CHECK(bucket.find("plan.reference.analytic") != std::string::npos);
+  CHECK(bucket.find("tool.shape.type") != std::string::npos);
+  CHECK(bucket.find("bucket") != std::string::npos);
+  const std::string particles = errorOf(d, R"({"scene": "scene.json", "reference": {"analytic": "flat_cut"},
+      "set": {"particles.enabled": true}})");
+  CHECK(particles.find("particles.enabled") != std::string::npos);
+  // A run whose own overrides are invalid stays a failed run, as without the reference.
+  const Plan p = d.parse(R"({"scene": "scene.json", "reference": {"analytic": "flat_cut"}, "runs": [{"soil.no_such_key": 1}]})");
+  REQUIRE(p.runs.size() == 1);
+  CHECK_FALSE(p.runs[0].valid);
+}
+
 TEST_CASE("plan: a run with invalid overrides fails alone, its error names the run and the key") {
   PlanDir d;
   const Plan p = d.parse(R"({"scene": "scene.json", "runs": [{"soil.c": 1}, {"soil.no_such_key": 1}, {"soil.phi_deg": "steep"}]})");
