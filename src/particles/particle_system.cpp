@@ -249,6 +249,15 @@ void ParticleSystem::setTool(const ToolShape& shape, const ToolState& state) {
 
 long ParticleSystem::addParticle(const Vec3& position, const Vec3& velocity) {
   if (int(particles_.size()) >= config_.max_count) return -1;
+  const uint64_t id = next_id_++;
+  addBody(id, position, velocity);
+  volumes_.deposited += particle_volume_;
+  ++volumes_.spawned;
+  refreshVolumes();
+  return long(id);
+}
+
+void ParticleSystem::addBody(uint64_t id, const Vec3& position, const Vec3& velocity) {
   Impl& m = *impl_;
   btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass_), nullptr, m.sphere.get(), m.inertia);
   info.m_startWorldTransform = bt(Pose{position, Quat::Identity()});
@@ -261,17 +270,12 @@ long ParticleSystem::addParticle(const Vec3& position, const Vec3& velocity) {
   body->setCcdMotionThreshold(btScalar(config_.radius));
   body->setCcdSweptSphereRadius(btScalar(0.9 * config_.radius));
   body->setUserIndex(kParticle);
-  const uint64_t id = next_id_++;
   body->setUserIndex2(int(id & 0x7fffffff));
   m.world->addRigidBody(body);
   Particle p;
   p.id = id;
   p.body = body;
   particles_.push_back(p);
-  volumes_.deposited += particle_volume_;
-  ++volumes_.spawned;
-  refreshVolumes();
-  return long(id);
 }
 
 int ParticleSystem::deposit(const std::vector<SliceRecord>& slices, const std::map<int, double>& removed,
@@ -413,6 +417,7 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
   Impl& m = *impl_;
   const int ns = config_.substeps;
   const double h = dt / ns;
+  releaseTurned(dt);
   for (int s = 0; s < ns; ++s) {
     if (m.tool_body) {
       // Sub-step s ends (ns - 1 - s) h before the step's end pose.
@@ -459,9 +464,11 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
       continue;
     }
     if (held && p.carry_time >= config_.rest_time) {
-      volumes_.carried += particle_volume_;
       ++volumes_.carried_count;
+      volumes_.carried = particle_volume_ * double(volumes_.carried_count);  // whole particles
       carried_local_.push_back(local);
+      carried_id_.push_back(p.id);
+      carried_down_.push_back(toolLocalDown());
       addCarriedSphere(local);
       remove.push_back(n);
       continue;
@@ -501,6 +508,59 @@ void ParticleSystem::addCarriedSphere(const Vec3& local) {
   at.setIdentity();
   at.setOrigin(bt(local));
   m.tool_compound->addChildShape(at, m.sphere.get());
+}
+
+Vec3 ParticleSystem::toolLocalDown() const {
+  const double g = gravity_.norm();
+  return g > 0.0 ? Vec3(tool_state_.pose.rotation.conjugate() * (gravity_ / g)) : Vec3(Vec3::Zero());
+}
+
+// A carried particle is static in the tool's frame only while gravity keeps its direction in
+// that frame: when the tool has turned, relative to gravity, by more than the contacts'
+// friction angle atan(friction) since the particle was carried, it is given back to Bullet as
+// a live particle where it lies, moving with the tool (docs/model.md section 6). Bullet then
+// decides whether it slides, falls out or stays (and is carried again once at rest). A turn
+// within the friction angle cannot start a particle resting on a face square to gravity
+// sliding; one that rested on a tilted face is held at most that angle too long.
+void ParticleSystem::releaseTurned(double dt) {
+  if (carried_local_.empty()) return;
+  const Vec3 down = toolLocalDown();
+  if (down.squaredNorm() == 0.0) return;  // no gravity: nothing to turn from
+  const double cos_release = 1.0 / std::sqrt(1.0 + config_.friction * config_.friction);  // cos(atan(mu))
+  std::vector<size_t> keep, release;
+  for (size_t i = 0; i < carried_local_.size(); ++i)
+    (down.dot(carried_down_[i]) < cos_release ? release : keep).push_back(i);
+  if (release.empty()) return;
+  // The bodies start where the spheres were at the step's start, moving with the tool there.
+  Vec3 p0;
+  Quat q0;
+  poseBefore(tool_state_, dt, p0, q0);
+  for (size_t i : release) {
+    const Vec3 c = q0 * carried_local_[i] + p0;
+    const Vec3 v = tool_state_.velocity + tool_state_.angular_velocity.cross(c - p0);
+    addBody(carried_id_[i], c, v);
+    --volumes_.carried_count;
+    ++volumes_.released_count;
+  }
+  volumes_.carried = particle_volume_ * double(volumes_.carried_count);
+  std::vector<Vec3> local, down0;
+  std::vector<uint64_t> ids;
+  for (size_t i : keep) {
+    local.push_back(carried_local_[i]);
+    down0.push_back(carried_down_[i]);
+    ids.push_back(carried_id_[i]);
+  }
+  carried_local_.swap(local);
+  carried_down_.swap(down0);
+  carried_id_.swap(ids);
+  // The tool's compound: its boxes, then one sphere per carried particle in carried order.
+  Impl& m = *impl_;
+  if (m.tool_compound) {
+    for (int c = m.tool_compound->getNumChildShapes() - 1; c >= int(m.tool_boxes.size()); --c)
+      m.tool_compound->removeChildShapeByIndex(c);
+    for (const Vec3& l : carried_local_) addCarriedSphere(l);
+  }
+  refreshVolumes();
 }
 
 void ParticleSystem::removeParticle(size_t n) {

@@ -47,8 +47,10 @@
 // touching the tool and not the terrain, slower than rest_speed relative to the tool, for
 // rest_time): they leave the world as bodies, stay as spheres of the tool's collision shape
 // where they came to rest (so the cavity fills and can overflow), are counted as `carried`,
-// and their weight m g stays on the tool (in toolForce(), at their mean tool-local position),
-// docs/model.md section 6.
+// and their weight m g stays on the tool (in toolForce(), at their mean tool-local position).
+// When the tool has turned, relative to gravity, by more than atan(friction) since one was
+// carried, it is released: a live particle again where its sphere was (docs/model.md
+// section 6).
 //
 // Determinism: particles live in creation order, Bullet objects are added in that order,
 // chunks in ChunkKey order, one thread; the same call sequence gives bit-identical states.
@@ -87,7 +89,8 @@ struct ParticleVolumes {
   long spawned = 0;        ///< particles created so far
   long merged_count = 0;   ///< particles merged so far
   long lost_count = 0;     ///< particles lost so far
-  long carried_count = 0;  ///< particles carried so far
+  long carried_count = 0;  ///< particles carried now (carried so far minus released)
+  long released_count = 0; ///< carried particles given back as live ones so far (the tool turned)
   /// What the budget counts as "particles" (docs/model.md section 6): live + pending [m^3].
   double particles() const { return live + pending; }
 };
@@ -144,7 +147,8 @@ class ParticleSystem {
 
   // ---- stepping ----
   /// Advance the world by dt [s] (see the header comment), gather the contact forces, then
-  /// remove particles that left the grid (lost), carry those the tool held at rest (centre
+  /// Before Bullet steps, the carried particles the tool has turned past the friction angle
+  /// are released (live again). After it: remove particles that left the grid (lost), carry those the tool held at rest (centre
   /// in ToolShape::carryRegion, touching the tool and not the terrain, slower than rest_speed
   /// relative to the tool, for rest_time) and merge those that rested elsewhere: slower than
   /// rest_speed for rest_time, touching terrain, not touching the tool, and the grid can take
@@ -185,6 +189,12 @@ class ParticleSystem {
   void gatherContacts(double dt_sub, bool first_substep);
   void removeParticle(size_t n);
   void addCarriedSphere(const Vec3& local);
+  /// A Bullet body for particle `id` (a new one's or a released one's), appended to particles_.
+  void addBody(uint64_t id, const Vec3& position, const Vec3& velocity);
+  /// Gravity's unit direction in the tool's frame at its current pose (zero without gravity).
+  Vec3 toolLocalDown() const;
+  /// Give back the carried particles the tool has turned past the friction angle (step()).
+  void releaseTurned(double dt);
   void refreshVolumes();
 
   ParticleConfig config_;
@@ -207,6 +217,8 @@ class ParticleSystem {
   bool carries_ = false;             ///< the tool has a cavity (ToolShape::carryRegion)
   Aabb carry_region_;                ///< the cavity, tool-local [m]
   std::vector<Vec3> carried_local_;        ///< the carried particles' tool-local centres [m]
+  std::vector<uint64_t> carried_id_;       ///< their ids (a released particle keeps its own)
+  std::vector<Vec3> carried_down_;         ///< gravity's direction in the tool frame when each was carried
 };
 
 }  // namespace terracut

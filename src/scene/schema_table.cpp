@@ -519,7 +519,7 @@ void particleKeys(std::vector<Key>& t) {
       .desc("Most particles alive at once; removed soil beyond it stays in the budget as "
             "unspawned volume.");
   add("particles.friction", Kind::Number).field(TC_MEMBER(particles.friction)).nonNegative()
-      .desc("Coulomb friction coefficient of particle contacts.");
+      .desc("Coulomb friction coefficient of particle contacts; a bucket that turns by more than its angle atan(friction) releases the soil it carries (docs/model.md section 6).");
   add("particles.rest_speed", Kind::Number).unit("m/s").field(TC_MEMBER(particles.rest_speed)).nonNegative()
       .desc("A particle slower than this (relative to the tool, in a bucket's cavity) ...");
   add("particles.rest_time", Kind::Number).unit("s").field(TC_MEMBER(particles.rest_time)).nonNegative()

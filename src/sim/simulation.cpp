@@ -209,7 +209,8 @@ nlohmann::json Simulation::stepRecord() const {
                       {"spawned", pv.spawned},
                       {"merged", pv.merged_count},
                       {"lost", pv.lost_count},
-                      {"carried", pv.carried_count}};
+                      {"carried", pv.carried_count},
+                      {"released", pv.released_count}};
   } else {
     r["particles"] = {{"count", 0}, {"tool_force", rb.vec(Vec3::Zero())}};
   }

@@ -280,31 +280,47 @@ TEST_CASE("excavator_cut: delta' = -delta within 1 deg after the boom stops (vel
   CHECK(after_fp < -5.0);
 }
 
-TEST_CASE("the bucket example scoops soil and carries it out of the ground, the budget closed every step") {
+TEST_CASE("the bucket example scoops soil, carries it out of the ground and dumps it, the budget closed every step") {
   // experiments/bucket_scoop.json at its own dx (0.05 m): the bucket drags, lifts and turns
-  // its cavity up; the particles it holds at rest are carried (docs/model.md section 6).
+  // its cavity up; the particles it holds at rest are carried (docs/model.md section 6). From
+  // 4 s to 5 s it turns over forward: past the friction angle the carried soil is released.
   const json f = runScene("bucket_scoop", "--set grid.dx=0.05", "bucket");
   const double initial = f["meta"]["initial_soil_volume"].get<double>();
+  // Whole particles of radius 0.1 m (particles.radius's default), no more than the cavity
+  // (0.9 x 0.75 x 0.5 m) holds.
+  const double vp = 4.0 / 3.0 * M_PI * 0.1 * 0.1 * 0.1;
   double worst = 0.0;
+  const json* held = nullptr;  // the last step before the dump (the bucket still since 2.5 s)
   for (const json& s : f["steps"]) {
     const json& v = s["volume"];
     const double total = v["soil"].get<double>() + v["particles"].get<double>() + v["carried"].get<double>() +
                          v["lost"].get<double>() + v["discarded"].get<double>();
     worst = std::max(worst, std::abs(total - initial) / initial);
+    const json& p = s["particles"];
+    const long carried = p["carried"].get<long>();
+    CHECK(p["spawned"].get<long>() == p["count"].get<long>() + p["merged"].get<long>() + p["lost"].get<long>() + carried);
+    CHECK(std::abs(v["carried"].get<double>() - carried * vp) <= 1e-12 * carried * vp);
+    CHECK(v["carried"].get<double>() <= 0.9 * 0.75 * 0.5);
+    if (s["t"].get<double>() <= 4.0 + 1e-9) {
+      CHECK(p["released"].get<long>() == 0);  // no turn past the friction angle yet
+      held = &s;
+    }
   }
   CHECK(worst < 1e-12);
-  const json& last = f["steps"].back();
-  const json& p = last["particles"];
-  const long carried = p["carried"].get<long>();
-  MESSAGE("bucket_scoop: spawned " << p["spawned"] << ", carried " << carried << ", merged " << p["merged"] << ", lost "
-          << p["lost"] << ", live " << p["count"]);
+  REQUIRE(held != nullptr);
+  const json& hp = (*held)["particles"];
+  const long carried = hp["carried"].get<long>();
+  MESSAGE("bucket_scoop at 4 s: spawned " << hp["spawned"] << ", carried " << carried << ", merged " << hp["merged"]
+          << ", lost " << hp["lost"] << ", live " << hp["count"]);
   CHECK(carried >= 5);
-  CHECK(p["spawned"].get<long>() == p["count"].get<long>() + p["merged"].get<long>() + p["lost"].get<long>() + carried);
-  // Whole particles of radius 0.1 m (particles.radius's default), no more than the cavity
-  // (0.9 x 0.75 x 0.5 m) holds.
-  const double vp = 4.0 / 3.0 * M_PI * 0.1 * 0.1 * 0.1;
-  CHECK(last["volume"]["carried"].get<double>() == doctest::Approx(carried * vp).scale(0).epsilon(1e-12));
-  CHECK(last["volume"]["carried"].get<double>() <= 0.9 * 0.75 * 0.5);
-  // Held still at the end, above the ground: the tool bears at least the carried soil's weight.
-  CHECK(-last["particles"]["tool_force"][2].get<double>() >= 0.999 * carried * 1800.0 * vp * 9.81);
+  // Held still above the ground: the tool bears at least the carried soil's weight.
+  CHECK(-hp["tool_force"][2].get<double>() >= 0.999 * carried * 1800.0 * vp * 9.81);
+  // Turned over: all of it given back, nothing left on the tool.
+  const json& last = f["steps"].back()["particles"];
+  MESSAGE("bucket_scoop at the end: carried " << last["carried"] << ", released " << last["released"] << ", merged "
+          << last["merged"] << ", lost " << last["lost"] << ", live " << last["count"]);
+  CHECK(last["carried"].get<long>() == 0);
+  CHECK(last["released"].get<long>() >= carried);
+  CHECK(f["steps"].back()["volume"]["carried"].get<double>() == 0.0);
+  CHECK(std::abs(last["tool_force"][2].get<double>()) < 1e-9);
 }

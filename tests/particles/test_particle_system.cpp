@@ -446,3 +446,82 @@ TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and 
     CHECK(w.ps->count() == 1);
   }
 }
+
+TEST_CASE("particles: a bucket turned past the friction angle gives its carried soil back, and turned over it spills it") {
+  // A still bucket 0.9 m up, cavity open upwards (tool frame = world frame), carries three
+  // particles; then it turns about its width axis (world x, through its lip) at 90 deg/s,
+  // lip down. A carried particle is released once gravity has turned in the tool frame by
+  // more than atan(friction) = atan(0.6) = 30.96 deg: at 0.9 deg per step, in turning step 35
+  // (31.5 deg), not in step 34 (30.6 deg).
+  const ParticleConfig cfg = restingAfter(0.3);
+  REQUIRE(cfg.friction == 0.6);
+  World w(cfg);
+  auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+  ToolState ts = holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.9), Vec3(0, 0, 1));
+  const double r = w.ps->radius();
+  for (int i = 0; i < 3; ++i) w.ps->addParticle(Vec3(0.0 + 0.2 * i, 0.05, 0.9 + r + 0.01));
+  w.run(100);
+  const ParticleVolumes& v = w.ps->volumes();
+  REQUIRE(v.carried_count == 3);
+  const Quat start = ts.pose.rotation;
+  const double rate = 0.5 * std::numbers::pi;  // [rad/s]
+  ts.angular_velocity = Vec3(rate, 0, 0);
+  int released_at = -1;
+  for (int s = 1; s <= 200; ++s) {
+    const double angle = rate * 0.01 * s;
+    ts.pose.rotation = Quat(Eigen::AngleAxisd(angle, Vec3::UnitX())) * start;
+    if (s == 200) ts.angular_velocity = Vec3::Zero();
+    w.ps->setTool(*bucket, ts);
+    w.run(1);
+    if (released_at < 0 && v.released_count > 0) released_at = s;
+    if (s == 34) {
+      // 30.6 deg: still carried, and the force on the tool is still their weight.
+      CHECK(v.carried_count == 3);
+      CHECK(w.ps->carriedLocal().size() == 3);
+    }
+    CHECK(carriedBudgetError(v) <= 1e-15);
+  }
+  CHECK(released_at == 35);
+  w.run(200);  // upside down, still: what fell out lands and merges
+  MESSAGE("after the turn: carried " << v.carried_count << ", released " << v.released_count << ", merged "
+                                     << v.merged_count << ", lost " << v.lost_count << ", live " << v.count);
+  CHECK(v.released_count == 3);
+  CHECK(v.carried_count == 0);
+  CHECK(v.carried == 0.0);
+  CHECK(w.ps->carriedLocal().empty());
+  // Rolled out over the lip and fell 0.9 m: on the ground (merged or still rolling) or rolled
+  // off the grid's side (lost).
+  CHECK(v.merged_count + v.count + v.lost_count == 3);
+  CHECK(v.merged_count >= 1);
+  for (const ParticleState& p : w.ps->particles()) CHECK(p.position.z() < 0.4);  // below the upturned walls
+  CHECK(carriedBudgetError(v) <= 1e-15);
+  // Nothing left in or on the bucket: no weight on it.
+  CHECK(w.ps->toolForce().norm() < 1e-9);
+}
+
+TEST_CASE("particles: carried soil stays carried while the bucket turns by less than the friction angle") {
+  const ParticleConfig cfg = restingAfter(0.3);
+  World w(cfg);
+  auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+  ToolState ts = holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.9), Vec3(0, 0, 1));
+  const double r = w.ps->radius();
+  for (int i = 0; i < 3; ++i) w.ps->addParticle(Vec3(0.0 + 0.2 * i, 0.05, 0.9 + r + 0.01));
+  w.run(100);
+  REQUIRE(w.ps->volumes().carried_count == 3);
+  // 25 deg lip down over 0.25 s, then held for 0.5 s; and 25 deg back, lip up.
+  const Quat start = ts.pose.rotation;
+  for (const double sign : {1.0, -1.0}) {
+    const double rate = sign * 25.0 / 0.25 * std::numbers::pi / 180.0;  // [rad/s]
+    for (int s = 1; s <= 75; ++s) {
+      ts.angular_velocity = s <= 25 ? Vec3(rate, 0, 0) : Vec3::Zero();
+      ts.pose.rotation = Quat(Eigen::AngleAxisd(rate * 0.01 * std::min(s, 25), Vec3::UnitX())) * start;
+      w.ps->setTool(*bucket, ts);
+      w.run(1);
+    }
+    CAPTURE(sign);
+    CHECK(w.ps->volumes().carried_count == 3);
+    CHECK(w.ps->volumes().released_count == 0);
+    const double m = 1800.0 * w.ps->particleVolume();
+    CHECK((w.ps->toolForce() - 3 * m * kGravity).norm() <= 1e-9 * 3 * m * 9.81);
+  }
+}
