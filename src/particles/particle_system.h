@@ -52,8 +52,9 @@
 // carried, it is released: a live particle again where its sphere was (docs/model.md
 // section 6).
 //
-// Determinism: particles live in creation order, Bullet objects are added in that order,
-// chunks in ChunkKey order, one thread; the same call sequence gives bit-identical states.
+// Determinism: particles live in creation order (a released one, with its own id, after the
+// live ones, in carried order), Bullet objects are added in that order, chunks in ChunkKey
+// order, one thread; the same call sequence gives bit-identical states.
 #pragma once
 
 #include <cstdint>
@@ -168,7 +169,7 @@ class ParticleSystem {
   // ---- state ----
   const ParticleVolumes& volumes() const { return volumes_; }
   int count() const { return int(particles_.size()); }
-  std::vector<ParticleState> particles() const;   ///< in creation order
+  std::vector<ParticleState> particles() const;   ///< in the order they live (creation order; released ones after)
   /// Where the carried particles came to rest, in the tool's frame [m], in the order they
   /// were carried (for rendering: they move with the tool).
   const std::vector<Vec3>& carriedLocal() const { return carried_local_; }
