@@ -447,9 +447,21 @@ TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and 
   }
 }
 
+namespace {
+/// A still bucket 0.9 m up with its cavity open upwards (tool frame = world frame) that has
+/// carried three particles resting on its floor; returns its state.
+ToolState bucketCarryingThree(World& w, const ToolShape& bucket) {
+  const ToolState ts = holdBucket(w, bucket, Vec3(0.2, -0.3, 0.9), Vec3(0, 0, 1));
+  const double r = w.ps->radius();
+  for (int i = 0; i < 3; ++i) w.ps->addParticle(Vec3(0.0 + 0.2 * i, 0.05, 0.9 + r + 0.01));
+  w.run(100);
+  REQUIRE(w.ps->volumes().carried_count == 3);
+  return ts;
+}
+}  // namespace
+
 TEST_CASE("particles: a bucket turned past the friction angle gives its carried soil back, and turned over it spills it") {
-  // A still bucket 0.9 m up, cavity open upwards (tool frame = world frame), carries three
-  // particles; then it turns about its width axis (world x, through its lip) at 90 deg/s,
+  // A still bucket carrying three particles (bucketCarryingThree) turns about its width axis (world x, through its lip) at 90 deg/s,
   // lip down. A carried particle is released once gravity has turned in the tool frame by
   // more than atan(friction) = atan(0.6) = 30.96 deg: at 0.9 deg per step, in turning step 35
   // (31.5 deg), not in step 34 (30.6 deg).
@@ -457,12 +469,8 @@ TEST_CASE("particles: a bucket turned past the friction angle gives its carried 
   REQUIRE(cfg.friction == 0.6);
   World w(cfg);
   auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
-  ToolState ts = holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.9), Vec3(0, 0, 1));
-  const double r = w.ps->radius();
-  for (int i = 0; i < 3; ++i) w.ps->addParticle(Vec3(0.0 + 0.2 * i, 0.05, 0.9 + r + 0.01));
-  w.run(100);
+  ToolState ts = bucketCarryingThree(w, *bucket);
   const ParticleVolumes& v = w.ps->volumes();
-  REQUIRE(v.carried_count == 3);
   const Quat start = ts.pose.rotation;
   const double rate = 0.5 * std::numbers::pi;  // [rad/s]
   ts.angular_velocity = Vec3(rate, 0, 0);
@@ -503,11 +511,7 @@ TEST_CASE("particles: carried soil stays carried while the bucket turns by less 
   const ParticleConfig cfg = restingAfter(0.3);
   World w(cfg);
   auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
-  ToolState ts = holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.9), Vec3(0, 0, 1));
-  const double r = w.ps->radius();
-  for (int i = 0; i < 3; ++i) w.ps->addParticle(Vec3(0.0 + 0.2 * i, 0.05, 0.9 + r + 0.01));
-  w.run(100);
-  REQUIRE(w.ps->volumes().carried_count == 3);
+  ToolState ts = bucketCarryingThree(w, *bucket);
   // 25 deg lip down over 0.25 s, then held for 0.5 s; and 25 deg back, lip up.
   const Quat start = ts.pose.rotation;
   for (const double sign : {1.0, -1.0}) {
