@@ -461,8 +461,8 @@ ToolState bucketCarryingThree(World& w, const ToolShape& bucket) {
 }  // namespace
 
 TEST_CASE("particles: a bucket turned past the friction angle gives its carried soil back, and turned over it spills it") {
-  // A still bucket carrying three particles (bucketCarryingThree) turns about its width axis (world x, through its lip) at 90 deg/s,
-  // lip down. A carried particle is released once gravity has turned in the tool frame by
+  // A still bucket carrying three particles (bucketCarryingThree) turns about its width axis
+  // (world x, through its lip) at 90 deg/s, lip down. A carried particle is released once gravity has turned in the tool frame by
   // more than atan(friction) = atan(0.6) = 30.96 deg: at 0.9 deg per step, in turning step 35
   // (31.5 deg), not in step 34 (30.6 deg).
   const ParticleConfig cfg = restingAfter(0.3);
