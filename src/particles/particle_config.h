@@ -9,7 +9,7 @@ struct ParticleConfig {
   double radius = 0.1;                 ///< [m]
   double density = 1800.0;             ///< [kg/m^3]; a scene derives it from soil.gamma / |gravity| when absent (= 1800 for the default soil)
   int max_count = 5000;                ///< most particles alive at once
-  double friction = 0.6;               ///< Coulomb coefficient of contacts; atan(friction) is the carried soil's release turn
+  double friction = 0.6;               ///< Coulomb coefficient of contacts
   double rest_speed = 0.05;            ///< merge when slower than this [m/s] ...
   double rest_time = 0.5;              ///< ... for this long [s]
   double rolling_friction = 0.02;      ///< rolling resistance lever arm of every contact [m]

@@ -516,17 +516,24 @@ Vec3 ParticleSystem::toolLocalDown() const {
 }
 
 // A carried particle is static in the tool's frame only while gravity keeps its direction in
-// that frame: when the tool has turned, relative to gravity, by more than the contacts'
-// friction angle atan(friction) since the particle was carried, it is given back to Bullet as
-// a live particle where it lies, moving with the tool (docs/model.md section 6). Bullet then
-// decides whether it slides, falls out or stays (and is carried again once at rest). A turn
-// within the friction angle cannot start a particle resting on a face square to gravity
-// sliding; one that rested on a tilted face is held at most that angle too long.
+// that frame: when the tool has turned, relative to gravity, by more than the rest angle of a
+// sphere on a face since the particle was carried, it is given back to Bullet as a live
+// particle where it lies, moving with the tool (docs/model.md section 6). Bullet then decides
+// whether it rolls, slides, falls out or stays (and is carried again once at rest). The rest
+// angle: a sphere of radius r on a face tilted by theta stays at rest while both contact
+// limits hold, friction f = m g sin(theta) <= mu N and rolling resistance f r <= lambda N
+// (N = m g cos(theta)), so tan(theta) <= min(mu, lambda / r): 11.3 deg at the defaults (mu 0.6,
+// lambda 0.02 m, r 0.1 m), rolling first. A smaller turn cannot start a sphere resting on a
+// face square to gravity; one that rested on a tilted face is held at most that angle too
+// long, one held by a wall or by other particles is released early and carried again.
 void ParticleSystem::releaseTurned(double dt) {
   if (carried_local_.empty()) return;
   const Vec3 down = toolLocalDown();
   if (down.squaredNorm() == 0.0) return;  // no gravity: nothing to turn from
-  const double cos_release = 1.0 / std::sqrt(1.0 + config_.friction * config_.friction);  // cos(atan(mu))
+  const double tan_rest = std::min(config_.friction, config_.rolling_friction / config_.radius);
+  // Turns under 1e-6 rad are round-off of a tool that keeps its orientation (tan_rest 0: a
+  // sphere without friction rests on no tilted face).
+  const double cos_release = std::min(1.0 / std::sqrt(1.0 + tan_rest * tan_rest), std::cos(1e-6));
   std::vector<size_t> keep, release;
   for (size_t i = 0; i < carried_local_.size(); ++i)
     (down.dot(carried_down_[i]) < cos_release ? release : keep).push_back(i);

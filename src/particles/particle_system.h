@@ -48,8 +48,8 @@
 // rest_time): they leave the world as bodies, stay as spheres of the tool's collision shape
 // where they came to rest (so the cavity fills and can overflow), are counted as `carried`,
 // and their weight m g stays on the tool (in toolForce(), at their mean tool-local position).
-// When the tool has turned, relative to gravity, by more than atan(friction) since one was
-// carried, it is released: a live particle again where its sphere was (docs/model.md
+// When the tool has turned, relative to gravity, by more than a sphere's rest angle
+// (atan(min(friction, rolling_friction / radius))) since one was carried, it is released: a live particle again where its sphere was (docs/model.md
 // section 6).
 //
 // Determinism: particles live in creation order (a released one, with its own id, after the
@@ -148,7 +148,7 @@ class ParticleSystem {
 
   // ---- stepping ----
   /// Advance the world by dt [s] (see the header comment), gather the contact forces, then
-  /// Before Bullet steps, the carried particles the tool has turned past the friction angle
+  /// Before Bullet steps, the carried particles the tool has turned past a sphere's rest angle
   /// are released (live again). After it: remove particles that left the grid (lost), carry those the tool held at rest (centre
   /// in ToolShape::carryRegion, touching the tool and not the terrain, slower than rest_speed
   /// relative to the tool, for rest_time) and merge those that rested elsewhere: slower than
@@ -194,7 +194,7 @@ class ParticleSystem {
   void addBody(uint64_t id, const Vec3& position, const Vec3& velocity);
   /// Gravity's unit direction in the tool's frame at its current pose (zero without gravity).
   Vec3 toolLocalDown() const;
-  /// Give back the carried particles the tool has turned past the friction angle (step()).
+  /// Give back the carried particles the tool has turned past a sphere's rest angle (step()).
   void releaseTurned(double dt);
   void refreshVolumes();
 

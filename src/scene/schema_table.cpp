@@ -519,7 +519,7 @@ void particleKeys(std::vector<Key>& t) {
       .desc("Most particles alive at once; removed soil beyond it stays in the budget as "
             "unspawned volume.");
   add("particles.friction", Kind::Number).field(TC_MEMBER(particles.friction)).nonNegative()
-      .desc("Coulomb friction coefficient of particle contacts; a bucket that turns by more than its angle atan(friction) releases the soil it carries (docs/model.md section 6).");
+      .desc("Coulomb friction coefficient of particle contacts.");
   add("particles.rest_speed", Kind::Number).unit("m/s").field(TC_MEMBER(particles.rest_speed)).nonNegative()
       .desc("A particle slower than this (relative to the tool, in a bucket's cavity) ...");
   add("particles.rest_time", Kind::Number).unit("s").field(TC_MEMBER(particles.rest_time)).nonNegative()
@@ -527,7 +527,7 @@ void particleKeys(std::vector<Key>& t) {
             "bucket's cavity, touching the bucket (or the soil it carries) and not the terrain, it "
             "is carried (docs/model.md section 6).");
   add("particles.rolling_friction", Kind::Number).unit("m").field(TC_MEMBER(particles.rolling_friction)).nonNegative()
-      .desc("Rolling-resistance lever arm of each contact pair.");
+      .desc("Rolling-resistance lever arm of each contact pair; with friction and radius it sets the steepest face a particle rests on, atan(min(friction, rolling_friction / radius)), which is also the turn after which a bucket releases the soil it carries (docs/model.md section 6).");
   add("particles.surcharge_tau", Kind::Number).unit("s").field(TC_MEMBER(particles.surcharge_tau)).nonNegative()
       .desc("Time constant of the impulse-conserving exponential average of the surcharge "
             "load (0: unfiltered); docs/wedge_physics.md.");

@@ -283,7 +283,7 @@ TEST_CASE("excavator_cut: delta' = -delta within 1 deg after the boom stops (vel
 TEST_CASE("the bucket example scoops soil, carries it out of the ground and dumps it, the budget closed every step") {
   // experiments/bucket_scoop.json at its own dx (0.05 m): the bucket drags, lifts and turns
   // its cavity up; the particles it holds at rest are carried (docs/model.md section 6). From
-  // 4 s to 5 s it turns over forward: past the friction angle the carried soil is released.
+  // 4 s to 5 s it turns over forward: past a sphere's rest angle the carried soil is released.
   const json f = runScene("bucket_scoop", "--set grid.dx=0.05", "bucket");
   const double initial = f["meta"]["initial_soil_volume"].get<double>();
   // Whole particles of radius 0.1 m (particles.radius's default), no more than the cavity
@@ -302,7 +302,7 @@ TEST_CASE("the bucket example scoops soil, carries it out of the ground and dump
     CHECK(std::abs(v["carried"].get<double>() - carried * vp) <= 1e-12 * carried * vp);
     CHECK(v["carried"].get<double>() <= 0.9 * 0.75 * 0.5);
     if (s["t"].get<double>() <= 4.0 + 1e-9) {
-      CHECK(p["released"].get<long>() == 0);  // no turn past the friction angle yet
+      CHECK(p["released"].get<long>() == 0);  // no turn past the rest angle yet
       held = &s;
     }
   }

@@ -460,13 +460,16 @@ ToolState bucketCarryingThree(World& w, const ToolShape& bucket) {
 }
 }  // namespace
 
-TEST_CASE("particles: a bucket turned past the friction angle gives its carried soil back, and turned over it spills it") {
+TEST_CASE("particles: a bucket turned past a sphere's rest angle gives its carried soil back, and turned over it spills it") {
   // A still bucket carrying three particles (bucketCarryingThree) turns about its width axis
-  // (world x, through its lip) at 90 deg/s, lip down. A carried particle is released once gravity has turned in the tool frame by
-  // more than atan(friction) = atan(0.6) = 30.96 deg: at 0.9 deg per step, in turning step 35
-  // (31.5 deg), not in step 34 (30.6 deg).
+  // (world x, through its lip) at 90 deg/s, lip down. A carried particle is released once
+  // gravity has turned in the tool frame by more than a sphere's rest angle,
+  // atan(min(friction, rolling_friction / radius)) = atan(min(0.6, 0.02 / 0.1)) = 11.31 deg:
+  // at 0.9 deg per step, in turning step 13 (11.7 deg), not in step 12 (10.8 deg).
   const ParticleConfig cfg = restingAfter(0.3);
   REQUIRE(cfg.friction == 0.6);
+  REQUIRE(cfg.rolling_friction == 0.02);
+  REQUIRE(cfg.radius == 0.1);
   World w(cfg);
   auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
   ToolState ts = bucketCarryingThree(w, *bucket);
@@ -482,14 +485,14 @@ TEST_CASE("particles: a bucket turned past the friction angle gives its carried 
     w.ps->setTool(*bucket, ts);
     w.run(1);
     if (released_at < 0 && v.released_count > 0) released_at = s;
-    if (s == 34) {
-      // 30.6 deg: still carried, and the force on the tool is still their weight.
+    if (s == 12) {
+      // 10.8 deg: still carried.
       CHECK(v.carried_count == 3);
       CHECK(w.ps->carriedLocal().size() == 3);
     }
     CHECK(carriedBudgetError(v) <= 1e-15);
   }
-  CHECK(released_at == 35);
+  CHECK(released_at == 13);
   w.run(200);  // upside down, still: what fell out lands and merges
   MESSAGE("after the turn: carried " << v.carried_count << ", released " << v.released_count << ", merged "
                                      << v.merged_count << ", lost " << v.lost_count << ", live " << v.count);
@@ -507,15 +510,16 @@ TEST_CASE("particles: a bucket turned past the friction angle gives its carried 
   CHECK(w.ps->toolForce().norm() < 1e-9);
 }
 
-TEST_CASE("particles: carried soil stays carried while the bucket turns by less than the friction angle") {
+TEST_CASE("particles: carried soil stays carried while the bucket turns by less than a sphere's rest angle") {
   const ParticleConfig cfg = restingAfter(0.3);
   World w(cfg);
   auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
   ToolState ts = bucketCarryingThree(w, *bucket);
-  // 25 deg lip down over 0.25 s, then held for 0.5 s; and 25 deg back, lip up.
+  // 8 deg lip down over 0.25 s, then held for 0.5 s; and 8 deg back, lip up (the rest angle
+  // is 11.31 deg).
   const Quat start = ts.pose.rotation;
   for (const double sign : {1.0, -1.0}) {
-    const double rate = sign * 25.0 / 0.25 * std::numbers::pi / 180.0;  // [rad/s]
+    const double rate = sign * 8.0 / 0.25 * std::numbers::pi / 180.0;  // [rad/s]
     for (int s = 1; s <= 75; ++s) {
       ts.angular_velocity = s <= 25 ? Vec3(rate, 0, 0) : Vec3::Zero();
       ts.pose.rotation = Quat(Eigen::AngleAxisd(rate * 0.01 * std::min(s, 25), Vec3::UnitX())) * start;
@@ -527,5 +531,25 @@ TEST_CASE("particles: carried soil stays carried while the bucket turns by less 
     CHECK(w.ps->volumes().released_count == 0);
     const double m = 1800.0 * w.ps->particleVolume();
     CHECK((w.ps->toolForce() - 3 * m * kGravity).norm() <= 1e-9 * 3 * m * 9.81);
+  }
+}
+
+
+TEST_CASE("particles: the rest angle of the release is Bullet's own: a sphere rests on a floor tilted less, rolls off one tilted more") {
+  // One particle set down 0.4 m up the floor of a still bucket tilted lip down by theta. The
+  // release rule takes atan(min(friction, rolling_friction / radius)) = 11.31 deg as the
+  // steepest face a sphere rests on; Bullet's contacts must agree: at 9 deg it comes to rest
+  // and is carried, at 14 deg it rolls out over the lip and is not. (Measured: it rests up to
+  // 11.6 deg and rolls from 12 deg; the 0.3 s rest test accepts the slow start just above
+  // the limit.)
+  for (const double deg : {9.0, 14.0}) {
+    World w(restingAfter(0.3));
+    auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+    const double th = deg * std::numbers::pi / 180.0;
+    const ToolState ts = holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.9), Vec3(0, -std::sin(th), std::cos(th)));
+    w.ps->addParticle(ts.pose.toWorld(Vec3(0.0, 0.4, w.ps->radius() + 0.002)));
+    w.run(150);
+    CAPTURE(deg);
+    CHECK(w.ps->volumes().carried_count == (deg < 11.31 ? 1 : 0));
   }
 }
