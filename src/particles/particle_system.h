@@ -174,6 +174,8 @@ class ParticleSystem {
   /// were carried (for rendering: they move with the tool).
   const std::vector<Vec3>& carriedLocal() const { return carried_local_; }
   double particleVolume() const { return particle_volume_; }  ///< V_p [m^3]
+  /// Mass of the soil the tool carries now [kg]: density x V_p per carried particle.
+  double carriedMass() const { return mass_ * double(volumes_.carried_count); }
   double radius() const { return config_.radius; }             ///< [m]
   const std::map<int, double>& reservoirs() const { return reservoir_; }  ///< [m^3] per slice
 

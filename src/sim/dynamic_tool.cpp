@@ -1,6 +1,8 @@
 #include "sim/dynamic_tool.h"
 
 #include <cassert>
+#include <cmath>
+#include <string>
 
 #include <btBulletDynamicsCommon.h>
 
@@ -67,6 +69,20 @@ DynamicTool::DynamicTool(const MotionConfig& config, const ToolShape& shape, con
 
 DynamicTool::~DynamicTool() { bt_->world.removeRigidBody(bt_->body.get()); }
 
+void DynamicTool::setCarriedMass(double mass) {
+  if (!(mass >= 0.0) || !std::isfinite(mass))
+    throw Error("DynamicTool::setCarriedMass: the carried mass must be finite and >= 0, got " + std::to_string(mass));
+  if (mass == carried_mass_) return;
+  carried_mass_ = mass;
+  const btScalar total = btScalar(config_.mass + carried_mass_);
+  btVector3 inertia;
+  bt_->shape->calculateLocalInertia(total, inertia);
+  bt_->body->setMassProps(total, inertia);
+  bt_->body->updateInertiaTensor();
+  // setMassProps resets the body's gravity from the world's (hold_weight keeps it at zero).
+  if (config_.hold_weight) bt_->body->setGravity(btVector3(0, 0, 0));
+}
+
 void DynamicTool::setResistance(const Vec3& force, const Vec3& torque_about_origin) {
   resist_force_ = force;
   resist_torque_ = torque_about_origin;
@@ -85,7 +101,7 @@ ToolState DynamicTool::step(double dt) {
   body.clearForces();
   const Vec3 drive_force = config_.drive_force + ext_force_;
   const Vec3 drive_torque_com = driveTorqueCom();
-  const double m = config_.mass;
+  const double m = mass();
   const Vec3 v_free = freeComVelocity(dt);
   applied_force_ = boundedMotor(-m * v_free / dt, resist_force_);
   applied_torque_ = Vec3::Zero();
@@ -126,7 +142,7 @@ Mat3 DynamicTool::invInertiaWorld() const {
 Vec3 DynamicTool::freeComVelocity(double dt) const {
   const btRigidBody& body = *bt_->body;
   const Vec3 drive_force = config_.drive_force + ext_force_;
-  return eig(body.getLinearVelocity()) + dt * (drive_force / config_.mass + eig(body.getGravity()));
+  return eig(body.getLinearVelocity()) + dt * (drive_force / mass() + eig(body.getGravity()));
 }
 
 Vec3 DynamicTool::freeAngularVelocity(double dt) const {

@@ -50,6 +50,15 @@ class DynamicTool {
   void setResistance(const Vec3& force, const Vec3& torque_about_origin);
   /// Other loads on the tool for the next step (particle contacts) [N], [N m] about the origin.
   void setExternalLoad(const Vec3& force, const Vec3& torque_about_origin);
+  /// The soil the tool carries (a bucket's, docs/model.md section 6) [kg]: it moves with the
+  /// tool, so the body's mass is tool.motion.mass plus this, and its inertia that of the
+  /// solid box of the tool's bounds with that mass (the carried soil spread like the tool,
+  /// its centre of mass the box's: an approximation that matters only with rotation free).
+  /// Its weight is not added here: it is in the external load (ParticleSystem::toolForce).
+  /// A carried particle joins and leaves at rest relative to the tool, so changing the mass
+  /// keeps the velocity.
+  void setCarriedMass(double mass);
+  double mass() const { return config_.mass + carried_mass_; }  ///< the body's mass [kg]
   /// Integrate one step of dt [s]; returns the new state of the tool origin.
   ToolState step(double dt);
 
@@ -72,6 +81,7 @@ class DynamicTool {
  private:
   MotionConfig config_;
   Vec3 com_local_;                 ///< centre of mass in the tool frame [m]
+  double carried_mass_ = 0.0;      ///< setCarriedMass() [kg]
   ToolState state_;
   Vec3 resist_force_ = Vec3::Zero(), resist_torque_ = Vec3::Zero();
   Vec3 ext_force_ = Vec3::Zero(), ext_torque_ = Vec3::Zero();

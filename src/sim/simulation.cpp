@@ -83,8 +83,10 @@ ToolState Simulation::advanceTool() {
   ToolState next;
   if (dynamic_) {
     dynamic_->setResistance(resist_force_, resist_torque_);
-    if (particles_)
+    if (particles_) {
       dynamic_->setExternalLoad(particles_->toolForce(), particles_->toolTorque(tool_state_.pose.position));
+      dynamic_->setCarriedMass(particles_->carriedMass());  // the carried soil moves with the tool
+    }
     next = dynamic_->step(scene_.dt);
   } else {
     next = motion_->state((step_ + 1) * scene_.dt);
@@ -218,7 +220,8 @@ nlohmann::json Simulation::stepRecord() const {
     r["dynamics"] = {{"halted", dynamic_->halted()},
                      {"constraint_force", rb.vec(dynamic_->constraintForce())},
                      {"constraint_torque", rb.vec(dynamic_->constraintTorque())},
-                     {"resistance_force", rb.vec(resist_force_)}};
+                     {"resistance_force", rb.vec(resist_force_)},
+                     {"mass", dynamic_->mass()}};
   }
   r["volume"] = {{"soil", budget_.soil()},
                  {"particles", budget_.particles()},

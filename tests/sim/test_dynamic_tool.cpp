@@ -7,6 +7,7 @@
 #include <cmath>
 #include <memory>
 
+#include "core/error.h"
 #include "cutting/fee.h"
 #include "levelset/tool_shape.h"
 #include "scene/scene.h"
@@ -323,6 +324,28 @@ struct BareTool {
 };
 
 }  // namespace
+
+TEST_CASE("dynamic tool: carried soil adds its mass: drive / (m + m_c), the velocity kept when it joins or leaves") {
+  // Out of the soil (every bound 0), 100 kg pushed with 1000 N along x, the machine holding
+  // the weight: 10 m/s^2 alone, 1000 / 160 = 6.25 m/s^2 carrying 60 kg (its weight is the
+  // particles' external load, not part of this test).
+  BareTool bare(Vec3(1000.0, 0.0, 0.0));
+  DynamicTool& tool = *bare.tool;
+  double v = 0.0;  // [m/s], the expected speed
+  for (int k = 1; k <= 30; ++k) {
+    if (k == 11) tool.setCarriedMass(60.0);
+    if (k == 21) tool.setCarriedMass(0.0);
+    const double a = k <= 10 || k > 20 ? 10.0 : 1000.0 / 160.0;  // [m/s^2]
+    v += a * kDt;
+    const ToolState s = tool.step(kDt);
+    INFO("step " << k);
+    CHECK(tool.mass() == (k <= 10 || k > 20 ? kMass : kMass + 60.0));
+    CHECK(s.velocity.x() == doctest::Approx(v).scale(0).epsilon(1e-5));
+    CHECK(std::abs(s.velocity.z()) < 1e-9);  // the weight still held after the mass changed
+  }
+  CHECK(v == doctest::Approx(10.0 * 0.2 + 6.25 * 0.1).epsilon(1e-12));
+  CHECK_THROWS_AS(tool.setCarriedMass(-1.0), Error);
+}
 
 TEST_CASE("dynamic tool: the failure bound is |F| along the motion, not |F . e_i| per axis") {
   // The FEE force along the tool's x axis, the drive at 45 deg to the tool axes (x and y):
