@@ -515,17 +515,19 @@ Vec3 ParticleSystem::toolLocalDown() const {
   return g > 0.0 ? Vec3(tool_state_.pose.rotation.conjugate() * (gravity_ / g)) : Vec3(Vec3::Zero());
 }
 
-// A carried particle is static in the tool's frame only while gravity keeps its direction in
-// that frame: when the tool has turned, relative to gravity, by more than the rest angle of a
-// sphere on a face since the particle was carried, it is given back to Bullet as a live
-// particle where it lies, moving with the tool (docs/model.md section 6). Bullet then decides
-// whether it rolls, slides, falls out or stays (and is carried again once at rest). The rest
-// angle: a sphere of radius r on a face tilted by theta stays at rest while both contact
-// limits hold, friction f = m g sin(theta) <= mu N and rolling resistance f r <= lambda N
-// (N = m g cos(theta)), so tan(theta) <= min(mu, lambda / r): 11.3 deg at the defaults (mu 0.6,
-// lambda 0.02 m, r 0.1 m), rolling first. A smaller turn cannot start a sphere resting on a
-// face square to gravity; one that rested on a tilted face is held at most that angle too
-// long, one held by a wall or by other particles is released early and carried again.
+// The carried soil is static in the tool's frame only while gravity keeps its direction in
+// that frame: once the tool has turned, relative to gravity, by more than the rest angle of a
+// sphere on a face since one of the carried particles was carried, the whole load is given
+// back to Bullet as live particles where they lie, moving with the tool (docs/model.md
+// section 6). Bullet then decides what rolls, slides or falls out and what stays (carried
+// again once at rest). The whole load, because the carried particles hold each other up: one
+// released alone would leave those resting on it fixed in the air. The rest angle: a sphere
+// of radius r on a face tilted by theta stays at rest while both contact limits hold,
+// friction f = m g sin(theta) <= mu N and rolling resistance f r <= lambda N (N = m g
+// cos(theta)), so tan(theta) <= min(mu, lambda / r): 11.3 deg at the defaults (mu 0.6, lambda
+// 0.02 m, r 0.1 m), rolling first. A smaller turn cannot start a sphere resting on a face
+// square to gravity; one that rested on a tilted face is held at most that angle too long,
+// one held by a wall or by other particles is released early and carried again.
 void ParticleSystem::releaseTurned(double dt) {
   if (carried_local_.empty()) return;
   const Vec3 down = toolLocalDown();
@@ -534,38 +536,28 @@ void ParticleSystem::releaseTurned(double dt) {
   // Turns under 1e-6 rad are round-off of a tool that keeps its orientation (tan_rest 0: a
   // sphere without friction rests on no tilted face).
   const double cos_release = std::min(1.0 / std::sqrt(1.0 + tan_rest * tan_rest), std::cos(1e-6));
-  std::vector<size_t> keep, release;
-  for (size_t i = 0; i < carried_local_.size(); ++i)
-    (down.dot(carried_down_[i]) < cos_release ? release : keep).push_back(i);
-  if (release.empty()) return;
+  if (std::none_of(carried_down_.begin(), carried_down_.end(), [&](const Vec3& d) { return down.dot(d) < cos_release; }))
+    return;
   // The bodies start where the spheres were at the step's start, moving with the tool there.
   Vec3 p0;
   Quat q0;
   poseBefore(tool_state_, dt, p0, q0);
-  for (size_t i : release) {
+  for (size_t i = 0; i < carried_local_.size(); ++i) {
     const Vec3 c = q0 * carried_local_[i] + p0;
     const Vec3 v = tool_state_.velocity + tool_state_.angular_velocity.cross(c - p0);
     addBody(carried_id_[i], c, v);
-    --volumes_.carried_count;
-    ++volumes_.released_count;
   }
-  volumes_.carried = particle_volume_ * double(volumes_.carried_count);
-  std::vector<Vec3> local, down0;
-  std::vector<uint64_t> ids;
-  for (size_t i : keep) {
-    local.push_back(carried_local_[i]);
-    down0.push_back(carried_down_[i]);
-    ids.push_back(carried_id_[i]);
-  }
-  carried_local_.swap(local);
-  carried_down_.swap(down0);
-  carried_id_.swap(ids);
-  // The tool's compound: its boxes, then one sphere per carried particle in carried order.
+  volumes_.released_count += volumes_.carried_count;
+  volumes_.carried_count = 0;
+  volumes_.carried = 0.0;
+  carried_local_.clear();
+  carried_down_.clear();
+  carried_id_.clear();
+  // The tool's compound keeps its boxes only (the carried spheres follow them).
   Impl& m = *impl_;
   if (m.tool_compound) {
     for (int c = m.tool_compound->getNumChildShapes() - 1; c >= int(m.tool_boxes.size()); --c)
       m.tool_compound->removeChildShapeByIndex(c);
-    for (const Vec3& l : carried_local_) addCarriedSphere(l);
   }
   refreshVolumes();
 }

@@ -49,8 +49,8 @@
 // where they came to rest (so the cavity fills and can overflow), are counted as `carried`,
 // and their weight m g stays on the tool (in toolForce(), at their mean tool-local position).
 // When the tool has turned, relative to gravity, by more than a sphere's rest angle
-// (atan(min(friction, rolling_friction / radius))) since one was carried, it is released: a live particle again where its sphere was (docs/model.md
-// section 6).
+// (atan(min(friction, rolling_friction / radius))) since one was carried, the whole load is
+// released: live particles again where their spheres were (docs/model.md section 6).
 //
 // Determinism: particles live in creation order (a released one, with its own id, after the
 // live ones, in carried order), Bullet objects are added in that order, chunks in ChunkKey
@@ -196,7 +196,8 @@ class ParticleSystem {
   void addBody(uint64_t id, const Vec3& position, const Vec3& velocity);
   /// Gravity's unit direction in the tool's frame at its current pose (zero without gravity).
   Vec3 toolLocalDown() const;
-  /// Give back the carried particles the tool has turned past a sphere's rest angle (step()).
+  /// Give back the whole carried load once the tool has turned past a sphere's rest angle
+  /// from one particle's carrying (step()).
   void releaseTurned(double dt);
   void refreshVolumes();
 

@@ -553,3 +553,45 @@ TEST_CASE("particles: the rest angle of the release is Bullet's own: a sphere re
     CHECK(w.ps->volumes().carried_count == (deg < 11.31 ? 1 : 0));
   }
 }
+
+TEST_CASE("particles: the carried load is released as a whole, and what stays at rest in the bucket is carried again") {
+  // Particle A is carried in a level bucket; the bucket tilts lip up (its far end down) by
+  // 8 deg, and particle B, dropped in then, is carried at that tilt. Tilting on to 15 deg
+  // turns gravity 15 deg from A's carrying (past the 11.31 deg rest angle) and 7 deg from B's:
+  // both are released in the same step, since the carried particles hold each other up.
+  // Rolled against the back wall, both come to rest there and are carried again.
+  World w(restingAfter(0.3));
+  auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
+  ToolState ts = holdBucket(w, *bucket, Vec3(0.2, -0.3, 0.9), Vec3(0, 0, 1));
+  const double r = w.ps->radius();
+  w.ps->addParticle(ts.pose.toWorld(Vec3(-0.2, 0.3, r + 0.002)));
+  w.run(60);
+  const ParticleVolumes& v = w.ps->volumes();
+  REQUIRE(v.carried_count == 1);
+  const Quat level = ts.pose.rotation;
+  auto tilt = [&](double deg) {  // lip up: the floor turned about -x, its far end (+y) down
+    ts.pose.rotation = Quat(Eigen::AngleAxisd(-deg * std::numbers::pi / 180.0, Vec3::UnitX())) * level;
+    w.ps->setTool(*bucket, ts);
+  };
+  tilt(8.0);
+  w.run(1);
+  REQUIRE(v.carried_count == 1);
+  REQUIRE(v.released_count == 0);
+  w.ps->addParticle(ts.pose.toWorld(Vec3(0.2, 0.3, r + 0.002)));
+  w.run(60);
+  REQUIRE(v.carried_count == 2);
+  tilt(15.0);
+  w.run(1);
+  CHECK(v.released_count == 2);
+  CHECK(v.carried_count == 0);
+  CHECK(w.ps->carriedLocal().empty());
+  CHECK(w.ps->count() == 2);
+  CHECK(carriedBudgetError(v) <= 1e-15);
+  w.run(250);
+  MESSAGE("after re-settling: carried " << v.carried_count << ", live " << v.count << ", merged " << v.merged_count);
+  CHECK(v.carried_count == 2);
+  CHECK(v.released_count == 2);
+  // Against the back wall: its inner face is at y = length - thickness = 0.75.
+  for (const Vec3& local : w.ps->carriedLocal()) CHECK(local.y() == doctest::Approx(0.75 - r).scale(0).epsilon(0.005 / 0.65));
+  CHECK(carriedBudgetError(v) <= 1e-15);
+}
