@@ -147,13 +147,14 @@ class ParticleSystem {
   long addParticle(const Vec3& position, const Vec3& velocity = Vec3::Zero());
 
   // ---- stepping ----
-  /// Advance the world by dt [s] (see the header comment), gather the contact forces, then
-  /// Before Bullet steps, the carried particles the tool has turned past a sphere's rest angle
-  /// are released (live again). After it: remove particles that left the grid (lost), carry those the tool held at rest (centre
-  /// in ToolShape::carryRegion, touching the tool and not the terrain, slower than rest_speed
-  /// relative to the tool, for rest_time) and merge those that rested elsewhere: slower than
-  /// rest_speed for rest_time, touching terrain, not touching the tool, and the grid can take
-  /// their volume (mergeSphereVolume with a radius up to 4 r around the centre).
+  /// Advance the world by dt [s] (see the header comment): first release the carried load if
+  /// the tool has turned past a sphere's rest angle (live particles again), then step Bullet,
+  /// gather the contact forces, remove particles that left the grid (lost), carry those the
+  /// tool held at rest (centre in ToolShape::carryRegion, touching the tool and not the
+  /// terrain, slower than rest_speed relative to the tool, for rest_time) and merge those that
+  /// rested elsewhere: slower than rest_speed for rest_time, touching terrain, not touching the
+  /// tool, and the grid can take their volume (mergeSphereVolume with a radius up to 4 r
+  /// around the centre).
   void step(double dt, SparseGrid& grid);
 
   // ---- forces of the last step (means over dt) ----

@@ -77,10 +77,10 @@ void DynamicTool::setCarriedMass(double mass) {
   const btScalar total = btScalar(config_.mass + carried_mass_);
   btVector3 inertia;
   bt_->shape->calculateLocalInertia(total, inertia);
+  // Bullet scales the body's gravity force by the new mass from its own gravity acceleration,
+  // which hold_weight set to zero: the weight stays held (the test checks it).
   bt_->body->setMassProps(total, inertia);
   bt_->body->updateInertiaTensor();
-  // setMassProps resets the body's gravity from the world's (hold_weight keeps it at zero).
-  if (config_.hold_weight) bt_->body->setGravity(btVector3(0, 0, 0));
 }
 
 void DynamicTool::setResistance(const Vec3& force, const Vec3& torque_about_origin) {
