@@ -290,7 +290,7 @@ TEST_CASE("batch: a 10,000-run Slurm dry run is one array of several runs per ta
   removeScratch(dir);
 }
 
-TEST_CASE("batch and study: --help, and a malformed plan exits 2 before anything runs") {
+TEST_CASE("batch and study: --help, and a malformed plan (or a study reference unfit for a run) exits 2 before anything runs") {
   const fs::path dir = scratchDir("batch_help");
   CHECK(runTerracut("batch --help", dir).code == 0);
   CHECK(runTerracut("study --help", dir).code == 0);
@@ -299,6 +299,15 @@ TEST_CASE("batch and study: --help, and a malformed plan exits 2 before anything
   const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + (dir / "out").string() + "\"", dir);
   CHECK(r.code == 2);
   CHECK(r.err.find("plan.product.grid.dx") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "out"));
+  // A study whose analytic reference does not fit one of its runs (a bucket) is refused the
+  // same way, before any run starts: exit 2, the run and the reason named, no output folder.
+  writeText(dir / "study.json", R"({"scene": "scene.json", "reference": {"analytic": "flat_cut"},
+      "runs": [{"grid.dx": 0.1}, {"tool.shape.type": "bucket"}]})");
+  const CommandResult s = runTerracut("study \"" + (dir / "study.json").string() + "\" --out \"" + (dir / "out").string() + "\"", dir);
+  CHECK(s.code == 2);
+  CHECK(s.err.find("plan.reference.analytic") != std::string::npos);
+  CHECK(s.err.find("tool.shape.type") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "out"));
   removeScratch(dir);
 }
