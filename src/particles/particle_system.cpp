@@ -464,9 +464,7 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
       continue;
     }
     if (held && p.carry_time >= config_.rest_time) {
-      ++volumes_.carried_count;
-      volumes_.carried = particle_volume_ * double(volumes_.carried_count);  // whole particles
-      carried_local_.push_back(local);
+      carried_local_.push_back(local);  // refreshVolumes() counts it
       carried_id_.push_back(p.id);
       carried_down_.push_back(toolLocalDown());
       addCarriedSphere(local);
@@ -547,9 +545,7 @@ void ParticleSystem::releaseTurned(double dt) {
     const Vec3 v = tool_state_.velocity + tool_state_.angular_velocity.cross(c - p0);
     addBody(carried_id_[i], c, v);
   }
-  volumes_.released_count += volumes_.carried_count;
-  volumes_.carried_count = 0;
-  volumes_.carried = 0.0;
+  volumes_.released_count += long(carried_local_.size());
   carried_local_.clear();
   carried_down_.clear();
   carried_id_.clear();
@@ -573,6 +569,9 @@ void ParticleSystem::refreshVolumes() {
   volumes_.count = int(particles_.size());
   volumes_.peak = std::max(volumes_.peak, volumes_.count);
   volumes_.live = particle_volume_ * double(particles_.size());
+  // The carried soil from its list, as the live particles from theirs: whole particles.
+  volumes_.carried_count = long(carried_local_.size());
+  volumes_.carried = particle_volume_ * double(carried_local_.size());
   double pending = merge_carry_;
   for (const auto& [index, v] : reservoir_) pending += v;
   volumes_.pending = pending;

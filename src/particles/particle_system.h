@@ -90,7 +90,7 @@ struct ParticleVolumes {
   long spawned = 0;        ///< particles created so far
   long merged_count = 0;   ///< particles merged so far
   long lost_count = 0;     ///< particles lost so far
-  long carried_count = 0;  ///< particles carried now (carried so far minus released)
+  long carried_count = 0;  ///< particles carried now (carried so far minus released; from the carried list)
   long released_count = 0; ///< carried particles given back as live ones so far (the tool turned)
   /// What the budget counts as "particles" (docs/model.md section 6): live + pending [m^3].
   double particles() const { return live + pending; }
@@ -176,7 +176,7 @@ class ParticleSystem {
   const std::vector<Vec3>& carriedLocal() const { return carried_local_; }
   double particleVolume() const { return particle_volume_; }  ///< V_p [m^3]
   /// Mass of the soil the tool carries now [kg]: density x V_p per carried particle.
-  double carriedMass() const { return mass_ * double(volumes_.carried_count); }
+  double carriedMass() const { return mass_ * double(carried_local_.size()); }
   double radius() const { return config_.radius; }             ///< [m]
   const std::map<int, double>& reservoirs() const { return reservoir_; }  ///< [m^3] per slice
 
