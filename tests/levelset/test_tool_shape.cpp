@@ -129,7 +129,7 @@ TEST_CASE("thinnest wall: a box's smallest extent, a mesh's thinnest plate howev
   CHECK(bucket->thinnest() == doctest::Approx(0.01).scale(0).epsilon(1e-12));
 }
 
-TEST_CASE("bucket: floor, back and side walls of docs/model.md section 10, the union's exact distance, its cavity") {
+TEST_CASE("bucket: floor, back and side walls of docs/model.md section 10, its signed distance at hand-computed points (exact outside and away from the joints), its cavity") {
   // width 1, length 0.8, height 0.5, plates 0.05: the cavity is x in [-0.45, 0.45],
   // y in [0, 0.75], z in [0, 0.5].
   auto bucket = makeBucketTool(1.0, 0.8, 0.5, 0.05);
