@@ -43,8 +43,9 @@ ParticleConfig noMerge() {
   return c;
 }
 
+/// deposited - (live + pending + merged + lost + carried): carried is 0 without a bucket.
 double budgetError(const ParticleVolumes& v) {
-  return std::abs(v.deposited - (v.live + v.pending + v.merged + v.lost));
+  return std::abs(v.deposited - (v.live + v.pending + v.merged + v.lost + v.carried));
 }
 
 }  // namespace
@@ -306,10 +307,6 @@ TEST_CASE("particles: a resting pile gives Q within 2% of its weight through the
 }
 
 namespace {
-double carriedBudgetError(const ParticleVolumes& v) {
-  return std::abs(v.deposited - (v.live + v.pending + v.merged + v.lost + v.carried));
-}
-
 /// Particles on, merging or carried after `rest_time` [s] at rest.
 ParticleConfig restingAfter(double rest_time) {
   ParticleConfig c;
@@ -347,7 +344,7 @@ TEST_CASE("particles: at rest in a bucket's cavity they are carried, with their 
   CHECK(v.count == 0);
   const double vp = w.ps->particleVolume();
   CHECK(v.carried == 3 * vp);  // whole particles, no estimator involved
-  CHECK(carriedBudgetError(v) <= 1e-15);
+  CHECK(budgetError(v) <= 1e-15);
   // Nothing touches the bucket any more: the force on it is the carried soil's weight alone,
   // acting at the carried particles' mean centre (x = 0.2, y = 0.05 in the world).
   const double m = 1800.0 * vp;
@@ -378,7 +375,7 @@ TEST_CASE("particles: a bucket moving at constant speed carries the particles re
     }
     const ParticleVolumes& v = world.ps->volumes();
     CAPTURE(carries);
-    CHECK(carriedBudgetError(v) <= 1e-15);
+    CHECK(budgetError(v) <= 1e-15);
     if (carries) {
       CHECK(v.carried_count == 2);
       CHECK(v.count == 0);
@@ -414,7 +411,7 @@ TEST_CASE("particles: a bucket carries only what it holds: its cavity fills and 
     CHECK(v.carried <= 0.4 * 0.45 * 0.3);  // never more than the cavity holds
     CHECK(v.carried_count + v.merged_count + v.lost_count + v.count == 40);
     CHECK(v.merged_count + v.lost_count + v.count > 0);  // the rest spilled or lies on the pile
-    CHECK(carriedBudgetError(v) <= 1e-15);
+    CHECK(budgetError(v) <= 1e-15);
   }
   {
     // A bucket upside down just above the ground: a particle resting on the ground lies in
@@ -490,7 +487,7 @@ TEST_CASE("particles: a bucket turned past a sphere's rest angle gives its carri
       CHECK(v.carried_count == 3);
       CHECK(w.ps->carriedLocal().size() == 3);
     }
-    CHECK(carriedBudgetError(v) <= 1e-15);
+    CHECK(budgetError(v) <= 1e-15);
   }
   CHECK(released_at == 13);
   w.run(200);  // upside down, still: what fell out lands and merges
@@ -505,7 +502,7 @@ TEST_CASE("particles: a bucket turned past a sphere's rest angle gives its carri
   CHECK(v.merged_count + v.count + v.lost_count == 3);
   CHECK(v.merged_count >= 1);
   for (const ParticleState& p : w.ps->particles()) CHECK(p.position.z() < 0.4);  // below the upturned walls
-  CHECK(carriedBudgetError(v) <= 1e-15);
+  CHECK(budgetError(v) <= 1e-15);
   // Nothing left in or on the bucket: no weight on it.
   CHECK(w.ps->toolForce().norm() < 1e-9);
 }
@@ -586,12 +583,12 @@ TEST_CASE("particles: the carried load is released as a whole, and what stays at
   CHECK(v.carried_count == 0);
   CHECK(w.ps->carriedLocal().empty());
   CHECK(w.ps->count() == 2);
-  CHECK(carriedBudgetError(v) <= 1e-15);
+  CHECK(budgetError(v) <= 1e-15);
   w.run(250);
   MESSAGE("after re-settling: carried " << v.carried_count << ", live " << v.count << ", merged " << v.merged_count);
   CHECK(v.carried_count == 2);
   CHECK(v.released_count == 2);
   // Against the back wall: its inner face is at y = length - thickness = 0.75.
   for (const Vec3& local : w.ps->carriedLocal()) CHECK(local.y() == doctest::Approx(0.75 - r).scale(0).epsilon(0.005 / 0.65));
-  CHECK(carriedBudgetError(v) <= 1e-15);
+  CHECK(budgetError(v) <= 1e-15);
 }
