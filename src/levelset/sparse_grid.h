@@ -90,7 +90,9 @@ class SparseGrid {
   /// changeCursor() marks the present; changedBlocksSince(cursor, out) fills `out` with the
   /// linear ids (x fastest) of the blocks changed since, sorted and unique, and returns
   /// false when the log no longer reaches back that far (the consumer then scans all
-  /// blocks by version).
+  /// blocks by version). changeCursor() is const but records its mark in the grid
+  /// (cursor_mark_): like a write, it must not run concurrently with another call on the same
+  /// grid (every caller today, the volume tracker and the mesher, runs on the step's thread).
   uint64_t changeCursor() const {
     cursor_mark_ = log_base_ + change_log_.size();
     return cursor_mark_;
