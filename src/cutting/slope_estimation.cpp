@@ -1002,10 +1002,20 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   };
   // Asked for every neighbour probe (up to 6 per visited cell, 18 for strips under 0.41 dx): computed once per cell and
   // step (touch() clears the bits).
+  // The slice whose own width [k w_s, (k + 1) w_s) holds s (to round-off) is tested first: the
+  // strips reach past the slice's width, so its strip holds the cell whenever any does, and
+  // wanted() then needs one test, whose branch a marched cell almost always takes. Only when it
+  // fails (the cell beyond that slice's march, or outside the lane) are the candidates tested.
+  // Whether some slice holds the cell does not depend on the order of the tests: the same bit.
   auto wanted = [&](Cell& c) {
     if (!(c.flags & kWantedKnown)) {
       bool any = false;
-      forSlices(c.s, c.distance, [&](int) { return any = true; });
+      const int kc = floorInt(c.s * inv_ws);
+      if (kc >= k_lo && kc <= k_hi) {
+        const size_t q = size_t(kc - k_min);
+        any = std::abs(c.s - mid_s[q]) < half_window_ && c.distance <= march[q];
+      }
+      if (!any) forSlices(c.s, c.distance, [&](int) { return any = true; });
       c.flags |= kWantedKnown | (any ? kWanted : 0);
     }
     return (c.flags & kWanted) != 0;
