@@ -88,8 +88,6 @@ bool refineToolPlane(const std::vector<RemovedSample>& removed, double dx, const
   return true;
 }
 
-int SlicingFrame::sliceIndex(double s) const { return floorInt(s / slice_width); }
-
 double SlicingFrame::overlapWidth(int index) const {
   const double lo = std::max(index * slice_width, width_min);
   const double hi = std::min((index + 1) * slice_width, width_max);

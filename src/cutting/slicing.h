@@ -21,6 +21,7 @@
 
 #include <vector>
 
+#include "core/int_round.h"
 #include "core/types.h"
 #include "levelset/carve.h"
 #include "levelset/sparse_grid.h"
@@ -70,7 +71,7 @@ struct SlicingFrame {
 
   int count() const { return index_max >= index_min ? index_max - index_min + 1 : 0; }
   double sCoordinate(const Vec3& x) const { return (x - origin).dot(width_axis); }  ///< [m]
-  int sliceIndex(double s) const;                       ///< floor(s / w_s)
+  int sliceIndex(double s) const { return floorInt(s / slice_width); }  ///< floor(s / w_s)
   double midS(int index) const { return (index + 0.5) * slice_width; }  ///< mid-plane s [m]
   /// Point of the slice's mid-plane that is the origin of its 2D coordinates [m].
   Vec3 midOrigin(int index) const { return origin + midS(index) * width_axis; }
