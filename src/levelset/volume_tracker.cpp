@@ -20,7 +20,12 @@ double VolumeTracker::blockVolume(const SparseGrid& grid, int bi, int bj, int bk
   const double dx = grid.dx();
   const auto state = grid.blockState(bi, bj, bk);
   if (state == SparseGrid::BlockState::Air) return 0.0;
-  if (state == SparseGrid::BlockState::Soil) return double(ni) * nj * nk * vertexVolume(-dx, dx, estimator_);
+  // A uniform soil block holds the value get() reads there, -dx as a float (as totalVolume
+  // counts it): with Eq. 4's fraction -f / dx a float(dx) below dx (dx = 0.08 m, say) holds a
+  // little under dx^3, so counting dx^3 lost 2.2e-8 of a block's volume whenever a block
+  // turned dense, which the removed volume does not hold (the budget's error reached 1.9e-9).
+  if (state == SparseGrid::BlockState::Soil)
+    return double(ni) * nj * nk * vertexVolume(double(-float(dx)), dx, estimator_);
   const float* v = grid.blockData(bi, bj, bk);
   double sum = 0.0;
   for (int k = 0; k < nk; ++k)

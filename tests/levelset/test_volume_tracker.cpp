@@ -64,3 +64,29 @@ TEST_CASE("update() follows a change exactly: removed full-soil vertices take dx
     CHECK(t.update(g) == after);
   }
 }
+
+TEST_CASE("a uniform soil block holds the volume of the values get() reads there: turning it dense moves none") {
+  // float(0.08) < 0.08 (Eq. 4's fraction -f / dx of a full soil vertex is then 1 - 2.2e-8),
+  // float(0.1) > 0.1 and float(0.05) > 0.05 (the fraction is clamped to 1).
+  for (const double dx : {0.08, 0.1, 0.05}) {
+    for (const VolumeEstimator e : {VolumeEstimator::Paper, VolumeEstimator::Centered}) {
+      CAPTURE(dx);
+      CAPTURE(int(e));
+      SparseGrid g(Vec3(-1, -1, -1), Vec3(1, 1, 1.2), dx);
+      fillGrid(g, *makePlaneTerrain(0.9));
+      VolumeTracker t(g, e);
+      CHECK(relErr(t.total(), totalVolume(g, e)) < 1e-12);
+      // One vertex of a uniform soil block becomes air: the block turns dense, the other 511
+      // keep their value, so the total falls by that one vertex's volume.
+      const int i = 1, j = 1, k = 1;
+      REQUIRE(g.blockState(0, 0, 0) == SparseGrid::BlockState::Soil);
+      const double before = t.total();
+      const double vertex = vertexVolume(g.get(i, j, k), dx, e);
+      g.set(i, j, k, float(dx));
+      REQUIRE(g.blockState(0, 0, 0) == SparseGrid::BlockState::Dense);
+      const double after = t.update(g);
+      CHECK(std::abs((before - after) - vertex) < 1e-12 * before);
+      CHECK(relErr(after, totalVolume(g, e)) < 1e-12);
+    }
+  }
+}
