@@ -371,8 +371,22 @@ if(TERRACUT_BUILD_TESTS)
               ${PROJECT_SOURCE_DIR}/tests/data/scenes/flat_cut.json)
     set_tests_properties(phase_profile_refuses_a_non_timings_file PROPERTIES
       PASS_REGULAR_EXPRESSION "not a timings.json.*exit=2")
+    # Independent checks (docs/testing.md): `terracut fee` against a trial-wedge minimum written
+    # in Python from docs/model.md section 5 alone, on 120 random wedges; and 40 random variants
+    # of the experiments and hard cases, each exiting 0 with finite logs, a kept volume budget
+    # and its frames, or 2 with an error and no output (at least 10 of the 40 must run).
+    add_test(NAME fee_against_an_independent_minimum
+      COMMAND ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/fee_reference.py --terracut $<TARGET_FILE:terracut>
+              --cases 120 --seed 1)
+    set_tests_properties(fee_against_an_independent_minimum PROPERTIES
+      PASS_REGULAR_EXPRESSION "fee_reference: 120 cases, 0 failing")
+    add_test(NAME random_scene_variants_hold
+      COMMAND ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/random_scenes.py --terracut $<TARGET_FILE:terracut>
+              --runs 40 --seed 1 --out ${PROJECT_BINARY_DIR}/random_scenes)
+    set_tests_properties(random_scene_variants_hold PROPERTIES
+      PASS_REGULAR_EXPRESSION "random_scenes: 40 runs, [1-9][0-9]+ ran, [0-9]+ refused with exit 2, 0 failing")
   else()
-    message(STATUS "python3 not found: the tests of tools/same_forces.py, tools/ab_rounds.py and tools/phase_profile.py are left out")
+    message(STATUS "python3 not found: the tests of tools/same_forces.py, tools/ab_rounds.py, tools/phase_profile.py, tools/fee_reference.py and tools/random_scenes.py are left out")
   endif()
 
   # The install works: install into the build tree and render one frame with the installed
