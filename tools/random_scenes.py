@@ -4,7 +4,9 @@
 Each run takes one of the scenes of experiments/ and experiments/hard/ (the hard cases' "scene"
 part) and changes one to six keys at random among those below, with values across their
 ranges and at their ends (a frictionless or 89 deg soil, no weight, slices narrower than a
-cell, one particle at most, a tool turning fast, ...), for 0.05-0.5 s of simulated time on
+cell, one particle at most, a tool turning fast, ...), or replaces a whole object: the tool's
+motion (linear, dynamic, keyframes), its shape (plate, box, bucket) or the terrain (plane, dome,
+a heightmap from a small image written to the work folder), for 0.05-0.5 s of simulated time on
 one or two threads, with or without --slices. What must hold for every run:
 - the exit status is 0, or 2 with an "error:" message (a combination the scene rules refuse);
   never 1, a signal or a timeout;
@@ -69,12 +71,41 @@ CHOICES = {
     "render.enabled": lambda r: r.choice(["false", "false", "true"]),
     "render.width": lambda r: r.choice([16, 64, 160]),
     "render.height": lambda r: r.choice([16, 48, 120]),
+    # Whole objects: another motion, tool shape or terrain than the scene's.
+    "tool.motion": lambda r: json.dumps(r.choice([
+        {"type": "linear", "velocity": [r.uniform(-2, 2), r.uniform(-1, 1), r.uniform(-1, 1)]},
+        {"type": "dynamic", "mass": r.choice([1, 100, 2000, 1e5]),
+         "drive_force": [r.uniform(-1e5, 1e5), r.uniform(-1e4, 1e4), r.uniform(-1e5, 1e5)],
+         "drive_torque": [r.uniform(-1e4, 1e4) for _ in range(3)], "lock_rotation": r.choice([True, False]),
+         "hold_weight": r.choice([True, False])},
+        {"type": "keyframes", "keyframes": [
+            {"t": 0.0},
+            {"t": r.uniform(0.01, 0.3), "pose": {"position": [r.uniform(-1, 2), r.uniform(-1, 1), r.uniform(-1, 0.5)],
+                                                 "rpy_deg": [r.uniform(-90, 90) for _ in range(3)]}}]}])),
+    "tool.shape": lambda r: json.dumps(r.choice([
+        {"type": "plate", "width": r.choice([0.05, 1, 5]), "length": r.choice([0.1, 1, 3]),
+         "thickness": r.choice([0.002, 0.05, 0.3])},
+        {"type": "box", "min": [-r.uniform(0.01, 1), -r.uniform(0.01, 1), -r.uniform(0.01, 1)],
+         "max": [r.uniform(0.01, 1), r.uniform(0.01, 1), r.uniform(0.01, 1)]},
+        {"type": "bucket", "width": r.choice([0.5, 1, 2]), "length": r.choice([0.5, 1]),
+         "thickness": r.choice([0.02, 0.05]), "height": r.choice([0.1, 0.5])}])),
+    "terrain": lambda r: json.dumps(r.choice([
+        {"type": "plane", "height": r.uniform(-0.5, 0.5)},
+        {"type": "dome", "height": r.uniform(-0.5, 0.2), "center": [r.uniform(-1, 3), r.uniform(-1, 1)],
+         "radius": r.choice([0.05, 0.5, 2, 10]), "dome_height": r.choice([0.01, 0.5, 3])},
+        {"type": "heightmap", "path": HEIGHTMAP, "size": [r.uniform(1, 12), r.uniform(1, 12)],
+         "height_range": [r.uniform(-1, 0), r.uniform(0, 1)]}])),
 }
+HEIGHTMAP = ""  # set by scenes(): a small random image in the work folder
 
 
 def scenes(work):
     """The scene files to vary: experiments/*.json, and each hard case's scene (written to
     work/hard/ beside a link to its assets, which the scenes name relative to their folder)."""
+    global HEIGHTMAP
+    HEIGHTMAP = os.path.join(work, "heightmap.pgm")  # a 9 x 7 grey image (P2), rising and rough
+    with open(HEIGHTMAP, "w") as fh:
+        fh.write("P2 9 7 255\n" + "\n".join(" ".join(str((37 * x * y + 11 * x) % 256) for x in range(9)) for y in range(7)) + "\n")
     out = sorted(os.path.join(EXPERIMENTS, f) for f in os.listdir(EXPERIMENTS) if f.endswith(".json"))
     hard = os.path.join(EXPERIMENTS, "hard")
     os.makedirs(os.path.join(work, "hard"), exist_ok=True)
