@@ -388,6 +388,16 @@ if(TERRACUT_BUILD_TESTS)
   else()
     message(STATUS "python3 not found: the tests of tools/same_forces.py, tools/ab_rounds.py, tools/phase_profile.py, tools/fee_reference.py and tools/random_scenes.py are left out")
   endif()
+  # tools/plot_study.py with nothing to put on log axes (only the reference ran, every error 0,
+  # a convergence axis at round-off) still writes its figures. With /usr/bin/python3, as
+  # `terracut study` runs it; skipped (77) where matplotlib is not installed (./run.sh
+  # installs it, ./test.sh does not).
+  if(EXISTS /usr/bin/python3)
+    add_test(NAME plot_study_without_positive_errors
+      COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/data/plot_study_no_errors.py
+              ${PROJECT_SOURCE_DIR}/tools/plot_study.py ${PROJECT_BINARY_DIR}/plot_study_no_errors)
+    set_tests_properties(plot_study_without_positive_errors PROPERTIES SKIP_RETURN_CODE 77)
+  endif()
 
   # The install works: install into the build tree and render one frame with the installed
   # command, from outside the source and build trees' shader directories.

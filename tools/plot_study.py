@@ -53,8 +53,16 @@ def main():
     for x, y, r in pts:
         if r.get("default"):
             ax.scatter([x], [100 * y], marker="*", s=180, c="#36c", zorder=5, label="default settings")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+    if pts:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    else:
+        # Nothing to put on log axes (every run but the reference failed, or each one's error
+        # is 0, as for repeats of the reference's own settings): say so on the figure.
+        ax.text(0.5, 0.5, "no run other than the reference has a positive %s error" % metric,
+                transform=ax.transAxes, ha="center", va="center", fontsize=9)
+        ax.set_xticks([])
+        ax.set_yticks([])
     ax.set_xlabel("ms per step (paper scope: carve + overlap + slope + FEE, median)" if tkey == "paper_scope"
                   else "ms per step (total: every phase, mean)")
     ax.set_ylabel("%s error [%%]" % metric)
@@ -63,7 +71,8 @@ def main():
         os.path.basename(os.path.normpath(d)),
         json.dumps({k: v for k, v in ref.items() if k in ("run", "path", "analytic")})), fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    if pts:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(d, "pareto.png"), dpi=110)
     plt.close(fig)
@@ -76,6 +85,7 @@ def main():
         axes_c = res or axes_c
         fig, axs = plt.subplots(1, len(axes_c), figsize=(6.5 * len(axes_c), 5), squeeze=False)
         for a, axis in zip(axs[0], axes_c):
+            plotted = 0
             for c in [c for c in conv if c["axis"] == axis]:
                 # Clamp errors at the float round-off (1e-7, left out of the fit) to it.
                 xs = [p[0] for p in c["points"] if p[1] is not None]
@@ -88,6 +98,15 @@ def main():
                 a.plot(xs, ys, "o-", ms=5,
                        label="%s (%s): p = %s" % (c["metric"], fixed,
                                                   "-" if order is None else "%.2f" % order))
+                plotted += 1
+            if not plotted:
+                # Every error along this axis is missing or at round-off: no line to draw.
+                a.text(0.5, 0.5, "no errors above the float round-off along %s" % axis,
+                       transform=a.transAxes, ha="center", va="center", fontsize=9)
+                a.set_xticks([])
+                a.set_yticks([])
+                a.set_xlabel(axis)
+                continue
             a.axhline(100 * 1e-7, ls="--", c="#888", lw=0.8)
             a.text(a.get_xlim()[0], 100 * 1.3e-7, " float round-off (not fitted)", fontsize=6, color="#666")
             a.set_xscale("log")

@@ -1,15 +1,15 @@
 #include "batch/study.h"
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
 
 #include "batch/manifest.h"
 #include "batch/plan.h"
+#include "batch/process.h"
 #include "core/error.h"
 #include "core/polygon2d.h"
 #include "cutting/fee.h"
@@ -410,16 +410,30 @@ void writeTables(const fs::path& dir, const json& runs, const json& conv, const 
 }
 
 /// Figures: the plot script (default tools/plot_study.py) run on the written study folder;
-/// its failure fails the study, so a missing figure is never silent.
+/// its failure fails the study, so a missing figure is never silent. The script runs without
+/// a shell (fork + exec, its arguments as they are: a folder may have any name, quotes
+/// included), its output in DIR/figures.log, which is removed when it succeeds and kept, and
+/// named with the script's last line (a Python exception), when it fails.
 void plotFigures(const fs::path& dir, const StudyOptions& opt) {
   fs::path script = opt.plot_script;
   if (script.empty()) script = defaultPlotScript();
   if (script.empty())
     throw Error("study figures: tools/plot_study.py not found: set TERRACUT_PLOT_STUDY, install terracut "
                 "(<prefix>/share/terracut/plot_study.py) or run it from its build tree (<build>/plot_study.py)");
-  const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + fs::absolute(dir).string() + "'";
-  const int st = std::system(cmd.c_str());
-  if (st != 0) throw Error("study figures: '" + cmd + "' failed (exit " + std::to_string(WEXITSTATUS(st)) + ")");
+  const fs::path python = "/usr/bin/python3";
+  const fs::path log = dir / "figures.log";
+  const ChildResult r = reap(spawn(python, {script.string(), fs::absolute(dir).string()}, log));
+  if (r.exit_code != 0) {
+    std::ifstream in(log);
+    std::string line, last;
+    while (std::getline(in, line))
+      if (line.find_first_not_of(" \t\r") != std::string::npos) last = line;
+    throw Error("study figures: " + python.string() + " " + script.string() + " failed (exit " +
+                std::to_string(r.exit_code) + ")" + (last.empty() ? "" : ": " + last) + "; its output is in " +
+                log.string());
+  }
+  std::error_code ec;
+  fs::remove(log, ec);
 }
 
 }  // namespace

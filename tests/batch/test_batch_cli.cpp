@@ -311,3 +311,40 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   CHECK_FALSE(fs::exists(dir / "out"));
   removeScratch(dir);
 }
+
+TEST_CASE("study: the figure script gets the folder as one argument whatever its name, and a failing script is named with its last line") {
+  // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
+  // one writes how many arguments it got and the first into that folder, one raises.
+  const fs::path dir = scratchDir("study_figures");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "study.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "product": {"cutting.slice_width": [0.1, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.1}},
+      "metrics": ["normal_rms"]})");
+  writeText(dir / "good_plot.py",
+            "import os, sys\nopen(os.path.join(sys.argv[1], 'argv.txt'), 'w').write('%d\\n%s' % (len(sys.argv) - 1, sys.argv[1]))\n"
+            "print('drawn')\n");
+  writeText(dir / "bad_plot.py", "print('drawing')\nraise ValueError('no figure today')\n");
+  const std::string study = "study \"" + (dir / "study.json").string() + "\" --quiet --out ";
+
+  // A folder whose name a shell would split or end early: a quote and spaces.
+  ::setenv("TERRACUT_PLOT_STUDY", (dir / "good_plot.py").c_str(), 1);
+  const fs::path quoted = dir / "it's a study";
+  const CommandResult ok = runTerracut(study + "\"" + quoted.string() + "\"", dir);
+  CHECK_MESSAGE(ok.code == 0, ok.err);
+  REQUIRE(fs::exists(quoted / "argv.txt"));
+  CHECK(readText(quoted / "argv.txt") == "1\n" + fs::absolute(quoted).string());
+  CHECK(fs::exists(quoted / "study.json"));
+  CHECK_FALSE(fs::exists(quoted / "figures.log"));  // removed after a success
+
+  ::setenv("TERRACUT_PLOT_STUDY", (dir / "bad_plot.py").c_str(), 1);
+  const CommandResult bad = runTerracut(study + "\"" + (dir / "failed").string() + "\"", dir);
+  ::unsetenv("TERRACUT_PLOT_STUDY");
+  CHECK(bad.code == 1);
+  CHECK(bad.err.find("study figures") != std::string::npos);
+  CHECK(bad.err.find("ValueError: no figure today") != std::string::npos);
+  CHECK(bad.err.find("figures.log") != std::string::npos);
+  REQUIRE(fs::exists(dir / "failed" / "figures.log"));
+  CHECK(readText(dir / "failed" / "figures.log").find("drawing") != std::string::npos);
+  CHECK(fs::exists(dir / "failed" / "study.json"));  // the tables are written before the figures
+  removeScratch(dir);
+}
