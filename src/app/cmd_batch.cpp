@@ -64,6 +64,11 @@ int runBatch(const BatchArgs& a) {
   const fs::path dir = fs::absolute(a.out);
   for (const auto& r : plan.runs)
     if (!r.valid && !a.quiet) std::fprintf(stderr, "batch: invalid run: %s\n", r.error.c_str());
+  if (a.slurm) {
+    // Checked before the folder is made: sbatch's #SBATCH --output cannot name every folder.
+    if (const std::string why = batch::sbatchPathProblem((dir / "slurm").string()); !why.empty())
+      throw CLI::ValidationError("--out", "with --slurm: the folder " + dir.string() + " " + why);
+  }
   const json bj = batch::prepareBatch(plan, dir);
   if (a.slurm) {
     batch::SlurmOptions so;

@@ -91,6 +91,24 @@ ArrayLayout arrayLayout(int runs, int max_array_size) {
   return l;
 }
 
+std::string sbatchPathProblem(const std::string& path) {
+  if (path.find('\\') != std::string::npos)
+    return "holds a backslash, which turns off Slurm's file name replacements (%A, %a) in #SBATCH --output";
+  if (path.find_first_of("\n\r") != std::string::npos) return "holds a line break, which would end an #SBATCH line";
+  return "";
+}
+
+std::string sbatchPatternText(const std::string& path) {
+  if (const std::string why = sbatchPathProblem(path); !why.empty()) throw Error("the path " + path + " " + why);
+  std::string o;
+  for (char c : path) {
+    if (c == '%') o += "%%";
+    else if (c == '"') o += "\\\"";
+    else o += c;
+  }
+  return o;
+}
+
 std::string sbatchScript(const fs::path& dir, const fs::path& binary, const ArrayLayout& layout,
                          const SlurmOptions& opt) {
   const fs::path sd = fs::absolute(dir) / "slurm";
@@ -104,7 +122,9 @@ std::string sbatchScript(const fs::path& dir, const fs::path& binary, const Arra
   if (!opt.settings.time.empty()) s << "#SBATCH --time=" << opt.settings.time << "\n";
   if (!opt.settings.mem.empty()) s << "#SBATCH --mem=" << opt.settings.mem << "\n";
   if (!opt.settings.partition.empty()) s << "#SBATCH --partition=" << opt.settings.partition << "\n";
-  s << "#SBATCH --output=" << (sd / "task_%A_%a.log").string() << "\n";
+  // In double quotes: a folder with spaces or quotes in its name (sbatch splits a directive at
+  // spaces and reads quotes, and Slurm replaces %-sequences in the name: doubled).
+  s << "#SBATCH --output=\"" << sbatchPatternText((sd / "task_").string()) << "%A_%a.log\"\n";
   for (const auto& e : opt.settings.extra) {
     // Pass through: a bare option becomes an #SBATCH line, a full "#SBATCH ..." stays as is.
     s << (e.rfind("#SBATCH", 0) == 0 ? e : "#SBATCH " + e) << "\n";

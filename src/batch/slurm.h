@@ -37,6 +37,14 @@ struct SlurmOptions {
   double timeout_s = 0.0;                ///< per-run limit inside a task [s]; 0: none
 };
 
+/// A path as sbatch's #SBATCH directives read it, for a file name pattern: `%` doubled (a
+/// literal percent: %j, %A and the like are Slurm's replacements) and `"` escaped with a
+/// backslash, to go inside double quotes (where sbatch keeps spaces and single quotes). Throws
+/// Error for a path sbatch cannot be given so: a backslash (it turns the replacements off) or a
+/// line break (it ends the directive). sbatchPathProblem() says which, or "" when it can.
+std::string sbatchPatternText(const std::string& path);
+std::string sbatchPathProblem(const std::string& path);
+
 /// The sbatch script text.
 std::string sbatchScript(const std::filesystem::path& dir, const std::filesystem::path& binary,
                          const ArrayLayout& layout, const SlurmOptions& opt);

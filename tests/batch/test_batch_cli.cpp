@@ -232,7 +232,9 @@ TEST_CASE("batch: the same plan through --slurm --wait on a local Slurm gives th
   } stop{"\"" + script + "\" stop \"" + sl.string() + "\" 2>/dev/null"};
   ::setenv("SLURM_CONF", (sl / "slurm.conf").string().c_str(), 1);
 
-  const fs::path local = dir / "local", viaslurm = dir / "slurm";
+  // The Slurm batch's folder has a quote, spaces and a percent sign in its name: sbatch splits
+  // an #SBATCH directive at spaces, reads quotes and replaces %-sequences in file names.
+  const fs::path local = dir / "local", viaslurm = dir / "it's 50% slurm";
   const CommandResult r1 = runTerracut("batch \"" + plan.string() + "\" --out \"" + local.string() + "\" --jobs 2 --quiet", dir);
   CHECK(r1.code == 1);
   const CommandResult r2 = runTerracut("batch \"" + plan.string() + "\" --out \"" + viaslurm.string() +
@@ -242,6 +244,10 @@ TEST_CASE("batch: the same plan through --slurm --wait on a local Slurm gives th
   const std::string sbatch = readText(viaslurm / "slurm" / "batch.sbatch");
   CHECK(sbatch.find("#SBATCH --array=0-3%2") != std::string::npos);
   CHECK(sbatch.find("#SBATCH --time=00:05:00") != std::string::npos);
+  int task_logs = 0;  // task_<job>_<index>.log, in the folder itself (%A and %a replaced, 50% not)
+  for (const auto& e : fs::directory_iterator(viaslurm / "slurm"))
+    task_logs += e.path().filename().string().rfind("task_", 0) == 0 && e.path().extension() == ".log";
+  CHECK(task_logs == 4);
   const json ml = readJson(local / "manifest.json"), ms = readJson(viaslurm / "manifest.json");
   checkFirstManifest(ms, viaslurm);
   CHECK(stripTimings(ms) == stripTimings(ml));
@@ -309,6 +315,15 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   CHECK(s.err.find("plan.reference.analytic") != std::string::npos);
   CHECK(s.err.find("tool.shape.type") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "out"));
+  // A Slurm batch folder with a backslash in its name (which turns off Slurm's %A/%a in the
+  // task logs' names): refused, naming --out, before anything is written.
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "product": {"grid.dx": [0.1]}})");
+  const CommandResult b = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --slurm --dry-run --out \"" +
+                                          (dir / "back\\\\slash").string() + "\"", dir);
+  CHECK(b.code == 2);
+  CHECK(b.err.find("--out") != std::string::npos);
+  CHECK(b.err.find("backslash") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "back\\slash"));
   removeScratch(dir);
 }
 
