@@ -29,7 +29,8 @@ Image readPng(const std::string& path) {
   unsigned char* data = stbi_load(path.c_str(), &w, &h, &comp, 3);
   if (!data) {
     const char* why = stbi_failure_reason();
-    throw Error("cannot read image '" + path + "': " + (why ? why : "unknown error"));
+    // stb gives no reason (an empty one) for some corrupt files, a truncated PNG among them.
+    throw Error("cannot read image '" + path + "': " + (why && *why ? why : "not a readable image (truncated or corrupt?)"));
   }
   Image img;
   img.width = w;

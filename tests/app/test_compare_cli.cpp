@@ -7,10 +7,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 
+#include "core/error.h"
 #include "render/image.h"
 
 namespace fs = std::filesystem;
@@ -73,6 +75,21 @@ TEST_CASE("compare: the terracut compare command and its exit codes") {
   CHECK(runTerracut("compare '" + a + "' '" + c + "'", &out) == 1);  // size mismatch
   CHECK(nlohmann::json::parse(out)["size_mismatch"] == true);
   CHECK(runTerracut("compare '" + a + "' '" + (dir / "missing.png").string() + "'", &out) == 2);
+  // A truncated PNG: exit 2, and the error gives a reason (stb's own is empty for it).
+  {
+    std::ifstream in(a, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(dir / "truncated.png", std::ios::binary) << bytes.substr(0, 30);
+  }
+  CHECK(runTerracut("compare '" + a + "' '" + (dir / "truncated.png").string() + "'", &out) == 2);
+  try {
+    (void)readPng((dir / "truncated.png").string());
+    FAIL("a truncated PNG was read");
+  } catch (const terracut::Error& e) {
+    const std::string what = e.what();
+    CHECK(what.find("truncated.png") != std::string::npos);
+    CHECK(what.substr(what.size() - 2) != ": ");  // a reason follows the colon
+  }
   CHECK(runTerracut("compare '" + a + "'", &out) == 2);
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --tol x", &out) == 2);
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --bogus 1", &out) == 2);
