@@ -1001,8 +1001,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
     }
   };
   // Asked for every neighbour probe (up to 6 per visited cell, 18 for strips under 0.41 dx): computed once per cell and
-  // step (touch() clears the bits).
-  // The slice whose own width [k w_s, (k + 1) w_s) holds s (to round-off) is tested first: the
+  // step (touch() clears the bits). The slice whose own width [k w_s, (k + 1) w_s) holds s (to round-off) is tested first: the
   // strips reach past the slice's width, so its strip holds the cell whenever any does, and
   // wanted() then needs one test, whose branch a marched cell almost always takes. Only when it
   // fails (the cell beyond that slice's march, or outside the lane) are the candidates tested.

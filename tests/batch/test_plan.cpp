@@ -178,6 +178,15 @@ TEST_CASE("slurm: the sbatch script carries the array, limits and extra lines") 
   CHECK(s.find("'/opt/terracut' batch task '/tmp/b' --task \"$SLURM_ARRAY_TASK_ID\"") != std::string::npos);
   o.settings.max_parallel = 0;
   CHECK(sbatchScript("/tmp/b", "/opt/terracut", arrayLayout(2003, 1001), o).find("#SBATCH --array=0-667\n") != std::string::npos);
+  // The task logs' path, as sbatch's directive parser reads it (tried on a local Slurm):
+  // in double quotes, `"` escaped, `%` doubled, Slurm's own %A_%a left as they are.
+  CHECK(s.find("#SBATCH --output=\"/tmp/b/slurm/task_%A_%a.log\"\n") != std::string::npos);
+  const std::string odd = sbatchScript("/tmp/it's 50% \"odd\"", "/opt/terracut", arrayLayout(2, 1001), o);
+  CHECK(odd.find("#SBATCH --output=\"/tmp/it's 50%% \\\"odd\\\"/slurm/task_%A_%a.log\"\n") != std::string::npos);
+  CHECK(sbatchPathProblem("/tmp/it's 50% \"odd\"").empty());
+  CHECK(sbatchPathProblem("/tmp/back\\slash").find("backslash") != std::string::npos);
+  CHECK(sbatchPathProblem("/tmp/two\nlines").find("line break") != std::string::npos);
+  CHECK_THROWS_AS(sbatchScript("/tmp/back\\slash", "/opt/terracut", arrayLayout(2, 1001), o), terracut::Error);
 }
 
 TEST_CASE("slurm: the job id of sbatch --parsable, after warning lines and with a cluster") {

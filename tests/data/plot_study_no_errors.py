@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """tools/plot_study.py on studies with nothing to put on log axes: every run but the reference
 failed, every error is 0 (repeats of the reference's own settings), and a convergence axis
-whose errors are all at round-off. Each must still exit 0 and write its figures (matplotlib
-raised "Data has no positive values" on all three before). Exit 77 (CTest: skipped) where
+whose errors are all at round-off. Each must still exit 0 and write its figures. matplotlib
+raised "Data has no positive values" on the first two before; the third passed before too
+(its axis was drawn empty, now it says why) and guards that panel. Exit 77 (CTest: skipped) where
 matplotlib is missing.
 
   plot_study_no_errors.py PLOT_STUDY_PY WORK_DIR"""
@@ -28,7 +29,9 @@ studies = {
                                              "overrides": {"grid.dx": -1}}], "convergence": []},
     "errors_zero": {"runs": [ok_run, dict(ok_run, id="r1", reference=False)], "convergence": []},
     "round_off_axis": {
-        "runs": [ok_run, dict(ok_run, id="r1", reference=False, overrides={"grid.dx": 0.2})],
+        # r1's Pareto error is positive, so that only the convergence figure has nothing to draw.
+        "runs": [ok_run, dict(ok_run, id="r1", reference=False, overrides={"grid.dx": 0.2},
+                              errors={"force_rms": 0.02})],
         "convergence": [{"axis": "grid.dx", "metric": "force_rms", "fixed": {}, "order": None,
                          "points": [[0.1, 0.0], [0.2, 1e-9]], "points_fitted": 0, "points_at_round_off": 2}]},
 }
