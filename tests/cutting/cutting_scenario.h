@@ -2,6 +2,7 @@
 // cutting model evaluated on the last step (tests/cutting/*, bench/bench_cutting.cpp).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -40,6 +41,23 @@ class Cliff : public Terrain {
 
  private:
   double x0_, top_;
+};
+
+/// Flat ground z = 0 for x < x_break, then a ramp at `angle` [rad] rising (up = +1) or
+/// falling (up = -1) along +x. Union (up) or intersection (down) of two half-spaces: the zero
+/// set is exact, the distance near the crease a bound (the grid clamps it to +-dx anyway).
+class Ramp : public Terrain {
+ public:
+  Ramp(double x_break, double angle, double up) : x0_(x_break), n_(-up * std::sin(angle), 0.0, std::cos(angle)), up_(up) {}
+  double sdf(const Vec3& p) const override {
+    const double flat = p.z(), ramp = n_.dot(p - Vec3(x0_, 0, 0));
+    return up_ > 0.0 ? std::min(flat, ramp) : std::max(flat, ramp);
+  }
+
+ private:
+  double x0_;
+  Vec3 n_;
+  double up_;
 };
 
 /// Pose of a plate whose face leans back at `rake` [rad] from the horizontal and looks along

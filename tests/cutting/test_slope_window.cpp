@@ -20,23 +20,6 @@ using namespace terracut::test;
 namespace {
 constexpr double kDx = 0.05;
 
-/// Flat ground z = 0 for x < x_break, then a ramp at `angle` [rad] rising (up = +1) or
-/// falling (up = -1) along +x. Union (up) or intersection (down) of two half-spaces: the zero
-/// set is exact, the distance near the crease a bound (the grid clamps it to +-dx anyway).
-class Ramp : public Terrain {
- public:
-  Ramp(double x_break, double angle, double up) : x0_(x_break), n_(-up * std::sin(angle), 0.0, std::cos(angle)), up_(up) {}
-  double sdf(const Vec3& p) const override {
-    const double flat = p.z(), ramp = n_.dot(p - Vec3(x0_, 0, 0));
-    return up_ > 0.0 ? std::min(flat, ramp) : std::max(flat, ramp);
-  }
-
- private:
-  double x0_;
-  Vec3 n_;
-  double up_;
-};
-
 bool finiteSlices(const CuttingResult& r) {
   if (!r.force.allFinite() || !r.torque.allFinite() || !std::isfinite(r.normal)) return false;
   for (const SliceRecord& s : r.slices) {
