@@ -32,9 +32,7 @@ struct Outcome {
 Outcome runCase(double dx, double rake, double depth, double x_break, double ramp, double up) {
   constexpr double kStep = 0.04;  // [m] per step
   Ramp terrain(x_break, ramp, up);
-  const double zlo = up > 0 ? -0.7 : -1.8, zhi = up > 0 ? 1.9 : 0.5;
-  PlateCut cut(terrain, Vec3(-1.0, -0.7, zlo), Vec3(x_break + 2.6, 0.7, zhi), dx, 1.0, 1.4, 0.05);
-  cut.place(platePose(rake, Vec3(0, 0, -depth)));
+  PlateCut cut = rampCut(terrain, up, x_break, dx, rake, depth);
   SoilParams soil;
   CuttingConfig cfg;
   CuttingModel model(soil, cfg, *cut.tool);
@@ -43,12 +41,8 @@ Outcome runCase(double dx, double rake, double depth, double x_break, double ram
     cut.move(Vec3(kStep, 0, 0), 1);
     const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
     if (r.slices_active == 0) break;  // down the ramp the blade leaves the soil
-    bool all_flat = true, all_ramp = true;
-    for (const SliceRecord& s : r.slices) {
-      if (!s.active) continue;
-      all_flat = all_flat && std::max(s.line_a.x(), s.line_b.x()) <= x_break - 0.2;
-      all_ramp = all_ramp && s.line_a.x() > x_break + dx && s.depth > 0.1;
-    }
+    const BreakPhase phase = breakPhase(r, x_break, dx);
+    const bool all_flat = phase.flat, all_ramp = phase.ramp;
     for (const SliceRecord& s : r.slices) {
       if (!s.active) continue;
       if (all_flat) {

@@ -110,4 +110,30 @@ struct PlateCut {
   }
 };
 
+/// The slope-break scene (the window tests, bench_slope_ramps): a 1 m wide, 1.4 m long plate
+/// at `rake` [rad], its tip `depth` [m] below the flat ground of `terrain` (a Ramp at x_break
+/// rising or falling with `up`), in a grid from x = -1 m to x_break + 2.6 m.
+inline PlateCut rampCut(const Ramp& terrain, double up, double x_break, double dx, double rake, double depth) {
+  const double zlo = up > 0 ? -0.7 : -1.8, zhi = up > 0 ? 1.9 : 0.5;
+  PlateCut cut(terrain, Vec3(-1.0, -0.7, zlo), Vec3(x_break + 2.6, 0.7, zhi), dx, 1.0, 1.4, 0.05);
+  cut.place(platePose(rake, Vec3(0, 0, -depth)));
+  return cut;
+}
+
+/// Where a step of the slope-break scene stands: `flat` when every active slice's wedge front
+/// lies at least 0.2 m short of the break, `ramp` when every wedge stands on the ramp (its
+/// tool end a cell past the break, d > 0.1 m).
+struct BreakPhase {
+  bool flat = true, ramp = true;
+};
+inline BreakPhase breakPhase(const CuttingResult& r, double x_break, double dx) {
+  BreakPhase b;
+  for (const SliceRecord& s : r.slices) {
+    if (!s.active) continue;
+    b.flat = b.flat && std::max(s.line_a.x(), s.line_b.x()) <= x_break - 0.2;
+    b.ramp = b.ramp && s.line_a.x() > x_break + dx && s.depth > 0.1;
+  }
+  return b;
+}
+
 }  // namespace terracut::test

@@ -39,9 +39,7 @@ TEST_CASE("flat ground, then a 10/20/30 deg ramp 1.5 m ahead, up and down: flat 
       CAPTURE(ramp_deg);
       CAPTURE(up);
       Ramp terrain(x_break, deg(ramp_deg), up);
-      const double zlo = up > 0 ? -0.7 : -1.8, zhi = up > 0 ? 1.9 : 0.5;
-      PlateCut cut(terrain, Vec3(-1.0, -0.7, zlo), Vec3(x_break + 2.6, 0.7, zhi), kDx, 1.0, 1.4, 0.05);
-      cut.place(platePose(rake, Vec3(0, 0, -depth)));
+      PlateCut cut = rampCut(terrain, up, x_break, kDx, rake, depth);
       SoilParams soil;
       CuttingConfig cfg;
       CuttingModel model(soil, cfg, *cut.tool);
@@ -51,13 +49,8 @@ TEST_CASE("flat ground, then a 10/20/30 deg ramp 1.5 m ahead, up and down: flat 
         const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
         REQUIRE(finiteSlices(r));
         if (r.slices_active == 0) break;  // down the ramp the blade leaves the soil
-        bool all_flat = true, all_ramp = true;
-        for (const SliceRecord& s : r.slices) {
-          if (!s.active) continue;
-          const double front = std::max(s.line_a.x(), s.line_b.x());
-          all_flat = all_flat && front <= x_break - 0.2;
-          all_ramp = all_ramp && s.line_a.x() > x_break + kDx && s.depth > 0.1;
-        }
+        const BreakPhase phase = breakPhase(r, x_break, kDx);
+        const bool all_flat = phase.flat, all_ramp = phase.ramp;
         for (const SliceRecord& s : r.slices) {
           if (!s.active) continue;
           CAPTURE(n);
