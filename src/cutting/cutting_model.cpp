@@ -362,12 +362,14 @@ std::vector<SliceWindow> CuttingModel::reachWindows(const StepSlices& st, double
   const double beta_r = 0.25 * std::numbers::pi - 0.5 * soil_.phi;
   for (int q = 0; q < n; ++q) {
     const int k = st.frame.index_min + q;
+    const SliceToolPoints& tp = st.tool_points[size_t(q)];
     const double* previous = previous_reach_.find(k);
-    double reach;
-    if (previous) {
+    const double* previous_base = previous_base_.find(k);
+    double reach, base_angle;
+    if (previous && previous_base) {
       reach = *previous;
+      base_angle = *previous_base;
     } else {
-      const SliceToolPoints& tp = st.tool_points[size_t(q)];
       // + dx: P_t stops up to a cell short of the surface (intersectToolLine).
       const double d0 = std::max(0.0, tp.top_t - tp.tip_t + dx) * std::sin(rho0);
       double beta0 = beta_r;
@@ -379,8 +381,11 @@ std::vector<SliceWindow> CuttingModel::reachWindows(const StepSlices& st, double
         if (fr.active && !fr.singular && fr.beta > 1e-3) beta0 = fr.beta;
       }
       reach = d0 * (std::cos(rho0) + std::sin(rho0) / std::tan(beta0));
+      base_angle = rho0 + beta0;
     }
     windows[size_t(q)] = wedgeWindow(reach, dx, config_.slope_margin, config_.slope_decay_fraction);
+    // The wedge's base, carried with the tool: its failure line leaves this step's tip.
+    if (tp.count > 0) setWedgeBase(windows[size_t(q)], tp.tip_t, base_angle);
   }
   return windows;
 }
@@ -565,6 +570,7 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
   });
   double sum_depth = 0.0, sum_rho = 0.0, sum_alpha = 0.0, sum_delta = 0.0;
   previous_reach_.clear();  // footprint() keeps this step's active slices only
+  previous_base_.clear();
   for (int q = 0; q < n; ++q) {
     SliceRecord& rec = res.slices[size_t(q)];
     if (!rec.active) continue;
@@ -625,12 +631,16 @@ void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, S
   // delta' (Eq. 3) and beta between two branches (23 and 55 deg on the dome's far flank);
   // a window following beta alone then alternates with it and feeds the flips back through
   // alpha (period-2 oscillation of the force, docs/slope_estimation.md section 5).
-  double reach = length * sin_rho;
+  // The window's base (SliceWindow::base_c) is that of the lower of the two wedges' failure
+  // lines, the one with the smaller beta: both leave the tip, so the window holds both.
+  double reach = length * sin_rho, base_beta = beta;
   if (fr.active && fr.beta_velocity > 0.0) {
     const double beta_v = std::max(fr.beta_velocity, kMinLineBeta);
     reach = std::max(reach, rec.depth * (std::cos(rec.rho) + sin_rho / std::tan(beta_v)));
+    base_beta = std::min(base_beta, beta_v);
   }
   previous_reach_.set(rec.index, std::min(reach, kWindowGrowth * march));
+  previous_base_.set(rec.index, rec.rho + base_beta);
   length = std::min(length, march / sin_rho);
   rec.footprint_beta = beta;
   rec.wedge_length = length;

@@ -89,6 +89,8 @@ struct SlicingFrame {
   double overlapWidth(int index) const;
   /// Signed distance of a point to the tool plane, positive in front (into the soil) [m].
   double planeDistance(const Vec3& x) const { return (x - plane_point).dot(plane_normal); }
+  /// Coordinate of a point along the tool line b from p_t, as the tool points' t [m].
+  double lineCoordinate(const Vec3& x) const { return (x - plane_point).dot(tool_up); }
   /// sCoordinate(Vec3(x, y, z)) and planeDistance(Vec3(x, y, z)) from the components, bit for
   /// bit: Eigen's 3-vector dot sums (p0 + p1) + p2, and so do these (tests/cutting/
   /// test_slicing.cpp). For the slope march's cells, where building the Vec3 cost a

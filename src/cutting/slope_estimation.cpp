@@ -327,18 +327,23 @@ bool SlopeEstimator::inWindow(int index, double s) const {
 // falls on cell centres (the blade aligned with the grid) a whole column across the march
 // flipped with a 1e-16 turn of the width axis, and on the dome's far flank alpha jumped by
 // 0.3-0.6 deg from step to step, which flipped delta' (Eq. 3 at v_bw ~ 0).
-double SlopeEstimator::edgeWeight(int index, double s, double distance, const SliceWindow& window) const {
-  return edgeWeightAt(frame_->midS(index), s, distance, window);
+double SlopeEstimator::edgeWeight(int index, double s, double distance, double base, const SliceWindow& window) const {
+  return edgeWeightAt(frame_->midS(index), s, distance, base, window);
 }
 
 // Inline: only this file calls it, once per sample and slice in the shared march.
-[[gnu::always_inline]] inline double SlopeEstimator::edgeWeightAt(double mid, double s, double distance,
+[[gnu::always_inline]] inline double SlopeEstimator::edgeWeightAt(double mid, double s, double distance, double base,
                                                                   const SliceWindow& window) const {
   const double dx = grid_->dx();
   const double half = 0.5 * frame_->slice_width;
   const double lo = std::max(s - 0.5 * dx, mid - half), hi = std::min(s + 0.5 * dx, mid + half);
   const double strip = std::max(0.0, hi - lo) / dx;  // the cell's share of the strip
-  const double far = window.fade > 0.0 ? std::clamp((window.march - distance) / window.fade, 0.0, 1.0) : 1.0;
+  double far = 1.0;
+  if (window.fade > 0.0) {
+    far = std::clamp((window.march - distance) / window.fade, 0.0, 1.0);
+    // Below the wedge's base (rare: above it the factor is 1), fading over the margin too.
+    if (base < window.base_c) far *= (base - window.baseLimit()) / window.fade;
+  }
   return nearRamp(distance) * far * strip;
 }
 
@@ -842,6 +847,17 @@ SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fra
   return SliceWindow{r + margin_cells * dx, std::max(fraction * r, dx), margin_cells * dx};
 }
 
+void setWedgeBase(SliceWindow& window, double tip_t, double rho_plus_beta) {
+  // The triangle's angles: rho at L x tool line, beta at the front, pi - rho - beta at the tip.
+  // The failure line's direction in (D, t) is (sin(rho + beta), -cos(rho + beta)); its normal
+  // (cos(rho + beta), sin(rho + beta)) has a positive t, towards L x tool line above the tip.
+  const double angle = rho_plus_beta;
+  if (!(angle > 0.0 && angle < std::numbers::pi) || !std::isfinite(tip_t)) return;  // no triangle
+  window.base_cos = std::cos(angle);
+  window.base_sin = std::sin(angle);
+  window.base_c = window.base_sin * tip_t;
+}
+
 template <class Visit>
 void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
   const NeighbourTable& table = neighbourTable(faces_only_);
@@ -932,13 +948,17 @@ SlopeLine SlopeEstimator::estimate(int index, const SliceWindow& window, std::ve
     if (cell(id).flags & kSampleable) {
       const int sid = sampleOf(id);
       const SurfaceSample& s = samples_[size_t(sid)];
-      const Vec3 r = s.position - mid;
-      const double w = expNoErrno(-std::max(0.0, s.distance) / window.decay);
       const double facing = facingWeight(s.normal.dot(frame_->up));
-      acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
-              Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)),
-              w * facing * edgeWeight(index, cell(id).s, cell(id).distance, window), w);
-      if (sample_ids) sample_ids->push_back(sid);
+      // Below the wedge's base: marched through, not summed (SliceWindow::base_c).
+      const double base = window.base_cos * s.distance + window.base_sin * frame_->lineCoordinate(s.position);
+      if (base >= window.baseLimit()) {
+        const Vec3 r = s.position - mid;
+        const double w = expNoErrno(-std::max(0.0, s.distance) / window.decay);
+        acc.add(Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)),
+                Vec2(s.normal.dot(frame_->h_axis), s.normal.dot(frame_->up)),
+                w * facing * edgeWeight(index, cell(id).s, cell(id).distance, base, window), w);
+        if (sample_ids) sample_ids->push_back(sid);
+      }
       if (facing == 0.0) continue;  // an underside: the march does not go on through it
     }
     const bool face = !(cell(id).flags & kSampleable) && faces_tool_[cell(id).mask];
@@ -972,11 +992,17 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   mid_s_.resize(size_t(n));
   mid_origin_.resize(size_t(n));
   march_.resize(size_t(n));
+  base_limit_.resize(size_t(n));
   for (int q = 0; q < n; ++q) {
     mid_s_[size_t(q)] = frame_->midS(k_min + q);
     mid_origin_[size_t(q)] = frame_->midOrigin(k_min + q);
     march_[size_t(q)] = windows_[size_t(q)].march;
+    base_limit_[size_t(q)] = windows_[size_t(q)].baseLimit();
   }
+  // Whether any window has a base (the fixed window has none): otherwise the sums skip the
+  // sample's t and the base tests.
+  const bool bases = std::any_of(windows_.begin(), windows_.end(),
+                                 [](const SliceWindow& w) { return w.base_c > -std::numeric_limits<double>::infinity(); });
   const double inv_ws = 1.0 / ws, hw_ws = half_window_ * inv_ws;
   // The slice tests read through local pointers: the arrays do not change during the march,
   // and the compiler cannot tell that the sums' stores leave the vectors' own pointers alone.
@@ -1037,7 +1063,9 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       const Slot& smp = record ? slots_[size_t(cell(id).slot)] : slotOf(id);
       const Vec2 normal(smp.normal.dot(frame_->h_axis), smp.normal.dot(frame_->up));
       const double facing = facingWeight(normal.y());
-      const double dist = std::max(0.0, frame_->planeDistance(smp.position));
+      const double sample_distance = frame_->planeDistance(smp.position);
+      const double dist = std::max(0.0, sample_distance);
+      const double sample_t = bases ? frame_->lineCoordinate(smp.position) : 0.0;
       const double cs = c.s, cd = c.distance;
       // One exp() per run of slices with one decay: the fixed window's slices share it; the
       // wedge window's decays differ from slice to slice, and the experiments take an exp()
@@ -1046,14 +1074,18 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       forSlices(cs, cd, [&](int k) {
         // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
         const size_t q = size_t(k - k_min);
-        const Vec3 r = smp.position - mid_origin_[q];
         const SliceWindow& window = windows_[q];
+        // Below the wedge's base: not summed, as in estimate() (SliceWindow::base_c).
+        const double base = bases ? window.base_cos * sample_distance + window.base_sin * sample_t
+                                  : std::numeric_limits<double>::infinity();
+        if (bases && !(base >= base_limit_[q])) return false;
+        const Vec3 r = smp.position - mid_origin_[q];
         if (window.decay != last_decay) {
           last_decay = window.decay;
           w = expNoErrno(-dist / window.decay);  // std::exp's value (core/exp_no_errno.h)
         }
         accumulate(shared_acc_[q], Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
-                   w * facing * edgeWeightAt(mid_s_[q], cs, cd, window), w);
+                   w * facing * edgeWeightAt(mid_s_[q], cs, cd, base, window), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
         return false;
       });

@@ -35,7 +35,8 @@
 //    go on through it (docs/slope_estimation.md section 4).
 // 4. Fit: weighted total least squares (weighted PCA) in the slice's (h, u) coordinates,
 //    weights exp(-distance to the tool plane / window.decay) times the edge factors
-//    (edgeWeight) and facingWeight(normal . up), so vertical faces work.
+//    (edgeWeight) and facingWeight(normal . up), so vertical faces work. A sample below the
+//    slice's wedge base (SliceWindow::base_c, by more than the fade) is left out of its sums.
 //    The line is oriented by the samples' SDF gradients: its up normal points to the air side,
 //    so a vertical face with soil in +h has alpha = +90 deg.
 // 5. Intersection with the tool line (the tool plane in the slice), see intersectToolLine.
@@ -86,7 +87,25 @@ struct SliceWindow {
   /// whose centre lies lower. -inf: the whole face (docs/slope_estimation.md section 2, "The
   /// face below the lip").
   double face_floor = -std::numeric_limits<double>::infinity();
+  /// The wedge's base (docs/slope_estimation.md section 1, "The wedge's base"): the failure
+  /// line of the slice's previous wedge, carried with the tool. In the tool's coordinates of a
+  /// sample point, its distance D to the tool plane and its t along the tool line b from p_t
+  /// [m], the line is base_cos D + base_sin t = base_c, and the unit normal
+  /// (base_cos, base_sin) points into the wedge. A sample more than `fade` below the line is
+  /// not binned into the slice, and the weights fall linearly to 0 over `fade` below it (with
+  /// fade 0, no sample below it). The march itself still goes through such cells: only the
+  /// sums leave them out. base_c = -inf (the default, and the fixed window): no bound.
+  double base_cos = 0.0, base_sin = 0.0;
+  double base_c = -std::numeric_limits<double>::infinity();  ///< [m]
+  /// The least base_cos D + base_sin t a sample of the slice may have [m].
+  double baseLimit() const { return base_c - fade; }
 };
+
+/// The base of a wedge whose tip lies at `tip_t` along the tool line b [m] and whose failure
+/// line leaves the tip at the angle pi - (rho + beta) from b into the soil (the triangle's
+/// angle at the tip; `rho_plus_beta` [rad]): sets SliceWindow::base_cos, base_sin and base_c of
+/// `window`; no bound unless 0 < rho + beta < pi.
+void setWedgeBase(SliceWindow& window, double tip_t, double rho_plus_beta);
 
 /// SliceWindow::face_floor of a slice with tool points `tp`: a cell below its highest P_t
 /// (P_t stops up to a cell short of the surface, so the lip lies above), +inf without P_t.
@@ -344,8 +363,9 @@ class SlopeEstimator {
   /// section 5): nearRamp(), the window's fade (SliceWindow::fade), and the fraction of the
   /// cell's width (dx along w, centre s) inside the slice's strip. Each is 0 where the cell
   /// leaves the march, so that the line changes continuously as the tool moves.
-  double edgeWeight(int index, double s, double distance, const SliceWindow& window) const;
-  inline double edgeWeightAt(double mid_s, double s, double distance, const SliceWindow& window) const;  ///< mid_s: frame_->midS(index)
+  /// `base`: the sample's base_cos D + base_sin t (SliceWindow), at least window.baseLimit().
+  double edgeWeight(int index, double s, double distance, double base, const SliceWindow& window) const;
+  inline double edgeWeightAt(double mid_s, double s, double distance, double base, const SliceWindow& window) const;  ///< mid_s: frame_->midS(index)
 
   const SparseGrid* grid_ = nullptr;
   const SlicingFrame* frame_ = nullptr;
@@ -423,7 +443,8 @@ class SlopeEstimator {
   std::vector<SliceWindow> windows_;
   std::vector<LineAccumulator> shared_acc_;
   std::vector<std::vector<int>> shared_ids_;
-  std::vector<double> mid_s_, march_;  ///< marchShared(): per slice, frame_->midS(k) and its window's march [m]
+  /// marchShared(): per slice, frame_->midS(k), its window's march and baseLimit() [m]
+  std::vector<double> mid_s_, march_, base_limit_;
   std::vector<Vec3> mid_origin_;       ///< marchShared(): per slice, frame_->midOrigin(k) [m]
 };
 

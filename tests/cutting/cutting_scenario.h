@@ -120,9 +120,11 @@ inline PlateCut rampCut(const Ramp& terrain, double up, double x_break, double d
   return cut;
 }
 
-/// Where a step of the slope-break scene stands: `flat` when every active slice's wedge front
-/// lies at least 0.2 m short of the break, `ramp` when every wedge stands on the ramp (its
-/// tool end a cell past the break, d > 0.1 m).
+/// Where a step of the slope-break scene stands: `flat` when every active slice's wedge lies
+/// at least 0.2 m short of the break: its front, and its tip too (a blade of low rake leads
+/// its wedge with its tip: at 20 deg and 0.3 m deep the tip came within 0.1 m of the break
+/// with the front 0.2 m short of it, and the ground above it no longer at the cut's depth);
+/// `ramp` when every wedge stands on the ramp (its tool end a cell past the break, d > 0.1 m).
 struct BreakPhase {
   bool flat = true, ramp = true;
 };
@@ -130,7 +132,7 @@ inline BreakPhase breakPhase(const CuttingResult& r, double x_break, double dx) 
   BreakPhase b;
   for (const SliceRecord& s : r.slices) {
     if (!s.active) continue;
-    b.flat = b.flat && std::max(s.line_a.x(), s.line_b.x()) <= x_break - 0.2;
+    b.flat = b.flat && std::max({s.line_a.x(), s.line_b.x(), s.tip.x()}) <= x_break - 0.2;
     b.ramp = b.ramp && s.line_a.x() > x_break + dx && s.depth > 0.1;
   }
   return b;

@@ -32,44 +32,75 @@ bool finiteSlices(const CuttingResult& r) {
 }
 }  // namespace
 
+namespace {
+/// The slope-break criterion (issue 11): a plate at `rake` [rad], `depth` [m] deep, 4 cm per
+/// step towards a ramp of `ramp_deg` rising (up = 1) or falling (up = -1) 1.5 m ahead. In
+/// every step whose wedges all end at least 0.2 m short of the break: alpha within 0.5 deg of
+/// 0, rho within 0.5 deg of the rake and d within dx/4 of the depth; once every wedge stands
+/// on the ramp, alpha within 1.5 deg of the ramp's angle. Returns the steps checked (flat, ramp).
+std::pair<int, int> checkSlopeBreak(double rake, double depth, double ramp_deg, double up) {
+  const double x_break = 1.5, step = 0.04;
+  Ramp terrain(x_break, deg(ramp_deg), up);
+  PlateCut cut = rampCut(terrain, up, x_break, kDx, rake, depth);
+  SoilParams soil;
+  CuttingConfig cfg;
+  CuttingModel model(soil, cfg, *cut.tool);
+  int flat_steps = 0, ramp_steps = 0;
+  for (int n = 0; n < 70; ++n) {
+    cut.move(Vec3(step, 0, 0), 1);
+    const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+    REQUIRE(finiteSlices(r));
+    if (r.slices_active == 0) break;  // down the ramp the blade leaves the soil
+    const BreakPhase phase = breakPhase(r, x_break, kDx);
+    for (const SliceRecord& s : r.slices) {
+      if (!s.active) continue;
+      CAPTURE(n);
+      CAPTURE(s.index);
+      if (phase.flat) {
+        CHECK(std::abs(s.alpha) < deg(0.5));
+        CHECK(std::abs(s.rho - rake) < deg(0.5));
+        CHECK(std::abs(s.depth - depth) < kDx / 4);
+      } else if (phase.ramp) {
+        CHECK(std::abs(s.alpha - up * deg(ramp_deg)) < deg(1.5));
+      }
+    }
+    flat_steps += phase.flat;
+    ramp_steps += phase.ramp;
+    if (ramp_steps >= 4) break;
+  }
+  MESSAGE("rake " << rake * 180.0 / std::numbers::pi << " deg, d " << depth << " m, ramp " << up * ramp_deg << " deg: "
+                  << flat_steps << " flat steps, " << ramp_steps << " ramp steps checked");
+  return {flat_steps, ramp_steps};
+}
+}  // namespace
+
 TEST_CASE("flat ground, then a 10/20/30 deg ramp 1.5 m ahead, up and down: flat values until the wedge nears it") {
-  const double rake = deg(60), depth = 0.25, x_break = 1.5, step = 0.04;
   for (double ramp_deg : {10.0, 20.0, 30.0}) {
     for (double up : {1.0, -1.0}) {
       CAPTURE(ramp_deg);
       CAPTURE(up);
-      Ramp terrain(x_break, deg(ramp_deg), up);
-      PlateCut cut = rampCut(terrain, up, x_break, kDx, rake, depth);
-      SoilParams soil;
-      CuttingConfig cfg;
-      CuttingModel model(soil, cfg, *cut.tool);
-      int flat_steps = 0, ramp_steps = 0;
-      for (int n = 0; n < 70; ++n) {
-        cut.move(Vec3(step, 0, 0), 1);
-        const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
-        REQUIRE(finiteSlices(r));
-        if (r.slices_active == 0) break;  // down the ramp the blade leaves the soil
-        const BreakPhase phase = breakPhase(r, x_break, kDx);
-        const bool all_flat = phase.flat, all_ramp = phase.ramp;
-        for (const SliceRecord& s : r.slices) {
-          if (!s.active) continue;
-          CAPTURE(n);
-          CAPTURE(s.index);
-          if (all_flat) {
-            CHECK(std::abs(s.alpha) < deg(0.5));
-            CHECK(std::abs(s.rho - rake) < deg(0.5));
-            CHECK(std::abs(s.depth - depth) < kDx / 4);
-          } else if (all_ramp) {
-            CHECK(std::abs(s.alpha - up * deg(ramp_deg)) < deg(1.5));
-          }
-        }
-        flat_steps += all_flat;
-        ramp_steps += all_ramp;
-        if (ramp_steps >= 4) break;
-      }
-      MESSAGE("ramp " << up * ramp_deg << " deg: " << flat_steps << " flat steps, " << ramp_steps << " ramp steps checked");
+      const auto [flat_steps, ramp_steps] = checkSlopeBreak(deg(60), 0.25, ramp_deg, up);
       CHECK(flat_steps >= 15);  // the wedge's front reaches x_break - 0.2 m only after ~0.6 m of travel
       CHECK(ramp_steps >= 2);
+    }
+  }
+}
+
+TEST_CASE("ground falling parallel to the tool plane beyond the break: the wedge's base keeps it out of the line") {
+  // A 30 deg blade towards ground falling at 30 deg: the ramp keeps its distance to the tool
+  // plane, so without the wedge's base (SliceWindow::base_c) the whole ramp entered the
+  // window once the break did, and alpha was off by 22-29 deg in steps whose wedge still
+  // ended 0.2 m short of the break (docs/slope_estimation.md section 1, "The wedge's base").
+  // Into ground falling at 20 deg it was 3 deg off: the margin's reach along low ground
+  // (3 dx / sin rho, 0.3 m here) let the ramp in at fading weights.
+  for (double ramp_deg : {30.0, 20.0}) {
+    const double rake_deg = 30.0;
+    for (double depth : {0.15, 0.3}) {
+      CAPTURE(rake_deg);
+      CAPTURE(ramp_deg);
+      CAPTURE(depth);
+      const int flat_steps = checkSlopeBreak(deg(rake_deg), depth, ramp_deg, -1.0).first;
+      CHECK(flat_steps >= 10);
     }
   }
 }
@@ -315,6 +346,96 @@ TEST_CASE("the two lanes' half marches equal the per-slice march where they visi
     MESSAGE(std::string(sc.name) << ": " << equal << " of " << f.count() << " slices visit the same cells");
     CHECK(equal >= f.count() / 2);
   }
+}
+
+TEST_CASE("with the wedge's base: the shared march and the two lanes equal the per-slice march, and the base leaves samples out") {
+  // The windows of marchCase with a base on every other slice (SliceWindow::base_c: a wedge
+  // with rho + beta = 120 deg from the slice's tip, which on the flat ground crosses the
+  // surface 0.4 m in front of the tool plane, inside the 0.6-0.75 m march) and a fade on every
+  // third; the per-slice march (estimate) is the reference for both the whole frame's march
+  // and the two halves'. Where the line stays below the ground within the march (the slice's
+  // strip rising on the dome) the base leaves no sample out.
+  for (const MarchScene& sc : marchScenes("dome", Vec2(1.0, 0.3))) {
+    CAPTURE(sc.name);
+    const MarchCase mc = marchCase(*sc.terrain);
+    const PlateCut& cut = *mc.cut;
+    const SlicingFrame& f = mc.frame;
+    const std::vector<SliceToolPoints> tps = sliceToolPoints(f, cut.last.removed);
+    std::vector<SliceWindow> windows = mc.windows;
+    for (int q = 0; q < f.count(); ++q) {
+      if (q % 3 == 0) windows[size_t(q)].fade = 0.1;
+      if (q % 2 == 0 && tps[size_t(q)].count > 0) setWedgeBase(windows[size_t(q)], tps[size_t(q)].tip_t, deg(120));
+    }
+    const int k_split = f.index_min + f.count() / 2;
+    SlopeEstimator whole(*cut.grid, f, mc.options), low(*cut.grid, f, mc.options), high(*cut.grid, f, mc.options),
+        unbounded(*cut.grid, f, mc.options);
+    whole.seed(cut.last.removed);
+    whole.marchShared(windows, true);
+    low.seed(cut.last.removed, f.index_min, k_split - 1);
+    low.marchShared(windows, true, f.index_min, k_split - 1);
+    high.seed(cut.last.removed, k_split, f.index_max);
+    high.marchShared(windows, true, k_split, f.index_max);
+    unbounded.seed(cut.last.removed);
+    int equal = 0, cut_by_base = 0;
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      CAPTURE(k);
+      const SliceWindow& window = windows[size_t(k - f.index_min)];
+      std::vector<int> own;
+      const SlopeLine a = whole.estimate(k, window, &own);
+      SliceWindow no_base = window;
+      no_base.base_c = -std::numeric_limits<double>::infinity();
+      const SlopeLine c = unbounded.estimate(k, no_base);
+      if (window.base_c > -std::numeric_limits<double>::infinity()) {
+        CHECK(a.samples <= c.samples);  // beyond the front the terrain may fall below the base
+        cut_by_base += a.samples < c.samples;
+      } else {
+        CHECK(a.samples == c.samples);
+      }
+      const std::vector<std::array<double, 3>> p_own = positionsOf(whole, own);
+      for (SlopeEstimator* shared : {&whole, k < k_split ? &low : &high}) {
+        const std::vector<std::array<double, 3>> p_shared = positionsOf(*shared, shared->sharedSamples(k));
+        if (sc.same_everywhere) CHECK(p_own == p_shared);
+        if (p_own != p_shared) continue;
+        ++equal;
+        const SlopeLine b = shared->line(k);
+        CHECK(a.samples == b.samples);
+        CHECK(a.samples > 10);
+        CHECK((a.point - b.point).norm() < 1e-12);
+        CHECK((a.direction - b.direction).norm() < 1e-12);
+        CHECK(std::abs(a.weight_sum - b.weight_sum) < 1e-12 * a.weight_sum);
+      }
+    }
+    MESSAGE(std::string(sc.name) << ": " << equal << " of " << 2 * f.count() << " shared lines equal, " << cut_by_base
+                                 << " slices lose samples to the base");
+    CHECK(equal >= f.count());
+    CHECK(cut_by_base >= 2);
+  }
+}
+
+TEST_CASE("setWedgeBase: the failure line from the tip through the wedge's front, its normal into the wedge") {
+  // In the tool's (D, t) coordinates the wedge is the triangle tip T = (0, t_tip),
+  // L x tool line X = (0, t_tip + d / sin rho), front F = X + l (sin rho, -cos rho) with
+  // l = d (cot rho + cot beta) (docs/model.md section 3): T and F on the line, X above it.
+  for (double rho_deg : {40.0, 60.0, 90.0, 120.0}) {
+    for (double beta_deg : {10.0, 30.0, 50.0}) {
+      if (rho_deg + beta_deg >= 180.0) continue;
+      CAPTURE(rho_deg);
+      CAPTURE(beta_deg);
+      const double rho = deg(rho_deg), beta = deg(beta_deg), d = 0.3, t_tip = -0.17;
+      SliceWindow w;
+      setWedgeBase(w, t_tip, rho + beta);
+      const double l = d * (std::cos(rho) / std::sin(rho) + std::cos(beta) / std::sin(beta));
+      const Vec2 T(0.0, t_tip), X(0.0, t_tip + d / std::sin(rho)), F = X + l * Vec2(std::sin(rho), -std::cos(rho));
+      auto above = [&](const Vec2& p) { return w.base_cos * p.x() + w.base_sin * p.y() - w.base_c; };
+      CHECK(std::abs(above(T)) < 1e-12);
+      CHECK(std::abs(above(F)) < 1e-12);
+      CHECK(above(X) > 0.0);
+      CHECK(std::hypot(w.base_cos, w.base_sin) == doctest::Approx(1.0).epsilon(1e-14));
+    }
+  }
+  SliceWindow none;
+  setWedgeBase(none, 0.0, std::numbers::pi);  // no triangle: no bound
+  CHECK(none.base_c == -std::numeric_limits<double>::infinity());
 }
 
 TEST_CASE("the march starts at the lip and does not go down the carved face: the whole face's samples, fewer cells") {
