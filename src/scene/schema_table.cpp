@@ -479,11 +479,12 @@ void cuttingKeys(std::vector<Key>& t) {
             "(from its previous step, the larger of the FEE's wedge and the velocity decomposition's, "
             "at most twice its march; first step: the static wedge on "
             "flat ground at the tool depth) plus cutting.slope_margin, weights decaying over cutting.slope_decay_fraction of the "
-            "reach; \"fixed\" marches cutting.slope_march with decay cutting.slope_decay "
+            "reach, and only samples above that wedge's base (its failure line from the tip, within the margin) counted; "
+            "\"fixed\" marches cutting.slope_march with decay cutting.slope_decay "
             "(docs/slope_estimation.md).");
   add("cutting.slope_margin", Kind::Number).unit("dx").field(TC_MEMBER(cutting.slope_margin)).range(0.0, 100.0)
-      .desc("Wedge window: how far the march goes beyond the wedge's front, in grid cells; the "
-            "weights fade linearly to 0 over it (0: a hard end).");
+      .desc("Wedge window: how far the march goes beyond the wedge's front, and the samples below its "
+            "base, in grid cells; the weights fade linearly to 0 over it (0: a hard end).");
   add("cutting.slope_decay_fraction", Kind::Number).unit("-").field(TC_MEMBER(cutting.slope_decay_fraction))
       .range(0.0, 10.0, true)
       .desc("Wedge window: decay length of the weights as a fraction of the wedge's reach "
