@@ -346,9 +346,17 @@ std::vector<SliceWindow> CuttingModel::sliceWindows(const StepSlices& st, double
   const int n = st.frame.count();
   std::vector<SliceWindow> windows = reachWindows(st, dx);
   // The seeds' floor (docs/slope_estimation.md section 2, "The face below the lip"): the
-  // march starts from the cells of the carved face down to a cell below the slice's highest
-  // P_t, not from the whole face (and does not go down it: SlopeEstimator::begin).
-  for (int q = 0; q < n; ++q) windows[size_t(q)].face_floor = faceFloor(st.tool_points[size_t(q)], dx);
+  // march starts from the cells of the carved face down to a cell of depth below the slice's
+  // highest P_t, not from the whole face (and does not go down it: SlopeEstimator::begin).
+  // The cell is measured along the tool line at the smaller of the angles the tool line makes
+  // with the horizontal and with the slice's previous slope line (its rho), so that the floor
+  // stays below the lip on low rakes and on ground falling towards the tool (faceFloor).
+  const double sin_tool = std::sin(std::acos(std::clamp(-st.tool_up2.x(), -1.0, 1.0)));
+  for (int q = 0; q < n; ++q) {
+    const double* rho = previous_rho_.find(st.frame.index_min + q);
+    const double sin_angle = rho ? std::min(sin_tool, std::sin(*rho)) : sin_tool;
+    windows[size_t(q)].face_floor = faceFloor(st.tool_points[size_t(q)], dx, sin_angle);
+  }
   return windows;
 }
 
@@ -571,11 +579,13 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
   double sum_depth = 0.0, sum_rho = 0.0, sum_alpha = 0.0, sum_delta = 0.0;
   previous_reach_.clear();  // footprint() keeps this step's active slices only
   previous_base_.clear();
+  previous_rho_.clear();
   for (int q = 0; q < n; ++q) {
     SliceRecord& rec = res.slices[size_t(q)];
     if (!rec.active) continue;
     const FeeResult& fr = results[size_t(q)];
     if (fr.active) previous_beta_.set(rec.index, fr.beta);
+    previous_rho_.set(rec.index, rec.rho);
     footprint(st, fr, q, rec);
 
     res.force += rec.force;

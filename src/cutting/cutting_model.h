@@ -204,6 +204,7 @@ class CuttingModel {
   SliceTable<double> previous_beta_;  ///< [rad] per slice index
   SliceTable<double> previous_reach_; ///< wedge reach l sin rho of the slice's previous step [m] (slope window)
   SliceTable<double> previous_base_;  ///< rho + beta of the wedge behind previous_reach_ [rad] (its base, SliceWindow)
+  SliceTable<double> previous_rho_;   ///< rho of the slice's previous step [rad] (the seeds' floor, faceFloor)
   SliceTable<int> previous_samples_;  ///< samples of the slice's line in its previous step (the lanes' split)
   SliceTable<double> regular_beta_;   ///< last beta strictly inside its interval [rad] per slice index (footprints)
   /// One per lane, each marching one half of the frame's slices; reused between steps: each
@@ -222,6 +223,7 @@ class CuttingModel {
     previous_beta_.clear();
     previous_reach_.clear();
     previous_base_.clear();
+    previous_rho_.clear();
     previous_samples_.clear();
     regular_beta_.clear();
     previous_split_ = std::numeric_limits<int>::min();

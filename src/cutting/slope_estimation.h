@@ -107,10 +107,19 @@ struct SliceWindow {
 /// `window`; no bound unless 0 < rho + beta < pi.
 void setWedgeBase(SliceWindow& window, double tip_t, double rho_plus_beta);
 
-/// SliceWindow::face_floor of a slice with tool points `tp`: a cell below its highest P_t
-/// (P_t stops up to a cell short of the surface, so the lip lies above), +inf without P_t.
-inline double faceFloor(const SliceToolPoints& tp, double dx) {
-  return tp.count > 0 ? tp.top_t - dx : std::numeric_limits<double>::infinity();
+/// The least sine faceFloor() takes: below it the floor stays 4 cells below the highest P_t.
+inline constexpr double kFaceFloorMinSine = 0.25;
+/// SliceWindow::face_floor of a slice with tool points `tp`: below its highest P_t by a cell
+/// of depth measured along the tool line, dx / sin(angle), `sin_angle` the sine of the angle
+/// between the tool line and the ground at the lip (at least kFaceFloorMinSine); +inf without
+/// P_t. A removed vertex can lie up to a cell above the ground (an air vertex whose value rises
+/// loses volume), and its P_t then up to dx / sin(angle) above the lip along the tool line:
+/// the floor must stay below the lip, where the face's seeds are (docs/slope_estimation.md
+/// section 2, "The face below the lip"). With `dx` alone a 30 deg blade lost every seed of half
+/// its slices once such a vertex appeared, and with them their lines and half its force.
+inline double faceFloor(const SliceToolPoints& tp, double dx, double sin_angle = 1.0) {
+  return tp.count > 0 ? tp.top_t - dx / std::max(kFaceFloorMinSine, std::min(1.0, sin_angle))
+                      : std::numeric_limits<double>::infinity();
 }
 
 struct SlopeOptions {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cutting/cutting_model.h"
+#include "cutting/fee.h"
 #include "cutting/cutting_scenario.h"
 
 using namespace terracut;
@@ -180,6 +181,42 @@ TEST_CASE("deep cut: rho 60 deg, d 1.4 m (wedge about 3.5 m long): 3D force with
   const Vec2 ref2 = width * toolForcePerWidth(ref, in);
   const Vec3 ref3(ref2.x(), 0.0, ref2.y());
   CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
+}
+
+TEST_CASE("a 30 deg blade 0.8 m deep: no slice loses its seeds to a removed vertex above the ground") {
+  // In the sixth step of this cut a vertex a cell above the ground lost volume, and its tool
+  // point lay 0.12 m above the lip along the 30 deg tool line. The seeds' floor, a cell below
+  // the highest tool point along the tool line, then lay above the lip: slices 0-4 had no seed,
+  // no line, and the force fell to half. The floor is now a cell of depth, dx / sin 30, below
+  // it (faceFloor). Rakes 30 and 45 deg, 0.3-2 m deep, 8 steps: every slice active in every
+  // step, the force of the last within 3 % of width x the 2D FEE (in the first steps the
+  // submerged width, from the tool points, can be a cell short: 5 % at 45 deg, 0.8 m).
+  for (double rake_deg : {30.0, 45.0}) {
+    for (double depth : {0.3, 0.8, 1.4, 2.0}) {
+      CAPTURE(rake_deg);
+      CAPTURE(depth);
+      const double rake = deg(rake_deg), width = 1.0;
+      SoilParams soil;
+      const WedgeInput in{0.0, rake, depth, 0.0};
+      const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+      const double l = depth * (1.0 / std::tan(rake) + 1.0 / std::tan(ref.beta));
+      PlateCut cut(*makePlaneTerrain(0.0), Vec3(-depth / std::tan(rake) - 1.5, -0.7, -depth - 0.4),
+                   Vec3(std::max(4.4, l + 1.0), 0.7, 0.45), kDx, width, depth / std::sin(rake) + 0.8, 0.05);
+      cut.place(platePose(rake, Vec3(0, 0, -depth)));
+      CuttingConfig cfg;
+      CuttingModel model(soil, cfg, *cut.tool);
+      const Vec2 ref2 = width * toolForcePerWidth(ref, in);
+      const Vec3 ref3(ref2.x(), 0.0, ref2.y());
+      CuttingResult r;
+      for (int n = 0; n < 8; ++n) {
+        CAPTURE(n);
+        cut.move(Vec3(0.01, 0, 0), 1);
+        r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+        CHECK(r.slices_active == 10);
+      }
+      CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
+    }
+  }
 }
 
 namespace {

@@ -255,7 +255,10 @@ TEST_CASE("volume budget with a bucket: the soil it scoops is carried, closed to
   const ParticleVolumes& v = ps.volumes();
   MESSAGE("bucket: spawned " << v.spawned << ", carried " << v.carried_count << ", merged " << v.merged_count
           << ", lost " << v.lost_count << ", live " << ps.count() << ", independent budget error " << worst_budget);
-  REQUIRE(v.carried_count >= 5);
+  // Enough carried particles for the carried term and the weight below to mean something. The
+  // count follows the particles' chaotic paths: 8 before the seeds' floor was measured along
+  // the tool line (docs/slope_estimation.md section 2, which changed the spawn lines), 4 after.
+  REQUIRE(v.carried_count >= 3);
   CHECK(std::abs(v.carried - double(v.carried_count) * ps.particleVolume()) <= 1e-14 * v.carried);
   CHECK(worst_budget < 1e-12);
   CHECK(sim.maxBudgetError() < 1e-12);
