@@ -238,6 +238,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                 if (!refined) return;
                 st.frame = makeSlicingFrame(refined_point, refined_normal, input.pose, input.gravity,
                                             config_.slice_width, carve.removed);
+                snapToToolSides(st.frame, input.pose, grid.dx());
                 st.tool_points = sliceToolPoints(st.frame, carve.removed, tool_point_window);
               });
   if (refined) {
@@ -286,6 +287,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                                                  -st.frame.tool_up, grid.dx(), false)) *
                               st.frame.plane_normal;
   }
+  snapToToolSides(st.frame, input.pose, grid.dx());
   const SlicingFrame& frame = st.frame;
   res.plane_point = frame.plane_point;
   res.plane_normal = frame.plane_normal;
@@ -294,6 +296,23 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
   st.tool_points = sliceToolPoints(frame, carve.removed, tool_point_window);
   st.tool_up2 = frame.dirTo2D(frame.tool_up);
   return st;
+}
+
+// The tool's extent along w from the 8 corners of its local bounds at the pose (s coordinates),
+// and the P_t extent moved to it where it lies within a cell and a half (snapWidthToTool): the
+// vertex columns are dx apart along each axis, so along a w at any angle to the grid a column
+// lies within sqrt(2) dx of the side.
+void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, double dx) const {
+  const Aabb b = tool_->localBounds();
+  if (b.empty()) return;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 corner((c & 1) ? b.hi.x() : b.lo.x(), (c & 2) ? b.hi.y() : b.lo.y(), (c & 4) ? b.hi.z() : b.lo.z());
+    const double s = frame.sCoordinate(pose.toWorld(corner));
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  snapWidthToTool(frame, lo, hi, 1.5 * dx);
 }
 
 // Per slice: index, axes, width, and the tip walked down to the tool's edge (edgeBelow).

@@ -94,6 +94,23 @@ double SlicingFrame::overlapWidth(int index) const {
   return std::max(0.0, hi - lo);
 }
 
+void snapWidthToTool(SlicingFrame& frame, double tool_lo, double tool_hi, double reach) {
+  if (frame.count() == 0 || !(tool_lo <= tool_hi)) return;
+  // A move below a thousandth of the reach is round-off (the corners of a turned box differ
+  // from its side by ~1e-7 m; such a move opened a slice of 2e-7 m width): none is made.
+  const double tol = 1e-3 * reach;
+  bool moved = false;
+  const double up = tool_hi - frame.width_max, down = frame.width_min - tool_lo;
+  if (up > tol && up < reach) frame.width_max = tool_hi, moved = true;
+  if (down > tol && down < reach) frame.width_min = tool_lo, moved = true;
+  if (!moved) return;
+  frame.index_min = frame.sliceIndex(frame.width_min);
+  frame.index_max = frame.sliceIndex(frame.width_max);
+  const double eps = 1e-6 * frame.slice_width;  // as makeSlicingFrame: no slice of round-off width
+  while (frame.index_max > frame.index_min && frame.overlapWidth(frame.index_max) <= eps) --frame.index_max;
+  while (frame.index_min < frame.index_max && frame.overlapWidth(frame.index_min) <= eps) ++frame.index_min;
+}
+
 SlicingFrame makeSlicingFrame(const Vec3& plane_point, const Vec3& plane_normal, const Pose& pose,
                               const Vec3& gravity, double slice_width,
                               const std::vector<RemovedSample>& removed) {

@@ -105,6 +105,15 @@ struct SlicingFrame {
   }
 };
 
+/// The submerged width at the tool's sides (docs/model.md, "The submerged width"): the extent
+/// of P_t along w ([frame.width_min, frame.width_max]) is only as fine as the vertices whose
+/// volume changed, and which columns of vertices at a side change moves from step to step.
+/// Where the tool's own extent along w (`tool_lo`, `tool_hi`, s coordinates [m]) lies within
+/// `reach` of an end of that extent, the end is moved to the tool's side: the tool goes on in
+/// the soil up to there, since a column of vertices at most `reach` apart lies between. The
+/// slice range (index_min, index_max) follows.
+void snapWidthToTool(SlicingFrame& frame, double tool_lo, double tool_hi, double reach);
+
 /// Build the frame from the tool plane fit (its point and normal; width axis and extent are
 /// recomputed here from P_t with slicingWidthAxis so the fallback is ours), the pose (origin and
 /// fallback width axis) and gravity. Throws Error for a non-positive slice width or zero gravity.

@@ -127,6 +127,48 @@ TEST_CASE("slice indices are floor(s / w_s) from the tool origin; widths clip to
   CHECK(empty.count() == 0);
 }
 
+TEST_CASE("snapWidthToTool: an end of the P_t extent within reach of the tool's side moves to it") {
+  const Pose pose = platePose(deg(90), Vec3(0, 0, -0.5));
+  const Vec3 n = pose.dirToWorld(Vec3::UnitZ());
+  const std::vector<RemovedSample> removed = {pt(Vec3(0, -0.43, -0.5)), pt(Vec3(0, 0.45, -0.3))};
+  SUBCASE("both sides within reach: the tool's full width, the slice range grown to it") {
+    SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+    snapWidthToTool(f, -0.5, 0.5, 0.075);
+    CHECK(f.width_min == -0.5);
+    CHECK(f.width_max == 0.5);
+    CHECK(f.index_min == -5);
+    CHECK(f.index_max == 4);  // the slice [0.4, 0.5) is now in, [0.5, 0.6) with no width is not
+    double total = 0.0;
+    for (int k = f.index_min; k <= f.index_max; ++k) total += f.overlapWidth(k);
+    CHECK(total == doctest::Approx(1.0).scale(0).epsilon(1e-12));
+  }
+  SUBCASE("a side beyond reach stays at P_t (the tool goes on out of the soil)") {
+    SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+    snapWidthToTool(f, -0.5, 2.0, 0.075);
+    CHECK(f.width_min == -0.5);
+    CHECK(f.width_max == doctest::Approx(0.45).scale(0).epsilon(1e-15));
+    CHECK(f.index_max == 4);
+  }
+  SUBCASE("a side just beyond reach stays too") {
+    SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+    snapWidthToTool(f, -0.51, 0.53, 0.075);  // 0.08 beyond both ends
+    CHECK(f.width_min == doctest::Approx(-0.43).scale(0).epsilon(1e-15));
+    CHECK(f.width_max == doctest::Approx(0.45).scale(0).epsilon(1e-15));
+    CHECK(f.index_min == -5);
+  }
+  SUBCASE("a move of round-off size is not made, and opens no slice") {
+    SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, removed);
+    snapWidthToTool(f, -0.43 - 1e-8, 0.45 + 1e-8, 0.075);
+    CHECK(f.width_min == doctest::Approx(-0.43).scale(0).epsilon(1e-15));
+    CHECK(f.width_max == doctest::Approx(0.45).scale(0).epsilon(1e-15));
+  }
+  SUBCASE("an empty frame is left alone") {
+    SlicingFrame f = makeSlicingFrame(pose.position, n, pose, kG, 0.1, {});
+    snapWidthToTool(f, -0.5, 0.5, 0.075);
+    CHECK(f.count() == 0);
+  }
+}
+
 TEST_CASE("tool plane refit: a vertex on the tool's surface (|o| at round-off) does not tilt the plane") {
   // 121 P_t on the plane through 0 with normal n (60 deg plate), each vertex 0.03 m in front
   // of its point (o = vertex - P_t along n), plus one vertex on the plate's side face 0.03 m

@@ -189,8 +189,7 @@ TEST_CASE("a 30 deg blade 0.8 m deep: no slice loses its seeds to a removed vert
   // the highest tool point along the tool line, then lay above the lip: slices 0-4 had no seed,
   // no line, and the force fell to half. The floor is now a cell of depth, dx / sin 30, below
   // it (faceFloor). Rakes 30 and 45 deg, 0.3-2 m deep, 8 steps: every slice active in every
-  // step, the force of the last within 3 % of width x the 2D FEE (in the first steps the
-  // submerged width, from the tool points, can be a cell short: 5 % at 45 deg, 0.8 m).
+  // step, the force of the last within 3 % of width x the 2D FEE.
   for (double rake_deg : {30.0, 45.0}) {
     for (double depth : {0.3, 0.8, 1.4, 2.0}) {
       CAPTURE(rake_deg);
@@ -216,6 +215,49 @@ TEST_CASE("a 30 deg blade 0.8 m deep: no slice loses its seeds to a removed vert
       }
       CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
     }
+  }
+}
+
+TEST_CASE("the submerged width at the tool's sides: every step's 3D force within 3 % of width x the 2D FEE") {
+  // The P_t extent is as fine as the vertices whose volume changed, and which side columns
+  // change moves from step to step: a 1 m plate at 90 deg, 0.8 m deep, read 0.95, 0.90, 1.00,
+  // 1.00, 1.00 and 0.95 m in six steps at dx = 0.05 m, and a 45 deg plate at dx = 0.08 m
+  // 0.88 m. The width's ends within 1.5 dx of the tool's own sides now move to them
+  // (snapWidthToTool). Plates of 1.0 and 1.03 m (sides on and off the vertex columns), every
+  // step of 8 checked.
+  struct Case {
+    double dx, rake_deg, depth, width;
+  };
+  for (const Case& c : {Case{0.05, 90.0, 0.8, 1.0}, Case{0.05, 90.0, 0.8, 1.03}, Case{0.08, 45.0, 0.3, 1.0},
+                        Case{0.08, 45.0, 0.8, 1.03}, Case{0.05, 60.0, 0.5, 0.77}}) {
+    CAPTURE(c.dx);
+    CAPTURE(c.rake_deg);
+    CAPTURE(c.depth);
+    CAPTURE(c.width);
+    const double rake = deg(c.rake_deg);
+    SoilParams soil;
+    const WedgeInput in{0.0, rake, c.depth, 0.0};
+    const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+    const double l = c.depth * (1.0 / std::tan(rake) + 1.0 / std::tan(ref.beta));
+    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-c.depth / std::tan(rake) - 1.5, -0.8, -c.depth - 0.4),
+                 Vec3(std::max(4.4, l + 1.0), 0.8, 0.45), c.dx, c.width, c.depth / std::sin(rake) + 0.8, 0.05);
+    cut.place(platePose(rake, Vec3(0, 0, -c.depth)));
+    CuttingConfig cfg;
+    CuttingModel model(soil, cfg, *cut.tool);
+    const Vec2 ref2 = c.width * toolForcePerWidth(ref, in);
+    const Vec3 ref3(ref2.x(), 0.0, ref2.y());
+    double worst = 0.0;
+    for (int n = 0; n < 8; ++n) {
+      CAPTURE(n);
+      cut.move(Vec3(0.01, 0, 0), 1);
+      const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+      double width = 0.0;
+      for (const SliceRecord& s : r.slices) width += s.active ? s.width : 0.0;
+      CHECK(width == doctest::Approx(c.width).epsilon(1e-9));
+      worst = std::max(worst, (r.force - ref3).norm() / ref3.norm());
+    }
+    MESSAGE("width " << c.width << " m, dx " << c.dx << ": worst 3D force error " << 100.0 * worst << " %");
+    CHECK(worst < 0.03);
   }
 }
 
