@@ -105,9 +105,9 @@ struct SlicingFrame {
   }
 };
 
-/// The submerged width at the tool's sides (docs/model.md, "The submerged width"): the extent
-/// of P_t along w ([frame.width_min, frame.width_max]) is only as fine as the vertices whose
-/// volume changed, and which columns of vertices at a side change moves from step to step.
+/// The submerged width at the tool's sides (docs/model.md, of that name): the extent of P_t
+/// along w ([frame.width_min, frame.width_max]) is only as fine as the vertices whose volume
+/// changed, and which columns of vertices at a side change moves from step to step.
 /// Where the tool's own extent along w (`tool_lo`, `tool_hi`, s coordinates [m]) lies within
 /// `reach` of an end of that extent, the end is moved to the tool's side: the tool goes on in
 /// the soil up to there, since a column of vertices at most `reach` apart lies between. The

@@ -183,6 +183,30 @@ TEST_CASE("deep cut: rho 60 deg, d 1.4 m (wedge about 3.5 m long): 3D force with
   CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
 }
 
+namespace {
+/// A plate `width` [m] wide at `rake` [rad], its tip `depth` [m] below flat ground, in a grid
+/// that holds its 2D wedge, and that wedge's force times the width, (h, 0, u) [N]: the
+/// reference of the flat-ground cuts below (solveFeeWithVelocity, moving forward, delta' =
+/// delta).
+struct FlatCut {
+  std::unique_ptr<PlateCut> cut;
+  Vec3 reference = Vec3::Zero();
+};
+FlatCut flatCut(double rake, double depth, double dx, double width, const SoilParams& soil) {
+  const WedgeInput in{0.0, rake, depth, 0.0};
+  const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+  const double l = depth * (1.0 / std::tan(rake) + 1.0 / std::tan(ref.beta));
+  FlatCut f;
+  f.cut = std::make_unique<PlateCut>(*makePlaneTerrain(0.0), Vec3(-depth / std::tan(rake) - 1.5, -0.8, -depth - 0.4),
+                                     Vec3(std::max(4.4, l + 1.0), 0.8, 0.45), dx, width,
+                                     depth / std::sin(rake) + 0.8, 0.05);
+  f.cut->place(platePose(rake, Vec3(0, 0, -depth)));
+  const Vec2 ref2 = width * toolForcePerWidth(ref, in);
+  f.reference = Vec3(ref2.x(), 0.0, ref2.y());
+  return f;
+}
+}  // namespace
+
 TEST_CASE("a 30 deg blade 0.8 m deep: no slice loses its seeds to a removed vertex above the ground") {
   // In the sixth step of this cut a vertex a cell above the ground lost volume, and its tool
   // point lay 0.12 m above the lip along the 30 deg tool line. The seeds' floor, a cell below
@@ -194,18 +218,11 @@ TEST_CASE("a 30 deg blade 0.8 m deep: no slice loses its seeds to a removed vert
     for (double depth : {0.3, 0.8, 1.4, 2.0}) {
       CAPTURE(rake_deg);
       CAPTURE(depth);
-      const double rake = deg(rake_deg), width = 1.0;
       SoilParams soil;
-      const WedgeInput in{0.0, rake, depth, 0.0};
-      const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
-      const double l = depth * (1.0 / std::tan(rake) + 1.0 / std::tan(ref.beta));
-      PlateCut cut(*makePlaneTerrain(0.0), Vec3(-depth / std::tan(rake) - 1.5, -0.7, -depth - 0.4),
-                   Vec3(std::max(4.4, l + 1.0), 0.7, 0.45), kDx, width, depth / std::sin(rake) + 0.8, 0.05);
-      cut.place(platePose(rake, Vec3(0, 0, -depth)));
+      const FlatCut fc = flatCut(deg(rake_deg), depth, kDx, 1.0, soil);
+      PlateCut& cut = *fc.cut;
       CuttingConfig cfg;
       CuttingModel model(soil, cfg, *cut.tool);
-      const Vec2 ref2 = width * toolForcePerWidth(ref, in);
-      const Vec3 ref3(ref2.x(), 0.0, ref2.y());
       CuttingResult r;
       for (int n = 0; n < 8; ++n) {
         CAPTURE(n);
@@ -213,7 +230,7 @@ TEST_CASE("a 30 deg blade 0.8 m deep: no slice loses its seeds to a removed vert
         r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
         CHECK(r.slices_active == 10);
       }
-      CHECK((r.force - ref3).norm() < 0.03 * ref3.norm());
+      CHECK((r.force - fc.reference).norm() < 0.03 * fc.reference.norm());
     }
   }
 }
@@ -223,8 +240,8 @@ TEST_CASE("the submerged width at the tool's sides: every step's 3D force within
   // change moves from step to step: a 1 m plate at 90 deg, 0.8 m deep, read 0.95, 0.90, 1.00,
   // 1.00, 1.00 and 0.95 m in six steps at dx = 0.05 m, and a 45 deg plate at dx = 0.08 m
   // 0.88 m. The width's ends within 1.5 dx of the tool's own sides now move to them
-  // (snapWidthToTool). Plates of 1.0 and 1.03 m (sides on and off the vertex columns), every
-  // step of 8 checked.
+  // (snapWidthToTool). Plates of 1.0, 1.03 and 0.77 m (sides on and off the vertex columns),
+  // every step of 8 checked.
   struct Case {
     double dx, rake_deg, depth, width;
   };
@@ -234,18 +251,11 @@ TEST_CASE("the submerged width at the tool's sides: every step's 3D force within
     CAPTURE(c.rake_deg);
     CAPTURE(c.depth);
     CAPTURE(c.width);
-    const double rake = deg(c.rake_deg);
     SoilParams soil;
-    const WedgeInput in{0.0, rake, c.depth, 0.0};
-    const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
-    const double l = c.depth * (1.0 / std::tan(rake) + 1.0 / std::tan(ref.beta));
-    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-c.depth / std::tan(rake) - 1.5, -0.8, -c.depth - 0.4),
-                 Vec3(std::max(4.4, l + 1.0), 0.8, 0.45), c.dx, c.width, c.depth / std::sin(rake) + 0.8, 0.05);
-    cut.place(platePose(rake, Vec3(0, 0, -c.depth)));
+    const FlatCut fc = flatCut(deg(c.rake_deg), c.depth, c.dx, c.width, soil);
+    PlateCut& cut = *fc.cut;
     CuttingConfig cfg;
     CuttingModel model(soil, cfg, *cut.tool);
-    const Vec2 ref2 = c.width * toolForcePerWidth(ref, in);
-    const Vec3 ref3(ref2.x(), 0.0, ref2.y());
     double worst = 0.0;
     for (int n = 0; n < 8; ++n) {
       CAPTURE(n);
@@ -254,7 +264,7 @@ TEST_CASE("the submerged width at the tool's sides: every step's 3D force within
       double width = 0.0;
       for (const SliceRecord& s : r.slices) width += s.active ? s.width : 0.0;
       CHECK(width == doctest::Approx(c.width).epsilon(1e-9));
-      worst = std::max(worst, (r.force - ref3).norm() / ref3.norm());
+      worst = std::max(worst, (r.force - fc.reference).norm() / fc.reference.norm());
     }
     MESSAGE("width " << c.width << " m, dx " << c.dx << ": worst 3D force error " << 100.0 * worst << " %");
     CHECK(worst < 0.03);
