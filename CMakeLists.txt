@@ -306,7 +306,7 @@ if(TERRACUT_BUILD_TESTS)
     SOURCES test_json_text_check.cpp test_layering.cpp test_motion.cpp test_scene.cpp test_scene_docs.cpp test_schema_rows.cpp
     LIBS terracut_scene)
   terracut_test(sim USES_BINARY
-    SOURCES test_dynamic_tool.cpp test_surcharge_fee.cpp
+    SOURCES test_dynamic_tool.cpp test_surcharge_fee.cpp test_terrain_cut.cpp
             test_volume_budget.cpp test_step_log.cpp test_timing.cpp test_particle_density.cpp test_threads.cpp
     LIBS terracut_sim)
 

@@ -262,6 +262,7 @@ class HeightmapTerrain final : public Terrain {
         cell_gy2_[c] = std::max(gy0 * gy0, gy1 * gy1);
         slope2_max_ = std::max(slope2_max_, cell_gx2_[c] + cell_gy2_[c]);
       }
+    buildPyramid();
   }
 
   double height(double x, double y) const {
@@ -272,19 +273,35 @@ class HeightmapTerrain final : public Terrain {
     return (1 - t) * ((1 - s) * at(i, j) + s * at(i + 1, j)) + t * ((1 - s) * at(i, j + 1) + s * at(i + 1, j + 1));
   }
 
-  double sdf(const Vec3& p) const override { return fromHeight(p, p.z() - height(p.x(), p.y())); }
+  double sdf(const Vec3& p) const override {
+    const double e = p.z() - height(p.x(), p.y());
+    return fromHeight(p, e, std::abs(e));
+  }
   void sdfColumn(double x, double y, const double* z, int n, double* out) const override {
     const double h = height(x, y);
-    for (int k = 0; k < n; ++k) out[k] = fromHeight(Vec3(x, y, z[k]), z[k] - h);
+    for (int k = 0; k < n; ++k) out[k] = fromHeight(Vec3(x, y, z[k]), z[k] - h, std::abs(z[k] - h));
+  }
+  // The slope bound over a square of half-width rho = min(|e|, band): the closest surface
+  // point q is either at least rho away, or within the square, where |e| <= sqrt(1 + L^2) d
+  // (the bound above). So d >= min(rho, |e| / sqrt(1 + L_rho^2)), and with rho = band the
+  // clamped value is exact wherever the heightmap is planar within the band's reach, however
+  // steep it is farther away. Where |e| <= band, rho = |e|: sdf()'s value.
+  void sdfColumnBand(double x, double y, const double* z, int n, double band, double* out) const override {
+    const double h = height(x, y);
+    for (int k = 0; k < n; ++k) {
+      const double e = z[k] - h;
+      const double rho = std::min(std::abs(e), band);
+      out[k] = std::clamp(fromHeight(Vec3(x, y, z[k]), e, rho), -rho, rho);
+    }
   }
 
  private:
-  // p: query point [m]; e = z - h(x, y) [m].
-  double fromHeight(const Vec3& p, double e) const {
-    const double r = std::abs(e);
+  // p: query point [m]; e = z - h(x, y) [m]; rho: half-width of the square whose slopes bound
+  // the surface near p [m] (|e|: the full lower bound of heightfieldSdf).
+  double fromHeight(const Vec3& p, double e, double rho) const {
+    const double r = rho;
     // Cells touched by the square [x - r, x + r] x [y - r, y + r], clamped to the image (the
-    // clamped extension outside has slopes bounded by the edge cells'). Large squares take
-    // the global bound: still a valid lower bound, only far from the surface.
+    // clamped extension outside has slopes bounded by the edge cells').
     const int i0 = std::clamp(int(std::floor((p.x() - r) / hx_)), 0, nx_ - 2);
     const int i1 = std::clamp(int(std::floor((p.x() + r) / hx_)), 0, nx_ - 2);
     const int j0 = std::clamp(int(std::floor((p.y() - r) / hy_)), 0, ny_ - 2);
@@ -293,16 +310,64 @@ class HeightmapTerrain final : public Terrain {
     // square lies wholly beyond an edge in x (or y), that gradient component is zero there.
     const double wx = (p.x() + r < 0.0 || p.x() - r > hx_ * (nx_ - 1)) ? 0.0 : 1.0;
     const double wy = (p.y() + r < 0.0 || p.y() - r > hy_ * (ny_ - 1)) ? 0.0 : 1.0;
-    double L2 = slope2_max_;
+    double L2 = 0.0;
     if (double(i1 - i0 + 1) * (j1 - j0 + 1) <= 64.0) {
-      L2 = 0.0;
       for (int j = j0; j <= j1; ++j)
         for (int i = i0; i <= i1; ++i) {
           const size_t c = size_t(j) * (nx_ - 1) + i;
           L2 = std::max(L2, wx * cell_gx2_[c] + wy * cell_gy2_[c]);
         }
+    } else {
+      L2 = pyramidSlope2(i0, i1, j0, j1, wx, wy);
     }
     return heightfieldSdf(e, std::sqrt(L2));
+  }
+
+  // Max (dh/dx)^2 and (dh/dy)^2 over blocks of 2^m x 2^m cells, level m = 1, 2, ... (level 0
+  // is cell_gx2_, cell_gy2_): a square of more than 64 cells reads at most 2 x 2 blocks of
+  // the first level whose blocks are as wide as it, a bound over at most 4x its area, local
+  // (before, it took the image's steepest slope: one cliff anywhere shrank every value).
+  struct Level {
+    int nx = 0, ny = 0;
+    std::vector<double> gx2, gy2;
+  };
+  void buildPyramid() {
+    int nx = nx_ - 1, ny = ny_ - 1;
+    const std::vector<double>* gx = &cell_gx2_;
+    const std::vector<double>* gy = &cell_gy2_;
+    while (nx > 1 || ny > 1) {
+      Level l;
+      l.nx = (nx + 1) / 2;
+      l.ny = (ny + 1) / 2;
+      l.gx2.assign(size_t(l.nx) * l.ny, 0.0);
+      l.gy2.assign(l.gx2.size(), 0.0);
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i) {
+          const size_t c = size_t(j) * nx + i, b = size_t(j / 2) * l.nx + i / 2;
+          l.gx2[b] = std::max(l.gx2[b], (*gx)[c]);
+          l.gy2[b] = std::max(l.gy2[b], (*gy)[c]);
+        }
+      levels_.push_back(std::move(l));
+      gx = &levels_.back().gx2;
+      gy = &levels_.back().gy2;
+      nx = levels_.back().nx;
+      ny = levels_.back().ny;
+    }
+  }
+  double pyramidSlope2(int i0, int i1, int j0, int j1, double wx, double wy) const {
+    const int side = std::max(i1 - i0, j1 - j0) + 1;
+    int m = 1;
+    while ((1 << m) < side) ++m;
+    if (m > int(levels_.size())) return slope2_max_;
+    const Level& l = levels_[size_t(m - 1)];
+    double gx2 = 0.0, gy2 = 0.0;
+    for (int bj = j0 >> m; bj <= (j1 >> m); ++bj)
+      for (int bi = i0 >> m; bi <= (i1 >> m); ++bi) {
+        const size_t b = size_t(bj) * l.nx + bi;
+        gx2 = std::max(gx2, l.gx2[b]);
+        gy2 = std::max(gy2, l.gy2[b]);
+      }
+    return wx * gx2 + wy * gy2;
   }
 
   double at(int i, int j) const { return h_[size_t(j) * nx_ + i]; }
@@ -312,6 +377,7 @@ class HeightmapTerrain final : public Terrain {
   std::vector<double> cell_gx2_;   ///< per cell: max (dh/dx)^2 over the cell [-]
   std::vector<double> cell_gy2_;   ///< per cell: max (dh/dy)^2 over the cell [-]
   double slope2_max_ = 0.0;        ///< max |grad h|^2 over the image [-]
+  std::vector<Level> levels_;      ///< slope maxima over 2^m x 2^m cells, m = 1, 2, ... (buildPyramid)
 };
 
 class MeshTerrain final : public Terrain {
@@ -423,7 +489,7 @@ struct GridFill {
     double z[B], f[B];
     for (int k = 0; k < nk; ++k) z[k] = grid.position(v0.x() + i, v0.y() + j, v0.z() + k).z();
     const Vec3 p = grid.position(v0.x() + i, v0.y() + j, v0.z());
-    terrain.sdfColumn(p.x(), p.y(), z, nk, f);
+    terrain.sdfColumnBand(p.x(), p.y(), z, nk, dx, f);
     for (int k = 0; k < nk; ++k) out[k] = std::clamp(float(f[k]), -fdx, fdx);
   }
 

@@ -2,6 +2,7 @@
 // sparse grid (only blocks near the surface are stored densely).
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,6 +24,16 @@ class Terrain {
   /// (fillGrid fills blocks column by column).
   virtual void sdfColumn(double x, double y, const double* z, int n, double* out) const {
     for (int k = 0; k < n; ++k) out[k] = sdf(Vec3(x, y, z[k]));
+  }
+  /// What the grid stores (fillGrid): the signed distance clamped to [-band, band], as
+  /// sdfColumn() and a clamp give it, at the n points (x, y, z[k]) [m]. A terrain whose lower
+  /// bound at p looks at a neighbourhood as wide as |sdf| (the heightmap's slope bound) may
+  /// look only as far as `band` instead: the clamped distance needs no more, and a steep
+  /// feature farther away then does not shrink the values in the band (docs/model.md
+  /// section 1, "Heightmaps"). Same sign as sdf(), magnitude at most min(|distance|, band).
+  virtual void sdfColumnBand(double x, double y, const double* z, int n, double band, double* out) const {
+    sdfColumn(x, y, z, n, out);
+    for (int k = 0; k < n; ++k) out[k] = std::clamp(out[k], -band, band);
   }
 };
 

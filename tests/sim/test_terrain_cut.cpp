@@ -1,0 +1,53 @@
+// A cut on a heightmap terrain equals the same cut on the analytic plane wherever the
+// heightmap is that plane within the wedge's reach (docs/model.md section 1, "Heightmaps"):
+// the grid's band, hence the carve, the slope lines and the FEE, do not see a cliff farther off.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+
+#include "scene/scene.h"
+#include "sim/simulation.h"
+#include "sim_helpers.h"
+
+using namespace terracut;
+using namespace terracut::simtest;
+using nlohmann::json;
+
+TEST_CASE("terrain cut: flat ground before a pit edge cuts as the plane does (heightmap)") {
+  // The tiny plate cut at dx = 0.05 m, 0.3 m deep, towards a pit 1.5 m deep whose edge lies
+  // at x = 2.5 m: the wedge (about 0.7 m ahead of the tip) stays more than 1 m short of it for
+  // the 0.5 s run. The heightmap is 2.5 cm per pixel, so its wall is a slope of 60 across one
+  // pixel. Before the band-limited bound the band's values were divided by up to
+  // sqrt(1 + 60^2) wherever |z - h| exceeded 3.5 pixels, and the 3 m plate of the same
+  // set-up lost every slope sample in 40 % of its steps (zero force on flat ground).
+  const fs::path dir = scratchDir("terrain_cut");
+  const int w = 181, h = 81;  // [0, 4.5] x [0, 2] m
+  std::string pgm = "P5 " + std::to_string(w) + " " + std::to_string(h) + " 255\n";
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) pgm += char(c * 4.5 / (w - 1) < 2.5 ? 255 : 0);
+  writeText(dir / "pit.pgm", pgm);
+  json plane = tinyCutScene();
+  plane["dt"] = 0.02;
+  plane["duration"] = 0.5;
+  plane["grid"] = {{"dx", 0.05}, {"min", {0.05, 0.05, -2.0}}, {"max", {4.45, 1.95, 0.6}}};
+  plane["tool"]["pose"]["position"] = {0.6, 1.0, -0.3};
+  json pit = plane;
+  pit["terrain"] = {{"type", "heightmap"}, {"path", (dir / "pit.pgm").string()},
+                    {"size", {4.5, 2.0}}, {"height_range", {-1.5, 0.0}}};
+  Simulation a(loadSceneJson(plane, TERRACUT_TEST_DATA)), b(loadSceneJson(pit, TERRACUT_TEST_DATA));
+  int steps = 0;
+  while (!a.done()) {
+    a.step();
+    b.step();
+    ++steps;
+    CAPTURE(steps);
+    REQUIRE(a.cutting().slices_active > 0);
+    CHECK(b.cutting().slices_active == a.cutting().slices_active);
+    // The same grid values give the same numbers; a last-digit difference would come from
+    // the heightmap's bilinear height of 0 (exact here).
+    CHECK((b.cutting().force - a.cutting().force).norm() <= 1e-9 * a.cutting().force.norm());
+  }
+  CHECK(steps == 25);
+  removeScratch(dir);
+}
