@@ -330,59 +330,66 @@ TEST_CASE("terrain: bumpy heightmap SDF never exceeds the true distance") {
 
 TEST_CASE("terrain: a heightmap cliff leaves the band elsewhere exact (a pit 1.5 m deep)") {
   // Ground at z = 0 for x < 2.5 m, a pit floor at z = -1.5 m beyond: one column of image cells
-  // (2.5 cm) holds a slope of 60. The band's values more than a cell plus dx from the cliff
-  // are those of the plane z = 0 (or z = -1.5), exactly. Before the band-limited bound
-  // (Terrain::sdfColumnBand) every vertex whose |z - h| exceeded ~3.5 image cells took the
-  // image's steepest slope: 0.1 m above the ground read 0.0017 m instead of dx = 0.05 m, as
-  // if it lay on the surface, and the slope estimator lost every sample in 40 % of the steps
-  // of a flat cut 2.5 m short of the edge.
-  const int w = 201, h = 41;  // 5 m x 1 m at 2.5 cm
-  std::string p5 = "P5 " + std::to_string(w) + " " + std::to_string(h) + " 255\n";
-  for (int r = 0; r < h; ++r)
-    for (int c = 0; c < w; ++c) p5 += char(c * 5.0 / (w - 1) < 2.5 ? 255 : 0);
-  const std::string path = tempPath("pit.pgm");
-  writeFile(path, p5);
-  auto t = makeHeightmapTerrain(path, Vec2(5.0, 1.0), -1.5, 0.0);
-  const double dx = 0.05;
-  SparseGrid g(Vec3(0.0, 0.0, -2.0), Vec3(5.0, 1.0, 0.5), dx);
-  fillGrid(g, *t);
-  const FillCheck fc = bruteCompare(g, *t);
-  CHECK(fc.mismatches == 0);
-  CHECK(fc.uniform_in_band == 0);
-  long far = 0, exact = 0;
-  for (int k = 0; k < g.dims().z(); ++k)
-    for (int j = 0; j < g.dims().y(); ++j)
+  // holds the wall (a slope of 60 at 2.5 cm pixels, 300 at 0.5 cm). The band's values away
+  // from the cliff are those of the plane z = 0 (or z = -1.5), exactly: beyond one pixel and
+  // dx with 2.5 cm pixels (the band's square has 5 x 5 cells and is scanned), beyond two
+  // blocks of the slope pyramid with 0.5 cm pixels (21 x 21 cells: read from 16-pixel blocks,
+  // so up to 2 x 16 pixels off). Before the band-limited bound (Terrain::sdfColumnBand) every
+  // vertex whose |z - h| exceeded 64 cells' reach took the image's steepest slope: 0.1 m
+  // above the ground read 0.0017 m instead of dx = 0.05 m at 2.5 cm pixels, as if it lay on
+  // the surface, and the slope estimator lost every sample in 40 % of the steps of a flat cut
+  // 2.5 m short of the edge.
+  for (const double pixel : {0.025, 0.005}) {
+    CAPTURE(pixel);
+    const int w = int(std::lround(5.0 / pixel)) + 1, h = int(std::lround(1.0 / pixel)) + 1;  // 5 m x 1 m
+    std::string p5 = "P5 " + std::to_string(w) + " " + std::to_string(h) + " 255\n";
+    for (int r = 0; r < h; ++r)
+      for (int c = 0; c < w; ++c) p5 += char(c * 5.0 / (w - 1) < 2.5 ? 255 : 0);
+    const std::string path = tempPath("pit.pgm");
+    writeFile(path, p5);
+    auto t = makeHeightmapTerrain(path, Vec2(5.0, 1.0), -1.5, 0.0);
+    const double dx = 0.05;
+    const double reach = pixel > 0.01 ? pixel + dx : 2.0 * 16.0 * pixel + pixel;  // [m] (see above)
+    SparseGrid g(Vec3(0.0, 0.0, -2.0), Vec3(5.0, 1.0, 0.5), dx);
+    fillGrid(g, *t);
+    const FillCheck fc = bruteCompare(g, *t);
+    CHECK(fc.mismatches == 0);
+    CHECK(fc.uniform_in_band == 0);
+    long far = 0, exact = 0;
+    for (int k = 0; k < g.dims().z(); ++k)
+      for (int j = 0; j < g.dims().y(); ++j)
+        for (int i = 0; i < g.dims().x(); ++i) {
+          const Vec3 p = g.position(i, j, k);
+          if (std::abs(p.x() - 2.5) < reach + 1e-9) continue;
+          const double ground = p.x() < 2.5 ? 0.0 : -1.5;
+          const float want = std::clamp(float(p.z() - ground), -float(dx), float(dx));
+          ++far;
+          exact += g.get(i, j, k) == want;
+        }
+    CHECK(far > 0);
+    CHECK(exact == far);
+    // Near the cliff no value exceeds the distance to the bilinear surface: in x-z the ground
+    // z = 0 up to the last white pixel at 2.5 m - pixel, the wall down to (2.5, -1.5) across
+    // one pixel, and the pit floor beyond.
+    auto segment = [](double px, double pz, double ax, double az, double bx, double bz) {
+      const double ux = bx - ax, uz = bz - az;
+      const double s = std::clamp(((px - ax) * ux + (pz - az) * uz) / (ux * ux + uz * uz), 0.0, 1.0);
+      return std::hypot(px - (ax + s * ux), pz - (az + s * uz));
+    };
+    int above = 0, near = 0;
+    for (int k = 0; k < g.dims().z(); ++k)
       for (int i = 0; i < g.dims().x(); ++i) {
-        const Vec3 p = g.position(i, j, k);
-        if (std::abs(p.x() - 2.5) < 0.025 + dx + 1e-9) continue;  // the cliff's cell and a band's width
-        const double ground = p.x() < 2.5 ? 0.0 : -1.5;
-        const float want = std::clamp(float(p.z() - ground), -float(dx), float(dx));
-        ++far;
-        exact += g.get(i, j, k) == want;
+        const Vec3 p = g.position(i, 10, k);
+        if (std::abs(p.x() - 2.5) > 0.4) continue;
+        const double d = std::min({segment(p.x(), p.z(), -10.0, 0.0, 2.5 - pixel, 0.0),
+                                   segment(p.x(), p.z(), 2.5 - pixel, 0.0, 2.5, -1.5),
+                                   segment(p.x(), p.z(), 2.5, -1.5, 10.0, -1.5)});
+        ++near;
+        above += std::abs(double(g.get(i, 10, k))) > d + 1e-6;
       }
-  CHECK(far > 0);
-  CHECK(exact == far);
-  // Near the cliff no value exceeds the distance to the bilinear surface: in x-z the ground
-  // z = 0 up to x = 2.475 m (the last white pixel), the wall down to (2.5, -1.5) across one
-  // image cell, and the pit floor beyond.
-  auto segment = [](double px, double pz, double ax, double az, double bx, double bz) {
-    const double ux = bx - ax, uz = bz - az;
-    const double s = std::clamp(((px - ax) * ux + (pz - az) * uz) / (ux * ux + uz * uz), 0.0, 1.0);
-    return std::hypot(px - (ax + s * ux), pz - (az + s * uz));
-  };
-  int above = 0, near = 0;
-  for (int k = 0; k < g.dims().z(); ++k)
-    for (int i = 0; i < g.dims().x(); ++i) {
-      const Vec3 p = g.position(i, 20, k);
-      if (std::abs(p.x() - 2.5) > 0.2) continue;
-      const double d = std::min({segment(p.x(), p.z(), -10.0, 0.0, 2.475, 0.0),
-                                 segment(p.x(), p.z(), 2.475, 0.0, 2.5, -1.5),
-                                 segment(p.x(), p.z(), 2.5, -1.5, 10.0, -1.5)});
-      ++near;
-      above += std::abs(double(g.get(i, 20, k))) > d + 1e-6;
-    }
-  CHECK(near > 0);
-  CHECK(above == 0);
+    CHECK(near > 0);
+    CHECK(above == 0);
+  }
 }
 
 TEST_CASE("terrain: OBJ sheet equals the plane it samples") {
