@@ -390,12 +390,11 @@ std::vector<SliceWindow> CuttingModel::reachWindows(const StepSlices& st, double
   for (int q = 0; q < n; ++q) {
     const int k = st.frame.index_min + q;
     const SliceToolPoints& tp = st.tool_points[size_t(q)];
-    const double* previous = previous_reach_.find(k);
-    const double* previous_base = previous_base_.find(k);
+    const PreviousWedge* previous = previous_wedge_.find(k);
     double reach, base_angle;
-    if (previous && previous_base) {
-      reach = *previous;
-      base_angle = *previous_base;
+    if (previous) {
+      reach = previous->reach;
+      base_angle = previous->base_angle;
     } else {
       // + dx: P_t stops up to a cell short of the surface (intersectToolLine).
       const double d0 = std::max(0.0, tp.top_t - tp.tip_t + dx) * std::sin(rho0);
@@ -596,8 +595,7 @@ void CuttingModel::feePhase(const CuttingStepInput& input, const StepSlices& st,
     results[size_t(q)] = fr;
   });
   double sum_depth = 0.0, sum_rho = 0.0, sum_alpha = 0.0, sum_delta = 0.0;
-  previous_reach_.clear();  // footprint() keeps this step's active slices only
-  previous_base_.clear();
+  previous_wedge_.clear();  // footprint() keeps this step's active slices only
   previous_rho_.clear();
   for (int q = 0; q < n; ++q) {
     SliceRecord& rec = res.slices[size_t(q)];
@@ -668,8 +666,7 @@ void CuttingModel::footprint(const StepSlices& st, const FeeResult& fr, int q, S
     reach = std::max(reach, rec.depth * (std::cos(rec.rho) + sin_rho / std::tan(beta_v)));
     base_beta = std::min(base_beta, beta_v);
   }
-  previous_reach_.set(rec.index, std::min(reach, kWindowGrowth * march));
-  previous_base_.set(rec.index, rec.rho + base_beta);
+  previous_wedge_.set(rec.index, PreviousWedge{std::min(reach, kWindowGrowth * march), rec.rho + base_beta});
   length = std::min(length, march / sin_rho);
   rec.footprint_beta = beta;
   rec.wedge_length = length;

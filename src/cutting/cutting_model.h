@@ -203,8 +203,12 @@ class CuttingModel {
   CuttingConfig config_;
   const ToolShape* tool_;
   SliceTable<double> previous_beta_;  ///< [rad] per slice index
-  SliceTable<double> previous_reach_; ///< wedge reach l sin rho of the slice's previous step [m] (slope window)
-  SliceTable<double> previous_base_;  ///< rho + beta of the wedge behind previous_reach_ [rad] (its base, SliceWindow)
+  /// The slice's previous wedge, as its next slope window reads it (reachWindows, footprint).
+  struct PreviousWedge {
+    double reach = 0.0;       ///< wedge reach l sin rho [m] (the window's march)
+    double base_angle = 0.0;  ///< rho + beta of that wedge [rad] (its base, SliceWindow)
+  };
+  SliceTable<PreviousWedge> previous_wedge_;
   SliceTable<double> previous_rho_;   ///< rho of the slice's previous step [rad] (the seeds' floor, faceFloor)
   SliceTable<int> previous_samples_;  ///< samples of the slice's line in its previous step (the lanes' split)
   SliceTable<double> regular_beta_;   ///< last beta strictly inside its interval [rad] per slice index (footprints)
@@ -222,8 +226,7 @@ class CuttingModel {
   /// Forget the per-slice history (a new run).
   void reset() {
     previous_beta_.clear();
-    previous_reach_.clear();
-    previous_base_.clear();
+    previous_wedge_.clear();
     previous_rho_.clear();
     previous_samples_.clear();
     regular_beta_.clear();
