@@ -86,6 +86,11 @@ inline int pgmLoader(const uint8_t* data, size_t size) {
   try {
     const auto t = makeHeightmapTerrain(path, Vec2(10, 10), 0.0, 1.0);
     (void)t->sdf(Vec3(5, 5, 0.5));
+    // The grid fill's band-limited column (its slope square, or the pyramid's blocks).
+    const double z[3] = {-0.5, 0.5, 1.5};
+    double f[3];
+    t->sdfColumnBand(5, 5, z, 3, 0.05, f);
+    t->sdfColumnBand(0.01, 9.99, z, 3, 2.0, f);
   } catch (const Error&) {
   }
   std::error_code ec;
