@@ -337,8 +337,8 @@ TEST_CASE("terrain: a heightmap cliff leaves the band elsewhere exact (a pit 1.5
   // so up to 2 x 16 pixels off). Before the band-limited bound (Terrain::sdfColumnBand) every
   // vertex whose |z - h| exceeded 64 cells' reach took the image's steepest slope: 0.1 m
   // above the ground read 0.0017 m instead of dx = 0.05 m at 2.5 cm pixels, as if it lay on
-  // the surface, and the slope estimator lost every sample in 40 % of the steps of a flat cut
-  // 2.5 m short of the edge.
+  // the surface, and the slope estimator lost every sample in 90 of the 185 steps of a flat cut
+  // starting 3 m short of the edge.
   for (const double pixel : {0.025, 0.005}) {
     CAPTURE(pixel);
     const int w = int(std::lround(5.0 / pixel)) + 1, h = int(std::lround(1.0 / pixel)) + 1;  // 5 m x 1 m

@@ -20,7 +20,7 @@ TEST_CASE("terrain cut: flat ground before a pit edge cuts as the plane does (he
   // the 0.5 s run. The heightmap is 2.5 cm per pixel, so its wall is a slope of 60 across one
   // pixel. Before the band-limited bound the band's values were divided by up to
   // sqrt(1 + 60^2) wherever |z - h| exceeded 3.5 pixels, and the 3 m plate of the same
-  // set-up lost every slope sample in 40 % of its steps (zero force on flat ground).
+  // set-up lost every slope sample in 90 of its 185 steps on flat ground (zero force).
   const fs::path dir = scratchDir("terrain_cut");
   const int w = 181, h = 81;  // [0, 4.5] x [0, 2] m
   std::string pgm = "P5 " + std::to_string(w) + " " + std::to_string(h) + " 255\n";
