@@ -296,10 +296,9 @@ class HeightmapTerrain final : public Terrain {
   }
 
  private:
-  // p: query point [m]; e = z - h(x, y) [m]; rho: half-width of the square whose slopes bound
+  // p: query point [m]; e = z - h(x, y) [m]; r: half-width of the square whose slopes bound
   // the surface near p [m] (|e|: the full lower bound of heightfieldSdf).
-  double fromHeight(const Vec3& p, double e, double rho) const {
-    const double r = rho;
+  double fromHeight(const Vec3& p, double e, double r) const {
     // Cells touched by the square [x - r, x + r] x [y - r, y + r], clamped to the image (the
     // clamped extension outside has slopes bounded by the edge cells').
     const int i0 = std::clamp(int(std::floor((p.x() - r) / hx_)), 0, nx_ - 2);

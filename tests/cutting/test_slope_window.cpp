@@ -185,24 +185,33 @@ TEST_CASE("deep cut: rho 60 deg, d 1.4 m (wedge about 3.5 m long): 3D force with
 
 namespace {
 /// A plate `width` [m] wide at `rake` [rad], its tip `depth` [m] below flat ground, in a grid
-/// that holds its 2D wedge, and that wedge's force times the width, (h, 0, u) [N]: the
-/// reference of the flat-ground cuts below (solveFeeWithVelocity, moving forward, delta' =
-/// delta).
+/// that holds its 2D wedge, with its cutting model (default soil and keys), and that wedge's
+/// force times the width, (h, 0, u) [N]: the reference of the flat-ground cuts below
+/// (solveFeeWithVelocity, moving forward, delta' = delta). step() moves the plate 1 cm forward
+/// and evaluates the model.
 struct FlatCut {
+  SoilParams soil;
+  CuttingConfig cfg;
   std::unique_ptr<PlateCut> cut;
+  std::unique_ptr<CuttingModel> model;
   Vec3 reference = Vec3::Zero();
+  CuttingResult step() {
+    cut->move(Vec3(0.01, 0, 0), 1);
+    return model->evaluate(*cut->grid, cut->last, cut->input(Vec3(1, 0, 0)));
+  }
 };
-FlatCut flatCut(double rake, double depth, double dx, double width, const SoilParams& soil) {
+std::unique_ptr<FlatCut> flatCut(double rake, double depth, double dx, double width) {
+  auto f = std::make_unique<FlatCut>();
   const WedgeInput in{0.0, rake, depth, 0.0};
-  const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+  const FeeResult ref = solveFeeWithVelocity(f->soil, in, Vec2(1, 0), -1.0);
   const double l = depth * (1.0 / std::tan(rake) + 1.0 / std::tan(ref.beta));
-  FlatCut f;
-  f.cut = std::make_unique<PlateCut>(*makePlaneTerrain(0.0), Vec3(-depth / std::tan(rake) - 1.5, -0.8, -depth - 0.4),
-                                     Vec3(std::max(4.4, l + 1.0), 0.8, 0.45), dx, width,
-                                     depth / std::sin(rake) + 0.8, 0.05);
-  f.cut->place(platePose(rake, Vec3(0, 0, -depth)));
+  f->cut = std::make_unique<PlateCut>(*makePlaneTerrain(0.0), Vec3(-depth / std::tan(rake) - 1.5, -0.8, -depth - 0.4),
+                                      Vec3(std::max(4.4, l + 1.0), 0.8, 0.45), dx, width,
+                                      depth / std::sin(rake) + 0.8, 0.05);
+  f->cut->place(platePose(rake, Vec3(0, 0, -depth)));
+  f->model = std::make_unique<CuttingModel>(f->soil, f->cfg, *f->cut->tool);
   const Vec2 ref2 = width * toolForcePerWidth(ref, in);
-  f.reference = Vec3(ref2.x(), 0.0, ref2.y());
+  f->reference = Vec3(ref2.x(), 0.0, ref2.y());
   return f;
 }
 }  // namespace
@@ -218,19 +227,14 @@ TEST_CASE("a 30 deg blade 0.8 m deep: no slice loses its seeds to a removed vert
     for (double depth : {0.3, 0.8, 1.4, 2.0}) {
       CAPTURE(rake_deg);
       CAPTURE(depth);
-      SoilParams soil;
-      const FlatCut fc = flatCut(deg(rake_deg), depth, kDx, 1.0, soil);
-      PlateCut& cut = *fc.cut;
-      CuttingConfig cfg;
-      CuttingModel model(soil, cfg, *cut.tool);
+      const auto fc = flatCut(deg(rake_deg), depth, kDx, 1.0);
       CuttingResult r;
       for (int n = 0; n < 8; ++n) {
         CAPTURE(n);
-        cut.move(Vec3(0.01, 0, 0), 1);
-        r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+        r = fc->step();
         CHECK(r.slices_active == 10);
       }
-      CHECK((r.force - fc.reference).norm() < 0.03 * fc.reference.norm());
+      CHECK((r.force - fc->reference).norm() < 0.03 * fc->reference.norm());
     }
   }
 }
@@ -251,20 +255,15 @@ TEST_CASE("the submerged width at the tool's sides: every step's 3D force within
     CAPTURE(c.rake_deg);
     CAPTURE(c.depth);
     CAPTURE(c.width);
-    SoilParams soil;
-    const FlatCut fc = flatCut(deg(c.rake_deg), c.depth, c.dx, c.width, soil);
-    PlateCut& cut = *fc.cut;
-    CuttingConfig cfg;
-    CuttingModel model(soil, cfg, *cut.tool);
+    const auto fc = flatCut(deg(c.rake_deg), c.depth, c.dx, c.width);
     double worst = 0.0;
     for (int n = 0; n < 8; ++n) {
       CAPTURE(n);
-      cut.move(Vec3(0.01, 0, 0), 1);
-      const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+      const CuttingResult r = fc->step();
       double width = 0.0;
       for (const SliceRecord& s : r.slices) width += s.active ? s.width : 0.0;
       CHECK(width == doctest::Approx(c.width).epsilon(1e-9));
-      worst = std::max(worst, (r.force - fc.reference).norm() / fc.reference.norm());
+      worst = std::max(worst, (r.force - fc->reference).norm() / fc->reference.norm());
     }
     MESSAGE("width " << c.width << " m, dx " << c.dx << ": worst 3D force error " << 100.0 * worst << " %");
     CHECK(worst < 0.03);

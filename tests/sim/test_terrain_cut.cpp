@@ -16,11 +16,12 @@ using nlohmann::json;
 
 TEST_CASE("terrain cut: flat ground before a pit edge cuts as the plane does (heightmap)") {
   // The tiny plate cut at dx = 0.05 m, 0.3 m deep, towards a pit 1.5 m deep whose edge lies
-  // at x = 2.5 m: the wedge (about 0.7 m ahead of the tip) stays more than 1 m short of it for
-  // the 0.5 s run. The heightmap is 2.5 cm per pixel, so its wall is a slope of 60 across one
-  // pixel. Before the band-limited bound the band's values were divided by up to
-  // sqrt(1 + 60^2) wherever |z - h| exceeded 3.5 pixels, and the 3 m plate of the same
-  // set-up lost every slope sample in 90 of its 185 steps on flat ground (zero force).
+  // at x = 2.5 m: the wedge's front (about 0.56 m ahead of the tip) ends the 0.5 s run at
+  // x = 1.66 m, 0.84 m short of the edge. The heightmap is 2.5 cm per pixel, so its wall is a
+  // slope of 60 across one pixel. Before the band-limited bound the band's values were
+  // divided by up to sqrt(1 + 60^2) wherever |z - h| exceeded 3.5 pixels: this run then had
+  // no active slice in its fourth step, and the 3 m plate of docs/slope_estimation.md's pit
+  // (0.5 m deep) lost every slope sample in 90 of its 185 steps on flat ground.
   const fs::path dir = scratchDir("terrain_cut");
   const int w = 181, h = 81;  // [0, 4.5] x [0, 2] m
   std::string pgm = "P5 " + std::to_string(w) + " " + std::to_string(h) + " 255\n";
@@ -44,8 +45,8 @@ TEST_CASE("terrain cut: flat ground before a pit edge cuts as the plane does (he
     CAPTURE(steps);
     REQUIRE(a.cutting().slices_active > 0);
     CHECK(b.cutting().slices_active == a.cutting().slices_active);
-    // The same grid values give the same numbers; a last-digit difference would come from
-    // the heightmap's bilinear height of 0 (exact here).
+    // The heightmap's flat part is exactly z = 0 (grey 255 maps to 0.0), so the band there is
+    // the plane's, bit for bit; 1e-9 only leaves room for the last digits of the sums.
     CHECK((b.cutting().force - a.cutting().force).norm() <= 1e-9 * a.cutting().force.norm());
   }
   CHECK(steps == 25);
