@@ -53,11 +53,36 @@ inline int setParser(const uint8_t* data, size_t size) {
   return 0;
 }
 
-/// OBJ text -> mesh -> topology and the terrain/tool validity checks.
+/// The bytes in a per-process file in /dev/shm (or /tmp), for loaders that read a file;
+/// removed when the returned guard goes.
+class ScratchFile {
+ public:
+  ScratchFile(const uint8_t* data, size_t size, const char* extension) {
+    static const std::filesystem::path dir = std::filesystem::exists("/dev/shm") ? "/dev/shm" : "/tmp";
+    path_ = (dir / ("terracut_fuzz_" + std::to_string(::getpid()) + extension)).string();
+    std::ofstream out(path_, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
+  }
+  ~ScratchFile() {
+    std::error_code ec;
+    std::filesystem::remove(path_, ec);  // leave nothing behind in /dev/shm
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// OBJ text -> mesh -> topology and the terrain/tool validity checks; and the memory
+/// estimate's count of the same file, which must never be below what the loader read.
 inline int objLoader(const uint8_t* data, size_t size) {
   std::istringstream in(text(data, size));
+  const ScratchFile file(data, size, ".obj");
+  const ObjCounts counts = countObj(file.path());
   try {
     const ObjMesh m = parseObj(in, "fuzz.obj");
+    if (!counts.readable || counts.vertices < double(m.vertices.size()) || counts.triangles < double(m.triangles.size()))
+      __builtin_trap();  // the estimate would undercount this mesh
     const MeshTopology t = analyseMesh(m.vertices, m.triangles);
     Aabb grid;
     grid.extend(Vec3(-1, -1, -1));
@@ -72,19 +97,14 @@ inline int objLoader(const uint8_t* data, size_t size) {
   return 0;
 }
 
-/// Image bytes (PGM P2/P5, or anything stb_image reads) -> heightmap terrain. The loader
-/// reads a file: the bytes go to a per-process file in /dev/shm (or /tmp).
+/// Image bytes (PGM P2/P5, or anything stb_image reads) -> heightmap terrain; an image the
+/// loader takes must have a size in the memory estimate's reading of its header.
 inline int pgmLoader(const uint8_t* data, size_t size) {
-  static const std::string path = [] {
-    const std::filesystem::path dir = std::filesystem::exists("/dev/shm") ? "/dev/shm" : "/tmp";
-    return (dir / ("terracut_fuzz_" + std::to_string(::getpid()) + ".pgm")).string();
-  }();
-  {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
-  }
+  const ScratchFile file(data, size, ".pgm");
+  const double claimed = heightmapHeaderPixels(file.path());
   try {
-    const auto t = makeHeightmapTerrain(path, Vec2(10, 10), 0.0, 1.0);
+    const auto t = makeHeightmapTerrain(file.path(), Vec2(10, 10), 0.0, 1.0);
+    if (!(claimed >= 4.0)) __builtin_trap();  // loaded (at least 2 x 2 pixels) but not estimated
     (void)t->sdf(Vec3(5, 5, 0.5));
     // The grid fill's band-limited column (its slope square, or the pyramid's blocks).
     const double z[3] = {-0.5, 0.5, 1.5};
@@ -93,8 +113,6 @@ inline int pgmLoader(const uint8_t* data, size_t size) {
     t->sdfColumnBand(0.01, 9.99, z, 3, 2.0, f);
   } catch (const Error&) {
   }
-  std::error_code ec;
-  std::filesystem::remove(path, ec);  // leave nothing behind in /dev/shm
   return 0;
 }
 

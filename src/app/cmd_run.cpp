@@ -109,7 +109,8 @@ int runScene(const RunArgs& a) {
   if (mem.total() > budget) {
     throw Error(a.scene_path + ": the run needs an estimated " + formatBytes(mem.total()) + ", more than --max-memory " +
                 formatBytes(budget) + (a.max_memory.empty() ? " (half the physical memory)" : "") + ":\n" +
-                mem.table() + "  (coarsen grid.dx, shrink grid.min/max, raise dt, or give a larger --max-memory)");
+                mem.table() + "  (coarsen grid.dx, shrink grid.min/max, raise dt, use a smaller heightmap image or mesh, or give a larger "
+                "--max-memory)");
   }
 
   // The output folder before the first step: a bad --out fails now, not after the run.

@@ -92,6 +92,65 @@ ObjMesh parseObj(std::istream& in, const std::string& name) {
   return mesh;
 }
 
+ObjCounts countObj(const std::string& path) {
+  ObjCounts c;
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return c;
+  c.readable = true;
+  // Byte by byte (a hostile file may be one line of a gigabyte): the words of each record, a
+  // record running on over a line that ends in a backslash (parseObj's continuation).
+  enum class Kind { Unknown, Vertex, Face, Other };
+  Kind kind = Kind::Unknown;  // set by the record's first word
+  double words = 0.0;         // words in the current record
+  size_t word_length = 0;     // bytes of the current word (0: between words)
+  char first = 0;             // first byte of the record's first word
+  char last = 0;              // the line's last byte other than '\r' so far
+  bool comment = false;       // after a '#' on this line
+  auto endWord = [&] {
+    if (word_length > 0 && words == 1.0)
+      kind = word_length == 1 && first == 'v' ? Kind::Vertex : word_length == 1 && first == 'f' ? Kind::Face : Kind::Other;
+    word_length = 0;
+  };
+  auto endRecord = [&] {
+    if (kind == Kind::Vertex) c.vertices += 1.0;
+    if (kind == Kind::Face && words > 3.0) c.triangles += words - 3.0;  // (words - 1) corners, fan-triangulated
+    kind = Kind::Unknown;
+    words = 0.0;
+  };
+  std::vector<char> buf(size_t(1) << 16);
+  while (f.read(buf.data(), std::streamsize(buf.size())) || f.gcount() > 0) {
+    const size_t n = size_t(f.gcount());
+    for (size_t i = 0; i < n; ++i) {
+      const char ch = buf[i];
+      if (ch == '\n') {
+        endWord();
+        // parseObj joins the next line when this one ends in a backslash (before its '\r's
+        // are dropped, and before a '#' cuts the record short).
+        if (last != '\\') endRecord();
+        last = 0;
+        comment = false;
+        continue;
+      }
+      if (ch != '\r') last = ch;
+      if (comment) continue;
+      if (ch == '#') {  // the rest of the record is a comment (parseObj drops it)
+        endWord();
+        comment = true;
+      } else if (ch == ' ' || ch == '\t' || ch == '\r' || ch == '\v' || ch == '\f' || ch == '\\') {
+        // What tokens() splits on; a backslash too (it ends a continued line; inside a word,
+        // counting it as a separator counts more, never less).
+        endWord();
+      } else if (word_length++ == 0) {
+        words += 1.0;
+        if (words == 1.0) first = ch;
+      }
+    }
+  }
+  endWord();
+  endRecord();
+  return c;
+}
+
 ObjMesh loadObj(const std::string& path) {
   std::ifstream f(path);
   if (!f) throw Error(path + ": cannot open OBJ file");

@@ -25,6 +25,18 @@ struct ObjMesh {
 /// cannot be opened or holds no triangle.
 ObjMesh loadObj(const std::string& path);
 
+/// What an OBJ file holds, counted in one streaming pass without storing it: for the memory
+/// estimate before the mesh is loaded (sim/memory_estimate.h): every `v` record, and for
+/// every `f` record its corners minus 2 triangles. For what parseObj reads the counts are
+/// its own; where they could differ (a backslash inside a word, a comment ending in a
+/// backslash) they count more, never less.
+struct ObjCounts {
+  double vertices = 0.0;
+  double triangles = 0.0;
+  bool readable = false;  ///< the file could be opened
+};
+ObjCounts countObj(const std::string& path);
+
 /// Same, from a stream; `name` is used in error messages in place of the file name.
 ObjMesh parseObj(std::istream& in, const std::string& name);
 

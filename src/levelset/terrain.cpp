@@ -117,6 +117,9 @@ class SineTerrain final : public Terrain {
 
 // ---- heightmap images ----------------------------------------------------------------
 
+constexpr double kMaxHeightmapPixels = 4.0e8;   ///< the loader refuses larger images
+constexpr double kMaxPngPixelsPerByte = 1100.0;  ///< zlib compresses at most ~1032:1
+
 struct GreyImage {
   int width = 0, height = 0;
   std::vector<double> value;  ///< grey level / max level in [0, 1], row 0 = top of the image
@@ -150,7 +153,7 @@ GreyImage readPgm(const std::string& path, const std::string& bytes) {
   img.height = int(next_int("height"));
   const long maxval = next_int("maxval");
   if (maxval < 1 || maxval > 65535) throw Error(path + ": PGM maxval must be in [1, 65535]");
-  if (img.width < 1 || img.height < 1 || double(img.width) * img.height > 4.0e8)
+  if (img.width < 1 || img.height < 1 || double(img.width) * img.height > kMaxHeightmapPixels)
     throw Error(path + ": PGM size out of range");
   const size_t n = size_t(img.width) * img.height;
   // Check the claimed size against the bytes present before allocating: a 20000 x 20000
@@ -207,7 +210,7 @@ GreyImage readGreyImage(const std::string& path) {
   // The decoder allocates what the header claims: bound it by the file's length (zlib
   // compresses at most ~1032:1) and by the PGM limit before decoding.
   if (stbi_info_from_memory(buf, len, &w, &h, &channels) &&
-      (double(w) * h > 4.0e8 || double(w) * h > 1100.0 * double(bytes.size()))) {
+      (double(w) * h > kMaxHeightmapPixels || double(w) * h > kMaxPngPixelsPerByte * double(bytes.size()))) {
     throw Error(path + ": image header claims " + std::to_string(w) + " x " + std::to_string(h) +
                 " pixels, more than the file's " + std::to_string(bytes.size()) + " bytes can hold");
   }
@@ -405,6 +408,51 @@ std::unique_ptr<Terrain> makeDomeTerrain(double height, const Vec2& center, doub
   if (!(dome_height > 0.0) || !std::isfinite(dome_height))
     throw Error("dome terrain: dome_height must be positive");
   return std::make_unique<DomeTerrain>(height, center, radius, dome_height);
+}
+
+double heightmapHeaderPixels(const std::string& path) {
+  // A PNG's size is in its first chunk (IHDR, bytes 16-23); a PGM's header is read byte by
+  // byte up to its height, however long its comments. A claim the loader refuses before it
+  // allocates (more pixels than the file can hold, or than it takes at all) is 0 here, so
+  // that the loader's own message names what is wrong with the file.
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) return 0.0;
+  const double file_bytes = double(f.tellg());
+  f.seekg(0);
+  auto claim = [&](double pixels, double per_byte) {
+    return pixels <= kMaxHeightmapPixels && pixels <= per_byte * file_bytes ? pixels : 0.0;
+  };
+  char magic[2] = {0, 0};
+  f.read(magic, 2);
+  if (f.gcount() == 2 && magic[0] == 'P' && (magic[1] == '2' || magic[1] == '5')) {
+    double n[2] = {0.0, 0.0};  // width, height
+    int ch = f.get();
+    for (double& x : n) {
+      for (;;) {  // blanks and '#' comments, as readPgm skips them
+        while (ch != EOF && std::isspace(ch)) ch = f.get();
+        if (ch != '#') break;
+        while (ch != EOF && ch != '\n') ch = f.get();
+      }
+      int digits = 0;  // leading zeros included, as readPgm reads them
+      for (; ch != EOF && std::isdigit(ch); ++digits, ch = f.get()) {
+        x = 10.0 * x + double(ch - '0');
+        if (x > 1e9) return 0.0;  // readPgm: "too large"
+      }
+      if (digits == 0) return 0.0;
+    }
+    return claim(n[0] * n[1], 1.0);  // a sample takes at least a byte, binary or ASCII
+  }
+  std::string head(64, '\0');
+  f.seekg(0);
+  f.read(head.data(), std::streamsize(head.size()));
+  head.resize(size_t(f.gcount()));
+  // Only PNG goes to stb (as in readGreyImage): its other decoders are not trusted.
+  static const char kPngSignature[] = "\x89PNG\r\n\x1a\n";
+  if (head.size() < 8 || head.compare(0, 8, kPngSignature, 8) != 0) return 0.0;
+  int w = 0, h = 0, channels = 0;
+  if (!stbi_info_from_memory(reinterpret_cast<const stbi_uc*>(head.data()), int(head.size()), &w, &h, &channels))
+    return 0.0;
+  return claim(double(w) * double(h), kMaxPngPixelsPerByte);
 }
 
 std::unique_ptr<Terrain> makeHeightmapTerrain(const std::string& path, const Vec2& size,

@@ -47,6 +47,12 @@ std::unique_ptr<Terrain> makeDomeTerrain(double height, const Vec2& center, doub
 /// [0, size.x] x [0, size.y] in world x, y, bilinear between pixels.
 std::unique_ptr<Terrain> makeHeightmapTerrain(const std::string& path, const Vec2& size,
                                               double z0, double z1);
+/// The pixel count a heightmap image's header claims (PGM P2/P5 or PNG), from its header only,
+/// without decoding: for the memory estimate before the image is loaded. 0 when
+/// the file cannot be read, its header is not recognised, or the loader would refuse the
+/// claim before allocating (more than 4e8 pixels, or more than the file's bytes can hold: a
+/// byte per PGM sample, 1100 pixels per PNG byte); the loader then reports why.
+double heightmapHeaderPixels(const std::string& path);
 /// Soil inside (below) a triangle mesh, OBJ, signed distance by angle-weighted pseudonormals
 /// (Baerentzen & Aanaes 2002). An open terrain sheet is treated as the boundary of the soil
 /// below it.

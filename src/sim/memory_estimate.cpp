@@ -8,6 +8,8 @@
 
 #include "core/error.h"
 #include "levelset/sparse_grid.h"
+#include "levelset/obj_loader.h"
+#include "levelset/terrain.h"
 
 namespace terracut {
 
@@ -24,6 +26,13 @@ std::string MemoryEstimate::table() const {
   for (const MemoryTerm& m : sorted) out += "  " + m.what + " (" + m.keys + "): " + formatBytes(m.bytes) + "\n";
   return out;
 }
+
+namespace {
+std::string fileName(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+}  // namespace
 
 MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
   MemoryEstimate e;
@@ -42,6 +51,34 @@ MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
   // Plus the change log's fixed storage (SparseGrid::kChangeLogCapacity block ids).
   const double log_bytes = double(SparseGrid::kChangeLogCapacity) * sizeof(int32_t);
   e.terms.push_back({"grid", "grid.dx, grid.min, grid.max", blocks * 9.0 + dense * block_bytes * 1.5 + log_bytes});
+  // Terrain and tool assets: their own sizes, read from the files' headers or counted in one
+  // pass, not the grid's, set their memory. Peak resident memory measured with
+  // /usr/bin/time on flat_cut (0.02 s), against the plane terrain's 59 MB:
+  // - a heightmap: 36.6 B per pixel for PNGs of 6000 x 6000 and 20000 x 20000 black pixels
+  //   (1.37 and 14.6 GB; the second a 389 kB file): the decoded grey levels (8 B, freed
+  //   after loading), the heights (8 B), the slope maxima per cell (16 B) and their pyramid
+  //   (16 / 3 B);
+  // - an OBJ mesh: 384 B per triangle (a terrain sheet of 490,000 vertices and 976,000
+  //   triangles, 35 MB: 453 MB) and 39 B per vertex (the same vertices under 2 triangles:
+  //   78 MB): the triangles, the signed distance's pseudonormals and tree, and the validity
+  //   check's edge tables.
+  constexpr double kHeightmapBytesPerPixel = 40.0, kMeshBytesPerTriangle = 400.0, kMeshBytesPerVertex = 40.0;
+  if (s.terrain.type == TerrainType::Heightmap) {
+    const double pixels = heightmapHeaderPixels(s.terrain.path);
+    if (pixels > 0.0) {
+      e.terms.push_back({"terrain heightmap " + fileName(s.terrain.path), "terrain.path",
+                         pixels * kHeightmapBytesPerPixel});
+    }
+  }
+  auto mesh = [&](const std::string& what, const std::string& key, const std::string& path) {
+    const ObjCounts c = countObj(path);
+    if (c.readable) {
+      e.terms.push_back({what + " " + fileName(path), key,
+                         c.triangles * kMeshBytesPerTriangle + c.vertices * kMeshBytesPerVertex});
+    }
+  };
+  if (s.terrain.type == TerrainType::Mesh) mesh("terrain mesh", "terrain.path", s.terrain.path);
+  if (const MeshShape* m = s.tool.shape.mesh()) mesh("tool mesh", "tool.shape.path", m->path);
   if (s.particles.enabled) {
     // btRigidBody, its motion state and broadphase proxy, the sphere shape: ~1.5 kB.
     e.terms.push_back({"particles", "particles.max_count", double(s.particles.max_count) * 1.5e3});

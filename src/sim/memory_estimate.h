@@ -26,8 +26,8 @@ struct MemoryEstimate {
 /// Upper-end estimate of the peak resident memory of `terracut run` for this scene [B]:
 /// grid block tables and the dense blocks of one surface layer (two blocks per column, times
 /// 2 for carving and meshing), Bullet bodies of particles.max_count particles, the timing rows
-/// kept in memory (kTimingBytesPerStep per step; forces.json is streamed), the renderer's buffers. Heightmaps are bounded by their loader (sizes
-/// checked against the file's length).
+/// kept in memory (kTimingBytesPerStep per step; forces.json is streamed), the renderer's buffers, and the terrain's and tool's assets (a heightmap's pixels
+/// from its header, an OBJ's vertices and triangles counted in one pass).
 MemoryEstimate estimateMemory(const Scene& scene, bool log_slices, bool render);
 
 /// Bytes per step kept in memory [B]: the step's timing row (a double per phase, about a dozen

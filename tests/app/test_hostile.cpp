@@ -3,6 +3,7 @@
 // and, outside sanitizer builds, under a 1 GB address-space limit (ulimit -v), and never
 // leaves a half-written output folder.
 #include <doctest/doctest.h>
+#include <stb_image_write.h>
 
 #include <csignal>
 #include <thread>
@@ -182,6 +183,42 @@ TEST_CASE("hostile assets: a PGM that claims 20000 x 20000, a terrain box withou
     for (const char* k : {"width", "length", "thickness"}) doc["tool"]["shape"].erase(k);
     writeText(s, doc.dump());
     expectRefused(runLimited("run " + q(s) + out, dir), {"inverted.obj", "inside out"}, dir);
+  }
+  removeScratch(dir);
+}
+
+TEST_CASE("hostile assets: a heightmap or mesh too large for --max-memory is refused before it is loaded") {
+  // Until the estimate counted the terrain's and the tool's assets, a 389 kB PNG of 20000 x
+  // 20000 black pixels (within the loader's bound of 1100 pixels per file byte) took 14.6 GB
+  // and 53 s to load (docs/hostile_input.md). Smaller here: the same path, a smaller budget.
+  const fs::path dir = scratchDir("hostile_asset_memory");
+  const std::string out = " --out " + q(dir / "out") + " --quiet --max-memory 200M";
+  {  // 3000 x 3000 pixels: 9e6 x 40 B = 360 MB
+    const int n = 3000;
+    std::vector<unsigned char> px(size_t(n) * n, 0);
+    REQUIRE(stbi_write_png((dir / "flat.png").c_str(), n, n, 1, px.data(), n) != 0);
+    MESSAGE("flat.png: " << fs::file_size(dir / "flat.png") << " bytes");
+    json t = {{"terrain", {{"type", "heightmap"}, {"path", "flat.png"}, {"size", {10, 10}}, {"height_range", {-0.5, 0.0}}}}};
+    const fs::path s = sceneWith(dir, "png.json", t);
+    json doc = readJson(s);
+    doc["terrain"].erase("height");
+    writeText(s, doc.dump());
+    expectRefused(runLimited("run " + q(s) + out, dir), {"terrain heightmap flat.png (terrain.path): 360 MB", "--max-memory"}, dir);
+    // Within the budget it runs.
+    const CommandResult ok = runLimited("run " + q(s) + " --out " + q(dir / "out") + " --quiet --max-memory 2G", dir);
+    CHECK_MESSAGE(ok.code == 0, ok.err);
+    fs::remove_all(dir / "out");
+  }
+  {  // one face of 1e6 corners on one line (2 MB): 1e6 triangles, 400 MB
+    std::string fan = "v -9 -9 -1\nv 9 -9 -1\nv 0 9 -1\nf";
+    for (int i = 0; i < 500000; ++i) fan += " 1 2";
+    writeText(dir / "fan.obj", fan + " 3\n");
+    json t = {{"terrain", {{"type", "mesh"}, {"path", "fan.obj"}}}};
+    const fs::path s = sceneWith(dir, "fan.json", t);
+    json doc = readJson(s);
+    doc["terrain"].erase("height");
+    writeText(s, doc.dump());
+    expectRefused(runLimited("run " + q(s) + out, dir), {"terrain mesh fan.obj (terrain.path)", "--max-memory"}, dir);
   }
   removeScratch(dir);
 }

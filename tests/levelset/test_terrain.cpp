@@ -10,8 +10,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
 
 #include "core/error.h"
+#include "levelset/obj_loader.h"
 #include "levelset/terrain.h"
 
 using namespace terracut;
@@ -426,4 +429,91 @@ TEST_CASE("terrain: OBJ sheet equals the plane it samples") {
   MESSAGE("OBJ sheet vs plane: max error " << max_err / 0.05 << " dx");
   CHECK(max_err < 1e-6 * 0.05);  // decimal text coordinates: ~1e-7 m
   CHECK_THROWS_AS(makeMeshTerrain("/nonexistent/t.obj"), Error);
+}
+
+TEST_CASE("terrain: heightmapHeaderPixels reads the size from the header only") {
+  // A PGM header with comments between its numbers: its claim, once the file holds a byte
+  // per sample (what the memory estimate must see before the loader allocates).
+  const std::string header = "P5\n# made by hand\n300 # width\n# height next\n 200\n255\n";
+  writeFile(tempPath("claim.pgm"), header + std::string(300 * 200, 'a'));
+  CHECK(heightmapHeaderPixels(tempPath("claim.pgm")) == 6.0e4);
+  // Claims the loader refuses before allocating are 0 (its message then names the fault):
+  // data missing, more than 4e8 pixels, a PNG claiming more than 1100 pixels per byte.
+  writeFile(tempPath("claim.pgm"), header + std::string(300 * 199, 'a'));
+  CHECK(heightmapHeaderPixels(tempPath("claim.pgm")) == 0.0);
+  writeFile(tempPath("claim.pgm"), "P5\n20000 20000\n255\n");
+  CHECK(heightmapHeaderPixels(tempPath("claim.pgm")) == 0.0);
+  writeFile(tempPath("ascii.pgm"), "P2 3 4 3\n0 0 0 1 1 1 2 2 2 3 3 3\n");
+  CHECK(heightmapHeaderPixels(tempPath("ascii.pgm")) == 12.0);
+  // A comment of 100 kB before the height (the loader takes it).
+  const std::string long_comment = "P2 3 #" + std::string(100000, 'c') + "\n4 3\n0 0 0 1 1 1 2 2 2 3 3 3\n";
+  writeFile(tempPath("ascii.pgm"), long_comment);
+  CHECK(heightmapHeaderPixels(tempPath("ascii.pgm")) == 12.0);
+  CHECK_NOTHROW(makeHeightmapTerrain(tempPath("ascii.pgm"), Vec2(1, 1), 0, 1));
+  // Leading zeros, however many (a fuzzer's find: a 12-digit cap read 0 x 0).
+  writeFile(tempPath("ascii.pgm"), "P2 " + std::string(40, '0') + "3 4 3\n0 0 0 1 1 1 2 2 2 3 3 3\n");
+  CHECK(heightmapHeaderPixels(tempPath("ascii.pgm")) == 12.0);
+  CHECK_NOTHROW(makeHeightmapTerrain(tempPath("ascii.pgm"), Vec2(1, 1), 0, 1));
+  // A PNG: the IHDR's size, as the decoder reads it.
+  const int W = 300, H = 200;
+  std::vector<unsigned char> px(size_t(W) * H, 7);
+  const std::string png = tempPath("size.png");
+  REQUIRE(stbi_write_png(png.c_str(), W, H, 1, px.data(), W) != 0);
+  CHECK(heightmapHeaderPixels(png) == double(W) * H);
+  {  // The same file claiming 20000 x 20000 (IHDR width and height, big-endian at bytes 16, 20).
+    std::ifstream in(png, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    REQUIRE(bytes.size() > 24);
+    REQUIRE(bytes.size() * 1100 < 20000.0 * 20000.0);
+    for (int at : {16, 20}) {
+      const uint32_t v = 20000;
+      for (int b = 0; b < 4; ++b) bytes[size_t(at + b)] = char((v >> (24 - 8 * b)) & 255);
+    }
+    writeFile(tempPath("claim.png"), bytes);
+    CHECK(heightmapHeaderPixels(tempPath("claim.png")) == 0.0);
+  }
+  // Not an image, no size, no file: 0 (the loader says why).
+  writeFile(tempPath("junk2.png"), "not an image");
+  CHECK(heightmapHeaderPixels(tempPath("junk2.png")) == 0.0);
+  writeFile(tempPath("nosize.pgm"), "P5\n# only a comment\n");
+  CHECK(heightmapHeaderPixels(tempPath("nosize.pgm")) == 0.0);
+  CHECK(heightmapHeaderPixels("/nonexistent/h.png") == 0.0);
+}
+
+TEST_CASE("obj: countObj counts the vertices and triangles parseObj reads") {
+  // Records parseObj reads: vertices with colours, a quad and a pentagon (fan-triangulated),
+  // corners with texture and normal indices, a face continued over a backslash, CRLF line
+  // ends, comments and records it ignores (vt, vn, g, usemtl, l).
+  const std::string text =
+      "# header\r\nv 0 0 0\r\nv 1 0 0 0.5 0.5 0.5\nv 1 1 0\nv 0 1 0\nv 0.5 1.5 0\n"
+      "vt 0 0\nvn 0 0 1\ng part\nusemtl grey\nl 1 2\n"
+      "f 1 2 3 4\n"
+      "f 1/1/1 2/1/1 3//1 5/1 4\n"
+      "f 1 2 \\\n 3\n"
+      "fo 1 2 3\n"
+      "  f\t2 3 4\n"
+      "\vv 0 0\f1\n"  // every blank of isspace() separates words (a fuzzer's find)
+      "g a\\# not continued: the line ends in 'b' (a fuzzer's find) b\n"
+      "v 2 2 2\n";
+  const std::string path = tempPath("count.obj");
+  writeFile(path, text);
+  std::istringstream in(text);
+  const ObjMesh mesh = parseObj(in, "count.obj");
+  const ObjCounts c = countObj(path);
+  CHECK(c.readable);
+  CHECK(c.vertices == double(mesh.vertices.size()));    // 7
+  CHECK(c.triangles == double(mesh.triangles.size()));  // 2 + 3 + 1 + 1
+  CHECK(mesh.triangles.size() == 7);
+  // A comment after a face's corners is not counted; a backslash inside a word (which
+  // parseObj refuses) counts as a separator: more, never less.
+  writeFile(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 # one triangle, 4 5 6\n");
+  CHECK(countObj(path).triangles == 1.0);
+  writeFile(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\\3 3\n");
+  CHECK(countObj(path).triangles == 2.0);
+  // One line of 200,000 corners (a hostile fan): counted without reading the line whole.
+  std::string fan = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf";
+  for (int i = 0; i < 100000; ++i) fan += " 1 2";
+  writeFile(path, fan);
+  CHECK(countObj(path).triangles == 199998.0);
+  CHECK_FALSE(countObj("/nonexistent/t.obj").readable);
 }
