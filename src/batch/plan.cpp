@@ -1,6 +1,9 @@
 #include "batch/plan.h"
 
+#include <algorithm>
+#include <cstdio>
 #include <set>
+#include <unordered_set>
 
 #include "batch/manifest.h"
 #include "batch/run_id.h"
@@ -73,7 +76,11 @@ void parseHeader(const json& doc, const fs::path& path, Plan& p) {
     p.set = doc["set"];
   }
   if (doc.contains("repeats")) {
-    if (!doc["repeats"].is_number_integer() || doc["repeats"].get<int>() < 1) bad(path, "repeats", "must be an integer >= 1");
+    // Compared as a double: get<int>() of a larger integer would wrap.
+    if (!doc["repeats"].is_number_integer() || !(doc["repeats"].get<double>() >= 1.0) ||
+        doc["repeats"].get<double>() > kMaxPlanRuns) {
+      bad(path, "repeats", "must be an integer in [1, " + std::to_string(int(kMaxPlanRuns)) + "]");
+    }
     p.repeats = doc["repeats"].get<int>();
   }
   if (doc.contains("render")) {
@@ -143,7 +150,29 @@ void parseStudyKeys(const json& doc, const fs::path& path, Plan& p) {
 
 /// Expand: every combination of `product`, then every entry of `runs` (not yet merged with `set`);
 /// one empty combination when there are neither.
-std::vector<json> expandCombos(const json& doc, const fs::path& path) {
+std::vector<json> expandCombos(const json& doc, const fs::path& path, int repeats) {
+  // The run count before anything is expanded: the product's axes' sizes multiplied, plus
+  // the listed runs (at least the one run of `set` alone), times the repeats.
+  double product = 0.0;
+  std::string sizes;
+  if (doc.contains("product") && doc["product"].is_object()) {
+    product = 1.0;
+    for (auto it = doc["product"].begin(); it != doc["product"].end(); ++it) {
+      if (!it.value().is_array()) continue;  // refused below, naming the axis
+      product *= double(it.value().size());
+      sizes += (sizes.empty() ? "" : " x ") + std::to_string(it.value().size());
+    }
+  }
+  const double listed = doc.contains("runs") && doc["runs"].is_array() ? double(doc["runs"].size()) : 0.0;
+  const double total = std::max(1.0, product + listed) * double(repeats);
+  if (total > kMaxPlanRuns) {
+    char n[32];
+    std::snprintf(n, sizeof n, "%.0f", total);
+    bad(path, product >= listed ? "product" : "runs",
+        "the plan expands to " + std::string(n) + " runs (product " + (sizes.empty() ? "none" : sizes) + ", " +
+            std::to_string(long(listed)) + " listed runs, repeats " + std::to_string(repeats) + "), more than " +
+            std::to_string(long(kMaxPlanRuns)) + ": split it into several plans");
+  }
   std::vector<json> combos;
   if (doc.contains("product")) {
     const json& prod = doc["product"];
@@ -177,7 +206,8 @@ std::vector<json> expandCombos(const json& doc, const fs::path& path) {
 
 /// Append combination `c` over `set`, `repeats` times (a reference-only run once, and not at all
 /// when it already is one of the runs).
-void addRun(Plan& p, const fs::path& path, const json& c, bool reference_only) {
+/// `ids`: those of p.runs (a set: the check for two runs with the same overrides is linear).
+void addRun(Plan& p, const fs::path& path, const json& c, bool reference_only, std::unordered_set<std::string>& ids) {
   json o = p.set;
   for (auto it = c.begin(); it != c.end(); ++it) o[it.key()] = it.value();
   for (int r = 0; r < p.repeats; ++r) {
@@ -186,9 +216,7 @@ void addRun(Plan& p, const fs::path& path, const json& c, bool reference_only) {
     s.repeat = r;
     s.id = runId(o, r, p.repeats);
     s.reference_only = reference_only;
-    bool dup = false;
-    for (const auto& e : p.runs) dup |= e.id == s.id;
-    if (dup) {
+    if (!ids.insert(s.id).second) {
       if (reference_only) return;  // the reference is already one of the runs
       bad(path, "runs", "two runs with the same overrides " + o.dump());
     }
@@ -239,8 +267,9 @@ Plan parsePlan(const json& doc, const fs::path& path_in, bool validate_scenes) {
   parseHeader(doc, path, p);
   if (doc.contains("slurm")) parseSlurm(doc["slurm"], path, p.slurm);
   parseStudyKeys(doc, path, p);
-  for (const auto& c : expandCombos(doc, path)) addRun(p, path, c, false);
-  if (p.reference.is_object() && p.reference.contains("run")) addRun(p, path, p.reference["run"], true);
+  std::unordered_set<std::string> ids;
+  for (const auto& c : expandCombos(doc, path, p.repeats)) addRun(p, path, c, false, ids);
+  if (p.reference.is_object() && p.reference.contains("run")) addRun(p, path, p.reference["run"], true, ids);
   if (validate_scenes) validateScenes(p, path);
   return p;
 }

@@ -40,6 +40,11 @@ struct RunSpec {
   bool reference_only = false;    ///< added by a study's {"reference": {"run": ...}}
 };
 
+/// Most runs a plan may expand to (product x runs, times repeats, plus a study's reference):
+/// a typo in an axis (a range written out to millions of values) is refused at once instead
+/// of validating millions of scenes (docs/batch.md, "Plans").
+inline constexpr double kMaxPlanRuns = 100000;
+
 struct Plan {
   std::filesystem::path path;     ///< the plan file (absolute)
   nlohmann::json document;        ///< the plan as read

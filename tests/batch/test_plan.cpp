@@ -98,6 +98,43 @@ TEST_CASE("plan: a malformed plan is refused whole, naming the key") {
   CHECK(errorOf(d, R"({"scene": "scene.json", "runs": [{"soil.c": 1}, {"soil.c": 1}]})").find("same overrides") != std::string::npos);
 }
 
+TEST_CASE("plan: more than kMaxPlanRuns runs is refused before anything is expanded") {
+  // Five axes of 20 values: 3.2 million runs, which the plan used to expand, check pairwise for
+  // duplicates and validate one by one (still going after 60 s).
+  PlanDir d;
+  json axes = json::object();
+  for (const char* k : {"soil.phi_deg", "soil.delta_deg", "soil.c", "soil.ca", "soil.gamma"}) {
+    json v = json::array();
+    for (int i = 0; i < 20; ++i) v.push_back(10 + i);
+    axes[k] = v;
+  }
+  const std::string big = json({{"scene", "scene.json"}, {"product", axes}}).dump();
+  const std::string e = errorOf(d, big);
+  CHECK(e.find("plan.product") != std::string::npos);
+  CHECK(e.find("3200000 runs") != std::string::npos);
+  CHECK(e.find("20 x 20 x 20 x 20 x 20") != std::string::npos);
+  // Listed runs times repeats: 100 x 2000.
+  json runs = json::array();
+  for (int i = 0; i < 100; ++i) runs.push_back({{"soil.c", i}});
+  CHECK(errorOf(d, json({{"scene", "scene.json"}, {"runs", runs}, {"repeats", 2000}}).dump()).find("plan.runs") !=
+        std::string::npos);
+  // repeats beyond the cap, and beyond an int (get<int>() wrapped 2^32 + 1 to 1).
+  CHECK(errorOf(d, R"({"scene": "scene.json", "repeats": 100001})").find("plan.repeats") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "repeats": 4294967297})").find("plan.repeats") != std::string::npos);
+  // At the cap's side: 10 x 10 x 10 runs x 100 repeats is 100,000, expanded (scenes not loaded).
+  json small = json::object();
+  for (const char* k : {"soil.phi_deg", "soil.delta_deg", "soil.c"}) {
+    json v = json::array();
+    for (int i = 0; i < 10; ++i) v.push_back(10 + i);
+    small[k] = v;
+  }
+  const Plan p = d.parse(json({{"scene", "scene.json"}, {"product", small}, {"repeats", 100}}).dump(), false);
+  CHECK(p.runs.size() == 100000);
+  std::set<std::string> ids;
+  for (const RunSpec& r : p.runs) ids.insert(r.id);
+  CHECK(ids.size() == 100000);
+}
+
 TEST_CASE("plan: an analytic reference that does not apply to one run refuses the plan before it runs") {
   PlanDir d;
   // The tiny scene is a plate in a straight cut on flat ground: the reference applies.
