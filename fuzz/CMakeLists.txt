@@ -17,7 +17,8 @@ add_library(terracut_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/src/levelset/terrain.cpp
   ${PROJECT_SOURCE_DIR}/src/levelset/mesh_sdf.cpp
   ${PROJECT_SOURCE_DIR}/src/levelset/mesh_validity.cpp
-  ${PROJECT_SOURCE_DIR}/src/levelset/sparse_grid.cpp)
+  ${PROJECT_SOURCE_DIR}/src/levelset/sparse_grid.cpp
+  ${PROJECT_SOURCE_DIR}/src/render/image.cpp)
 target_include_directories(terracut_fuzz_loaders PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(terracut_fuzz_loaders PRIVATE ${TERRACUT_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
 target_link_libraries(terracut_fuzz_loaders PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::STB)

@@ -19,6 +19,7 @@
 #include "levelset/mesh_validity.h"
 #include "levelset/obj_loader.h"
 #include "levelset/terrain.h"
+#include "render/image.h"
 #include "scene/scene.h"
 
 namespace terracut::fuzz {
@@ -98,9 +99,15 @@ inline int objLoader(const uint8_t* data, size_t size) {
 }
 
 /// Image bytes (PGM P2/P5, or anything stb_image reads) -> heightmap terrain; an image the
-/// loader takes must have a size in the memory estimate's reading of its header.
+/// loader takes must have a size in the memory estimate's reading of its header. The same
+/// bytes go to readPng (terracut compare, the render reference checks).
 inline int pgmLoader(const uint8_t* data, size_t size) {
   const ScratchFile file(data, size, ".pgm");
+  try {
+    const Image img = readPng(file.path());
+    if (img.rgb.size() != size_t(img.width) * size_t(img.height) * 3) __builtin_trap();
+  } catch (const Error&) {
+  }
   const double claimed = heightmapHeaderPixels(file.path());
   try {
     const auto t = makeHeightmapTerrain(file.path(), Vec2(10, 10), 0.0, 1.0);

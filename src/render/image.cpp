@@ -4,7 +4,9 @@
 #include <stb_image_write.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <system_error>
 
 #include "core/error.h"
@@ -24,9 +26,34 @@ Image::Image(int w, int h, uint8_t r, uint8_t g, uint8_t b) : width(w), height(h
 }
 
 Image readPng(const std::string& path) {
+  // The file whole (bounded), so that the checks below and the decoder read the same bytes.
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) throw Error("cannot read image '" + path + "': cannot open the file");
+  const std::streamoff size = f.tellg();
+  if (size > (std::streamoff(1) << 30)) throw Error("cannot read image '" + path + "': larger than 1 GiB");
+  f.seekg(0);
+  std::string bytes(size_t(std::max<std::streamoff>(size, 0)), '\0');
+  f.read(bytes.data(), std::streamsize(bytes.size()));
+  // PNG only: the system stb_image's other decoders are not trusted (its 16-bit PPM reader
+  // overflows its buffer: fuzz/regressions/pgm_loader/ppm16_overflow, which `compare` read
+  // too until 2026-12-24).
+  static const char kPngSignature[] = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() < 8 || bytes.compare(0, 8, kPngSignature, 8) != 0)
+    throw Error("cannot read image '" + path + "': not a PNG file");
+  const auto* buf = reinterpret_cast<const stbi_uc*>(bytes.data());
+  const int len = int(bytes.size());
   int w = 0, h = 0, comp = 0;
+  // The decoder allocates what the header claims: at most kMaxImagePixels, and no more than
+  // zlib's ratio (about 1032:1) lets the file hold.
+  if (stbi_info_from_memory(buf, len, &w, &h, &comp) &&
+      (double(w) * h > kMaxImagePixels || double(w) * h > 1100.0 * double(bytes.size()))) {
+    throw Error("cannot read image '" + path + "': its header claims " + std::to_string(w) + " x " + std::to_string(h) +
+                " pixels, more than " +
+                (double(w) * h > kMaxImagePixels ? std::string("the 4 x 4096 x 4096 this reader takes")
+                                                 : "its " + std::to_string(bytes.size()) + " bytes can hold"));
+  }
   // Asking for 3 channels makes stb convert grey / grey+alpha / RGBA to RGB for us.
-  unsigned char* data = stbi_load(path.c_str(), &w, &h, &comp, 3);
+  unsigned char* data = stbi_load_from_memory(buf, len, &w, &h, &comp, 3);
   if (!data) {
     const char* why = stbi_failure_reason();
     // stb gives no reason (an empty one) for some corrupt files, a truncated PNG among them.

@@ -29,8 +29,14 @@ struct Image {
   }
 };
 
+/// Most pixels readPng decodes: 4x the largest frame (render.width, render.height <= 4096),
+/// 64 MB as RGB.
+inline constexpr double kMaxImagePixels = 4.0 * 4096.0 * 4096.0;
+
 /// Read a PNG (grey, grey+alpha, RGB or RGBA; alpha is dropped). Throws Error naming the
-/// path and stb's reason when the file is missing or not a readable image.
+/// path and the reason when the file is missing, larger than 1 GiB, not a PNG (other formats
+/// are refused: the system stb_image's are not all safe), claims more than kMaxImagePixels
+/// or more pixels than 1100 per file byte (zlib's ratio), or cannot be decoded.
 Image readPng(const std::string& path);
 
 /// Write an image as an 8-bit RGB PNG. Atomic: the data goes to a temporary file in the

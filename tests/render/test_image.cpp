@@ -3,7 +3,10 @@
 #include <stb_image_write.h>
 #include <unistd.h>
 
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "core/error.h"
@@ -111,5 +114,54 @@ TEST_CASE("image: errors name the path") {
   }
   CHECK_THROWS_AS(terracut::writePng((dir / "e.png").string(), Image()), terracut::Error);
   CHECK_FALSE(fs::exists(dir / "e.png"));
+  fs::remove_all(dir);
+}
+
+namespace {
+std::string fileBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+void putFile(const fs::path& p, const std::string& bytes) {
+  std::ofstream(p, std::ios::binary) << bytes;
+}
+/// A PNG's bytes with its IHDR width and height (big-endian at bytes 16 and 20) set to w x h.
+std::string withSize(std::string png, uint32_t w, uint32_t h) {
+  for (int b = 0; b < 4; ++b) {
+    png[size_t(16 + b)] = char((w >> (24 - 8 * b)) & 255);
+    png[size_t(20 + b)] = char((h >> (24 - 8 * b)) & 255);
+  }
+  return png;
+}
+std::string errorOf(const fs::path& p) {
+  try {
+    (void)terracut::readPng(p.string());
+  } catch (const terracut::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("image: readPng takes PNG only, and no more pixels than it may decode") {
+  const fs::path dir = scratchDir("limits");
+  // A 16-bit PPM, which the system stb_image reads past its buffer (heap-buffer-overflow under
+  // ASan; fuzz/regressions/pgm_loader/ppm16_overflow): refused before stb sees it.
+  putFile(dir / "ppm16.png", std::string("P6\n2 2\n510\n0 128\n255 642", 24));
+  CHECK(errorOf(dir / "ppm16.png").find("not a PNG") != std::string::npos);
+  // A real PNG whose header claims 9000 x 9000 (above 4 x 4096^2), padded so that the file
+  // could hold them at zlib's ratio: refused before decoding, naming the size.
+  terracut::writePng((dir / "small.png").string(), Image(4, 4, 9, 9, 9));
+  const std::string png = fileBytes(dir / "small.png");
+  REQUIRE(png.size() > 24);
+  putFile(dir / "huge.png", withSize(png, 9000, 9000) + std::string(80000, '\0'));
+  const std::string huge = errorOf(dir / "huge.png");
+  CHECK(huge.find("9000 x 9000") != std::string::npos);
+  CHECK(huge.find("4 x 4096 x 4096") != std::string::npos);
+  // 5000 x 5000 in a file of under 100 bytes: more than the file can hold.
+  putFile(dir / "claim.png", withSize(png, 5000, 5000));
+  CHECK(errorOf(dir / "claim.png").find("bytes can hold") != std::string::npos);
+  // At the limit's side: the small PNG itself still reads.
+  CHECK(terracut::readPng((dir / "small.png").string()) == Image(4, 4, 9, 9, 9));
   fs::remove_all(dir);
 }
