@@ -47,6 +47,17 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       const fs::path dir = fs::absolute(a->out);
       const batch::Plan plan = batch::loadPlan(a->plan);
       if (plan.reference.is_null()) throw batch::PlanError(plan.path.string() + ": plan.reference: a study needs one");
+      // A reference folder is read before anything runs: a wrong path or a broken forces.json
+      // used to fail the report (exit 1) after every run had finished.
+      if (plan.reference.contains("path")) {
+        fs::path ref = plan.reference["path"].get<std::string>();
+        if (ref.is_relative()) ref = plan.path.parent_path() / ref;
+        try {
+          if (batch::readSeries(ref).t.empty()) throw Error(ref.string() + "/forces.json: no steps");
+        } catch (const std::exception& e) {
+          throw batch::PlanError(plan.path.string() + ": plan.reference.path: " + e.what());
+        }
+      }
       int failed = 0;
       if (!a->report_only) {
         for (const auto& r : plan.runs)

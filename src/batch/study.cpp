@@ -62,17 +62,26 @@ const std::vector<double>& seriesOf(const RunSeries& s, const std::string& metri
 RunSeries readSeries(const fs::path& run_dir) {
   const json f = readJsonFile(run_dir / "forces.json");
   RunSeries s;
+  if (!f.is_object() || !f.contains("steps") || !f["steps"].is_array())
+    throw Error((run_dir / "forces.json").string() + ": no \"steps\" list (not a terracut run's forces.json)");
+  size_t n = 0;
   for (const auto& st : f["steps"]) {
-    s.t.push_back(st["t"]);
-    const json& fee = st["fee"];
-    s.normal.push_back(fee["normal"]);
-    s.tangential.push_back(fee["tangential"]);
-    const auto& F = fee["force"];
-    s.force.push_back(std::sqrt(double(F[0]) * double(F[0]) + double(F[1]) * double(F[1]) + double(F[2]) * double(F[2])));
-    s.rho_deg.push_back(fee.value("rho_mean_deg", 0.0));
-    s.depth.push_back(fee.value("depth_mean", 0.0));
-    s.surcharge.push_back(st.contains("surcharge") ? st["surcharge"].value("Q_mean", 0.0) : 0.0);
-    s.removed.push_back(st["volume"]["removed_total"]);
+    ++n;
+    try {
+      s.t.push_back(st.at("t"));
+      const json& fee = st.at("fee");  // at(): a const operator[] of a missing key is undefined
+      s.normal.push_back(fee.at("normal"));
+      s.tangential.push_back(fee.at("tangential"));
+      const auto& F = fee.at("force");
+      s.force.push_back(std::sqrt(double(F.at(0)) * double(F.at(0)) + double(F.at(1)) * double(F.at(1)) + double(F.at(2)) * double(F.at(2))));
+      s.rho_deg.push_back(fee.value("rho_mean_deg", 0.0));
+      s.depth.push_back(fee.value("depth_mean", 0.0));
+      s.surcharge.push_back(st.contains("surcharge") ? st.at("surcharge").value("Q_mean", 0.0) : 0.0);
+      s.removed.push_back(st.at("volume").at("removed_total"));
+    } catch (const json::exception& e) {
+      throw Error((run_dir / "forces.json").string() + ": step record " + std::to_string(n) +
+                  " lacks a field a study reads (t, fee.normal, fee.tangential, fee.force, volume.removed_total): " + e.what());
+    }
   }
   return s;
 }

@@ -315,6 +315,22 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   CHECK(s.err.find("plan.reference.analytic") != std::string::npos);
   CHECK(s.err.find("tool.shape.type") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "out"));
+  // A reference folder that is missing, or whose forces.json is cut short or is not a run's:
+  // refused before any run (these failed the report with exit 1 after every run had finished).
+  writeText(dir / "study.json", R"({"scene": "scene.json", "reference": {"path": "ref"}, "runs": [{"grid.dx": 0.1}]})");
+  const std::string study = "study \"" + (dir / "study.json").string() + "\" --out \"" + (dir / "out").string() + "\"";
+  for (const char* forces : {"", "{\"meta\": {}, \"steps\": [", "{\"meta\": {}, \"steps\": [{\"t\": 0.1}]}", "[1, 2]"}) {
+    fs::remove_all(dir / "ref");
+    if (*forces) {
+      fs::create_directories(dir / "ref");
+      writeText(dir / "ref" / "forces.json", forces);
+    }
+    const CommandResult p = runTerracut(study, dir);
+    CHECK_MESSAGE(p.code == 2, forces << ": " << p.err);
+    CHECK_MESSAGE(p.err.find("plan.reference.path") != std::string::npos, p.err);
+    CHECK_MESSAGE(p.err.find("forces.json") != std::string::npos, p.err);
+    CHECK_FALSE(fs::exists(dir / "out"));
+  }
   // A Slurm batch folder with a backslash in its name (which turns off Slurm's %A/%a in the
   // task logs' names): refused, naming --out, before anything is written.
   writeText(dir / "plan.json", R"({"scene": "scene.json", "product": {"grid.dx": [0.1]}})");
