@@ -409,7 +409,11 @@ std::vector<SliceWindow> CuttingModel::reachWindows(const StepSlices& st, double
       reach = d0 * (std::cos(rho0) + std::sin(rho0) / std::tan(beta0));
       base_angle = rho0 + beta0;
     }
-    windows[size_t(q)] = wedgeWindow(reach, dx, config_.slope_margin, config_.slope_decay_fraction);
+    // The margin runs along the slope line: its depth from the tool plane scales with sin rho
+    // of the slice's previous line (on a first step, of the tool line against the horizontal).
+    const double* rho = previous_rho_.find(k);
+    windows[size_t(q)] =
+        wedgeWindow(reach, dx, config_.slope_margin, config_.slope_decay_fraction, std::sin(rho ? *rho : rho0));
     // The wedge's base, carried with the tool: its failure line leaves this step's tip.
     if (tp.count > 0) setWedgeBase(windows[size_t(q)], tp.tip_t, base_angle);
   }

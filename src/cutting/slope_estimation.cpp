@@ -842,9 +842,10 @@ SliceWindow fixedWindow(double march, double decay) {
   return SliceWindow{std::min(march, kMarchDecayLengths * decay), decay};
 }
 
-SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction) {
+SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction, double sin_rho) {
   const double r = std::max(0.0, reach);
-  return SliceWindow{r + margin_cells * dx, std::max(fraction * r, dx), margin_cells * dx};
+  const double margin = std::max(margin_cells * dx * std::clamp(sin_rho, 0.0, 1.0), std::min(margin_cells, 1.0) * dx);
+  return SliceWindow{r + margin, std::max(fraction * r, dx), margin};
 }
 
 void setWedgeBase(SliceWindow& window, double tip_t, double rho_plus_beta) {

@@ -167,12 +167,16 @@ SliceWindow fixedWindow(double march, double decay);
 
 /// cutting.slope_window = "wedge" (docs/slope_estimation.md): the window of a slice whose wedge
 /// reaches `reach` [m] in front of the tool plane (l sin rho, l = d (cot rho + cot beta) its
-/// surface length): march = reach + margin_cells dx, decay = max(fraction reach, dx), the
-/// weights fading to 0 over the margin (fade = margin_cells dx), so that a row of cells
-/// entering or leaving the window's far end changes the line continuously.
+/// surface length): march = reach + margin, decay = max(fraction reach, dx), the weights
+/// fading to 0 over the margin (fade = margin), so that a row of cells entering or leaving the
+/// window's far end changes the line continuously. The margin is margin_cells dx along the
+/// slope line beyond the wedge's front, margin_cells dx sin rho from the tool plane
+/// (`sin_rho`: of the slice's previous line), and at least one cell (min(margin_cells, 1) dx):
+/// measured from the plane itself it reached margin_cells dx / sin rho along low ground, 0.61 m
+/// for a 20 deg blade at dx 0.07 m.
 /// The floor of one cell on the decay keeps a shallow wedge's fit from resting on the one
 /// column of samples nearest the tool.
-SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction);
+SliceWindow wedgeWindow(double reach, double dx, double margin_cells, double fraction, double sin_rho);
 
 /// The slice's wedge geometry (docs/model.md section 3).
 struct SliceGeometry {

@@ -484,7 +484,8 @@ void cuttingKeys(std::vector<Key>& t) {
             "(docs/slope_estimation.md).");
   add("cutting.slope_margin", Kind::Number).unit("dx").field(TC_MEMBER(cutting.slope_margin)).range(0.0, 100.0)
       .desc("Wedge window: how far the march goes beyond the wedge's front, and the samples below its "
-            "base, in grid cells; the weights fade linearly to 0 over it (0: a hard end).");
+            "base, in grid cells along the slope line (from the tool plane: times sin rho, at least one "
+            "cell); the weights fade linearly to 0 over it (0: a hard end).");
   add("cutting.slope_decay_fraction", Kind::Number).unit("-").field(TC_MEMBER(cutting.slope_decay_fraction))
       .range(0.0, 10.0, true)
       .desc("Wedge window: decay length of the weights as a fraction of the wedge's reach "

@@ -39,10 +39,10 @@ namespace {
 /// every step whose wedges all end at least 0.2 m short of the break: alpha within 0.5 deg of
 /// 0, rho within 0.5 deg of the rake and d within dx/4 of the depth; once every wedge stands
 /// on the ramp, alpha within 1.5 deg of the ramp's angle. Returns the steps checked (flat, ramp).
-std::pair<int, int> checkSlopeBreak(double rake, double depth, double ramp_deg, double up) {
+std::pair<int, int> checkSlopeBreak(double rake, double depth, double ramp_deg, double up, double dx = kDx) {
   const double x_break = 1.5, step = 0.04;
   Ramp terrain(x_break, deg(ramp_deg), up);
-  PlateCut cut = rampCut(terrain, up, x_break, kDx, rake, depth);
+  PlateCut cut = rampCut(terrain, up, x_break, dx, rake, depth);
   SoilParams soil;
   CuttingConfig cfg;
   CuttingModel model(soil, cfg, *cut.tool);
@@ -52,7 +52,7 @@ std::pair<int, int> checkSlopeBreak(double rake, double depth, double ramp_deg, 
     const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
     REQUIRE(finiteSlices(r));
     if (r.slices_active == 0) break;  // down the ramp the blade leaves the soil
-    const BreakPhase phase = breakPhase(r, x_break, kDx);
+    const BreakPhase phase = breakPhase(r, x_break, dx);
     for (const SliceRecord& s : r.slices) {
       if (!s.active) continue;
       CAPTURE(n);
@@ -60,7 +60,7 @@ std::pair<int, int> checkSlopeBreak(double rake, double depth, double ramp_deg, 
       if (phase.flat) {
         CHECK(std::abs(s.alpha) < deg(0.5));
         CHECK(std::abs(s.rho - rake) < deg(0.5));
-        CHECK(std::abs(s.depth - depth) < kDx / 4);
+        CHECK(std::abs(s.depth - depth) < dx / 4);
       } else if (phase.ramp) {
         CHECK(std::abs(s.alpha - up * deg(ramp_deg)) < deg(1.5));
       }
@@ -83,6 +83,21 @@ TEST_CASE("flat ground, then a 10/20/30 deg ramp 1.5 m ahead, up and down: flat 
       const auto [flat_steps, ramp_steps] = checkSlopeBreak(deg(60), 0.25, ramp_deg, up);
       CHECK(flat_steps >= 15);  // the wedge's front reaches x_break - 0.2 m only after ~0.6 m of travel
       CHECK(ramp_steps >= 2);
+    }
+  }
+}
+
+TEST_CASE("a 20 deg blade at dx 0.07 m: the window's margin runs along the ground, not 0.61 m past the wedge") {
+  // The margin (3 cells) was measured from the tool plane: along ground at 20 deg to the tool
+  // it reached 3 dx / sin rho = 0.61 m beyond the wedge's front, so a ramp 0.2-0.6 m beyond
+  // the front entered the line at fading weights and alpha read up to 1.16 deg on flat ground
+  // (bench_slope_ramps: 6 of its 36 cases at rake 20 deg, dx 0.07 m). Now 3 dx along L.
+  for (double ramp_deg : {20.0, 30.0}) {
+    for (double up : {1.0, -1.0}) {
+      CAPTURE(ramp_deg);
+      CAPTURE(up);
+      const int flat_steps = checkSlopeBreak(deg(20), 0.15, ramp_deg, up, 0.07).first;
+      CHECK(flat_steps >= 10);
     }
   }
 }
