@@ -49,6 +49,15 @@ fs::path sceneWith(const fs::path& dir, const std::string& name, const json& pat
   return p;
 }
 
+/// The tiny scene with its terrain object replaced whole (the plane's height gone with it).
+fs::path sceneWithTerrain(const fs::path& dir, const std::string& name, const json& terrain) {
+  json s = tinyCutScene();
+  s["terrain"] = terrain;
+  const fs::path p = dir / name;
+  writeText(p, s.dump(2));
+  return p;
+}
+
 std::string q(const fs::path& p) { return "\"" + p.string() + "\""; }
 
 /// Exit 2, every needle in stderr, no output folder and no staging folder beside it.
@@ -149,10 +158,7 @@ TEST_CASE("hostile assets: a PGM that claims 20000 x 20000, a terrain box withou
   const std::string out = " --out " + q(dir / "out") + " --quiet";
   {  // the header alone allocated 3.2 GB before "data truncated"
     writeText(dir / "big.pgm", "P5\n20000 20000\n255\n");
-    const fs::path s = sceneWith(dir, "pgm.json", {{"terrain", {{"type", "heightmap"}, {"path", "big.pgm"}, {"height", nullptr}}}});
-    json doc = readJson(s);
-    doc["terrain"].erase("height");
-    writeText(s, doc.dump());
+    const fs::path s = sceneWithTerrain(dir, "pgm.json", {{"type", "heightmap"}, {"path", "big.pgm"}});
     expectRefused(runLimited("run " + q(s) + out, dir), {"big.pgm", "truncated", "20000 x 20000"}, dir);
   }
   // A unit cube [0,1]^3 around the origin's column, outward (counter-clockwise from outside).
@@ -161,11 +167,7 @@ TEST_CASE("hostile assets: a PGM that claims 20000 x 20000, a terrain box withou
   const std::string sides = "f 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
   {  // terrain: the box without its top faces was accepted (1.5x the soil)
     writeText(dir / "open_box.obj", cube_v + bottom + sides);
-    json t = {{"terrain", {{"type", "mesh"}, {"path", "open_box.obj"}}}};
-    const fs::path s = sceneWith(dir, "open_box.json", t);
-    json doc = readJson(s);
-    doc["terrain"].erase("height");
-    writeText(s, doc.dump());
+    const fs::path s = sceneWithTerrain(dir, "open_box.json", {{"type", "mesh"}, {"path", "open_box.obj"}});
     expectRefused(runLimited("run " + q(s) + out, dir), {"open_box.obj", "sheet facing up"}, dir);
     // The closed box is a valid solid terrain.
     writeText(dir / "open_box.obj", cube_v + bottom + sides + top);
@@ -198,11 +200,8 @@ TEST_CASE("hostile assets: a heightmap or mesh too large for --max-memory is ref
     std::vector<unsigned char> px(size_t(n) * n, 0);
     REQUIRE(stbi_write_png((dir / "flat.png").c_str(), n, n, 1, px.data(), n) != 0);
     MESSAGE("flat.png: " << fs::file_size(dir / "flat.png") << " bytes");
-    json t = {{"terrain", {{"type", "heightmap"}, {"path", "flat.png"}, {"size", {10, 10}}, {"height_range", {-0.5, 0.0}}}}};
-    const fs::path s = sceneWith(dir, "png.json", t);
-    json doc = readJson(s);
-    doc["terrain"].erase("height");
-    writeText(s, doc.dump());
+    const fs::path s = sceneWithTerrain(
+        dir, "png.json", {{"type", "heightmap"}, {"path", "flat.png"}, {"size", {10, 10}}, {"height_range", {-0.5, 0.0}}});
     expectRefused(runLimited("run " + q(s) + out, dir), {"terrain heightmap flat.png (terrain.path): 360 MB", "--max-memory"}, dir);
     // Within the budget it runs.
     const CommandResult ok = runLimited("run " + q(s) + " --out " + q(dir / "out") + " --quiet --max-memory 2G", dir);
@@ -213,11 +212,7 @@ TEST_CASE("hostile assets: a heightmap or mesh too large for --max-memory is ref
     std::string fan = "v -9 -9 -1\nv 9 -9 -1\nv 0 9 -1\nf";
     for (int i = 0; i < 500000; ++i) fan += " 1 2";
     writeText(dir / "fan.obj", fan + " 3\n");
-    json t = {{"terrain", {{"type", "mesh"}, {"path", "fan.obj"}}}};
-    const fs::path s = sceneWith(dir, "fan.json", t);
-    json doc = readJson(s);
-    doc["terrain"].erase("height");
-    writeText(s, doc.dump());
+    const fs::path s = sceneWithTerrain(dir, "fan.json", {{"type", "mesh"}, {"path", "fan.obj"}});
     expectRefused(runLimited("run " + q(s) + out, dir), {"terrain mesh fan.obj (terrain.path)", "--max-memory"}, dir);
   }
   removeScratch(dir);
