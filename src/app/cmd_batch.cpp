@@ -124,7 +124,8 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
   cmd->footer(
       "Writes DIR/batch.json, DIR/runs/<id>/ (the run outputs, run.log, batch_run.json) and\n"
       "DIR/manifest.json + manifest.csv. Exit code: 0 every run ok, 1 a run failed or timed out,\n"
-      "2 a malformed plan or bad usage, 130 stopped by SIGINT/SIGTERM. See the README's batch section.");
+      "2 a malformed plan, a DIR that is not a batch folder (collect, task) or bad usage, 130 stopped by\n"
+      "SIGINT/SIGTERM. See the README's batch section.");
   cmd->add_option("plan", args->plan, "plan file (JSON)");
   cmd->add_option("--out", args->out, "output folder");
   cmd->add_option("--jobs,-j", args->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));

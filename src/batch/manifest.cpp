@@ -98,9 +98,19 @@ void writeBatchJson(const fs::path& dir, const json& batch) {
 }
 
 json readBatchJson(const fs::path& dir) {
+  // The folder is the user's argument (collect, --report-only): one that is not a batch folder
+  // is bad input (PlanError: exit 2), named with what is wrong.
   const fs::path p = dir / "batch.json";
-  if (!fs::exists(p)) throw Error(dir.string() + " is not a batch folder (no batch.json)");
-  return readJsonFile(p);
+  if (!fs::exists(p)) throw PlanError(dir.string() + " is not a batch folder (no batch.json)");
+  json b;
+  try {
+    b = readJsonFile(p);
+  } catch (const Error& e) {
+    throw PlanError(e.what());
+  }
+  if (!b.is_object() || !b.contains("runs") || !b["runs"].is_array())
+    throw PlanError(p.string() + ": not a batch.json written by terracut batch (no \"runs\" list)");
+  return b;
 }
 
 bool runComplete(const fs::path& dir, const std::string& id, const std::string& scene_hash,

@@ -331,6 +331,16 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
     CHECK_MESSAGE(p.err.find("forces.json") != std::string::npos, p.err);
     CHECK_FALSE(fs::exists(dir / "out"));
   }
+  // collect of a folder that is not a batch folder, or whose batch.json is not one: exit 2
+  // naming the folder or the file (a runtime failure, exit 1, before).
+  fs::create_directories(dir / "not_a_batch");
+  const CommandResult c1 = runTerracut("batch collect \"" + (dir / "not_a_batch").string() + "\"", dir);
+  CHECK(c1.code == 2);
+  CHECK(c1.err.find("is not a batch folder") != std::string::npos);
+  writeText(dir / "not_a_batch" / "batch.json", R"({"runs": 5})");
+  const CommandResult c2 = runTerracut("batch collect \"" + (dir / "not_a_batch").string() + "\"", dir);
+  CHECK(c2.code == 2);
+  CHECK(c2.err.find("batch.json: not a batch.json") != std::string::npos);
   // A Slurm batch folder with a backslash in its name (which turns off Slurm's %A/%a in the
   // task logs' names): refused, naming --out, before anything is written.
   writeText(dir / "plan.json", R"({"scene": "scene.json", "product": {"grid.dx": [0.1]}})");
