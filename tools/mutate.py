@@ -109,6 +109,11 @@ MUTANTS = [
      "v_eq3 = incipientVelocity(frame.dirTo2D(v_try), soil_.c1);",
      "v_eq3 = frame.dirTo2D(v_try);",
      "dynamic tool at rest: the attempted motion without the incipient speed", [("test_cutting", []), ("test_sim", SIM)]),
+    ("M19", "src/cutting/slope_estimation.cpp",
+     "margin_cells * dx * std::clamp(sin_rho, 0.0, 1.0)",
+     "margin_cells * dx",
+     "wedge window: the margin measured from the tool plane (m dx) instead of along the slope line (m dx sin rho)",
+     [("test_cutting", [])]),
 ]
 
 TIMEOUT_S = 600
