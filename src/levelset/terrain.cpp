@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/png_header.h"
 #include "levelset/mesh_sdf.h"
 #include "levelset/obj_loader.h"
 
@@ -118,7 +119,6 @@ class SineTerrain final : public Terrain {
 // ---- heightmap images ----------------------------------------------------------------
 
 constexpr double kMaxHeightmapPixels = 4.0e8;   ///< the loader refuses larger images
-constexpr double kMaxPngPixelsPerByte = 1100.0;  ///< zlib compresses at most ~1032:1
 
 struct GreyImage {
   int width = 0, height = 0;
@@ -200,8 +200,7 @@ GreyImage readGreyImage(const std::string& path) {
   // PNG through stb_image, converted to one grey channel; 16-bit PNGs keep their precision.
   // Only PNG: fuzzing found that the system stb_image overflows its buffer on a 16-bit PPM
   // (P6, maxval 510; fuzz/regressions/pgm_loader/), and no other format is needed.
-  static const char kPngSignature[] = "\x89PNG\r\n\x1a\n";
-  if (bytes.size() < 8 || bytes.compare(0, 8, kPngSignature, 8) != 0)
+  if (!hasPngSignature(bytes))
     throw Error(path + ": unsupported heightmap image format (PGM P2/P5 or PNG)");
   GreyImage img;
   int w = 0, h = 0, channels = 0;
@@ -447,8 +446,7 @@ double heightmapHeaderPixels(const std::string& path) {
   f.read(head.data(), std::streamsize(head.size()));
   head.resize(size_t(f.gcount()));
   // Only PNG goes to stb (as in readGreyImage): its other decoders are not trusted.
-  static const char kPngSignature[] = "\x89PNG\r\n\x1a\n";
-  if (head.size() < 8 || head.compare(0, 8, kPngSignature, 8) != 0) return 0.0;
+  if (!hasPngSignature(head)) return 0.0;
   int w = 0, h = 0, channels = 0;
   if (!stbi_info_from_memory(reinterpret_cast<const stbi_uc*>(head.data()), int(head.size()), &w, &h, &channels))
     return 0.0;

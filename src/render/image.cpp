@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "core/png_header.h"
 
 namespace terracut {
 
@@ -34,19 +35,16 @@ Image readPng(const std::string& path) {
   f.seekg(0);
   std::string bytes(size_t(std::max<std::streamoff>(size, 0)), '\0');
   f.read(bytes.data(), std::streamsize(bytes.size()));
-  // PNG only: the system stb_image's other decoders are not trusted (its 16-bit PPM reader
-  // overflows its buffer: fuzz/regressions/pgm_loader/ppm16_overflow, which `compare` read
-  // too until 2026-12-24).
-  static const char kPngSignature[] = "\x89PNG\r\n\x1a\n";
-  if (bytes.size() < 8 || bytes.compare(0, 8, kPngSignature, 8) != 0)
+  // PNG only (core/png_header.h): `compare` read any format stb_image knows until 2026-12-24.
+  if (!hasPngSignature(bytes))
     throw Error("cannot read image '" + path + "': not a PNG file");
   const auto* buf = reinterpret_cast<const stbi_uc*>(bytes.data());
   const int len = int(bytes.size());
   int w = 0, h = 0, comp = 0;
   // The decoder allocates what the header claims: at most kMaxImagePixels, and no more than
-  // zlib's ratio (about 1032:1) lets the file hold.
+  // zlib's ratio lets the file hold.
   if (stbi_info_from_memory(buf, len, &w, &h, &comp) &&
-      (double(w) * h > kMaxImagePixels || double(w) * h > 1100.0 * double(bytes.size()))) {
+      (double(w) * h > kMaxImagePixels || double(w) * h > kMaxPngPixelsPerByte * double(bytes.size()))) {
     throw Error("cannot read image '" + path + "': its header claims " + std::to_string(w) + " x " + std::to_string(h) +
                 " pixels, more than " +
                 (double(w) * h > kMaxImagePixels ? std::string("the 4 x 4096 x 4096 this reader takes")
