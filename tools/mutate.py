@@ -114,6 +114,11 @@ MUTANTS = [
      "margin_cells * dx",
      "wedge window: the margin measured from the tool plane (m dx) instead of along the slope line (m dx sin rho)",
      [("test_cutting", [])]),
+    ("M20", "src/particles/surcharge.cpp",
+     "c[k] = c[k - 1] + std::max(0.0, load);",
+     "c[k] = c[k - 1] + load;",
+     "surcharge: a bin whose contacts pull on the surface kept as a negative load (no lower bound)",
+     [("test_particles", [])]),
 ]
 
 TIMEOUT_S = 600

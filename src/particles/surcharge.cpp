@@ -190,6 +190,22 @@ std::map<int, SurchargeProfile> SurchargeFilter::update(const std::map<int, Surc
   return out;
 }
 
+void boundBelowByZero(std::map<int, SurchargeProfile>* profiles) {
+  for (auto& [index, p] : *profiles) {
+    std::vector<double>& c = p.cumulative;
+    // Up to the first bin that pulls the profile is kept as it is (bit for bit: a profile
+    // without such a bin is not rebuilt); from there each bin adds max(0, its load).
+    size_t k = 1;
+    while (k < c.size() && !(c[k] < c[k - 1])) ++k;
+    double before = k < c.size() ? c[k - 1] : 0.0;  // the old cumulative at bin k's start
+    for (; k < c.size(); ++k) {
+      const double load = c[k] - before;  // bin k's load [N/m]
+      before = c[k];
+      c[k] = c[k - 1] + std::max(0.0, load);
+    }
+  }
+}
+
 void boundByColumnWeight(std::map<int, SurchargeProfile>* profiles,
                          const std::map<int, double>& column_weight) {
   for (auto& [index, p] : *profiles) {

@@ -94,6 +94,16 @@ class SurchargeFilter {
   double bin_ = 0.0;                        ///< [m]
 };
 
+/// Raise each bin's load that is below 0 to 0, rebuilding the cumulative profile: the
+/// surcharge is the load that loose particles lay on the wedge's surface, and they press on
+/// it, they cannot pull it up (docs/wedge_physics.md, "Surcharge filter and bound"). A net
+/// upward bin arises where a particle squeezed between the blade and a steep face slides up
+/// that face: its friction on the face has an upward part (measured on the dome: up to 6.6 kN
+/// from one contact whose normal force was 17.9 kN), and a slice's Q went to -11.9 kN/m, which
+/// made Eq. 1 negative and the slice's force 0. Applied after the filter, before the column
+/// bound; it only adds load where a bin would pull.
+void boundBelowByZero(std::map<int, SurchargeProfile>* profiles);
+
 /// Scale each profile so that its total does not exceed the column weight per width.
 void boundByColumnWeight(std::map<int, SurchargeProfile>* profiles,
                          const std::map<int, double>& column_weight);

@@ -260,8 +260,9 @@ nlohmann::json Simulation::forcesJson() const {
 nlohmann::json Simulation::timingsJson() const { return timings_.perStepJson(); }
 
 // Issue 12 (docs/wedge_physics.md): the particles' vertical load binned along each slice's
-// slope line, filtered (impulse-conserving exponential average, particles.surcharge_tau)
-// and bounded by the weight of the particles in the column above the footprint; the next
+// slope line, filtered (impulse-conserving exponential average, particles.surcharge_tau),
+// each bin's load bounded below by 0 and each slice's total above by the weight of the
+// particles in the column above the footprint; the next
 // step's FEE carries Q(beta) = the part within each trial wedge's length.
 void Simulation::updateSurcharge() {
   const double ws = scene_.cutting.slice_width, reach = scene_.cutting.slope_march;
@@ -269,6 +270,7 @@ void Simulation::updateSurcharge() {
   const std::map<int, SurchargeProfile> raw =
       terracut::surchargeProfiles(particles_->terrainContacts(), cutting_.slices, ws, scene_.gravity, reach, bin);
   surcharge_profiles_ = surcharge_filter_->update(raw, scene_.dt);
+  boundBelowByZero(&surcharge_profiles_);  // particles press on the wedge, they do not pull it
   std::vector<Vec3> centres;
   for (const ParticleState& p : particles_->particles()) centres.push_back(p.position);
   const double w_particle = scene_.particles.density * particles_->particleVolume() * scene_.gravity.norm();

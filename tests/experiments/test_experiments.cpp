@@ -140,7 +140,7 @@ TEST_CASE("bulldozer_dome: rho against the dome's slope, surcharge, one-sided mo
   // particles, 3.0 s (the surcharge window ends at 3 s). Before 3 s the two scenes are the
   // same but for the particles.
   static const json without = runScene("bulldozer_dome", "--slices --set particles.enabled=false", "dome_nop");
-  static const json with = runScene("bulldozer_dome", "--set duration=3.0", "dome_p");
+  static const json with = runScene("bulldozer_dome", "--slices --set duration=3.0", "dome_p");
 
   SUBCASE("rho on flat ground is the blade's 60 deg wherever the slope window sees only flat ground") {
     // rho = 60 deg + alpha (see the next test case); where the ground the estimator can see
@@ -177,6 +177,29 @@ TEST_CASE("bulldozer_dome: rho against the dome's slope, surcharge, one-sided mo
     INFO("mean normal force with surcharge " << n_with << " N, without " << n_without << " N, mean Q " << q << " N/m");
     CHECK(q > 0.0);
     CHECK(n_with > 1.3 * n_without);
+  }
+
+  SUBCASE("particles press on the wedges, they do not pull: Q >= 0, and no force lost to a pulling load") {
+    // Particles squeezed between the blade and the dome's flank slide up it, and their
+    // friction lifts the flank: before the lower bound (particles/surcharge.h,
+    // boundBelowByZero) 145 slice-steps of this run had Q < 0, down to -11.8 kN/m, and 24 of
+    // them, on rising ground and 0.43-0.58 m deep, had Eq. 1 negative (clamped: no force).
+    int active = 0, negative = 0, lost = 0;
+    double worst = 0.0;
+    for (const json& s : with["steps"])
+      for (const json& sl : s["slices"]) {
+        if (!sl["active"].get<bool>()) continue;
+        ++active;
+        const double q = sl["Q"].get<double>();
+        if (q < 0.0) ++negative;
+        worst = std::min(worst, q);
+        if (sl["clamped_negative"].get<bool>() && sl["alpha_deg"].get<double>() > 0.0) ++lost;
+      }
+    MESSAGE("dome with particles: " << active << " active slices, " << negative << " with Q < 0 (worst " << worst
+                                    << " N/m), " << lost << " on rising ground clamped to no force");
+    REQUIRE(active > 1000);
+    CHECK(negative == 0);
+    CHECK(lost == 0);
   }
 
   SUBCASE("a large moment about the blade normal while one side meets the dome") {

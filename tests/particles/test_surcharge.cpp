@@ -129,6 +129,36 @@ TEST_CASE("surcharge filter: an exponential average that conserves the impulse; 
   CHECK_THROWS(SurchargeFilter(-1.0));
 }
 
+TEST_CASE("surcharge lower bound: a bin whose contacts pull on the surface carries nothing") {
+  // One slice along +x; bins of 0.5 m. Bin 0: a particle squeezed against a steep face slides
+  // up it, its friction lifting the face (+30 N up, 50 N along x); bin 1: 20 N down and 5 N
+  // up (a net 15 N down); bin 2: a resting particle's 40 N. Strip width 0.5 m: loads / 0.5.
+  const std::vector<SliceRecord> slices = {test::sliceAlong(0, Vec3(0, 0.25, 0), Vec3(2, 0.25, 0))};
+  const std::vector<TerrainContact> c = {
+      {Vec3(0.2, 0.25, 0), Vec3(50, 0, 30)},
+      {Vec3(0.6, 0.25, 0), Vec3(0, 0, -20)},
+      {Vec3(0.7, 0.3, 0), Vec3(0, 0, 5)},
+      {Vec3(1.2, 0.2, 0), Vec3(0, 0, -40)},
+  };
+  auto p = surchargeProfiles(c, slices, 0.5, Vec3(0, 0, -9.81), 1.5, 0.5);
+  REQUIRE(p.at(0).cumulative.size() == 4);
+  CHECK(p.at(0).load(0.5) == doctest::Approx(-60.0).scale(0));  // measured: the face is pulled
+  CHECK(p.at(0).total() == doctest::Approx(50.0).scale(0));     // (-30 + 15 + 40) / 0.5
+  boundBelowByZero(&p);
+  const SurchargeProfile& q = p.at(0);
+  CHECK(q.load(0.5) == 0.0);                                   // bin 0 pulls: no load
+  CHECK(q.load(1.0) == doctest::Approx(30.0).scale(0));         // bin 1's net 15 N down
+  CHECK(q.total() == doctest::Approx(110.0).scale(0));          // (15 + 40) / 0.5
+  for (size_t k = 1; k < q.cumulative.size(); ++k) CHECK(q.cumulative[k] >= q.cumulative[k - 1]);
+  // A profile without a pulling bin is unchanged, bit for bit.
+  std::map<int, SurchargeProfile> same;
+  same[4].bin = 0.5;
+  same[4].cumulative = {0.0, 0.1, 0.1 + 0.2, 0.1 + 0.2 + 0.3};
+  const std::vector<double> before = same[4].cumulative;
+  boundBelowByZero(&same);
+  CHECK(same.at(4).cumulative == before);
+}
+
 TEST_CASE("surcharge bound: no slice carries more than the weight of the column above its footprint") {
   const std::vector<SliceRecord> slices = {test::sliceAlong(0, Vec3(0, 0.25, 0), Vec3(1, 0.25, 0)),
                                            test::sliceAlong(1, Vec3(0, 0.75, 0), Vec3(1, 0.75, 0))};
