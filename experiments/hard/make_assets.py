@@ -68,6 +68,9 @@ def sheet(slope):
 os.makedirs(here, exist_ok=True)
 # A vertical face at x = 1: soil x in [1, 4], z in [-1, 0].
 write("vertical_face.obj", *extrude([(1, -1), (4, -1), (4, 0), (1, 0)], [[0, 1, 2, 3]]))
+# A cliff: soil x in [-2, 1.5], z in [-1, 0]; beyond x = 1.5 m the ground drops to the grid's
+# floor (a step down of at least 1 m; below z = -1 the grid has no vertices).
+write("cliff.obj", *extrude([(-2, -1), (1.5, -1), (1.5, 0), (-2, 0)], [[0, 1, 2, 3]]))
 # An overhang: the same block plus a shelf x in [0.5, 1], z in [-0.3, 0] over air.
 prof = [(0.5, -0.3), (1, -0.3), (1, -1), (4, -1), (4, 0), (1, 0), (0.5, 0)]
 write("overhang.obj", *extrude(prof, [[0, 1, 5, 6], [3, 4, 5, 1, 2]]))

@@ -88,6 +88,13 @@ case("reaching_grid_end", "The tool cuts from x = 1.5 m to past the grid's end a
                                        "(1.00 of it; 0.90 before the continuous slope line) at t = 1.92 s, when the "
                                        "last cells ahead of the edge that are far enough from the tool to be sampled "
                                        "leave the grid and no slice has a slope line"})
+case("cliff_edge", "The tool pushes towards a cliff (a step down of 1 m at x = 1.5 m) and over its edge.",
+     {"terrain": mesh_terrain("cliff.obj"), "tool": {"pose": {"position": [0.0, 0, -0.3]}}, "duration": 1.6},
+     known_failures={"max_jump_ratio": "open (docs/slope_estimation.md section 5, the step down): the force falls "
+                                       "smoothly while the window reaches the edge, then alternates between 0 and "
+                                       "up to 0.9 of the peak (0.96 per step) once the wedge spans it: one straight "
+                                       "slope line cannot describe the edge; alpha falls below -phi (Eq. 1 clamped) "
+                                       "or the next window's base lies along L (no active slice)"})
 case("rho_near_singular", "rho = 105 deg, just below the singular wedge for phi 35, delta 20.",
      {"tool": {"pose": {"normal": normal(105)}}})
 case("rho_past_singular", "rho = 140 deg: past the singularity, the singular resistance k_sing applies.",
