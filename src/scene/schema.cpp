@@ -231,6 +231,23 @@ void checkLeaf(const Key& k, const std::string& path, const nlohmann::json& v) {
 
 bool validFor(const Key& k, const nlohmann::json& root) { return applies(k, root); }
 
+/// A key that its discriminator (`k.when_key`, an enumeration such as terrain.type) rules out:
+/// when the discriminator's own value is not one of its choices, that value is the fault, so
+/// it is reported at its own key (checkLeaf throws); a bad terrain.type was reported as
+/// terrain.height "only valid when ..." (the sibling read first).
+void checkDiscriminator(const Key& k, const nlohmann::json& root) {
+  const Key* d = find(k.when_key);
+  if (!d || d->kind != Kind::Enum) return;
+  const nlohmann::json* node = &root;
+  std::stringstream ss(k.when_key);
+  std::string part;
+  while (std::getline(ss, part, '.')) {
+    if (!node->is_object() || !node->contains(part)) return;  // absent: its default applies
+    node = &(*node)[part];
+  }
+  checkLeaf(*d, k.when_key, *node);
+}
+
 void validateObject(const nlohmann::json& obj, const std::string& schema_prefix,
                     const std::string& concrete_prefix, const nlohmann::json& root) {
   for (auto it = obj.begin(); it != obj.end(); ++it) {
@@ -239,6 +256,7 @@ void validateObject(const nlohmann::json& obj, const std::string& schema_prefix,
     const Key* k = find(sp);
     if (!k) unknownKey(schema_prefix, cp, it.key());
     if (!validFor(*k, root)) {
+      checkDiscriminator(*k, root);
       throw SceneError(cp, "only valid when " + k->when_key + " is " +
                                quoted(k->when_values, " or ") + " (it is \"" +
                                discriminator(root, k->when_key) + "\")");

@@ -387,6 +387,14 @@ TEST_CASE("keys of a type other than the chosen one are rejected") {
              "tool.motion.velocity", "only valid when tool.motion.type is \"linear\" (it is \"joints\")");
   checkError(json::parse(R"({"tool": {"motion": {"keyframes": []}}})"), "tool.motion.keyframes",
              "only valid when tool.motion.type is \"keyframes\"");
+  // A bad type is the fault, whichever key comes first (the siblings it rules out were
+  // reported instead: terrain.height "only valid when terrain.type is ...").
+  checkError(json::parse(R"({"terrain": {"type": "hill", "height": 0}})"), "terrain.type",
+             "\"hill\" is not one of");
+  checkError(json::parse(R"({"terrain": {"height": 0, "type": "hill"}})"), "terrain.type", "is not one of");
+  checkError(json::parse(R"({"tool": {"shape": {"type": "cone", "length": 2}}})"), "tool.shape.type",
+             "\"cone\" is not one of");
+  checkError(json::parse(R"({"tool": {"shape": {"type": 3, "width": 2}}})"), "tool.shape.type", "expected");
 }
 
 TEST_CASE("missing required keys and files are rejected") {
