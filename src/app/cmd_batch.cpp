@@ -59,7 +59,17 @@ int report(const json& manifest, const fs::path& dir, bool quiet) {
 }
 
 int runBatch(const BatchArgs& a) {
-  if (a.plan.empty() || a.out.empty()) throw CLI::CallForHelp();
+  if (a.plan.empty()) throw CLI::CallForHelp();
+  if (a.out.empty()) throw CLI::RequiredError("--out");
+  // The Slurm options without --slurm: refused before the folder is made (nothing written).
+  if (!a.slurm) {
+    const std::pair<bool, const char*> slurm_only[] = {
+        {a.wait, "--wait"}, {a.dry_run, "--dry-run"}, {!a.time.empty(), "--time"}, {!a.mem.empty(), "--mem"},
+        {!a.partition.empty(), "--partition"}, {a.max_parallel >= 0, "--max-parallel"},
+        {!a.sbatch_lines.empty(), "--sbatch"}, {a.max_array_size > 0, "--max-array-size"}};
+    for (const auto& [given, name] : slurm_only)
+      if (given) throw CLI::ValidationError(name, "only with --slurm");
+  }
   const batch::Plan plan = batch::loadPlan(a.plan);
   const fs::path dir = fs::absolute(a.out);
   for (const auto& r : plan.runs)
@@ -100,7 +110,6 @@ int runBatch(const BatchArgs& a) {
     if (!a.wait) return 0;
     return report(manifest, dir, a.quiet);
   }
-  if (a.dry_run) throw CLI::ValidationError("--dry-run", "only with --slurm");
   batch::PoolOptions po;
   po.jobs = a.jobs;
   po.resume = a.resume;
@@ -159,7 +168,7 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
       } else if (task->parsed()) {
         exit_code = batch::runTask(fs::absolute(args->task_dir), args->task, args->resume, args->timeout_s) ? 1 : 0;
       } else {
-        if (args->plan.empty() || args->out.empty()) {
+        if (args->plan.empty()) {  // `terracut batch` alone: the usage (runBatch names a missing --out)
           std::fprintf(stderr, "%s", cmd->help().c_str());
           exit_code = 2;
           return;

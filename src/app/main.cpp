@@ -20,6 +20,20 @@ int main(int argc, char** argv) {
   terracut::app::addKeysCommand(root, exit_code);
   terracut::app::addBatchCommand(root, exit_code);
   terracut::app::addStudyCommand(root, exit_code);
+  // A first word that names no command: say so (CLI11 would only say that one is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const CLI::App* sub : root.get_subcommands([](CLI::App*) { return true; })) {
+      known = known || sub->check_name(argv[1]);
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "terracut: error: unknown command '%s' (commands: %s)\n", argv[1], names.c_str());
+      std::fprintf(stderr, "Run 'terracut --help' for usage.\n");
+      return 2;
+    }
+  }
   try {
     root.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

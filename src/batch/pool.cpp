@@ -85,7 +85,10 @@ RunRecord finishRun(const fs::path& dir, const json& batch, const json& br, cons
   const fs::path rd = runDir(dir, r.id);
   if (timed_out) {
     r.status = "timeout";
-    r.error = "timed out after " + std::to_string(int(std::lround(wall))) + " s";
+    // The wall time to a tenth of a second: a limit of 0.5 s read "after 1 s".
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "timed out after %.1f s", wall);
+    r.error = buf;
   } else if (c.exit_code == 0) {
     r.status = "ok";
   } else {

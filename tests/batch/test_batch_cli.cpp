@@ -306,6 +306,26 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   CHECK(r.code == 2);
   CHECK(r.err.find("plan.product.grid.dx") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "out"));
+  // The Slurm options without --slurm, and a missing --out: exit 2 naming the option, and
+  // nothing written (--dry-run alone left batch.json and runs/ behind; --wait, --time and the
+  // others were ignored without a word; a missing --out printed the usage only).
+  writeText(dir / "good.json", R"({"scene": "scene.json", "product": {"cutting.slice_width": [0.1, 0.2]}})");
+  const std::string good = "batch \"" + (dir / "good.json").string() + "\" --out \"" + (dir / "out").string() + "\" ";
+  for (const char* option : {"--dry-run", "--wait", "--time 00:10:00", "--mem 1G", "--partition p", "--max-parallel 2",
+                             "--sbatch \"--qos=x\"", "--max-array-size 100"}) {
+    const CommandResult o = runTerracut(good + option, dir);
+    CHECK_MESSAGE(o.code == 2, option << ": " << o.err);
+    CHECK_MESSAGE(o.err.find(std::string(option).substr(0, std::string(option).find(' ')) + ": only with --slurm") !=
+                      std::string::npos,
+                  o.err);
+    CHECK_FALSE(fs::exists(dir / "out"));
+  }
+  const CommandResult no_out = runTerracut("batch \"" + (dir / "good.json").string() + "\"", dir);
+  CHECK(no_out.code == 2);
+  CHECK_MESSAGE(no_out.err.find("--out is required") != std::string::npos, no_out.err);
+  const CommandResult unknown = runTerracut("bogus", dir);
+  CHECK(unknown.code == 2);
+  CHECK_MESSAGE(unknown.err.find("unknown command 'bogus'") != std::string::npos, unknown.err);
   // A study whose analytic reference does not fit one of its runs (a bucket) is refused the
   // same way, before any run starts: exit 2, the run and the reason named, no output folder.
   writeText(dir / "study.json", R"({"scene": "scene.json", "reference": {"analytic": "flat_cut"},
