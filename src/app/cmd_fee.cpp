@@ -67,21 +67,23 @@ int runFee(const FeeArgs& a, bool slice_velocity) {
   const Vec2 f = toolForcePerWidth(r, in);
 
   nlohmann::ordered_json out;
-  out["beta_deg"] = r.beta / kDeg;
-  out["N_gamma"] = r.N_gamma;
-  out["N_c"] = r.N_c;
-  out["N_Q"] = r.N_Q;
-  out["N_a"] = r.N_a;
-  out["Q"] = r.Q;
-  out["wedge_length"] = r.wedge_length;
-  out["lever_fraction"] = r.lever_fraction;
-  out["force_per_width"] = r.force_per_width;
-  out["normal_per_width"] = r.normal_per_width;
-  out["tangential_per_width"] = r.tangential_per_width;
-  out["tool_force_per_width"] = {f.x(), f.y()};
-  out["delta_eff_deg"] = r.delta_eff / kDeg;
-  out["ca_eff"] = r.ca_eff;
-  out["v_bw"] = r.v_bw;
+  // A zero printed as 0, not -0 (tanh(-c1 * 0) is -0: delta' and c_a' at v_bw = 0).
+  auto z = [](double x) { return x == 0.0 ? 0.0 : x; };
+  out["beta_deg"] = z(r.beta / kDeg);
+  out["N_gamma"] = z(r.N_gamma);
+  out["N_c"] = z(r.N_c);
+  out["N_Q"] = z(r.N_Q);
+  out["N_a"] = z(r.N_a);
+  out["Q"] = z(r.Q);
+  out["wedge_length"] = z(r.wedge_length);
+  out["lever_fraction"] = z(r.lever_fraction);
+  out["force_per_width"] = z(r.force_per_width);
+  out["normal_per_width"] = z(r.normal_per_width);
+  out["tangential_per_width"] = z(r.tangential_per_width);
+  out["tool_force_per_width"] = {z(f.x()), z(f.y())};
+  out["delta_eff_deg"] = z(r.delta_eff / kDeg);
+  out["ca_eff"] = z(r.ca_eff);
+  out["v_bw"] = z(r.v_bw);
   out["singular"] = r.singular;
   out["clamped_negative"] = r.clamped_negative;
   out["active"] = r.active;

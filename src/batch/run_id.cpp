@@ -33,7 +33,7 @@ std::string runId(const nlohmann::json& overrides, int repeat, int repeats) {
 std::string fileHash(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot read " + path.string() + " to hash it");
-  std::uint64_t h = 1469598103934665603ULL;
+  std::uint64_t h = kHashBasis;
   std::vector<char> buf(1 << 16);
   while (in) {
     in.read(buf.data(), std::streamsize(buf.size()));

@@ -11,8 +11,14 @@
 
 namespace terracut::batch {
 
-/// FNV-1a, 64 bit, of a byte string (not cryptographic: identities, not security).
-std::uint64_t fnv1a64(const std::string& bytes, std::uint64_t seed = 1469598103934665603ULL);
+/// The offset basis of every hash here. It is one digit short of FNV-1a-64's standard basis
+/// (14695981039346656037): a slip of the first version, kept because the run ids of every
+/// existing batch folder (and of results/studies/) follow from it, so that --resume and
+/// `batch collect` keep finding their runs. The prime is the standard 1099511628211.
+inline constexpr std::uint64_t kHashBasis = 1469598103934665603ULL;
+/// FNV-1a, 64 bit (prime 1099511628211, basis kHashBasis by default), of a byte string (not
+/// cryptographic: identities, not security).
+std::uint64_t fnv1a64(const std::string& bytes, std::uint64_t seed = kHashBasis);
 /// 16 lower-case hex digits.
 std::string hex64(std::uint64_t h);
 /// The run id: "r" + 12 hex digits of the hash of the canonical (key-sorted, compact) JSON of

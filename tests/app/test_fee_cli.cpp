@@ -83,8 +83,9 @@ TEST_CASE("terracut fee defaults, Rankine and the singular flag") {
   CHECK(j.at("beta_deg").get<double>() == doctest::Approx(30.0).scale(0).epsilon(1e-12));
   CHECK(j.at("N_gamma").get<double>() == doctest::Approx(1.5).scale(0).epsilon(1e-12));
   CHECK(j.at("force_per_width").get<double>() == doctest::Approx(17658 * 1.5).scale(0).epsilon(1e-12));
-  // Default v_bw = 0: tanh(0) = 0, delta' = 0 (Eq. 3).
+  // Default v_bw = 0: tanh(0) = 0, delta' = 0 (Eq. 3), printed as 0 (tanh(-c1 0) is -0).
   CHECK(j.at("delta_eff_deg").get<double>() == 0.0);
+  CHECK_MESSAGE(r.out.find("-0.0") == std::string::npos, r.out);
   CHECK(j.at("inputs").at("gamma").get<double>() == 17658.0);
   r = run("--rho_deg 140 --depth 0.3 --v_bw -1");
   REQUIRE(r.code == 0);

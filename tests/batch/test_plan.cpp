@@ -74,6 +74,11 @@ TEST_CASE("plan: run ids depend on the overrides only, not on their order or the
   for (const auto& r : b.runs) ib.insert(r.id);
   for (const auto& id : ia) CHECK(ib.count(id) == 1);
   CHECK(runId(json{{"a", 1}, {"b", 2}}, 0, 1) == runId(json::parse(R"({"b": 2, "a": 1})"), 0, 1));
+  // The ids of existing batch folders (docs/batch.md, "Run ids"): the hash must not change.
+  CHECK(runId(json::parse(R"({"cutting.slice_width": 0.1, "duration": 0.2, "grid.dx": 0.2})"), 0, 1) ==
+        "ra2af130f7517");
+  CHECK(fnv1a64("") == kHashBasis);
+  CHECK(fnv1a64("a") == ((kHashBasis ^ 0x61ULL) * 1099511628211ULL));
   CHECK(runId(json{{"a", 1}}, 0, 1) != runId(json{{"a", 2}}, 0, 1));
   CHECK(runId(json{{"a", 1}}, 1, 3) == runId(json{{"a", 1}}, 0, 1) + "-1");
   // Repeats: each run repeated, ids distinct.
