@@ -9,6 +9,7 @@
 #include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
@@ -96,6 +97,32 @@ class Progress {
   int last_pct_ = 0;
 };
 
+/// The run replaces DIR whole when it ends: a scene file or an asset inside DIR (a scene kept
+/// beside the outputs of its last run) would be deleted by it. Refused, naming the file.
+void checkInputsOutside(const Scene& scene, const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path dir = fs::weakly_canonical(fs::absolute(out_dir), ec);
+  if (ec) return;  // OutputDir reports an unusable folder
+  auto inside = [&](const std::string& p) {
+    if (p.empty()) return false;
+    std::error_code e;
+    const fs::path q = fs::weakly_canonical(fs::absolute(p), e);
+    if (e) return false;
+    auto [a, b] = std::mismatch(dir.begin(), dir.end(), q.begin(), q.end());
+    return a == dir.end() && b != q.end();  // dir is a proper prefix of q
+  };
+  static const std::string none;
+  const std::pair<const char*, const std::string*> inputs[] = {
+      {"the scene file", &scene.source_path},
+      {"terrain.path", &scene.terrain.path},
+      {"tool.shape.path", scene.tool.shape.mesh() ? &scene.tool.shape.mesh()->path : &none}};
+  for (const auto& [what, path] : inputs)
+    if (inside(*path))
+      throw Error(std::string(what) + " " + *path + " lies inside --out " + out_dir +
+                  ", which the run replaces whole when it ends: move it out, or give another --out");
+}
+
 /// First step record that counts repaired non-finite values (-1: none).
 int runScene(const RunArgs& a) {
   StopSignals signals;  // from the start: a signal during loading also leaves DIR untouched
@@ -114,6 +141,7 @@ int runScene(const RunArgs& a) {
   }
 
   // The output folder before the first step: a bad --out fails now, not after the run.
+  checkInputsOutside(scene, a.out_dir);
   OutputDir out(a.out_dir, a.overwrite);
   out.writeJson("scene.resolved.json", resolvedJson(scene), 2);
 

@@ -72,11 +72,14 @@ struct Touched {
 };
 
 /// First / last vertex index along axis a at or inside world coordinate w (clamped to the grid).
+// Clamped as doubles before the conversion: a tool extent of more than 2^31 cells (a plate
+// 3e8 m long at dx 0.1, which the scene's 1e12 bound on numbers allows) overflowed int (undefined
+// behaviour; in practice an empty range, so the tool carved nothing).
 int lowIndex(const SparseGrid& g, double w, int a) {
-  return std::max(0, int(std::ceil((w - g.origin()[a]) / g.dx() - 1e-9)));
+  return int(std::clamp(std::ceil((w - g.origin()[a]) / g.dx() - 1e-9), 0.0, double(g.dims()[a])));
 }
 int highIndex(const SparseGrid& g, double w, int a) {
-  return std::min(g.dims()[a] - 1, int(std::floor((w - g.origin()[a]) / g.dx() + 1e-9)));
+  return int(std::clamp(std::floor((w - g.origin()[a]) / g.dx() + 1e-9), -1e9, double(g.dims()[a] - 1)));
 }
 
 int substepCount(const ToolShape& tool, const Pose& from, const Pose& to, double dx,

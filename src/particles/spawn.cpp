@@ -19,7 +19,10 @@ std::vector<Vec3> spawnCandidates(const SliceRecord& slice, double radius, doubl
   const double reach = std::max(len, 2.0 * radius);
   for (int k = 0; k < layers; ++k) {
     const double height = radius + gap + k * (2.0 * radius + gap);
-    for (double t = radius; t <= reach + 1e-12; t += radius) out.push_back(slice.line_a + e * t + n * height);
+    for (double t = radius; t <= reach + 1e-12; t += radius) {
+      if (out.size() >= kMaxSpawnCandidates) return out;
+      out.push_back(slice.line_a + e * t + n * height);
+    }
   }
   return out;
 }

@@ -18,7 +18,10 @@ namespace terracut {
 /// gap) above L, along L's upward normal in the slicing plane), and within a layer from the
 /// tool outwards in steps of `radius` along L, over the segment's length (at least
 /// 2 radius, so a shallow wedge still gets a spot near the tool). Empty for an inactive
-/// slice or a degenerate segment. up: unit vector against gravity.
+/// slice or a degenerate segment. up: unit vector against gravity. At most
+/// kMaxSpawnCandidates (the first ones in that order): a radius of 1e-9 m asked for 5e8
+/// spots per slice and step, 12.6 GB before the run failed (docs/hostile_input.md).
+inline constexpr size_t kMaxSpawnCandidates = 100000;
 std::vector<Vec3> spawnCandidates(const SliceRecord& slice, double radius, double gap,
                                   int layers, const Vec3& up);
 

@@ -25,31 +25,38 @@ std::string index(const std::string& path, size_t i) { return path + "[" + std::
 
 // ---- duplicate keys ----------------------------------------------------------------------
 
-// nlohmann keeps the last of duplicate keys; its parser callback sees every key, so a stack
-// of the keys seen per open object catches them (and tracks the path for the message).
-class DuplicateKeyCheck {
+// nlohmann keeps the last of duplicate keys. A SAX pass over the text (no document built)
+// sees every key, so a stack of the keys seen per open object catches them (and tracks the
+// path for the message); the document is then parsed without a callback. nlohmann's callback
+// parser, used before, scans an array's elements at the end of each object in it: quadratic,
+// 149 s for a scene of 10^6 keyframes (48 MiB), 2.3 s for 10^5.
+class DuplicateKeyCheck : public nlohmann::json_sax<json> {
  public:
-  bool operator()(int, json::parse_event_t event, json& parsed) {
-    using E = json::parse_event_t;
-    switch (event) {
-      case E::object_start: frames_.push_back({true, {}, {}, 0}); break;
-      case E::array_start: frames_.push_back({false, {}, {}, 0}); break;
-      case E::key: {
-        Frame& f = frames_.back();
-        const std::string k = parsed.get<std::string>();
-        if (!f.keys.insert(k).second) throw SceneError(path(k), "duplicate key");
-        f.key = k;
-        break;
-      }
-      case E::object_end:
-      case E::array_end:
-        frames_.pop_back();
-        elementDone();
-        break;
-      case E::value: elementDone(); break;
-    }
+  bool null() override { return elementDone(); }
+  bool boolean(bool) override { return elementDone(); }
+  bool number_integer(number_integer_t) override { return elementDone(); }
+  bool number_unsigned(number_unsigned_t) override { return elementDone(); }
+  bool number_float(number_float_t, const string_t&) override { return elementDone(); }
+  bool string(string_t&) override { return elementDone(); }
+  bool binary(binary_t&) override { return elementDone(); }
+  bool start_object(std::size_t) override {
+    frames_.push_back({true, {}, {}, 0});
     return true;
   }
+  bool key(string_t& k) override {
+    Frame& f = frames_.back();
+    if (!f.keys.insert(k).second) throw SceneError(path(k), "duplicate key");
+    f.key = k;
+    return true;
+  }
+  bool end_object() override { return endStructure(); }
+  bool start_array(std::size_t) override {
+    frames_.push_back({false, {}, {}, 0});
+    return true;
+  }
+  bool end_array() override { return endStructure(); }
+  // A syntax error stops this pass; the parse that follows reports it with its position.
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
 
  private:
   struct Frame {
@@ -58,8 +65,13 @@ class DuplicateKeyCheck {
     std::string key;   ///< object: the key being parsed
     size_t count;      ///< array: elements completed
   };
-  void elementDone() {
+  bool endStructure() {
+    frames_.pop_back();
+    return elementDone();
+  }
+  bool elementDone() {
     if (!frames_.empty() && !frames_.back().object) ++frames_.back().count;
+    return true;
   }
   std::string path(const std::string& last) const {
     std::string p;
@@ -203,6 +215,14 @@ void checkRepresentable(const Scene& s) {
   if (const PlateShape* plate = s.tool.shape.plate()) tool_width = plate->width;
   if (const BoxShape* box = s.tool.shape.box()) tool_width = box->max.x() - box->min.x();
   if (const BucketShape* bucket = s.tool.shape.bucket()) tool_width = bucket->width;
+  // A slice is a strip across the tool: one wider than the tool put its mid-plane beside the
+  // tool (a buried 1 m plate gave no force at all with 2.5 m slices, where its slices' surface
+  // probes left the grid; 14.3 kN instead of 15.7 at 2.05 m).
+  if (tool_width > 0.0 && s.cutting.slice_width > tool_width) {
+    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m is wider than the " +
+                                                schema::formatNumber(tool_width) +
+                                                " m wide tool; at most the tool's width (one slice)");
+  }
   if (tool_width / s.cutting.slice_width > double(kMaxSlices)) {
     throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m cuts the " +
                                                 schema::formatNumber(tool_width) + " m wide tool into more than " +
@@ -236,8 +256,9 @@ Scene fromJson(const json& doc, const std::string& base_dir) {
 
 std::int64_t Scene::stepCount() const {
   const double r = duration / dt;
-  // duration / dt is a whole number up to round-off in most scenes (4.0 / 0.01).
-  const double n = std::ceil(r - 1e-9 * std::max(1.0, r));
+  // duration / dt is a whole number up to round-off in most scenes (4.0 / 0.01); beyond a
+  // double (dt 5e-324) it is infinite, and r - 1e-9 r NaN: counted as infinitely many.
+  const double n = std::isfinite(r) ? std::ceil(r - 1e-9 * std::max(1.0, r)) : r;
   // Computed in double and compared before the conversion: a ratio of 1e10 (dt 1e-10) must
   // not wrap (it used to run one step through an int overflow).
   if (!(n <= double(kMaxSteps))) {
@@ -284,7 +305,9 @@ Scene loadSceneText(const std::string& text, const std::string& path, const std:
   checkJsonText(text, path);
   json doc;
   try {
-    doc = json::parse(text, DuplicateKeyCheck());
+    DuplicateKeyCheck duplicates;
+    json::sax_parse(text, &duplicates);
+    doc = json::parse(text);
   } catch (const json::parse_error& e) {
     // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ...".
     std::string msg = e.what();
@@ -296,6 +319,9 @@ Scene loadSceneText(const std::string& text, const std::string& path, const std:
   } catch (const SceneError& e) {  // a duplicate key
     throw SceneError(e.keyPath(), std::string(e.what()).substr(e.keyPath().size() + 2) + " (in " + path + ")");
   }
+  // A file holding just `null` is no scene (loadSceneJson takes a null document as the
+  // default scene, for callers that build one in code).
+  if (doc.is_null()) throw SceneError("", "a scene file must hold a JSON object, got null (in " + path + ")");
   try {
     return loadSceneJson(doc, base_dir, overrides);
   } catch (const SceneError& e) {

@@ -325,8 +325,9 @@ void soilKeys(std::vector<Key>& t) {
       .desc("Tool/soil friction angle delta (before the velocity effect of Eq. 3).");
   add("soil.ca", Kind::Number).unit("Pa").field(TC_MEMBER(soil.ca)).nonNegative()
       .desc("Tool/soil adhesion c_a (before the velocity effect of Eq. 3).");
-  add("soil.c1", Kind::Number).unit("s/m").field(TC_MEMBER(soil.c1)).nonNegative()
-      .desc("Velocity smoothing c_1 of Eq. 3: delta' = tanh(-c1 v_bw) delta.");
+  add("soil.c1", Kind::Number).unit("s/m").field(TC_MEMBER(soil.c1)).positive()
+      .desc("Velocity smoothing c_1 of Eq. 3: delta' = tanh(-c1 v_bw) delta. Positive: at 0 the "
+            "approach gate tanh(c1 v) of a kinematic tool is 0 too, and every force with it.");
   add("soil.k_sing", Kind::Number).unit("N/m").field(TC_MEMBER(soil.k_sing)).positive()
       .desc("Singular resistance per unit width at the nominal depth: the cap "
             "F_sing = k_sing d / nominal_depth used near singular wedges.");
@@ -568,8 +569,9 @@ void renderKeys(std::vector<Key>& t) {
         }
       })
       .desc("Up direction; not parallel to target - eye.");
-  add("render.camera.fov_deg", Kind::Number).unit("deg").field(TC_MEMBER(render.camera.fov_deg)).range(0.0, 180.0, true, true)
-      .desc("Vertical field of view.");
+  add("render.camera.fov_deg", Kind::Number).unit("deg").field(TC_MEMBER(render.camera.fov_deg)).range(0.01, 179.0, false, false)
+      .desc("Vertical field of view (the renderer's projection takes it as a float: 179.9999999 "
+            "rounded to 180).");
 }
 
 std::vector<Key> build() {

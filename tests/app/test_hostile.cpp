@@ -153,6 +153,31 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
   removeScratch(dir);
 }
 
+TEST_CASE("hostile extents and files: a plate 3e8 m long, a scene of null, a scene inside --out") {
+  const fs::path dir = scratchDir("hostile_extent");
+  const std::string out = " --out " + q(dir / "out") + " --quiet";
+  {  // The carve's index range of a tool 3e9 cells long overflowed int: no vertex was carved,
+     // the force was 0 (exit 0). Now it cuts as the 1 m plate does (the rest is above the grid).
+    const fs::path s = sceneWith(dir, "long.json", {{"tool", {{"shape", {{"length", 3e8}}}}}});
+    const CommandResult r = runLimited("run " + q(s) + out, dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+    const json long_plate = readJson(dir / "out" / "forces.json");
+    const fs::path s1 = sceneWith(dir, "short.json", json::object());
+    const CommandResult r1 = runLimited("run " + q(s1) + " --out " + q(dir / "short") + " --quiet", dir);
+    REQUIRE_MESSAGE(r1.code == 0, r1.err);
+    const json plate = readJson(dir / "short" / "forces.json");
+    CHECK(plate["steps"].back()["volume"]["removed_total"].get<double>() > 0.05);
+    CHECK(long_plate["steps"].back()["volume"]["removed_total"] == plate["steps"].back()["volume"]["removed_total"]);
+    CHECK(long_plate["steps"].back()["fee"]["normal"] == plate["steps"].back()["fee"]["normal"]);
+    fs::remove_all(dir / "out");
+  }
+  {  // A file holding just null ran the default scene (100 steps, exit 0).
+    writeText(dir / "null.json", "null\n");
+    expectRefused(runLimited("run " + q(dir / "null.json") + out, dir), {"must hold a JSON object, got null"}, dir);
+  }
+  removeScratch(dir);
+}
+
 TEST_CASE("hostile assets: a PGM that claims 20000 x 20000, a terrain box without its top, an inside-out tool") {
   const fs::path dir = scratchDir("hostile_assets");
   const std::string out = " --out " + q(dir / "out") + " --quiet";

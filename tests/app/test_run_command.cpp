@@ -113,6 +113,16 @@ TEST_CASE("terracut run writes forces, summary, resolved scene, timings and fram
     CHECK(readText(dir / "out" / "scene.resolved.json") == readText(dir / "out2" / "scene.resolved.json"));
     CHECK_FALSE(fs::exists(dir / "out2" / "frames"));  // --no-render
   }
+  {  // a scene inside the folder the run replaces: refused (it was deleted with the old outputs)
+    fs::copy_file(scene, dir / "out2" / "inside.json");
+    const CommandResult r4 = runTerracut("run \"" + (dir / "out2" / "inside.json").string() + "\" --out \"" +
+                                             (dir / "out2").string() + "\" --quiet --no-render",
+                                         dir);
+    CHECK(r4.code == 2);
+    CHECK_MESSAGE(r4.err.find("lies inside --out") != std::string::npos, r4.err);
+    CHECK(fs::is_regular_file(dir / "out2" / "inside.json"));
+    CHECK(readText(dir / "out" / "forces.json") == readText(dir / "out2" / "forces.json"));  // out2 untouched
+  }
   {  // render.enabled false writes no frames
     const CommandResult r3 = runTerracut("run \"" + scene.string() + "\" --out \"" + (dir / "out3").string() +
                                              "\" --quiet --set render.enabled=false",

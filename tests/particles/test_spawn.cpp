@@ -28,6 +28,21 @@ TEST_CASE("candidates sit in layers of height r + g + k (2r + g) above the line,
   }
 }
 
+TEST_CASE("a tiny radius: at most kMaxSpawnCandidates candidates, the first ones in order") {
+  // r = 1e-9 m over a 1 m line asked for 10^9 spots per layer (12.6 GB before a run failed).
+  SliceRecord s;
+  s.active = true;
+  s.line_a = Vec3(1, 0, 0);
+  s.line_b = Vec3(2, 0, 0);
+  const double r = 1e-9;
+  const auto c = spawnCandidates(s, r, 0.0, 3, Vec3(0, 0, 1));
+  REQUIRE(c.size() == kMaxSpawnCandidates);
+  CHECK(std::abs(c.front().x() - (1.0 + r)) < 1e-15);
+  CHECK(std::abs(c.back().z() - r) < 1e-15);  // all in the first layer
+  // A radius below the line's round-off (t += r leaves t as it is) ends too.
+  CHECK(spawnCandidates(s, 1e-20, 0.0, 1, Vec3(0, 0, 1)).size() == kMaxSpawnCandidates);
+}
+
 TEST_CASE("a sloping line: the layer offset is along the line's upward normal") {
   SliceRecord s;
   s.active = true;

@@ -365,7 +365,19 @@ TEST_CASE("values out of range are rejected") {
   checkError(json::parse(R"({"grid": {"dx": -0.1}})"), "grid.dx", "outside (0, inf)");
   checkError(json::parse(R"({"soil": {"gamma": -1}})"), "soil.gamma", "outside [0, inf)");
   checkError(json::parse(R"({"render": {"camera": {"fov_deg": 180}}})"), "render.camera.fov_deg",
-             "180 is outside (0, 180)");
+             "180 is outside [0.01, 179]");
+  // Values the renderer's float projection cannot take are refused at the key (179.9999999
+  // rounded to 180 there, and the renderer said "fov_deg must be in (0, 180), got 180").
+  checkError(json::parse(R"({"render": {"camera": {"fov_deg": 179.9999999}}})"), "render.camera.fov_deg",
+             "outside [0.01, 179]");
+  checkError(json::parse(R"({"render": {"camera": {"fov_deg": 1e-300}}})"), "render.camera.fov_deg", "outside");
+  // A dt so small that duration / dt is beyond a double: the step count is infinite, not NaN.
+  checkError(json::parse(R"({"dt": 5e-324})"), "dt", "inf steps");
+  // Slices wider than the tool (a plate of the default 5 m): refused; the tool's width is one slice.
+  checkError(json::parse(R"({"cutting": {"slice_width": 5.5}})"), "cutting.slice_width", "wider than the 5 m wide tool");
+  CHECK(loadSceneJson(json::parse(R"({"cutting": {"slice_width": 5}})"), "").cutting.slice_width == 5.0);
+  // c1 = 0 made every kinematic force 0 (the approach gate tanh(c1 v)): refused.
+  checkError(json::parse(R"({"soil": {"c1": 0}})"), "soil.c1", "0 is outside (0, inf)");
   checkError(json::parse(R"({"render": {"width": 0}})"), "render.width", "0 is outside [1, 4096]");
   checkError(json::parse(R"({"terrain": {"type": "heightmap", "path": "assets/bump.pgm", "size": [1, 0]}})"),
              "terrain.size", "component 1 of [1,0] is outside (0, inf)");
