@@ -45,7 +45,12 @@ std::string firstNonFinite(const nlohmann::ordered_json& j, const std::string& p
   return "";
 }
 
-int runFee(const FeeArgs& a, bool slice_velocity) {
+/// How the velocity effect enters: the classic static wedge (no velocity given), a given v_bw,
+/// or the slice velocity's fixed point.
+enum class FeeVelocity { Static, Given, Slice };
+
+int runFee(const FeeArgs& a, FeeVelocity velocity) {
+  const bool slice_velocity = velocity == FeeVelocity::Slice;
   SoilParams soil;
   soil.gamma = a.gamma;
   soil.phi = a.phi_deg * kDeg;
@@ -62,8 +67,11 @@ int runFee(const FeeArgs& a, bool slice_velocity) {
   in.Q = a.Q;
   in.q_pressure = a.q_pressure;
 
-  const FeeResult r = slice_velocity ? solveFeeWithVelocity(soil, in, Vec2(a.v_h, a.v_u), 0.0)
-                                     : solveFee(soil, in, a.v_bw);
+  // Without a velocity the paper's static assumption (the wedge slides up the blade:
+  // delta' = delta, c_a' = c_a), the classic FEE of the given delta and c_a.
+  const FeeResult r = slice_velocity                      ? solveFeeWithVelocity(soil, in, Vec2(a.v_h, a.v_u), 0.0)
+                      : velocity == FeeVelocity::Static ? solveStaticFee(soil, in)
+                                                          : solveFee(soil, in, a.v_bw);
   const Vec2 f = toolForcePerWidth(r, in);
 
   nlohmann::ordered_json out;
@@ -102,8 +110,10 @@ int runFee(const FeeArgs& a, bool slice_velocity) {
   if (slice_velocity) {
     echo["v_h"] = a.v_h;
     echo["v_u"] = a.v_u;
-  } else {
+  } else if (velocity == FeeVelocity::Given) {
     echo["v_bw"] = a.v_bw;
+  } else {
+    echo["velocity"] = "static";
   }
   out["inputs"] = echo;
   const std::string bad = firstNonFinite(out);
@@ -148,9 +158,9 @@ void addFeeCommand(CLI::App& root, int& exit_code) {
             "inside the trial-wedge minimisation", nonneg);
   auto* v_bw = addNumber(*cmd, "--v_bw", a.v_bw,
                          "v_bw . i_b, blade speed relative to the wedge along the blade, positive up the blade "
-                         "[m/s]. Eq. 3: delta' = tanh(-c1 V) delta, c_a' = tanh(-c1 V) c_a, so the default V = 0 "
-                         "gives delta' = 0 and c_a' = 0; use a negative V (e.g. -1) for the classic static case "
-                         "(wedge sliding up the blade, delta' ~ delta).",
+                         "[m/s]. Eq. 3: delta' = tanh(-c1 V) delta, c_a' = tanh(-c1 V) c_a (V = 0 gives delta' = 0 "
+                         "and c_a' = 0). Without --v_bw and --v_h/--v_u: the static case, delta' = delta and "
+                         "c_a' = c_a (the wedge sliding up the blade, the classic FEE).",
                          speed);
   auto* v_h = addNumber(*cmd, "--v_h", a.v_h,
                         "instead of --v_bw: the slice velocity h component [m/s]; v_bw is then found by the "
@@ -167,9 +177,11 @@ void addFeeCommand(CLI::App& root, int& exit_code) {
       "tool_force_per_width [h, u], delta_eff_deg, ca_eff, v_bw, singular, clamped_negative, active, "
       "submerged_length, velocity_iterations, velocity_converged, inputs. Exit code 2 on a missing, non-numeric, "
       "non-finite or out-of-range value, an unknown flag, or an output that would not be finite.");
-  cmd->callback([args, v_h, v_u, &exit_code] {
-    const bool slice_velocity = v_h->count() > 0 || v_u->count() > 0;
-    runCommand("fee", exit_code, [&] { return runFee(*args, slice_velocity); });
+  cmd->callback([args, v_bw, v_h, v_u, &exit_code] {
+    const FeeVelocity velocity = v_h->count() > 0 || v_u->count() > 0 ? FeeVelocity::Slice
+                                 : v_bw->count() > 0                 ? FeeVelocity::Given
+                                                                     : FeeVelocity::Static;
+    runCommand("fee", exit_code, [&] { return runFee(*args, velocity); });
   });
 }
 

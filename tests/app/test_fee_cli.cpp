@@ -83,9 +83,25 @@ TEST_CASE("terracut fee defaults, Rankine and the singular flag") {
   CHECK(j.at("beta_deg").get<double>() == doctest::Approx(30.0).scale(0).epsilon(1e-12));
   CHECK(j.at("N_gamma").get<double>() == doctest::Approx(1.5).scale(0).epsilon(1e-12));
   CHECK(j.at("force_per_width").get<double>() == doctest::Approx(17658 * 1.5).scale(0).epsilon(1e-12));
-  // Default v_bw = 0: tanh(0) = 0, delta' = 0 (Eq. 3), printed as 0 (tanh(-c1 0) is -0).
   CHECK(j.at("delta_eff_deg").get<double>() == 0.0);
-  CHECK_MESSAGE(r.out.find("-0.0") == std::string::npos, r.out);
+  CHECK_MESSAGE(r.out.find("-0.0") == std::string::npos, r.out);  // 0 printed as 0
+  CHECK(j.at("inputs").at("velocity").get<std::string>() == "static");
+  // Without a velocity: the static case, delta' = delta and c_a' = c_a (the classic FEE; the
+  // default used to be v_bw = 0, which gives delta' = c_a' = 0 and ignored --delta_deg and
+  // --ca). The same as a saturated Eq. 3 (v_bw -1: tanh(100) = 1 in doubles); v_bw = 0 gives 0.
+  const std::string wedge = "--rho_deg 60 --depth 0.5 --delta_deg 20 --ca 1000";
+  Run s = run(wedge);
+  REQUIRE(s.code == 0);
+  const auto js = nlohmann::json::parse(s.out);
+  CHECK(js.at("delta_eff_deg").get<double>() == doctest::Approx(20.0).scale(0).epsilon(1e-15));
+  CHECK(js.at("ca_eff").get<double>() == 1000.0);
+  Run saturated = run(wedge + " --v_bw -1");
+  REQUIRE(saturated.code == 0);
+  CHECK(js.at("force_per_width").get<double>() ==
+        nlohmann::json::parse(saturated.out).at("force_per_width").get<double>());
+  Run zero = run(wedge + " --v_bw 0");
+  REQUIRE(zero.code == 0);
+  CHECK(nlohmann::json::parse(zero.out).at("delta_eff_deg").get<double>() == 0.0);
   CHECK(j.at("inputs").at("gamma").get<double>() == 17658.0);
   r = run("--rho_deg 140 --depth 0.3 --v_bw -1");
   REQUIRE(r.code == 0);
