@@ -40,13 +40,21 @@ class PlaneTerrain final : public Terrain {
 class DomeTerrain final : public Terrain {
  public:
   DomeTerrain(double height, const Vec2& c, double r, double H)
-      : h_(height), R_((r * r + H * H) / (2.0 * H)), centre_(c.x(), c.y(), height + H - R_) {}
+      : h_(height), apex_(height + H), R_((r * r + H * H) / (2.0 * H)), centre_(c.x(), c.y(), height + H - R_) {}
+  // The sphere's |p - c| - R as (|p - c|^2 - R^2) / (|p - c| + R), with |p - c|^2 - R^2 =
+  // rho^2 + e (e + 2R), e = z - apex: no difference of two numbers of size R. A flat cap (base
+  // radius 1e6 m, height 1e-6 m: R = 5e17 m, whose ulp is 64 m) lost its terrain in the plain
+  // form (13.0 m^3 of soil against the plane's 10.1 in docs/hostile_input.md's case).
   double sdf(const Vec3& p) const override {
-    return std::min(p.z() - h_, (p - centre_).norm() - R_);
+    const double dx = p.x() - centre_.x(), dy = p.y() - centre_.y(), e = p.z() - apex_;
+    const double rho2 = dx * dx + dy * dy;
+    const double dist = std::sqrt(rho2 + (e + R_) * (e + R_));
+    return std::min(p.z() - h_, (rho2 + e * (e + 2.0 * R_)) / (dist + R_));
   }
 
  private:
   double h_;     ///< plane height [m]
+  double apex_;  ///< height of the cap's top [m]
   double R_;     ///< sphere radius [m]
   Vec3 centre_;  ///< sphere centre [m]
 };
@@ -303,10 +311,11 @@ class HeightmapTerrain final : public Terrain {
   double fromHeight(const Vec3& p, double e, double r) const {
     // Cells touched by the square [x - r, x + r] x [y - r, y + r], clamped to the image (the
     // clamped extension outside has slopes bounded by the edge cells').
-    const int i0 = std::clamp(int(std::floor((p.x() - r) / hx_)), 0, nx_ - 2);
-    const int i1 = std::clamp(int(std::floor((p.x() + r) / hx_)), 0, nx_ - 2);
-    const int j0 = std::clamp(int(std::floor((p.y() - r) / hy_)), 0, ny_ - 2);
-    const int j1 = std::clamp(int(std::floor((p.y() + r) / hy_)), 0, ny_ - 2);
+    // Clamped as doubles before the conversion (pixels of 1e-12 m put a point a metre away
+    // 10^12 pixels out, beyond int).
+    auto cell = [](double u, int n) { return int(std::clamp(std::floor(u), 0.0, double(n - 2))); };
+    const int i0 = cell((p.x() - r) / hx_, nx_), i1 = cell((p.x() + r) / hx_, nx_);
+    const int j0 = cell((p.y() - r) / hy_, ny_), j1 = cell((p.y() + r) / hy_, ny_);
     // Beyond the image edge the clamped height does not vary across the edge: when the
     // square lies wholly beyond an edge in x (or y), that gradient component is zero there.
     const double wx = (p.x() + r < 0.0 || p.x() - r > hx_ * (nx_ - 1)) ? 0.0 : 1.0;
