@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <unordered_map>
+#include <vector>
 
 #include "core/error.h"
 
@@ -17,6 +18,40 @@ std::string num(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", x);
   return buf;
+}
+
+}  // namespace
+
+namespace {
+
+/// Union-find over vertex indices.
+struct Parts {
+  std::vector<int> parent;
+  explicit Parts(size_t n) : parent(n) {
+    for (size_t i = 0; i < n; ++i) parent[i] = int(i);
+  }
+  int find(int x) {
+    while (parent[size_t(x)] != x) x = parent[size_t(x)] = parent[size_t(parent[size_t(x)])];
+    return x;
+  }
+  void join(int a, int b) { parent[size_t(find(a))] = find(b); }
+};
+
+/// Winding number of the triangles `tris` (those with part[] == `part`) about x: the sum of
+/// their solid angles over 4 pi (Van Oosterom & Strackee 1983), 1 inside an outward closed
+/// surface, 0 outside.
+double windingNumber(const std::vector<Vec3>& v, const std::vector<Eigen::Vector3i>& tris,
+                     const std::vector<int>& part, int which, const Vec3& x) {
+  double omega = 0.0;
+  for (size_t n = 0; n < tris.size(); ++n) {
+    if (part[n] != which) continue;
+    const Vec3 a = v[size_t(tris[n][0])] - x, b = v[size_t(tris[n][1])] - x, c = v[size_t(tris[n][2])] - x;
+    const double la = a.norm(), lb = b.norm(), lc = c.norm();
+    const double num = a.dot(b.cross(c));
+    const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    omega += 2.0 * std::atan2(num, den);
+  }
+  return omega / (4.0 * 3.14159265358979323846);
 }
 
 }  // namespace
@@ -40,11 +75,49 @@ MeshTopology analyseMesh(const std::vector<Vec3>& v, const std::vector<Eigen::Ve
     }
   }
   for (const Vec3& p : v) t.bounds.extend(p);
+  // Parts: per connected part its signed volume and whether it is closed.
+  Parts parts(v.size());
+  for (const Eigen::Vector3i& f : tris) {
+    parts.join(f[0], f[1]);
+    parts.join(f[1], f[2]);
+  }
+  std::unordered_map<int, int> index;  // root vertex -> part number
+  std::vector<int> part(tris.size());
+  for (size_t n = 0; n < tris.size(); ++n) {
+    const int root = parts.find(tris[n][0]);
+    part[n] = index.emplace(root, int(index.size())).first->second;
+  }
+  t.components = long(index.size());
+  std::vector<double> volume(index.size(), 0.0);
+  std::vector<char> open(index.size(), 0);
+  for (size_t n = 0; n < tris.size(); ++n) {
+    const Vec3 &a = v[size_t(tris[n][0])], &b = v[size_t(tris[n][1])], &c = v[size_t(tris[n][2])];
+    volume[size_t(part[n])] += a.dot(b.cross(c)) / 6.0;
+  }
   for (const auto& [key, e] : edges) {
     const int uses = e.first + e.second;
     if (uses == 1) ++t.boundary_edges;
     if (uses > 2) ++t.nonmanifold_edges;
     if (uses == 2 && e.first != 1) ++t.misoriented_edges;
+    if (uses != 2 || e.first != 1) open[size_t(index.at(parts.find(int(key >> 32))))] = 1;
+  }
+  // A closed part of volume <= 0 is allowed only as a cavity: one of its vertices inside an
+  // outward closed part (winding number about 1; a vertex on that part's surface, as of a
+  // coincident copy, gives at most 1/2 and does not count).
+  if (t.components > 1 || (t.components == 1 && !open[0] && !(volume[0] > 0.0))) {
+    std::vector<char> seen(index.size(), 0);
+    for (size_t n = 0; n < tris.size(); ++n) {
+      const int p = part[n];
+      if (open[size_t(p)] || volume[size_t(p)] > 0.0 || seen[size_t(p)]) continue;
+      seen[size_t(p)] = 1;  // one vertex per part is tested
+      const Vec3& x = v[size_t(tris[n][0])];
+      bool enclosed = false;
+      for (size_t q = 0; q < index.size() && !enclosed; ++q) {
+        if (int(q) == p || open[q] || !(volume[q] > 0.0)) continue;
+        enclosed = windingNumber(v, tris, part, int(q), x) > 0.75;
+      }
+      if (!enclosed) ++t.inverted_components;
+    }
   }
   return t;
 }
@@ -59,6 +132,11 @@ void checkToolMesh(const MeshTopology& t, const std::string& name) {
     throw Error("mesh tool " + name + ": the mesh is inside out (signed volume " + num(t.signed_volume) +
                 " m^3 <= 0): its faces must be counter-clockwise seen from outside");
   }
+  if (t.inverted_components > 0) {
+    throw Error("mesh tool " + name + ": " + std::to_string(t.inverted_components) + " of its " +
+                std::to_string(t.components) +
+                " parts are inside out (closed, signed volume <= 0, and not a cavity inside another part)");
+  }
 }
 
 void checkTerrainMesh(const MeshTopology& t, const std::string& name, const Aabb* grid) {
@@ -67,13 +145,22 @@ void checkTerrainMesh(const MeshTopology& t, const std::string& name, const Aabb
                 " edges shared by more than two faces, " + std::to_string(t.misoriented_edges) +
                 " traversed twice in the same direction)");
   }
+  auto inverted = [&] {
+    if (t.inverted_components > 0) {
+      throw Error("mesh terrain " + name + ": " + std::to_string(t.inverted_components) + " of its " +
+                  std::to_string(t.components) +
+                  " parts are inside out (closed, signed volume <= 0, and not a cavity inside another part)");
+    }
+  };
   if (t.closed()) {
     if (!(t.signed_volume > 0.0)) {
       throw Error("mesh terrain " + name + ": the closed mesh is inside out (signed volume " + num(t.signed_volume) +
                   " m^3 <= 0)");
     }
+    inverted();
     return;
   }
+  inverted();
   // An open sheet: soil lies below it, so it must face up; its net projected area is its
   // footprint (walls add nothing, an overhang's fold cancels).
   if (!(t.up_area > 0.0)) {

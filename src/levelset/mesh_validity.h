@@ -20,6 +20,11 @@ struct MeshTopology {
   double signed_volume = 0.0;   ///< sum of a . (b x c) / 6 [m^3]; > 0 for an outward solid
   double up_area = 0.0;         ///< sum of the triangles' projected areas onto xy, signed by n_z [m^2]
   Aabb bounds;                  ///< [m]
+  long components = 0;          ///< connected parts (triangles sharing vertices)
+  /// Closed parts of signed volume <= 0 that no other part encloses (a cavity, an inward part
+  /// inside an outward one, is allowed): an inverted box floating beside a terrain, or an
+  /// inverted copy coincident with a box, which a positive total let through.
+  long inverted_components = 0;
   bool closed() const { return boundary_edges == 0 && nonmanifold_edges == 0 && misoriented_edges == 0; }
 };
 

@@ -59,6 +59,10 @@ struct FootprintFrame {
 };
 FootprintFrame footprintFrame(const SliceRecord& slice, double slice_width, const Vec3& up);
 
+/// Most bins of a profile: the simulation's bin is one particle radius, at least reach / this
+/// (a radius of 1e-9 m asked for 10^9 bins per slice, 8 GB).
+inline constexpr double kMaxSurchargeBins = 10000.0;
+
 /// Load profiles along L per active slice index (SurchargeProfile, bins of `bin` [m] up to
 /// `reach` [m] from the tool line): the component along gravity of each contact's force,
 /// per the strip's width, in the bin of its distance t along L. A contact belongs to the

@@ -512,7 +512,9 @@ void particleKeys(std::vector<Key>& t) {
   add("particles", Kind::Object).desc("Soil particles (docs/model.md section 6).");
   add("particles.enabled", Kind::Boolean).field(TC_MEMBER(particles.enabled))
       .desc("Spawn rigid-body particles from removed soil and measure the surcharge.");
-  add("particles.radius", Kind::Number).unit("m").field(TC_MEMBER(particles.radius)).positive().desc("Particle radius.");
+  add("particles.radius", Kind::Number).unit("m").field(TC_MEMBER(particles.radius)).range(1e-3, 1e12)
+      .desc("Particle radius. At least 1 mm: Bullet's contact solver overflows for spheres of "
+            "micrometres (one of 1e-9 m weighs 7.5e-24 kg; its velocity became inf).");
   add("particles.density", Kind::Number).unit("kg/m^3").field(TC_MEMBER(particles.density)).positive()
       .derived("soil.gamma / |gravity|",
                [](Scene& s) { s.particles.density = s.soil.gamma / s.gravity.norm(); })

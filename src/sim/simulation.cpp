@@ -266,7 +266,7 @@ nlohmann::json Simulation::timingsJson() const { return timings_.perStepJson(); 
 // step's FEE carries Q(beta) = the part within each trial wedge's length.
 void Simulation::updateSurcharge() {
   const double ws = scene_.cutting.slice_width, reach = scene_.cutting.slope_march;
-  const double bin = scene_.particles.radius;
+  const double bin = std::max(scene_.particles.radius, reach / kMaxSurchargeBins);
   const std::map<int, SurchargeProfile> raw =
       terracut::surchargeProfiles(particles_->terrainContacts(), cutting_.slices, ws, scene_.gravity, reach, bin);
   surcharge_profiles_ = surcharge_filter_->update(raw, scene_.dt);

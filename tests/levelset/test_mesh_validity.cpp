@@ -67,6 +67,51 @@ TEST_CASE("mesh validity: the unit cube is closed with volume 1, inside out it i
   CHECK(errorOf([&] { checkTerrainMesh(ti, "inv.obj", nullptr); }).find("inside out") != std::string::npos);
 }
 
+namespace {
+/// `m` with `other`'s vertices (scaled by s about c, then shifted by d) and triangles appended.
+Mesh withPart(Mesh m, const Mesh& other, double s, const Vec3& d) {
+  const int base = int(m.v.size());
+  const Vec3 c(0.5, 0.5, 0.5);
+  for (const Vec3& p : other.v) m.v.push_back(c + s * (p - c) + d);
+  for (const Eigen::Vector3i& f : other.t) m.t.push_back(f + Eigen::Vector3i::Constant(base));
+  return m;
+}
+}  // namespace
+
+TEST_CASE("mesh validity: every closed part outward, unless it is a cavity inside another") {
+  const Mesh box = cube(), inv = cube(true, true);
+  // An inverted cube beside the cube: total volume 0 <= 0 (refused as before) ...
+  const MeshTopology beside = analyseMesh(withPart(box, inv, 1.0, Vec3(3, 0, 0)).v, withPart(box, inv, 1.0, Vec3(3, 0, 0)).t);
+  CHECK(beside.components == 2);
+  CHECK(beside.inverted_components == 1);
+  // ... and a small inverted cube beside a large cube: total volume positive (8 - 1), accepted before.
+  const Mesh big_and_small = withPart(withPart(Mesh{}, box, 2.0, Vec3(0, 0, 0)), inv, 1.0, Vec3(5, 0, 0));
+  const MeshTopology bs = analyseMesh(big_and_small.v, big_and_small.t);
+  CHECK(bs.closed());
+  CHECK(bs.signed_volume == doctest::Approx(7.0).scale(0).epsilon(1e-12));
+  CHECK(bs.inverted_components == 1);
+  CHECK(errorOf([&] { checkToolMesh(bs, "two.obj"); }).find("1 of its 2 parts are inside out") != std::string::npos);
+  CHECK(errorOf([&] { checkTerrainMesh(bs, "two.obj", nullptr); }).find("parts are inside out") != std::string::npos);
+  // An inverted copy on the cube itself (its own vertices at the same places): volume 0 + a
+  // positive 8-cube elsewhere makes the total positive; the copy's vertices lie on the cube's
+  // surface, not inside it: refused.
+  const Mesh copy = withPart(withPart(box, inv, 1.0, Vec3(0, 0, 0)), box, 2.0, Vec3(6, 0, 0));
+  const MeshTopology tc = analyseMesh(copy.v, copy.t);
+  CHECK(tc.signed_volume == doctest::Approx(8.0).scale(0).epsilon(1e-12));
+  CHECK(tc.inverted_components == 1);
+  // A hollow cube: an outward 3-cube with an inward unit cube inside it (a cavity): accepted,
+  // volume 27 - 1.
+  const Mesh hollow = withPart(withPart(Mesh{}, box, 3.0, Vec3(0, 0, 0)), inv, 1.0, Vec3(0, 0, 0));
+  const MeshTopology th = analyseMesh(hollow.v, hollow.t);
+  CHECK(th.components == 2);
+  CHECK(th.inverted_components == 0);
+  CHECK(th.signed_volume == doctest::Approx(26.0).scale(0).epsilon(1e-12));
+  CHECK(errorOf([&] { checkToolMesh(th, "hollow.obj"); }) == "");
+  // Two outward cubes: accepted.
+  const Mesh two = withPart(box, box, 1.0, Vec3(2, 0, 0));
+  CHECK(analyseMesh(two.v, two.t).inverted_components == 0);
+}
+
 TEST_CASE("mesh validity: a box without its top is neither a solid nor a sheet") {
   const Mesh open = cube(false);
   const MeshTopology t = analyseMesh(open.v, open.t);

@@ -376,6 +376,8 @@ TEST_CASE("values out of range are rejected") {
   // Slices wider than the tool (a plate of the default 5 m): refused; the tool's width is one slice.
   checkError(json::parse(R"({"cutting": {"slice_width": 5.5}})"), "cutting.slice_width", "wider than the 5 m wide tool");
   CHECK(loadSceneJson(json::parse(R"({"cutting": {"slice_width": 5}})"), "").cutting.slice_width == 5.0);
+  // A particle of 1e-9 m: 10^9 surcharge bins per slice (8 GB), then an overflowing velocity.
+  checkError(json::parse(R"({"particles": {"radius": 1e-9}})"), "particles.radius", "outside [0.001, 1e+12]");
   // c1 = 0 made every kinematic force 0 (the approach gate tanh(c1 v)): refused.
   checkError(json::parse(R"({"soil": {"c1": 0}})"), "soil.c1", "0 is outside (0, inf)");
   checkError(json::parse(R"({"render": {"width": 0}})"), "render.width", "0 is outside [1, 4096]");
