@@ -215,13 +215,16 @@ void checkRepresentable(const Scene& s) {
   if (const PlateShape* plate = s.tool.shape.plate()) tool_width = plate->width;
   if (const BoxShape* box = s.tool.shape.box()) tool_width = box->max.x() - box->min.x();
   if (const BucketShape* bucket = s.tool.shape.bucket()) tool_width = bucket->width;
-  // A slice is a strip across the tool: one wider than the tool put its mid-plane beside the
-  // tool (a buried 1 m plate gave no force at all with 2.5 m slices, where its slices' surface
-  // probes left the grid; 14.3 kN instead of 15.7 at 2.05 m).
-  if (tool_width > 0.0 && s.cutting.slice_width > tool_width) {
-    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m is wider than the " +
+  // A slice is a strip across the tool. A tool narrower than a slice lies in two slices whose
+  // mid-planes, at +-w_s / 2 from its centre, are where their slope lines are probed and
+  // marched: beyond twice the tool's width they lie more than half its width beside it (a
+  // buried 1 m plate gave no force at all with 2.5 m slices, whose probes left the grid, and
+  // 14.3 kN instead of 15.7 at 2.05 m; up to 2 m the force was the same). A narrow tine with
+  // the default 0.1 m slices (twice a 5 cm width) still runs.
+  if (tool_width > 0.0 && s.cutting.slice_width > 2.0 * tool_width) {
+    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m is more than twice the " +
                                                 schema::formatNumber(tool_width) +
-                                                " m wide tool; at most the tool's width (one slice)");
+                                                " m wide tool; at most twice its width");
   }
   if (tool_width / s.cutting.slice_width > double(kMaxSlices)) {
     throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m cuts the " +

@@ -373,9 +373,9 @@ TEST_CASE("values out of range are rejected") {
   checkError(json::parse(R"({"render": {"camera": {"fov_deg": 1e-300}}})"), "render.camera.fov_deg", "outside");
   // A dt so small that duration / dt is beyond a double: the step count is infinite, not NaN.
   checkError(json::parse(R"({"dt": 5e-324})"), "dt", "inf steps");
-  // Slices wider than the tool (a plate of the default 5 m): refused; the tool's width is one slice.
-  checkError(json::parse(R"({"cutting": {"slice_width": 5.5}})"), "cutting.slice_width", "wider than the 5 m wide tool");
-  CHECK(loadSceneJson(json::parse(R"({"cutting": {"slice_width": 5}})"), "").cutting.slice_width == 5.0);
+  // Slices more than twice the tool's width (a plate of the default 5 m): refused.
+  checkError(json::parse(R"({"cutting": {"slice_width": 10.5}})"), "cutting.slice_width", "more than twice the 5 m wide tool");
+  CHECK(loadSceneJson(json::parse(R"({"cutting": {"slice_width": 10}})"), "").cutting.slice_width == 10.0);
   // A particle of 1e-9 m: 10^9 surcharge bins per slice (8 GB), then an overflowing velocity.
   checkError(json::parse(R"({"particles": {"radius": 1e-9}})"), "particles.radius", "outside [0.001, 1e+12]");
   // c1 = 0 made every kinematic force 0 (the approach gate tanh(c1 v)): refused.
