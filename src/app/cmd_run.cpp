@@ -33,6 +33,7 @@ namespace {
 
 struct RunArgs {
   std::string scene_path, out_dir, max_memory;
+  bool max_memory_given = false;  ///< --max-memory on the command line (an empty SIZE is an error, not the default)
   std::vector<std::string> overrides;
   bool no_render = false, slices = false, quiet = false, overwrite = false;
   int threads = 0;  ///< 0: 2 where the machine has at least 2 hardware threads, else 1
@@ -131,11 +132,12 @@ int runScene(const RunArgs& a) {
   const std::int64_t steps = scene.stepCount();
 
   // Resources before anything large is allocated.
-  const double budget = a.max_memory.empty() ? defaultMemoryBudget() : parseBytes(a.max_memory, "--max-memory");
+  const double budget =
+      a.max_memory_given ? parseBytes(a.max_memory, "--max-memory") : defaultMemoryBudget();
   const MemoryEstimate mem = estimateMemory(scene, a.slices, render);
   if (mem.total() > budget) {
     throw Error(a.scene_path + ": the run needs an estimated " + formatBytes(mem.total()) + ", more than --max-memory " +
-                formatBytes(budget) + (a.max_memory.empty() ? " (half the physical memory)" : "") + ":\n" +
+                formatBytes(budget) + (a.max_memory_given ? "" : " (half the physical memory)") + ":\n" +
                 mem.table() + "  (coarsen grid.dx, shrink grid.min/max, raise dt, use a smaller heightmap image or mesh, or give a larger "
                 "--max-memory)");
   }
@@ -241,7 +243,8 @@ void addRunCommand(CLI::App& root, int& exit_code) {
   cmd->add_option("--max-memory", args->max_memory,
                   "refuse a scene whose estimated memory exceeds SIZE (e.g. 2G, 512M; default half the "
                   "physical memory)")
-      ->type_name("SIZE");
+      ->type_name("SIZE")
+      ->each([args](const std::string&) { args->max_memory_given = true; });
   cmd->add_option("--threads", args->threads,
                   "threads for a step's parallel parts, 1 or 2 (default: 2 where the machine has 2 hardware "
                   "threads); results do not depend on it (docs/performance.md)")

@@ -110,6 +110,10 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
     const fs::path s = sceneWith(dir, "dt.json", {{"dt", json::parse(dt)}, {"duration", 1.0}});
     expectRefused(runLimited("run " + q(s) + out, dir), {"dt", "at most 10000000 steps"}, dir);
   }
+  {  // An empty --max-memory was taken as the default budget.
+    const fs::path s = sceneWith(dir, "empty_budget.json", json::object());
+    expectRefused(runLimited("run " + q(s) + out + " --max-memory ''", dir), {"--max-memory", "got ''"}, dir);
+  }
   {  // 10^7 steps is within the cap; forces.json streams to disk, but the timing rows kept for
      // summary.json's medians are estimated at 256 B per step, 2.56 GB
     const fs::path s = sceneWith(dir, "long.json", {{"dt", 1e-5}, {"duration", 100.0}});
