@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
+#include <numbers>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -19,10 +20,6 @@ std::string num(double x) {
   std::snprintf(buf, sizeof buf, "%.6g", x);
   return buf;
 }
-
-}  // namespace
-
-namespace {
 
 /// Union-find over vertex indices.
 struct Parts {
@@ -51,7 +48,7 @@ double windingNumber(const std::vector<Vec3>& v, const std::vector<Eigen::Vector
     const double den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
     omega += 2.0 * std::atan2(num, den);
   }
-  return omega / (4.0 * 3.14159265358979323846);
+  return omega / (4.0 * std::numbers::pi);
 }
 
 }  // namespace
