@@ -99,6 +99,19 @@ OutputDir::OutputDir(const fs::path& dir, bool overwrite) {
   dir_ = fs::absolute(dir).lexically_normal();
   if (dir_.filename().empty()) dir_ = dir_.parent_path();  // "out/" -> "out"
   std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(dir_, ec))) {
+    // A link to a folder (a cluster's scratch disk linked into a project, say): the outputs
+    // go to its target, which is then replaced as DIR itself would be, and the link stays.
+    // Replacing DIR itself exchanged the link for a real folder beside it: the outputs landed
+    // on the link's file system and the link was gone.
+    std::error_code resolve;
+    const fs::path target = fs::canonical(dir_, resolve);
+    if (resolve) {
+      throw Error("--out " + dir.string() + " is a symbolic link to " + fs::read_symlink(dir_, ec).string() +
+                  ", which does not exist; create that folder, or give another path");
+    }
+    dir_ = target;
+  }
   const fs::file_status st = fs::symlink_status(dir_, ec);
   if (fs::exists(st)) {
     if (!fs::is_directory(fs::status(dir_, ec))) {

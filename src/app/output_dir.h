@@ -8,6 +8,9 @@
 //     the parent folder must be writable (the staging folder is created there at once).
 //   - The replacement is one renameat2(RENAME_EXCHANGE) when DIR exists (one rename(2)
 //     when it does not); the old content is then deleted. No stale frames/ survive a rerun.
+//   - A symbolic link DIR to a folder stands for its target: the target is checked and
+//     replaced as above, the staging folder is made beside the target (on its file system),
+//     and the link is kept. A link to nothing is refused.
 //   - A failed or interrupted (SIGINT/SIGTERM) run removes its staging folder and leaves
 //     DIR untouched; a killed one (SIGKILL, power loss) leaves only `.NAME.partial-PID`,
 //     which the next run into DIR removes when process PID is gone.

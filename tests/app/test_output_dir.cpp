@@ -88,3 +88,36 @@ TEST_CASE("writeFileAtomic writes the bytes and no temporary remains") {
   CHECK(files == 1);
   fs::remove_all(dir);
 }
+
+TEST_CASE("a symbolic link DIR stands for its target: the target is replaced and the link kept") {
+  const fs::path base = freshDir("terracut_test_output_dir_link");
+  const fs::path target = base / "scratch" / "run";
+  const fs::path link = base / "project" / "run";
+  fs::create_directories(target / "frames");
+  fs::create_directories(link.parent_path());
+  { std::ofstream(target / OutputDir::kMarker) << "marker"; }
+  { std::ofstream(target / "frames" / "frame_00001.png") << "old"; }
+  fs::create_directory_symlink(target, link);
+  fs::path staging;
+  {
+    OutputDir out(link, false);
+    staging = out.staging();
+    CHECK(staging.parent_path() == fs::canonical(target.parent_path()));  // on the target's file system
+    out.writeJson("forces.json", nlohmann::json{{"a", 1}}, -1);
+    out.commit();
+  }
+  CHECK(fs::is_symlink(fs::symlink_status(link)));  // before: a real folder had taken its place
+  CHECK(fs::read_symlink(link) == target);
+  CHECK(slurp(target / "forces.json") == "{\"a\":1}\n");
+  CHECK(!fs::exists(target / "frames"));  // replaced whole, as DIR itself is
+  CHECK(!fs::exists(staging));
+  for (const auto& entry : fs::directory_iterator(link.parent_path())) CHECK(entry.path() == link);
+
+  // A link to nothing: refused, the link left as it was, nothing created.
+  const fs::path dangling = base / "project" / "dangling";
+  fs::create_directory_symlink(base / "missing", dangling);
+  CHECK_THROWS_WITH_AS(OutputDir(dangling, false), doctest::Contains("does not exist"), terracut::Error);
+  CHECK(fs::is_symlink(fs::symlink_status(dangling)));
+  CHECK(!fs::exists(base / "missing"));
+  fs::remove_all(base);
+}
