@@ -78,25 +78,44 @@ class KeyframeMotion final : public Motion {
     const Vec3 r = logMap(b.pose.rotation * a.pose.rotation.conjugate());
     s.pose.position = a.pose.position + u * (b.pose.position - a.pose.position);
     s.pose.rotation = (expMap(u * r) * a.pose.rotation).normalized();
-    s.velocity = (b.pose.position - a.pose.position) / span;
-    s.angular_velocity = r / span;
+    segmentVelocity(a, b, &s);
     return s;
+  }
+  ToolState stateBefore(double t) const override {
+    ToolState s = state(t);  // the pose is continuous: the key's own pose at a key
+    if (t <= keys_.front().t || t > keys_.back().t) return s;
+    // Segment i: keys_[i].t < t <= keys_[i+1].t.
+    const auto it = std::lower_bound(keys_.begin(), keys_.end(), t,
+                                     [](const Keyframe& k, double x) { return k.t < x; });
+    segmentVelocity(*(it - 1), *it, &s);
+    return s;
+  }
+  bool changesWithin(double t0, double t1) const override {
+    const auto it = std::upper_bound(keys_.begin(), keys_.end(), t0,
+                                     [](double x, const Keyframe& k) { return x < k.t; });
+    return it != keys_.end() && it->t < t1;
   }
 
  private:
+  static void segmentVelocity(const Keyframe& a, const Keyframe& b, ToolState* s) {
+    const double span = b.t - a.t;
+    s->velocity = (b.pose.position - a.pose.position) / span;
+    s->angular_velocity = logMap(b.pose.rotation * a.pose.rotation.conjugate()) / span;
+  }
   std::vector<Keyframe> keys_;
 };
 
 // Joint angle at t [rad]: the exact integral of the piecewise-constant schedule (rate i from
-// t_i to t_{i+1}, the last for ever, 0 before t_0); *rate receives the rate at t.
-double jointAngle(const JointConfig& j, double t, double* rate) {
+// t_i to t_{i+1}, the last for ever, 0 before t_0); *rate receives the rate just after t, or
+// with `before` the rate just before t (at t = t_i: rate i - 1).
+double jointAngle(const JointConfig& j, double t, double* rate, bool before = false) {
   double angle = 0.0;
   double current = 0.0;
   const size_t n = j.schedule_t.size();
   for (size_t i = 0; i < n && t >= j.schedule_t[i]; ++i) {
     const double end = i + 1 < n ? std::min(t, j.schedule_t[i + 1]) : t;
     angle += j.schedule_rate[i] * (end - j.schedule_t[i]);
-    current = j.schedule_rate[i];
+    if (!before || t > j.schedule_t[i]) current = j.schedule_rate[i];
   }
   if (rate) *rate = current;
   return angle;
@@ -113,13 +132,13 @@ struct ChainState {
 // Product of exponentials: T(t) = R_0(th_0) ... R_{n-1}(th_{n-1}), each R_j about the joint's
 // t = 0 axis through its t = 0 pivot. Joint j's current pivot and axis are those moved by
 // R_0 ... R_{j-1}.
-ChainState evalChain(const std::vector<JointConfig>& joints, double t) {
+ChainState evalChain(const std::vector<JointConfig>& joints, double t, bool before = false) {
   ChainState c;
   Quat q = Quat::Identity();
   Vec3 p = Vec3::Zero();  // transform: x -> q x + p
   for (const JointConfig& j : joints) {
     double rate = 0.0;
-    const double angle = jointAngle(j, t, &rate);
+    const double angle = jointAngle(j, t, &rate, before);
     const Vec3 pivot = q * j.pivot + p;
     const Vec3 axis = q * j.axis;
     // Compose with R_j: x -> Rj (x - pivot0) + pivot0.
@@ -150,8 +169,19 @@ class JointMotion final : public Motion {
       }
     }
   }
-  ToolState state(double t) const override {
-    const ChainState c = evalChain(joints_, t);
+  ToolState state(double t) const override { return stateOf(evalChain(joints_, t)); }
+  ToolState stateBefore(double t) const override { return stateOf(evalChain(joints_, t, true)); }
+  bool changesWithin(double t0, double t1) const override {
+    for (const JointConfig& j : joints_) {
+      for (double ti : j.schedule_t) {
+        if (ti > t0 && ti < t1) return true;
+      }
+    }
+    return false;
+  }
+
+ private:
+  ToolState stateOf(const ChainState& c) const {
     ToolState s;
     s.pose.position = c.transform.toWorld(initial_.position);
     s.pose.rotation = (c.transform.rotation * initial_.rotation).normalized();
@@ -161,8 +191,6 @@ class JointMotion final : public Motion {
     }
     return s;
   }
-
- private:
   std::vector<JointConfig> joints_;
   Pose initial_;
 };
@@ -183,6 +211,16 @@ class RestMotion final : public Motion {
 };
 
 }  // namespace
+
+ToolState Motion::stepState(double t0, double t1) const {
+  ToolState s = stateBefore(t1);
+  if (!changesWithin(t0, t1) || !(t1 > t0)) return s;
+  const Pose start = state(t0).pose;
+  const double span = t1 - t0;
+  s.velocity = (s.pose.position - start.position) / span;
+  s.angular_velocity = logMap(s.pose.rotation * start.rotation.conjugate()) / span;
+  return s;
+}
 
 std::unique_ptr<Motion> makeMotion(const MotionConfig& config, const Pose& initial) {
   switch (config.type) {

@@ -89,7 +89,8 @@ ToolState Simulation::advanceTool() {
     }
     next = dynamic_->step(scene_.dt);
   } else {
-    next = motion_->state((step_ + 1) * scene_.dt);
+    // The velocity of the sweep this step carves (scene/motion.h, Motion::stepState).
+    next = motion_->stepState(step_ * scene_.dt, (step_ + 1) * scene_.dt);
   }
   timings_.add("tool", sw.ms());
   return next;

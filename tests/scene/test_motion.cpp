@@ -222,6 +222,72 @@ TEST_CASE("joints: the angle integrates the rate schedule exactly across rate ch
   CHECK(m->state(100.0).angular_velocity.z() == 2.0 * kDeg);
 }
 
+TEST_CASE("step state: the velocity that ends the step, or the step's mean where the script changes inside it") {
+  // Keyframes: 1 m/s along +x from t = 1 to 3, then 2 m/s along +y until 3.5, then held.
+  MotionConfig c;
+  c.type = MotionType::Keyframes;
+  c.keyframes = {{1.0, poseAt(Vec3(0, 0, 0), Quat::Identity())},
+                 {3.0, poseAt(Vec3(2, 0, 0), Quat::Identity())},
+                 {3.5, poseAt(Vec3(2, 1, 0), rotY(0.5))}};
+  const auto m = makeMotion(c, Pose{});
+  // At a key, state() gives the segment after it and stateBefore() the one ending there; the
+  // pose is the key's own in both.
+  CHECK(m->state(3.0).velocity == Vec3(0, 2, 0));
+  CHECK(m->stateBefore(3.0).velocity == Vec3(1, 0, 0));
+  CHECK(m->stateBefore(3.0).pose.position == m->state(3.0).pose.position);
+  // The last key: held after it, but the step that ends on it moved at the last segment's rate.
+  CHECK(m->state(3.5).velocity == Vec3::Zero());
+  CHECK(m->stateBefore(3.5).velocity == Vec3(0, 2, 0));
+  CHECK((m->stateBefore(3.5).angular_velocity - Vec3(0, 1.0, 0)).norm() < 1e-14);
+  CHECK(m->stateBefore(3.6).velocity == Vec3::Zero());
+  // Before the first key the tool rests, also just before it.
+  CHECK(m->stateBefore(1.0).velocity == Vec3::Zero());
+  CHECK(m->stateBefore(1.5).velocity == Vec3(1, 0, 0));
+  // Steps that hold no key take stateBefore(t1); a step ending on a key is one of them.
+  CHECK(!m->changesWithin(2.5, 3.0));
+  CHECK(m->stepState(2.5, 3.0).velocity == Vec3(1, 0, 0));
+  CHECK(!m->changesWithin(3.0, 3.25));
+  CHECK(m->stepState(3.0, 3.25).velocity == Vec3(0, 2, 0));
+  // A step with the last key inside: 0.25 s at 2 m/s and 0.25 s at rest, a mean of 1 m/s
+  // along +y (and 0.5 rad about y over 0.5 s: 1 rad/s); its end alone is at rest.
+  CHECK(m->changesWithin(3.25, 3.75));
+  const ToolState stop = m->stepState(3.25, 3.75);
+  CHECK(stop.pose.position == Vec3(2, 1, 0));
+  CHECK((stop.velocity - Vec3(0, 1, 0)).norm() < 1e-14);
+  CHECK((stop.angular_velocity - Vec3(0, 0.5 * 0.5 / 0.5, 0)).norm() < 1e-14);
+  CHECK(m->state(3.75).velocity == Vec3::Zero());
+  // A step with the corner at 3.0 inside: the chord from (1.9, 0) to (2, 0.2) over 0.2 s.
+  const ToolState corner = m->stepState(2.9, 3.1);
+  CHECK((corner.velocity - Vec3(0.5, 1.0, 0)).norm() < 1e-12);
+  // A start inside the step: 0.05 s at rest, 0.05 s at 1 m/s.
+  CHECK((m->stepState(0.95, 1.05).velocity - Vec3(0.5, 0, 0)).norm() < 1e-12);
+
+  // Joints: the rate changes at 2 (10 -> -5 deg/s) and stops at 3.5.
+  MotionConfig j;
+  j.type = MotionType::Joints;
+  j.joints = {joint(Vec3::Zero(), Vec3(0, 0, 1), {0.0, 2.0, 3.5}, {10.0, -5.0, 0.0})};
+  const auto mj = makeMotion(j, poseAt(Vec3(1, 0, 0), Quat::Identity()));
+  CHECK(mj->state(2.0).angular_velocity.z() == -5.0 * kDeg);
+  CHECK(mj->stateBefore(2.0).angular_velocity.z() == 10.0 * kDeg);
+  CHECK(mj->stateBefore(2.0).pose.position == mj->state(2.0).pose.position);
+  CHECK(mj->stateBefore(0.0).angular_velocity.z() == 0.0);  // at rest before the schedule
+  CHECK(!mj->changesWithin(0.0, 1.0));  // a schedule starting at the step's start
+  CHECK(!mj->changesWithin(1.0, 2.0));
+  CHECK(mj->stepState(1.9, 2.0).angular_velocity.z() == 10.0 * kDeg);
+  CHECK(mj->changesWithin(3.4, 3.6));
+  // 0.1 s at -5 deg/s then at rest: a mean of -2.5 deg/s over the step.
+  CHECK(std::abs(mj->stepState(3.4, 3.6).angular_velocity.z() - (-2.5 * kDeg)) < 1e-12);
+  CHECK(mj->stepState(3.4, 3.6).velocity.norm() > 0.0);
+  CHECK(mj->state(3.6).angular_velocity.z() == 0.0);
+  // Linear motion has no schedule: its step state is its state.
+  MotionConfig l;
+  l.type = MotionType::Linear;
+  l.velocity = Vec3(1, 0, 0);
+  const auto ml = makeMotion(l, Pose{});
+  CHECK(!ml->changesWithin(0.0, 10.0));
+  CHECK(ml->stepState(0.3, 0.31).velocity == Vec3(1, 0, 0));
+}
+
 TEST_CASE("dynamic motion holds the initial pose for the dynamics to integrate") {
   MotionConfig c;
   c.type = MotionType::Dynamic;
