@@ -82,6 +82,12 @@ terracut_library(cutting
     src/cutting/slope_estimation.cpp
   PUBLIC_LIBS terracut_levelset terracut_mesh)
 
+# The step's hot kernels at -O3 in Release builds (docs/performance.md, "-O3 for the step's
+# kernels": the paper scope 4-6 % shorter, the logs byte-identical). Not the whole project:
+# at -O3 g++ 12 warns falsely in libstdc++'s string code (-Wrestrict) and Eigen's copies.
+set_source_files_properties(src/levelset/carve.cpp src/cutting/cutting_model.cpp src/cutting/fee.cpp
+  src/cutting/slicing.cpp src/cutting/slope_estimation.cpp PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release>:-O3>")
+
 terracut_library(particles
   SOURCES
     src/particles/collision_mesh.cpp
