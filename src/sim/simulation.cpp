@@ -1,6 +1,7 @@
 #include "sim/simulation.h"
 
 #include <cmath>
+#include <string>
 
 #include "core/error.h"
 #include "mesh/chunked_mesher.h"
@@ -105,7 +106,15 @@ void Simulation::carvePhase(const ToolState& next) {
   // march split its slices in the last step: each core then marches mostly what it carved.
   copt.lanes = lanes_.get();
   if (cutting_model_) cutting_model_->laneBoundary(copt.split_point, copt.split_normal);
-  carve(*grid_, *tool_, tool_state_.pose, next.pose, copt, carve_);  // reuses carve_'s storage
+  try {
+    carve(*grid_, *tool_, tool_state_.pose, next.pose, copt, carve_);  // reuses carve_'s storage
+  } catch (const Error& e) {
+    if (!dynamic_) throw;
+    // The carve names dt and the tool's walls; a dynamic body's step is set by its keys.
+    throw Error(std::string(e.what()) + "; the tool is dynamic (tool.motion.type): its step follows " +
+                "tool.motion.drive_force, tool.motion.drive_torque and tool.motion.mass (a light body under a large "
+                "drive moves far)");
+  }
   tool_state_ = next;
   budget_.addRemoved(carve_.removed_volume);
   timings_.add("carve", sw.ms());

@@ -651,3 +651,24 @@ TEST_CASE("dynamic tool, unlocked: a soil force off the centre of mass bounds th
     }
   }
 }
+
+TEST_CASE("dynamic tool: a body flung beyond the carve's sub-steps is refused naming its keys") {
+  // 1e-12 kg under 1e12 N: 1e24 m/s^2, so the first step moves some 1e20 m. The carve refuses
+  // (more than 32767 sub-steps) and names dt and the tool's walls; for a dynamic tool what set
+  // the step are its drive and mass, and the message names those keys too.
+  json doc = dynamicScene(1e12, 0.1);
+  doc["tool"]["motion"]["mass"] = 1e-12;
+  Simulation sim(loadSceneJson(doc, TERRACUT_TEST_DATA));
+  CHECK_THROWS_WITH_AS(sim.step(), doctest::Contains("tool.motion.mass"), Error);
+  // A scripted tool's refusal keeps the carve's message alone.
+  json fast = tinyCutScene();
+  fast["tool"]["motion"]["velocity"] = {1e12, 0, 0};
+  Simulation scripted(loadSceneJson(fast, TERRACUT_TEST_DATA));
+  try {
+    scripted.step();
+    FAIL("a tool moving 2e10 m in a step was carved");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("32767 sub-steps") != std::string::npos);
+    CHECK(std::string(e.what()).find("tool.motion") == std::string::npos);
+  }
+}
