@@ -144,8 +144,12 @@ std::string resolveAsset(const std::string& given, const std::string& base_dir, 
   p = fs::absolute(p).lexically_normal();
   std::error_code ec;
   if (!fs::is_regular_file(p, ec)) {
-    throw SceneError(key, "file not found: " + p.string() + " (given \"" + given +
-                              "\", relative to the scene file's directory)");
+    // Say what is there: "not found" for a folder or a device sent users looking for a typo.
+    const fs::file_status st = fs::status(p, ec);
+    const std::string what = !fs::exists(st)         ? "file not found: "
+                             : fs::is_directory(st) ? "is a folder, not a file: "
+                                                    : "is not a regular file (a device, pipe or socket): ";
+    throw SceneError(key, what + p.string() + " (given \"" + given + "\", relative to the scene file's directory)");
   }
   return p.string();
 }

@@ -428,6 +428,11 @@ TEST_CASE("missing required keys and files are rejected") {
              "file not found");
   checkError(json::parse(R"({"tool": {"shape": {"type": "mesh", "path": ""}}})"), "tool.shape.path",
              "expected a file path");
+  // What is there when it is not a file: a folder, a device (both read "file not found" before).
+  checkError(json::parse(R"({"terrain": {"type": "mesh", "path": "assets"}})"), "terrain.path",
+             "is a folder, not a file: " + kScenes + "/assets");
+  checkError(json::parse(R"({"terrain": {"type": "heightmap", "path": "/dev/null"}})"), "terrain.path",
+             "is not a regular file (a device, pipe or socket): /dev/null");
   // Paths are relative to the scene file's directory, absolute after loading.
   const Scene s = loadScene(kScenes + "/heightmap.json");
   CHECK(s.terrain.path == kScenes + "/assets/bump.pgm");
