@@ -51,6 +51,13 @@ double windingNumber(const std::vector<Vec3>& v, const std::vector<Eigen::Vector
   return omega / (4.0 * std::numbers::pi);
 }
 
+/// The parts check shared by tools and terrains (MeshTopology::inverted_components).
+void refuseInvertedParts(const MeshTopology& t, const std::string& what) {
+  if (t.inverted_components == 0) return;
+  throw Error(what + ": " + std::to_string(t.inverted_components) + " of its " + std::to_string(t.components) +
+              " parts are inside out (closed, signed volume <= 0, and not a cavity inside another part)");
+}
+
 }  // namespace
 
 MeshTopology analyseMesh(const std::vector<Vec3>& v, const std::vector<Eigen::Vector3i>& tris) {
@@ -129,11 +136,7 @@ void checkToolMesh(const MeshTopology& t, const std::string& name) {
     throw Error("mesh tool " + name + ": the mesh is inside out (signed volume " + num(t.signed_volume) +
                 " m^3 <= 0): its faces must be counter-clockwise seen from outside");
   }
-  if (t.inverted_components > 0) {
-    throw Error("mesh tool " + name + ": " + std::to_string(t.inverted_components) + " of its " +
-                std::to_string(t.components) +
-                " parts are inside out (closed, signed volume <= 0, and not a cavity inside another part)");
-  }
+  refuseInvertedParts(t, "mesh tool " + name);
 }
 
 void checkTerrainMesh(const MeshTopology& t, const std::string& name, const Aabb* grid) {
@@ -142,22 +145,12 @@ void checkTerrainMesh(const MeshTopology& t, const std::string& name, const Aabb
                 " edges shared by more than two faces, " + std::to_string(t.misoriented_edges) +
                 " traversed twice in the same direction)");
   }
-  auto inverted = [&] {
-    if (t.inverted_components > 0) {
-      throw Error("mesh terrain " + name + ": " + std::to_string(t.inverted_components) + " of its " +
-                  std::to_string(t.components) +
-                  " parts are inside out (closed, signed volume <= 0, and not a cavity inside another part)");
-    }
-  };
-  if (t.closed()) {
-    if (!(t.signed_volume > 0.0)) {
-      throw Error("mesh terrain " + name + ": the closed mesh is inside out (signed volume " + num(t.signed_volume) +
-                  " m^3 <= 0)");
-    }
-    inverted();
-    return;
+  if (t.closed() && !(t.signed_volume > 0.0)) {
+    throw Error("mesh terrain " + name + ": the closed mesh is inside out (signed volume " + num(t.signed_volume) +
+                " m^3 <= 0)");
   }
-  inverted();
+  refuseInvertedParts(t, "mesh terrain " + name);
+  if (t.closed()) return;
   // An open sheet: soil lies below it, so it must face up; its net projected area is its
   // footprint (walls add nothing, an overhang's fold cancels).
   if (!(t.up_area > 0.0)) {
