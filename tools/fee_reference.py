@@ -2,8 +2,8 @@
 """`terracut fee` against an independent trial-wedge minimum, on random wedges.
 
 The reference is written from docs/model.md section 5 alone, in plain Python (no code shared
-with src/cutting/fee.cpp): Eq. 3 gives delta' = tanh(-c1 v_bw) delta and c_a' = tanh(-c1 v_bw)
-c_a; Eq. 1-2 give F(beta) with McKyes' factors and the surcharge Q + P d (cot rho + cot beta);
+with src/cutting/fee.cpp): Eq. 3 gives delta' = tanh(-c1 v_bw) delta, bounded to [-phi, phi]
+(the blade's friction bounded by the soil's), and c_a' = tanh(-c1 v_bw) c_a; Eq. 1-2 give F(beta) with McKyes' factors and the surcharge Q + P d (cot rho + cot beta);
 beta runs over (0, beta_up), beta_up = min(pi - (delta' + rho + phi), pi - rho), scanned at
 20,001 points and refined by golden section around the best; the force is min(F, k_sing d /
 d_nominal) clamped at 0, and the cap alone where delta' + rho + phi >= pi - 1e-9. The tool force
@@ -34,7 +34,7 @@ HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def reference(rho, d, alpha, phi, delta, gamma, c, ca, Q, P, v_bw, c1, k_sing, d_nominal):
     """Force per width and delta', c_a' of the wedge (angles in radians)."""
     t = math.tanh(-c1 * v_bw)
-    de, cae = t * delta, t * ca
+    de, cae = max(-phi, min(phi, t * delta)), t * ca
     cap = k_sing * d / d_nominal
     if de + rho + phi >= math.pi - 1e-9:
         return cap, de, cae

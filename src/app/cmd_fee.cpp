@@ -158,9 +158,10 @@ void addFeeCommand(CLI::App& root, int& exit_code) {
             "inside the trial-wedge minimisation", nonneg);
   auto* v_bw = addNumber(*cmd, "--v_bw", a.v_bw,
                          "v_bw . i_b, blade speed relative to the wedge along the blade, positive up the blade "
-                         "[m/s]. Eq. 3: delta' = tanh(-c1 V) delta, c_a' = tanh(-c1 V) c_a (V = 0 gives delta' = 0 "
-                         "and c_a' = 0). Without --v_bw and --v_h/--v_u: the static case, delta' = delta and "
-                         "c_a' = c_a (the wedge sliding up the blade, the classic FEE).",
+                         "[m/s]. Eq. 3: delta' = tanh(-c1 V) delta bounded to [-phi, phi] (the blade's friction by the "
+                         "soil's), c_a' = tanh(-c1 V) c_a (V = 0 gives delta' = 0 and c_a' = 0). Without --v_bw and "
+                         "--v_h/--v_u: the static case, delta' = min(delta, phi) and c_a' = c_a (the wedge sliding up "
+                         "the blade, the classic FEE).",
                          speed);
   auto* v_h = addNumber(*cmd, "--v_h", a.v_h,
                         "instead of --v_bw: the slice velocity h component [m/s]; v_bw is then found by the "

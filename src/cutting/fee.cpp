@@ -77,8 +77,12 @@ void validate(const SoilParams& s, const WedgeInput& in) {
 FeeResult solveWithFactor(const SoilParams& soil, const WedgeInput& in, double s, double b) {
   FeeResult r;
   r.v_bw = b;
-  r.delta_eff = s * soil.delta;  // Eq. 3
-  r.ca_eff = s * soil.ca;        // Eq. 3
+  // Eq. 3, the friction bounded by the soil's own (docs/model.md section 5, "Blade friction
+  // bounded by the soil's"): where the blade would transmit more friction than the soil next
+  // to it, that soil shears instead, so |delta'| <= phi. Without the bound F jumped at
+  // delta' = -phi, to a sliver wedge of no force below it.
+  r.delta_eff = std::clamp(s * soil.delta, -soil.phi, soil.phi);
+  r.ca_eff = s * soil.ca;  // Eq. 3
   if (!(in.depth > 0.0)) return r;
   r.active = true;
 

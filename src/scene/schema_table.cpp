@@ -322,11 +322,12 @@ void soilKeys(std::vector<Key>& t) {
       .desc("Internal friction angle phi.");
   add("soil.c", Kind::Number).unit("Pa").field(TC_MEMBER(soil.c)).nonNegative().desc("Cohesion c.");
   add("soil.delta_deg", Kind::Number).angle(TC_MEMBER(soil.delta)).range(0.0, 89.0)
-      .desc("Tool/soil friction angle delta (before the velocity effect of Eq. 3).");
+      .desc("Tool/soil friction angle delta (before the velocity effect of Eq. 3; the friction the blade "
+            "transmits is bounded by the soil's, |delta'| <= phi).");
   add("soil.ca", Kind::Number).unit("Pa").field(TC_MEMBER(soil.ca)).nonNegative()
       .desc("Tool/soil adhesion c_a (before the velocity effect of Eq. 3).");
   add("soil.c1", Kind::Number).unit("s/m").field(TC_MEMBER(soil.c1)).positive()
-      .desc("Velocity smoothing c_1 of Eq. 3: delta' = tanh(-c1 v_bw) delta. Positive: at 0 the "
+      .desc("Velocity smoothing c_1 of Eq. 3: delta' = tanh(-c1 v_bw) delta (bounded to [-phi, phi]). Positive: at 0 the "
             "approach gate tanh(c1 v) of a kinematic tool is 0 too, and every force with it.");
   add("soil.k_sing", Kind::Number).unit("N/m").field(TC_MEMBER(soil.k_sing)).positive()
       .desc("Singular resistance per unit width at the nominal depth: the cap "

@@ -762,34 +762,63 @@ TEST_CASE("singular and near-singular slices: bounded footprints, no NaN, force 
   }
 }
 
-TEST_CASE("beta bound pi - rho: delta' < 0 and delta > phi (phi 20, delta 30, rho 50, delta' -30 deg)") {
+TEST_CASE("beta bound pi - rho: delta > phi with delta' < 0 (phi 20, delta 30, rho 50 deg): delta' bounded at -phi, a positive force") {
   SoilParams soil;
   soil.phi = deg(20);
   soil.delta = deg(30);
   const WedgeInput in{0.0, deg(50), 0.5, 0.0};
-  // v_bw . i_b = +1 m/s: tanh(-c1 b) = -1, delta' = -delta = -30 deg; pi - (delta'+rho+phi)
-  // = 140 deg exceeds pi - rho = 130 deg, where the wedge's area vanishes.
+  // v_bw . i_b = +1 m/s: tanh(-c1 b) = -1, so Eq. 3 alone gives delta' = -delta = -30 deg, where
+  // pi - (delta'+rho+phi) = 140 deg exceeds pi - rho = 130 deg. The blade's friction is bounded
+  // by the soil's (docs/model.md section 5): delta' = -phi, and both bounds are 130 deg.
   for (double c : {0.0, 5000.0}) {
     CAPTURE(c);
     soil.c = c;
     const FeeResult r = solveFee(soil, in, 1.0);
-    CHECK(r.delta_eff == doctest::Approx(-deg(30)).scale(0).epsilon(1e-12));
+    CHECK(r.delta_eff == -soil.phi);
     CHECK(std::isfinite(r.force_per_width));
     CHECK(r.beta > 0.0);
     CHECK(r.beta < std::numbers::pi - in.rho);
     CHECK_FALSE(r.clamped_negative);
     CHECK_FALSE(r.singular);
-    if (c > 0.0) {
-      // Cohesion along the failure plane: at the bound the wedge is a sliver and Eq. 1 is
-      // c d N_c with N_c = cos phi / (sin beta sin(delta'+rho+phi+beta)) at beta = 130 deg:
-      // the minimum is at most that.
-      const double beta = std::numbers::pi - in.rho;
-      const double at_bound = c * in.depth * std::cos(soil.phi) / (std::sin(beta) * std::sin(r.delta_eff + in.rho + soil.phi + beta));
-      CHECK(r.force_per_width > 0.0);
-      CHECK(r.force_per_width <= at_bound * (1.0 + 1e-6));
-    } else {
-      CHECK(r.force_per_width >= 0.0);
+    CHECK(r.force_per_width > 0.0);
+    if (c == 0.0) {
+      // Cohesionless: F(beta) falls towards beta = pi - rho, where cot rho + cot beta and
+      // D = sin(pi - rho - beta) vanish together: N_gamma -> sin(alpha + phi + beta) /
+      // (2 sin rho sin beta) = sin(rho - phi) / (2 sin^2 rho), so F -> gamma d^2 sin 30 /
+      // (2 sin^2 50) = 1880.67 N/m (a brute-force scan of Eq. 2a over 2 10^5 betas agrees).
+      const double limit = soil.gamma * in.depth * in.depth * std::sin(in.rho - soil.phi) /
+                           (2.0 * std::sin(in.rho) * std::sin(in.rho));
+      CHECK(r.force_per_width == doctest::Approx(limit).epsilon(1e-6));
     }
+  }
+}
+
+TEST_CASE("delta' through -phi: the force is continuous (delta 30 > phi 20 deg, rho 50 deg)") {
+  // Eq. 3's delta' = tanh(-c1 b) delta crosses -phi at tanh = -2/3. Unbounded, F fell there from
+  // 1.88 kN/m to about 0: below -phi the wedge's geometric bound pi - rho comes before Eq. 2's
+  // pole and the minimum is a sliver of no weight. Bounded, F is continuous, with a square-root
+  // cusp at the bound: F - F(-phi) = 0.25 sqrt(eps / 1 deg) F(-phi) for delta' = -phi + eps
+  // (measured: 2.6 %, 0.26 %, 0.026 % at eps = 1e-2, 1e-4, 1e-6 deg).
+  SoilParams soil;
+  soil.phi = deg(20);
+  soil.delta = deg(30);
+  const WedgeInput in{0.0, deg(50), 0.5, 0.0};
+  auto atDelta = [&](double delta_eff) {  // the wedge whose Eq. 3 gives delta_eff before the bound
+    const double b = -std::atanh(delta_eff / soil.delta) / soil.c1;  // [m/s]
+    return solveFee(soil, in, b);
+  };
+  const FeeResult at_bound = solveFee(soil, in, 1.0);
+  CHECK(at_bound.delta_eff == -soil.phi);
+  CHECK(at_bound.force_per_width > 0.0);
+  for (double eps_deg : {1e-2, 1e-4, 1e-6}) {
+    CAPTURE(eps_deg);
+    const FeeResult above = atDelta(-soil.phi + deg(eps_deg));
+    const FeeResult below = atDelta(-soil.phi - deg(eps_deg));
+    CHECK(above.delta_eff > -soil.phi);
+    CHECK(below.delta_eff == -soil.phi);
+    CHECK(below.force_per_width == at_bound.force_per_width);
+    CHECK(above.force_per_width >= below.force_per_width);
+    CHECK(above.force_per_width - below.force_per_width <= 0.5 * std::sqrt(eps_deg) * below.force_per_width);
   }
 }
 
