@@ -197,6 +197,15 @@ const json* at(const json& doc, const std::string& path) {
 // "Limits"): the step count, vertices per grid axis, slices across the tool, frame size.
 void checkRepresentable(const Scene& s) {
   (void)s.stepCount();  // throws above kMaxSteps
+  // A particle of no mass is a static body to Bullet (they left the grid in a run of weightless
+  // soil); 0 is kept for scenes without particles, so that their scene.resolved.json, which
+  // holds the derived default, loads back.
+  if (s.particles.enabled && !(s.particles.density > 0.0)) {
+    throw SceneError("particles.density", schema::formatNumber(s.particles.density) +
+                                              " kg/m^3 with particles enabled: a particle needs a mass; set "
+                                              "particles.density > 0 (its default, soil.gamma / |gravity|, is 0 "
+                                              "for weightless soil) or particles.enabled = false");
+  }
   for (int a = 0; a < 3; ++a) {
     const double extent = s.grid.max[a] - s.grid.min[a];
     const double n = std::floor(extent / s.grid.dx + 1e-9) + 1.0;

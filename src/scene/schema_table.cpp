@@ -516,11 +516,13 @@ void particleKeys(std::vector<Key>& t) {
   add("particles.radius", Kind::Number).unit("m").field(TC_MEMBER(particles.radius)).range(1e-3, 1e12)
       .desc("Particle radius. At least 1 mm: Bullet's contact solver overflows for spheres of "
             "micrometres (one of 1e-9 m weighs 7.5e-24 kg; its velocity became inf).");
-  add("particles.density", Kind::Number).unit("kg/m^3").field(TC_MEMBER(particles.density)).positive()
+  add("particles.density", Kind::Number).unit("kg/m^3").field(TC_MEMBER(particles.density)).nonNegative()
       .derived("soil.gamma / |gravity|",
                [](Scene& s) { s.particles.density = s.soil.gamma / s.gravity.norm(); })
       .desc("Particle density. The default makes a particle weigh what the soil it came from "
-            "weighed; summary.json lists both when a scene sets them apart.");
+            "weighed; summary.json lists both when a scene sets them apart. Above 0 when particles "
+            "are enabled (a particle needs a mass); 0, the default of weightless soil "
+            "(soil.gamma = 0), only without particles.");
   add("particles.max_count", Kind::Integer).field(TC_MEMBER(particles.max_count)).range(0, 10000000)
       .desc("Most particles alive at once; removed soil beyond it stays in the budget as "
             "unspawned volume.");

@@ -487,6 +487,23 @@ TEST_CASE("a bucket's sizes: loaded into its own shape, and rejected where they 
   CHECK(loadSceneJson(json::parse(R"({"tool": {"shape": {"width": 0.1, "thickness": 0.05}}})"), "").tool.shape.plate());
 }
 
+TEST_CASE("weightless soil: the derived particle density 0 loads back without particles, and is refused with them") {
+  // soil.gamma = 0 makes the default particles.density = gamma / |g| = 0. Its
+  // scene.resolved.json holds that 0 and must load back (it was refused: density > 0), while
+  // particles of no mass, which Bullet takes for static bodies, must not be spawned.
+  const Scene a = loadSceneJson(json::parse(R"({"soil": {"gamma": 0}})"), "");
+  CHECK(a.particles.density == 0.0);
+  const json r = resolvedJson(a);
+  Scene b;
+  REQUIRE_NOTHROW(b = loadSceneJson(json::parse(r.dump()), ""));
+  requireSameScene(a, b);
+  checkError(json::parse(R"({"soil": {"gamma": 0}, "particles": {"enabled": true}})"), "particles.density",
+             "a particle needs a mass");
+  checkError(json::parse(R"({"particles": {"enabled": true, "density": 0}})"), "particles.density",
+             "a particle needs a mass");
+  CHECK_NOTHROW(loadSceneJson(json::parse(R"({"soil": {"gamma": 0}, "particles": {"enabled": true, "density": 1}})"), ""));
+}
+
 TEST_CASE("cross-field checks") {
   checkError(json::parse(R"({"grid": {"min": [0, 0, 0], "max": [1, 0, 1]}})"), "grid.max",
              "component 1 (0) must exceed grid.min's (0)");
