@@ -195,6 +195,28 @@ const json* at(const json& doc, const std::string& path) {
 
 // Checks across keys that keep every derived quantity representable (docs/scene_keys.md,
 // "Limits"): the step count, vertices per grid axis, slices across the tool, frame size.
+}  // namespace
+
+void checkSliceWidth(const Scene& s, double tool_width, const std::string& what) {
+  const std::string tool = schema::formatNumber(tool_width) + " m wide tool" + what;
+  // A slice is a strip across the tool. A tool narrower than a slice lies in two slices whose
+  // mid-planes, at +-w_s / 2 from its centre, are where their slope lines are probed and
+  // marched: beyond twice the tool's width they lie more than half its width beside it (a
+  // buried 1 m plate gave no force at all with 2.5 m slices, whose probes left the grid, and
+  // 14.3 kN instead of 15.7 at 2.05 m; up to 2 m the force was the same). A narrow tine with
+  // the default 0.1 m slices (twice a 5 cm width) still runs.
+  if (s.cutting.slice_width > 2.0 * tool_width) {
+    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m is more than twice the " + tool +
+                                                "; at most twice its width");
+  }
+  if (tool_width / s.cutting.slice_width > double(kMaxSlices)) {
+    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m cuts the " + tool + " into more than " +
+                                                std::to_string(kMaxSlices) + " slices");
+  }
+}
+
+namespace {
+
 void checkRepresentable(const Scene& s) {
   (void)s.stepCount();  // throws above kMaxSteps
   // A particle of no mass is a static body to Bullet (they left the grid in a run of weightless
@@ -224,22 +246,7 @@ void checkRepresentable(const Scene& s) {
   if (const PlateShape* plate = s.tool.shape.plate()) tool_width = plate->width;
   if (const BoxShape* box = s.tool.shape.box()) tool_width = box->max.x() - box->min.x();
   if (const BucketShape* bucket = s.tool.shape.bucket()) tool_width = bucket->width;
-  // A slice is a strip across the tool. A tool narrower than a slice lies in two slices whose
-  // mid-planes, at +-w_s / 2 from its centre, are where their slope lines are probed and
-  // marched: beyond twice the tool's width they lie more than half its width beside it (a
-  // buried 1 m plate gave no force at all with 2.5 m slices, whose probes left the grid, and
-  // 14.3 kN instead of 15.7 at 2.05 m; up to 2 m the force was the same). A narrow tine with
-  // the default 0.1 m slices (twice a 5 cm width) still runs.
-  if (tool_width > 0.0 && s.cutting.slice_width > 2.0 * tool_width) {
-    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m is more than twice the " +
-                                                schema::formatNumber(tool_width) +
-                                                " m wide tool; at most twice its width");
-  }
-  if (tool_width / s.cutting.slice_width > double(kMaxSlices)) {
-    throw SceneError("cutting.slice_width", schema::formatNumber(s.cutting.slice_width) + " m cuts the " +
-                                                schema::formatNumber(tool_width) + " m wide tool into more than " +
-                                                std::to_string(kMaxSlices) + " slices");
-  }
+  if (tool_width > 0.0) checkSliceWidth(s, tool_width, "");
   if (s.render.enabled && double(s.render.width) * s.render.height > double(kMaxFramePixels)) {
     throw SceneError("render.width", std::to_string(s.render.width) + " x render.height " +
                                          std::to_string(s.render.height) + " = " +

@@ -60,6 +60,12 @@ constexpr std::int64_t kMaxSlices = 100'000;
 /// about 0.6 GB there.
 constexpr std::int64_t kMaxFramePixels = 4096LL * 4096LL;
 
+/// The slice width against a tool `tool_width` wide [m] (along its local x, the width axis):
+/// at most twice the width and at most kMaxSlices slices across it. Throws SceneError naming
+/// cutting.slice_width; `what` follows "the ... m wide tool" in the message. The loader checks
+/// plates, boxes and buckets; a mesh tool's width is known once its file is read (Simulation).
+void checkSliceWidth(const Scene& s, double tool_width, const std::string& what);
+
 /// Load and validate a scene file, applying `--set key.path=value` overrides (value parsed
 /// as JSON, or taken as a string when it is not valid JSON). Throws SceneError.
 Scene loadScene(const std::string& path, const std::vector<std::string>& overrides = {});

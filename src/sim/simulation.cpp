@@ -22,6 +22,13 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& options)
     fillGrid(*grid_, *terrain);
   }
   tool_ = makeTool(scene_.tool.shape);
+  if (const MeshShape* mesh = scene_.tool.shape.mesh()) {
+    // The loader checks the slice width against plates, boxes and buckets; a mesh's width is
+    // its extent along its x axis (a 2e11 m wide box mesh lost half its slices in one step of
+    // five).
+    const Aabb b = tool_->localBounds();
+    checkSliceWidth(scene_, b.hi.x() - b.lo.x(), " (" + mesh->path + " along its x axis)");
+  }
   if (scene_.tool.motion.type == MotionType::Dynamic) {
     dynamic_ = std::make_unique<DynamicTool>(scene_.tool.motion, *tool_, scene_.tool.pose.pose(), scene_.gravity);
     const Aabb b = tool_->localBounds();
