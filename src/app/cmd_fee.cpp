@@ -98,6 +98,22 @@ int runFee(const FeeArgs& a, FeeVelocity velocity) {
   out["submerged_length"] = submergedToolLength(in);
   out["velocity_iterations"] = r.velocity_iterations;
   out["velocity_converged"] = r.velocity_converged;
+  if (slice_velocity) {
+    // The approach gate of a kinematic tool's slice (docs/model.md section 5, "Retreating and
+    // sliding slices"): the fields above are the wedge's, ungated; a 3D run of a kinematic
+    // tool logs the gated ones. A blade pulled back (--v_h -1 at rho 60 deg) printed a normal
+    // force of 3.3 kN/m where the run logs 0.
+    const FeeResult g = gateOnApproach(r, soil.c1);
+    const Vec2 fg = toolForcePerWidth(g, in);
+    nlohmann::ordered_json gated;
+    gated["v_w"] = z(r.v_w);
+    gated["passive_gate"] = z(g.passive_gate);
+    gated["force_per_width"] = z(g.force_per_width);
+    gated["normal_per_width"] = z(g.normal_per_width);
+    gated["tangential_per_width"] = z(g.tangential_per_width);
+    gated["tool_force_per_width"] = {z(fg.x()), z(fg.y())};
+    out["approach_gated"] = gated;
+  }
   nlohmann::ordered_json echo;
   const std::map<std::string, double> values = {
       {"rho_deg", a.rho_deg}, {"alpha_deg", a.alpha_deg}, {"phi_deg", a.phi_deg}, {"delta_deg", a.delta_deg},

@@ -116,6 +116,40 @@ TEST_CASE("terracut fee defaults, Rankine and the singular flag") {
   CHECK(j.at("velocity_converged").get<bool>() == true);
 }
 
+TEST_CASE("terracut fee --v_h/--v_u: approach_gated holds the force a kinematic slice logs (pulled back: adhesion only)") {
+  // docs/model.md section 5, "Retreating and sliding slices": the passive part is scaled by
+  // g = max(0, tanh(c1 a)), a the wedge speed; the adhesion c_a' d / sin rho is kept. The
+  // top-level fields stay the wedge's, ungated.
+  const std::string wedge = "--rho_deg 60 --depth 0.5 --ca 1000";
+  Run pushed = run(wedge + " --v_h 1 --v_u 0");
+  REQUIRE(pushed.code == 0);
+  const auto p = nlohmann::json::parse(pushed.out);
+  const auto& pg = p.at("approach_gated");
+  CHECK(pg.at("v_w").get<double>() > 0.0);
+  CHECK(pg.at("passive_gate").get<double>() == 1.0);  // tanh(100 a) for a ~ 0.87 m/s
+  for (const char* k : {"force_per_width", "normal_per_width", "tangential_per_width"})
+    CHECK(pg.at(k).get<double>() == p.at(k).get<double>());
+  Run back = run(wedge + " --v_h -1 --v_u 0");
+  REQUIRE(back.code == 0);
+  const auto b = nlohmann::json::parse(back.out);
+  const auto& bg = b.at("approach_gated");
+  CHECK(bg.at("v_w").get<double>() < 0.0);
+  CHECK(bg.at("passive_gate").get<double>() == 0.0);
+  CHECK(bg.at("force_per_width").get<double>() == 0.0);
+  CHECK(bg.at("normal_per_width").get<double>() == 0.0);
+  {  // without adhesion the ungated wedge of a blade pulled back still pushes (3.3 kN/m)
+    const auto nb = nlohmann::json::parse(run("--rho_deg 60 --depth 0.5 --v_h -1 --v_u 0").out);
+    CHECK(nb.at("normal_per_width").get<double>() > 1000.0);
+    CHECK(nb.at("approach_gated").at("normal_per_width").get<double>() == 0.0);
+  }
+  const double ca_eff = b.at("ca_eff").get<double>();
+  CHECK(ca_eff == doctest::Approx(-1000.0).scale(0).epsilon(1e-12));  // v_bw > 0: tanh(-c1 v_bw) = -1
+  CHECK(bg.at("tangential_per_width").get<double>() ==
+        doctest::Approx(ca_eff * 0.5 / std::sin(60 * kDeg)).scale(0).epsilon(1e-12));
+  // No velocity vector, no gate: the static wedge and --v_bw have no wedge speed.
+  CHECK_FALSE(nlohmann::json::parse(run(wedge).out).contains("approach_gated"));
+}
+
 TEST_CASE("terracut fee rejects bad flags with exit code 2 and names them") {
   struct Bad {
     const char* args;
