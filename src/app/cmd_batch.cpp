@@ -5,6 +5,7 @@
 // manifest (docs/batch.md).
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -70,6 +71,16 @@ int runBatch(const BatchArgs& a) {
     for (const auto& [given, name] : slurm_only)
       if (given) throw CLI::ValidationError(name, "only with --slurm");
   }
+  // Values that go into the sbatch script: a control character (a line break) would add a
+  // line of its own there, a command run on the node (and sbatch ignores the #SBATCH lines
+  // after it).
+  for (const auto& [value, name] : {std::pair<const std::string*, const char*>{&a.time, "--time"},
+                                    {&a.mem, "--mem"}, {&a.partition, "--partition"}})
+    if (const std::string why = batch::controlCharacterProblem(*value); !why.empty())
+      throw CLI::ValidationError(name, batch::quoted(*value) + " " + why);
+  for (const auto& l : a.sbatch_lines)
+    if (const std::string why = batch::controlCharacterProblem(l); !why.empty())
+      throw CLI::ValidationError("--sbatch", batch::quoted(l) + " " + why);
   const batch::Plan plan = batch::loadPlan(a.plan);
   const fs::path dir = fs::absolute(a.out);
   for (const auto& r : plan.runs)

@@ -7,6 +7,7 @@
 
 #include "batch/manifest.h"
 #include "batch/run_id.h"
+#include "batch/slurm.h"
 #include "batch/study.h"
 #include "core/error.h"
 #include "scene/scene.h"
@@ -98,10 +99,16 @@ void parseSlurm(const json& s, const fs::path& path, SlurmSettings& out) {
   if (!s.is_object()) bad(path, "slurm", "must be an object");
   for (auto it = s.begin(); it != s.end(); ++it)
     if (!kSlurmKeys.count(it.key())) bad(path, "slurm." + it.key(), "unknown key (known: time, mem, max_parallel, partition, extra)");
+  // Every string goes into the sbatch script: a control character (a line break) would add a
+  // line of its own there (a command on the node), so it is refused here, naming the key.
+  auto line = [&](const std::string& key, const std::string& v) {
+    if (const std::string why = controlCharacterProblem(v); !why.empty()) bad(path, key, quoted(v) + " " + why);
+  };
   auto str = [&](const char* k, std::string& dst) {
     if (!s.contains(k)) return;
     if (!s[k].is_string()) bad(path, std::string("slurm.") + k, "must be a string");
     dst = s[k].get<std::string>();
+    line(std::string("slurm.") + k, dst);
   };
   str("time", out.time);
   str("mem", out.mem);
@@ -114,6 +121,7 @@ void parseSlurm(const json& s, const fs::path& path, SlurmSettings& out) {
     if (!s["extra"].is_array()) bad(path, "slurm.extra", "must be a list of strings");
     for (const auto& l : s["extra"]) {
       if (!l.is_string()) bad(path, "slurm.extra", "must be a list of strings");
+      line("slurm.extra[" + std::to_string(out.extra.size()) + "]", l.get<std::string>());
       out.extra.push_back(l.get<std::string>());
     }
   }

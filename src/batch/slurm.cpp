@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
+#include <utility>
 
 #include "batch/manifest.h"
 #include "batch/pool.h"
@@ -34,6 +35,14 @@ std::string shellQuote(const std::string& s) {
   for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return o + "'";
 }
+
+}  // namespace
+
+std::string quoted(const std::string& text) {
+  return nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+namespace {
 
 bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r'; }
 bool isDigit(char c) { return c >= '0' && c <= '9'; }
@@ -91,10 +100,33 @@ ArrayLayout arrayLayout(int runs, int max_array_size) {
   return l;
 }
 
+std::string controlCharacterProblem(const std::string& text) {
+  for (size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c >= 0x20 && c != 0x7f) continue;
+    std::string what;
+    if (c == '\n') what = "a line break (\\n)";
+    else if (c == '\r') what = "a carriage return (\\r)";
+    else if (c == '\t') what = "a tab (\\t)";
+    else if (c == 0) what = "a NUL byte (\\u0000)";
+    else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02X", unsigned(c));
+      what = std::string("the control character ") + hex;
+    }
+    return "holds " + what + " at character " + std::to_string(i + 1) +
+           ": control characters cannot go into the sbatch script (a line break would end the #SBATCH line and "
+           "start one that runs as a command, and sbatch ignores the #SBATCH lines after it); write the value on "
+           "one line without them";
+  }
+  return "";
+}
+
 std::string sbatchPathProblem(const std::string& path) {
   if (path.find('\\') != std::string::npos)
     return "holds a backslash, which turns off Slurm's file name replacements (%A, %a) in #SBATCH --output";
   if (path.find_first_of("\n\r") != std::string::npos) return "holds a line break, which would end an #SBATCH line";
+  if (const std::string why = controlCharacterProblem(path); !why.empty()) return why;
   return "";
 }
 
@@ -111,6 +143,19 @@ std::string sbatchPatternText(const std::string& path) {
 
 std::string sbatchScript(const fs::path& dir, const fs::path& binary, const ArrayLayout& layout,
                          const SlurmOptions& opt) {
+  // Every value that goes into the script, checked at once (the commands refuse them earlier,
+  // naming the plan key or the flag): one with a line break would add a line of its own.
+  const std::pair<const char*, const std::string*> values[] = {
+      {"slurm.time", &opt.settings.time}, {"slurm.mem", &opt.settings.mem}, {"slurm.partition", &opt.settings.partition}};
+  for (const auto& [name, value] : values)
+    if (const std::string why = controlCharacterProblem(*value); !why.empty())
+      throw Error(std::string(name) + " " + quoted(*value) + " " + why);
+  for (size_t i = 0; i < opt.settings.extra.size(); ++i)
+    if (const std::string why = controlCharacterProblem(opt.settings.extra[i]); !why.empty())
+      throw Error("slurm.extra[" + std::to_string(i) + "] " + quoted(opt.settings.extra[i]) + " " + why);
+  for (const fs::path& p : {fs::absolute(dir), fs::absolute(binary)})
+    if (const std::string why = controlCharacterProblem(p.string()); !why.empty())
+      throw Error("the path " + p.string() + " " + why);
   const fs::path sd = fs::absolute(dir) / "slurm";
   std::ostringstream s;
   s << "#!/bin/bash\n";

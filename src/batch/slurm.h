@@ -37,15 +37,27 @@ struct SlurmOptions {
   double timeout_s = 0.0;                ///< per-run limit inside a task [s]; 0: none
 };
 
+/// "" when `text` can go into the sbatch script as it is, else what is wrong: a control
+/// character (bytes 0x00-0x1F and 0x7F; a line break ends the #SBATCH line and starts a script
+/// line that runs on the node, after which sbatch ignores every later #SBATCH line), named
+/// with its position, e.g. "holds a line break (\n) at character 9".
+std::string controlCharacterProblem(const std::string& text);
+/// `text` as a JSON string (quotes around it, control characters escaped): a value named in a
+/// message without its line breaks.
+std::string quoted(const std::string& text);
+
 /// A path as sbatch's #SBATCH directives read it, for a file name pattern: `%` doubled (a
 /// literal percent: %j, %A and the like are Slurm's replacements) and `"` escaped with a
 /// backslash, to go inside double quotes (where sbatch keeps spaces and single quotes). Throws
 /// Error for a path sbatch cannot be given so: a backslash (it turns the replacements off) or a
-/// line break (it ends the directive). sbatchPathProblem() says which, or "" when it can.
+/// control character (a line break ends the directive). sbatchPathProblem() says which, or ""
+/// when it can.
 std::string sbatchPatternText(const std::string& path);
 std::string sbatchPathProblem(const std::string& path);
 
-/// The sbatch script text.
+/// The sbatch script text. Throws Error naming the setting when a value of `opt.settings` (time,
+/// mem, partition, an extra line) or a path holds a control character (the commands refuse them
+/// before, with exit code 2: plan.slurm.* in parsePlan, the flags in terracut batch).
 std::string sbatchScript(const std::filesystem::path& dir, const std::filesystem::path& binary,
                          const ArrayLayout& layout, const SlurmOptions& opt);
 /// Write DIR/slurm/batch.sbatch (and slurm/layout.json); returns the script path.

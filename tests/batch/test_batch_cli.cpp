@@ -296,6 +296,57 @@ TEST_CASE("batch: a 10,000-run Slurm dry run is one array of several runs per ta
   removeScratch(dir);
 }
 
+TEST_CASE("batch --slurm: a value with a line break or another control character is refused, naming the key or flag") {
+  // A line break in slurm.time used to reach batch.sbatch verbatim: the rest of the value became
+  // a command line of the script (run on the node), and sbatch ignored the #SBATCH lines after it.
+  const fs::path dir = scratchDir("batch_slurm_control");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  const fs::path out = dir / "bs";
+  const std::string dry = "\" --out \"" + out.string() + "\" --slurm --dry-run --max-array-size 10";
+  struct Case {
+    const char* slurm;  // the plan's "slurm" object
+    const char* key;    // what the message must name
+    const char* what;
+  };
+  for (const Case& c : {Case{R"({"time": "00:30:00\ntouch INJECTED", "mem": "4G", "partition": "short"})",
+                             "plan.slurm.time", "line break"},
+                        Case{R"({"mem": "4G\r"})", "plan.slurm.mem", "carriage return"},
+                        Case{R"({"partition": "short\u0000x"})", "plan.slurm.partition", "NUL"},
+                        Case{R"({"partition": "a\tb"})", "plan.slurm.partition", "tab"},
+                        Case{R"({"extra": ["--qos=low", "--account=soil\ntouch INJECTED"]})", "plan.slurm.extra[1]",
+                             "line break"},
+                        Case{R"({"extra": ["--qos=\u001b[31m"]})", "plan.slurm.extra[0]", "0x1B"}}) {
+    writeText(dir / "plan.json", std::string(R"({"scene": "scene.json", "runs": [{"soil.phi_deg": 30}], "slurm": )") +
+                                     c.slurm + "}");
+    const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + dry, dir);
+    CHECK_MESSAGE(r.code == 2, c.slurm << ": " << r.err);
+    CHECK_MESSAGE(r.err.find(c.key) != std::string::npos, r.err);
+    CHECK_MESSAGE(r.err.find(c.what) != std::string::npos, r.err);
+    CHECK(r.err.find("INJECTED\n") == std::string::npos);  // the value is quoted, its line break escaped
+    CHECK_FALSE(fs::exists(out));
+  }
+  // The same through the flags (and --sbatch): the plan itself is clean.
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "runs": [{"soil.phi_deg": 30}]})");
+  for (const char* flag : {"--time", "--mem", "--partition", "--sbatch"}) {
+    const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + dry + " " + flag +
+                                            " \"$(printf 'x\\ntouch INJECTED')\"",
+                                        dir);
+    CHECK_MESSAGE(r.code == 2, flag << ": " << r.err);
+    CHECK_MESSAGE(r.err.find(std::string(flag) + ": ") != std::string::npos, r.err);
+    CHECK_MESSAGE(r.err.find("line break") != std::string::npos, r.err);
+    CHECK_FALSE(fs::exists(out));
+  }
+  // Clean values still make the script, every #SBATCH line before the first command.
+  const CommandResult ok = runTerracut("batch \"" + (dir / "plan.json").string() + dry +
+                                           " --time 00:30:00 --partition short --sbatch --qos=low",
+                                       dir);
+  CHECK_MESSAGE(ok.code == 0, ok.err);
+  const std::string script = readText(out / "slurm" / "batch.sbatch");
+  CHECK(script.find("#SBATCH --time=00:30:00\n#SBATCH --mem=2G\n#SBATCH --partition=short\n") != std::string::npos);
+  CHECK(script.find("#SBATCH --qos=low\n") < script.find("\nset -e\n"));
+  removeScratch(dir);
+}
+
 TEST_CASE("batch and study: --help, and a malformed plan (or a study reference unfit for a run) exits 2 before anything runs") {
   const fs::path dir = scratchDir("batch_help");
   CHECK(runTerracut("batch --help", dir).code == 0);

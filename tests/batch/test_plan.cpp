@@ -231,6 +231,32 @@ TEST_CASE("slurm: the sbatch script carries the array, limits and extra lines") 
   CHECK_THROWS_AS(sbatchScript("/tmp/back\\slash", "/opt/terracut", arrayLayout(2, 1001), o), terracut::Error);
 }
 
+TEST_CASE("slurm: a control character in a value for the script is refused (plan key, or sbatchScript itself)") {
+  CHECK(controlCharacterProblem("00:30:00").empty());
+  CHECK(controlCharacterProblem("--account=soil lab 50%").empty());
+  CHECK(controlCharacterProblem("00:30:00\ntouch x").find("line break (\\n) at character 9") != std::string::npos);
+  CHECK(controlCharacterProblem(std::string("a\0b", 3)).find("NUL") != std::string::npos);
+  CHECK(controlCharacterProblem("a\x7f").find("0x7F at character 2") != std::string::npos);
+  CHECK(quoted("a\nb") == "\"a\\nb\"");
+  PlanDir d;
+  CHECK(errorOf(d, R"({"scene": "scene.json", "slurm": {"time": "00:30:00\ntouch /tmp/INJECTED"}})")
+            .find("plan.slurm.time: \"00:30:00\\ntouch /tmp/INJECTED\" holds a line break") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "slurm": {"extra": ["--qos=a", "--x\r"]}})").find("plan.slurm.extra[1]") !=
+        std::string::npos);
+  // A library caller that skips the plan's checks: the script is not written.
+  SlurmOptions o;
+  o.settings.mem = "2G\n#SBATCH --mem=1T";
+  CHECK_THROWS_WITH_AS(sbatchScript("/tmp/b", "/opt/terracut", arrayLayout(2, 1001), o),
+                       doctest::Contains("slurm.mem"), terracut::Error);
+  o.settings.mem = "2G";
+  o.settings.extra = {"--qos=low\ntouch x"};
+  CHECK_THROWS_WITH_AS(sbatchScript("/tmp/b", "/opt/terracut", arrayLayout(2, 1001), o),
+                       doctest::Contains("slurm.extra[0]"), terracut::Error);
+  o.settings.extra.clear();
+  CHECK_THROWS_AS(sbatchScript("/tmp/a\tb", "/opt/terracut", arrayLayout(2, 1001), o), terracut::Error);
+  CHECK(sbatchPathProblem("/tmp/a\tb").find("tab") != std::string::npos);
+}
+
 TEST_CASE("slurm: the job id of sbatch --parsable, after warning lines and with a cluster") {
   CHECK(parseSubmitJobId("4711\n") == "4711");
   CHECK(parseSubmitJobId("4711;cluster-a\n") == "4711");
