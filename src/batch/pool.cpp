@@ -72,8 +72,20 @@ pid_t startRun(const fs::path& dir, const json& batch, const json& br) {
   return pid;
 }
 
-RunRecord finishRun(const fs::path& dir, const json& batch, const json& br, const ChildResult& c, double wall,
-                    bool timed_out, const json& slurm) {
+/// After run process `pid` of run `id` was reaped: its worker.pid, and the staging folders
+/// `terracut run` makes beside its --out (`.<id>.partial-<pid>`, `.<id>.old-<pid>`;
+/// app/output_dir.h), which a run killed by a signal (a timeout's SIGKILL, a crash) cannot
+/// remove itself. The run process is `terracut run` itself (spawn execs it), so the pid in
+/// the names is the one reaped; the process is gone, nothing else writes there.
+void cleanUpAfter(const fs::path& dir, const std::string& id, pid_t pid) {
+  std::error_code ec;
+  fs::remove(runDir(dir, id) / "worker.pid", ec);
+  for (const char* kind : {".partial-", ".old-"})
+    fs::remove_all(dir / "runs" / ("." + id + kind + std::to_string(pid)), ec);
+}
+
+RunRecord finishRun(const fs::path& dir, const json& batch, const json& br, pid_t pid, const ChildResult& c,
+                    double wall, bool timed_out, const json& slurm) {
   RunRecord r;
   r.id = br["id"];
   r.exit_code = c.exit_code;
@@ -97,8 +109,7 @@ RunRecord finishRun(const fs::path& dir, const json& batch, const json& br, cons
                        : errorLine(rd / "run.log");
     if (r.error.empty()) r.error = "exit code " + std::to_string(c.exit_code);
   }
-  std::error_code ec;
-  fs::remove(rd / "worker.pid", ec);
+  cleanUpAfter(dir, r.id, pid);
   writeRecord(dir, r);
   return r;
 }
@@ -106,19 +117,20 @@ RunRecord finishRun(const fs::path& dir, const json& batch, const json& br, cons
 class ProgressLine {
  public:
   ProgressLine(int total, bool on) : total_(total), on_(on), tty_(::isatty(2)), t0_(nowSeconds()) {}
-  void show(int done, int failed, int running, bool force = false) {
+  /// The counts as the final line names them (cmd_batch.cpp): ok, failed, timed out.
+  void show(int ok, int failed, int timed_out, int running, bool force = false) {
     if (!on_) return;
     const double t = nowSeconds() - t0_;
+    const int finished = ok + failed + timed_out;
     if (!force && tty_ && t - last_ < 0.5) return;
-    if (!force && !tty_ && done + failed == last_count_) return;
+    if (!force && !tty_ && finished == last_count_) return;
     last_ = t;
-    last_count_ = done + failed;
-    const int left = total_ - done - failed;
+    last_count_ = finished;
+    const int left = total_ - finished;
     char eta[64] = "";
-    if (done + failed > 0 && left > 0)
-      std::snprintf(eta, sizeof eta, ", ~%.0f s left", t / double(done + failed) * double(left));
-    std::fprintf(stderr, "%sbatch: %d done, %d failed, %d left (%d running), %.1f s elapsed%s%s", tty_ ? "\r" : "",
-                 done, failed, left, running, t, eta, tty_ ? "   " : "\n");
+    if (finished > 0 && left > 0) std::snprintf(eta, sizeof eta, ", ~%.0f s left", t / double(finished) * double(left));
+    std::fprintf(stderr, "%sbatch: %d ok, %d failed, %d timed out, %d left (%d running), %.1f s elapsed%s%s",
+                 tty_ ? "\r" : "", ok, failed, timed_out, left, running, t, eta, tty_ ? "   " : "\n");
   }
   void end() {
     if (on_ && tty_) std::fprintf(stderr, "\n");
@@ -145,14 +157,14 @@ RunRecord executeRun(const fs::path& dir, const json& batch, int index, double t
   const json& br = batch["runs"][size_t(index)];
   const double t0 = nowSeconds();
   const pid_t pid = startRun(dir, batch, br);
-  if (timeout_s <= 0) return finishRun(dir, batch, br, reap(pid), nowSeconds() - t0, false, slurm);
+  if (timeout_s <= 0) return finishRun(dir, batch, br, pid, reap(pid), nowSeconds() - t0, false, slurm);
   while (true) {
     // Poll this child, with a timeout check every 50 ms.
     ChildResult c;
-    if (tryReap(pid, c) == pid) return finishRun(dir, batch, br, c, nowSeconds() - t0, false, slurm);
+    if (tryReap(pid, c) == pid) return finishRun(dir, batch, br, pid, c, nowSeconds() - t0, false, slurm);
     if (nowSeconds() - t0 > timeout_s) {
       signalGroup(pid, SIGKILL);
-      return finishRun(dir, batch, br, reap(pid), nowSeconds() - t0, true, slurm);
+      return finishRun(dir, batch, br, pid, reap(pid), nowSeconds() - t0, true, slurm);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
@@ -204,24 +216,23 @@ PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
       const json& br = batch["runs"][size_t(it->second.index)];
       if (res.stopped) {
         // Stopped by us: no record, so the run counts as not done (resume redoes it).
-        std::error_code ec;
-        fs::remove(runDir(dir, it->second.id) / "worker.pid", ec);
+        cleanUpAfter(dir, it->second.id, pid);
         ++res.not_run;
       } else {
         const bool timed_out = timeout > 0 && nowSeconds() - it->second.start > timeout;
-        const RunRecord r = finishRun(dir, batch, br, c, nowSeconds() - it->second.start, timed_out, nullptr);
+        const RunRecord r = finishRun(dir, batch, br, pid, c, nowSeconds() - it->second.start, timed_out, nullptr);
         if (r.status == "ok") ++res.ok;
         else if (r.status == "timeout") ++res.timed_out;
         else ++res.failed;
       }
       running.erase(it);
-      progress.show(res.ok, res.failed + res.timed_out, int(running.size()), true);
+      progress.show(res.ok, res.failed, res.timed_out, int(running.size()), true);
       continue;
     }
     if (timeout > 0)
       for (const auto& [p, r] : running)
         if (nowSeconds() - r.start > timeout) signalGroup(p, SIGKILL);  // reaped (as timeout) above
-    progress.show(res.ok, res.failed + res.timed_out, int(running.size()));
+    progress.show(res.ok, res.failed, res.timed_out, int(running.size()));
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   res.not_run += int(todo.size() - next);

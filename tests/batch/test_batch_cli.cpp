@@ -83,6 +83,15 @@ void checkFirstManifest(const json& m, const fs::path& out) {
   CHECK((*bad)["error"].get<std::string>().find(badId(m)) != std::string::npos);
 }
 
+/// The hidden entries of DIR/runs: `terracut run`'s staging folders (.<id>.partial-<pid>) left
+/// behind by a run that was killed.
+std::string hiddenInRuns(const fs::path& out) {
+  std::string names;
+  for (const auto& e : fs::directory_iterator(out / "runs"))
+    if (e.path().filename().string().rfind('.', 0) == 0) names += e.path().filename().string() + " ";
+  return names;
+}
+
 /// Poll (up to `limit_s`) until `pred` holds; a guard against hangs, not a timed assertion.
 template <class F>
 bool waitFor(F pred, double limit_s) {
@@ -151,6 +160,8 @@ TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
   const fs::path pidfile = out / "runs" / long_id / "worker.pid";
   REQUIRE(waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 60));
   const int pid = std::stoi(readText(pidfile));
+  // Killed once it has made its staging folder (at its start, before the first step).
+  REQUIRE(waitFor([&] { return fs::exists(out / "runs" / ("." + long_id + ".partial-" + std::to_string(pid))); }, 60));
   REQUIRE(::kill(pid, SIGKILL) == 0);
   REQUIRE(waitFor([&] { return fs::exists(out / "manifest.json"); }, 120));
   const json m1 = readJson(out / "manifest.json");
@@ -159,6 +170,8 @@ TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
   CHECK((*killed)["status"] == "failed");
   CHECK((*killed)["error"].get<std::string>().find("signal 9") != std::string::npos);
   CHECK_FALSE(fs::exists(out / "runs" / long_id / "forces.json"));
+  // Its staging folder (.<id>.partial-<pid>, which the killed run could not remove) is gone.
+  CHECK(hiddenInRuns(out) == "");
   for (const auto& r : m1["runs"])
     if (r["id"] != long_id) CHECK(r["status"] == "ok");  // the other run is unaffected
 
@@ -168,6 +181,41 @@ TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
   const json m2 = readJson(out / "manifest.json");
   CHECK((*runById(m2, long_id))["status"] == "ok");
   CHECK(fs::exists(out / "runs" / long_id / "forces.json"));
+  removeScratch(dir);
+}
+
+TEST_CASE("batch: a run over its timeout leaves no staging folder, and the progress line counts it as timed out") {
+  // The killed run cannot remove its own staging folder (.<id>.partial-<pid>, tens of MB): it
+  // stayed in runs/, although a failed run leaves no partial outputs; the progress line said
+  // "1 failed" where the final line said "0 failed, 1 timed out".
+  const fs::path dir = scratchDir("batch_timeout");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "timeout_s": 1.5,
+      "runs": [{"duration": 0.1}, {"duration": 100, "dt": 0.0005, "grid.dx": 0.05}]})");
+  const fs::path out = dir / "out";
+  const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\"", dir);
+  CHECK_MESSAGE(r.code == 1, r.err);
+  const json m = readJson(out / "manifest.json");
+  REQUIRE(m["runs"].size() == 2);
+  CHECK(m["runs"][0]["status"] == "ok");
+  CHECK(m["runs"][1]["status"] == "timeout");
+  CHECK(hiddenInRuns(out) == "");
+  CHECK_FALSE(fs::exists(out / "runs" / m["runs"][1]["id"].get<std::string>() / "worker.pid"));
+  // The last progress line and the final line give the same counts.
+  CHECK_MESSAGE(r.err.find("batch: 1 ok, 0 failed, 1 timed out, 0 left (0 running)") != std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find("batch: 1 ok, 0 failed, 1 timed out, 0 not run") != std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find("1 failed") == std::string::npos, r.err);
+
+  // The same run as a Slurm array task's body (`batch task`, its own timeout): no staging left.
+  const fs::path sl = dir / "slurm_out";
+  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
+                                            "\" --slurm --dry-run --max-array-size 10 --quiet",
+                                        dir);
+  REQUIRE_MESSAGE(dry.code == 0, dry.err);
+  const CommandResult task = runTerracut("batch task \"" + sl.string() + "\" --task 1 --timeout 1.5", dir);
+  CHECK_MESSAGE(task.code == 1, task.err);
+  CHECK(readJson(sl / "runs" / m["runs"][1]["id"].get<std::string>() / "batch_run.json")["status"] == "timeout");
+  CHECK(hiddenInRuns(sl) == "");
   removeScratch(dir);
 }
 
