@@ -28,10 +28,18 @@ struct BatchArgs {
   std::string plan, out, collect_dir, task_dir;
   int jobs = 1, task = -1, max_parallel = -1, max_array_size = 0;
   bool resume = false, quiet = false, slurm = false, wait = false, dry_run = false;
+  bool out_given = false;  ///< --out on the command line (`--out ""` is given, and empty)
   double timeout_s = 0.0;
   std::string time, mem, partition;
   std::vector<std::string> sbatch_lines;
 };
+
+/// A batch folder named on the command line (collect, task): absolute; an empty path is bad
+/// usage (fs::absolute of it threw a raw filesystem error, exit 1).
+fs::path batchFolderArgument(const std::string& text, const char* command) {
+  if (text.empty()) throw batch::PlanError(std::string(command) + ": the folder DIR is an empty path; give a batch folder");
+  return fs::absolute(text);
+}
 
 /// Count of runs by status in a manifest.
 void tally(const json& manifest, int& ok, int& failed, int& timeout, int& pending) {
@@ -61,7 +69,7 @@ int report(const json& manifest, const fs::path& dir, bool quiet) {
 
 int runBatch(const BatchArgs& a) {
   if (a.plan.empty()) throw CLI::CallForHelp();
-  if (a.out.empty()) throw CLI::RequiredError("--out");
+  if (!a.out_given) throw CLI::RequiredError("--out");
   // The Slurm options without --slurm: refused before the folder is made (nothing written).
   if (!a.slurm) {
     const std::pair<bool, const char*> slurm_only[] = {
@@ -81,8 +89,9 @@ int runBatch(const BatchArgs& a) {
   for (const auto& l : a.sbatch_lines)
     if (const std::string why = batch::controlCharacterProblem(l); !why.empty())
       throw CLI::ValidationError("--sbatch", batch::quoted(l) + " " + why);
+  // Before the plan is read (a file, an empty path: exit 2, nothing written).
+  const fs::path dir = batch::checkOutFolder(a.out);
   const batch::Plan plan = batch::loadPlan(a.plan);
-  const fs::path dir = fs::absolute(a.out);
   for (const auto& r : plan.runs)
     if (!r.valid && !a.quiet) std::fprintf(stderr, "batch: invalid run: %s\n", r.error.c_str());
   if (a.slurm) {
@@ -174,16 +183,20 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
   cmd->callback([cmd, col, task, args, &exit_code]() {
     try {
       if (col->parsed()) {
-        const fs::path dir = fs::absolute(args->collect_dir);
+        const fs::path dir = batchFolderArgument(args->collect_dir, "batch collect");
         exit_code = report(batch::collect(dir), dir, false);
       } else if (task->parsed()) {
-        exit_code = batch::runTask(fs::absolute(args->task_dir), args->task, args->resume, args->timeout_s) ? 1 : 0;
+        exit_code = batch::runTask(batchFolderArgument(args->task_dir, "batch task"), args->task, args->resume,
+                                   args->timeout_s)
+                        ? 1
+                        : 0;
       } else {
         if (args->plan.empty()) {  // `terracut batch` alone: the usage (runBatch names a missing --out)
           std::fprintf(stderr, "%s", cmd->help().c_str());
           exit_code = 2;
           return;
         }
+        args->out_given = cmd->count("--out") > 0;
         exit_code = runBatch(*args);
       }
     } catch (const CLI::Error&) {

@@ -44,7 +44,7 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
   cmd->add_flag("--quiet,-q", a->quiet, "no progress line");
   cmd->callback([a, &exit_code]() {
     try {
-      const fs::path dir = fs::absolute(a->out);
+      const fs::path dir = batch::checkOutFolder(a->out);  // a file, an empty path: exit 2 at once
       const batch::Plan plan = batch::loadPlan(a->plan);
       if (plan.reference.is_null()) throw batch::PlanError(plan.path.string() + ": plan.reference: a study needs one");
       // A reference folder is read before anything runs: a wrong path or a broken forces.json

@@ -145,11 +145,37 @@ class ProgressLine {
 
 }  // namespace
 
+fs::path checkOutFolder(const std::string& out, const std::string& option) {
+  if (out.empty()) throw PlanError(option + ": empty path; give the folder for the batch's outputs");
+  const fs::path dir = fs::absolute(out).lexically_normal();
+  const std::string shown = option + " " + out;
+  std::error_code ec;
+  const fs::file_status st = fs::status(dir, ec);  // through a link: its target
+  if (!fs::exists(st)) {
+    if (fs::is_symlink(fs::symlink_status(dir, ec)))
+      throw PlanError(shown + " is a symbolic link to " + fs::read_symlink(dir, ec).string() +
+                      ", which does not exist; create that folder, or give another path");
+    return dir;  // made by prepareBatch (a path where no folder can be made is refused there)
+  }
+  if (!fs::is_directory(st)) throw PlanError(shown + " exists and is not a folder; give a folder path");
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw PlanError(shown + ": the folder is not writable; give a folder you may write to");
+  return dir;
+}
+
 json prepareBatch(const Plan& plan, const fs::path& dir) {
+  (void)checkOutFolder(dir.string());
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) {
+    throw PlanError("--out " + dir.string() + ": cannot create the folder (" + ec.message() +
+                    "); give a path where a folder can be made");
+  }
+  (void)checkOutFolder(dir.string());  // writable, now that it exists
   const fs::path exe = selfExe();
   json batch = batchJson(plan, exe, fileHash(exe));
+  writeBatchJson(dir, batch);  // first: from here on the folder is a batch folder
   fs::create_directories(dir / "runs");
-  writeBatchJson(dir, batch);
   return batch;
 }
 

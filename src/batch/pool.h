@@ -24,7 +24,14 @@ struct PoolResult {
   bool stopped = false;      ///< SIGINT/SIGTERM arrived: running runs were stopped, none started
 };
 
-/// Write DIR/batch.json for the plan (the binary is this executable) and return it.
+/// The batch or study folder `--out` (the text as given), checked before anything is written
+/// (docs/batch.md, "The batch folder"); returns it absolute. Throws PlanError (exit code 2)
+/// naming `option` and the path when it is empty, a file (or a link to one, or to nothing),
+/// or an existing folder that is not writable.
+std::filesystem::path checkOutFolder(const std::string& out, const std::string& option = "--out");
+
+/// Make DIR (checked with checkOutFolder; a folder that cannot be created is a PlanError naming
+/// --out) and write DIR/batch.json for the plan (the binary is this executable); returns it.
 nlohmann::json prepareBatch(const Plan& plan, const std::filesystem::path& dir);
 
 /// Run every valid run of DIR/batch.json (resume: except the complete ones) on a local pool,

@@ -472,6 +472,38 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   removeScratch(dir);
 }
 
+TEST_CASE("batch and study: an --out that is a file, cannot be made or is empty is refused at once with exit 2") {
+  // These exited 1 with a raw "filesystem error: cannot create directories ..." (or "cannot
+  // make absolute path" for an empty one) where `terracut run` says "exists and is not a folder".
+  const fs::path dir = scratchDir("batch_out_path");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "runs": [{"soil.phi_deg": 30}]})");
+  writeText(dir / "study.json", R"({"scene": "scene.json", "runs": [{"soil.phi_deg": 30}], "reference": {"run": {}}})");
+  writeText(dir / "afile", "mine\n");
+  const std::string batch = "batch \"" + (dir / "plan.json").string() + "\" --out ";
+  const std::string study = "study \"" + (dir / "study.json").string() + "\" --out ";
+  struct Case {
+    std::string command, message;
+  };
+  const std::string file = "\"" + (dir / "afile").string() + "\"";
+  const std::string under_file = "\"" + (dir / "afile" / "sub").string() + "\"";
+  for (const Case& c : {Case{batch + file, "exists and is not a folder"}, Case{study + file, "exists and is not a folder"},
+                        Case{batch + file + " --slurm --dry-run --max-array-size 10", "exists and is not a folder"},
+                        Case{batch + under_file, "cannot create the folder"},
+                        Case{study + under_file, "cannot create the folder"},
+                        Case{batch + "/proc/terracut_nope", "cannot create the folder"},
+                        Case{batch + "\"\"", "--out: empty path"}, Case{study + "\"\"", "--out: empty path"},
+                        Case{"batch collect \"\"", "batch collect: the folder DIR is an empty path"},
+                        Case{"batch task \"\" --task 0", "batch task: the folder DIR is an empty path"}}) {
+    const CommandResult r = runTerracut(c.command, dir);
+    CHECK_MESSAGE(r.code == 2, c.command << ": " << r.err);
+    CHECK_MESSAGE(r.err.find(c.message) != std::string::npos, c.command << ": " << r.err);
+    CHECK_MESSAGE(r.err.find("filesystem error") == std::string::npos, r.err);
+  }
+  CHECK(readText(dir / "afile") == "mine\n");
+  removeScratch(dir);
+}
+
 TEST_CASE("study: the figure script gets the folder as one argument whatever its name, and a failing script is named with its last line") {
   // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
   // one writes how many arguments it got and the first into that folder, one raises.
