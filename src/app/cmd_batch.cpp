@@ -156,7 +156,7 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
       "2 a malformed plan, a DIR that is not a batch folder (collect, task) or bad usage, 130 stopped by\n"
       "SIGINT/SIGTERM. See the README's batch section.");
   cmd->add_option("plan", args->plan, "plan file (JSON)");
-  cmd->add_option("--out", args->out, "output folder");
+  cmd->add_option("--out", args->out, "output folder: new, empty, or an earlier batch's or study's (rerun there; --resume)");
   cmd->add_option("--jobs,-j", args->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
   cmd->add_flag("--resume", args->resume, "skip runs complete for the same resolved scene and binary");
   cmd->add_option("--timeout", args->timeout_s, "per-run wall-clock limit [s] (0: the plan's timeout_s)");

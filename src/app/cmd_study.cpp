@@ -36,7 +36,7 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       "Writes DIR/study.json, study.csv, study.md, pareto.png and convergence.png beside the batch\n"
       "outputs. Exit code: 0 ok, 1 a run failed, 2 a malformed plan.");
   cmd->add_option("plan", a->plan, "plan file (JSON)")->required();
-  cmd->add_option("--out", a->out, "output folder")->required();
+  cmd->add_option("--out", a->out, "output folder: new, empty, or an earlier study's or batch's (rerun there; --resume)")->required();
   cmd->add_option("--jobs,-j", a->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
   cmd->add_flag("--resume", a->resume, "reuse runs complete for the same resolved scene and binary");
   cmd->add_flag("--report-only", a->report_only, "run nothing: judge the runs already in DIR");

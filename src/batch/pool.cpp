@@ -42,6 +42,9 @@ class StopSignals {
   struct sigaction old_int_{}, old_term_{};
 };
 
+/// The marker file of a `terracut run` output folder (app/output_dir.h, OutputDir::kMarker).
+constexpr const char* kRunMarker = ".terracut-run";
+
 struct Running {
   int index = 0;
   std::string id;
@@ -66,7 +69,7 @@ pid_t startRun(const fs::path& dir, const json& batch, const json& br) {
   // The run folder is terracut run's own: its marker (app/output_dir.h, OutputDir::kMarker)
   // lets the run replace the folder whole when it succeeds (its run.log and worker.pid go
   // with it; a failed run leaves them, and run.log's last error line is the record's).
-  writeTextAtomic(rd / ".terracut-run", "written by terracut batch for terracut run\n");
+  writeTextAtomic(rd / kRunMarker, "written by terracut batch for terracut run\n");
   const pid_t pid = spawn(batch["binary"].get<std::string>(), argsFor(br, rd), rd / "run.log");
   writeTextAtomic(rd / "worker.pid", std::to_string(pid) + "\n");
   return pid;
@@ -160,6 +163,32 @@ fs::path checkOutFolder(const std::string& out, const std::string& option) {
   if (!fs::is_directory(st)) throw PlanError(shown + " exists and is not a folder; give a folder path");
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     throw PlanError(shown + ": the folder is not writable; give a folder you may write to");
+  const bool empty = fs::is_empty(dir, ec);
+  if (ec) throw PlanError(shown + ": cannot read the folder (" + ec.message() + ")");
+  if (empty) return dir;
+  // A folder `terracut run` wrote (its marker, app/output_dir.h): the next `run --out` there
+  // replaces the folder whole, which would delete the batch.
+  if (fs::exists(dir / kRunMarker, ec)) {
+    throw PlanError(shown + " is the output folder of a terracut run (it holds " + kRunMarker +
+                    "): a batch there would mix with the run's outputs, and the next `terracut run --out` into it "
+                    "would delete the whole batch; give a new or empty folder");
+  }
+  // A folder of an earlier batch or study (its batch.json): rerun, or --resume, there.
+  const std::string new_or_batch =
+      "give a new or empty folder, or the folder of an earlier batch or study to rerun it there (with --resume: "
+      "only its runs that are not complete)";
+  if (!fs::exists(dir / "batch.json", ec)) {
+    throw PlanError(shown + " is a non-empty folder that no terracut batch or study made (it has no batch.json): a "
+                    "batch writes batch.json, manifest.json, manifest.csv, runs/ and slurm/ there, replacing files "
+                    "of those names; " + new_or_batch);
+  }
+  try {
+    const json b = readBatchJson(dir);
+    if (!b.contains("binary_hash") || !b.contains("plan")) throw PlanError("no \"binary_hash\" or \"plan\"");
+  } catch (const PlanError& e) {
+    throw PlanError(shown + " holds a batch.json that terracut batch did not write (" + e.what() + "); " +
+                    new_or_batch);
+  }
   return dir;
 }
 

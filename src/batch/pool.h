@@ -25,9 +25,11 @@ struct PoolResult {
 };
 
 /// The batch or study folder `--out` (the text as given), checked before anything is written
-/// (docs/batch.md, "The batch folder"); returns it absolute. Throws PlanError (exit code 2)
-/// naming `option` and the path when it is empty, a file (or a link to one, or to nothing),
-/// or an existing folder that is not writable.
+/// (docs/batch.md, "The batch folder"); returns it absolute. It may be missing, an empty
+/// folder, or the folder of an earlier batch or study (its batch.json, for a rerun or
+/// --resume). Throws PlanError (exit code 2) naming `option` and the path, and how to go on,
+/// when it is empty, a file (or a link to one, or to nothing), a folder that is not writable,
+/// a `terracut run` output folder (its .terracut-run marker) or any other non-empty folder.
 std::filesystem::path checkOutFolder(const std::string& out, const std::string& option = "--out");
 
 /// Make DIR (checked with checkOutFolder; a folder that cannot be created is a PlanError naming

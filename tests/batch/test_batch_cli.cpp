@@ -504,6 +504,65 @@ TEST_CASE("batch and study: an --out that is a file, cannot be made or is empty 
   removeScratch(dir);
 }
 
+TEST_CASE("batch and study: an existing --out must be empty or an earlier batch's folder; a run's or a user's folder is refused") {
+  // A user's folder with a manifest.json of its own got it replaced, and a `terracut run` folder
+  // became a batch folder, which the next `run --out` there deleted whole (its marker).
+  const fs::path dir = scratchDir("batch_out_folder");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "runs": [{"soil.phi_deg": 30}]})");
+  writeText(dir / "study.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "runs": [{"soil.phi_deg": 30}],
+      "reference": {"run": {}}})");
+  const std::string batch = "batch \"" + (dir / "plan.json").string() + "\" --quiet --out ";
+  const std::string study = "study \"" + (dir / "study.json").string() + "\" --quiet --no-figures --out ";
+
+  const fs::path mine = dir / "mine", fake = dir / "fake";
+  fs::create_directories(mine);
+  fs::create_directories(fake);
+  writeText(mine / "manifest.json", "{\"my\": \"data\"}\n");
+  const fs::path run = dir / "run_out";
+  const CommandResult made = runTerracut("run \"" + (dir / "scene.json").string() + "\" --no-render --quiet --set duration=0.04 --out \"" +
+                                             run.string() + "\"",
+                                         dir);
+  REQUIRE_MESSAGE(made.code == 0, made.err);
+  REQUIRE(fs::exists(run / ".terracut-run"));
+  writeText(fake / "batch.json", "{}\n");
+  struct Case {
+    fs::path out;
+    const char* message;
+  };
+  const std::string slurm = "batch \"" + (dir / "plan.json").string() + "\" --slurm --dry-run --max-array-size 10 --out ";
+  for (const std::string& cmd : {batch, study, slurm}) {
+    for (const Case& c : {Case{mine, "no batch.json"}, Case{run, "output folder of a terracut run"},
+                          Case{fake, "holds a batch.json that terracut batch did not write"}}) {
+      const CommandResult r = runTerracut(cmd + "\"" + c.out.string() + "\"", dir);
+      CHECK_MESSAGE(r.code == 2, cmd << c.out << ": " << r.err);
+      CHECK_MESSAGE(r.err.find(c.message) != std::string::npos, r.err);
+      CHECK_MESSAGE(r.err.find("give a new or empty folder") != std::string::npos, r.err);
+    }
+  }
+  CHECK(readText(mine / "manifest.json") == "{\"my\": \"data\"}\n");
+  CHECK_FALSE(fs::exists(mine / "batch.json"));
+  CHECK_FALSE(fs::exists(run / "batch.json"));
+  CHECK_FALSE(fs::exists(run / "runs"));
+  CHECK(readText(fake / "batch.json") == "{}\n");
+
+  // An empty folder is used; so is the folder of an earlier batch (a rerun, or --resume), and
+  // a study's folder (a batch folder too).
+  fs::create_directories(dir / "empty");
+  const CommandResult e = runTerracut(batch + "\"" + (dir / "empty").string() + "\"", dir);
+  CHECK_MESSAGE(e.code == 0, e.err);
+  CHECK(fs::exists(dir / "empty" / "batch.json"));
+  for (const char* extra : {"", " --resume"}) {
+    const CommandResult again = runTerracut(batch + "\"" + (dir / "empty").string() + "\"" + extra, dir);
+    CHECK_MESSAGE(again.code == 0, again.err);
+  }
+  const CommandResult st = runTerracut(study + "\"" + (dir / "empty").string() + "\"", dir);
+  CHECK_MESSAGE(st.code == 0, st.err);
+  const CommandResult st2 = runTerracut(study + "\"" + (dir / "empty").string() + "\" --resume", dir);
+  CHECK_MESSAGE(st2.code == 0, st2.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("study: the figure script gets the folder as one argument whatever its name, and a failing script is named with its last line") {
   // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
   // one writes how many arguments it got and the first into that folder, one raises.
