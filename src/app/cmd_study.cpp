@@ -33,14 +33,17 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       "The plan is a batch plan with \"reference\" ({\"run\": {overrides}}, {\"path\": DIR} or\n"
       "{\"analytic\": \"flat_cut\"}) and \"metrics\" (normal_rms, tangential_rms, force_rms, normal_peak,\n"
       "removed_volume, rho_rms, depth_rms, surcharge_rms; the first one is the Pareto figure's error).\n"
-      "Writes DIR/study.json, study.csv, study.md, pareto.png and convergence.png beside the batch\n"
-      "outputs. Exit code: 0 ok, 1 a run failed, 2 a malformed plan.");
+      "Writes DIR/study.json, study.csv, study.md and pareto.png beside the batch outputs, and\n"
+      "convergence.png when study.json's convergence list is not empty: along a product axis of two or\n"
+      "more positive numbers, at least two runs other than the reference finished ok with the other\n"
+      "axes' values the same. An earlier study's figures in DIR are removed first (with --no-figures too).\n"
+      "See docs/batch.md (\"Studies\"). Exit code: 0 ok, 1 a run failed, 2 a malformed plan.");
   cmd->add_option("plan", a->plan, "plan file (JSON)")->required();
   cmd->add_option("--out", a->out, "output folder: new, empty, or an earlier study's or batch's (rerun there; --resume)")->required();
   cmd->add_option("--jobs,-j", a->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
   cmd->add_flag("--resume", a->resume, "reuse runs complete for the same resolved scene and binary");
   cmd->add_flag("--report-only", a->report_only, "run nothing: judge the runs already in DIR");
-  cmd->add_flag("--no-figures", a->no_figures, "skip pareto.png and convergence.png");
+  cmd->add_flag("--no-figures", a->no_figures, "write no pareto.png and convergence.png (an earlier study's are removed)");
   cmd->add_flag("--quiet,-q", a->quiet, "no progress line");
   cmd->callback([a, &exit_code]() {
     try {

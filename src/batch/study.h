@@ -62,7 +62,9 @@ struct StudyOptions {
 };
 
 /// Build DIR/study.json, study.csv, study.md (and the figures) from a finished batch folder.
-/// Returns study.json.
+/// The figures of an earlier study in DIR are removed first; then the script writes
+/// pareto.png, and convergence.png when study.json's convergence list is not empty (see
+/// convergence in study.cpp). Returns study.json.
 nlohmann::json buildStudy(const std::filesystem::path& dir, const StudyOptions& opt);
 
 }  // namespace terracut::batch

@@ -563,6 +563,50 @@ TEST_CASE("batch and study: an existing --out must be empty or an earlier batch'
   removeScratch(dir);
 }
 
+TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier study; convergence.png only with a convergence") {
+  // convergence.png of a study with a numeric axis stayed when a study without one (empty
+  // convergence list) was run into the same folder, and --no-figures kept both old figures.
+  // A stand-in for tools/plot_study.py (no matplotlib needed) that writes the figures as that
+  // script does: pareto.png always, convergence.png when the convergence list is not empty.
+  const fs::path dir = scratchDir("study_stale_figures");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "axis.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "product": {"cutting.slice_width": [0.1, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.05}},
+      "metrics": ["normal_rms"]})");
+  writeText(dir / "list.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "runs": [{"cutting.slice_width": 0.1}, {"cutting.slice_width": 0.2}],
+      "reference": {"run": {"cutting.slice_width": 0.05}}, "metrics": ["normal_rms"]})");
+  writeText(dir / "plot.py",
+            "import json, os, sys\nd = sys.argv[1]\ns = json.load(open(os.path.join(d, 'study.json')))\n"
+            "open(os.path.join(d, 'pareto.png'), 'w').write('pareto %d' % len(s['runs']))\n"
+            "if s['convergence']:\n  open(os.path.join(d, 'convergence.png'), 'w').write('convergence')\n");
+  ::setenv("TERRACUT_PLOT_STUDY", (dir / "plot.py").c_str(), 1);
+  const fs::path out = dir / "out";
+  auto study = [&](const char* plan, const char* extra) {
+    return runTerracut("study \"" + (dir / plan).string() + "\" --quiet --out \"" + out.string() + "\"" + extra, dir);
+  };
+  const CommandResult a = study("axis.json", "");
+  CHECK_MESSAGE(a.code == 0, a.err);
+  CHECK_FALSE(readJson(out / "study.json")["convergence"].empty());
+  CHECK(fs::exists(out / "convergence.png"));
+  CHECK(fs::exists(out / "pareto.png"));
+  const CommandResult b = study("list.json", "");  // no product axis: no convergence
+  CHECK_MESSAGE(b.code == 0, b.err);
+  CHECK(readJson(out / "study.json")["convergence"].empty());
+  CHECK_FALSE(fs::exists(out / "convergence.png"));
+  CHECK(fs::exists(out / "pareto.png"));
+  const CommandResult c = study("axis.json", " --resume");
+  CHECK_MESSAGE(c.code == 0, c.err);
+  CHECK(fs::exists(out / "convergence.png"));
+  const CommandResult d = study("axis.json", " --report-only --no-figures");
+  ::unsetenv("TERRACUT_PLOT_STUDY");
+  CHECK_MESSAGE(d.code == 0, d.err);
+  CHECK(fs::exists(out / "study.json"));
+  CHECK_FALSE(fs::exists(out / "convergence.png"));
+  CHECK_FALSE(fs::exists(out / "pareto.png"));
+  removeScratch(dir);
+}
+
 TEST_CASE("study: the figure script gets the folder as one argument whatever its name, and a failing script is named with its last line") {
   // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
   // one writes how many arguments it got and the first into that folder, one raises.
