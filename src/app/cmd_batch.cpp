@@ -167,10 +167,13 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
   cmd->add_option("--time", args->time, "with --slurm: --time of each task (default: plan slurm.time, 01:00:00)");
   cmd->add_option("--mem", args->mem, "with --slurm: --mem of each task (default: plan slurm.mem, 2G)");
   cmd->add_option("--partition", args->partition, "with --slurm: partition");
-  cmd->add_option("--max-parallel", args->max_parallel, "with --slurm: K in --array=0-(n-1)%K (0: no limit)");
+  // Ranges checked by CLI11 (exit 2): a negative --max-parallel used to be ignored without a word.
+  cmd->add_option("--max-parallel", args->max_parallel, "with --slurm: K in --array=0-(n-1)%K (0: no limit)")
+      ->check(CLI::Range(0, batch::kMaxSlurmArray));
   cmd->add_option("--sbatch", args->sbatch_lines, "with --slurm: extra #SBATCH line (repeatable)")->allow_extra_args(false);
   cmd->add_option("--max-array-size", args->max_array_size,
-                  "with --slurm: the cluster's MaxArraySize (default: scontrol show config, else 1001)");
+                  "with --slurm: the cluster's MaxArraySize (default: scontrol show config, else 1001)")
+      ->check(CLI::Range(1, batch::kMaxSlurmArray));
 
   CLI::App* col = cmd->add_subcommand("collect", "build DIR/manifest.json and .csv from whatever has finished");
   col->add_option("dir", args->collect_dir, "batch folder")->required();

@@ -114,8 +114,15 @@ void parseSlurm(const json& s, const fs::path& path, SlurmSettings& out) {
   str("mem", out.mem);
   str("partition", out.partition);
   if (s.contains("max_parallel")) {
-    if (!s["max_parallel"].is_number_integer() || s["max_parallel"].get<int>() < 0) bad(path, "slurm.max_parallel", "must be an integer >= 0");
-    out.max_parallel = s["max_parallel"].get<int>();
+    // Compared as a double: get<int>() of a larger integer wrapped (2^32 + 1 became %1, 2^32
+    // no limit, and 3e9 was refused as "must be an integer >= 0").
+    const json& k = s["max_parallel"];
+    if (!k.is_number_integer() || !(k.get<double>() >= 0.0) || k.get<double>() > double(kMaxSlurmArray)) {
+      bad(path, "slurm.max_parallel",
+          "must be an integer in [0, " + std::to_string(kMaxSlurmArray) + "] (0: no limit; no Slurm array has more than " +
+              std::to_string(kMaxSlurmArray) + " tasks, Slurm's largest MaxArraySize), got " + k.dump());
+    }
+    out.max_parallel = k.get<int>();
   }
   if (s.contains("extra")) {
     if (!s["extra"].is_array()) bad(path, "slurm.extra", "must be a list of strings");

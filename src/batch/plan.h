@@ -19,11 +19,16 @@ class PlanError : public Error {
   explicit PlanError(const std::string& what) : Error(what) {}
 };
 
+/// Largest slurm.max_parallel (--max-parallel) and --max-array-size: Slurm's MaxArraySize may
+/// not exceed 4,000,001 (slurm.conf(5)), so no array has more tasks, and a larger limit on the
+/// tasks running at once would limit nothing.
+inline constexpr int kMaxSlurmArray = 4000001;
+
 /// Slurm settings of a plan ("slurm": {...}); flags of the command override them.
 struct SlurmSettings {
   std::string time = "01:00:00";          ///< --time of every array task [HH:MM:SS]
   std::string mem = "2G";                 ///< --mem of every array task
-  int max_parallel = 0;                   ///< K in --array=0-(n-1)%K; 0: no limit
+  int max_parallel = 0;                   ///< K in --array=0-(n-1)%K; 0: no limit; <= kMaxSlurmArray
   std::string partition;                  ///< --partition (empty: the cluster's default)
   std::vector<std::string> extra;         ///< further "#SBATCH ..." lines, passed through
 };

@@ -395,6 +395,29 @@ TEST_CASE("batch --slurm: a value with a line break or another control character
   removeScratch(dir);
 }
 
+TEST_CASE("batch --slurm: --max-parallel and --max-array-size outside [0 or 1, 4000001] exit 2, naming the flag") {
+  // --max-parallel -5 was ignored without a word (no limit), and a value beyond an int read
+  // "Could not convert"; --max-array-size 0 failed at the layout with exit 1.
+  const fs::path dir = scratchDir("batch_max_parallel");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "runs": [{"soil.phi_deg": 30}]})");
+  const std::string dry = "batch \"" + (dir / "plan.json").string() + "\" --out \"" + (dir / "bs").string() +
+                          "\" --slurm --dry-run --quiet ";
+  for (const char* flags : {"--max-parallel -5", "--max-parallel 4000002", "--max-parallel 4294967297",
+                            "--max-parallel 10 --max-array-size 0", "--max-array-size 4000002"}) {
+    const CommandResult r = runTerracut(dry + flags, dir);
+    CHECK_MESSAGE(r.code == 2, flags << ": " << r.err);
+    const std::string flag = std::string(flags).find("array") != std::string::npos ? "--max-array-size" : "--max-parallel";
+    CHECK_MESSAGE(r.err.find(flag + ": ") != std::string::npos, r.err);
+    CHECK_MESSAGE(r.err.find("4000001") != std::string::npos, r.err);
+    CHECK_FALSE(fs::exists(dir / "bs"));
+  }
+  const CommandResult ok = runTerracut(dry + "--max-parallel 4000001 --max-array-size 10", dir);
+  CHECK_MESSAGE(ok.code == 0, ok.err);
+  CHECK(readText(dir / "bs" / "slurm" / "batch.sbatch").find("#SBATCH --array=0-0%4000001\n") != std::string::npos);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch and study: --help, and a malformed plan (or a study reference unfit for a run) exits 2 before anything runs") {
   const fs::path dir = scratchDir("batch_help");
   CHECK(runTerracut("batch --help", dir).code == 0);

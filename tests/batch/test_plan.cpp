@@ -257,6 +257,24 @@ TEST_CASE("slurm: a control character in a value for the script is refused (plan
   CHECK(sbatchPathProblem("/tmp/a\tb").find("tab") != std::string::npos);
 }
 
+TEST_CASE("slurm: max_parallel is read whole, up to Slurm's largest array (4,000,001), never wrapped") {
+  // get<int>() wrapped: 4294967297 became --array=0-0%1, 4294967296 no limit, and 3000000000
+  // was refused as "must be an integer >= 0".
+  PlanDir d;
+  for (const char* k : {"4294967297", "4294967296", "3000000000", "4000002", "18446744073709551615", "-1", "8.5", "\"8\""}) {
+    const std::string e = errorOf(d, std::string(R"({"scene": "scene.json", "slurm": {"max_parallel": )") + k + "}}");
+    CAPTURE(k);
+    CHECK(e.find("plan.slurm.max_parallel: must be an integer in [0, 4000001]") != std::string::npos);
+    CHECK(e.find(std::string("got ") + k) != std::string::npos);
+  }
+  CHECK(d.parse(R"({"scene": "scene.json", "slurm": {"max_parallel": 4000001}})", false).slurm.max_parallel == 4000001);
+  CHECK(d.parse(R"({"scene": "scene.json", "slurm": {"max_parallel": 0}})", false).slurm.max_parallel == 0);
+  SlurmOptions o;
+  o.settings.max_parallel = d.parse(R"({"scene": "scene.json", "slurm": {"max_parallel": 3000000}})", false).slurm.max_parallel;
+  CHECK(sbatchScript("/tmp/b", "/opt/terracut", arrayLayout(10, 1001), o).find("#SBATCH --array=0-9%3000000\n") !=
+        std::string::npos);
+}
+
 TEST_CASE("slurm: the job id of sbatch --parsable, after warning lines and with a cluster") {
   CHECK(parseSubmitJobId("4711\n") == "4711");
   CHECK(parseSubmitJobId("4711;cluster-a\n") == "4711");
