@@ -342,6 +342,10 @@ json convergence(const json& runs, const json& plan, const std::vector<std::stri
           const json& y = runs[i]["errors"][m];
           const double e = y.is_null() ? kNaN : y.get<double>();
           pts.push_back({runs[i]["overrides"][ax.key()].get<double>(), y, runs[i]["ms_per_step"]["paper_scope"]});
+          // An undefined error (null: the reference is zero for this metric, e.g. the surcharge
+          // without particles) is no point of the fit and none at round-off either; it was
+          // counted as fitted ("- | 2 | 0" in study.md for two nulls).
+          if (!std::isfinite(e)) continue;
           // Errors at the grid's float round-off are exact results, not points of a power law.
           if (e < kRoundOff) {
             ++floor_count;

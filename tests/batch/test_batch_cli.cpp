@@ -630,6 +630,35 @@ TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier st
   removeScratch(dir);
 }
 
+TEST_CASE("study: an undefined error (null) is neither fitted nor counted in a convergence") {
+  // The surcharge without particles has a zero reference: its errors are null, and were counted
+  // as fitted points (points_fitted 2, "- | 2 | 0" in study.md).
+  const fs::path dir = scratchDir("study_null_errors");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "study.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "product": {"cutting.slice_width": [0.1, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.05}},
+      "metrics": ["surcharge_rms", "removed_volume"]})");
+  const CommandResult r = runTerracut("study \"" + (dir / "study.json").string() + "\" --quiet --no-figures --out \"" +
+                                          (dir / "out").string() + "\"",
+                                      dir);
+  CHECK_MESSAGE(r.code == 0, r.err);
+  const json st = readJson(dir / "out" / "study.json");
+  REQUIRE(st["convergence"].size() == 2);
+  const json& q = st["convergence"][0];
+  REQUIRE(q["metric"] == "surcharge_rms");
+  REQUIRE(q["points"].size() == 2);
+  for (const auto& p : q["points"]) CHECK(p[1].is_null());
+  CHECK(q["points_fitted"] == 0);
+  CHECK(q["points_at_round_off"] == 0);
+  CHECK(q["order"].is_null());
+  const json& v = st["convergence"][1];
+  CHECK(v["metric"] == "removed_volume");
+  CHECK(v["points_fitted"].get<int>() + v["points_at_round_off"].get<int>() == 2);  // defined errors still count
+  CHECK(readText(dir / "out" / "study.md").find("| cutting.slice_width | {} | surcharge_rms | - | 0 | 0 |") !=
+        std::string::npos);
+  removeScratch(dir);
+}
+
 TEST_CASE("study: the figure script gets the folder as one argument whatever its name, and a failing script is named with its last line") {
   // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
   // one writes how many arguments it got and the first into that folder, one raises.
