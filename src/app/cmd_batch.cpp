@@ -152,9 +152,10 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
   CLI::App* cmd = root.add_subcommand("batch", "run a plan of scene variants on a local pool or a Slurm array");
   cmd->footer(
       "Writes DIR/batch.json, DIR/runs/<id>/ (the run outputs, run.log, batch_run.json) and\n"
-      "DIR/manifest.json + manifest.csv. Exit code: 0 every run ok, 1 a run failed or timed out,\n"
-      "2 a malformed plan, a DIR that is not a batch folder (collect, task) or bad usage, 130 stopped by\n"
-      "SIGINT/SIGTERM. See the README's batch section.");
+      "DIR/manifest.json + manifest.csv; DIR must be new, empty or an earlier batch's folder. Exit code:\n"
+      "0 every run ok, 1 a run failed or timed out, 2 a malformed plan, an --out refused, a DIR that is\n"
+      "not a batch folder (collect, task) or bad usage, 130 stopped by SIGINT/SIGTERM.\n"
+      "Plans, the folder, the local pool and Slurm: docs/batch.md.");
   cmd->add_option("plan", args->plan, "plan file (JSON)");
   cmd->add_option("--out", args->out, "output folder: new, empty, or an earlier batch's or study's (rerun there; --resume)");
   cmd->add_option("--jobs,-j", args->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));

@@ -27,6 +27,9 @@ void writeTextAtomic(const fs::path& path, const std::string& text) {
 }
 
 json readJsonFile(const fs::path& path) {
+  // A folder opens as a stream and reads as nothing: "not valid JSON ... unexpected end of input".
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error(path.string() + " is a folder, not a JSON file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot read " + path.string());
   std::stringstream ss;

@@ -72,6 +72,8 @@ void parseHeader(const json& doc, const fs::path& path, Plan& p) {
   if (!doc.contains("scene") || !doc["scene"].is_string()) bad(path, "scene", "missing or not a string");
   p.scene = fs::weakly_canonical(path.parent_path() / doc["scene"].get<std::string>());
   if (!fs::exists(p.scene)) bad(path, "scene", "no such file " + p.scene.string());
+  if (fs::is_directory(p.scene))
+    bad(path, "scene", p.scene.string() + " is a folder, not a scene file; name the scene's JSON file (relative to the plan)");
   if (doc.contains("set")) {
     checkOverrides(path, "set", doc["set"]);
     p.set = doc["set"];

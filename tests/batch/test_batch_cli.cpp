@@ -422,6 +422,32 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   const fs::path dir = scratchDir("batch_help");
   CHECK(runTerracut("batch --help", dir).code == 0);
   CHECK(runTerracut("study --help", dir).code == 0);
+  // The help points to the documentation that exists (it named "the README's batch section",
+  // which does not), and says when convergence.png is written.
+  {
+    const std::string help_cmd = std::string("\"") + TERRACUT_BINARY + "\" batch --help 2>&1";
+    FILE* p = ::popen(help_cmd.c_str(), "r");
+    REQUIRE(p != nullptr);
+    std::string help;
+    char buf[4096];
+    for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) help.append(buf, n);
+    ::pclose(p);
+    CHECK_MESSAGE(help.find("docs/batch.md") != std::string::npos, help);
+    CHECK(help.find("README") == std::string::npos);
+    CHECK(fs::exists(fs::path(TERRACUT_SOURCE_DIR) / "docs" / "batch.md"));
+  }
+  // A plan whose scene (or the plan itself) is a folder: said so ("not valid JSON ... unexpected
+  // end of input" before).
+  fs::create_directories(dir / "scenes");
+  writeText(dir / "folder_scene.json", R"({"scene": "scenes", "runs": [{"soil.phi_deg": 30}]})");
+  const CommandResult fsc = runTerracut("batch \"" + (dir / "folder_scene.json").string() + "\" --out \"" + (dir / "out").string() + "\"", dir);
+  CHECK(fsc.code == 2);
+  CHECK_MESSAGE(fsc.err.find("plan.scene: ") != std::string::npos, fsc.err);
+  CHECK_MESSAGE(fsc.err.find("scenes is a folder, not a scene file") != std::string::npos, fsc.err);
+  const CommandResult fpl = runTerracut("batch \"" + (dir / "scenes").string() + "\" --out \"" + (dir / "out").string() + "\"", dir);
+  CHECK(fpl.code == 2);
+  CHECK_MESSAGE(fpl.err.find("is a folder, not a JSON file") != std::string::npos, fpl.err);
+  CHECK_FALSE(fs::exists(dir / "out"));
   writeText(dir / "scene.json", tinyCutScene().dump(2));
   writeText(dir / "plan.json", R"({"scene": "scene.json", "product": {"grid.dx": 0.1}})");
   const CommandResult r = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + (dir / "out").string() + "\"", dir);
