@@ -1,8 +1,11 @@
 // `terracut batch` end to end on tiny scenes (src/app/cmd_batch.cpp over src/batch/): a
 // 4-run plan with one bad override on a local pool of 2, --resume rerunning nothing, a run
 // killed by SIGKILL redone by --resume, a rerun's manifest equal to the first but for
-// timings, the same plan through a local single-node Slurm (tools/local_slurm.sh), and a
-// 10,000-run Slurm dry run planned as one array of several runs per task.
+// timings, the same plan through a local single-node Slurm (tools/local_slurm.sh), a
+// 10,000-run Slurm dry run planned as one array of several runs per task, timed-out and killed
+// runs leaving no staging folder, the values and folders refused before anything is written
+// (control characters in the script, --max-parallel, --out), and the study's figures and
+// convergence counts.
 #include <doctest/doctest.h>
 
 #include <signal.h>
