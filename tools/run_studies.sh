@@ -22,8 +22,11 @@ for n in "${names[@]}"; do
   "$bin" study "$here/experiments/studies/$n.json" --out "$work/$n" "${mode[@]}" --quiet || rc=$?
   dst="$here/results/studies/$n"
   mkdir -p "$dst"
+  # A file the study did not write this time (convergence.png without a numeric axis) must
+  # not survive from an earlier run of it.
   for f in study.json study.csv study.md pareto.png convergence.png manifest.csv; do
-    [ -f "$work/$n/$f" ] && cp "$work/$n/$f" "$dst/"
+    rm -f "$dst/$f"
+    if [ -f "$work/$n/$f" ]; then cp "$work/$n/$f" "$dst/"; fi
   done
   echo "$n: exit $rc, results in $dst" >&2
 done
