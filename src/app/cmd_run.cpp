@@ -102,13 +102,20 @@ class Progress {
 /// beside the outputs of its last run) would be deleted by it. Refused, naming the file.
 void checkInputsOutside(const Scene& scene, const std::string& out_dir) {
   namespace fs = std::filesystem;
+  // Only the non-throwing overloads: fs::absolute("") threw "filesystem error: cannot make
+  // absolute path" (exit 1) before OutputDir could refuse the empty --out (exit 2).
+  if (out_dir.empty()) return;  // OutputDir refuses it, naming --out
   std::error_code ec;
-  const fs::path dir = fs::weakly_canonical(fs::absolute(out_dir), ec);
+  const fs::path abs_dir = fs::absolute(out_dir, ec);
   if (ec) return;  // OutputDir reports an unusable folder
+  const fs::path dir = fs::weakly_canonical(abs_dir, ec);
+  if (ec) return;
   auto inside = [&](const std::string& p) {
     if (p.empty()) return false;
     std::error_code e;
-    const fs::path q = fs::weakly_canonical(fs::absolute(p), e);
+    const fs::path abs_p = fs::absolute(p, e);
+    if (e) return false;
+    const fs::path q = fs::weakly_canonical(abs_p, e);
     if (e) return false;
     auto [a, b] = std::mismatch(dir.begin(), dir.end(), q.begin(), q.end());
     return a == dir.end() && b != q.end();  // dir is a proper prefix of q

@@ -95,7 +95,7 @@ int removeStaleStaging(const fs::path& dir) {
 }
 
 OutputDir::OutputDir(const fs::path& dir, bool overwrite) {
-  if (dir.empty()) throw Error("--out: empty path");
+  if (dir.empty()) throw Error("--out: empty path; give the folder to write the outputs into");
   dir_ = fs::absolute(dir).lexically_normal();
   if (dir_.filename().empty()) dir_ = dir_.parent_path();  // "out/" -> "out"
   std::error_code ec;

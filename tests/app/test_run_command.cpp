@@ -211,6 +211,14 @@ TEST_CASE("terracut run rejects bad input, names the key, and leaves no output b
     CHECK(readText(dir / "occupied") == "not a folder\n");
     CHECK(countEntriesStartingWith(dir, ".occupied.partial-") == 0);
   }
+  {
+    // An empty --out is bad input (exit 2) naming --out. checkInputsOutside's fs::absolute("")
+    // threw first: exit 1, "filesystem error: cannot make absolute path: Invalid argument []".
+    const CommandResult r = runTerracut("run \"" + good.string() + "\" --out \"\" --quiet", dir);
+    CHECK(r.code == 2);
+    CHECK_MESSAGE(r.err.find("--out: empty path; give the folder") != std::string::npos, "stderr: " << r.err);
+    CHECK_MESSAGE(r.err.find("filesystem error") == std::string::npos, "stderr: " << r.err);
+  }
   // The good scene does run (the failures above are the bad input, not the setup).
   const CommandResult ok = runTerracut("run \"" + good.string() + "\"" + out, dir);
   CHECK_MESSAGE(ok.code == 0, ok.err);
