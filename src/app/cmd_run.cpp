@@ -248,8 +248,8 @@ void addRunCommand(CLI::App& root, int& exit_code) {
   cmd->add_flag("--overwrite", args->overwrite,
                 "allow replacing a non-empty --out folder that terracut run did not write (its whole content)");
   cmd->add_option("--max-memory", args->max_memory,
-                  "refuse a scene whose estimated memory exceeds SIZE (e.g. 2G, 512M; default half the "
-                  "physical memory)")
+                  std::string("refuse a scene whose estimated memory exceeds SIZE (e.g. 2G, 512MB; ") + kByteUnits +
+                      "; default half the physical memory)")
       ->type_name("SIZE")
       ->each([args](const std::string&) { args->max_memory_given = true; });
   cmd->add_option("--threads", args->threads,

@@ -128,7 +128,7 @@ double parseBytes(const std::string& text, const std::string& flag) {
   double scale = 1.0;
   if (unit.empty() || unit == "B") {
     scale = 1.0;
-  } else if (unit == "k" || unit == "K" || unit == "kB" || unit == "KiB") {
+  } else if (unit == "k" || unit == "K" || unit == "kB" || unit == "KB" || unit == "KiB") {
     scale = 1024.0;
   } else if (unit == "M" || unit == "MB" || unit == "MiB") {
     scale = 1024.0 * 1024.0;
@@ -137,7 +137,7 @@ double parseBytes(const std::string& text, const std::string& flag) {
   } else if (unit == "T" || unit == "TB" || unit == "TiB") {
     scale = 1024.0 * 1024.0 * 1024.0 * 1024.0;
   } else {
-    throw Error(flag + ": unknown unit '" + unit + "' in '" + text + "' (use k, M, G or T)");
+    throw Error(flag + ": unknown unit '" + unit + "' in '" + text + "' (" + kByteUnits + ")");
   }
   return v * scale;
 }

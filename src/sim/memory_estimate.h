@@ -40,7 +40,12 @@ double physicalMemoryBytes();
 double defaultMemoryBudget();
 /// "1.5 GB", "320 MB".
 std::string formatBytes(double bytes);
-/// Parse "2G", "512M", "1.5GiB", "100000" (bytes) [B]; throws Error naming `flag`.
+/// The units parseBytes takes, as its error message, --help and docs/hostile_input.md list them.
+inline constexpr const char* kByteUnits =
+    "no unit or B for bytes; K, M, G or T, also written KB, MB, GB, TB or KiB, MiB, GiB, TiB (and k, kB), "
+    "all powers of 1024";
+/// Parse "2G", "512M", "1KB", "1.5GiB", "100000" (bytes) [B]; the units of kByteUnits, case as
+/// written there; throws Error naming `flag`.
 double parseBytes(const std::string& text, const std::string& flag);
 
 }  // namespace terracut

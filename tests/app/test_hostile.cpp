@@ -8,6 +8,8 @@
 #include <csignal>
 #include <thread>
 
+#include "core/error.h"
+#include "sim/memory_estimate.h"
 #include "sim/sim_helpers.h"
 
 using namespace terracut::simtest;
@@ -113,6 +115,30 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
   {  // An empty --max-memory was taken as the default budget.
     const fs::path s = sceneWith(dir, "empty_budget.json", json::object());
     expectRefused(runLimited("run " + q(s) + out + " --max-memory ''", dir), {"--max-memory", "got ''"}, dir);
+  }
+  {  // --max-memory 1KB was refused ("unknown unit 'KB'") while MB, GB and TB were taken: now
+     // the estimate's refusal, as for 1K. Every unit docs/hostile_input.md lists, and no other.
+    const fs::path s = sceneWith(dir, "kb_budget.json", json::object());
+    for (const char* size : {"1KB", "1K"}) {
+      INFO("--max-memory " << size);
+      const CommandResult r = runLimited("run " + q(s) + out + " --max-memory " + size, dir);
+      expectRefused(r, {"more than --max-memory 1.02 kB"}, dir);
+      CHECK_MESSAGE(r.err.find("unknown unit") == std::string::npos, r.err);
+    }
+    const std::pair<const char*, double> sizes[] = {
+        {"1000", 1000.0}, {"1000B", 1000.0}, {"0.5K", 512.0}, {"1k", 1024.0}, {"1K", 1024.0}, {"1kB", 1024.0},
+        {"1KB", 1024.0}, {"1KiB", 1024.0}, {"3M", 3145728.0}, {"3MB", 3145728.0}, {"3MiB", 3145728.0},
+        {"2G", 2147483648.0}, {"2GB", 2147483648.0}, {"2GiB", 2147483648.0}, {"1T", 1099511627776.0},
+        {"1TB", 1099511627776.0}, {"1TiB", 1099511627776.0}};
+    for (const auto& [text, bytes] : sizes) {
+      INFO("parseBytes " << text);
+      CHECK(terracut::parseBytes(text, "--max-memory") == bytes);
+    }
+    for (const char* text : {"1m", "1g", "1Kb", "1 K", "1KiBs", "K", "0K", "-1G"}) {
+      INFO("parseBytes " << text);
+      CHECK_THROWS_WITH_AS(terracut::parseBytes(text, "--max-memory"), doctest::Contains("--max-memory"), terracut::Error);
+    }
+    CHECK_THROWS_WITH_AS(terracut::parseBytes("1m", "--max-memory"), doctest::Contains(terracut::kByteUnits), terracut::Error);
   }
   {  // 10^7 steps is within the cap; forces.json streams to disk, but the timing rows kept for
      // summary.json's medians are estimated at 256 B per step, 2.56 GB
