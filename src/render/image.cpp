@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
@@ -27,9 +29,21 @@ Image::Image(int w, int h, uint8_t r, uint8_t g, uint8_t b) : width(w), height(h
 }
 
 Image readPng(const std::string& path) {
+  // Say what is there, in the scene loader's words for its assets (scene/scene_values.cpp): a
+  // folder opened as a stream gave a huge tellg, "larger than 1 GiB"; a FIFO blocked in open.
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(st)) throw Error("cannot read image '" + path + "': is a folder, not a file");
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw Error("cannot read image '" + path + "': is not a regular file (a device, pipe or socket)");
   // The file whole (bounded), so that the checks below and the decoder read the same bytes.
+  errno = 0;
   std::ifstream f(path, std::ios::binary | std::ios::ate);
-  if (!f) throw Error("cannot read image '" + path + "': cannot open the file");
+  if (!f) {
+    const int err = errno;
+    throw Error("cannot read image '" + path + "': cannot open the file" +
+                (err != 0 ? std::string(" (") + std::strerror(err) + ")" : std::string()));
+  }
   const std::streamoff size = f.tellg();
   if (size > (std::streamoff(1) << 30)) throw Error("cannot read image '" + path + "': larger than 1 GiB");
   f.seekg(0);

@@ -34,7 +34,8 @@ struct Image {
 inline constexpr double kMaxImagePixels = 4.0 * 4096.0 * 4096.0;
 
 /// Read a PNG (grey, grey+alpha, RGB or RGBA; alpha is dropped). Throws Error naming the
-/// path and the reason when the file is missing, larger than 1 GiB, not a PNG (other formats
+/// path and the reason when the file is missing or unreadable (the OS's reason), a folder or
+/// not a regular file (a device, pipe or socket), larger than 1 GiB, not a PNG (other formats
 /// are refused: the system stb_image's are not all safe), claims more than kMaxImagePixels
 /// or more pixels than 1100 per file byte (zlib's ratio), or cannot be decoded.
 Image readPng(const std::string& path);

@@ -28,18 +28,26 @@ fs::path scratchDir(const std::string& name) {
   return d;
 }
 
-/// Run the terracut binary; returns its exit code and stores stdout.
-int runTerracut(const std::string& args, std::string* out) {
-  const fs::path log = fs::temp_directory_path() /
-                       ("terracut_test_compare_cli_" + std::to_string(::getpid()) + ".out");
-  const std::string cmd = std::string("'") + TERRACUT_BINARY + "' " + args + " > '" +
-                          log.string() + "' 2>/dev/null";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(log);
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
   std::stringstream s;
   s << in.rdbuf();
-  if (out) *out = s.str();
+  return s.str();
+}
+
+/// Run the terracut binary; returns its exit code and stores stdout (and stderr into `err`).
+int runTerracut(const std::string& args, std::string* out, std::string* err = nullptr) {
+  const fs::path log = fs::temp_directory_path() /
+                       ("terracut_test_compare_cli_" + std::to_string(::getpid()) + ".out");
+  const fs::path elog = fs::temp_directory_path() /
+                        ("terracut_test_compare_cli_" + std::to_string(::getpid()) + ".err");
+  const std::string cmd = std::string("'") + TERRACUT_BINARY + "' " + args + " > '" +
+                          log.string() + "' 2>'" + elog.string() + "'";
+  const int status = std::system(cmd.c_str());
+  if (out) *out = slurp(log);
+  if (err) *err = slurp(elog);
   fs::remove(log);
+  fs::remove(elog);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -93,5 +101,32 @@ TEST_CASE("compare: the terracut compare command and its exit codes") {
   CHECK(runTerracut("compare '" + a + "'", &out) == 2);
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --tol x", &out) == 2);
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --bogus 1", &out) == 2);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("compare: a folder or a device given as an image is named as such (exit 2)") {
+  // A folder read as a stream has a huge size: the message was "larger than 1 GiB".
+  const fs::path dir = scratchDir("not_a_file");
+  const std::string a = (dir / "a.png").string();
+  writePng(a, Image(4, 4));
+  fs::create_directories(dir / "adir");
+  const std::string adir = (dir / "adir").string();
+  struct Case {
+    std::string args, needle;
+  };
+  const Case cases[] = {
+      {"'" + a + "' '" + adir + "'", "cannot read image '" + adir + "': is a folder, not a file"},
+      {"'" + adir + "' '" + a + "'", "cannot read image '" + adir + "': is a folder, not a file"},
+      {"'" + a + "' .", "cannot read image '.': is a folder, not a file"},
+      {"/dev/null '" + a + "'", "cannot read image '/dev/null': is not a regular file (a device, pipe or socket)"},
+      {"'" + a + "' '" + (dir / "missing.png").string() + "'", "cannot open the file (No such file or directory)"},
+  };
+  for (const Case& c : cases) {
+    INFO("terracut compare " << c.args);
+    std::string out, err;
+    CHECK(runTerracut("compare " + c.args, &out, &err) == 2);
+    CHECK_MESSAGE(err.find(c.needle) != std::string::npos, "stderr: " << err);
+    CHECK_MESSAGE(err.find("1 GiB") == std::string::npos, "stderr: " << err);
+  }
   fs::remove_all(dir);
 }
