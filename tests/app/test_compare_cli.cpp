@@ -130,3 +130,49 @@ TEST_CASE("compare: a folder or a device given as an image is named as such (exi
   }
   fs::remove_all(dir);
 }
+
+TEST_CASE("compare: a --diff path that is an input, a folder or in a missing folder is refused before anything is written (exit 2)") {
+  // `compare A.png B.png --diff A.png` replaced A with the difference image.
+  const fs::path dir = scratchDir("diff_path");
+  const std::string a = (dir / "A.png").string(), b = (dir / "B.png").string();
+  Image ib(6, 4, 10, 20, 30);
+  ib.pixel(1, 1)[2] = 200;
+  writePng(a, Image(6, 4, 10, 20, 30));
+  writePng(b, ib);
+  const std::string bytes_a = slurp(a), bytes_b = slurp(b);
+  fs::create_directories(dir / "sub");
+  fs::create_symlink(dir / "A.png", dir / "link_to_a.png");
+  fs::create_directories(dir / "a_folder");
+  struct Case {
+    std::string diff, needle;
+  };
+  const std::string same = "the difference image would replace it; give another --diff path";
+  const Case cases[] = {
+      {a, "is the same file as the first image, " + a + ": " + same},
+      {b, "is the same file as the second image, " + b + ": " + same},
+      {(dir / "sub" / ".." / "A.png").string(), "the first image"},  // through ".."
+      {(dir / "link_to_a.png").string(), "the first image"},         // a symbolic link to A
+      {(dir / "a_folder").string(), "is a folder, not a file; give a file path such as"},
+      {(dir / "missing" / "d.png").string(), "does not exist; create it, or give another path"},
+      {"", "--diff: empty path"},
+  };
+  for (const Case& c : cases) {
+    INFO("--diff '" << c.diff << "'");
+    std::string out, err;
+    CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + c.diff + "'", &out, &err) == 2);
+    CHECK_MESSAGE(err.find(c.needle) != std::string::npos, "stderr: " << err);
+    CHECK(out.empty());  // refused before the comparison
+    CHECK(slurp(a) == bytes_a);
+    CHECK(slurp(b) == bytes_b);
+  }
+  // A's link as input A, A itself as --diff: the same file too.
+  std::string out, err;
+  CHECK(runTerracut("compare '" + (dir / "link_to_a.png").string() + "' '" + b + "' --diff '" + a + "'", &out, &err) == 2);
+  CHECK_MESSAGE(err.find("the first image") != std::string::npos, "stderr: " << err);
+  CHECK(slurp(a) == bytes_a);
+  // Another path is written (1 of 24 pixels differs: a mismatch).
+  CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + (dir / "d.png").string() + "'", &out, &err) == 1);
+  CHECK(readPng((dir / "d.png").string()).pixel(1, 1)[2] == 255);
+  CHECK(slurp(a) == bytes_a);
+  fs::remove_all(dir);
+}
