@@ -8,6 +8,7 @@ endif()
 set(TERRACUT_FUZZ_FLAGS -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all)
 add_library(terracut_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/src/core/types.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/file_write.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/scene.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/schema.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/schema_table.cpp

@@ -63,7 +63,7 @@ void runCommand(const std::string& command, int& exit_code, const std::function<
     std::fprintf(stderr, "terracut %s: error: out of memory (see --max-memory and the resource limits in docs/hostile_input.md)\n",
                  command.c_str());
     exit_code = 1;
-  } catch (const std::exception& e) {
+  } catch (const std::exception& e) {  // OutputError among them: not an Error, a runtime failure
     std::fprintf(stderr, "terracut %s: error: %s\n", command.c_str(), e.what());
     exit_code = 1;
   }

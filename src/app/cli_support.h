@@ -28,7 +28,9 @@ CLI::Option* addNumber(CLI::App& app, const std::string& name, double& target, c
                        const NumberRange& range);
 
 /// Run `body` and store its exit code; terracut::Error (bad input) prints
-/// "terracut CMD: error: ..." and stores 2, any other exception stores 1.
+/// "terracut CMD: error: ..." and stores 2; OutputError (an output the file system did not
+/// take: a full disk, with the OS's reason) and any other exception print the same way and
+/// store 1 (a runtime failure).
 void runCommand(const std::string& command, int& exit_code, const std::function<int()>& body);
 
 /// "[lo, hi]" with open ends and infinities written as in the scene key docs.

@@ -5,7 +5,9 @@
 //   0  the images match: same size and at most F of the pixels differ by more than T
 //   1  they do not match; a size mismatch is a mismatch too (JSON with "size_mismatch",
 //      a message on stderr naming both sizes, no diff image)
-//   2  bad input: unreadable or missing file, unknown flag, bad number (message on stderr)
+//   2  bad input: unreadable or missing file, unknown flag, bad number, a --diff path refused
+//      (message on stderr)
+//   1  also when the --diff image cannot be written (a full disk: the OS's reason on stderr)
 // Defaults: T = 8 (of 255, per pixel, largest channel difference), F = 0.01.
 // --diff writes |A - B| x 4 per channel (clamped) as a PNG, atomically. It is checked before
 // the images are read (exit 2): it must not be A or B (the same file, also through a symbolic
@@ -77,7 +79,13 @@ int runCompare(const CompareArgs& a) {
                  a.diff_path.empty() ? "" : " (no diff image written)");
     return 1;
   }
-  if (!a.diff_path.empty()) writePng(a.diff_path, diffImage(img_a, img_b));
+  if (!a.diff_path.empty()) {
+    try {
+      writePng(a.diff_path, diffImage(img_a, img_b));
+    } catch (const OutputError& e) {
+      throw OutputError("--diff: " + std::string(e.what()));  // exit 1, after the JSON line
+    }
+  }
   return r.match ? 0 : 1;
 }
 
@@ -97,7 +105,8 @@ void addCompareCommand(CLI::App& root, int& exit_code) {
                   "write |A - B| x 4 per channel as a PNG (atomically); not A or B, checked before reading")
       ->type_name("OUT.png")
       ->each([args](const std::string&) { args->diff_given = true; });
-  cmd->footer("Exit 0 match, 1 mismatch (a size mismatch included), 2 bad input.");
+  cmd->footer("Exit 0 match, 1 mismatch (a size mismatch included) or a runtime failure (the --diff image could "
+              "not be written; the message says why), 2 bad input.");
   cmd->callback([args, &exit_code] { runCommand("compare", exit_code, [&] { return runCompare(*args); }); });
 }
 

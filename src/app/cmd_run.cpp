@@ -131,7 +131,8 @@ void checkInputsOutside(const Scene& scene, const std::string& out_dir) {
                   ", which the run replaces whole when it ends: move it out, or give another --out");
 }
 
-/// First step record that counts repaired non-finite values (-1: none).
+/// The run: 0, or 130/143 when interrupted. Bad input throws Error (exit 2) before DIR is
+/// touched; an output the file system does not take throws OutputError (exit 1).
 int runScene(const RunArgs& a) {
   StopSignals signals;  // from the start: a signal during loading also leaves DIR untouched
   const Scene scene = loadScene(a.scene_path, a.overrides);
@@ -258,8 +259,20 @@ void addRunCommand(CLI::App& root, int& exit_code) {
       ->check(CLI::Range(1, 2))
       ->type_name("N");
   cmd->footer("Exit 0 ok, 2 bad input (the message names the key, flag or file; nothing is written), 1 runtime "
-              "failure, 130/143 interrupted by SIGINT/SIGTERM (DIR unchanged). Limits: docs/hostile_input.md.");
-  cmd->callback([args, &exit_code] { runCommand("run", exit_code, [&] { return runScene(*args); }); });
+              "failure (e.g. an output that cannot be written: a full disk; the OS's reason is named, nothing is "
+              "written to DIR), 130/143 interrupted by SIGINT/SIGTERM (DIR unchanged). Limits: docs/hostile_input.md.");
+  cmd->callback([args, &exit_code] {
+    runCommand("run", exit_code, [&] {
+      try {
+        return runScene(*args);
+      } catch (const OutputError& e) {
+        // The message names a file in the staging folder (.DIR.partial-PID): say what that
+        // means for --out. The staged outputs are removed with the OutputDir.
+        throw OutputError(std::string(e.what()) + "; nothing was written to --out " + args->out_dir +
+                          " (check the free space and the permissions there, or give another --out)");
+      }
+    });
+  });
 }
 
 }  // namespace terracut::app

@@ -49,7 +49,7 @@ FrameWriter::FrameWriter(const Scene& scene, const std::filesystem::path& frames
     : impl_(std::make_unique<Impl>()), dir_(frames_dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
-  if (ec) throw Error("cannot create " + dir_.string() + ": " + ec.message());
+  if (ec) throw OutputError("cannot create " + dir_.string() + ": " + ec.message());
   impl_->renderer = std::make_unique<Renderer>(scene.render.width, scene.render.height);
   impl_->scene = scene;
 }

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fcntl.h>
-#include <fstream>
 #include <signal.h>
 #include <sys/syscall.h>
 #include <system_error>
@@ -52,23 +51,6 @@ std::string firstNonFinite(const nlohmann::json& doc) {
     }
   }
   return "";
-}
-
-void writeFileAtomic(const fs::path& path, const std::string& bytes) {
-  const fs::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("cannot write " + tmp.string());
-    out.write(bytes.data(), std::streamsize(bytes.size()));
-    out.flush();
-    if (!out) throw Error("write failed (disk full?): " + tmp.string());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
-  }
 }
 
 int removeStaleStaging(const fs::path& dir) {
@@ -137,8 +119,14 @@ OutputDir::OutputDir(const fs::path& dir, bool overwrite) {
   staging_ = parent / ("." + dir_.filename().string() + ".partial-" + std::to_string(::getpid()));
   fs::remove_all(staging_, ec);
   fs::create_directory(staging_, ec);
-  if (ec) throw Error("--out " + dir.string() + ": cannot create " + staging_.string() + ": " + ec.message());
-  writeFileAtomic(staging_ / kMarker, "written by terracut run; the folder is replaced whole by the next run\n");
+  // The folder passed the checks above: this is the file system failing (full, a quota).
+  if (ec) throw OutputError("--out " + dir.string() + ": cannot create " + staging_.string() + ": " + ec.message());
+  try {
+    writeFileAtomic(staging_ / kMarker, "written by terracut run; the folder is replaced whole by the next run\n");
+  } catch (...) {
+    fs::remove_all(staging_, ec);  // no destructor runs for a constructor that throws
+    throw;
+  }
 }
 
 OutputDir::~OutputDir() {
@@ -161,12 +149,12 @@ void OutputDir::commit() {
   const fs::file_status st = fs::symlink_status(dir_, ec);
   if (!fs::exists(st)) {
     fs::rename(staging_, dir_, ec);
-    if (ec) throw Error("cannot move " + staging_.string() + " to " + dir_.string() + ": " + ec.message());
+    if (ec) throw OutputError("cannot move " + staging_.string() + " to " + dir_.string() + ": " + ec.message());
     committed_ = true;
     return;
   }
   if (!fs::is_directory(fs::status(dir_, ec))) {
-    throw Error("--out " + dir_.string() + " became a file during the run; the outputs were not moved there");
+    throw OutputError("--out " + dir_.string() + " became a file during the run; the outputs were not moved there");
   }
   if (exchangePaths(staging_, dir_)) {
     committed_ = true;
@@ -178,12 +166,12 @@ void OutputDir::commit() {
   const fs::path old = dir_.parent_path() / ("." + dir_.filename().string() + ".old-" + std::to_string(::getpid()));
   fs::remove_all(old, ec);
   fs::rename(dir_, old, ec);
-  if (ec) throw Error("cannot move the old " + dir_.string() + " aside: " + ec.message());
+  if (ec) throw OutputError("cannot move the old " + dir_.string() + " aside: " + ec.message());
   fs::rename(staging_, dir_, ec);
   if (ec) {
     std::error_code back;
     fs::rename(old, dir_, back);
-    throw Error("cannot move " + staging_.string() + " to " + dir_.string() + ": " + ec.message());
+    throw OutputError("cannot move " + staging_.string() + " to " + dir_.string() + ": " + ec.message());
   }
   committed_ = true;
   fs::remove_all(old, ec);

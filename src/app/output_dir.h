@@ -21,12 +21,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/file_write.h"
+
 namespace terracut::app {
 
 class OutputDir {
  public:
   /// Check `dir` and create the staging folder; throws terracut::Error naming `dir` when it
-  /// is a file, a foreign non-empty folder without `overwrite`, or not writable.
+  /// is empty, a file, a foreign non-empty folder without `overwrite`, or its folder is not
+  /// writable; OutputError (a runtime failure) when the staging folder cannot be made in a
+  /// folder that passed those checks (a full disk, a quota).
   OutputDir(const std::filesystem::path& dir, bool overwrite);
   ~OutputDir();  ///< removes the staging folder unless commit() ran
   OutputDir(const OutputDir&) = delete;
@@ -34,9 +38,11 @@ class OutputDir {
   const std::filesystem::path& staging() const { return staging_; }
   /// Write a JSON document into the staging folder (indent < 0: compact). Throws
   /// terracut::Error naming the file and the JSON path of the first non-finite number:
-  /// every number written is finite (no `null` where a number belongs).
+  /// every number written is finite (no `null` where a number belongs); OutputError when the
+  /// file cannot be written.
   void writeJson(const std::string& name, const nlohmann::json& doc, int indent = 1) const;
-  /// Make the staged folder DIR (see above).
+  /// Make the staged folder DIR (see above); throws OutputError when a rename fails or DIR
+  /// became a file during the run.
   void commit();
 
   /// Name of the marker file a run leaves in its output folder.
@@ -51,8 +57,9 @@ class OutputDir {
 /// JSON path of the first number in `doc` that is not finite ("" when all are).
 std::string firstNonFinite(const nlohmann::json& doc);
 
-/// Write bytes to path atomically (temporary name in the same folder, then rename).
-void writeFileAtomic(const std::filesystem::path& path, const std::string& bytes);
+/// Write bytes to path atomically (temporary name in the same folder, then rename); throws
+/// OutputError with the OS's reason (core/file_write.h).
+using ::terracut::writeFileAtomic;
 
 /// Remove `.NAME.partial-PID` (and `.NAME.old-PID`) folders beside `dir` whose process is
 /// gone; returns how many were removed.

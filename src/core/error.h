@@ -1,7 +1,10 @@
-// The one error type of terracut. Library code throws it with context (file, key path,
-// value); the command prints what() and exits non-zero. Never used for programming errors.
+// The error types of terracut. Library code throws Error for bad input with context (file,
+// key path, value), OutputError when the file system fails to take an output; the command
+// prints what() and exits 2 or 1 (app/cli_support.h, runCommand). Never used for programming
+// errors.
 #pragma once
 
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -22,5 +25,19 @@ class SceneError : public Error {
  private:
   std::string key_path_;
 };
+
+/// Writing an output failed at run time (create, write, flush or rename: a full disk, a quota,
+/// a file size limit, an I/O error): a runtime failure, exit 1, not bad input. The message
+/// names the file and ends in the OS's reason (osReason). Deliberately not an Error: a command
+/// maps Error to exit 2. Paths refused before anything is written (an --out that is a file, a
+/// folder that is not writable) are Errors.
+class OutputError : public std::runtime_error {
+ public:
+  explicit OutputError(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// strerror(err), e.g. "No space left on device"; for 0 (a stream that failed without
+/// setting errno) "the system gave no reason".
+inline std::string osReason(int err) { return err != 0 ? std::strerror(err) : "the system gave no reason"; }
 
 }  // namespace terracut

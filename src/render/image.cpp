@@ -2,7 +2,6 @@
 
 #include <stb_image.h>
 #include <stb_image_write.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -12,6 +11,7 @@
 #include <system_error>
 
 #include "core/error.h"
+#include "core/file_write.h"
 #include "core/png_header.h"
 
 namespace terracut {
@@ -83,23 +83,18 @@ void writePng(const std::string& path, const Image& image) {
   if (image.empty() || image.rgb.size() != static_cast<size_t>(image.width) * image.height * 3)
     throw Error("writePng '" + path + "': image is empty or its buffer does not match " +
                 std::to_string(image.width) + "x" + std::to_string(image.height));
-  // The temporary lives next to the target so that rename() stays on one file system and
-  // is atomic; the pid keeps concurrent writers (parallel ctest) from sharing it.
-  const std::string tmp = path + ".tmp" + std::to_string(static_cast<long>(::getpid()));
-  const int ok = stbi_write_png(tmp.c_str(), image.width, image.height, 3, image.rgb.data(),
-                                image.width * 3);
-  if (!ok) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw Error("cannot write image '" + path + "' (temporary '" + tmp + "')");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ec2;
-    std::filesystem::remove(tmp, ec2);
-    throw Error("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
-  }
+  // Encoded in memory, then written by writeFileAtomic (a temporary next to the target,
+  // renamed over it, so rename() stays on one file system and is atomic; the pid keeps
+  // concurrent writers apart). stbi_write_png's own file output ignores fwrite's and
+  // fclose's results: on a full disk it left a truncated PNG and reported success.
+  std::string bytes;
+  const int ok = stbi_write_png_to_func(
+      [](void* context, void* data, int size) {
+        static_cast<std::string*>(context)->append(static_cast<const char*>(data), size_t(size));
+      },
+      &bytes, image.width, image.height, 3, image.rgb.data(), image.width * 3);
+  if (!ok) throw OutputError("cannot encode image '" + path + "' as PNG (out of memory)");
+  writeFileAtomic(path, bytes);
 }
 
 }  // namespace terracut

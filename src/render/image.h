@@ -42,7 +42,9 @@ Image readPng(const std::string& path);
 
 /// Write an image as an 8-bit RGB PNG. Atomic: the data goes to a temporary file in the
 /// same directory which is then renamed over `path`, so a crash or a full disk never
-/// leaves a half-written frame behind. Throws Error on failure (the temporary is removed).
+/// leaves a half-written frame behind. Throws Error for an empty image, OutputError
+/// (core/error.h: a runtime failure, with the OS's reason) when the file cannot be written;
+/// the temporary is removed.
 void writePng(const std::string& path, const Image& image);
 
 }  // namespace terracut

@@ -1,5 +1,6 @@
 #include "sim/step_log.h"
 
+#include <cerrno>
 #include <string>
 
 #include "core/error.h"
@@ -23,21 +24,41 @@ std::string nested(const nlohmann::json& v, int level) {
 
 }  // namespace
 
-StepLogWriter::StepLogWriter(const std::filesystem::path& path, const nlohmann::json& meta)
-    : path_(path), out_(path, std::ios::binary | std::ios::trunc) {
-  if (!out_) throw Error("cannot write " + path.string());
+// errno is cleared before each stream operation and read right after a failure: the
+// stream's write(2) or close(2) set it (libstdc++'s filebuf calls nothing else in between).
+StepLogWriter::StepLogWriter(const std::filesystem::path& path, const nlohmann::json& meta) : path_(path) {
+  errno = 0;
+  out_.open(path, std::ios::binary | std::ios::trunc);
+  if (!out_) {
+    const int err = errno;
+    throw OutputError("cannot create " + path.string() + ": " + osReason(err));
+  }
   out_ << "{\n \"meta\": " << nested(meta, 1) << ",\n \"steps\": [";
+  check("");
+}
+
+void StepLogWriter::check(const char* when) {
+  if (out_) return;
+  const int err = errno;
+  throw OutputError("cannot write " + path_.string() + when + ": " + osReason(err));
 }
 
 void StepLogWriter::append(const nlohmann::json& record) {
-  out_ << (count_ == 0 ? "\n  " : ",\n  ") << nested(record, 2);
+  const std::string text = nested(record, 2);
+  errno = 0;
+  out_ << (count_ == 0 ? "\n  " : ",\n  ") << text;
+  check("");  // at once: a full disk stops the run at the step that found it
   ++count_;
 }
 
 void StepLogWriter::finish() {
+  errno = 0;
   out_ << (count_ == 0 ? "]" : "\n ]") << "\n}\n";
+  out_.flush();
+  check("");
+  errno = 0;
   out_.close();
-  if (!out_) throw Error("cannot write " + path_.string());
+  check(" (on close)");
 }
 
 }  // namespace terracut

@@ -13,14 +13,19 @@ namespace terracut {
 
 class StepLogWriter {
  public:
-  /// Opens `path` (replacing it) and writes the meta block. Throws Error when it cannot.
+  /// Opens `path` (replacing it) and writes the meta block. Throws OutputError (core/error.h:
+  /// a runtime failure, with the OS's reason) when it cannot.
   StepLogWriter(const std::filesystem::path& path, const nlohmann::json& meta);
-  /// Appends one element of "steps".
+  /// Appends one element of "steps"; throws OutputError as soon as a write fails (the stream
+  /// writes when its buffer fills).
   void append(const nlohmann::json& record);
-  /// Closes the array and the document; throws Error when the file could not be written.
+  /// Closes the array and the document, flushes and closes the file; throws OutputError when
+  /// that fails.
   void finish();
 
  private:
+  void check(const char* when);  ///< throws OutputError when the stream failed
+
   std::filesystem::path path_;
   std::ofstream out_;
   size_t count_ = 0;

@@ -176,3 +176,34 @@ TEST_CASE("compare: a --diff path that is an input, a folder or in a missing fol
   CHECK(slurp(a) == bytes_a);
   fs::remove_all(dir);
 }
+
+TEST_CASE("compare: a --diff image the file system does not take is a runtime failure (exit 1) with the OS's reason") {
+  // stbi_write_png ignores fwrite's and fclose's results: on a full disk it left a truncated
+  // diff image and compare exited 0. The file size limit (bash's ulimit -f 1: 1 KiB, SIGXFSZ
+  // ignored) stands in for the full disk; the diff of two noise images is some 12 kB.
+  const fs::path dir = scratchDir("diff_write_failure");
+  const std::string a = (dir / "a.png").string(), b = (dir / "b.png").string();
+  const std::string d = (dir / "d.png").string();
+  Image ia(64, 64), ib(64, 64);
+  unsigned x = 12345;
+  for (auto& v : ia.rgb) v = uint8_t((x = x * 1103515245u + 12345u) >> 24);
+  for (auto& v : ib.rgb) v = uint8_t((x = x * 1103515245u + 12345u) >> 24);
+  writePng(a, ia);
+  writePng(b, ib);
+  const std::string err_file = (dir / "err.txt").string();
+  const std::string cmd = "bash -c \"ulimit -f 1; trap '' XFSZ; exec '" + std::string(TERRACUT_BINARY) + "' compare '" + a +
+                          "' '" + b + "' --diff '" + d + "' >/dev/null 2>'" + err_file + "'\"";
+  const int status = std::system(cmd.c_str());
+  const std::string err = slurp(err_file);
+  CHECK_MESSAGE((WIFEXITED(status) ? WEXITSTATUS(status) : -1) == 1, err);
+  CHECK_MESSAGE(err.find("--diff: cannot write " + d) != std::string::npos, err);
+  CHECK_MESSAGE(err.find("File too large") != std::string::npos, err);
+  CHECK_FALSE(fs::exists(d));
+  int temporaries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) temporaries += e.path().filename().string().rfind("d.png.tmp", 0) == 0;
+  CHECK(temporaries == 0);
+  // Without the limit the same command writes it (exit 1: the images differ).
+  CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + d + "'", nullptr) == 1);
+  CHECK(readPng(d).width == 64);
+  fs::remove_all(dir);
+}

@@ -2,7 +2,9 @@
 // commit(); commit() replaces files and a whole stale frames/ folder; an uncommitted
 // staging folder is removed; writeFileAtomic leaves no temporary behind.
 #include <doctest/doctest.h>
+#include <sys/resource.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -86,6 +88,46 @@ TEST_CASE("writeFileAtomic writes the bytes and no temporary remains") {
   int files = 0;
   for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
   CHECK(files == 1);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("writeFileAtomic: a write the file system refuses is an OutputError with the OS's reason; nothing is left") {
+  // It threw terracut::Error (exit 2, bad input) "write failed (disk full?)" without the reason,
+  // and left the temporary behind. A full disk, as the kernel reports it to write(2): the file
+  // size limit (RLIMIT_FSIZE, SIGXFSZ ignored) gives EFBIG "File too large" at 1 kB, in this
+  // process only, restored after.
+  const fs::path dir = freshDir("terracut_test_atomic_full");
+  fs::create_directories(dir);
+  rlimit old{};
+  REQUIRE(::getrlimit(RLIMIT_FSIZE, &old) == 0);
+  if (old.rlim_max != RLIM_INFINITY && old.rlim_max < 4096) return;  // cannot be lowered and raised back
+  void (*old_handler)(int) = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = 1024;
+  REQUIRE(::setrlimit(RLIMIT_FSIZE, &small) == 0);
+  std::string what;
+  bool output_error = false;
+  try {
+    terracut::app::writeFileAtomic(dir / "big.json", std::string(4096, 'x'));
+  } catch (const terracut::OutputError& e) {
+    output_error = true;
+    what = e.what();
+  } catch (const std::exception& e) {
+    what = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, old_handler);
+  CHECK_MESSAGE(output_error, what);
+  CHECK_MESSAGE(what.find("cannot write " + (dir / "big.json").string()) != std::string::npos, what);
+  CHECK_MESSAGE(what.find("File too large") != std::string::npos, what);
+  CHECK(fs::is_empty(dir));  // neither the file nor its temporary
+  // A folder that does not exist: the reason too.
+  try {
+    terracut::app::writeFileAtomic(dir / "no_such_dir" / "x.json", "{}");
+    FAIL("wrote into a missing folder");
+  } catch (const terracut::OutputError& e) {
+    CHECK(std::string(e.what()).find("No such file or directory") != std::string::npos);
+  }
   fs::remove_all(dir);
 }
 

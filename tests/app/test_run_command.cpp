@@ -51,6 +51,24 @@ std::string checkStepSchema(const json& s) {
   return "";
 }
 
+/// terracut under a file size limit of `kib` KiB (bash's `ulimit -f`, 1024-byte blocks) with
+/// SIGXFSZ ignored, so that a write past it fails with EFBIG ("File too large") as one on a
+/// full disk fails with ENOSPC, at run time and not detectably before. stderr captured through
+/// a pipe to `cat`, which the limit does not bind.
+CommandResult runWithFileLimit(int kib, const std::string& args, const fs::path& work) {
+  const fs::path err = work / "stderr.txt";
+  const std::string cmd = "set -o pipefail; (ulimit -f " + std::to_string(kib) + "; trap '' XFSZ; exec \"" + TERRACUT_BINARY +
+                          "\" " + args + " 2>&1 >/dev/null) | cat >\"" + err.string() + "\"";
+  std::string quoted;
+  for (char c : cmd) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  CommandResult r;
+  const int status = std::system(("bash -c '" + quoted + "'").c_str());
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = fs::exists(err) ? readText(err) : std::string();
+  fs::remove(err);
+  return r;
+}
+
 /// Write the tiny scene (with `patch` merged in) and return its path.
 fs::path writeScene(const fs::path& dir, const std::string& name, const json& patch = json::object()) {
   json scene = tinyCutScene();
@@ -224,5 +242,34 @@ TEST_CASE("terracut run rejects bad input, names the key, and leaves no output b
   CHECK_MESSAGE(ok.code == 0, ok.err);
   CHECK(fs::is_regular_file(dir / "out" / "forces.json"));
   CHECK(countEntriesStartingWith(dir, ".out.partial-") == 0);
+  removeScratch(dir);
+}
+
+TEST_CASE("terracut run: an output the file system does not take is a runtime failure (exit 1) with the OS's reason") {
+  // A full disk exited 2 (bad input) with "cannot write .../forces.json" and no cause. Here the
+  // file size limit stands in for it: 1 KiB stops scene.resolved.json (2 kB, the first
+  // output after the marker), 8 KiB forces.json (some 150 kB for 100 steps).
+  const fs::path dir = scratchDir("run_write_failure");
+  const fs::path scene = writeScene(dir, "scene.json", {{"duration", 2.0}});
+  const std::string out = " --out \"" + (dir / "out").string() + "\" --quiet";
+  // 0 KiB stops the marker file, written while the staging folder is made (that folder was
+  // left behind: the OutputDir's constructor threw, so its destructor did not run).
+  for (const auto& [kib, file] :
+       {std::pair{0, ".terracut-run"}, std::pair{1, "scene.resolved.json"}, std::pair{8, "forces.json"}}) {
+    INFO("ulimit -f " << kib << ": " << std::string(file));
+    const CommandResult r = runWithFileLimit(kib, "run \"" + scene.string() + "\"" + out, dir);
+    CHECK_MESSAGE(r.code == 1, r.err);
+    CHECK_MESSAGE(r.err.find("cannot write ") != std::string::npos, r.err);
+    const bool names_file = r.err.find(std::string(file) + ": File too large") != std::string::npos ||  // the stream
+                            r.err.find(std::string(file) + " (temporary") != std::string::npos;        // writeFileAtomic
+    CHECK_MESSAGE(names_file, r.err);
+    CHECK_MESSAGE(r.err.find("File too large; nothing was written to --out " + (dir / "out").string()) != std::string::npos,
+                  r.err);
+    CHECK_FALSE(fs::exists(dir / "out"));
+    CHECK(countEntriesStartingWith(dir, ".out.partial-") == 0);
+  }
+  // Bad input stays exit 2 (a check of the setup: the limit is not what fails here).
+  const CommandResult bad = runWithFileLimit(8, "run \"" + scene.string() + "\"" + out + " --set dt=-1", dir);
+  CHECK_MESSAGE(bad.code == 2, bad.err);
   removeScratch(dir);
 }

@@ -104,13 +104,15 @@ TEST_CASE("image: errors name the path") {
   // Not a PNG.
   { std::FILE* f = std::fopen((dir / "text.png").c_str(), "w"); std::fputs("hello", f); std::fclose(f); }
   CHECK_THROWS_AS(terracut::readPng((dir / "text.png").string()), terracut::Error);
-  // Unwritable target: the error names it and no temporary is left.
+  // Unwritable target: a runtime failure (OutputError, not the bad-input Error) naming it and
+  // the OS's reason; no temporary is left.
   const std::string bad = (dir / "no_such_dir" / "x.png").string();
   try {
     terracut::writePng(bad, Image(2, 2));
     FAIL("writePng into a missing directory did not throw");
-  } catch (const terracut::Error& e) {
+  } catch (const terracut::OutputError& e) {
     CHECK(std::string(e.what()).find(bad) != std::string::npos);
+    CHECK(std::string(e.what()).find("No such file or directory") != std::string::npos);
   }
   CHECK_THROWS_AS(terracut::writePng((dir / "e.png").string(), Image()), terracut::Error);
   CHECK_FALSE(fs::exists(dir / "e.png"));

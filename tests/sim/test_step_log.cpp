@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/error.h"
 #include "sim/step_log.h"
 #include "sim/volume_budget.h"
 
@@ -48,6 +49,35 @@ TEST_CASE("the streamed log equals dump(1) of the whole document") {
     CHECK(slurp(path) == doc.dump(1) + "\n");
   }
   std::filesystem::remove(path);
+}
+
+TEST_CASE("a forces.json that cannot be written is an OutputError naming the file and the OS's reason") {
+  // /dev/full takes open() and fails every write with ENOSPC, as a full disk. The writer threw
+  // terracut::Error "cannot write PATH" (exit 2, bad input) without the reason, and only at
+  // finish(), after the whole run.
+  if (!std::filesystem::exists("/dev/full")) return;
+  const json meta = {{"scene", "s"}};
+  const json record = {{"step", 1}, {"pad", std::string(1000, 'x')}};
+  {  // the stream's buffer fills within 100 records: append() throws, the run stops there
+    StepLogWriter w("/dev/full", meta);
+    int appended = 0;
+    try {
+      for (; appended < 100; ++appended) w.append(record);
+      FAIL("100 kB went to /dev/full without an error");
+    } catch (const OutputError& e) {
+      CHECK(std::string(e.what()) == "cannot write /dev/full: No space left on device");
+    }
+    CHECK(appended < 100);
+  }
+  {  // a log smaller than the stream's buffer: finish() throws
+    StepLogWriter w("/dev/full", meta);
+    w.append({{"step", 1}});
+    CHECK_THROWS_WITH_AS(w.finish(), "cannot write /dev/full: No space left on device", OutputError);
+  }
+  // A folder that does not exist: the reason too.
+  const auto missing = std::filesystem::temp_directory_path() / "terracut_no_such_dir" / "forces.json";
+  CHECK_THROWS_WITH_AS(StepLogWriter(missing, meta), ("cannot create " + missing.string() + ": No such file or directory").c_str(),
+                       OutputError);
 }
 
 TEST_CASE("VolumeBudget: the terms close on the initial volume; discarded only without particles") {
