@@ -1,5 +1,6 @@
 #include "app/cli_support.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -51,6 +52,14 @@ CLI::Option* addNumber(CLI::App& app, const std::string& name, double& target, c
   opt->type_name(range.integer ? "INT" : "NUMBER");
   if (!def.empty()) opt->default_str(def);
   return opt;
+}
+
+void writeStdout(const std::string& text) {
+  errno = 0;
+  const size_t n = std::fwrite(text.data(), 1, text.size(), stdout);
+  if (n == text.size() && std::fflush(stdout) == 0) return;
+  const int err = errno;
+  throw OutputError("cannot write the standard output: " + osReason(err));
 }
 
 void runCommand(const std::string& command, int& exit_code, const std::function<int()>& body) {

@@ -33,6 +33,11 @@ CLI::Option* addNumber(CLI::App& app, const std::string& name, double& target, c
 /// store 1 (a runtime failure).
 void runCommand(const std::string& command, int& exit_code, const std::function<int()>& body);
 
+/// Write `text` to stdout and flush it; throws OutputError "cannot write the standard output:
+/// REASON" when that fails (`> /dev/full`, a full disk), so the command exits 1, not 0 with its
+/// output lost. main() also checks stdout at exit (what CLI11 prints: --help).
+void writeStdout(const std::string& text);
+
 /// "[lo, hi]" with open ends and infinities written as in the scene key docs.
 std::string rangeText(const NumberRange& range);
 

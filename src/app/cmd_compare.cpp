@@ -72,7 +72,7 @@ int runCompare(const CompareArgs& a) {
   const Image img_a = readPng(a.files[0]);
   const Image img_b = readPng(a.files[1]);
   const CompareResult r = compareImages(img_a, img_b, opt);
-  std::printf("%s\n", r.json().c_str());
+  writeStdout(r.json() + "\n");
   if (!r.size_match) {
     std::fprintf(stderr, "terracut compare: sizes differ: %s is %dx%d, %s is %dx%d%s\n", a.files[0].c_str(),
                  img_a.width, img_a.height, a.files[1].c_str(), img_b.width, img_b.height,

@@ -138,7 +138,7 @@ int runFee(const FeeArgs& a, FeeVelocity velocity) {
                 ", --c " + std::to_string(a.c) + ", --ca " + std::to_string(a.ca) + ", --Q " + std::to_string(a.Q) +
                 ", --k_sing " + std::to_string(a.k_sing) + ": an input is too large");
   }
-  std::printf("%s\n", out.dump(2).c_str());
+  writeStdout(out.dump(2) + "\n");
   return 0;
 }
 

@@ -19,7 +19,7 @@ void addKeysCommand(CLI::App& root, int& exit_code) {
   cmd->callback([markdown, &exit_code] {
     runCommand("keys", exit_code, [&] {
       const std::string text = *markdown ? sceneKeysMarkdown() : schema::plainText();
-      std::fwrite(text.data(), 1, text.size(), stdout);
+      writeStdout(text);
       return 0;
     });
   });

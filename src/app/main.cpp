@@ -1,14 +1,32 @@
 // terracut: the command-line front end. One CLI11 parser; each subcommand registers itself
 // (app/commands.h) and stores its exit code. Usage errors print the message and a pointer
-// to --help and exit 2.
+// to --help and exit 2. The standard output is an output too (fee's and compare's JSON,
+// keys' table, --help): one that cannot be written is a runtime failure, exit 1.
+#include <cerrno>
 #include <cstdio>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "app/commands.h"
+#include "core/error.h"
 
-int main(int argc, char** argv) {
+namespace {
+
+/// Flush stdout and turn a failed write (`> /dev/full`, a full disk) into exit 1 with the
+/// OS's reason; it exited 0 with the output lost. A bad-input or mismatch code is kept. The
+/// commands write through writeStdout (app/cli_support.h), which reports their own failures;
+/// this catches what CLI11 prints (--help) and anything else left in the buffer.
+int finishStdout(int code) {
+  errno = 0;
+  if (std::fflush(stdout) == 0 && !std::ferror(stdout)) return code;
+  if (code != 0) return code;  // the failure, a writeStdout among them, is reported already
+  const int err = errno;
+  std::fprintf(stderr, "terracut: error: cannot write the standard output: %s\n", terracut::osReason(err).c_str());
+  return 1;
+}
+
+int runMain(int argc, char** argv) {
   CLI::App root("terracut: level set soil, FEE cutting forces, particles and rendering", "terracut");
   root.require_subcommand(1);
   root.footer("Run 'terracut COMMAND --help' for the options of a command. Exit codes: 0 ok, 1 runtime "
@@ -49,3 +67,7 @@ int main(int argc, char** argv) {
   }
   return exit_code;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return finishStdout(runMain(argc, argv)); }

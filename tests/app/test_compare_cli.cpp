@@ -202,6 +202,12 @@ TEST_CASE("compare: a --diff image the file system does not take is a runtime fa
   int temporaries = 0;
   for (const auto& e : fs::directory_iterator(dir)) temporaries += e.path().filename().string().rfind("d.png.tmp", 0) == 0;
   CHECK(temporaries == 0);
+  // Its JSON line on a full standard output: exit 1 with the reason (it exited 0, output lost).
+  const int full = std::system(("'" + std::string(TERRACUT_BINARY) + "' compare '" + a + "' '" + a + "' >/dev/full 2>'" +
+                                err_file + "'").c_str());
+  CHECK((WIFEXITED(full) ? WEXITSTATUS(full) : -1) == 1);
+  CHECK_MESSAGE(slurp(err_file).find("cannot write the standard output: No space left on device") != std::string::npos,
+                slurp(err_file));
   // Without the limit the same command writes it (exit 1: the images differ).
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + d + "'", nullptr) == 1);
   CHECK(readPng(d).width == 64);

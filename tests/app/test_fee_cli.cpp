@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -36,6 +37,26 @@ Run run(const std::string& args) {
 }
 
 }  // namespace
+
+TEST_CASE("a standard output that cannot be written is a runtime failure (exit 1) with the OS's reason") {
+  // `terracut fee ... > /dev/full` exited 0 with the JSON lost (so did keys, compare and --help).
+  if (!std::ifstream("/dev/full")) return;
+  for (const std::string args : {"fee --rho_deg 60 --depth 0.5", "keys", "keys --markdown", "fee --help"}) {
+    INFO("terracut " << args << " >/dev/full");
+    const std::string cmd = std::string("\"") + TERRACUT_BINARY + "\" " + args + " 2>&1 >/dev/full";
+    std::string err;
+    FILE* p = popen(cmd.c_str(), "r");
+    REQUIRE(p != nullptr);
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) err.append(buf, n);
+    const int status = pclose(p);
+    CHECK((WIFEXITED(status) ? WEXITSTATUS(status) : -1) == 1);
+    CHECK_MESSAGE(err.find("error: cannot write the standard output: No space left on device\n") != std::string::npos, err);
+    CHECK_MESSAGE(err.find("standard output") == err.rfind("standard output"), err);  // said once
+  }
+  CHECK(run("--rho_deg 60 --depth 0.5").code == 0);  // the same command with its output taken
+}
 
 TEST_CASE("terracut fee prints the library's solution as JSON") {
   const Run r = run("--rho_deg 55 --alpha_deg 10 --phi_deg 32 --delta_deg 18 --depth 0.4 --gamma 16000 "
