@@ -1,12 +1,12 @@
 #include "batch/manifest.h"
 
-#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/file_write.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -14,16 +14,9 @@ using nlohmann::json;
 namespace terracut::batch {
 
 void writeTextAtomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("cannot write " + tmp.string());
-    out << text;
-    if (!out) throw Error("write failed: " + tmp.string());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw Error("cannot rename " + tmp.string() + " to " + path.string() + ": " + ec.message());
+  // core/file_write.h: a failure (a full disk, a quota) names the file and the OS's reason,
+  // is a runtime failure (OutputError, exit 1), and leaves no temporary behind.
+  writeFileAtomic(path, text);
 }
 
 json readJsonFile(const fs::path& path) {
