@@ -1,6 +1,5 @@
 #include "batch/manifest.h"
 
-
 #include <cmath>
 #include <fstream>
 #include <sstream>
