@@ -173,6 +173,7 @@ struct NeighbourTable {
   std::array<std::array<uint8_t, 18>, 256> code{};   ///< the offset's code (d + 1) . (1, 3, 9)
   /// The directions the offsets step in: bit 2a for -1 along axis a, bit 2a + 1 for +1.
   std::array<uint8_t, 256> directions{};
+
   explicit NeighbourTable(bool faces_only) {
     for (int mask = 0; mask < 256; ++mask) {
       std::array<bool, 27> seen{};
@@ -860,7 +861,7 @@ void setWedgeBase(SliceWindow& window, double tip_t, double rho_plus_beta) {
 }
 
 template <class Visit>
-void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
+[[gnu::always_inline]] inline void SlopeEstimator::forEachNeighbour(int id, Visit&& visit) {
   const NeighbourTable& table = neighbourTable(faces_only_);
   const int mask = cell(id).mask;
   // Cell ids are never negative: unsigned division by the page size is a shift.
@@ -984,7 +985,6 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   const int k_min = frame_->index_min;
   windows_ = windows;
   windows_.resize(size_t(n), SliceWindow{options_.march, options_.decay});
-  shared_acc_.assign(size_t(n), LineAccumulator{});
   if (shared_ids_.size() < size_t(n)) shared_ids_.resize(size_t(n));
   for (int q = 0; q < n; ++q) shared_ids_[size_t(q)].clear();
   const double ws = frame_->slice_width;
@@ -994,11 +994,26 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   mid_origin_.resize(size_t(n));
   march_.resize(size_t(n));
   base_limit_.resize(size_t(n));
+  slice_sums_.resize(size_t(n));
+  const double half = 0.5 * ws;
   for (int q = 0; q < n; ++q) {
     mid_s_[size_t(q)] = frame_->midS(k_min + q);
     mid_origin_[size_t(q)] = frame_->midOrigin(k_min + q);
     march_[size_t(q)] = windows_[size_t(q)].march;
     base_limit_[size_t(q)] = windows_[size_t(q)].baseLimit();
+    const SliceWindow& window = windows_[size_t(q)];
+    SliceSums& sums = slice_sums_[size_t(q)];
+    sums.mid_origin = mid_origin_[size_t(q)];
+    sums.strip_lo = mid_s_[size_t(q)] - half;  // edgeWeightAt's bounds of the slice's width
+    sums.strip_hi = mid_s_[size_t(q)] + half;
+    sums.march = window.march;
+    sums.fade = window.fade;
+    sums.decay = window.decay;
+    sums.base_cos = window.base_cos;
+    sums.base_sin = window.base_sin;
+    sums.base_c = window.base_c;
+    sums.base_limit = base_limit_[size_t(q)];
+    sums.acc = LineAccumulator{};
   }
   // Whether any window has a base (the fixed window has none): otherwise the sums skip the
   // sample's t and the base tests.
@@ -1046,6 +1061,9 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
     }
     return (c.flags & kWanted) != 0;
   };
+  SliceSums* const slice_sums = slice_sums_.data();
+  const Vec3 h_axis = frame_->h_axis, up_axis = frame_->up;
+  const double dx = grid_->dx();
   const int visit = visit_counter_++;
   queue_.clear();
   for (int id : seeds_) {
@@ -1072,21 +1090,32 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
       // wedge window's decays differ from slice to slice, and the experiments take an exp()
       // for 92-98 % of their sums (counted, 2026-12-23).
       double last_decay = -1.0, w = 0.0;
+      // edgeWeightAt()'s factors, formed as it forms them: those of the cell once, those of
+      // the slice from its SliceSums (one cache line or two per slice, read through a local
+      // pointer: the sums' stores cannot move it).
+      const double ramp = nearRamp(cd);
+      const double cell_lo = cs - 0.5 * dx, cell_hi = cs + 0.5 * dx;
+      const Vec3 position = smp.position;
       forSlices(cs, cd, [&](int k) {
-        // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
-        const size_t q = size_t(k - k_min);
-        const SliceWindow& window = windows_[q];
+        SliceSums& sums = slice_sums[k - k_min];
         // Below the wedge's base: not summed, as in estimate() (SliceWindow::base_c).
-        const double base = bases ? window.base_cos * sample_distance + window.base_sin * sample_t
+        const double base = bases ? sums.base_cos * sample_distance + sums.base_sin * sample_t
                                   : std::numeric_limits<double>::infinity();
-        if (bases && !(base >= base_limit_[q])) return false;
-        const Vec3 r = smp.position - mid_origin_[q];
-        if (window.decay != last_decay) {
-          last_decay = window.decay;
-          w = expNoErrno(-dist / window.decay);  // std::exp's value (core/exp_no_errno.h)
+        if (bases && !(base >= sums.base_limit)) return false;
+        // The slice's (h, u) coordinates about its mid origin, formed as estimate() does.
+        const Vec3 r = position - sums.mid_origin;
+        if (sums.decay != last_decay) {
+          last_decay = sums.decay;
+          w = expNoErrno(-dist / sums.decay);  // std::exp's value (core/exp_no_errno.h)
         }
-        accumulate(shared_acc_[q], Vec2(r.dot(frame_->h_axis), r.dot(frame_->up)), normal,
-                   w * facing * edgeWeightAt(mid_s_[q], cs, cd, base, window), w);
+        const double lo = std::max(cell_lo, sums.strip_lo), hi = std::min(cell_hi, sums.strip_hi);
+        const double strip = std::max(0.0, hi - lo) / dx;  // the cell's share of the strip
+        double far = 1.0;
+        if (sums.fade > 0.0) {
+          far = std::clamp((sums.march - cd) / sums.fade, 0.0, 1.0);
+          if (base < sums.base_c) far *= (base - sums.base_limit) / sums.fade;
+        }
+        accumulate(sums.acc, Vec2(r.dot(h_axis), r.dot(up_axis)), normal, w * facing * (ramp * far * strip), w);
         if (record) shared_ids_[size_t(k - k_min)].push_back(sid);
         return false;
       });
@@ -1105,7 +1134,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
 }
 
 SlopeLine SlopeEstimator::line(int index) const {
-  return fitSlopeLine(shared_acc_[size_t(index - frame_->index_min)]);
+  return fitSlopeLine(slice_sums_[size_t(index - frame_->index_min)].acc);
 }
 
 }  // namespace terracut

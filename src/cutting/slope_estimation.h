@@ -454,11 +454,20 @@ class SlopeEstimator {
   void forEachNeighbour(int id, Visit&& visit);
   // marchShared(): per slice of the frame, its window, accumulated sums and (record) samples.
   std::vector<SliceWindow> windows_;
-  std::vector<LineAccumulator> shared_acc_;
   std::vector<std::vector<int>> shared_ids_;
   /// marchShared(): per slice, frame_->midS(k), its window's march and baseLimit() [m]
   std::vector<double> mid_s_, march_, base_limit_;
   std::vector<Vec3> mid_origin_;       ///< marchShared(): per slice, frame_->midOrigin(k) [m]
+  /// marchShared(): per slice, what a sample's sum into it reads (its window's, formed once per
+  /// step), and the sums themselves.
+  struct SliceSums {
+    Vec3 mid_origin = Vec3::Zero();     ///< frame_->midOrigin(k) [m]
+    double strip_lo = 0.0, strip_hi = 0.0;  ///< midS(k) -/+ w_s / 2 [m]
+    double march = 0.0, fade = 0.0, decay = 0.0;  ///< the window's [m]
+    double base_cos = 0.0, base_sin = 0.0, base_c = 0.0, base_limit = 0.0;  ///< the window's base (base_c, limit [m])
+    LineAccumulator acc;
+  };
+  std::vector<SliceSums> slice_sums_;
 };
 
 }  // namespace terracut
