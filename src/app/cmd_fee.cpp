@@ -85,10 +85,14 @@ int runFee(const FeeArgs& a, FeeVelocity velocity) {
   out["Q"] = z(r.Q);
   out["wedge_length"] = z(r.wedge_length);
   out["lever_fraction"] = z(r.lever_fraction);
-  out["force_per_width"] = z(r.force_per_width);
-  out["normal_per_width"] = z(r.normal_per_width);
-  out["tangential_per_width"] = z(r.tangential_per_width);
-  out["tool_force_per_width"] = {z(f.x()), z(f.y())};
+  // The forces of a result, also after the approach gate below.
+  auto forces = [&z](nlohmann::ordered_json& j, const FeeResult& x, const Vec2& tool_force) {
+    j["force_per_width"] = z(x.force_per_width);
+    j["normal_per_width"] = z(x.normal_per_width);
+    j["tangential_per_width"] = z(x.tangential_per_width);
+    j["tool_force_per_width"] = {z(tool_force.x()), z(tool_force.y())};
+  };
+  forces(out, r, f);
   out["delta_eff_deg"] = z(r.delta_eff / kDeg);
   out["ca_eff"] = z(r.ca_eff);
   out["v_bw"] = z(r.v_bw);
@@ -104,14 +108,10 @@ int runFee(const FeeArgs& a, FeeVelocity velocity) {
     // tool logs the gated ones. A blade pulled back (--v_h -1 at rho 60 deg) printed a normal
     // force of 3.3 kN/m where the run logs 0.
     const FeeResult g = gateOnApproach(r, soil.c1);
-    const Vec2 fg = toolForcePerWidth(g, in);
     nlohmann::ordered_json gated;
     gated["v_w"] = z(r.v_w);
     gated["passive_gate"] = z(g.passive_gate);
-    gated["force_per_width"] = z(g.force_per_width);
-    gated["normal_per_width"] = z(g.normal_per_width);
-    gated["tangential_per_width"] = z(g.tangential_per_width);
-    gated["tool_force_per_width"] = {z(fg.x()), z(fg.y())};
+    forces(gated, g, toolForcePerWidth(g, in));
     out["approach_gated"] = gated;
   }
   nlohmann::ordered_json echo;
