@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli_support.h"
 #include "app/commands.h"
 #include "app/output_dir.h"
 #include "batch/manifest.h"
@@ -160,7 +161,11 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
   cmd->add_option("--out", args->out, "output folder: new, empty, or an earlier batch's or study's (rerun there; --resume)");
   cmd->add_option("--jobs,-j", args->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
   cmd->add_flag("--resume", args->resume, "skip runs complete for the same resolved scene and binary");
-  cmd->add_option("--timeout", args->timeout_s, "per-run wall-clock limit [s] (0: the plan's timeout_s)");
+  // Checked as the plan's timeout_s is (a finite number >= 0): CLI11's own parse took -5, nan
+  // and inf, and a negative or NaN limit was silently no limit.
+  const NumberRange timeout_range{0.0, 1e12};
+  addNumber(*cmd, "--timeout", args->timeout_s, "per-run wall-clock limit [s] (0: the plan's timeout_s)",
+            timeout_range);
   cmd->add_flag("--quiet,-q", args->quiet, "no progress line");
   cmd->add_flag("--slurm", args->slurm, "submit as a Slurm job array instead of the local pool");
   cmd->add_flag("--wait", args->wait, "with --slurm: follow the job to its end, then collect");
@@ -182,7 +187,7 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
   task->add_option("dir", args->task_dir, "batch folder")->required();
   task->add_option("--task", args->task, "array task index")->required();
   task->add_flag("--resume", args->resume, "skip complete runs");
-  task->add_option("--timeout", args->timeout_s, "per-run wall-clock limit [s]");
+  addNumber(*task, "--timeout", args->timeout_s, "per-run wall-clock limit [s] (0: none)", timeout_range);
 
   cmd->callback([cmd, col, task, args, &exit_code]() {
     try {

@@ -2,6 +2,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -62,7 +63,9 @@ int parseMaxArraySize(const std::string& text) {
     while (i < text.size() && isSpace(text[i])) ++i;
     size_t end = i;
     while (end < text.size() && isDigit(text[end])) ++end;
-    if (end > i) return std::stoi(text.substr(i, end - i));
+    // Slurm's own largest MaxArraySize bounds the value: more digits than that has (a
+    // mangled configuration) made std::stoi throw, a bare "stoi" with exit 1.
+    if (end > i) return end - i > 7 ? kMaxSlurmArray : std::min(std::stoi(text.substr(i, end - i)), kMaxSlurmArray);
   }
   return 0;
 }

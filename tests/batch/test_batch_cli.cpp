@@ -421,6 +421,27 @@ TEST_CASE("batch --slurm: --max-parallel and --max-array-size outside [0 or 1, 4
   removeScratch(dir);
 }
 
+TEST_CASE("batch --timeout and batch task --timeout: a finite number >= 0, else exit 2 naming the flag") {
+  // CLI11's own parse took -5, nan and inf: a negative or NaN limit was no limit, without a word.
+  const fs::path dir = scratchDir("batch_timeout_flag");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "runs": [{"soil.phi_deg": 30}]})");
+  const std::string batch = "batch \"" + (dir / "plan.json").string() + "\" --out \"" + (dir / "b").string() + "\" --quiet ";
+  for (const char* v : {"-5", "nan", "inf", "1e13"}) {
+    CAPTURE(v);
+    const CommandResult r = runTerracut(batch + "--timeout " + v, dir);
+    CHECK_MESSAGE(r.code == 2, r.err);
+    CHECK_MESSAGE(r.err.find("--timeout: ") != std::string::npos, r.err);
+    CHECK_FALSE(fs::exists(dir / "b"));
+    const CommandResult t = runTerracut("batch task \"" + (dir / "b").string() + "\" --task 0 --timeout " + v, dir);
+    CHECK_MESSAGE(t.code == 2, t.err);
+    CHECK_MESSAGE(t.err.find("--timeout: ") != std::string::npos, t.err);
+  }
+  const CommandResult ok = runTerracut(batch + "--timeout 60", dir);
+  CHECK_MESSAGE(ok.code == 0, ok.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch and study: --help, and a malformed plan (or a study reference unfit for a run) exits 2 before anything runs") {
   const fs::path dir = scratchDir("batch_help");
   CHECK(runTerracut("batch --help", dir).code == 0);

@@ -187,6 +187,9 @@ TEST_CASE("slurm: MaxArraySize parsed from scontrol, array tasks cover every run
   CHECK(parseMaxArraySize("nothing here") == 0);
   CHECK(parseMaxArraySize("MaxArraySize=7") == 7);
   CHECK(parseMaxArraySize("MaxArraySize = \n") == 0);
+  // Beyond Slurm's own largest array (and beyond an int, which threw a bare "stoi"): that largest.
+  CHECK(parseMaxArraySize("MaxArraySize = 4000002\n") == kMaxSlurmArray);
+  CHECK(parseMaxArraySize("MaxArraySize = 99999999999999999999\n") == kMaxSlurmArray);
   // The first occurrence followed by "= digits" counts.
   CHECK(parseMaxArraySize("MaxArraySizeX\nMaxArraySize\t=\t12 \n") == 12);
   CHECK(parseMaxArraySize("MaxArraySize : 5\nMaxArraySize = 9\n") == 9);
