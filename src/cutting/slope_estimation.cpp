@@ -989,21 +989,18 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
   for (int q = 0; q < n; ++q) shared_ids_[size_t(q)].clear();
   const double ws = frame_->slice_width;
   // Per slice, what the tests and sums below read, formed once per step with the frame's own
-  // expressions (so the same values): the mid-plane s, the mid origin and the march.
+  // expressions (so the same values): the mid-plane s and the march for the slice tests, and
+  // the sums' record (mid origin, strip bounds, window, accumulator).
   mid_s_.resize(size_t(n));
-  mid_origin_.resize(size_t(n));
   march_.resize(size_t(n));
-  base_limit_.resize(size_t(n));
   slice_sums_.resize(size_t(n));
   const double half = 0.5 * ws;
   for (int q = 0; q < n; ++q) {
-    mid_s_[size_t(q)] = frame_->midS(k_min + q);
-    mid_origin_[size_t(q)] = frame_->midOrigin(k_min + q);
-    march_[size_t(q)] = windows_[size_t(q)].march;
-    base_limit_[size_t(q)] = windows_[size_t(q)].baseLimit();
     const SliceWindow& window = windows_[size_t(q)];
+    mid_s_[size_t(q)] = frame_->midS(k_min + q);
+    march_[size_t(q)] = window.march;
     SliceSums& sums = slice_sums_[size_t(q)];
-    sums.mid_origin = mid_origin_[size_t(q)];
+    sums.mid_origin = frame_->midOrigin(k_min + q);
     sums.strip_lo = mid_s_[size_t(q)] - half;  // edgeWeightAt's bounds of the slice's width
     sums.strip_hi = mid_s_[size_t(q)] + half;
     sums.march = window.march;
@@ -1012,7 +1009,7 @@ void SlopeEstimator::marchShared(const std::vector<SliceWindow>& windows, bool r
     sums.base_cos = window.base_cos;
     sums.base_sin = window.base_sin;
     sums.base_c = window.base_c;
-    sums.base_limit = base_limit_[size_t(q)];
+    sums.base_limit = window.baseLimit();
     sums.acc = LineAccumulator{};
   }
   // Whether any window has a base (the fixed window has none): otherwise the sums skip the

@@ -455,9 +455,8 @@ class SlopeEstimator {
   // marchShared(): per slice of the frame, its window, accumulated sums and (record) samples.
   std::vector<SliceWindow> windows_;
   std::vector<std::vector<int>> shared_ids_;
-  /// marchShared(): per slice, frame_->midS(k), its window's march and baseLimit() [m]
-  std::vector<double> mid_s_, march_, base_limit_;
-  std::vector<Vec3> mid_origin_;       ///< marchShared(): per slice, frame_->midOrigin(k) [m]
+  /// marchShared(): per slice, frame_->midS(k) and its window's march [m] (the slice tests)
+  std::vector<double> mid_s_, march_;
   /// marchShared(): per slice, what a sample's sum into it reads (its window's, formed once per
   /// step), and the sums themselves.
   struct SliceSums {
