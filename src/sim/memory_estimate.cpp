@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <iterator>
 #include <unistd.h>
 
 #include "core/error.h"
@@ -108,14 +109,18 @@ double defaultMemoryBudget() {
 }
 
 std::string formatBytes(double bytes) {
-  char buf[64];
-  if (bytes >= 1e9) {
-    std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
-  } else if (bytes >= 1e6) {
-    std::snprintf(buf, sizeof buf, "%.3g MB", bytes / 1e6);
-  } else {
-    std::snprintf(buf, sizeof buf, "%.3g kB", bytes / 1e3);
+  // Powers of 1024, as parseBytes reads its units: "--max-memory 200M" is printed back as
+  // "200 MiB", not as the 210 MB its bytes make in powers of 1000.
+  static constexpr const char* kUnits[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
+  size_t u = 0;
+  double v = bytes;
+  // The next unit from 1000 on, so that 3 digits never need an exponent (1023 B: "0.999 KiB").
+  while (u + 1 < std::size(kUnits) && std::abs(v) >= 1000.0) {
+    v /= 1024.0;
+    ++u;
   }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3g %s", v, kUnits[u]);
   return buf;
 }
 

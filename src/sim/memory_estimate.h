@@ -38,7 +38,8 @@ constexpr double kTimingBytesPerStep = 256.0;
 double physicalMemoryBytes();
 /// Default --max-memory: half the physical memory (8 GiB when unknown) [B].
 double defaultMemoryBudget();
-/// "1.5 GB", "320 MB".
+/// In powers of 1024, as parseBytes reads them, to 3 significant digits: "1.5 GiB", "320 MiB",
+/// "1 KiB", "512 B".
 std::string formatBytes(double bytes);
 /// The units parseBytes takes, as its error message, --help and docs/hostile_input.md list them.
 inline constexpr const char* kByteUnits =

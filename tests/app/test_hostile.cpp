@@ -122,7 +122,7 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
     for (const char* size : {"1KB", "1K"}) {
       INFO("--max-memory " << size);
       const CommandResult r = runLimited("run " + q(s) + out + " --max-memory " + size, dir);
-      expectRefused(r, {"more than --max-memory 1.02 kB"}, dir);
+      expectRefused(r, {"more than --max-memory 1 KiB"}, dir);
       CHECK_MESSAGE(r.err.find("unknown unit") == std::string::npos, r.err);
     }
     const std::pair<const char*, double> sizes[] = {
@@ -139,6 +139,15 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
       CHECK_THROWS_WITH_AS(terracut::parseBytes(text, "--max-memory"), doctest::Contains("--max-memory"), terracut::Error);
     }
     CHECK_THROWS_WITH_AS(terracut::parseBytes("1m", "--max-memory"), doctest::Contains(terracut::kByteUnits), terracut::Error);
+    // The messages print sizes in the units parseBytes reads (powers of 1024): "--max-memory
+    // 200M" was printed back as "210 MB" (decimal), a size the user never gave.
+    const std::pair<const char*, const char*> printed[] = {
+        {"200M", "200 MiB"}, {"1K", "1 KiB"}, {"1.5G", "1.5 GiB"}, {"2T", "2 TiB"}, {"512", "512 B"},
+        {"999", "999 B"}, {"1000", "0.977 KiB"}, {"1023", "0.999 KiB"}, {"1000K", "0.977 MiB"}};
+    for (const auto& [text, shown] : printed) {
+      INFO("formatBytes(parseBytes(" << text << "))");
+      CHECK(terracut::formatBytes(terracut::parseBytes(text, "--max-memory")) == shown);
+    }
   }
   {  // 10^7 steps is within the cap; forces.json streams to disk, but the timing rows kept for
      // summary.json's medians are estimated at 256 B per step, 2.56 GB
@@ -147,7 +156,7 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
   }
   {  // dx 0.001 over 100 m x 100 m: 10^10 vertices passed the block guard, then std::bad_alloc
     const fs::path s = sceneWith(dir, "huge_grid.json", {{"grid", {{"dx", 0.001}, {"min", {-50, -50, -1}}, {"max", {50, 50, 0.5}}}}});
-    expectRefused(runLimited("run " + q(s) + out + " --max-memory 1G", dir), {"grid.dx", "grid (", "GB"}, dir);
+    expectRefused(runLimited("run " + q(s) + out + " --max-memory 1G", dir), {"grid.dx", "grid (", "TiB", "more than --max-memory 1 GiB"}, dir);
   }
   {  // dx 1e300: "null" volumes; now refused by the magnitude limit
     const fs::path s = sceneWith(dir, "dx.json", {{"grid", {{"dx", 1e300}}}});
@@ -250,14 +259,14 @@ TEST_CASE("hostile assets: a heightmap or mesh too large for --max-memory is ref
   // and 53 s to load (docs/hostile_input.md). Smaller here: the same path, a smaller budget.
   const fs::path dir = scratchDir("hostile_asset_memory");
   const std::string out = " --out " + q(dir / "out") + " --quiet --max-memory 200M";
-  {  // 3000 x 3000 pixels: 9e6 x 40 B = 360 MB
+  {  // 3000 x 3000 pixels: 9e6 x 40 B = 3.6e8 B = 343 MiB
     const int n = 3000;
     std::vector<unsigned char> px(size_t(n) * n, 0);
     REQUIRE(stbi_write_png((dir / "flat.png").c_str(), n, n, 1, px.data(), n) != 0);
     MESSAGE("flat.png: " << fs::file_size(dir / "flat.png") << " bytes");
     const fs::path s = sceneWithTerrain(
         dir, "png.json", {{"type", "heightmap"}, {"path", "flat.png"}, {"size", {10, 10}}, {"height_range", {-0.5, 0.0}}});
-    expectRefused(runLimited("run " + q(s) + out, dir), {"terrain heightmap flat.png (terrain.path): 360 MB", "--max-memory"}, dir);
+    expectRefused(runLimited("run " + q(s) + out, dir), {"terrain heightmap flat.png (terrain.path): 343 MiB", "--max-memory"}, dir);
     // Within the budget it runs.
     const CommandResult ok = runLimited("run " + q(s) + " --out " + q(dir / "out") + " --quiet --max-memory 2G", dir);
     CHECK_MESSAGE(ok.code == 0, ok.err);
