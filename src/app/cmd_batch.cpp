@@ -137,7 +137,6 @@ int runBatch(const BatchArgs& a) {
   po.timeout_s = a.timeout_s;
   po.progress = !a.quiet;
   const batch::PoolResult r = batch::runLocal(dir, po);
-  if (!a.quiet && r.skipped) std::fprintf(stderr, "batch: %d runs already complete (resume)\n", r.skipped);
   const json manifest = batch::readJsonFile(dir / "manifest.json");
   if (r.stopped) {
     std::fprintf(stderr, "batch: stopped by a signal; %d runs not done (rerun with --resume)\n", r.not_run);

@@ -247,6 +247,15 @@ PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
     }
     todo.push_back(br["index"].get<int>());
   }
+  // Before the first progress line, whose "left" counts only the runs to do: what the plan's
+  // other runs are (printed after the pool had finished before, so that a resumed batch of 40
+  // runs read "0 ok, ..., 4 left" with nothing to say where the other 36 were).
+  if (opt.progress && (res.skipped > 0 || res.invalid > 0)) {
+    std::string what;
+    if (res.skipped > 0) what += std::to_string(res.skipped) + " runs already complete (resume), ";
+    if (res.invalid > 0) what += std::to_string(res.invalid) + " invalid (not run), ";
+    std::fprintf(stderr, "batch: %s%zu to run\n", what.c_str(), todo.size());
+  }
   const int jobs = std::max(1, opt.jobs);
   StopSignals signals;
   ProgressLine progress(int(todo.size()), opt.progress);

@@ -125,7 +125,11 @@ TEST_CASE("batch: 4-run plan, one bad override, --jobs 2, then --resume reruns n
     if (r["status"] == "ok") records[r["id"]] = readText(out / "runs" / r["id"].get<std::string>() / "batch_run.json");
   const CommandResult r2 = runTerracut("batch \"" + plan.string() + "\" --out \"" + out.string() + "\" --jobs 2 --resume", dir);
   CHECK_MESSAGE(r2.code == 1, r2.err);
-  CHECK(r2.err.find("3 runs already complete") != std::string::npos);
+  // Said before the progress line, with the invalid run and the count to do (after the
+  // pool had finished before, without them).
+  const size_t said = r2.err.find("batch: 3 runs already complete (resume), 1 invalid (not run), 0 to run\n");
+  CHECK_MESSAGE(said != std::string::npos, r2.err);
+  CHECK_MESSAGE(said < r2.err.find(" ok, "), r2.err);
   for (const auto& [id, text] : records) CHECK(readText(out / "runs" / id / "batch_run.json") == text);
   const json m2 = readJson(out / "manifest.json");
   CHECK(m2 == m1);
