@@ -194,10 +194,10 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
         const fs::path dir = batchFolderArgument(args->collect_dir, "batch collect");
         exit_code = report(batch::collect(dir), dir, false);
       } else if (task->parsed()) {
-        exit_code = batch::runTask(batchFolderArgument(args->task_dir, "batch task"), args->task, args->resume,
-                                   args->timeout_s)
-                        ? 1
-                        : 0;
+        const batch::TaskResult r =
+            batch::runTask(batchFolderArgument(args->task_dir, "batch task"), args->task, args->resume, args->timeout_s);
+        if (r.stopped) std::fprintf(stderr, "batch task: stopped by a signal; its runs not done have no record (rerun with --resume)\n");
+        exit_code = r.stopped ? 130 : r.bad ? 1 : 0;
       } else {
         if (args->plan.empty()) {  // `terracut batch` alone: the usage (runBatch names a missing --out)
           std::fprintf(stderr, "%s", cmd->help().c_str());

@@ -18,29 +18,28 @@ using nlohmann::json;
 namespace terracut::batch {
 
 namespace {
-
 volatile sig_atomic_t g_stop = 0;
 void onStop(int) { g_stop = 1; }
+}  // namespace
 
-/// SIGINT/SIGTERM set a flag for the duration of the pool; the old handlers come back after.
-class StopSignals {
- public:
-  StopSignals() {
-    g_stop = 0;
-    struct sigaction sa{};
-    sa.sa_handler = onStop;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~StopSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
+StopSignals::StopSignals() {
+  g_stop = 0;
+  struct sigaction sa{};
+  sa.sa_handler = onStop;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int_);
+  sigaction(SIGTERM, &sa, &old_term_);
+}
 
- private:
-  struct sigaction old_int_{}, old_term_{};
-};
+StopSignals::~StopSignals() {
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+}
+
+bool StopSignals::requested() { return g_stop != 0; }
+
+namespace {
+
 
 /// The marker file of a `terracut run` output folder (app/output_dir.h, OutputDir::kMarker).
 constexpr const char* kRunMarker = ".terracut-run";
@@ -208,20 +207,34 @@ json prepareBatch(const Plan& plan, const fs::path& dir) {
   return batch;
 }
 
-RunRecord executeRun(const fs::path& dir, const json& batch, int index, double timeout_s, const json& slurm) {
+RunRecord executeRun(const fs::path& dir, const json& batch, int index, double timeout_s, const json& slurm,
+                     bool* stopped) {
   const json& br = batch["runs"][size_t(index)];
   const double t0 = nowSeconds();
   const pid_t pid = startRun(dir, batch, br);
-  if (timeout_s <= 0) return finishRun(dir, batch, br, pid, reap(pid), nowSeconds() - t0, false, slurm);
+  if (timeout_s <= 0 && !stopped) return finishRun(dir, batch, br, pid, reap(pid), nowSeconds() - t0, false, slurm);
   while (true) {
-    // Poll this child, with a timeout check every 50 ms.
+    // Poll this child, with a timeout and a stop check every 20 ms.
     ChildResult c;
     if (tryReap(pid, c) == pid) return finishRun(dir, batch, br, pid, c, nowSeconds() - t0, false, slurm);
-    if (nowSeconds() - t0 > timeout_s) {
+    if (stopped && StopSignals::requested()) {
+      // Stopped (a Slurm time limit's SIGTERM, scancel, a kill): the run is in a process group
+      // of its own, which a signal to this process alone does not reach; it would run on as an
+      // orphan. SIGTERM it, as the pool does, reap it and leave no record (resume redoes it).
+      signalGroup(pid, SIGTERM);
+      (void)reap(pid);
+      cleanUpAfter(dir, br["id"].get<std::string>(), pid);
+      *stopped = true;
+      RunRecord r;
+      r.id = br["id"].get<std::string>();
+      r.status = "stopped";
+      return r;
+    }
+    if (timeout_s > 0 && nowSeconds() - t0 > timeout_s) {
       signalGroup(pid, SIGKILL);
       return finishRun(dir, batch, br, pid, reap(pid), nowSeconds() - t0, true, slurm);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
 }
 

@@ -2,6 +2,8 @@
 // by fork/exec, so a failed or crashed run fails alone (docs/batch.md).
 #pragma once
 
+#include <signal.h>
+
 #include <filesystem>
 #include <string>
 
@@ -40,9 +42,26 @@ nlohmann::json prepareBatch(const Plan& plan, const std::filesystem::path& dir);
 /// then collect the manifest. Installs SIGINT/SIGTERM handlers for its duration.
 PoolResult runLocal(const std::filesystem::path& dir, const PoolOptions& opt);
 
+/// SIGINT/SIGTERM set a flag for the object's lifetime, which requested() reads; the old
+/// handlers come back after. runLocal holds one; runTask (slurm.h) too.
+class StopSignals {
+ public:
+  StopSignals();
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+  static bool requested();
+
+ private:
+  struct sigaction old_int_{}, old_term_{};
+};
+
 /// Run one run of DIR/batch.json (by index) to its end in this process's child and write its
 /// record; `slurm` is stored in the record (Slurm array tasks). Returns the record.
+/// With `stopped`, a StopSignals::requested() while the run runs stops it: the run gets
+/// SIGTERM (its process group), is reaped and its staging removed, no record is written,
+/// *stopped is set and the record returned has status "stopped".
 RunRecord executeRun(const std::filesystem::path& dir, const nlohmann::json& batch, int index, double timeout_s,
-                     const nlohmann::json& slurm = nullptr);
+                     const nlohmann::json& slurm = nullptr, bool* stopped = nullptr);
 
 }  // namespace terracut::batch

@@ -215,7 +215,7 @@ std::string submit(const fs::path& script, bool wait) {
   throw Error("sbatch failed (exit " + std::to_string(st) + "): " + out);
 }
 
-int runTask(const fs::path& dir, int task, bool resume, double timeout_s) {
+TaskResult runTask(const fs::path& dir, int task, bool resume, double timeout_s) {
   const json batch = readBatchJson(dir);
   const json layout = readJsonFile(dir / "slurm" / "layout.json");
   const int per = layout["runs_per_task"];
@@ -225,15 +225,23 @@ int runTask(const fs::path& dir, int task, bool resume, double timeout_s) {
   const char* job = std::getenv("SLURM_ARRAY_JOB_ID");
   const char* tid = std::getenv("SLURM_ARRAY_TASK_ID");
   const json slurm = {{"job_id", job ? job : ""}, {"task_id", tid ? tid : std::to_string(task)}};
-  int bad = 0;
+  TaskResult res;
+  // SIGTERM (Slurm's at the time limit, scancel's, a kill) or SIGINT: the running run is
+  // stopped with its process group, no further run starts (executeRun).
+  StopSignals signals;
   for (int i = task * per; i < std::min(n, (task + 1) * per); ++i) {
     const json& br = batch["runs"][size_t(i)];
     if (!br["valid"].get<bool>()) continue;  // recorded as failed by collect from batch.json
     if (resume && runComplete(dir, br["id"], br["scene_hash"], batch["binary_hash"])) continue;
-    const RunRecord r = executeRun(dir, batch, i, timeout_s, slurm);
-    if (r.status != "ok") ++bad;
+    if (StopSignals::requested()) {
+      res.stopped = true;
+      break;
+    }
+    const RunRecord r = executeRun(dir, batch, i, timeout_s, slurm, &res.stopped);
+    if (res.stopped) break;
+    if (r.status != "ok") ++res.bad;
   }
-  return bad;
+  return res;
 }
 
 }  // namespace terracut::batch

@@ -72,8 +72,12 @@ std::string parseSubmitJobId(const std::string& sbatch_output);
 /// the run records say which runs failed.
 std::string submit(const std::filesystem::path& script, bool wait);
 
+struct TaskResult {
+  int bad = 0;           ///< runs that did not end ok
+  bool stopped = false;  ///< SIGINT/SIGTERM arrived: the running run was stopped, none started after
+};
 /// Body of one array task: run its runs one after the other (records carry the job ids).
-/// Returns the number of runs that did not end ok.
-int runTask(const std::filesystem::path& dir, int task, bool resume, double timeout_s);
+/// SIGINT/SIGTERM stop it: the running run gets SIGTERM and no record (docs/batch.md).
+TaskResult runTask(const std::filesystem::path& dir, int task, bool resume, double timeout_s);
 
 }  // namespace terracut::batch

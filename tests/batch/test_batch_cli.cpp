@@ -266,6 +266,53 @@ TEST_CASE("batch: SIGINT stops cleanly: finished runs complete, none started aft
   removeScratch(dir);
 }
 
+TEST_CASE("batch task: SIGTERM to the task alone stops its running run too, leaving no orphan, staging or record") {
+  // A Slurm time limit or scancel signals the task; where the cluster tracks a step's
+  // processes by process group (proctrack/pgid), or a user kills the task's pid, the signal
+  // does not reach the run, which runs in a group of its own. The task died of the SIGTERM and
+  // the run went on as an orphan, writing into runs/ after the task had ended.
+  const fs::path dir = scratchDir("batch_task_sigterm");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", json::parse(R"({"scene": "scene.json",
+      "runs": [{"duration": 0.1}, {"duration": 100, "dt": 0.0005, "grid.dx": 0.05}, {"duration": 0.2}]})").dump(2));
+  const fs::path sl = dir / "slurm_out";
+  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
+                                            "\" --slurm --dry-run --max-array-size 1 --quiet",
+                                        dir);
+  REQUIRE_MESSAGE(dry.code == 0, dry.err);  // one task of the three runs
+  const json batch = readJson(sl / "batch.json");
+  const std::string first = batch["runs"][0]["id"], long_id = batch["runs"][1]["id"], last = batch["runs"][2]["id"];
+  const pid_t task = ::fork();
+  REQUIRE(task >= 0);
+  if (task == 0) {
+    const std::string d = sl.string();
+    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", "task", d.c_str(), "--task", "0", static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  const fs::path pidfile = sl / "runs" / long_id / "worker.pid";
+  REQUIRE(waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 60));
+  const pid_t run = std::stoi(readText(pidfile));
+  REQUIRE(waitFor([&] { return fs::exists(sl / "runs" / ("." + long_id + ".partial-" + std::to_string(run))); }, 60));
+  REQUIRE(::kill(task, SIGTERM) == 0);
+  int status = 0;
+  REQUIRE(::waitpid(task, &status, 0) == task);
+  CHECK_MESSAGE(WIFEXITED(status), "the task died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0));
+  if (WIFEXITED(status)) CHECK(WEXITSTATUS(status) == 130);
+  // The run ended with the task (its child, reaped: no such process).
+  const bool orphan = ::kill(run, 0) == 0;
+  CHECK_FALSE_MESSAGE(orphan, "run " << run << " still runs after its task ended");
+  if (orphan) {
+    ::kill(-run, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  CHECK(hiddenInRuns(sl) == "");
+  CHECK(fs::exists(sl / "runs" / first / "batch_run.json"));  // finished before: complete
+  CHECK_FALSE(fs::exists(sl / "runs" / long_id / "batch_run.json"));  // stopped: no record
+  CHECK_FALSE(fs::exists(sl / "runs" / long_id / "forces.json"));
+  CHECK_FALSE(fs::exists(sl / "runs" / last / "batch_run.json"));  // never started
+  removeScratch(dir);
+}
+
 TEST_CASE("batch: the same plan through --slurm --wait on a local Slurm gives the local pool's bytes") {
   const fs::path dir = scratchDir("batch_slurm");
   const fs::path plan = writePlan(dir);
