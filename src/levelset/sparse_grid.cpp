@@ -11,7 +11,7 @@ SparseGrid::SparseGrid(const Vec3& min, const Vec3& max, double dx) : dx_(dx), f
   if (!(dx > 0.0) || !std::isfinite(dx)) throw Error("grid: dx must be positive, got " + std::to_string(dx));
   for (int a = 0; a < 3; ++a) {
     if (!(max[a] > min[a])) throw Error("grid: max must exceed min on every axis");
-    const double n = std::floor((max[a] - min[a]) / dx + 1e-9) + 1.0;
+    const double n = vertexCount(max[a] - min[a], dx);
     if (n > 2.0e6) throw Error("grid: too many vertices along one axis");
     dims_[a] = int(n);
     block_dims_[a] = (dims_[a] + kBlock - 1) / kBlock;

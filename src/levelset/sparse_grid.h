@@ -12,6 +12,7 @@
 // have seen and rebuild only what changed.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -27,8 +28,16 @@ class SparseGrid {
   enum class BlockState : uint8_t { Air, Soil, Dense };
 
   /// Grid covering [min, max] with spacing dx [m]; the vertex count per axis is
-  /// floor((max - min) / dx + 1e-9) + 1. Every block starts as uniform air.
+  /// vertexCount(max - min, dx). Every block starts as uniform air.
   SparseGrid(const Vec3& min, const Vec3& max, double dx);
+
+  /// Vertices along an axis of the given extent [m] at spacing dx [m]: ceil(extent / dx) + 1
+  /// (to 1e-9 of a cell), so that the last vertex reaches the extent's end and grid.max lies
+  /// inside the grid. With floor, an extent that is not a whole number of cells ended the grid
+  /// up to a cell short of grid.max: a ground at grid.max z lay above the top vertex layer,
+  /// outside the grid, and the cut had no surface to fit (no force at all, or none in some
+  /// steps; docs/hostile_input.md "Unusual valid scenes").
+  static double vertexCount(double extent, double dx) { return std::ceil(extent / dx - 1e-9) + 1.0; }
 
   double dx() const { return dx_; }                 ///< grid spacing [m]
   const Vec3& origin() const { return origin_; }     ///< position of vertex (0,0,0) [m]

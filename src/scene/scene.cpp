@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "levelset/sparse_grid.h"
 #include "scene/json_text_check.h"
 #include "scene/schema.h"
 
@@ -230,9 +231,9 @@ void checkRepresentable(const Scene& s) {
   }
   for (int a = 0; a < 3; ++a) {
     const double extent = s.grid.max[a] - s.grid.min[a];
-    const double n = std::floor(extent / s.grid.dx + 1e-9) + 1.0;
+    const double n = SparseGrid::vertexCount(extent, s.grid.dx);
     const char* axis = a == 0 ? "x" : (a == 1 ? "y" : "z");
-    if (n < 2.0) {
+    if (extent / s.grid.dx < 1.0 - 1e-9) {
       throw SceneError("grid.dx", schema::formatNumber(s.grid.dx) + " m is larger than the grid's extent along " + axis +
                                       " (grid.max - grid.min = " + schema::formatNumber(extent) + " m)");
     }
@@ -241,6 +242,18 @@ void checkRepresentable(const Scene& s) {
                                       " vertices along " + axis + "; at most " +
                                       std::to_string(kMaxGridVerticesPerAxis) + " are allowed");
     }
+  }
+  // A plane (or a dome's plane) above the grid fills its top vertex layer with soil: the free
+  // surface lies outside the grid, no slope sample or buried tool's probe finds it, and every
+  // cut logged no force at all (a ground 1 cm above grid.max z: 0 N where the ground at grid.max
+  // z gave 356 kN). The grid's last vertex reaches grid.max (SparseGrid::vertexCount), so a
+  // ground at grid.max z or below is inside it.
+  if ((s.terrain.type == TerrainType::Plane || s.terrain.type == TerrainType::Dome) &&
+      s.terrain.height > s.grid.max.z()) {
+    throw SceneError("terrain.height", schema::formatNumber(s.terrain.height) + " m is above grid.max z (" +
+                                           schema::formatNumber(s.grid.max.z()) +
+                                           " m): the soil fills the grid's top and its surface lies outside the "
+                                           "grid, where no cut can find it; raise grid.max z to the ground or above");
   }
   double tool_width = 0.0;  // [m]; a mesh tool's width is known only once it is loaded
   if (const PlateShape* plate = s.tool.shape.plate()) tool_width = plate->width;

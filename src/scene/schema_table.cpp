@@ -279,7 +279,9 @@ void gridKeys(std::vector<Key>& t) {
         }
       })
       .desc(
-      "Upper corner of the simulated region; every component greater than grid.min's.");
+      "Upper corner of the simulated region; every component greater than grid.min's. The grid's "
+      "last vertex lies at it, or up to a cell beyond it where grid.max - grid.min is not a whole "
+      "number of cells (ceil((max - min) / dx) + 1 vertices per axis).");
   add("grid.volume", Kind::Enum).choice(TC_MEMBER(grid.volume), kVolumeNames).desc(
       "Per-vertex volume estimator: `paper` is Eq. 4 (V = -f/dx dx^3 where f < 0, under-counts "
       "about half a cell per unit of surface area); `centered` the unbiased cell fraction "
@@ -295,7 +297,8 @@ void terrainKeys(std::vector<Key>& t) {
             "`heightmap`: soil below a grey-level image; `mesh`: soil inside an OBJ mesh "
             "(signed distance by Baerentzen & Aanaes 2002).");
   add("terrain.height", Kind::Number).unit("m").field(TC_MEMBER(terrain.height)).when("terrain.type", {"plane", "dome"})
-      .desc("Height of the ground plane.");
+      .desc("Height of the ground plane; at most grid.max z (above it the soil fills the grid's top "
+            "and its surface lies outside the grid).");
   add("terrain.center", Kind::Vec2).unit("m").field(TC_MEMBER(terrain.center)).when("terrain.type", {"dome"})
       .desc("Dome centre (x, y) on the plane.");
   add("terrain.radius", Kind::Number).unit("m").field(TC_MEMBER(terrain.radius)).positive()
@@ -571,6 +574,22 @@ void renderKeys(std::vector<Key>& t) {
         if (!(view.norm() > 1e-9)) throw SceneError("render.camera.target", "must differ from render.camera.eye");
         if (!(view.cross(c.up).norm() > 1e-6 * view.norm() * c.up.norm())) {
           throw SceneError("render.camera.up", "is zero or parallel to the viewing direction");
+        }
+        // The renderer takes the camera in single precision and refuses it by its own test
+        // (Renderer checkCamera): an eye and a target closer than a float's resolution at their
+        // coordinates ([2, 0, 0.5] and [2.0000001, 0, 0.5]) passed the test above and the run
+        // failed with "render: degenerate camera", naming no key.
+        const Eigen::Vector3f eye_f = c.eye.cast<float>(), up_f = c.up.cast<float>();
+        const Eigen::Vector3f view_f = c.target.cast<float>() - eye_f;
+        if (!(view_f.norm() > 0.0f)) {
+          throw SceneError("render.camera.target",
+                           "is the same point as render.camera.eye in single precision, which the renderer "
+                           "uses (float resolution at these coordinates); move them further apart");
+        }
+        if (!(up_f.norm() > 0.0f) || view_f.normalized().cross(up_f.normalized()).norm() < 1e-6f) {
+          throw SceneError("render.camera.up",
+                           "is zero or parallel to the viewing direction in single precision, which the "
+                           "renderer uses");
         }
       })
       .desc("Up direction; not parallel to target - eye.");

@@ -40,7 +40,7 @@ MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
   constexpr double B = SparseGrid::kBlock;
   double bd[3];
   for (int a = 0; a < 3; ++a) {
-    const double n = std::floor((s.grid.max[a] - s.grid.min[a]) / s.grid.dx + 1e-9) + 1.0;
+    const double n = SparseGrid::vertexCount(s.grid.max[a] - s.grid.min[a], s.grid.dx);
     bd[a] = std::ceil(n / B);
   }
   const double blocks = bd[0] * bd[1] * bd[2];

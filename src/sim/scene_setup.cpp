@@ -2,6 +2,8 @@
 
 #include <type_traits>
 
+#include "levelset/sparse_grid.h"
+
 namespace terracut {
 
 std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& c, const GridConfig* grid) {
@@ -12,9 +14,14 @@ std::unique_ptr<Terrain> makeTerrain(const TerrainConfig& c, const GridConfig* g
       return makeHeightmapTerrain(c.path, c.size, c.height_range.x(), c.height_range.y());
     case TerrainType::Mesh: {
       if (!grid) return makeMeshTerrain(c.path);
+      // The region the grid's vertices cover: its last vertex reaches grid.max, or up to a
+      // cell beyond it (SparseGrid::vertexCount); an open sheet must cover every vertex.
       Aabb box;
       box.extend(grid->min);
-      box.extend(grid->max);
+      Vec3 hi;
+      for (int a = 0; a < 3; ++a)
+        hi[a] = grid->min[a] + (SparseGrid::vertexCount(grid->max[a] - grid->min[a], grid->dx) - 1.0) * grid->dx;
+      box.extend(hi.cwiseMax(grid->max));
       return makeMeshTerrain(c.path, &box);
     }
   }

@@ -10,13 +10,24 @@
 using namespace terracut;
 using BS = SparseGrid::BlockState;
 
-TEST_CASE("sparse grid: dimensions follow floor((max - min) / dx) + 1") {
+TEST_CASE("sparse grid: dimensions follow ceil((max - min) / dx) + 1, the last vertex at or past max") {
   SparseGrid g(Vec3(-1, 0, 0), Vec3(1, 0.5, 0.3), 0.1);
   CHECK(g.dims() == Vec3i(21, 6, 4));
   CHECK(g.blockDims() == Vec3i(3, 1, 1));
   CHECK(g.position(20, 5, 3).isApprox(Vec3(1, 0.5, 0.3), 1e-12));
   CHECK_THROWS_AS(SparseGrid(Vec3(0, 0, 0), Vec3(1, 1, 1), 0.0), Error);
   CHECK_THROWS_AS(SparseGrid(Vec3(0, 0, 0), Vec3(1, -1, 1), 0.1), Error);
+  // Extents that are not a whole number of cells: 1.03 m and 0.25 m at 0.1 m are 10.3 and
+  // 2.5 cells, so 12 and 4 vertices, the last at -1.03 + 1.1 = 0.07 m and 0.3 m (floor gave
+  // 11 and 3: the grid ended at -0.03 and 0.2 m, short of max, and a ground at max z = 0 lay
+  // outside it).
+  SparseGrid h(Vec3(0, 0, -1.03), Vec3(0.25, 1, 0), 0.1);
+  CHECK(h.dims() == Vec3i(4, 11, 12));
+  CHECK(h.position(3, 10, 11).isApprox(Vec3(0.3, 1.0, 0.07), 1e-12));
+  CHECK(SparseGrid::vertexCount(1.03, 0.1) == 12.0);
+  CHECK(SparseGrid::vertexCount(1.0, 0.1) == 11.0);       // a whole number of cells: as before
+  CHECK(SparseGrid::vertexCount(0.3, 0.1) == 4.0);        // 2.9999999999999996 cells
+  CHECK(SparseGrid::vertexCount(1.0 + 1e-12, 0.1) == 11.0);  // round-off is no extra cell
 }
 
 TEST_CASE("sparse grid: starts as air; out-of-grid reads are air") {

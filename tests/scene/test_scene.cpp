@@ -358,6 +358,23 @@ TEST_CASE("wrong JSON types are rejected") {
   CHECK(loadSceneJson(json::parse(R"({"particles": {"max_count": 100.0}})"), "").particles.max_count == 100);
 }
 
+TEST_CASE("a camera the renderer's floats make one point, and a ground above the grid, are refused at their keys") {
+  // 2.0000001 and 2 differ by 1e-7 m in double (the key's test takes 1e-9), but a float's step
+  // at 2 is 2.4e-7: the renderer saw eye == target and the run failed with "render: degenerate
+  // camera (eye == target, or up parallel to the view)", naming no key.
+  REQUIRE(2.0000001 - 2.0 > 1e-9);
+  REQUIRE(float(2.0000001) == 2.0f);
+  checkError(json::parse(R"({"render": {"camera": {"eye": [2, 0, 0.5], "target": [2.0000001, 0, 0.5]}}})"),
+             "render.camera.target", "single precision");
+  // 1e-6 m apart is 4 float steps at 2: taken.
+  CHECK_NOTHROW(loadSceneJson(json::parse(R"({"render": {"camera": {"eye": [2, 0, 0.5], "target": [2.000001, 0, 0.5]}}})"), kScenes));
+  // The default grid ends at z = 1 m: a plane or a dome's plane above it fills the top vertex
+  // layer with soil, and the cut found no surface (0 N; 356 kN with the ground at z = 1 m).
+  checkError(json::parse(R"({"terrain": {"type": "plane", "height": 1.01}})"), "terrain.height", "above grid.max z");
+  checkError(json::parse(R"({"terrain": {"type": "dome", "height": 1.5}})"), "terrain.height", "above grid.max z");
+  CHECK_NOTHROW(loadSceneJson(json::parse(R"({"terrain": {"type": "plane", "height": 1.0}})"), kScenes));
+}
+
 TEST_CASE("values out of range are rejected") {
   checkError(json::parse(R"({"soil": {"phi_deg": 95}})"), "soil.phi_deg", "95 is outside [0, 89]");
   checkError(json::parse(R"({"dt": 0})"), "dt", "0 is outside (0, inf)");

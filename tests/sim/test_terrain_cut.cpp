@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "scene/scene.h"
 #include "sim/simulation.h"
@@ -51,4 +52,42 @@ TEST_CASE("terrain cut: flat ground before a pit edge cuts as the plane does (he
   }
   CHECK(steps == 25);
   removeScratch(dir);
+}
+
+TEST_CASE("terrain cut: a ground at grid.max z cuts as on a grid with room above, whatever the extent's remainder") {
+  // The tiny plate cut 0.3 m deep on a grid whose top is the ground (grid.max z = 0) and whose
+  // height is not a whole number of cells (1.03 m and 1.07 m at dx = 0.1 m). The grid used to
+  // end at its last whole cell, 3 or 7 cm below the ground: the surface lay outside it and the
+  // slope march found only the trench's faces (at 1.07 m 1 or 2 of the 10 slices active and the
+  // force 84-100 % short in every step; at 1.03 m no force in 4 steps of 10, 5-13 % off in the
+  // rest). Its last vertex now reaches grid.max or lies beyond it, and the cut is that of the
+  // grid with 0.6 m of air above, whose vertices sit at other heights: a plane's band is
+  // linear in z, so the surface, the depth and the force agree to the 3 % of the model's
+  // flat-ground tests (docs/testing.md; measured: equal to 1e-4).
+  json ref = tinyCutScene();
+  Simulation a(loadSceneJson(ref, TERRACUT_TEST_DATA));
+  std::vector<Vec3> force_ref;
+  while (!a.done()) {
+    a.step();
+    REQUIRE(a.cutting().slices_active > 0);
+    force_ref.push_back(a.cutting().force);
+  }
+  for (const double zmin : {-1.03, -1.07}) {
+    CAPTURE(zmin);
+    json top = ref;
+    top["grid"]["min"] = {-1, -1, zmin};
+    top["grid"]["max"] = {3.5, 1, 0.0};
+    Simulation b(loadSceneJson(top, TERRACUT_TEST_DATA));
+    CHECK(b.grid().position(0, 0, b.grid().dims().z() - 1).z() >= 0.0);
+    size_t k = 0;
+    while (!b.done()) {
+      b.step();
+      REQUIRE(k < force_ref.size());
+      CAPTURE(k);
+      CHECK(b.cutting().slices_active == 10);
+      CHECK((b.cutting().force - force_ref[k]).norm() <= 0.03 * force_ref[k].norm());
+      ++k;
+    }
+    CHECK(k == force_ref.size());
+  }
 }
