@@ -255,6 +255,16 @@ void checkRepresentable(const Scene& s) {
                                            " m): the soil fills the grid's top and its surface lies outside the "
                                            "grid, where no cut can find it; raise grid.max z to the ground or above");
   }
+  // A heightmap whose lowest grey level maps above grid.max z lies above the grid everywhere
+  // (one partly above is not known before its pixels are read).
+  if (s.terrain.type == TerrainType::Heightmap && s.terrain.height_range.minCoeff() > s.grid.max.z()) {
+    throw SceneError("terrain.height_range",
+                     "[" + schema::formatNumber(s.terrain.height_range.x()) + ", " +
+                         schema::formatNumber(s.terrain.height_range.y()) + "] m lies above grid.max z (" +
+                         schema::formatNumber(s.grid.max.z()) +
+                         " m): the soil fills the grid's top and its surface lies outside the grid, where no "
+                         "cut can find it; raise grid.max z to the ground or above");
+  }
   double tool_width = 0.0;  // [m]; a mesh tool's width is known only once it is loaded
   if (const PlateShape* plate = s.tool.shape.plate()) tool_width = plate->width;
   if (const BoxShape* box = s.tool.shape.box()) tool_width = box->max.x() - box->min.x();

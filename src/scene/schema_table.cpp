@@ -312,7 +312,8 @@ void terrainKeys(std::vector<Key>& t) {
       .desc("Extent of the heightmap: it covers [0, sx] x [0, sy] in world x, y.");
   add("terrain.height_range", Kind::Vec2).unit("m").field(TC_MEMBER(terrain.height_range))
       .when("terrain.type", {"heightmap"})
-      .desc("Grey level 0 maps to z0, full white to z1 (bilinear between pixels).");
+      .desc("Grey level 0 maps to z0, full white to z1 (bilinear between pixels); the lower of the "
+            "two at most grid.max z (a heightmap wholly above the grid has no surface in it).");
 }
 
 void soilKeys(std::vector<Key>& t) {

@@ -373,6 +373,11 @@ TEST_CASE("a camera the renderer's floats make one point, and a ground above the
   checkError(json::parse(R"({"terrain": {"type": "plane", "height": 1.01}})"), "terrain.height", "above grid.max z");
   checkError(json::parse(R"({"terrain": {"type": "dome", "height": 1.5}})"), "terrain.height", "above grid.max z");
   CHECK_NOTHROW(loadSceneJson(json::parse(R"({"terrain": {"type": "plane", "height": 1.0}})"), kScenes));
+  // A heightmap whose lower end maps above the grid lies above it everywhere.
+  checkError(json::parse(R"({"terrain": {"type": "heightmap", "path": "assets/bump.pgm", "height_range": [1.2, 1.5]}})"),
+             "terrain.height_range", "above grid.max z");
+  CHECK_NOTHROW(loadSceneJson(
+      json::parse(R"({"terrain": {"type": "heightmap", "path": "assets/bump.pgm", "height_range": [1.2, 0.5]}})"), kScenes));
 }
 
 TEST_CASE("values out of range are rejected") {
