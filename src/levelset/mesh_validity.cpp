@@ -168,7 +168,8 @@ void checkTerrainMesh(const MeshTopology& t, const std::string& name, const Aabb
                 num(grid->lo.x()) + ", " + num(grid->hi.x()) + "] x [" + num(grid->lo.y()) + ", " +
                 num(grid->hi.y()) + "] m; it spans [" + num(t.bounds.lo.x()) + ", " + num(t.bounds.hi.x()) +
                 "] x [" + num(t.bounds.lo.y()) + ", " + num(t.bounds.hi.y()) + "] m with net projected area " +
-                num(t.up_area) + " m^2 (grid: " + num(gx * gy) + " m^2)");
+                num(t.up_area) + " m^2 (grid: " + num(gx * gy) +
+                " m^2; the grid reaches its last vertex, at grid.max or up to a cell of grid.dx beyond it)");
   }
 }
 
