@@ -14,8 +14,9 @@ namespace terracut::app {
 
 namespace {
 
-/// A box of half-thickness r around the segment a-b (an arm link), world coordinates.
-void addLink(TriangleMesh& m, const Vec3& a, const Vec3& b, double r, const Vec3& side_hint) {
+/// A box of half-thickness r around the segment a-b (an arm link), world coordinates; its
+/// positions relative to `origin`.
+void addLink(TriangleMesh& m, const Vec3& a, const Vec3& b, double r, const Vec3& side_hint, const Vec3& origin) {
   const Vec3 d = b - a;
   if (d.norm() < 1e-9) return;
   const Vec3 t = d.normalized();
@@ -26,7 +27,7 @@ void addLink(TriangleMesh& m, const Vec3& a, const Vec3& b, double r, const Vec3
   const uint32_t base = uint32_t(m.positions.size());
   for (int c = 0; c < 8; ++c) {
     const Vec3 p = ((c & 1) ? b : a) + (((c >> 1) & 1) ? r : -r) * s + (((c >> 2) & 1) ? r : -r) * u;
-    m.positions.push_back(p.cast<float>());
+    m.positions.push_back((p - origin).cast<float>());
     m.normals.push_back(Eigen::Vector3f::Zero());
   }
   static const int faces[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
@@ -58,15 +59,18 @@ FrameWriter::~FrameWriter() = default;
 
 void FrameWriter::write(Simulation& sim) {
   const Scene& sc = impl_->scene;
+  ChunkedMesher* mesher = sim.mesher();
+  if (!mesher) throw Error("frame writer: the simulation keeps no mesh");
+  // The frame is drawn in floats relative to the soil mesh's origin (a multiple of 1024 m near
+  // the grid, 0 near the world origin): every world point is moved there in double first.
+  const Vec3 o = mesher->positionOrigin();
+  auto rel = [&o](const Vec3& p) { return f3(p - o); };
   FrameScene fs;
-  fs.camera.eye = f3(sc.render.camera.eye);
-  fs.camera.target = f3(sc.render.camera.target);
+  fs.camera.eye = rel(sc.render.camera.eye);
+  fs.camera.target = rel(sc.render.camera.target);
   fs.camera.up = f3(sc.render.camera.up);
   fs.camera.fov_deg = float(sc.render.camera.fov_deg);
   fs.ground_grid = sc.render.ground_grid;
-
-  ChunkedMesher* mesher = sim.mesher();
-  if (!mesher) throw Error("frame writer: the simulation keeps no mesh");
   const Vec3i cd = mesher->chunkDims();
   for (const auto& [key, mesh] : mesher->chunks()) {
     MeshDraw d;
@@ -81,7 +85,9 @@ void FrameWriter::write(Simulation& sim) {
   tool.mesh = &impl_->tool_mesh;
   tool.kind = DrawKind::Tool;
   tool.colour = kToolColour;
-  tool.model = poseMatrix(sim.toolState().pose);
+  Pose tool_pose = sim.toolState().pose;
+  tool_pose.position -= o;
+  tool.model = poseMatrix(tool_pose);
   tool.cache_key = ~uint64_t(0);
   tool.version = 1;
   fs.meshes.push_back(tool);
@@ -97,7 +103,7 @@ void FrameWriter::write(Simulation& sim) {
     for (size_t j = 0; j < joints.size(); ++j) {
       const Vec3 a = joints[j].position;
       const Vec3 b = j + 1 < joints.size() ? joints[j + 1].position : tool_top;
-      addLink(parts, a, b, 0.3, side);
+      addLink(parts, a, b, 0.3, side, o);
     }
     if (!parts.indices.empty()) {
       MeshDraw p;
@@ -110,15 +116,15 @@ void FrameWriter::write(Simulation& sim) {
 
   if (const ParticleSystem* ps = sim.particles()) {
     const float r = float(ps->radius());
-    for (const auto& p : ps->particles()) fs.spheres.push_back({f3(p.position), r, kParticleColour});
+    for (const auto& p : ps->particles()) fs.spheres.push_back({rel(p.position), r, kParticleColour});
     // The carried soil (a bucket's, docs/model.md section 6): its particles where they came
     // to rest in the tool, moving with it.
     for (const Vec3& local : ps->carriedLocal())
-      fs.spheres.push_back({f3(sim.toolState().pose.toWorld(local)), r, kParticleColour});
+      fs.spheres.push_back({rel(sim.toolState().pose.toWorld(local)), r, kParticleColour});
   }
   if (sc.render.slope_lines) {
     for (const auto& s : sim.cutting().slices)
-      if (s.active) fs.lines.push_back({f3(s.line_a), f3(s.line_b), kLineColour});
+      if (s.active) fs.lines.push_back({rel(s.line_a), rel(s.line_b), kLineColour});
   }
 
   const Image img = impl_->renderer->render(fs);

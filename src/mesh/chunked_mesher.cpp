@@ -78,6 +78,8 @@ void ChunkedMesher::reset(const SparseGrid& grid) {
     triangle_count_ = 0;
   }
   origin_ = grid.origin();
+  for (int a = 0; a < 3; ++a)
+    position_origin_[a] = kPositionOriginStep * std::round(origin_[a] / kPositionOriginStep);
   dx_ = grid.dx();
   dims_ = grid.dims();
   block_dims_ = grid.blockDims();
@@ -332,7 +334,7 @@ uint32_t ChunkedMesher::edgeVertex(const Vec3i& first, int axis, int vi, int vj,
   Eigen::Vector3f p;
   Vec3 normal;
   for (int a = 0; a < 3; ++a) {
-    p[a] = float(origin_[a] + dx_ * (double(g0[a]) + (a == axis ? t : 0.0)));
+    p[a] = float((origin_[a] - position_origin_[a]) + dx_ * (double(g0[a]) + (a == axis ? t : 0.0)));
     const double d0 = double(L[l0 + stride[a]] - L[l0 - stride[a]]) * scale(a, g0[a]);
     const double d1 = double(L[l1 + stride[a]] - L[l1 - stride[a]]) * scale(a, g1[a]);
     normal[a] = (1.0 - t) * d0 + t * d1;

@@ -78,6 +78,15 @@ class ChunkedMesher {
   /// Re-mesh every chunk and record every block version.
   void fullRebuild(const SparseGrid& grid);
 
+  /// The point the chunk meshes' positions are relative to (world = position + this): per axis
+  /// the multiple of kPositionOriginStep nearest the grid's origin, 0 for a grid within 512 m
+  /// of the world origin. The positions are floats, whose step is 1 m at 10^7 m: meshed in world
+  /// coordinates, a grid moved 10^7 m away rendered torn apart (docs/hostile_input.md "Unusual
+  /// valid scenes"). A power of two, so that grid and contour lines of 1 and 0.25 m drawn from
+  /// the positions fall where they fall in world coordinates.
+  static constexpr double kPositionOriginStep = 1024.0;
+  const Vec3& positionOrigin() const { return position_origin_; }
+
   /// Mesh of a chunk; nullptr when the chunk has no triangles. The pointer (and the mesh's
   /// arrays) stay valid until an update lists that chunk in changedChunks().
   const TriangleMesh* chunkMesh(const ChunkKey& key) const;
@@ -119,6 +128,7 @@ class ChunkedMesher {
   int chunk_cells_;
   bool initialised_ = false;
   Vec3 origin_ = Vec3::Zero();       ///< grid origin [m]
+  Vec3 position_origin_ = Vec3::Zero();  ///< what the mesh positions are relative to [m]
   double dx_ = 0.0;                  ///< grid spacing [m]
   Vec3i dims_ = Vec3i::Zero();       ///< grid vertices per axis
   Vec3i block_dims_ = Vec3i::Zero();

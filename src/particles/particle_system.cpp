@@ -140,7 +140,7 @@ static void setMaterial(btCollisionObject& o, const ParticleConfig& c) {
 
 // ---- terrain ----
 
-void ParticleSystem::setTerrainChunk(const ChunkKey& key, const TriangleMesh* mesh) {
+void ParticleSystem::setTerrainChunk(const ChunkKey& key, const TriangleMesh* mesh, const Vec3& origin) {
   Impl& m = *impl_;
   auto it = m.chunks.find(key);
   if (it != m.chunks.end()) m.removeChunk(it);
@@ -152,7 +152,7 @@ void ParticleSystem::setTerrainChunk(const ChunkKey& key, const TriangleMesh* me
   Impl::Chunk& c = m.chunks[key];
   c.vertices.resize(mesh->positions.size() * 3);
   for (size_t n = 0; n < mesh->positions.size(); ++n)
-    for (int a = 0; a < 3; ++a) c.vertices[3 * n + a] = btScalar(mesh->positions[n][a]);
+    for (int a = 0; a < 3; ++a) c.vertices[3 * n + a] = btScalar(double(mesh->positions[n][a]) + origin[a]);
   c.indices.assign(mesh->indices.begin(), mesh->indices.end());
   c.array = std::make_unique<btTriangleIndexVertexArray>(
       int(mesh->triangleCount()), c.indices.data(), int(3 * sizeof(int)), int(mesh->positions.size()),
@@ -169,11 +169,12 @@ void ParticleSystem::syncTerrain(const ChunkedMesher& mesher) {
   Impl& m = *impl_;
   if (!m.terrain_synced) {
     while (!m.chunks.empty()) m.removeChunk(m.chunks.begin());
-    for (const auto& [key, mesh] : mesher.chunks()) setTerrainChunk(key, &mesh);
+    for (const auto& [key, mesh] : mesher.chunks()) setTerrainChunk(key, &mesh, mesher.positionOrigin());
     m.terrain_synced = true;
     return;
   }
-  for (const ChunkKey& key : mesher.changedChunks()) setTerrainChunk(key, mesher.chunkMesh(key));
+  for (const ChunkKey& key : mesher.changedChunks())
+    setTerrainChunk(key, mesher.chunkMesh(key), mesher.positionOrigin());
 }
 
 size_t ParticleSystem::terrainChunkCount() const { return impl_->chunks.size(); }

@@ -123,7 +123,8 @@ class ParticleSystem {
   void syncTerrain(const ChunkedMesher& mesher);
   /// Set (or with an empty mesh / nullptr remove) one chunk's terrain collision mesh; the
   /// mesh is copied. syncTerrain() is built on it; tests use it directly.
-  void setTerrainChunk(const ChunkKey& key, const TriangleMesh* mesh);
+  /// `origin`: what the mesh's positions are relative to (ChunkedMesher::positionOrigin).
+  void setTerrainChunk(const ChunkKey& key, const TriangleMesh* mesh, const Vec3& origin);
   size_t terrainChunkCount() const;
   /// Triangles of the terrain collision meshes (after the planar simplification of
   /// particles/collision_mesh.h).

@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <set>
+#include <utility>
 
 #include "sim/sim_helpers.h"
 
@@ -181,6 +182,46 @@ TEST_CASE("terracut run is deterministic across processes: byte-identical forces
   double q_max = 0.0;
   for (const auto& s : forces["steps"]) q_max = std::max(q_max, s["surcharge"]["Q_mean"].get<double>());
   CHECK(q_max > 0.0);
+  removeScratch(dir);
+}
+
+TEST_CASE("a scene moved 10^7 m from the world origin cuts and renders as it does at the origin") {
+  // The tiny cut rendered 160 x 120 every 5 steps, and the same scene moved by S = 10^7 m in x
+  // and y (grid, tool, camera). The model runs in double (a step of 1.9e-9 m at 10^7 m): the
+  // forces agree to 1e-6. The frame is drawn in floats, whose step at 10^7 m is 1 m: meshed and
+  // drawn in world coordinates the soil came out torn apart (9 % of flat_cut's pixels off at
+  // 5 x 10^6 m); drawn relative to the soil mesh's origin (ChunkedMesher::positionOrigin, here
+  // 9,999,360 m) the frames match those at the origin under terracut compare's default
+  // tolerance (8 / 255 per channel, 1 % of the pixels).
+  const fs::path dir = scratchDir("run_far_from_origin");
+  const double S = 1e7;
+  const json base = {{"render", {{"enabled", true}, {"width", 160}, {"height", 120}, {"every", 5},
+                                 {"camera", {{"eye", {-1.5, -3.0, 2.0}}, {"target", {1.0, 0.0, -0.2}}}}}}};
+  json far = base;
+  far["grid"] = {{"min", {-1 + S, -1 + S, -1}}, {"max", {3.5 + S, 1 + S, 0.6}}};
+  far["tool"] = {{"pose", {{"position", {S, S, -0.3}}}}};
+  far["render"]["camera"] = {{"eye", {-1.5 + S, -3.0 + S, 2.0}}, {"target", {1.0 + S, S, -0.2}}};
+  const fs::path near_scene = writeScene(dir, "near.json", base), far_scene = writeScene(dir, "far.json", far);
+  for (const auto& [scene, out] : {std::pair{near_scene, "near"}, std::pair{far_scene, "far"}}) {
+    const CommandResult r = runTerracut("run \"" + scene.string() + "\" --out \"" + (dir / out).string() + "\" --quiet", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+  }
+  const json a = readJson(dir / "near" / "forces.json"), b = readJson(dir / "far" / "forces.json");
+  REQUIRE(a["steps"].size() == b["steps"].size());
+  for (size_t k = 0; k < a["steps"].size(); ++k) {
+    CAPTURE(k);
+    for (int c = 0; c < 3; ++c) {
+      const double fa = a["steps"][k]["fee"]["force"][c].get<double>(), fb = b["steps"][k]["fee"]["force"][c].get<double>();
+      CHECK(std::abs(fa - fb) <= 1e-6 * std::abs(a["steps"][k]["fee"]["force"][0].get<double>()) + 1e-9);
+    }
+  }
+  REQUIRE(countEntriesStartingWith(dir / "near" / "frames", "frame_") == 3);
+  for (const auto& e : fs::directory_iterator(dir / "near" / "frames")) {
+    const std::string name = e.path().filename().string();
+    INFO("frame " << name);
+    const CommandResult r = runTerracut("compare \"" + e.path().string() + "\" \"" + (dir / "far" / "frames" / name).string() + "\"", dir);
+    CHECK(r.code == 0);
+  }
   removeScratch(dir);
 }
 
