@@ -78,8 +78,7 @@ void ChunkedMesher::reset(const SparseGrid& grid) {
     triangle_count_ = 0;
   }
   origin_ = grid.origin();
-  for (int a = 0; a < 3; ++a)
-    position_origin_[a] = kPositionOriginStep * std::round(origin_[a] / kPositionOriginStep);
+  position_origin_ = positionOriginFor(origin_);
   dx_ = grid.dx();
   dims_ = grid.dims();
   block_dims_ = grid.blockDims();

@@ -26,6 +26,8 @@
 // incremental update gives the same bytes as a full rebuild of the same grid.
 #pragma once
 
+#include <cmath>
+
 #include <cstdint>
 #include <map>
 #include <vector>
@@ -86,6 +88,13 @@ class ChunkedMesher {
   /// the positions fall where they fall in world coordinates.
   static constexpr double kPositionOriginStep = 1024.0;
   const Vec3& positionOrigin() const { return position_origin_; }
+  /// The positionOrigin() of a grid whose origin is `grid_origin` (also the frame the particles
+  /// are simulated in, particles/particle_system.h).
+  static Vec3 positionOriginFor(const Vec3& grid_origin) {
+    Vec3 o;
+    for (int a = 0; a < 3; ++a) o[a] = kPositionOriginStep * std::round(grid_origin[a] / kPositionOriginStep);
+    return o;
+  }
 
   /// Mesh of a chunk; nullptr when the chunk has no triangles. The pointer (and the mesh's
   /// arrays) stay valid until an update lists that chunk in changedChunks().

@@ -108,6 +108,8 @@ ParticleSystem::ParticleSystem(const ParticleConfig& config, const Vec3& gravity
   mass_ = config.density * particle_volume_;
   grid_box_.lo = grid.origin();
   grid_box_.hi = grid.position(grid.dims().x() - 1, grid.dims().y() - 1, grid.dims().z() - 1);
+  bullet_origin_ = ChunkedMesher::positionOriginFor(grid.origin());
+  rebased_ = !bullet_origin_.isZero();
 
   impl_ = std::make_unique<Impl>();
   Impl& m = *impl_;
@@ -152,7 +154,10 @@ void ParticleSystem::setTerrainChunk(const ChunkKey& key, const TriangleMesh* me
   Impl::Chunk& c = m.chunks[key];
   c.vertices.resize(mesh->positions.size() * 3);
   for (size_t n = 0; n < mesh->positions.size(); ++n)
-    for (int a = 0; a < 3; ++a) c.vertices[3 * n + a] = btScalar(double(mesh->positions[n][a]) + origin[a]);
+    for (int a = 0; a < 3; ++a) {
+      const double shift = origin[a] - bullet_origin_[a];  // 0 when the mesher's frame is Bullet's
+      c.vertices[3 * n + a] = shift == 0.0 ? btScalar(mesh->positions[n][a]) : btScalar(double(mesh->positions[n][a]) + shift);
+    }
   c.indices.assign(mesh->indices.begin(), mesh->indices.end());
   c.array = std::make_unique<btTriangleIndexVertexArray>(
       int(mesh->triangleCount()), c.indices.data(), int(3 * sizeof(int)), int(mesh->positions.size()),
@@ -237,7 +242,7 @@ void ParticleSystem::setTool(const ToolShape& shape, const ToolState& state) {
     cs = m.tool_mesh.get();
   }
   btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, cs, btVector3(0, 0, 0));
-  info.m_startWorldTransform = bt(state.pose);
+  info.m_startWorldTransform = bt(Pose{toBullet(state.pose.position), state.pose.rotation});
   m.tool_body = std::make_unique<btRigidBody>(info);
   m.tool_body->setCollisionFlags(m.tool_body->getCollisionFlags() | btCollisionObject::CF_KINEMATIC_OBJECT);
   m.tool_body->setActivationState(DISABLE_DEACTIVATION);
@@ -261,7 +266,7 @@ long ParticleSystem::addParticle(const Vec3& position, const Vec3& velocity) {
 void ParticleSystem::addBody(uint64_t id, const Vec3& position, const Vec3& velocity) {
   Impl& m = *impl_;
   btRigidBody::btRigidBodyConstructionInfo info(btScalar(mass_), nullptr, m.sphere.get(), m.inertia);
-  info.m_startWorldTransform = bt(Pose{position, Quat::Identity()});
+  info.m_startWorldTransform = bt(Pose{toBullet(position), Quat::Identity()});
   auto* body = new btRigidBody(info);
   setMaterial(*body, config_);
   body->setLinearVelocity(bt(velocity));
@@ -301,7 +306,7 @@ int ParticleSystem::deposit(const std::vector<SliceRecord>& slices, const std::m
   };
   std::unordered_map<uint64_t, std::vector<Vec3>> hash;
   for (const Particle& p : particles_) {
-    const Vec3 c = eig(p.body->getCenterOfMassPosition());
+    const Vec3 c = fromBullet(eig(p.body->getCenterOfMassPosition()));
     hash[cellKey(c)].push_back(c);
   }
   auto freeOfParticles = [&](const Vec3& c) {
@@ -399,7 +404,7 @@ void ParticleSystem::gatherContacts(double dt, bool first_substep) {
                           pt.m_lateralFrictionDir2 * pt.m_appliedImpulseLateral2;
       // Force on the non-particle body: it is -j when it is B, +j when it is A.
       const Vec3 f = (particle_is_a ? -1.0 : 1.0) * eig(j) / dt;
-      const Vec3 at = eig(particle_is_a ? pt.getPositionWorldOnB() : pt.getPositionWorldOnA());
+      const Vec3 at = fromBullet(eig(particle_is_a ? pt.getPositionWorldOnB() : pt.getPositionWorldOnA()));
       const bool touching = pt.getDistance() <= touch;
       if (other == kTerrain) {
         terrain_contacts_.push_back({at, f});
@@ -426,8 +431,8 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
       Quat q1, q0;
       poseBefore(tool_state_, (ns - 1 - s) * h, p1, q1);
       poseBefore(tool_state_, (ns - s) * h, p0, q0);
-      m.tool_body->setWorldTransform(bt(Pose{p1, q1}));
-      m.tool_body->setInterpolationWorldTransform(bt(Pose{p0, q0}));
+      m.tool_body->setWorldTransform(bt(Pose{toBullet(p1), q1}));
+      m.tool_body->setInterpolationWorldTransform(bt(Pose{toBullet(p0), q0}));
     }
     m.world->stepSimulation(btScalar(h), 0);
     gatherContacts(dt, s == 0);
@@ -443,7 +448,7 @@ void ParticleSystem::step(double dt, SparseGrid& grid) {
   std::vector<size_t> remove;
   for (size_t n = 0; n < particles_.size(); ++n) {
     Particle& p = particles_[n];
-    const Vec3 c = eig(p.body->getCenterOfMassPosition());
+    const Vec3 c = fromBullet(eig(p.body->getCenterOfMassPosition()));
     const Vec3 v = eig(p.body->getLinearVelocity());
     const double speed = v.norm();
     p.rest_time = speed < config_.rest_speed ? p.rest_time + dt : 0.0;
@@ -603,7 +608,7 @@ std::vector<ParticleState> ParticleSystem::particles() const {
   for (const Particle& p : particles_) {
     ParticleState s;
     s.id = p.id;
-    s.position = eig(p.body->getCenterOfMassPosition());
+    s.position = fromBullet(eig(p.body->getCenterOfMassPosition()));
     s.velocity = eig(p.body->getLinearVelocity());
     s.rest_time = p.rest_time;
     s.touches_terrain = p.touches_terrain;

@@ -207,6 +207,14 @@ class ParticleSystem {
   Vec3 gravity_;
   VolumeEstimator estimator_;
   Aabb grid_box_;                    ///< [m]
+  // Bullet works in floats (btScalar), whose step is 1 m at 10^7 m: its world is this point,
+  // the soil mesh's origin (ChunkedMesher::positionOriginFor, 0 near the world origin), so
+  // that a grid far from the world origin keeps their precision. toBullet / fromBullet move a
+  // position into and out of that frame (the identity when the origin is 0, to the bit).
+  Vec3 bullet_origin_ = Vec3::Zero();
+  bool rebased_ = false;
+  Vec3 toBullet(const Vec3& p) const { return rebased_ ? Vec3(p - bullet_origin_) : p; }
+  Vec3 fromBullet(const Vec3& p) const { return rebased_ ? Vec3(p + bullet_origin_) : p; }
   double particle_volume_;           ///< V_p [m^3]
   double mass_;                      ///< [kg]
   std::unique_ptr<Impl> impl_;

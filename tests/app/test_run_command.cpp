@@ -225,6 +225,43 @@ TEST_CASE("a scene moved 10^7 m from the world origin cuts and renders as it doe
   removeScratch(dir);
 }
 
+TEST_CASE("particles 10^7 m from the world origin load the wedges as they do at the origin") {
+  // The tiny cut with particles (radius 0.05 m, 0.4 s), at the origin and moved by 10^7 m in x
+  // and y. Bullet works in floats, 1 m apart at 10^7 m: simulated in world coordinates, no
+  // particle rested on the wedge there (Q_mean 0 in every step, 3 particles lost, the FEE
+  // force the bare 2.85 kN against 4.15 kN at the origin). Simulated relative to the soil
+  // mesh's origin (ChunkedMesher::positionOriginFor) they do. Particle runs are chaotic (the
+  // moved grid rounds its spawn spots differently: 239 particles against 246), so the check is
+  // on the wedges' load: the mean Q of the last five steps within 10 % (measured 1 %), the
+  // force within the 3 % of the flat-ground tests (0.2 %), and no particle lost.
+  const fs::path dir = scratchDir("run_far_particles");
+  const double S = 1e7;
+  const json base = {{"duration", 0.4}, {"particles", {{"enabled", true}, {"radius", 0.05}}}};
+  json far = base;
+  far["grid"] = {{"min", {-1 + S, -1 + S, -1}}, {"max", {3.5 + S, 1 + S, 0.6}}};
+  far["tool"] = {{"pose", {{"position", {S, S, -0.3}}}}};
+  const fs::path near_scene = writeScene(dir, "near.json", base), far_scene = writeScene(dir, "far.json", far);
+  for (const auto& [scene, out] : {std::pair{near_scene, "near"}, std::pair{far_scene, "far"}}) {
+    const CommandResult r = runTerracut("run \"" + scene.string() + "\" --out \"" + (dir / out).string() + "\" --quiet", dir);
+    REQUIRE_MESSAGE(r.code == 0, r.err);
+  }
+  const json a = readJson(dir / "near" / "forces.json")["steps"], b = readJson(dir / "far" / "forces.json")["steps"];
+  REQUIRE(a.size() == 20);
+  REQUIRE(b.size() == 20);
+  auto lastQ = [](const json& steps) {
+    double q = 0.0;
+    for (size_t k = steps.size() - 5; k < steps.size(); ++k) q += steps[k]["surcharge"]["Q_mean"].get<double>() / 5.0;
+    return q;
+  };
+  const double qa = lastQ(a), qb = lastQ(b);
+  REQUIRE(qa > 100.0);  // the particles do load the wedges at the origin
+  CHECK(std::abs(qb - qa) <= 0.10 * qa);
+  const double fa = a.back()["fee"]["force"][0].get<double>(), fb = b.back()["fee"]["force"][0].get<double>();
+  CHECK(std::abs(fb - fa) <= 0.03 * std::abs(fa));
+  CHECK(b.back()["particles"]["lost"].get<int>() == 0);
+  removeScratch(dir);
+}
+
 TEST_CASE("terracut run rejects bad input, names the key, and leaves no output behind (docs/model.md section 9, 10)") {
   const fs::path dir = scratchDir("run_bad_input");
   const fs::path good = writeScene(dir, "good.json");
