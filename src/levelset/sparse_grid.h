@@ -39,6 +39,18 @@ class SparseGrid {
   /// steps; docs/hostile_input.md "Unusual valid scenes").
   static double vertexCount(double extent, double dx) { return std::ceil(extent / dx - 1e-9) + 1.0; }
 
+  /// The point float copies of a grid's positions are taken relative to (the soil mesh, the
+  /// frame, the particles' Bullet world): per axis the multiple of kFloatOriginStep nearest the
+  /// grid's origin, 0 for a grid within 512 m of the world origin. A float's step is 1 m at
+  /// 10^7 m; 1024 is a power of two, so that lines every 1 or 0.25 m drawn from the relative
+  /// positions fall where they fall in world coordinates.
+  static constexpr double kFloatOriginStep = 1024.0;
+  static Vec3 floatOrigin(const Vec3& grid_origin) {
+    Vec3 o;
+    for (int a = 0; a < 3; ++a) o[a] = kFloatOriginStep * std::round(grid_origin[a] / kFloatOriginStep);
+    return o;
+  }
+
   double dx() const { return dx_; }                 ///< grid spacing [m]
   const Vec3& origin() const { return origin_; }     ///< position of vertex (0,0,0) [m]
   const Vec3i& dims() const { return dims_; }        ///< vertex count per axis

@@ -78,7 +78,7 @@ void ChunkedMesher::reset(const SparseGrid& grid) {
     triangle_count_ = 0;
   }
   origin_ = grid.origin();
-  position_origin_ = positionOriginFor(origin_);
+  position_origin_ = SparseGrid::floatOrigin(origin_);
   dx_ = grid.dx();
   dims_ = grid.dims();
   block_dims_ = grid.blockDims();

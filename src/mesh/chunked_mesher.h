@@ -80,21 +80,11 @@ class ChunkedMesher {
   /// Re-mesh every chunk and record every block version.
   void fullRebuild(const SparseGrid& grid);
 
-  /// The point the chunk meshes' positions are relative to (world = position + this): per axis
-  /// the multiple of kPositionOriginStep nearest the grid's origin, 0 for a grid within 512 m
-  /// of the world origin. The positions are floats, whose step is 1 m at 10^7 m: meshed in world
-  /// coordinates, a grid moved 10^7 m away rendered torn apart (docs/hostile_input.md "Unusual
-  /// valid scenes"). A power of two, so that grid and contour lines of 1 and 0.25 m drawn from
-  /// the positions fall where they fall in world coordinates.
-  static constexpr double kPositionOriginStep = 1024.0;
+  /// The point the chunk meshes' positions are relative to (world = position + this),
+  /// SparseGrid::floatOrigin of the grid's origin: 0 within 512 m of the world origin. The
+  /// positions are floats, whose step is 1 m at 10^7 m: meshed in world coordinates, a grid
+  /// moved 10^7 m away rendered torn apart (docs/hostile_input.md "Unusual valid scenes").
   const Vec3& positionOrigin() const { return position_origin_; }
-  /// The positionOrigin() of a grid whose origin is `grid_origin` (also the frame the particles
-  /// are simulated in, particles/particle_system.h).
-  static Vec3 positionOriginFor(const Vec3& grid_origin) {
-    Vec3 o;
-    for (int a = 0; a < 3; ++a) o[a] = kPositionOriginStep * std::round(grid_origin[a] / kPositionOriginStep);
-    return o;
-  }
 
   /// Mesh of a chunk; nullptr when the chunk has no triangles. The pointer (and the mesh's
   /// arrays) stay valid until an update lists that chunk in changedChunks().

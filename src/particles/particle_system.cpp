@@ -108,7 +108,7 @@ ParticleSystem::ParticleSystem(const ParticleConfig& config, const Vec3& gravity
   mass_ = config.density * particle_volume_;
   grid_box_.lo = grid.origin();
   grid_box_.hi = grid.position(grid.dims().x() - 1, grid.dims().y() - 1, grid.dims().z() - 1);
-  bullet_origin_ = ChunkedMesher::positionOriginFor(grid.origin());
+  bullet_origin_ = SparseGrid::floatOrigin(grid.origin());
   rebased_ = !bullet_origin_.isZero();
 
   impl_ = std::make_unique<Impl>();

@@ -208,7 +208,7 @@ class ParticleSystem {
   VolumeEstimator estimator_;
   Aabb grid_box_;                    ///< [m]
   // Bullet works in floats (btScalar), whose step is 1 m at 10^7 m: its world is this point,
-  // the soil mesh's origin (ChunkedMesher::positionOriginFor, 0 near the world origin), so
+  // the soil mesh's origin (SparseGrid::floatOrigin, 0 near the world origin), so
   // that a grid far from the world origin keeps their precision. toBullet / fromBullet move a
   // position into and out of that frame (the identity when the origin is 0, to the bit).
   Vec3 bullet_origin_ = Vec3::Zero();

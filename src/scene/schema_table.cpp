@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "core/error.h"
+#include "levelset/sparse_grid.h"
 #include "scene/scene.h"
 #include "scene/scene_values.h"
 #include "scene/schema.h"
@@ -576,12 +577,14 @@ void renderKeys(std::vector<Key>& t) {
         if (!(view.cross(c.up).norm() > 1e-6 * view.norm() * c.up.norm())) {
           throw SceneError("render.camera.up", "is zero or parallel to the viewing direction");
         }
-        // The renderer takes the camera in single precision and refuses it by its own test
-        // (Renderer checkCamera): an eye and a target closer than a float's resolution at their
-        // coordinates ([2, 0, 0.5] and [2.0000001, 0, 0.5]) passed the test above and the run
-        // failed with "render: degenerate camera", naming no key.
-        const Eigen::Vector3f eye_f = c.eye.cast<float>(), up_f = c.up.cast<float>();
-        const Eigen::Vector3f view_f = c.target.cast<float>() - eye_f;
+        // The renderer takes the camera in single precision, relative to the grid's float origin
+        // (SparseGrid::floatOrigin, as the frame writer passes it), and refuses it by its own
+        // test (Renderer checkCamera): an eye and a target closer than a float's resolution at
+        // their coordinates ([2, 0, 0.5] and [2.0000001, 0, 0.5]) passed the test above and the
+        // run failed with "render: degenerate camera", naming no key.
+        const Vec3 o = SparseGrid::floatOrigin(s.grid.min);
+        const Eigen::Vector3f eye_f = (c.eye - o).cast<float>(), up_f = c.up.cast<float>();
+        const Eigen::Vector3f view_f = (c.target - o).cast<float>() - eye_f;
         if (!(view_f.norm() > 0.0f)) {
           throw SceneError("render.camera.target",
                            "is the same point as render.camera.eye in single precision, which the renderer "

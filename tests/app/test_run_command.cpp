@@ -230,7 +230,7 @@ TEST_CASE("particles 10^7 m from the world origin load the wedges as they do at 
   // and y. Bullet works in floats, 1 m apart at 10^7 m: simulated in world coordinates, no
   // particle rested on the wedge there (Q_mean 0 in every step, 3 particles lost, the FEE
   // force the bare 2.85 kN against 4.15 kN at the origin). Simulated relative to the soil
-  // mesh's origin (ChunkedMesher::positionOriginFor) they do. Particle runs are chaotic (the
+  // mesh's origin (SparseGrid::floatOrigin) they do. Particle runs are chaotic (the
   // moved grid rounds its spawn spots differently: 239 particles against 246), so the check is
   // on the wedges' load: the mean Q of the last five steps within 10 % (measured 1 %), the
   // force within the 3 % of the flat-ground tests (0.2 %), and no particle lost.

@@ -366,6 +366,17 @@ TEST_CASE("a camera the renderer's floats make one point, and a ground above the
   REQUIRE(float(2.0000001) == 2.0f);
   checkError(json::parse(R"({"render": {"camera": {"eye": [2, 0, 0.5], "target": [2.0000001, 0, 0.5]}}})"),
              "render.camera.target", "single precision");
+  // The renderer's floats are relative to the grid's float origin (SparseGrid::floatOrigin):
+  // a camera 1e11 m out, over a grid there, is taken; over the default grid near the world
+  // origin its floats are 8192 m apart, eye and target share x and y, and the view is along up.
+  const json far_grid = json::parse(R"({"grid": {"min": [1e11, 1e11, -2], "max": [1.0000000001e11, 1.0000000001e11, 1]},
+      "tool": {"pose": {"position": [1.00000000005e11, 1.00000000005e11, -0.5]}},
+      "render": {"camera": {"eye": [99999999996, 99999999991, 5], "target": [1.00000000005e11, 1.00000000005e11, -0.3]}}})");
+  CHECK_NOTHROW(loadSceneJson(far_grid, kScenes));
+  json near_grid = far_grid;
+  near_grid.erase("grid");
+  near_grid.erase("tool");
+  checkError(near_grid, "render.camera.up", "single precision");
   // 1e-6 m apart is 4 float steps at 2: taken.
   CHECK_NOTHROW(loadSceneJson(json::parse(R"({"render": {"camera": {"eye": [2, 0, 0.5], "target": [2.000001, 0, 0.5]}}})"), kScenes));
   // The default grid ends at z = 1 m: a plane or a dome's plane above it fills the top vertex
