@@ -577,6 +577,9 @@ void renderKeys(std::vector<Key>& t) {
         if (!(view.cross(c.up).norm() > 1e-6 * view.norm() * c.up.norm())) {
           throw SceneError("render.camera.up", "is zero or parallel to the viewing direction");
         }
+        // Only for a scene that renders: a grid moved far from the world origin leaves the
+        // default camera there, which a run without frames never uses.
+        if (!s.render.enabled) return;
         // The renderer takes the camera in single precision, relative to the grid's float origin
         // (SparseGrid::floatOrigin, as the frame writer passes it), and refuses it by its own
         // test (Renderer checkCamera): an eye and a target closer than a float's resolution at

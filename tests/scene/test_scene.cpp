@@ -364,21 +364,28 @@ TEST_CASE("a camera the renderer's floats make one point, and a ground above the
   // camera (eye == target, or up parallel to the view)", naming no key.
   REQUIRE(2.0000001 - 2.0 > 1e-9);
   REQUIRE(float(2.0000001) == 2.0f);
-  checkError(json::parse(R"({"render": {"camera": {"eye": [2, 0, 0.5], "target": [2.0000001, 0, 0.5]}}})"),
+  checkError(json::parse(R"({"render": {"enabled": true, "camera": {"eye": [2, 0, 0.5], "target": [2.0000001, 0, 0.5]}}})"),
              "render.camera.target", "single precision");
   // The renderer's floats are relative to the grid's float origin (SparseGrid::floatOrigin):
   // a camera 1e11 m out, over a grid there, is taken; over the default grid near the world
   // origin its floats are 8192 m apart, eye and target share x and y, and the view is along up.
   const json far_grid = json::parse(R"({"grid": {"min": [1e11, 1e11, -2], "max": [1.0000000001e11, 1.0000000001e11, 1]},
       "tool": {"pose": {"position": [1.00000000005e11, 1.00000000005e11, -0.5]}},
-      "render": {"camera": {"eye": [99999999996, 99999999991, 5], "target": [1.00000000005e11, 1.00000000005e11, -0.3]}}})");
+      "render": {"enabled": true, "camera": {"eye": [99999999996, 99999999991, 5], "target": [1.00000000005e11, 1.00000000005e11, -0.3]}}})");
   CHECK_NOTHROW(loadSceneJson(far_grid, kScenes));
   json near_grid = far_grid;
   near_grid.erase("grid");
   near_grid.erase("tool");
   checkError(near_grid, "render.camera.up", "single precision");
+  // A scene that does not render is not held to its camera: the grid far out with the default
+  // camera at the world origin is taken (eeff52b's check, which ignored render.enabled, refused it).
+  json far_no_frames = far_grid;
+  far_no_frames.erase("render");
+  CHECK_NOTHROW(loadSceneJson(far_no_frames, kScenes));
+  near_grid["render"]["enabled"] = false;
+  CHECK_NOTHROW(loadSceneJson(near_grid, kScenes));
   // 1e-6 m apart is 4 float steps at 2: taken.
-  CHECK_NOTHROW(loadSceneJson(json::parse(R"({"render": {"camera": {"eye": [2, 0, 0.5], "target": [2.000001, 0, 0.5]}}})"), kScenes));
+  CHECK_NOTHROW(loadSceneJson(json::parse(R"({"render": {"enabled": true, "camera": {"eye": [2, 0, 0.5], "target": [2.000001, 0, 0.5]}}})"), kScenes));
   // The default grid ends at z = 1 m: a plane or a dome's plane above it fills the top vertex
   // layer with soil, and the cut found no surface (0 N; 356 kN with the ground at z = 1 m).
   checkError(json::parse(R"({"terrain": {"type": "plane", "height": 1.01}})"), "terrain.height", "above grid.max z");
