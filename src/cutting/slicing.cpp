@@ -174,10 +174,20 @@ std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
   auto st = [&frame](const RemovedSample& r) {
     return std::pair<double, double>(frame.sCoordinate(r.tool_point), (r.tool_point - frame.plane_point).dot(frame.tool_up));
   };
+  // A point on a slice boundary, to round-off, belongs to both strips. Where the vertex
+  // columns lie on the boundaries (dx = w_s, or w_s a multiple of dx, with the tool origin on a
+  // column), the P_t of one column differ in s only by the round-off of the fitted width axis
+  // (~1e-15 m, varying along the column), and floor(s / w_s) split the column between the two
+  // slices by that round-off: a slice kept only the points above some height, its tip walk
+  // (two cells) ended far above the edge. experiments/excavator_cut.json at dx 0.1 m had 258
+  // slice-steps more than 1 % shallow (one 0.19 m deep instead of 1.37 m), the step's normal
+  // force up to 2.6 % low, and none with the grid moved by half a cell.
+  const double tie = 1e-6 * frame.slice_width;
   for (const RemovedSample& r : removed) {
     const auto [s, t] = st(r);
-    const int k = frame.sliceIndex(s);
-    if (k >= frame.index_min && k <= frame.index_max) add(strip[size_t(k - frame.index_min)], r, t);
+    const int k0 = std::max(frame.index_min, frame.sliceIndex(s - tie));
+    const int k1 = std::min(frame.index_max, frame.sliceIndex(s + tie));
+    for (int k = k0; k <= k1; ++k) add(strip[size_t(k - frame.index_min)], r, t);
   }
   // A strip narrower than the vertex spacing may hold no point: use its window then (a second
   // pass, only when some strip is empty).

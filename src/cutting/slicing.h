@@ -128,7 +128,9 @@ struct SliceToolPoints {
   Vec3 tip_point = Vec3::Zero();  ///< the P_t point with that projection [m]
   double top_t = 0.0;       ///< highest projection [m]
 };
-/// Per slice (index_min..index_max, in order) the P_t statistics of its strip. A strip with
+/// Per slice (index_min..index_max, in order) the P_t statistics of its strip (a point within
+/// 1e-6 w_s of a boundary counts in both strips: a vertex column on a boundary is not split
+/// between them by round-off). A strip with
 /// no point (w_s below the vertex spacing) takes those of the points within
 /// `window_half_width` of its mid-plane (the slope march's window, w_s/2 + dx/2; <= w_s/2
 /// disables the fallback).

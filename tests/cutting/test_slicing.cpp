@@ -209,6 +209,42 @@ TEST_CASE("tool points per slice: tip and top along the tool line") {
   CHECK(p[1].top_t == doctest::Approx(0.5).scale(0));
 }
 
+TEST_CASE("tool points per slice: a vertex column on a slice boundary counts whole in both slices") {
+  // A 60 deg plate at the origin, its fitted normal yawed by 1e-13 rad (the round-off of a
+  // least-squares fit): s = y - 1e-13 x, so a column of P_t at y = 0.1 (the boundary of slices
+  // 0 and 1 for w_s = 0.1) straddles it by ~1e-14 m along the tool line. Hand values: the
+  // column runs from the edge (t = 0) to t = 0.5 m; both slices must see all of it. Before, floor(s / w_s)
+  // gave slice 0 only the points with s < 0.1 (the upper half) and slice 1 the lower half, so
+  // a slice's tip sat 0.25 m above the edge (in a run the tip walk of two cells then stopped
+  // short: excavator_cut at dx 0.1 m had slices 0.19 m deep for 1.37 m).
+  const Pose pose = platePose(deg(60), Vec3(0, 0, -0.5));
+  const Vec3 n = pose.dirToWorld(Vec3::UnitZ());
+  const Vec3 b = pose.dirToWorld(Vec3::UnitY());  // up the tool line
+  const double yaw = 1e-13;
+  const Vec3 n_fit(n.x() - yaw * n.y(), n.y() + yaw * n.x(), n.z());
+  std::vector<RemovedSample> removed;
+  // y = 0.1 - 1.25e-14: s from 0.1 - 1.25e-14 at the edge to 0.1 + 1.25e-14 at the top (x -0.25 m)
+  for (int i = 0; i <= 10; ++i) removed.push_back(pt(pose.position + Vec3(0, 0.1 - 1.25e-14, 0) + 0.05 * i * b));
+  // a point in each slice's middle, so that neither strip is empty
+  removed.push_back(pt(pose.position + Vec3(0, 0.05, 0) + 0.2 * b));
+  removed.push_back(pt(pose.position + Vec3(0, 0.15, 0) + 0.2 * b));
+  const SlicingFrame f = makeSlicingFrame(pose.position, n_fit, pose, kG, 0.1, removed);
+  REQUIRE(f.count() == 2);
+  REQUIRE(f.index_min == 0);
+  // the column does straddle the boundary (the test's premise)
+  const double s_lo = f.sCoordinate(removed[0].tool_point), s_hi = f.sCoordinate(removed[10].tool_point);
+  REQUIRE((s_lo - 0.1) * (s_hi - 0.1) < 0.0);
+  for (double window : {0.0, 0.1}) {
+    const std::vector<SliceToolPoints> p = sliceToolPoints(f, removed, window);
+    for (int q = 0; q < 2; ++q) {
+      CAPTURE(q);
+      CAPTURE(window);
+      CHECK(std::abs(p[size_t(q)].tip_t) < 1e-12);
+      CHECK(p[size_t(q)].top_t == doctest::Approx(0.5).scale(0).epsilon(1e-12));
+    }
+  }
+}
+
 TEST_CASE("slice velocity: v + omega x r, projected on the slicing plane") {
   const Vec3 v(1.0, 0.3, -0.2), omega(0.1, -0.5, 0.7), origin(1, 2, 3), at(1.5, 2.2, 2.0);
   const Vec3 w = Vec3(0.2, 1.0, 0.0).normalized();

@@ -283,6 +283,37 @@ TEST_CASE("bulldozer_dome: the surcharge never exceeds the weight of the particl
   CHECK(steps == 300);
 }
 
+TEST_CASE("excavator_cut at dx = w_s = 0.1 m: every slice as deep as the edge below the untouched ground ahead") {
+  // The plate drags towards +x, its face looking there, so the ground ahead of every slice is
+  // the untouched plane z = 0 and the edge is horizontal (both joint axes are -y): each active
+  // slice's depth is -z of the edge centre (tool.position) and its submerged length
+  // d / sin rho (hand values; no slice is buried). At dx = w_s the vertex columns lie on the
+  // slice boundaries; before the boundary tie in sliceToolPoints, round-off split a column
+  // between two slices: 258 slice-steps in 174 of the 480 steps more than 1 % shallow (slice
+  // 10 at step 334: 0.19 m for 1.37 m) and 271 with a contact length more than 1 % off
+  // d / sin rho (mostly slice 0, whose force then acted near or at its tip).
+  const json f = runScene("excavator_cut", "--slices", "excavator_depth");
+  int active = 0, shallow = 0, short_contact = 0;
+  double worst = 0.0;
+  for (const json& s : f["steps"]) {
+    const double expected = -s["tool"]["position"][2].get<double>();
+    for (const json& x : s["slices"]) {
+      if (!x["active"].get<bool>()) continue;
+      ++active;
+      const double d = x["depth"].get<double>();
+      const double err = std::abs(d - expected) / expected;
+      worst = std::max(worst, err);
+      if (err > 0.01) ++shallow;
+      const double length = d / std::sin(x["rho_deg"].get<double>() * M_PI / 180.0);
+      if (std::abs(x["submerged_length"].get<double>() - length) > 0.01 * length) ++short_contact;
+    }
+  }
+  MESSAGE(active << " active slice-steps, worst relative depth error " << worst);
+  CHECK(active > 20000);
+  CHECK(shallow == 0);
+  CHECK(short_contact == 0);
+}
+
 TEST_CASE("excavator_cut: delta' = -delta within 1 deg after the boom stops (velocity_beta static, issue 12)") {
   // The static decomposition (docs/wedge_physics.md): after 3.5 s the plate slides up along
   // itself at v_bw ~ 0.5 m/s >> 1 / c1, so Eq. 3 saturates: delta' = -delta = -20 deg. (The
