@@ -159,6 +159,14 @@ void applySurcharge(const CuttingStepInput& input, int index, WedgeInput* in) {
   }
 }
 
+// Centre of slice k's strip clipped to the submerged width, relative to its mid-plane [m]
+// (issue 12: the surcharge of an edge slice is collected over the clipped strip).
+double stripOffset(const SlicingFrame& frame, int k) {
+  const double s_lo = std::max(k * frame.slice_width, frame.width_min);
+  const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
+  return s_hi > s_lo ? 0.5 * (s_lo + s_hi) - frame.midS(k) : 0.0;
+}
+
 // Where the slice force acts (issue 12, docs/wedge_physics.md): each FEE term at its own
 // resultant along the contact segment (tip to contact_top, length c) of the submerged
 // segment (tip to the slope line, length L = d / sin rho). The weight term's pressure grows
@@ -175,16 +183,9 @@ Vec3 applicationPoint(const SlicingFrame& frame, int index, const SliceGeometry&
     x = fr.weight_share * x_w + (1.0 - fr.weight_share) * 0.5 * c;
   }
   const Vec2 up = c > 0.0 ? Vec2((g.contact_top - g.tip) / c) : Vec2::Zero();
-  return frame.to3D(index, g.tip + x * up);
+  return frame.to3D(index, g.tip + x * up) + stripOffset(frame, index) * frame.width_axis;
 }
 
-// Centre of slice k's strip clipped to the submerged width, relative to its mid-plane [m]
-// (issue 12: the surcharge of an edge slice is collected over the clipped strip).
-double stripOffset(const SlicingFrame& frame, int k) {
-  const double s_lo = std::max(k * frame.slice_width, frame.width_min);
-  const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
-  return s_hi > s_lo ? 0.5 * (s_lo + s_hi) - frame.midS(k) : 0.0;
-}
 }  // namespace
 
 CuttingModel::CuttingModel(const SoilParams& soil, const CuttingConfig& config, const ToolShape& tool)
@@ -524,7 +525,9 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
     rec.rho = g.rho;
     rec.depth = g.depth;
     rec.submerged_length = g.contact_length;
-    rec.centre = frame.to3D(k, 0.5 * (g.tip + g.contact_top));
+    // On the centre of the slice's strip clipped to the submerged width, not on its mid-plane:
+    // an edge slice's mid-plane can lie outside the tool (w_s 2 m on a 5 m blade: 0.75 m).
+    rec.centre = frame.to3D(k, 0.5 * (g.tip + g.contact_top)) + rec.strip_offset * frame.width_axis;
     rec.application_point = rec.centre;
   };
   auto march = [&](int lane, int k_lo, int k_hi) {

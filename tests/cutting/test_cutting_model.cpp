@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "cutting/cutting_model.h"
 #include "cutting/cutting_scenario.h"
@@ -142,6 +143,37 @@ TEST_CASE("flat cut: the pitch moment about the cutting edge is each FEE term's 
     // dx / (4 d).
     const double lambda = (kLeverWeight * Fg + kLeverCohesion * Fc + kLeverAdhesion * Fa) / ref.force_per_width;
     CHECK(std::abs(r.torque.y() + r.normal * l * lambda) <= kDx / (4 * d) * std::abs(r.normal * l * lambda));
+  }
+}
+
+TEST_CASE("an edge slice clipped to the tool: its force acts, and its velocity is taken, in its clipped strip") {
+  // A 1 m plate (y in [-0.5, 0.5]) at 60 deg, 0.5 m deep, with slices of 0.3 and 0.7 m: the
+  // edge slices [-0.6, -0.3) and [0.3, 0.6), or [-0.7, 0) and [0, 0.7), are clipped to the
+  // plate. Hand values: each slice's application point and centre lie on the middle of its
+  // clipped strip, y = -0.4, -0.15, 0.15, 0.4 and y = -0.25, 0.25 (the unclipped mid-planes,
+  // where they were before, are -0.45 and 0.45, and -0.35 and 0.35: for 0.7 m slices outside
+  // the plate's half-widths' middles). With omega = 0.4 rad/s about the vertical the slice
+  // velocity at the centre is 1 - 0.4 y along x.
+  for (double ws : {0.3, 0.7}) {
+    CAPTURE(ws);
+    FlatCut f(deg(60), 0.5);
+    SoilParams soil;
+    CuttingConfig cfg;
+    cfg.slope_march = 1.5;
+    cfg.slice_width = ws;
+    CuttingModel model(soil, cfg, *f.cut.tool);
+    const CuttingResult r = model.evaluate(*f.cut.grid, f.cut.last, f.cut.input(Vec3(1, 0, 0), Vec3(0, 0, 0.4)));
+    const std::vector<double> expected = ws < 0.5 ? std::vector<double>{-0.4, -0.15, 0.15, 0.4} : std::vector<double>{-0.25, 0.25};
+    REQUIRE(r.slices.size() == expected.size());
+    for (size_t q = 0; q < expected.size(); ++q) {
+      const SliceRecord& s = r.slices[q];
+      CAPTURE(s.index);
+      REQUIRE(s.active);
+      const double y = expected[q];
+      CHECK(std::abs(s.application_point.y() - y) < 1e-9);
+      CHECK(std::abs(s.centre.y() - y) < 1e-9);
+      CHECK(std::abs(s.velocity.x() - (1.0 - 0.4 * y)) < 1e-9);
+    }
   }
 }
 
