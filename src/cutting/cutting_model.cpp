@@ -77,7 +77,8 @@ double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // The lowest P_t lags the tool's real edge when the tool moves along its own line (the
 // vertices below the edge then lose no volume): walk from that point down the tool line, just
 // inside the tool's front face, while the point stays inside the tool (its SDF at the end
-// pose), and return how far the edge lies below [m], at most two cells (thin tools: below).
+// pose), and return how far the edge lies below [m] (past two cells only while soil is in
+// front: below).
 // 0 when the start is not inside the tool (a P_t point of an earlier sub-step).
 // The walk runs `inset` = a tenth of a cell behind the plane through the start (the tool plane
 // fitted to P_t). With `thin` (thinTool, for the tip walk), where that point is not clearly
@@ -96,16 +97,23 @@ double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // step, anywhere along the submerged length. So the lowest P_t can lie many cells above the
 // edge (2.35 dx in one slice in two steps of twenty in the hard case thin_tool, where the walk
 // of two cells ended 0.48 dx short: depth 0.259 m instead of 0.300, the step's force 2.6 %
-// low). With `thin` and `grid` the walk may go on past two cells, to the tool's whole length
-// (its local box's diagonal), while the soil in front of the face goes on too (the grid value
-// a cell in front of the plane negative). The first two cells are walked as before; for every
-// tool the walk's end is then checked for soil in front (below): a tool whose lower part
-// hangs in a void touches soil only above it.
+// low). A thick tool's P_t are sparse at its sides: a vertex column inside the tool within
+// dx/2 of a side face keeps the side's distance once carved (its value no longer changes, so it
+// gives no P_t), and in front of a nearly vertical face only the vertices within dx/2 of it
+// lose volume, none in the steps where the face lies between two vertex planes. So an edge
+// slice's lowest P_t could lie at the surface: experiments/excavator_cut.json at dx 0.1 m with
+// the grid moved 0.0123 m along the width had its edge slice 0.19 m deep for 0.64 m in 12
+// steps (the step's normal force 1.8 % low), and the hard case rho_near_singular's first step
+// 0.275 m for 0.3 m. With `grid` the walk may go on past two cells, to the tool's whole
+// length (its local box's diagonal), while the soil in front of the face goes on too (the grid
+// value a cell in front of the plane negative); until 2026-12-25 only for thin tools. The
+// first two cells are walked as before; the walk's end is then checked for soil in front
+// (below): a tool whose lower part hangs in a void touches soil only above it.
 double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
                  const Vec3& normal, double dx, bool thin, const SparseGrid* grid = nullptr) {
   // just inside the face: the SDF is negative there
   const double inset = thin ? thinInset(tool, pose, start, normal, dx) : 0.1 * dx;
-  const bool far = thin && grid;
+  const bool far = grid != nullptr;
   const double near_limit = 2.0 * dx;
   // Soil a cell in front of the face at the walk's point t. Outside the grid the ground is
   // unknown (docs/slope_estimation.md section 4): it does not end the walk.

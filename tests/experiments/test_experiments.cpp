@@ -287,31 +287,44 @@ TEST_CASE("excavator_cut at dx = w_s = 0.1 m: every slice as deep as the edge be
   // The plate drags towards +x, its face looking there, so the ground ahead of every slice is
   // the untouched plane z = 0 and the edge is horizontal (both joint axes are -y): each active
   // slice's depth is -z of the edge centre (tool.position) and its submerged length
-  // d / sin rho (hand values; no slice is buried). At dx = w_s the vertex columns lie on the
-  // slice boundaries; before the boundary tie in sliceToolPoints, round-off split a column
-  // between two slices: 258 slice-steps in 174 of the 480 steps more than 1 % shallow (slice
-  // 10 at step 334: 0.19 m for 1.37 m) and 271 with a contact length more than 1 % off
-  // d / sin rho (mostly slice 0, whose force then acted near or at its tip).
-  const json f = runScene("excavator_cut", "--slices", "excavator_depth");
-  int active = 0, shallow = 0, short_contact = 0;
-  double worst = 0.0;
-  for (const json& s : f["steps"]) {
-    const double expected = -s["tool"]["position"][2].get<double>();
-    for (const json& x : s["slices"]) {
-      if (!x["active"].get<bool>()) continue;
-      ++active;
-      const double d = x["depth"].get<double>();
-      const double err = std::abs(d - expected) / expected;
-      worst = std::max(worst, err);
-      if (err > 0.01) ++shallow;
-      const double length = d / std::sin(x["rho_deg"].get<double>() * M_PI / 180.0);
-      if (std::abs(x["submerged_length"].get<double>() - length) > 0.01 * length) ++short_contact;
+  // d / sin rho (hand values; no slice is buried). Two grids:
+  // - the scene's: at dx = w_s the vertex columns lie on the slice boundaries; before the
+  //   boundary tie in sliceToolPoints, round-off split a column between two slices: 258
+  //   slice-steps in 174 of the 480 steps more than 1 % shallow (slice 10 at step 334: 0.19 m
+  //   for 1.37 m) and 271 with a contact length more than 1 % off d / sin rho (mostly slice 0,
+  //   whose force then acted near or at its tip);
+  // - moved 0.0123 m along the width: the edge slices' columns lie 1.23 cm inside the plate's
+  //   sides, where carved vertices keep the side's distance and give no more P_t; with the tip
+  //   walk stopped at two cells for a plate thicker than 0.3 dx, the edge slice was 0.19 m deep
+  //   for 0.64 m in 12 steps (the step's normal force 1.8 % low).
+  for (const char* grid : {"", "--set 'grid.min=[-2.0,-4.4877,-1.7]' --set 'grid.max=[7.0,4.5123,0.4]'"}) {
+    CAPTURE(grid);
+    const json f = runScene("excavator_cut", std::string("--slices ") + grid, "excavator_depth");
+    int active = 0, shallow = 0, short_contact = 0;
+    double worst = 0.0;
+    for (const json& s : f["steps"]) {
+      const double expected = -s["tool"]["position"][2].get<double>();
+      for (const json& x : s["slices"]) {
+        if (!x["active"].get<bool>()) continue;
+        ++active;
+        const double d = x["depth"].get<double>();
+        const double err = std::abs(d - expected) / expected;
+        worst = std::max(worst, err);
+        if (err > 0.01) ++shallow;
+        const double length = d / std::sin(x["rho_deg"].get<double>() * M_PI / 180.0);
+        if (std::abs(x["submerged_length"].get<double>() - length) > 0.01 * length) ++short_contact;
+      }
     }
+    MESSAGE(active << " active slice-steps, worst relative depth error " << worst << ", contact length off: "
+                   << short_contact);
+    CHECK(active > 20000);
+    CHECK(shallow == 0);
+    // On the moved grid the edge slice's highest P_t also lies more than 2 dx below L in 16
+    // steps (the same sparse side column), so its contact is taken as buried, 0.1-0.24 m
+    // short: its force acts lower on the blade (a moment error, not a force error). Not
+    // asserted there.
+    if (*grid == '\0') CHECK(short_contact == 0);
   }
-  MESSAGE(active << " active slice-steps, worst relative depth error " << worst);
-  CHECK(active > 20000);
-  CHECK(shallow == 0);
-  CHECK(short_contact == 0);
 }
 
 TEST_CASE("excavator_cut: delta' = -delta within 1 deg after the boom stops (velocity_beta static, issue 12)") {
