@@ -50,8 +50,8 @@ MUTANTS = [
     # applicationPoint: the force's resultant x up the contact from the tip (rec.centre, the
     # contact's midpoint, no longer carries the moment arm since the per-term levers).
     ("M04", "src/cutting/cutting_model.cpp",
-     "return frame.to3D(index, g.tip + x * up);",
-     "return frame.to3D(index, g.tip + 1.06 * x * up);",
+     "return frame.to3D(index, g.tip + x * up) + stripOffset(frame, index) * frame.width_axis;",
+     "return frame.to3D(index, g.tip + 1.06 * x * up) + stripOffset(frame, index) * frame.width_axis;",
      "application point: its lever up the blade from the tip 6% long (moment arm)", [("test_cutting", [])]),
     # The shared march (marchShared) weighs the samples of every slice the cutting model fits;
     # estimate(index, window) is its per-slice reference.
