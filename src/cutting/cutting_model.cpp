@@ -175,6 +175,27 @@ double stripOffset(const SlicingFrame& frame, int k) {
   return s_hi > s_lo ? 0.5 * (s_lo + s_hi) - frame.midS(k) : 0.0;
 }
 
+// How far above `start` the tool goes on in soil along `up` [m]: steps of dx / 8, at most two
+// cells, while the point a tenth of a cell behind the tool plane is inside the tool and the
+// grid value a cell in front of it is soil (trilinear; outside the grid: unknown ground, which
+// stops the walk). 0 where the start has no soil in front.
+double soilAlongTool(const ToolShape& tool, const Pose& pose, const SparseGrid& grid, const Vec3& start, const Vec3& up,
+                     const Vec3& normal) {
+  const double dx = grid.dx(), step = 0.125 * dx;
+  const Vec3 hi = (grid.dims() - Vec3i::Ones()).cast<double>();
+  auto holds = [&](double t) {
+    const Vec3 p = start + t * up;
+    if (tool.sdf(pose.toLocal(p - 0.1 * dx * normal), nullptr) >= 0.0) return false;
+    const Vec3 q = p + dx * normal;
+    const Vec3 g = (q - grid.origin()) / dx;
+    if (!(g.array() >= 0.0).all() || !(g.array() <= hi.array()).all()) return false;
+    return gridValueTrilinear(grid, q) < 0.0;
+  };
+  double t = 0.0;
+  while (t + step <= 2.0 * dx + 1e-12 * dx && holds(t + step)) t += step;
+  return t;
+}
+
 // Where the slice force acts (issue 12, docs/wedge_physics.md): each FEE term at its own
 // resultant along the contact segment (tip to contact_top, length c) of the submerged
 // segment (tip to the slope line, length L = d / sin rho). The weight term's pressure grows
@@ -353,6 +374,14 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
       const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
       const Vec3 on_plane = tp.tip_point - frame.planeDistance(tp.tip_point) * frame.plane_normal;
       const Vec3 start = on_plane + (0.5 * (s_lo + s_hi) - frame.sCoordinate(on_plane)) * frame.width_axis;
+      // The highest P_t lags the top of the tool's part in soil where P_t are sparse (a
+      // column inside the tool next to a side face, docs/model.md section 5), and the burial
+      // test (intersectToolLine) then took an emerging tool for a buried one: its contact
+      // ended more than two cells below L. So it reads the highest P_t walked up the tool
+      // line (at most two cells) while the point stays inside the tool: a buried tool's top
+      // stops the walk, an emerging one's does not.
+      tp.top_tool_t = tp.top_t + soilAlongTool(*tool_, input.pose, grid, start + (tp.top_t - tp.tip_t) * frame.tool_up,
+                                               frame.tool_up, frame.plane_normal);
       tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx(), thin, &grid);
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
@@ -522,7 +551,7 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
       }
     }
     const SliceGeometry g =
-        intersectToolLine(line, tool_point2, st.tool_up2, tp.tip_t, tp.top_t, grid.dx(), options);
+        intersectToolLine(line, tool_point2, st.tool_up2, tp.tip_t, tp.top_tool_t, grid.dx(), options);
     st.geometry[size_t(q)] = g;
     rec.alpha_raw = g.alpha_raw;
     rec.parallel = g.parallel;

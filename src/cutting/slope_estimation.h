@@ -196,7 +196,8 @@ struct SliceGeometry {
 };
 
 /// Intersect L with the tool line {tool_point + t tool_up}; the tip is at t = tip_t and the
-/// highest P_t at t = top_t. The tool is fully buried (contact_top below the intersection)
+/// highest P_t at t = top_t (the caller passes it walked up the tool while soil is in front,
+/// SliceToolPoints::top_tool_t). The tool is fully buried (contact_top below the intersection)
 /// only when top_t lies more than 2 dx below L (perpendicular to L), so P_t stopping a cell
 /// short of the surface does not count as burial.
 SliceGeometry intersectToolLine(const SlopeLine& line, const Vec2& tool_point, const Vec2& tool_up,

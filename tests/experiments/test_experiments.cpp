@@ -296,7 +296,8 @@ TEST_CASE("excavator_cut at dx = w_s = 0.1 m: every slice as deep as the edge be
   // - moved 0.0123 m along the width: the edge slices' columns lie 1.23 cm inside the plate's
   //   sides, where carved vertices keep the side's distance and give no more P_t; with the tip
   //   walk stopped at two cells for a plate thicker than 0.3 dx, the edge slice was 0.19 m deep
-  //   for 0.64 m in 12 steps (the step's normal force 1.8 % low).
+  //   for 0.64 m in 12 steps (the step's normal force 1.8 % low), and its contact 0.1-0.24 m
+  //   short in 16 steps (below).
   for (const char* grid : {"", "--set 'grid.min=[-2.0,-4.4877,-1.7]' --set 'grid.max=[7.0,4.5123,0.4]'"}) {
     CAPTURE(grid);
     const json f = runScene("excavator_cut", std::string("--slices ") + grid, "excavator_depth");
@@ -319,11 +320,11 @@ TEST_CASE("excavator_cut at dx = w_s = 0.1 m: every slice as deep as the edge be
                    << short_contact);
     CHECK(active > 20000);
     CHECK(shallow == 0);
-    // On the moved grid the edge slice's highest P_t also lies more than 2 dx below L in 16
-    // steps (the same sparse side column), so its contact is taken as buried, 0.1-0.24 m
-    // short: its force acts lower on the blade (a moment error, not a force error). Not
-    // asserted there.
-    if (*grid == '\0') CHECK(short_contact == 0);
+    // On the moved grid the edge slice's highest P_t also lay more than 2 dx below L in 16
+    // steps (the same sparse side column), so its contact was taken as buried, 0.1-0.24 m
+    // short, its force acting lower on the blade, until the burial test read the highest P_t
+    // walked up the tool while soil is in front (soilAlongTool).
+    CHECK(short_contact == 0);
   }
 }
 
