@@ -106,7 +106,7 @@ double thinInset(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // steps (the step's normal force 1.8 % low), and the hard case rho_near_singular's first step
 // 0.275 m for 0.3 m. With `grid` the walk may go on past two cells, to the tool's whole
 // length (its local box's diagonal), while the soil in front of the face goes on too (the grid
-// value a cell in front of the plane negative); until 2026-12-25 only for thin tools. The
+// value a cell in front of the plane negative); until 2026-12-24 (ninth session) only for thin tools. The
 // first two cells are walked as before; the walk's end is then checked for soil in front
 // (below): a tool whose lower part hangs in a void touches soil only above it.
 double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& down,
@@ -228,6 +228,10 @@ struct CuttingModel::StepSlices {
   Vec2 tool_up2 = Vec2::Zero();        ///< tool line direction in (h, u)
   std::vector<SliceGeometry> geometry;
   std::vector<SliceWindow> windows;
+  Pose pose;                           ///< the tool's pose at the step's end
+  /// Per slice: where the walk up the tool from its highest P_t starts (soilAlongTool; on the
+  /// tool plane, at the middle of the slice's clipped strip) [m]
+  std::vector<Vec3> top_walk_start;
 };
 
 CuttingResult CuttingModel::evaluate(const SparseGrid& grid, const CarveResult& carve,
@@ -355,6 +359,8 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
   // microsecond each: two contiguous halves (forRanges), not one claim per slice
   // (docs/performance.md, "Small per-slice loops and the carve's lanes on two threads").
   const bool thin = thinTool(*tool_, grid.dx());
+  st.pose = input.pose;
+  st.top_walk_start.assign(size_t(n), Vec3::Zero());
   lanes().forRanges(n, n / 2, [&](int q) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
@@ -374,14 +380,8 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
       const double s_hi = std::min((k + 1) * frame.slice_width, frame.width_max);
       const Vec3 on_plane = tp.tip_point - frame.planeDistance(tp.tip_point) * frame.plane_normal;
       const Vec3 start = on_plane + (0.5 * (s_lo + s_hi) - frame.sCoordinate(on_plane)) * frame.width_axis;
-      // The highest P_t lags the top of the tool's part in soil where P_t are sparse (a
-      // column inside the tool next to a side face, docs/model.md section 5), and the burial
-      // test (intersectToolLine) then took an emerging tool for a buried one: its contact
-      // ended more than two cells below L. So it reads the highest P_t walked up the tool
-      // line (at most two cells) while the point stays inside the tool: a buried tool's top
-      // stops the walk, an emerging one's does not.
-      tp.top_tool_t = tp.top_t + soilAlongTool(*tool_, input.pose, grid, start + (tp.top_t - tp.tip_t) * frame.tool_up,
-                                               frame.tool_up, frame.plane_normal);
+      // Where the burial test's walk up the tool starts (slopePhase, soilAlongTool).
+      st.top_walk_start[size_t(q)] = start + (tp.top_t - tp.tip_t) * frame.tool_up;
       tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx(), thin, &grid);
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
@@ -550,8 +550,21 @@ void CuttingModel::slopePhase(const SparseGrid& grid, const CarveResult& carve, 
         rec.probed = true;
       }
     }
-    const SliceGeometry g =
-        intersectToolLine(line, tool_point2, st.tool_up2, tp.tip_t, tp.top_tool_t, grid.dx(), options);
+    SliceGeometry g = intersectToolLine(line, tool_point2, st.tool_up2, tp.tip_t, tp.top_t, grid.dx(), options);
+    if (g.buried) {
+      // The highest P_t lags the top of the tool's part in soil where P_t are sparse (a
+      // column inside the tool next to a side face, docs/model.md section 5), and the burial
+      // test then took an emerging tool for a buried one: its contact ended more than two
+      // cells below L. So a slice found buried is tested again with its highest P_t walked up
+      // the tool line (at most two cells) while the point stays inside the tool with soil in
+      // front: a buried tool's top stops the walk, an emerging one's does not. Only then: the
+      // walk raises the top, so a slice not buried with top_t is not buried with the walked
+      // top either, and its geometry does not depend on the top (intersectToolLine).
+      const double walked = soilAlongTool(*tool_, st.pose, grid, st.top_walk_start[size_t(q)], frame.tool_up,
+                                          frame.plane_normal);
+      if (walked > 0.0)
+        g = intersectToolLine(line, tool_point2, st.tool_up2, tp.tip_t, tp.top_t + walked, grid.dx(), options);
+    }
     st.geometry[size_t(q)] = g;
     rec.alpha_raw = g.alpha_raw;
     rec.parallel = g.parallel;

@@ -168,7 +168,6 @@ std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
       p.tip_point = r.tool_point;
     }
     p.top_t = p.count == 0 ? t : std::max(p.top_t, t);
-    p.top_tool_t = p.top_t;
     ++p.count;
   };
   // A point's width coordinate s and its position t along the tool line.

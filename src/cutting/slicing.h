@@ -127,9 +127,6 @@ struct SliceToolPoints {
   double tip_t = 0.0;       ///< lowest projection b . (s_t - p_t) [m]
   Vec3 tip_point = Vec3::Zero();  ///< the P_t point with that projection [m]
   double top_t = 0.0;       ///< highest projection [m]
-  /// top_t extended up the tool line while the point stays inside the tool (at most two
-  /// cells; CuttingModel's tool points phase), for the burial test only [m]
-  double top_tool_t = 0.0;
 };
 /// Per slice (index_min..index_max, in order) the P_t statistics of its strip (a point within
 /// 1e-6 w_s of a boundary counts in both strips: a vertex column on a boundary is not split

@@ -114,7 +114,8 @@ SliceGeometry intersectToolLine(const SlopeLine& line, const Vec2& tool_point, c
   // A buried top (the highest P_t more than two cells below L, measured perpendicular to L:
   // the vertices next to the surface have f ~ 0 and need not lose volume, so P_t stops up to
   // about a cell short of L): the tool in soil ends at its top.
-  const double top = ((t_x - top_t) * std::max(0.0, sin_rho) > 2.0 * dx) ? top_t : t_x;
+  g.buried = (t_x - top_t) * std::max(0.0, sin_rho) > 2.0 * dx;
+  const double top = g.buried ? top_t : t_x;
   g.contact_length = std::max(0.0, top - tip_t);
   g.contact_top = tool_point + std::max(top, tip_t) * tool_up;
   return g;

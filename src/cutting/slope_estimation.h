@@ -193,11 +193,13 @@ struct SliceGeometry {
   Vec2 slope_dir = Vec2::UnitX();    ///< direction of the (clamped) L into +h
   bool parallel = false;           ///< the parallel fallback was used
   bool clamped = false;            ///< alpha was clamped
+  bool buried = false;             ///< the top (top_t) lies more than 2 dx below L: the contact ends there
 };
 
 /// Intersect L with the tool line {tool_point + t tool_up}; the tip is at t = tip_t and the
-/// highest P_t at t = top_t (the caller passes it walked up the tool while soil is in front,
-/// SliceToolPoints::top_tool_t). The tool is fully buried (contact_top below the intersection)
+/// highest P_t at t = top_t (a slice found buried is tested again by the caller with top_t
+/// walked up the tool while soil is in front, CuttingModel::slopePhase). The tool is fully
+/// buried (contact_top below the intersection; SliceGeometry::buried)
 /// only when top_t lies more than 2 dx below L (perpendicular to L), so P_t stopping a cell
 /// short of the surface does not count as burial.
 SliceGeometry intersectToolLine(const SlopeLine& line, const Vec2& tool_point, const Vec2& tool_up,
