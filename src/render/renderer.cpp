@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "render/gl_api.h"
+#include "render/render_config.h"
 #include "render/icosphere.h"
 #include "render/shader_program.h"
 
@@ -274,8 +275,7 @@ void Renderer::Impl::destroy() {
 }
 
 void Renderer::Impl::checkCamera(const Camera& cam) {
-  if (!((cam.target - cam.eye).norm() > 0.0f) || !(cam.up.norm() > 0.0f) ||
-      (cam.target - cam.eye).normalized().cross(cam.up.normalized()).norm() < 1e-6f)
+  if (cameraFault(cam.eye, cam.target, cam.up) != CameraFault::None)
     throw Error("render: degenerate camera (eye == target, or up parallel to the view)");
   if (!(cam.fov_deg > 0.0f && cam.fov_deg < 180.0f))
     throw Error("render: camera fov_deg must be in (0, 180), got " + std::to_string(cam.fov_deg));

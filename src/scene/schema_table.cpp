@@ -581,19 +581,19 @@ void renderKeys(std::vector<Key>& t) {
         // default camera there, which a run without frames never uses.
         if (!s.render.enabled) return;
         // The renderer takes the camera in single precision, relative to the grid's float origin
-        // (SparseGrid::floatOrigin, as the frame writer passes it), and refuses it by its own
-        // test (Renderer checkCamera): an eye and a target closer than a float's resolution at
+        // (SparseGrid::floatOrigin, as the frame writer passes it), and refuses it by
+        // cameraFault (render/render_config.h), asked here too: an eye and a target closer than a float's resolution at
         // their coordinates ([2, 0, 0.5] and [2.0000001, 0, 0.5]) passed the test above and the
         // run failed with "render: degenerate camera", naming no key.
         const Vec3 o = SparseGrid::floatOrigin(s.grid.min);
-        const Eigen::Vector3f eye_f = (c.eye - o).cast<float>(), up_f = c.up.cast<float>();
-        const Eigen::Vector3f view_f = (c.target - o).cast<float>() - eye_f;
-        if (!(view_f.norm() > 0.0f)) {
+        const CameraFault fault =
+            cameraFault((c.eye - o).cast<float>(), (c.target - o).cast<float>(), c.up.cast<float>());
+        if (fault == CameraFault::SamePoint) {
           throw SceneError("render.camera.target",
                            "is the same point as render.camera.eye in single precision, which the renderer "
                            "uses (float resolution at these coordinates); move them further apart");
         }
-        if (!(up_f.norm() > 0.0f) || view_f.normalized().cross(up_f.normalized()).norm() < 1e-6f) {
+        if (fault == CameraFault::Up) {
           throw SceneError("render.camera.up",
                            "is zero or parallel to the viewing direction in single precision, which the "
                            "renderer uses");

@@ -1,8 +1,6 @@
 // `terracut fee` (docs/model.md section 9): runs the built binary and parses its JSON.
 #include <doctest/doctest.h>
 
-#include <sys/wait.h>
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cutting/fee.h"
+#include "test_process.h"
 
 using namespace terracut;
 
@@ -24,16 +23,8 @@ struct Run {
 };
 
 Run run(const std::string& args) {
-  const std::string cmd = std::string("\"") + TERRACUT_BINARY + "\" fee " + args + " 2>&1";
-  Run r;
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  const test::CapturedCommand c = test::captureCommand(std::string("\"") + TERRACUT_BINARY + "\" fee " + args + " 2>&1");
+  return {c.code, c.out};
 }
 
 }  // namespace
@@ -43,15 +34,10 @@ TEST_CASE("a standard output that cannot be written is a runtime failure (exit 1
   if (!std::ifstream("/dev/full")) return;
   for (const std::string args : {"fee --rho_deg 60 --depth 0.5", "keys", "keys --markdown", "fee --help"}) {
     INFO("terracut " << args << " >/dev/full");
-    const std::string cmd = std::string("\"") + TERRACUT_BINARY + "\" " + args + " 2>&1 >/dev/full";
-    std::string err;
-    FILE* p = popen(cmd.c_str(), "r");
-    REQUIRE(p != nullptr);
-    char buf[4096];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, p)) > 0) err.append(buf, n);
-    const int status = pclose(p);
-    CHECK((WIFEXITED(status) ? WEXITSTATUS(status) : -1) == 1);
+    const test::CapturedCommand c =
+        test::captureCommand(std::string("\"") + TERRACUT_BINARY + "\" " + args + " 2>&1 >/dev/full");
+    const std::string& err = c.out;
+    CHECK(c.code == 1);
     CHECK_MESSAGE(err.find("error: cannot write the standard output: No space left on device\n") != std::string::npos, err);
     CHECK_MESSAGE(err.find("standard output") == err.rfind("standard output"), err);  // said once
   }

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "sim/sim_helpers.h"
+#include "test_process.h"
 
 using namespace terracut::simtest;
 using nlohmann::json;
@@ -47,6 +48,21 @@ json stripTimings(json m) {
     }
   }
   return m;
+}
+
+/// The tiny cut (dir/scene.json) and a study of it, dir/<name>, over slice widths 0.1 and 0.2 m
+/// for 0.04 s against a reference run with slices of `reference_width` [m], judged by
+/// `metrics` (a JSON list of names). Returns the plan's path.
+fs::path writeSliceStudy(const fs::path& dir, const std::string& name, double reference_width,
+                         const std::string& metrics) {
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  const json plan = {{"scene", "scene.json"},
+                     {"set", {{"duration", 0.04}}},
+                     {"product", {{"cutting.slice_width", {0.1, 0.2}}}},
+                     {"reference", {{"run", {{"cutting.slice_width", reference_width}}}}},
+                     {"metrics", json::parse(metrics)}};
+  writeText(dir / name, plan.dump(2));
+  return dir / name;
 }
 
 const json* runById(const json& manifest, const std::string& id) {
@@ -500,13 +516,8 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   // The help points to the documentation that exists (it named "the README's batch section",
   // which does not), and says when convergence.png is written.
   {
-    const std::string help_cmd = std::string("\"") + TERRACUT_BINARY + "\" batch --help 2>&1";
-    FILE* p = ::popen(help_cmd.c_str(), "r");
-    REQUIRE(p != nullptr);
-    std::string help;
-    char buf[4096];
-    for (size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) help.append(buf, n);
-    ::pclose(p);
+    const std::string help =
+        terracut::test::captureCommand(std::string("\"") + TERRACUT_BINARY + "\" batch --help 2>&1").out;
     CHECK_MESSAGE(help.find("docs/batch.md") != std::string::npos, help);
     CHECK(help.find("README") == std::string::npos);
     CHECK(fs::exists(fs::path(TERRACUT_SOURCE_DIR) / "docs" / "batch.md"));
@@ -693,10 +704,7 @@ TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier st
   // A stand-in for tools/plot_study.py (no matplotlib needed) that writes the figures as that
   // script does: pareto.png always, convergence.png when the convergence list is not empty.
   const fs::path dir = scratchDir("study_stale_figures");
-  writeText(dir / "scene.json", tinyCutScene().dump(2));
-  writeText(dir / "axis.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
-      "product": {"cutting.slice_width": [0.1, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.05}},
-      "metrics": ["normal_rms"]})");
+  writeSliceStudy(dir, "axis.json", 0.05, R"(["normal_rms"])");
   writeText(dir / "list.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
       "runs": [{"cutting.slice_width": 0.1}, {"cutting.slice_width": 0.2}],
       "reference": {"run": {"cutting.slice_width": 0.05}}, "metrics": ["normal_rms"]})");
@@ -735,10 +743,7 @@ TEST_CASE("study: an undefined error (null) is neither fitted nor counted in a c
   // The surcharge without particles has a zero reference: its errors are null, and were counted
   // as fitted points (points_fitted 2, "- | 2 | 0" in study.md).
   const fs::path dir = scratchDir("study_null_errors");
-  writeText(dir / "scene.json", tinyCutScene().dump(2));
-  writeText(dir / "study.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
-      "product": {"cutting.slice_width": [0.1, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.05}},
-      "metrics": ["surcharge_rms", "removed_volume"]})");
+  writeSliceStudy(dir, "study.json", 0.05, R"(["surcharge_rms", "removed_volume"])");
   const CommandResult r = runTerracut("study \"" + (dir / "study.json").string() + "\" --quiet --no-figures --out \"" +
                                           (dir / "out").string() + "\"",
                                       dir);
@@ -764,10 +769,7 @@ TEST_CASE("study: the figure script gets the folder as one argument whatever its
   // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
   // one writes how many arguments it got and the first into that folder, one raises.
   const fs::path dir = scratchDir("study_figures");
-  writeText(dir / "scene.json", tinyCutScene().dump(2));
-  writeText(dir / "study.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
-      "product": {"cutting.slice_width": [0.1, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.1}},
-      "metrics": ["normal_rms"]})");
+  writeSliceStudy(dir, "study.json", 0.1, R"(["normal_rms"])");
   writeText(dir / "good_plot.py",
             "import os, sys\nopen(os.path.join(sys.argv[1], 'argv.txt'), 'w').write('%d\\n%s' % (len(sys.argv) - 1, sys.argv[1]))\n"
             "print('drawn')\n");

@@ -10,6 +10,7 @@
 
 #include "cutting/cutting_model.h"
 #include "cutting/cutting_scenario.h"
+#include "test_process.h"
 
 using namespace terracut;
 using namespace terracut::test;
@@ -187,14 +188,10 @@ TEST_CASE("against `terracut fee` (the command's force_per_width for the same we
                 "%s fee --rho_deg 60 --alpha_deg 0 --phi_deg 35 --delta_deg 20 --depth 0.5 --gamma 17658 "
                 "--c 0 --ca 0 --Q 0 --v_bw %.17g --c1 100",
                 TERRACUT_BINARY, s.v_bw);
-  FILE* p = popen(cmd, "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  std::array<char, 256> buf{};
-  while (fgets(buf.data(), int(buf.size()), p)) out += buf.data();
-  const int rc = pclose(p);
+  const test::CapturedCommand fee = test::captureCommand(cmd);
+  const std::string& out = fee.out;
   INFO("terracut fee said: " << out);
-  REQUIRE(rc == 0);
+  REQUIRE(fee.code == 0);
   const auto at = out.find("\"force_per_width\"");
   REQUIRE(at != std::string::npos);
   const double fpw = std::stod(out.substr(out.find(':', at) + 1));

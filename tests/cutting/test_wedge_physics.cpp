@@ -4,8 +4,6 @@
 // surcharge (F = (gamma d^2 / 2 + P d) Kp, its resultant's height), the reciprocal basis.
 #include <doctest/doctest.h>
 
-#include <sys/wait.h>
-
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -16,6 +14,7 @@
 #include "cutting/cutting_scenario.h"
 #include "cutting/fee.h"
 #include "cutting/fee_test_helpers.h"
+#include "test_process.h"
 
 using namespace terracut;
 using terracut::test::kDeg;
@@ -32,16 +31,9 @@ double kp(double phi) { return std::pow(std::tan(0.25 * terracut::test::kPi + 0.
 FeeResult staticWedge(const SoilParams& soil, const WedgeInput& in) { return solveFee(soil, in, -1e9); }
 
 std::string runFee(const std::string& args, int* code) {
-  const std::string cmd = std::string("\"") + TERRACUT_BINARY + "\" fee " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int status = pclose(p);
-  *code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
+  const test::CapturedCommand c = test::captureCommand(std::string("\"") + TERRACUT_BINARY + "\" fee " + args + " 2>&1");
+  *code = c.code;
+  return c.out;
 }
 
 }  // namespace

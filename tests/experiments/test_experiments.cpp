@@ -14,7 +14,6 @@
 // last window it is checked on.
 #include <doctest/doctest.h>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -28,6 +27,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "test_process.h"
 
 namespace {
 
@@ -43,16 +44,9 @@ json runScene(const std::string& scene, const std::string& args, const std::stri
   const std::string cmd = std::string("\"") + TERRACUT_BINARY + "\" run \"" + TERRACUT_SOURCE_DIR +
                           "/experiments/" + scene + ".json\" --out \"" + out.string() +
                           "\" --quiet --no-render --set grid.dx=0.1 " + args + " 2>&1";
-  std::string log;
-  FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) log.append(buf, n);
-  const int status = pclose(p);
-  INFO("command: " << cmd << "\noutput: " << log);
-  REQUIRE(WIFEXITED(status));
-  REQUIRE(WEXITSTATUS(status) == 0);
+  const terracut::test::CapturedCommand c = terracut::test::captureCommand(cmd);
+  INFO("command: " << cmd << "\noutput: " << c.out);
+  REQUIRE(c.code == 0);
   std::ifstream in(out / "forces.json");
   REQUIRE(in.good());
   json j = json::parse(in);

@@ -378,7 +378,7 @@ TEST_CASE("a camera the renderer's floats make one point, and a ground above the
   near_grid.erase("tool");
   checkError(near_grid, "render.camera.up", "single precision");
   // A scene that does not render is not held to its camera: the grid far out with the default
-  // camera at the world origin is taken (eeff52b's check, which ignored render.enabled, refused it).
+  // camera at the world origin is taken (a check that ignored render.enabled refused it).
   json far_no_frames = far_grid;
   far_no_frames.erase("render");
   CHECK_NOTHROW(loadSceneJson(far_no_frames, kScenes));
