@@ -375,6 +375,18 @@ if(TERRACUT_BUILD_TESTS)
               ${PROJECT_SOURCE_DIR}/tests/data/timings_ten_steps.json --pair carve/slope)
     set_tests_properties(phase_profile_a_miss PROPERTIES PASS_REGULAR_EXPRESSION
       "carve <= median slope [(]50[.]0[)]: 0 of 10 steps. 6 make median[(]carve[)] <= median[(]slope[)] [(]missed. 6 more steps under it would meet it[)]")
+    # tools/timing_summary.py (./run.sh's closing table) on a hand-written summary.json
+    # (tests/data/summary_runs/a: carve 0.1, slope 0.15 ms) and a run without one; exit 2
+    # without runs to read.
+    add_test(NAME timing_summary_reads_a_run
+      COMMAND ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/timing_summary.py
+              ${PROJECT_SOURCE_DIR}/tests/data/summary_runs a b)
+    set_tests_properties(timing_summary_reads_a_run PROPERTIES PASS_REGULAR_EXPRESSION
+      "[|] a [|] 10 [|] 2 [|] [*][*]0[.]300[*][*] [|] 0[.]100 [|] 0[.]020 [|] 0[.]150 [|] 0[.]030 [|] 1[.]50 [|] 1[.]0e-15 [|]\n[|] b [|] no summary[.]json [(]FileNotFoundError[)]")
+    add_test(NAME timing_summary_refuses_no_runs
+      COMMAND sh -c "\"$0\" \"$1\" \"$2\"; echo exit=$?" ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/timing_summary.py
+              ${PROJECT_SOURCE_DIR}/tests/data/summary_runs/missing)
+    set_tests_properties(timing_summary_refuses_no_runs PROPERTIES PASS_REGULAR_EXPRESSION "exit=2")
     add_test(NAME phase_profile_refuses_a_non_timings_file
       COMMAND sh -c "\"$0\" \"$1\" \"$2\"; echo exit=$?" ${TERRACUT_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/phase_profile.py
               ${PROJECT_SOURCE_DIR}/tests/data/scenes/flat_cut.json)

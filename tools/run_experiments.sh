@@ -4,7 +4,8 @@
 # Default: the paper's two experiments (excavator_cut, bulldozer_dome with its no-surcharge
 # rerun) and the default flat_cut. Runs go to results/runs/<name>/ (not committed), figures
 # and key frames to results/. Where ffmpeg exists, each frame sequence also becomes
-# results/runs/<name>/<name>.mp4.
+# results/runs/<name>/<name>.mp4. At the end, tools/timing_summary.py prints each run's median
+# step timings (summary.json) against the paper's 5 ms and the 0.5 ms target.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="$1"; shift
@@ -45,6 +46,15 @@ if [ -x /usr/bin/python3 ] && /usr/bin/python3 -c 'import matplotlib' 2>/dev/nul
   /usr/bin/python3 "$here/tools/plot_forces.py" "$runs" "$here/results" "${names[@]}"
 else
   echo "python3-matplotlib is missing: figures skipped"
+fi
+if command -v python3 >/dev/null 2>&1; then
+  echo "== step timings (summary.json of each run; docs/performance.md for the side-by-side figures)"
+  timing_names=()
+  for name in "${names[@]}"; do
+    timing_names+=("$name")
+    if [ "$name" = bulldozer_dome ]; then timing_names+=("${name}_nosurcharge"); fi
+  done
+  python3 "$here/tools/timing_summary.py" "$runs" "${timing_names[@]}" || true
 fi
 echo "== done in $(( $(date +%s) - start )) s"
 echo "   runs (forces.json, summary.json, frames/): $runs/<name>/"
