@@ -315,7 +315,7 @@ if(TERRACUT_BUILD_TESTS)
   terracut_test(sim USES_BINARY
     SOURCES test_dynamic_tool.cpp test_surcharge_fee.cpp test_terrain_cut.cpp
             test_volume_budget.cpp test_step_log.cpp test_timing.cpp test_particle_density.cpp test_threads.cpp test_mesh_tool_width.cpp
-            test_step_velocity.cpp
+            test_step_velocity.cpp test_symmetry.cpp
     LIBS terracut_sim)
 
   # tools/phase_instructions.sh (docs/performance.md "Instruction counts per phase") still

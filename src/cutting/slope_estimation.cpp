@@ -299,7 +299,12 @@ void SlopeEstimator::begin(const SparseGrid& grid, const SlicingFrame& frame, co
   frame_ = &frame;
   options_ = options;
   const double dx = grid.dx();
-  half_window_ = 0.5 * frame.slice_width + 0.5 * dx;
+  // A cell whose centre lies w_s/2 + dx/2 from the mid-plane touches the slice's width only
+  // with its face: its overlap, the strip factor of its weight (edgeWeight), is 0, and it is
+  // not in the strip. Without the 1e-9 dx such a cell (every other column where dx = w_s / 2,
+  // as in the experiments) fell in or out with the round-off of its s, which differed in a
+  // scene rotated by 90 deg (docs/slope_estimation.md section 2, "The sample of a cell").
+  half_window_ = 0.5 * frame.slice_width + 0.5 * dx - 1e-9 * dx;
   faces_only_ = !all_edge_neighbours_ && 2.0 * half_window_ >= std::sqrt(2.0) * dx;  // see NeighbourTable
   march_margin_ = 0.5 * dx * frame.plane_normal.lpNorm<1>();
   sample_margin_ = march_margin_ + dx;
@@ -630,11 +635,7 @@ const SlopeEstimator::Slot& SlopeEstimator::slotOfSlow(int cell_id) {
   if (!slot.valid) {
     const std::array<float, 8>& v = slot.corners;
     const double dx = grid_->dx();
-    std::array<std::array<Vec3, 3>, 5> tris;
-    const int n = polygonizeCell(v, grid_->position(q.x(), q.y(), q.z()), dx, tris);
-    Vec3 sum = Vec3::Zero();
-    for (int t = 0; t < n; ++t) sum += (tris[t][0] + tris[t][1] + tris[t][2]) / 3.0;
-    slot.position = n > 0 ? Vec3(sum / n) : Vec3(grid_->position(q.x(), q.y(), q.z()) + Vec3::Constant(0.5 * dx));
+    slot.position = cellSurfacePoint(v, grid_->position(q.x(), q.y(), q.z()), dx);
     // Trilinear gradient at the centre: the mean of the four corner differences per axis.
     Vec3 grad = Vec3::Zero();
     for (int m = 0; m < 8; ++m) {

@@ -10,8 +10,9 @@
 //    value"), in a fixed neighbour order (through the face neighbours sharing such an edge,
 //    which reaches the same cells with half the probes: NeighbourTable in the .cpp), while the
 //    cell stays
-//      - in the slice: |s(centre) - s_mid| < w_s/2 + dx/2 (a cell half-way into the strip
-//        still belongs to it, and a strip narrower than a cell still sees one column),
+//      - in the slice: |s(centre) - s_mid| < w_s/2 + dx/2 - 1e-9 dx (a cell half-way into the
+//        strip still belongs to it, and a strip narrower than a cell still sees one column; a
+//        cell that only touches the slice's width with a face, whose weight is 0, does not),
 //      - in front of the tool plane: the cell reaches into the front half-space, i.e. its
 //        centre's distance exceeds -0.5 dx |n_t|_1 (the cells the tool plane cuts are kept:
 //        the carved face joins the seeds to the ground through cells that straddle it), and
@@ -21,8 +22,10 @@
 //        outside, are not terrain). The grid's boundary is unknown ground, not a face: the
 //        march stops there and the line is fitted to the samples it has (docs/model.md
 //        section 3; a test runs a blade into the grid's end).
-// 3. One sample per visited cell: the mean of its marching-cubes triangle centroids
-//    (polygonizeCell, the mesher's own tables), taken only from cells clear of the tool: the
+// 3. One sample per visited cell: the mean of its edge crossings, the marching-cubes vertices
+//    of the cell (cellSurfacePoint, the mesher's own tables; invariant under the grid's
+//    symmetries, which the mean of the triangles' centroids was not: docs/slope_estimation.md
+//    section 2, "The sample of a cell"), taken only from cells clear of the tool: the
 //    centre's distance to the tool plane exceeds dx (0.5 |n_t|_1 + 1). The first term keeps
 //    out every cell the plane cuts (the carved tool face); the second every cell with a corner
 //    in the band the carve rewrote (|f_t| < dx), whose crossings are rounded towards the tool.
@@ -131,7 +134,7 @@ struct SlopeOptions {
 
 /// One terrain surface sample (one marching-cubes cell).
 struct SurfaceSample {
-  Vec3 position = Vec3::Zero();  ///< mean of the cell's triangle centroids [m]
+  Vec3 position = Vec3::Zero();  ///< mean of the cell's edge crossings (cellSurfacePoint) [m]
   Vec3 normal = Vec3::Zero();    ///< unit SDF gradient of the cell (towards the air)
   double distance = 0.0;         ///< to the tool plane, front side positive [m]
 };
@@ -386,7 +389,7 @@ class SlopeEstimator {
   const SparseGrid* grid_ = nullptr;
   const SlicingFrame* frame_ = nullptr;
   SlopeOptions options_;
-  double half_window_ = 0.0;     ///< w_s/2 + dx/2 [m]
+  double half_window_ = 0.0;     ///< w_s/2 + dx/2 - 1e-9 dx [m] (begin())
   bool faces_only_ = true;       ///< march through face neighbours only (slope_estimation.cpp, NeighbourTable)
   bool all_edge_neighbours_ = false;  ///< setAllEdgeNeighbours()
   bool whole_face_ = false;           ///< setWholeFace()

@@ -193,4 +193,22 @@ int polygonizeCell(const std::array<float, 8>& values, const Vec3& origin, doubl
   return n;
 }
 
+Vec3 cellSurfacePoint(const std::array<float, 8>& values, const Vec3& origin, double dx) {
+  const uint16_t edges = detail::kMcEdgeMask[size_t(cellMask(values))];
+  Vec3 sum = Vec3::Zero();
+  int n = 0;
+  for (int e = 0; e < 12; ++e) {
+    if (!((edges >> e) & 1)) continue;
+    const int a = detail::kMcEdgeCorners[size_t(e)][0];
+    // The difference of two floats is exact in double, so the crossing t and the one seen
+    // from the upper corner, 1 - t, are each rounded once.
+    const double va = values[size_t(a)], vb = values[detail::kMcEdgeCorners[size_t(e)][1]];
+    Vec3 offset((a & 1), (a >> 1) & 1, (a >> 2) & 1);
+    offset[e / 4] += va / (va - vb);  // in [0, 1]: one value < 0, the other >= 0
+    sum += offset;
+    ++n;
+  }
+  return n > 0 ? Vec3(origin + dx * (sum / n)) : Vec3(origin + Vec3::Constant(0.5 * dx));
+}
+
 }  // namespace terracut

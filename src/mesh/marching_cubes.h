@@ -1,8 +1,9 @@
 // Marching cubes of the zero level set (Lorensen & Cline 1987), on the CPU.
 //
 // polygonizeCell() is the single source of the case tables: the chunked mesher and the
-// slope estimator (one surface sample per cell = mean of its triangle centroids, paper
-// section "Terrain Slope Estimation") both use it, so they agree on every cell.
+// slope estimator (one surface sample per cell, cellSurfacePoint(): the mean of the cell's
+// edge crossings, which are the mesh's vertices in that cell; paper section "Terrain Slope
+// Estimation") both use them, so they agree on every cell.
 #pragma once
 
 #include <array>
@@ -21,6 +22,16 @@ namespace terracut {
 /// the cell whose corner 0 sits at `origin` with spacing dx. Returns the triangle count.
 int polygonizeCell(const std::array<float, 8>& values, const Vec3& origin, double dx,
                    std::array<std::array<Vec3, 3>, 5>& triangles);
+
+/// The surface point of a cell (the slope estimator's sample, docs/slope_estimation.md step 3):
+/// the mean of the zero crossings on the cell's sign-changing edges, i.e. of the marching-cubes
+/// vertices of the cell, each crossing interpolated linearly from the edge's lower corner (in
+/// double, so that a crossing seen from the other end is the same point to round-off). Unlike
+/// the mean of the triangles' centroids it does not depend on how the case table splits a
+/// polygon into triangles, so it is invariant under the cube's 48 symmetries: a scene rotated
+/// or mirrored by a symmetry of the grid has its samples rotated or mirrored with it. The
+/// cell's centre when no edge changes sign (mask 0 or 255).
+Vec3 cellSurfacePoint(const std::array<float, 8>& values, const Vec3& origin, double dx);
 
 /// Corner sign mask: bit c set when corner c is inside. 0 and 255: no surface in the cell.
 /// (SSE2: two compares and two sign masks instead of eight compares; the slope march takes

@@ -2,6 +2,7 @@
 // and crack-freedom of the whole table on a random sign field (every ambiguous face occurs).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -234,4 +235,87 @@ TEST_CASE("cellMask: bit c set exactly when corner c is below zero, for all 256 
       CHECK(cellMask(w) == mask);
     }
   }
+}
+
+// The cube's 48 symmetries as maps of local coordinates: a permutation of the axes, then a
+// reflection of each (x -> 1 - x) as the sign bits say.
+namespace {
+struct CubeSymmetry {
+  std::array<int, 3> perm;  // new axis a takes old axis perm[a]
+  int flips;                // bit a: new axis a reflected
+  Vec3 apply(const Vec3& u) const {
+    Vec3 r;
+    for (int a = 0; a < 3; ++a) r[a] = (flips >> a) & 1 ? 1.0 - u[perm[a]] : u[perm[a]];
+    return r;
+  }
+  // Corner values seen after the symmetry: new corner c is the old corner mapped onto it.
+  std::array<float, 8> applyCorners(const std::array<float, 8>& v) const {
+    std::array<float, 8> out{};
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 nc((c & 1), (c >> 1) & 1, (c >> 2) & 1);
+      // The old corner o with apply(o) = nc.
+      Vec3 o;
+      for (int a = 0; a < 3; ++a) o[perm[a]] = (flips >> a) & 1 ? 1.0 - nc[a] : nc[a];
+      out[size_t(c)] = v[size_t(int(o.x()) | (int(o.y()) << 1) | (int(o.z()) << 2))];
+    }
+    return out;
+  }
+};
+std::vector<CubeSymmetry> cubeSymmetries() {
+  std::vector<CubeSymmetry> g;
+  std::array<int, 3> p{0, 1, 2};
+  do {
+    for (int f = 0; f < 8; ++f) g.push_back(CubeSymmetry{p, f});
+  } while (std::next_permutation(p.begin(), p.end()));
+  return g;
+}
+}  // namespace
+
+TEST_CASE("cellSurfacePoint: the mean of the edge crossings, the same point under every one of the cube's 48 symmetries") {
+  // A scene rotated by 90 deg about z or mirrored across a grid plane must give the rotated or
+  // mirrored slope samples (docs/slope_estimation.md section 2, "The sample of a cell"). The
+  // mean of the triangles' centroids, the sample before, depends on how the case table splits
+  // a cell's polygon into triangles, which the symmetries do not preserve: on the dome rotated
+  // by 90 deg the slopes differed by up to 0.19 deg before the far flank.
+  const std::vector<CubeSymmetry> group = cubeSymmetries();
+  REQUIRE(group.size() == 48);
+  std::mt19937 rng(20261225);
+  std::uniform_real_distribution<float> mag(0.01f, 1.0f);
+  const double dx = 0.05;
+  const Vec3 origin(1.25, -3.5, 0.75);
+  int checked = 0;
+  for (int mask = 1; mask < 255; ++mask) {
+    CAPTURE(mask);
+    for (int trial = 0; trial < 4; ++trial) {
+      std::array<float, 8> v{};
+      for (int c = 0; c < 8; ++c) v[size_t(c)] = ((mask >> c) & 1 ? -1.0f : 1.0f) * mag(rng);
+      const Vec3 u = (cellSurfacePoint(v, origin, dx) - origin) / dx;  // local coordinates
+      // By hand: the mean of the crossings t = va / (va - vb) along each sign-changing edge.
+      Vec3 sum = Vec3::Zero();
+      int n = 0;
+      for (int a = 0; a < 8; ++a) {
+        for (int axis = 0; axis < 3; ++axis) {
+          if ((a >> axis) & 1) continue;
+          const int b = a | (1 << axis);
+          if (((mask >> a) & 1) == ((mask >> b) & 1)) continue;
+          Vec3 p((a & 1), (a >> 1) & 1, (a >> 2) & 1);
+          p[axis] += double(v[size_t(a)]) / (double(v[size_t(a)]) - double(v[size_t(b)]));
+          sum += p;
+          ++n;
+        }
+      }
+      REQUIRE(n > 0);
+      CHECK((u - sum / n).norm() < 1e-12);
+      for (const CubeSymmetry& g : group) {
+        const Vec3 ug = (cellSurfacePoint(g.applyCorners(v), origin, dx) - origin) / dx;
+        CHECK((ug - g.apply(u)).norm() < 1e-12);
+        ++checked;
+      }
+    }
+  }
+  CHECK(checked == 254 * 4 * 48);
+  // No surface: the centre.
+  std::array<float, 8> air{};
+  air.fill(1.0f);
+  CHECK((cellSurfacePoint(air, origin, dx) - (origin + Vec3::Constant(0.5 * dx))).norm() < 1e-15);
 }
