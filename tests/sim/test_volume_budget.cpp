@@ -127,6 +127,37 @@ TEST_CASE("volume budget without particles: logged soil = the grid's volume from
   CHECK(sim.maxBudgetError() < 1e-12);
 }
 
+TEST_CASE("the removed volume converges to the analytic cut where the ground lies between two vertex layers") {
+  // The test above puts the ground z = 0 exactly on a vertex layer (grid.min z = -1, dx 0.1),
+  // where the carve's error happens to be small. With the ground between layers (the grid
+  // shifted by half a cell) the same cut removes 2.0 % more than w v dt (d + t n_z) per step at
+  // dx 0.1 (0.5 % on the layer), 0.17 % at dx 0.05 and 0.05 % at dx 0.025 (measured
+  // 2026-12-25): a discretisation error of the trench's ends and the re-distancing next to
+  // them, which falls with dx. Steps 6-20, as above.
+  constexpr double kPerStep = 1.0 * 1.0 * 0.02 * (0.3 + 0.05 * 0.5);  // [m^3]
+  double previous = 1.0;
+  for (double dx : {0.1, 0.05, 0.025}) {
+    CAPTURE(dx);
+    const std::string zmin = std::to_string(-1.0 - 0.5 * dx);
+    const Scene scene = sceneFrom(tinyCutScene(), {"duration=0.4", "grid.dx=" + std::to_string(dx),
+                                                   "grid.min=[-1,-1," + zmin + "]"});
+    Simulation sim(scene);
+    std::vector<double> removed_step;
+    while (!sim.done()) {
+      sim.step();
+      removed_step.push_back(sim.forcesJson()["steps"].back()["volume"]["removed_step"].get<double>());
+    }
+    REQUIRE(removed_step.size() == 20);
+    double cut = 0.0;
+    for (size_t i = 5; i < 20; ++i) cut += removed_step[i];
+    const double error = std::abs(cut / (15 * kPerStep) - 1.0);
+    MESSAGE("dx " << dx << ": removed " << cut << " m^3 in steps 6-20, " << 100.0 * error << " % off the analytic");
+    CHECK(error < (dx > 0.075 ? 0.03 : dx > 0.0375 ? 0.005 : 0.002));
+    CHECK(error < 0.5 * previous);  // it falls at least as fast as dx
+    previous = error;
+  }
+}
+
 TEST_CASE("volume budget with particles that spawn, merge and leave the grid: closed to 1e-12, no particle buried") {
   // The tiny cut with particles on, in a grid narrower than the blade (y in [-0.45, 0.45]
   // against a 1 m plate): the particles spawned over the outer slices roll off the grid's
