@@ -154,7 +154,7 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
       "Writes DIR/batch.json, DIR/runs/<id>/ (the run outputs, run.log, batch_run.json) and\n"
       "DIR/manifest.json + manifest.csv; DIR must be new, empty or an earlier batch's folder. Exit code:\n"
       "0 every run ok, 1 a run failed or timed out, 2 a malformed plan, an --out refused, a DIR that is\n"
-      "not a batch folder (collect, task) or bad usage, 130 stopped by SIGINT/SIGTERM.\n"
+      "not a batch folder (collect, task) or bad usage, 130 stopped by SIGINT/SIGTERM/SIGHUP.\n"
       "Plans, the folder, the local pool and Slurm: docs/batch.md.");
   cmd->add_option("plan", args->plan, "plan file (JSON)");
   cmd->add_option("--out", args->out, "output folder: new, empty, or an earlier batch's or study's (rerun there; --resume)");

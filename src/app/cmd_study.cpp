@@ -38,7 +38,7 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       "more positive numbers, at least two runs other than the reference finished ok with the other\n"
       "axes' values the same. An earlier study's figures in DIR are removed first (with --no-figures too).\n"
       "See docs/batch.md (\"Studies\"). Exit code: 0 ok, 1 a run failed, timed out or was invalid (the\n"
-      "study is still written), 2 a malformed plan, an --out refused or bad usage, 130 stopped by SIGINT/SIGTERM.");
+      "study is still written), 2 a malformed plan, an --out refused or bad usage, 130 stopped by SIGINT/SIGTERM/SIGHUP.");
   cmd->add_option("plan", a->plan, "plan file (JSON)")->required();
   cmd->add_option("--out", a->out, "output folder: new, empty, or an earlier study's or batch's (rerun there; --resume)")->required();
   cmd->add_option("--jobs,-j", a->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));

@@ -29,11 +29,18 @@ StopSignals::StopSignals() {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, &old_int_);
   sigaction(SIGTERM, &sa, &old_term_);
+  // SIGHUP (the terminal or ssh session closed) killed the batch and left its runs, each in a
+  // process group of its own that the hang-up does not reach, going on as orphans that wrote
+  // outputs without records into runs/. It stops the batch as SIGTERM does; ignored (`nohup`),
+  // it stays ignored.
+  sigaction(SIGHUP, nullptr, &old_hup_);
+  if (old_hup_.sa_handler != SIG_IGN) sigaction(SIGHUP, &sa, nullptr);
 }
 
 StopSignals::~StopSignals() {
   sigaction(SIGINT, &old_int_, nullptr);
   sigaction(SIGTERM, &old_term_, nullptr);
+  sigaction(SIGHUP, &old_hup_, nullptr);
 }
 
 bool StopSignals::requested() { return g_stop != 0; }

@@ -42,8 +42,9 @@ nlohmann::json prepareBatch(const Plan& plan, const std::filesystem::path& dir);
 /// then collect the manifest. Installs SIGINT/SIGTERM handlers for its duration.
 PoolResult runLocal(const std::filesystem::path& dir, const PoolOptions& opt);
 
-/// SIGINT/SIGTERM set a flag for the object's lifetime, which requested() reads; the old
-/// handlers come back after. runLocal holds one; runTask (slurm.h) too.
+/// SIGINT/SIGTERM/SIGHUP set a flag for the object's lifetime, which requested() reads; the
+/// old handlers come back after (an ignored SIGHUP, `nohup`, stays ignored). runLocal holds
+/// one; runTask (slurm.h) too.
 class StopSignals {
  public:
   StopSignals();
@@ -53,7 +54,7 @@ class StopSignals {
   static bool requested();
 
  private:
-  struct sigaction old_int_{}, old_term_{};
+  struct sigaction old_int_{}, old_term_{}, old_hup_{};
 };
 
 /// Run one run of DIR/batch.json (by index) to its end in this process's child and write its

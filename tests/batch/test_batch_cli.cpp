@@ -282,6 +282,66 @@ TEST_CASE("batch: SIGINT stops cleanly: finished runs complete, none started aft
   removeScratch(dir);
 }
 
+TEST_CASE("batch: SIGHUP (the terminal closed) stops it as SIGTERM does, leaving no orphan run; under nohup it runs on") {
+  // The batch died of the hang-up (exit 129, no manifest) and its runs, each in a process group
+  // of its own that the hang-up does not reach, went on as orphans writing outputs without
+  // records into runs/.
+  const fs::path dir = scratchDir("batch_sighup");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", json::parse(R"({"scene": "scene.json",
+      "runs": [{"duration": 0.1}, {"duration": 100, "dt": 0.0005, "grid.dx": 0.05}]})").dump(2));
+  const fs::path out = dir / "out";
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const std::string plan = (dir / "plan.json").string(), o = out.string();
+    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--quiet",
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  REQUIRE(waitFor([&] { return fs::exists(out / "batch.json"); }, 60));
+  const std::string long_id = readJson(out / "batch.json")["runs"][1]["id"];
+  const fs::path pidfile = out / "runs" / long_id / "worker.pid";
+  REQUIRE(waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 60));
+  const pid_t run = std::stoi(readText(pidfile));
+  REQUIRE(::kill(pid, SIGHUP) == 0);
+  int status = 0;
+  REQUIRE(::waitpid(pid, &status, 0) == pid);
+  CHECK_MESSAGE(WIFEXITED(status), "the batch died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0));
+  if (WIFEXITED(status)) CHECK(WEXITSTATUS(status) == 130);
+  const bool orphan = ::kill(run, 0) == 0;
+  CHECK_FALSE_MESSAGE(orphan, "run " << run << " still runs after its batch ended");
+  if (orphan) {
+    ::kill(-run, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  CHECK(hiddenInRuns(out) == "");
+  REQUIRE(fs::exists(out / "manifest.json"));
+  CHECK(readJson(out / "manifest.json")["runs"][1]["status"] == "pending");
+  // nohup: the hang-up stays ignored, and the batch runs to its end.
+  const fs::path out2 = dir / "out_nohup";
+  writeText(dir / "nohup.json",
+            json::parse(R"({"scene": "scene.json", "runs": [{"duration": 3, "dt": 0.0005, "grid.dx": 0.05}]})").dump(2));
+  const pid_t pid2 = ::fork();
+  REQUIRE(pid2 >= 0);
+  if (pid2 == 0) {
+    ::signal(SIGHUP, SIG_IGN);  // what nohup does before it execs
+    const std::string plan = (dir / "nohup.json").string(), o = out2.string();
+    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--quiet",
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  REQUIRE(waitFor([&] { return fs::exists(out2 / "batch.json"); }, 60));
+  const std::string id2 = readJson(out2 / "batch.json")["runs"][0]["id"];
+  (void)waitFor([&] { return fs::exists(out2 / "runs" / id2 / "worker.pid"); }, 60);
+  REQUIRE(::kill(pid2, SIGHUP) == 0);
+  REQUIRE(::waitpid(pid2, &status, 0) == pid2);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(readJson(out2 / "manifest.json")["runs"][0]["status"] == "ok");
+  removeScratch(dir);
+}
+
 TEST_CASE("batch task: SIGTERM to the task alone stops its running run too, leaving no orphan, staging or record") {
   // A Slurm time limit or scancel signals the task; where the cluster tracks a step's
   // processes by process group (proctrack/pgid), or a user kills the task's pid, the signal
