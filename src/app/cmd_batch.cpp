@@ -100,6 +100,7 @@ int runBatch(const BatchArgs& a) {
     if (const std::string why = batch::sbatchPathProblem((dir / "slurm").string()); !why.empty())
       throw CLI::ValidationError("--out", "with --slurm: the folder " + dir.string() + " " + why);
   }
+  const batch::FolderLock lock(dir);  // before batch.json: one batch or study in DIR at a time
   const json bj = batch::prepareBatch(plan, dir);
   if (a.slurm) {
     batch::SlurmOptions so;

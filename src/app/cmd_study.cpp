@@ -3,6 +3,7 @@
 // study.json, study.csv, study.md, pareto.png and convergence.png (docs/batch.md, study
 // section).
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -63,9 +64,12 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
         }
       }
       int failed = 0;
+      std::optional<batch::FolderLock> lock;
+      if (a->report_only && fs::is_directory(dir)) lock.emplace(dir);  // judged while no batch writes there
       if (!a->report_only) {
         for (const auto& r : plan.runs)
           if (!r.valid) std::fprintf(stderr, "study: invalid run: %s\n", r.error.c_str());
+        lock.emplace(dir);  // before batch.json: one batch or study in DIR at a time
         batch::prepareBatch(plan, dir);
         batch::PoolOptions po;
         po.jobs = a->jobs;

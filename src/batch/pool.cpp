@@ -1,7 +1,11 @@
 #include "batch/pool.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <cmath>
 #include <cstdio>
@@ -196,6 +200,22 @@ fs::path checkOutFolder(const std::string& out, const std::string& option) {
                     new_or_batch);
   }
   return dir;
+}
+
+FolderLock::FolderLock(const fs::path& dir, const std::string& option) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd_ < 0) return;  // no folder: prepareBatch says why
+  if (::flock(fd_, LOCK_EX | LOCK_NB) == 0 || errno != EWOULDBLOCK) return;
+  ::close(fd_);
+  fd_ = -1;
+  throw PlanError(option + " " + dir.string() + " is in use by another terracut batch or study (or by a run of one that "
+                  "was killed and still runs): wait for it to end, or give another folder");
+}
+
+FolderLock::~FolderLock() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 json prepareBatch(const Plan& plan, const fs::path& dir) {

@@ -34,6 +34,25 @@ struct PoolResult {
 /// a `terracut run` output folder (its .terracut-run marker) or any other non-empty folder.
 std::filesystem::path checkOutFolder(const std::string& out, const std::string& option = "--out");
 
+/// An exclusive lock on the batch folder `dir` for the object's lifetime (flock(2) on the folder
+/// itself: no file is made, and the kernel lets it go when the process ends, also by SIGKILL).
+/// `terracut batch PLAN --out DIR` and `terracut study` take it before they write batch.json:
+/// a second one on the same DIR removed the first's running run folders, reran its runs and
+/// rewrote batch.json under it. Creates `dir` when missing (prepareBatch names a failure).
+/// Throws PlanError (exit code 2) naming `option` and the path when another process holds it;
+/// a file system without locks (some network mounts) gives no lock and no error. The runs
+/// inherit the lock, so an orphan run of a killed batch keeps it until it ends.
+class FolderLock {
+ public:
+  explicit FolderLock(const std::filesystem::path& dir, const std::string& option = "--out");
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 /// Make DIR (checked with checkOutFolder; a folder that cannot be created is a PlanError naming
 /// --out) and write DIR/batch.json for the plan (the binary is this executable); returns it.
 nlohmann::json prepareBatch(const Plan& plan, const std::filesystem::path& dir);

@@ -342,6 +342,50 @@ TEST_CASE("batch: SIGHUP (the terminal closed) stops it as SIGTERM does, leaving
   removeScratch(dir);
 }
 
+TEST_CASE("batch and study: a second one on a DIR that a batch is running in is refused with exit 2, touching nothing") {
+  // Two batches on one DIR (a --resume started while the first still ran) both ran every
+  // run: the second removed the first's running run folders and rewrote batch.json under it.
+  const fs::path dir = scratchDir("batch_lock");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", json::parse(R"({"scene": "scene.json",
+      "runs": [{"duration": 100, "dt": 0.0005, "grid.dx": 0.05}]})").dump(2));
+  writeText(dir / "short.json", json::parse(R"({"scene": "scene.json", "runs": [{"duration": 0.1}],
+      "reference": {"run": {"duration": 0.1, "cutting.slice_width": 0.2}}})").dump(2));
+  const fs::path out = dir / "out";
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const std::string plan = (dir / "plan.json").string(), o = out.string();
+    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--quiet",
+            static_cast<char*>(nullptr));
+    std::_Exit(127);
+  }
+  REQUIRE(waitFor([&] { return fs::exists(out / "batch.json"); }, 60));
+  const std::string batch_json = readText(out / "batch.json");
+  const std::string id = readJson(out / "batch.json")["runs"][0]["id"];
+  const fs::path pidfile = out / "runs" / id / "worker.pid";
+  REQUIRE(waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 60));
+  const std::string worker = readText(pidfile);
+  const std::string o = " --out \"" + out.string() + "\" --quiet";
+  for (const std::string& cmd : {"batch \"" + (dir / "plan.json").string() + "\"" + o + " --resume",
+                                 "batch \"" + (dir / "short.json").string() + "\"" + o,
+                                 "study \"" + (dir / "short.json").string() + "\"" + o}) {
+    const CommandResult r = runTerracut(cmd, dir);
+    CHECK_MESSAGE(r.code == 2, cmd << ": " << r.err);
+    CHECK_MESSAGE(r.err.find("is in use by another terracut batch or study") != std::string::npos, r.err);
+  }
+  CHECK(readText(out / "batch.json") == batch_json);  // the running batch's plan, untouched
+  CHECK(fs::exists(pidfile));                         // and its running run's folder
+  if (fs::exists(pidfile)) CHECK(readText(pidfile) == worker);
+  REQUIRE(::kill(pid, SIGTERM) == 0);
+  int status = 0;
+  REQUIRE(::waitpid(pid, &status, 0) == pid);
+  // The lock ends with the batch: a study there now runs.
+  const CommandResult after = runTerracut("study \"" + (dir / "short.json").string() + "\"" + o + " --no-figures", dir);
+  CHECK_MESSAGE(after.code == 0, after.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch task: SIGTERM to the task alone stops its running run too, leaving no orphan, staging or record") {
   // A Slurm time limit or scancel signals the task; where the cluster tracks a step's
   // processes by process group (proctrack/pgid), or a user kills the task's pid, the signal
