@@ -216,12 +216,26 @@ std::string submit(const fs::path& script, bool wait) {
 }
 
 TaskResult runTask(const fs::path& dir, int task, bool resume, double timeout_s) {
+  // A folder the Slurm path did not prepare, or a task index outside its array, is bad usage
+  // (PlanError, exit 2): both exited 1, a runtime failure, the first as "cannot read .../layout.json".
   const json batch = readBatchJson(dir);
-  const json layout = readJsonFile(dir / "slurm" / "layout.json");
-  const int per = layout["runs_per_task"];
+  const fs::path layout_path = dir / "slurm" / "layout.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(layout_path, ec))
+    throw PlanError(dir.string() + " is a batch folder without slurm/layout.json: its batch was not prepared for Slurm; "
+                    "`terracut batch PLAN --out DIR --slurm` (with --dry-run: only the script) writes it");
+  json layout;
+  try {
+    layout = readJsonFile(layout_path);
+  } catch (const Error& e) {
+    throw PlanError(e.what());
+  }
+  const int per = layout.value("runs_per_task", 0);
   const int n = int(batch["runs"].size());
-  if (task < 0 || task * per >= n) throw Error("task " + std::to_string(task) + " is outside the array (" +
-                                               std::to_string(n) + " runs, " + std::to_string(per) + " per task)");
+  if (per < 1) throw PlanError(layout_path.string() + ": no runs_per_task >= 1; rerun `terracut batch PLAN --out DIR --slurm`");
+  if (task < 0 || double(task) * per >= n)
+    throw PlanError("--task " + std::to_string(task) + " is outside the array: " + std::to_string(n) + " runs, " +
+                    std::to_string(per) + " per task, so tasks 0 to " + std::to_string((n + per - 1) / per - 1));
   const char* job = std::getenv("SLURM_ARRAY_JOB_ID");
   const char* tid = std::getenv("SLURM_ARRAY_TASK_ID");
   const json slurm = {{"job_id", job ? job : ""}, {"task_id", tid ? tid : std::to_string(task)}};

@@ -78,6 +78,8 @@ struct TaskResult {
 };
 /// Body of one array task: run its runs one after the other (records carry the job ids).
 /// SIGINT/SIGTERM stop it: the running run gets SIGTERM and no record (docs/batch.md).
+/// Throws PlanError (exit code 2) for a folder without slurm/layout.json (not prepared with
+/// --slurm) and a task index outside the array.
 TaskResult runTask(const std::filesystem::path& dir, int task, bool resume, double timeout_s);
 
 }  // namespace terracut::batch

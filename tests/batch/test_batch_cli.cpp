@@ -518,6 +518,35 @@ TEST_CASE("batch: a 10,000-run Slurm dry run is one array of several runs per ta
   removeScratch(dir);
 }
 
+TEST_CASE("batch task: a folder not prepared for Slurm, or a task outside the array, is bad usage: exit 2") {
+  // Both exited 1 (a runtime failure), the first with "cannot read DIR/slurm/layout.json".
+  const fs::path dir = scratchDir("batch_task_usage");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "runs": [{"soil.phi_deg": 30}, {"soil.phi_deg": 31}, {"soil.phi_deg": 32}]})");
+  const std::string plan = "\"" + (dir / "plan.json").string() + "\"";
+  const CommandResult local = runTerracut("batch " + plan + " --out \"" + (dir / "local").string() + "\" --quiet", dir);
+  REQUIRE_MESSAGE(local.code == 0, local.err);
+  const CommandResult r = runTerracut("batch task \"" + (dir / "local").string() + "\" --task 0", dir);
+  CHECK_MESSAGE(r.code == 2, r.err);
+  CHECK_MESSAGE(r.err.find("not prepared for Slurm") != std::string::npos, r.err);
+  const CommandResult dry = runTerracut("batch " + plan + " --out \"" + (dir / "sl").string() +
+                                            "\" --slurm --dry-run --max-array-size 2 --quiet",
+                                        dir);
+  REQUIRE_MESSAGE(dry.code == 0, dry.err);  // 3 runs, 2 per task: tasks 0 and 1
+  for (const char* t : {"2", "-1", "1000000000"}) {
+    const CommandResult o = runTerracut("batch task \"" + (dir / "sl").string() + "\" --task " + t, dir);
+    CHECK_MESSAGE(o.code == 2, t << ": " << o.err);
+    CHECK_MESSAGE(o.err.find("--task " + std::string(t) + " is outside the array: 3 runs, 2 per task, so tasks 0 to 1") !=
+                      std::string::npos,
+                  o.err);
+  }
+  CHECK_FALSE(fs::exists(dir / "sl" / "runs" / readJson(dir / "sl" / "batch.json")["runs"][0]["id"].get<std::string>()));
+  const CommandResult last = runTerracut("batch task \"" + (dir / "sl").string() + "\" --task 1", dir);
+  CHECK_MESSAGE(last.code == 0, last.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch --slurm: a value with a line break or another control character is refused, naming the key or flag") {
   // A line break in slurm.time used to reach batch.sbatch verbatim: the rest of the value became
   // a command line of the script (run on the node), and sbatch ignored the #SBATCH lines after it.
