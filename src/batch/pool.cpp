@@ -70,6 +70,8 @@ std::vector<std::string> argsFor(const json& br, const fs::path& out) {
   return a;
 }
 
+void cleanUpAfter(const fs::path& dir, const std::string& id, pid_t pid);
+
 pid_t startRun(const fs::path& dir, const json& batch, const json& br) {
   const std::string id = br["id"];
   const fs::path rd = runDir(dir, id);
@@ -81,7 +83,15 @@ pid_t startRun(const fs::path& dir, const json& batch, const json& br) {
   // with it; a failed run leaves them, and run.log's last error line is the record's).
   writeTextAtomic(rd / kRunMarker, "written by terracut batch for terracut run\n");
   const pid_t pid = spawn(batch["binary"].get<std::string>(), argsFor(br, rd), rd / "run.log");
-  writeTextAtomic(rd / "worker.pid", std::to_string(pid) + "\n");
+  try {
+    writeTextAtomic(rd / "worker.pid", std::to_string(pid) + "\n");
+  } catch (...) {
+    // A full disk: the run must not go on unrecorded after the batch has failed.
+    signalGroup(pid, SIGKILL);
+    (void)reap(pid);
+    cleanUpAfter(dir, id, pid);
+    throw;
+  }
   return pid;
 }
 
@@ -265,6 +275,12 @@ RunRecord executeRun(const fs::path& dir, const json& batch, int index, double t
   }
 }
 
+namespace {
+/// The pool's loop: start runs up to `jobs`, reap them, record them (runLocal, below).
+void poolLoop(const fs::path& dir, const json& batch, const std::vector<int>& todo, int jobs, double timeout,
+              ProgressLine& progress, std::map<pid_t, Running>& running, size_t& next, PoolResult& res);
+}  // namespace
+
 PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
   const json batch = readBatchJson(dir);
   const double timeout = opt.timeout_s > 0 ? opt.timeout_s : batch.value("timeout_s", 0.0);
@@ -301,6 +317,32 @@ PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
   ProgressLine progress(int(todo.size()), opt.progress);
   std::map<pid_t, Running> running;
   size_t next = 0;
+  try {
+    poolLoop(dir, batch, todo, jobs, timeout, progress, running, next, res);
+  } catch (...) {
+    // A record, a run folder or a worker.pid the file system did not take (a full disk): the
+    // batch fails (exit 1), and its running runs must not go on as orphans writing into runs/
+    // without records. They are stopped as for SIGTERM, reaped and their staging removed.
+    for (const auto& [pid, r] : running) signalGroup(pid, SIGTERM);
+    for (const auto& [pid, r] : running) {
+      try {
+        (void)reap(pid);
+      } catch (const std::exception&) {  // not our child any more: nothing to wait for
+      }
+      cleanUpAfter(dir, r.id, pid);
+    }
+    throw;
+  }
+  res.not_run += int(todo.size() - next);
+  progress.end();
+  collect(dir);
+  return res;
+}
+
+namespace {
+
+void poolLoop(const fs::path& dir, const json& batch, const std::vector<int>& todo, int jobs, double timeout,
+              ProgressLine& progress, std::map<pid_t, Running>& running, size_t& next, PoolResult& res) {
   while ((!res.stopped && next < todo.size()) || !running.empty()) {
     if (g_stop && !res.stopped) {
       res.stopped = true;
@@ -317,19 +359,20 @@ PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
     if (pid > 0) {
       auto it = running.find(pid);
       if (it == running.end()) continue;  // not one of ours
-      const json& br = batch["runs"][size_t(it->second.index)];
+      const Running run = it->second;
+      running.erase(it);  // reaped: not among the runs to stop should its record fail
+      const json& br = batch["runs"][size_t(run.index)];
       if (res.stopped) {
         // Stopped by us: no record, so the run counts as not done (resume redoes it).
-        cleanUpAfter(dir, it->second.id, pid);
+        cleanUpAfter(dir, run.id, pid);
         ++res.not_run;
       } else {
-        const bool timed_out = timeout > 0 && nowSeconds() - it->second.start > timeout;
-        const RunRecord r = finishRun(dir, batch, br, pid, c, nowSeconds() - it->second.start, timed_out, nullptr);
+        const bool timed_out = timeout > 0 && nowSeconds() - run.start > timeout;
+        const RunRecord r = finishRun(dir, batch, br, pid, c, nowSeconds() - run.start, timed_out, nullptr);
         if (r.status == "ok") ++res.ok;
         else if (r.status == "timeout") ++res.timed_out;
         else ++res.failed;
       }
-      running.erase(it);
       progress.show(res.ok, res.failed, res.timed_out, int(running.size()), true);
       continue;
     }
@@ -339,10 +382,8 @@ PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
     progress.show(res.ok, res.failed, res.timed_out, int(running.size()));
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  res.not_run += int(todo.size() - next);
-  progress.end();
-  collect(dir);
-  return res;
 }
+
+}  // namespace
 
 }  // namespace terracut::batch

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <thread>
 
+#include "batch/pool.h"
 #include "sim/sim_helpers.h"
 #include "test_process.h"
 
@@ -515,6 +516,42 @@ TEST_CASE("batch: a 10,000-run Slurm dry run is one array of several runs per ta
   for (const auto& x : m["runs"]) pending += x["status"] == "pending";
   CHECK(pending == 10000);
   CHECK(!fs::exists(out / "runs" / m["runs"][0]["id"].get<std::string>()));  // nothing ran
+  removeScratch(dir);
+}
+
+TEST_CASE("batch: a run folder the file system refuses fails the batch without leaving its running runs as orphans") {
+  // On a full disk the pool threw at the next record, run folder or worker.pid it could not
+  // write, and the runs it had started went on as orphans, writing into runs/ without records
+  // (a run whose worker.pid failed too). Here a run id longer than a file name may be
+  // (ENAMETOOLONG) stands for the refused write, and `sh -c "exec sleep 60"` for a long run.
+  const fs::path dir = scratchDir("batch_pool_throw");
+  const std::string long_id = "r" + std::string(300, 'x');
+  json runs = json::array();
+  for (const std::string& id : {std::string("rsleep"), long_id})
+    runs.push_back({{"index", runs.size()}, {"id", id}, {"valid", true}, {"scene_hash", "h"},
+                    {"args", {"-c", "exec sleep 60"}}});
+  const json batch = {{"plan", json::object()}, {"plan_path", ""}, {"binary", "/bin/sh"}, {"binary_hash", "b"},
+                      {"timeout_s", 0}, {"runs", runs}};
+  writeText(dir / "batch.json", batch.dump());
+  fs::create_directories(dir / "runs");
+  terracut::batch::PoolOptions po;
+  po.jobs = 2;
+  po.progress = false;
+  CHECK_THROWS(terracut::batch::runLocal(dir, po));
+  const fs::path pidfile = dir / "runs" / "rsleep" / "worker.pid";
+  // The sleeping run was started first; it was stopped, reaped and its worker.pid removed.
+  CHECK_FALSE(fs::exists(pidfile));
+  if (fs::exists(pidfile)) {
+    const pid_t run = std::stoi(readText(pidfile));
+    int status = 0;
+    const bool orphan = ::waitpid(run, &status, WNOHANG) == 0;  // still running, not reaped
+    CHECK_FALSE_MESSAGE(orphan, "run " << run << " still runs after the batch failed");
+    if (orphan) {
+      ::kill(-run, SIGKILL);
+      ::waitpid(run, &status, 0);
+    }
+  }
+  CHECK_FALSE(fs::exists(dir / "runs" / "rsleep" / "batch_run.json"));
   removeScratch(dir);
 }
 
