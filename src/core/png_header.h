@@ -3,6 +3,8 @@
 // behind `terracut compare` and the render reference checks). docs/hostile_input.md, "Limits".
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 namespace terracut {
@@ -18,6 +20,35 @@ inline constexpr double kMaxPngPixelsPerByte = 1100.0;
 inline bool hasPngSignature(const std::string& bytes) {
   static const char kSignature[] = "\x89PNG\r\n\x1a\n";
   return bytes.size() >= 8 && bytes.compare(0, 8, kSignature, 8) == 0;
+}
+
+/// What is missing when a PNG's chunks (length, type, data, CRC; PNG specification 5.3) run
+/// past the end of `bytes` before its IEND chunk: "" when they do not, else e.g. "truncated:
+/// its IDAT chunk at byte 33 needs 16349 bytes, the file ends 7 bytes into it". For a message
+/// once the decoder has refused the file (stb_image then says "IDA", or "1/2/4/8/16-bit only"
+/// for a file cut inside its header). A length above 2^31 - 1 is left to the decoder.
+inline std::string pngTruncation(const std::string& bytes) {
+  if (!hasPngSignature(bytes)) return "";
+  std::size_t at = 8;
+  while (true) {
+    const std::size_t left = bytes.size() - at;
+    if (left == 0) return "truncated: the file ends at byte " + std::to_string(at) + ", before its IEND chunk";
+    if (left < 8)
+      return "truncated: the file ends " + std::to_string(left) + " bytes into the chunk header at byte " +
+             std::to_string(at);
+    std::uint32_t length = 0;
+    for (int i = 0; i < 4; ++i) length = (length << 8) | static_cast<unsigned char>(bytes[at + i]);
+    if (length > 0x7fffffffu) return "";
+    std::string type = bytes.substr(at + 4, 4);
+    for (char& c : type)
+      if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'))) c = '?';
+    const std::size_t need = 12 + std::size_t(length);
+    if (left < need)
+      return "truncated: its " + type + " chunk at byte " + std::to_string(at) + " needs " + std::to_string(need) +
+             " bytes, the file ends " + std::to_string(left) + " bytes into it";
+    if (type == "IEND") return "";
+    at += need;
+  }
 }
 
 }  // namespace terracut

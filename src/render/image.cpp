@@ -67,6 +67,10 @@ Image readPng(const std::string& path) {
   // Asking for 3 channels makes stb convert grey / grey+alpha / RGBA to RGB for us.
   unsigned char* data = stbi_load_from_memory(buf, len, &w, &h, &comp, 3);
   if (!data) {
+    // A file cut short (a copy or a download that stopped) is named as such: stb_image's reason
+    // was a fragment of the chunk it stopped in ("IDA") or a wrong one ("1/2/4/8/16-bit only").
+    if (const std::string cut = pngTruncation(bytes); !cut.empty())
+      throw Error("cannot read image '" + path + "': " + cut);
     const char* why = stbi_failure_reason();
     // stb gives no reason (an empty one) for some corrupt files, a truncated PNG among them.
     throw Error("cannot read image '" + path + "': " + (why && *why ? why : "not a readable image (truncated or corrupt?)"));

@@ -131,6 +131,36 @@ TEST_CASE("compare: a folder or a device given as an image is named as such (exi
   fs::remove_all(dir);
 }
 
+TEST_CASE("compare: a PNG cut short is named truncated, with the chunk where it ends (exit 2)") {
+  // stb_image's reason was a fragment of the chunk it stopped in ("IDA") or a wrong one
+  // ("1/2/4/8/16-bit only" for a file cut inside its IHDR).
+  const fs::path dir = scratchDir("truncated");
+  const std::string a = (dir / "a.png").string();
+  writePng(a, Image(20, 10, 100, 150, 200));
+  const std::string bytes = slurp(a);
+  REQUIRE(bytes.size() > 60);
+  REQUIRE(bytes.compare(bytes.size() - 12, 8, std::string("\0\0\0\0IEND", 8)) == 0);
+  struct Case {
+    size_t size;
+    std::string needle;
+  };
+  const Case cases[] = {
+      {20, "truncated: its IHDR chunk at byte 8 needs 25 bytes, the file ends 12 bytes into it"},
+      {37, "truncated: the file ends 4 bytes into the chunk header at byte 33"},
+      {50, "truncated: its IDAT chunk at byte 33 needs "},
+      {bytes.size() - 12, "truncated: the file ends at byte " + std::to_string(bytes.size() - 12) + ", before its IEND chunk"},
+  };
+  for (const Case& c : cases) {
+    const std::string cut = (dir / ("cut" + std::to_string(c.size) + ".png")).string();
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, c.size);
+    INFO("a PNG of " << bytes.size() << " bytes cut to " << c.size);
+    std::string out, err;
+    CHECK(runTerracut("compare '" + a + "' '" + cut + "'", &out, &err) == 2);
+    CHECK_MESSAGE(err.find("cannot read image '" + cut + "': " + c.needle) != std::string::npos, "stderr: " << err);
+  }
+  fs::remove_all(dir);
+}
+
 TEST_CASE("compare: a --diff path that is an input, a folder or in a missing folder is refused before anything is written (exit 2)") {
   // `compare A.png B.png --diff A.png` replaced A with the difference image.
   const fs::path dir = scratchDir("diff_path");
