@@ -243,10 +243,20 @@ TaskResult runTask(const fs::path& dir, int task, bool resume, double timeout_s)
   // SIGTERM (Slurm's at the time limit, scancel's, a kill) or SIGINT: the running run is
   // stopped with its process group, no further run starts (executeRun).
   StopSignals signals;
+  // One line per run on stderr, the task's Slurm log (task_<job>_<task>.log): the log was
+  // empty, also when a run had failed and the task exited 1.
+  const std::string who = "batch task " + std::to_string(task) + ": ";
   for (int i = task * per; i < std::min(n, (task + 1) * per); ++i) {
     const json& br = batch["runs"][size_t(i)];
-    if (!br["valid"].get<bool>()) continue;  // recorded as failed by collect from batch.json
-    if (resume && runComplete(dir, br["id"], br["scene_hash"], batch["binary_hash"])) continue;
+    const std::string id = br["id"];
+    if (!br["valid"].get<bool>()) {  // recorded as failed by collect from batch.json
+      std::fprintf(stderr, "%sinvalid, not run: %s\n", who.c_str(), br.value("error", "").c_str());  // "run <id> ..."
+      continue;
+    }
+    if (resume && runComplete(dir, id, br["scene_hash"], batch["binary_hash"])) {
+      std::fprintf(stderr, "%srun %s already complete (resume)\n", who.c_str(), id.c_str());
+      continue;
+    }
     if (StopSignals::requested()) {
       res.stopped = true;
       break;
@@ -254,6 +264,8 @@ TaskResult runTask(const fs::path& dir, int task, bool resume, double timeout_s)
     const RunRecord r = executeRun(dir, batch, i, timeout_s, slurm, &res.stopped);
     if (res.stopped) break;
     if (r.status != "ok") ++res.bad;
+    std::fprintf(stderr, "%srun %s %s in %.1f s%s%s\n", who.c_str(), id.c_str(), r.status.c_str(), r.wall_s,
+                 r.error.empty() ? "" : ": ", r.error.c_str());
   }
   return res;
 }

@@ -584,6 +584,33 @@ TEST_CASE("batch task: a folder not prepared for Slurm, or a task outside the ar
   removeScratch(dir);
 }
 
+TEST_CASE("batch task: its log (stderr, the task's Slurm log) says what became of each of its runs") {
+  // The task printed nothing: its Slurm log was empty, also when a run had failed and the
+  // task exited 1.
+  const fs::path dir = scratchDir("batch_task_log");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "runs": [{"soil.phi_deg": 30}, {"soil.no_such_key": 1}, {"duration": 100, "dt": 0.0005, "grid.dx": 0.05}]})");
+  const fs::path sl = dir / "sl";
+  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
+                                            "\" --slurm --dry-run --max-array-size 1 --quiet",
+                                        dir);
+  REQUIRE_MESSAGE(dry.code == 0, dry.err);  // one task of the three runs
+  const json batch = readJson(sl / "batch.json");
+  const std::string ok = batch["runs"][0]["id"], bad = batch["runs"][1]["id"], slow = batch["runs"][2]["id"];
+  const std::string task = "batch task \"" + sl.string() + "\" --task 0 --timeout 0.3";
+  const CommandResult r = runTerracut(task, dir);
+  CHECK(r.code == 1);
+  CHECK_MESSAGE(r.err.find("batch task 0: run " + ok + " ok in ") != std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find("batch task 0: invalid, not run: run " + bad + " ") != std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find("soil.no_such_key") != std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find("batch task 0: run " + slow + " timeout in ") != std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find(": timed out after ") != std::string::npos, r.err);
+  const CommandResult again = runTerracut(task + " --resume", dir);
+  CHECK_MESSAGE(again.err.find("batch task 0: run " + ok + " already complete (resume)") != std::string::npos, again.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch --slurm: a value with a line break or another control character is refused, naming the key or flag") {
   // A line break in slurm.time used to reach batch.sbatch verbatim: the rest of the value became
   // a command line of the script (run on the node), and sbatch ignored the #SBATCH lines after it.
