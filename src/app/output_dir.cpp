@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/syscall.h>
 #include <system_error>
 #include <unistd.h>
@@ -29,6 +30,21 @@ bool exchangePaths(const fs::path& a, const fs::path& b) {
   errno = ENOSYS;
   return false;
 #endif
+}
+
+// Whether folder `dir` is the root of a mount (a container's volume, a disk, a tmpfs, "/"),
+// which rename(2) cannot move or replace (EBUSY): statx's STATX_ATTR_MOUNT_ROOT (Linux 5.8),
+// else a device other than its parent's (a bind mount within one file system then passes).
+bool isMountPoint(const fs::path& dir) {
+#ifdef STATX_ATTR_MOUNT_ROOT
+  struct statx sx {};
+  if (::statx(AT_FDCWD, dir.c_str(), AT_NO_AUTOMOUNT, STATX_BASIC_STATS, &sx) == 0 &&
+      (sx.stx_attributes_mask & STATX_ATTR_MOUNT_ROOT) != 0)
+    return (sx.stx_attributes & STATX_ATTR_MOUNT_ROOT) != 0;
+#endif
+  struct stat a {}, b {};
+  return ::stat(dir.c_str(), &a) == 0 && ::stat(dir.parent_path().c_str(), &b) == 0 &&
+         (a.st_dev != b.st_dev || a.st_ino == b.st_ino);
 }
 
 bool processAlive(long pid) { return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM); }
@@ -98,6 +114,14 @@ OutputDir::OutputDir(const fs::path& dir, bool overwrite) {
   if (fs::exists(st)) {
     if (!fs::is_directory(fs::status(dir_, ec))) {
       throw Error("--out " + dir.string() + " exists and is not a folder; give a folder path");
+    }
+    // Checked here, not when the run ends: the run had computed everything, written it to the
+    // parent's file system (not the mount's), and then failed, "cannot move the old DIR aside:
+    // Device or resource busy".
+    if (isMountPoint(dir_)) {
+      throw Error("--out " + dir.string() + " is a mount point (the root of a file system: a volume, a disk): the "
+                  "run stages its outputs beside the folder and replaces it whole at its end, which a mount point "
+                  "does not allow; give a folder inside it, such as " + (dir_ / "run").string());
     }
     const bool empty = fs::is_empty(dir_, ec);
     if (ec) throw Error("--out " + dir.string() + ": cannot read the folder: " + ec.message());

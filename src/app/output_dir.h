@@ -2,7 +2,8 @@
 // written into a staging folder `.NAME.partial-PID` beside DIR, and the staged folder
 // replaces DIR in one rename when the run succeeded, so DIR holds either the old outputs or
 // the new ones, never a mix and never half-written files:
-//   - DIR is checked before the first step: it must not be a file; an existing non-empty
+//   - DIR is checked before the first step: it must not be a file or a mount point (which
+//     rename(2) cannot replace); an existing non-empty
 //     folder is replaced whole only if a previous `terracut run` wrote it (it holds the
 //     marker file `.terracut-run`) or `--overwrite` is given, otherwise the run is refused;
 //     the parent folder must be writable (the staging folder is created there at once).

@@ -3,8 +3,10 @@
 // staging folder is removed; writeFileAtomic leaves no temporary behind.
 #include <doctest/doctest.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -162,4 +164,26 @@ TEST_CASE("a symbolic link DIR stands for its target: the target is replaced and
   CHECK(fs::is_symlink(fs::symlink_status(dangling)));
   CHECK(!fs::exists(base / "missing"));
   fs::remove_all(base);
+}
+
+TEST_CASE("a mount point as DIR is refused before the run: rename(2) cannot replace it") {
+  // A container's volume (`docker run -v $PWD/out:/out ... run SCENE --out /out`), a disk or a
+  // tmpfs: the run computed everything, wrote it to the parent's file system, and failed at
+  // its end (exit 1): "cannot move the old /out aside: Device or resource busy".
+  for (const char* dir : {"/proc", "/"})
+    CHECK_THROWS_WITH_AS(OutputDir(dir, false), doctest::Contains("is a mount point"), terracut::Error);
+  // An empty tmpfs, where root may mount one (a container without the right skips this part).
+  const fs::path mnt = freshDir("terracut_test_output_dir_mount");
+  fs::create_directories(mnt);
+  if (::geteuid() == 0 && std::system(("mount -t tmpfs -o size=64k tmpfs '" + mnt.string() + "' 2>/dev/null").c_str()) == 0) {
+    const std::string such_as = "give a folder inside it, such as " + (mnt / "run").string();
+    CHECK_THROWS_WITH_AS(OutputDir(mnt, false), doctest::Contains(such_as.c_str()), terracut::Error);
+    {
+      OutputDir inside(mnt / "run", false);  // a folder inside it is an ordinary DIR
+      inside.commit();
+    }
+    CHECK(fs::is_regular_file(mnt / "run" / OutputDir::kMarker));
+    CHECK(std::system(("umount '" + mnt.string() + "'").c_str()) == 0);
+  }
+  fs::remove_all(mnt);
 }
