@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fcntl.h>
 #include <signal.h>
@@ -47,6 +48,23 @@ bool isMountPoint(const fs::path& dir) {
          (a.st_dev != b.st_dev || a.st_ino == b.st_ino);
 }
 
+/// The longest file name the file systems we meet take (NAME_MAX of ext4, XFS, tmpfs, NFS).
+constexpr std::size_t kNameMax = 255;
+
+/// ".NAME" of the staging folders beside DIR (".NAME.partial-PID", ".NAME.old-PID"). For a
+/// NAME within about 30 bytes of kNameMax (85 CJK characters are 255 bytes) these were too
+/// long, and a valid --out failed with "File name too long" (exit 1): the stem is then NAME's
+/// first bytes and 16 hex digits of its FNV-1a hash, still one stem per NAME.
+std::string stagingStem(const std::string& name) {
+  constexpr std::size_t kSuffix = 9 + 10;  // ".partial-" (the longer of the two) and a pid
+  if (1 + name.size() + kSuffix <= kNameMax) return "." + name;
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a 64 (the standard basis; no ids depend on it)
+  for (const unsigned char c : name) h = (h ^ c) * 1099511628211ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return "." + name.substr(0, kNameMax - 1 - kSuffix - 17) + "~" + hex;
+}
+
 bool processAlive(long pid) { return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM); }
 
 }  // namespace
@@ -78,7 +96,7 @@ int removeStaleStaging(const fs::path& dir) {
   if (!fs::is_directory(parent, ec)) return 0;
   for (const auto& entry : fs::directory_iterator(parent, ec)) {
     const std::string f = entry.path().filename().string();
-    for (const std::string& prefix : {"." + name + ".partial-", "." + name + ".old-"}) {
+    for (const std::string& prefix : {stagingStem(name) + ".partial-", stagingStem(name) + ".old-"}) {
       if (f.rfind(prefix, 0) != 0) continue;
       const std::string pid_text = f.substr(prefix.size());
       if (pid_text.empty() || pid_text.size() > 10 || pid_text.find_first_not_of("0123456789") != std::string::npos)
@@ -96,6 +114,10 @@ OutputDir::OutputDir(const fs::path& dir, bool overwrite) {
   if (dir.empty()) throw Error("--out: empty path; give the folder to write the outputs into");
   dir_ = fs::absolute(dir).lexically_normal();
   if (dir_.filename().empty()) dir_ = dir_.parent_path();  // "out/" -> "out"
+  if (dir_.filename().string().size() > kNameMax) {
+    throw Error("--out " + dir.string() + ": the folder's name is " + std::to_string(dir_.filename().string().size()) +
+                " bytes long, more than the " + std::to_string(kNameMax) + " a file system takes; give a shorter name");
+  }
   std::error_code ec;
   if (fs::is_symlink(fs::symlink_status(dir_, ec))) {
     // A link to a folder (a cluster's scratch disk linked into a project, say): the outputs
@@ -140,7 +162,7 @@ OutputDir::OutputDir(const fs::path& dir, bool overwrite) {
     throw Error("--out " + dir.string() + ": the folder " + parent.string() + " is not writable");
   }
   removeStaleStaging(dir_);
-  staging_ = parent / ("." + dir_.filename().string() + ".partial-" + std::to_string(::getpid()));
+  staging_ = parent / (stagingStem(dir_.filename().string()) + ".partial-" + std::to_string(::getpid()));
   fs::remove_all(staging_, ec);
   fs::create_directory(staging_, ec);
   // The folder passed the checks above: this is the file system failing (full, a quota).
@@ -187,7 +209,7 @@ void OutputDir::commit() {
   }
   // No RENAME_EXCHANGE (old kernel, some file systems): move the old folder aside, then the
   // staged one in; DIR is missing between the two renames but never holds a mix.
-  const fs::path old = dir_.parent_path() / ("." + dir_.filename().string() + ".old-" + std::to_string(::getpid()));
+  const fs::path old = dir_.parent_path() / (stagingStem(dir_.filename().string()) + ".old-" + std::to_string(::getpid()));
   fs::remove_all(old, ec);
   fs::rename(dir_, old, ec);
   if (ec) throw OutputError("cannot move the old " + dir_.string() + " aside: " + ec.message());

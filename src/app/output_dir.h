@@ -12,6 +12,8 @@
 //   - A symbolic link DIR to a folder stands for its target: the target is checked and
 //     replaced as above, the staging folder is made beside the target (on its file system),
 //     and the link is kept. A link to nothing is refused.
+//   - For a NAME near the 255 bytes of a file name the staging stem is NAME's first bytes and
+//     a hash of it (`.PREFIX~HASH.partial-PID`); a NAME over 255 bytes is refused.
 //   - A failed or interrupted (SIGINT/SIGTERM) run removes its staging folder and leaves
 //     DIR untouched; a killed one (SIGKILL, power loss) leaves only `.NAME.partial-PID`,
 //     which the next run into DIR removes when process PID is gone.

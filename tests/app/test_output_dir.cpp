@@ -187,3 +187,33 @@ TEST_CASE("a mount point as DIR is refused before the run: rename(2) cannot repl
   }
   fs::remove_all(mnt);
 }
+
+TEST_CASE("a folder name up to the file systems' 255 bytes is taken, and its killed runs' staging found; a longer one is refused") {
+  // ".NAME.partial-PID" beside DIR was too long for a NAME within ~30 bytes of 255 (85 CJK
+  // characters are 255 bytes): a valid --out failed with "File name too long" (exit 1).
+  const fs::path base = freshDir("terracut_test_output_dir_long_name");
+  fs::create_directories(base);
+  for (const size_t n : {200, 250, 255}) {
+    INFO("a folder name of " << n << " bytes");
+    const fs::path dir = base / std::string(n, 'd');
+    fs::path staging;
+    {
+      OutputDir out(dir, false);
+      staging = out.staging();
+      CHECK(staging.filename().string().size() <= 255);
+      out.writeJson("forces.json", nlohmann::json{{"a", 1}}, -1);
+      out.commit();
+    }
+    CHECK(slurp(dir / "forces.json") == "{\"a\":1}\n");
+    // A run killed by SIGKILL (pid 2147483646: no such process) leaves its staging folder; the
+    // next run into DIR finds it by its name.
+    const std::string name = staging.filename().string();
+    const fs::path stale = base / (name.substr(0, name.rfind('-') + 1) + "2147483646");
+    fs::create_directories(stale);
+    CHECK(terracut::app::removeStaleStaging(dir) == 1);
+    CHECK_FALSE(fs::exists(stale));
+  }
+  CHECK_THROWS_WITH_AS(OutputDir(base / std::string(256, 'd'), false), doctest::Contains("more than the 255"),
+                       terracut::Error);
+  fs::remove_all(base);
+}
