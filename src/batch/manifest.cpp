@@ -36,7 +36,7 @@ json readJsonFile(const fs::path& path) {
 json toJson(const RunRecord& r) {
   json j = {{"id", r.id},           {"status", r.status},         {"exit_code", r.exit_code},
             {"error", r.error},     {"wall_s", r.wall_s},         {"peak_rss_mb", r.peak_rss_mb},
-            {"scene_hash", r.scene_hash}, {"binary_hash", r.binary_hash}};
+            {"scene_hash", r.scene_hash}, {"binary_hash", r.binary_hash}, {"render", r.render}};
   if (!r.slurm.is_null()) j["slurm"] = r.slurm;
   return j;
 }
@@ -51,6 +51,7 @@ RunRecord recordFromJson(const json& j) {
   r.peak_rss_mb = j.value("peak_rss_mb", 0.0);
   r.scene_hash = j.value("scene_hash", "");
   r.binary_hash = j.value("binary_hash", "");
+  r.render = j.value("render", false);
   if (j.contains("slurm")) r.slurm = j["slurm"];
   return r;
 }
@@ -109,9 +110,12 @@ json readBatchJson(const fs::path& dir) {
 }
 
 bool runComplete(const fs::path& dir, const std::string& id, const std::string& scene_hash,
-                 const std::string& binary_hash) {
+                 const std::string& binary_hash, bool render) {
+  // `render` is passed as --no-render, outside the resolved scene and its hash: a plan turned
+  // to "render": true resumed its runs as complete, without frames.
   const auto r = readRecord(dir, id);
-  if (!r || r->status != "ok" || r->scene_hash != scene_hash || r->binary_hash != binary_hash) return false;
+  if (!r || r->status != "ok" || r->scene_hash != scene_hash || r->binary_hash != binary_hash || r->render != render)
+    return false;
   const fs::path d = runDir(dir, id);
   for (const char* f : {"forces.json", "summary.json", "scene.resolved.json", "timings.json"})
     if (!fs::exists(d / f)) return false;

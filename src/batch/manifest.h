@@ -24,6 +24,7 @@ struct RunRecord {
   double peak_rss_mb = 0;    ///< peak resident memory of the run [MiB]
   std::string scene_hash;    ///< resolved scene the outputs belong to
   std::string binary_hash;   ///< terracut binary that made them
+  bool render = false;       ///< run with frames (the plan's `render`; not part of the resolved scene)
   nlohmann::json slurm;      ///< {"job_id", "task_id"} under Slurm, else null
 };
 
@@ -41,9 +42,10 @@ nlohmann::json batchJson(const Plan& plan, const std::filesystem::path& binary, 
 void writeBatchJson(const std::filesystem::path& dir, const nlohmann::json& batch);
 nlohmann::json readBatchJson(const std::filesystem::path& dir);
 
-/// A run's outputs are complete for this scene and binary (what --resume skips).
+/// A run's outputs are complete for this scene, binary and `render` (the plan's; what --resume
+/// skips). A record without "render" (older batches) reads as false, the plan's default.
 bool runComplete(const std::filesystem::path& dir, const std::string& id, const std::string& scene_hash,
-                 const std::string& binary_hash);
+                 const std::string& binary_hash, bool render);
 
 /// Key metrics of a finished run folder: paper_scope_ms_per_step, total_ms_per_step,
 /// normal_peak [N], volume_budget_error (relative), steps.

@@ -116,6 +116,7 @@ RunRecord finishRun(const fs::path& dir, const json& batch, const json& br, pid_
   r.peak_rss_mb = c.peak_rss_mb;
   r.scene_hash = br["scene_hash"];
   r.binary_hash = batch["binary_hash"];
+  r.render = batch.value("render", false);
   r.slurm = slurm;
   const fs::path rd = runDir(dir, r.id);
   if (timed_out) {
@@ -292,7 +293,7 @@ PoolResult runLocal(const fs::path& dir, const PoolOptions& opt) {
       continue;
     }
     const std::string id = br["id"];
-    if (opt.resume && runComplete(dir, id, br["scene_hash"], batch["binary_hash"])) {
+    if (opt.resume && runComplete(dir, id, br["scene_hash"], batch["binary_hash"], batch.value("render", false))) {
       ++res.skipped;
       continue;
     }

@@ -253,7 +253,7 @@ TaskResult runTask(const fs::path& dir, int task, bool resume, double timeout_s)
       std::fprintf(stderr, "%sinvalid, not run: %s\n", who.c_str(), br.value("error", "").c_str());  // "run <id> ..."
       continue;
     }
-    if (resume && runComplete(dir, id, br["scene_hash"], batch["binary_hash"])) {
+    if (resume && runComplete(dir, id, br["scene_hash"], batch["binary_hash"], batch.value("render", false))) {
       std::fprintf(stderr, "%srun %s already complete (resume)\n", who.c_str(), id.c_str());
       continue;
     }

@@ -162,6 +162,31 @@ TEST_CASE("batch: 4-run plan, one bad override, --jobs 2, then --resume reruns n
   removeScratch(dir);
 }
 
+TEST_CASE("batch --resume: a plan turned to \"render\": true reruns its runs, which then have frames") {
+  // `render` reaches the run as --no-render, outside the resolved scene and its hash: the
+  // runs were taken as complete and stayed without frames.
+  const fs::path dir = scratchDir("batch_resume_render");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  json plan = json::parse(R"({"scene": "scene.json", "runs": [{}],
+      "set": {"duration": 0.04, "render.enabled": true, "render.width": 16, "render.height": 16}})");
+  writeText(dir / "plan.json", plan.dump(2));
+  const fs::path out = dir / "out";
+  const std::string cmd = "batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\" --resume";
+  const CommandResult first = runTerracut(cmd, dir);
+  REQUIRE_MESSAGE(first.code == 0, first.err);
+  const std::string id = readJson(out / "batch.json")["runs"][0]["id"];
+  CHECK_FALSE(fs::exists(out / "runs" / id / "frames"));  // "render" false, the default
+  plan["render"] = true;
+  writeText(dir / "plan.json", plan.dump(2));
+  const CommandResult second = runTerracut(cmd, dir);
+  CHECK_MESSAGE(second.code == 0, second.err);
+  CHECK_MESSAGE(second.err.find("already complete") == std::string::npos, second.err);
+  CHECK(fs::exists(out / "runs" / id / "frames" / "frame_00000.png"));
+  const CommandResult third = runTerracut(cmd, dir);  // now complete as the plan asks
+  CHECK_MESSAGE(third.err.find("1 runs already complete") != std::string::npos, third.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
   const fs::path dir = scratchDir("batch_kill");
   json scene = tinyCutScene();
