@@ -22,8 +22,11 @@ using nlohmann::json;
 namespace terracut::batch {
 
 namespace {
+// Stop signals received (capped at 2): the first stops the runs with SIGTERM, a second kills
+// them (SIGKILL), as a second signal kills `terracut run` itself: a run that takes long to
+// reach its next step (loading a large asset, a long step) kept the batch waiting for it.
 volatile sig_atomic_t g_stop = 0;
-void onStop(int) { g_stop = 1; }
+void onStop(int) { g_stop = g_stop >= 1 ? 2 : 1; }
 }  // namespace
 
 StopSignals::StopSignals() {
@@ -48,6 +51,7 @@ StopSignals::~StopSignals() {
 }
 
 bool StopSignals::requested() { return g_stop != 0; }
+bool StopSignals::repeated() { return g_stop >= 2; }
 
 namespace {
 
@@ -260,7 +264,14 @@ RunRecord executeRun(const fs::path& dir, const json& batch, int index, double t
       // of its own, which a signal to this process alone does not reach; it would run on as an
       // orphan. SIGTERM it, as the pool does, reap it and leave no record (resume redoes it).
       signalGroup(pid, SIGTERM);
-      (void)reap(pid);
+      bool killed = false;
+      while (tryReap(pid, c) != pid) {
+        if (StopSignals::repeated() && !killed) {
+          signalGroup(pid, SIGKILL);
+          killed = true;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
       cleanUpAfter(dir, br["id"].get<std::string>(), pid);
       *stopped = true;
       RunRecord r;
@@ -344,10 +355,15 @@ namespace {
 
 void poolLoop(const fs::path& dir, const json& batch, const std::vector<int>& todo, int jobs, double timeout,
               ProgressLine& progress, std::map<pid_t, Running>& running, size_t& next, PoolResult& res) {
+  bool killed = false;  // a second stop signal: the running runs got SIGKILL
   while ((!res.stopped && next < todo.size()) || !running.empty()) {
     if (g_stop && !res.stopped) {
       res.stopped = true;
       for (const auto& [pid, r] : running) signalGroup(pid, SIGTERM);
+    }
+    if (g_stop >= 2 && !killed) {
+      killed = true;
+      for (const auto& [pid, r] : running) signalGroup(pid, SIGKILL);  // reaped below, staging removed
     }
     while (!res.stopped && next < todo.size() && int(running.size()) < jobs) {
       const json& br = batch["runs"][size_t(todo[next])];

@@ -61,7 +61,8 @@ nlohmann::json prepareBatch(const Plan& plan, const std::filesystem::path& dir);
 /// then collect the manifest. Installs SIGINT/SIGTERM handlers for its duration.
 PoolResult runLocal(const std::filesystem::path& dir, const PoolOptions& opt);
 
-/// SIGINT/SIGTERM/SIGHUP set a flag for the object's lifetime, which requested() reads; the
+/// SIGINT/SIGTERM/SIGHUP set a flag for the object's lifetime, which requested() reads (and a
+/// second one repeated()); the
 /// old handlers come back after (an ignored SIGHUP, `nohup`, stays ignored). runLocal holds
 /// one; runTask (slurm.h) too.
 class StopSignals {
@@ -71,6 +72,7 @@ class StopSignals {
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
   static bool requested();
+  static bool repeated();  ///< a second signal arrived: kill the runs that are stopping (SIGKILL)
 
  private:
   struct sigaction old_int_{}, old_term_{}, old_hup_{};

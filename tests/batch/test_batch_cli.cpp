@@ -580,6 +580,41 @@ TEST_CASE("batch: a run folder the file system refuses fails the batch without l
   removeScratch(dir);
 }
 
+TEST_CASE("batch: a second SIGINT kills the runs the first one is still waiting for") {
+  // A run reaches its stop only at its next step (a large asset loading, a long step): the
+  // batch waited for it whatever the user pressed; a second Ctrl-C kills `terracut run`
+  // itself, and now the batch's runs. `sh -c "trap '' TERM; exec sleep 8"` stands for a run
+  // that does not stop at SIGTERM.
+  const fs::path dir = scratchDir("batch_second_sigint");
+  json runs = json::array();
+  runs.push_back({{"index", 0}, {"id", "rslow"}, {"valid", true}, {"scene_hash", "h"},
+                  {"args", {"-c", "trap '' TERM; exec sleep 8"}}});
+  writeText(dir / "batch.json", json({{"plan", json::object()}, {"plan_path", ""}, {"binary", "/bin/sh"},
+                                      {"binary_hash", "b"}, {"timeout_s", 0}, {"runs", runs}})
+                                    .dump());
+  fs::create_directories(dir / "runs");
+  const fs::path pidfile = dir / "runs" / "rslow" / "worker.pid";
+  std::thread ctrl_c([&] {
+    if (!waitFor([&] { return fs::exists(pidfile); }, 20)) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    ::kill(::getpid(), SIGINT);  // the pool's handler is installed: it only sets its flag
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    ::kill(::getpid(), SIGINT);
+  });
+  terracut::batch::PoolOptions po;
+  po.progress = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  const terracut::batch::PoolResult r = terracut::batch::runLocal(dir, po);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ctrl_c.join();
+  CHECK(r.stopped);
+  CHECK(r.not_run == 1);
+  CHECK_MESSAGE(took < 5.0, "the batch waited " << took << " s for a run that ignores SIGTERM");
+  CHECK_FALSE(fs::exists(pidfile));
+  CHECK_FALSE(fs::exists(dir / "runs" / "rslow" / "batch_run.json"));
+  removeScratch(dir);
+}
+
 TEST_CASE("batch task: a folder not prepared for Slurm, or a task outside the array, is bad usage: exit 2") {
   // Both exited 1 (a runtime failure), the first with "cannot read DIR/slurm/layout.json".
   const fs::path dir = scratchDir("batch_task_usage");
