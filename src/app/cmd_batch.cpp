@@ -54,7 +54,7 @@ void tally(const json& manifest, int& ok, int& failed, int& timeout, int& pendin
   }
 }
 
-int report(const json& manifest, const fs::path& dir, bool quiet) {
+int report(const json& manifest, const fs::path& dir, bool quiet, bool written = true) {
   int ok, failed, timeout, pending;
   tally(manifest, ok, failed, timeout, pending);
   if (!quiet) {
@@ -62,8 +62,8 @@ int report(const json& manifest, const fs::path& dir, bool quiet) {
       if (r["status"] == "failed" || r["status"] == "timeout")
         std::fprintf(stderr, "batch: run %s %s: %s\n", r["id"].get<std::string>().c_str(),
                      r["status"].get<std::string>().c_str(), r["error"].get<std::string>().c_str());
-    std::fprintf(stderr, "batch: %d ok, %d failed, %d timed out, %d not run; manifest %s\n", ok, failed, timeout,
-                 pending, (dir / "manifest.json").string().c_str());
+    std::fprintf(stderr, "batch: %d ok, %d failed, %d timed out, %d not run; manifest %s%s\n", ok, failed, timeout,
+                 pending, (dir / "manifest.json").string().c_str(), written ? "" : " not written");
   }
   return failed + timeout + pending > 0 ? 1 : 0;
 }
@@ -193,7 +193,16 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
     try {
       if (col->parsed()) {
         const fs::path dir = batchFolderArgument(args->collect_dir, "batch collect");
-        exit_code = report(batch::collect(dir), dir, false);
+        // The state first: a folder where the manifest cannot be written (a read-only archive
+        // of a batch) printed only the write's error, nothing of its runs.
+        const json manifest = batch::buildManifest(dir);
+        try {
+          batch::writeManifest(dir, manifest);
+        } catch (const std::exception&) {
+          (void)report(manifest, dir, false, false);
+          throw;  // exit 1, naming the file and the OS's reason
+        }
+        exit_code = report(manifest, dir, false);
       } else if (task->parsed()) {
         const batch::TaskResult r =
             batch::runTask(batchFolderArgument(args->task_dir, "batch task"), args->task, args->resume, args->timeout_s);

@@ -159,6 +159,12 @@ std::string num(const json& v) {
 }  // namespace
 
 json collect(const fs::path& dir) {
+  json manifest = buildManifest(dir);
+  writeManifest(dir, manifest);
+  return manifest;
+}
+
+json buildManifest(const fs::path& dir) {
   const json batch = readBatchJson(dir);
   json runs = json::array();
   for (const auto& br : batch["runs"]) {
@@ -186,8 +192,12 @@ json collect(const fs::path& dir) {
     }
     runs.push_back(std::move(e));
   }
-  json manifest = {{"plan", batch["plan"]}, {"plan_path", batch["plan_path"]}, {"binary_hash", batch["binary_hash"]},
-                   {"runs", runs}};
+  return {{"plan", batch["plan"]}, {"plan_path", batch["plan_path"]}, {"binary_hash", batch["binary_hash"]},
+          {"runs", runs}};
+}
+
+void writeManifest(const fs::path& dir, const json& manifest) {
+  const json& runs = manifest["runs"];
   writeTextAtomic(dir / "manifest.json", manifest.dump(1) + "\n");
 
   std::ostringstream csv;
@@ -205,7 +215,6 @@ json collect(const fs::path& dir) {
         << (e.contains("slurm") ? e["slurm"].value("task_id", "") : "") << '\n';
   }
   writeTextAtomic(dir / "manifest.csv", csv.str());
-  return manifest;
 }
 
 }  // namespace terracut::batch

@@ -54,6 +54,10 @@ nlohmann::json runMetrics(const std::filesystem::path& run_dir);
 /// Build the manifest of DIR from batch.json and the run records ("pending" for runs with
 /// no record yet), write manifest.json and manifest.csv, and return it.
 nlohmann::json collect(const std::filesystem::path& dir);
+/// The two halves of collect: the manifest, and its two files (OutputError when the file
+/// system does not take them: a read-only archive of a batch, a full disk).
+nlohmann::json buildManifest(const std::filesystem::path& dir);
+void writeManifest(const std::filesystem::path& dir, const nlohmann::json& manifest);
 
 /// Text file written atomically (temporary name, then rename).
 void writeTextAtomic(const std::filesystem::path& path, const std::string& text);

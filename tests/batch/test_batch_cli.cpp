@@ -615,6 +615,26 @@ TEST_CASE("batch: a second SIGINT kills the runs the first one is still waiting 
   removeScratch(dir);
 }
 
+TEST_CASE("batch collect: where the manifest cannot be written it still reports the runs, then exits 1") {
+  // A read-only archive of a batch (here manifest.json is a folder, which no write replaces):
+  // collect printed only the write's error, nothing of its runs.
+  const fs::path dir = scratchDir("batch_collect_unwritable");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "runs": [{"soil.phi_deg": 30}]})");
+  const fs::path out = dir / "out";
+  const CommandResult b = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\" --quiet", dir);
+  REQUIRE_MESSAGE(b.code == 0, b.err);
+  fs::remove(out / "manifest.json");
+  fs::create_directory(out / "manifest.json");
+  const CommandResult r = runTerracut("batch collect \"" + out.string() + "\"", dir);
+  CHECK(r.code == 1);
+  CHECK_MESSAGE(r.err.find("batch: 1 ok, 0 failed, 0 timed out, 0 not run; manifest " + (out / "manifest.json").string() +
+                           " not written") != std::string::npos,
+                r.err);
+  CHECK_MESSAGE(r.err.find("manifest.json: Is a directory") != std::string::npos, r.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch task: a folder not prepared for Slurm, or a task outside the array, is bad usage: exit 2") {
   // Both exited 1 (a runtime failure), the first with "cannot read DIR/slurm/layout.json".
   const fs::path dir = scratchDir("batch_task_usage");
