@@ -14,7 +14,9 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "batch/pool.h"
 #include "sim/sim_helpers.h"
@@ -123,6 +125,53 @@ bool waitFor(F pred, double limit_s) {
   return true;
 }
 
+}  // namespace
+
+namespace {
+// Starts `terracut batch PLAN --out OUT [extra...] --quiet` in a child process and returns its
+// pid (-1 when fork fails); with `ignore_hup` the child ignores SIGHUP before the exec, as
+// nohup does.
+pid_t spawnBatch(const fs::path& plan, const fs::path& out, const std::vector<std::string>& extra = {},
+                 bool ignore_hup = false) {
+  const pid_t pid = ::fork();
+  if (pid != 0) return pid;
+  if (ignore_hup) ::signal(SIGHUP, SIG_IGN);
+  std::vector<std::string> args = {TERRACUT_BINARY, "batch", plan.string(), "--out", out.string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  args.push_back("--quiet");
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  ::execv(TERRACUT_BINARY, argv.data());
+  std::_Exit(127);
+}
+
+// `terracut batch DIR/plan.json --out OUT --slurm --dry-run --max-array-size 1`: a Slurm
+// folder whose one task holds every run of the plan; returns its batch.json.
+json slurmDryRun(const fs::path& dir, const fs::path& out) {
+  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() +
+                                            "\" --slurm --dry-run --max-array-size 1 --quiet",
+                                        dir);
+  REQUIRE_MESSAGE(dry.code == 0, dry.err);
+  return readJson(out / "batch.json");
+}
+
+// Sends `signal` to `proc` (a batch or a batch task) and waits for it: it must exit 130, not die
+// of the signal, and leave no orphan, i.e. its run `run` no longer exists (a leftover one is
+// killed, so that it cannot write into the next test's folders). `what` names `proc`.
+void stopAndCheck(pid_t proc, int signal, pid_t run, const char* what) {
+  REQUIRE(::kill(proc, signal) == 0);
+  int status = 0;
+  REQUIRE(::waitpid(proc, &status, 0) == proc);
+  CHECK_MESSAGE(WIFEXITED(status), "the " << what << " died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0));
+  if (WIFEXITED(status)) CHECK(WEXITSTATUS(status) == 130);
+  const bool orphan = ::kill(run, 0) == 0;
+  CHECK_FALSE_MESSAGE(orphan, "run " << run << " still runs after its " << what << " ended");
+  if (orphan) {
+    ::kill(-run, SIGKILL);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+}
 }  // namespace
 
 TEST_CASE("batch: 4-run plan, one bad override, --jobs 2, then --resume reruns nothing and a full rerun gives the same manifest but for timings") {
@@ -276,14 +325,8 @@ TEST_CASE("batch: SIGINT stops cleanly: finished runs complete, none started aft
       "runs": [{"duration": 0.1}, {"duration": 2.0, "dt": 0.002, "grid.dx": 0.05},
                {"duration": 2.0, "dt": 0.002, "grid.dx": 0.05, "soil.c": 1}, {"duration": 0.2}]})").dump(2));
   const fs::path out = dir / "out";
-  const pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    const std::string plan = (dir / "plan.json").string(), o = out.string();
-    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--jobs", "1", "--quiet",
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
+  const pid_t pid = spawnBatch(dir / "plan.json", out, {"--jobs", "1"});
+  REQUIRE(pid > 0);
   // Wait until the short run is done and the first long one is running, then Ctrl-C.
   std::string short_id, long_id;
   REQUIRE(waitFor([&] { return fs::exists(out / "batch.json"); }, 60));
@@ -317,30 +360,14 @@ TEST_CASE("batch: SIGHUP (the terminal closed) stops it as SIGTERM does, leaving
   writeText(dir / "plan.json", json::parse(R"({"scene": "scene.json",
       "runs": [{"duration": 0.1}, {"duration": 100, "dt": 0.0005, "grid.dx": 0.05}]})").dump(2));
   const fs::path out = dir / "out";
-  const pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    const std::string plan = (dir / "plan.json").string(), o = out.string();
-    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--quiet",
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
+  const pid_t pid = spawnBatch(dir / "plan.json", out);
+  REQUIRE(pid > 0);
   REQUIRE(waitFor([&] { return fs::exists(out / "batch.json"); }, 60));
   const std::string long_id = readJson(out / "batch.json")["runs"][1]["id"];
   const fs::path pidfile = out / "runs" / long_id / "worker.pid";
   REQUIRE(waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 60));
   const pid_t run = std::stoi(readText(pidfile));
-  REQUIRE(::kill(pid, SIGHUP) == 0);
-  int status = 0;
-  REQUIRE(::waitpid(pid, &status, 0) == pid);
-  CHECK_MESSAGE(WIFEXITED(status), "the batch died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0));
-  if (WIFEXITED(status)) CHECK(WEXITSTATUS(status) == 130);
-  const bool orphan = ::kill(run, 0) == 0;
-  CHECK_FALSE_MESSAGE(orphan, "run " << run << " still runs after its batch ended");
-  if (orphan) {
-    ::kill(-run, SIGKILL);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  }
+  stopAndCheck(pid, SIGHUP, run, "batch");
   CHECK(hiddenInRuns(out) == "");
   REQUIRE(fs::exists(out / "manifest.json"));
   CHECK(readJson(out / "manifest.json")["runs"][1]["status"] == "pending");
@@ -348,19 +375,14 @@ TEST_CASE("batch: SIGHUP (the terminal closed) stops it as SIGTERM does, leaving
   const fs::path out2 = dir / "out_nohup";
   writeText(dir / "nohup.json",
             json::parse(R"({"scene": "scene.json", "runs": [{"duration": 3, "dt": 0.0005, "grid.dx": 0.05}]})").dump(2));
-  const pid_t pid2 = ::fork();
-  REQUIRE(pid2 >= 0);
-  if (pid2 == 0) {
-    ::signal(SIGHUP, SIG_IGN);  // what nohup does before it execs
-    const std::string plan = (dir / "nohup.json").string(), o = out2.string();
-    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--quiet",
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
+  // nohup: SIGHUP ignored before the exec, as nohup does.
+  const pid_t pid2 = spawnBatch(dir / "nohup.json", out2, {}, true);
+  REQUIRE(pid2 > 0);
   REQUIRE(waitFor([&] { return fs::exists(out2 / "batch.json"); }, 60));
   const std::string id2 = readJson(out2 / "batch.json")["runs"][0]["id"];
   (void)waitFor([&] { return fs::exists(out2 / "runs" / id2 / "worker.pid"); }, 60);
   REQUIRE(::kill(pid2, SIGHUP) == 0);
+  int status = 0;
   REQUIRE(::waitpid(pid2, &status, 0) == pid2);
   REQUIRE(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 0);
@@ -378,14 +400,8 @@ TEST_CASE("batch and study: a second one on a DIR that a batch is running in is 
   writeText(dir / "short.json", json::parse(R"({"scene": "scene.json", "runs": [{"duration": 0.1}],
       "reference": {"run": {"duration": 0.1, "cutting.slice_width": 0.2}}})").dump(2));
   const fs::path out = dir / "out";
-  const pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    const std::string plan = (dir / "plan.json").string(), o = out.string();
-    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "batch", plan.c_str(), "--out", o.c_str(), "--quiet",
-            static_cast<char*>(nullptr));
-    std::_Exit(127);
-  }
+  const pid_t pid = spawnBatch(dir / "plan.json", out);
+  REQUIRE(pid > 0);
   REQUIRE(waitFor([&] { return fs::exists(out / "batch.json"); }, 60));
   const std::string batch_json = readText(out / "batch.json");
   const std::string id = readJson(out / "batch.json")["runs"][0]["id"];
@@ -422,11 +438,7 @@ TEST_CASE("batch task: SIGTERM to the task alone stops its running run too, leav
   writeText(dir / "plan.json", json::parse(R"({"scene": "scene.json",
       "runs": [{"duration": 0.1}, {"duration": 100, "dt": 0.0005, "grid.dx": 0.05}, {"duration": 0.2}]})").dump(2));
   const fs::path sl = dir / "slurm_out";
-  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
-                                            "\" --slurm --dry-run --max-array-size 1 --quiet",
-                                        dir);
-  REQUIRE_MESSAGE(dry.code == 0, dry.err);  // one task of the three runs
-  const json batch = readJson(sl / "batch.json");
+  const json batch = slurmDryRun(dir, sl);  // one task of the three runs
   const std::string first = batch["runs"][0]["id"], long_id = batch["runs"][1]["id"], last = batch["runs"][2]["id"];
   const pid_t task = ::fork();
   REQUIRE(task >= 0);
@@ -439,18 +451,8 @@ TEST_CASE("batch task: SIGTERM to the task alone stops its running run too, leav
   REQUIRE(waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 60));
   const pid_t run = std::stoi(readText(pidfile));
   REQUIRE(waitFor([&] { return fs::exists(sl / "runs" / ("." + long_id + ".partial-" + std::to_string(run))); }, 60));
-  REQUIRE(::kill(task, SIGTERM) == 0);
-  int status = 0;
-  REQUIRE(::waitpid(task, &status, 0) == task);
-  CHECK_MESSAGE(WIFEXITED(status), "the task died of signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0));
-  if (WIFEXITED(status)) CHECK(WEXITSTATUS(status) == 130);
-  // The run ended with the task (its child, reaped: no such process).
-  const bool orphan = ::kill(run, 0) == 0;
-  CHECK_FALSE_MESSAGE(orphan, "run " << run << " still runs after its task ended");
-  if (orphan) {
-    ::kill(-run, SIGKILL);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  }
+  // The run ends with the task (its child, reaped: no such process).
+  stopAndCheck(task, SIGTERM, run, "task");
   CHECK(hiddenInRuns(sl) == "");
   CHECK(fs::exists(sl / "runs" / first / "batch_run.json"));  // finished before: complete
   CHECK_FALSE(fs::exists(sl / "runs" / long_id / "batch_run.json"));  // stopped: no record
@@ -672,11 +674,7 @@ TEST_CASE("batch task: its log (stderr, the task's Slurm log) says what became o
   writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
       "runs": [{"soil.phi_deg": 30}, {"soil.no_such_key": 1}, {"duration": 100, "dt": 0.0005, "grid.dx": 0.05}]})");
   const fs::path sl = dir / "sl";
-  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
-                                            "\" --slurm --dry-run --max-array-size 1 --quiet",
-                                        dir);
-  REQUIRE_MESSAGE(dry.code == 0, dry.err);  // one task of the three runs
-  const json batch = readJson(sl / "batch.json");
+  const json batch = slurmDryRun(dir, sl);  // one task of the three runs
   const std::string ok = batch["runs"][0]["id"], bad = batch["runs"][1]["id"], slow = batch["runs"][2]["id"];
   const std::string task = "batch task \"" + sl.string() + "\" --task 0 --timeout 0.3";
   const CommandResult r = runTerracut(task, dir);
