@@ -8,7 +8,8 @@
 //   2  bad input: unreadable or missing file, unknown flag, bad number, a --diff path refused
 //      (message on stderr)
 //   1  also when the --diff image cannot be written (a full disk: the OS's reason on stderr)
-// Defaults: T = 8 (of 255, per pixel, largest channel difference), F = 0.01.
+// Defaults: T = 8 (of 255, per pixel, largest channel difference over R, G, B and alpha; an
+// image without alpha is opaque, 255), F = 0.01.
 // --diff writes |A - B| x 4 per channel (clamped) as a PNG, atomically. It is checked before
 // the images are read (exit 2): it must not be A or B (the same file, also through a symbolic
 // link or ".."), nor a folder, and its folder must exist and be writable.
@@ -95,7 +96,8 @@ void addCompareCommand(CLI::App& root, int& exit_code) {
   auto args = std::make_shared<CompareArgs>();
   CLI::App* cmd = root.add_subcommand(
       "compare",
-      "Compare two PNG images: a pixel differs when max over R,G,B of |a-b| > T; the images match when the "
+      "Compare two PNG images: a pixel differs when max over R,G,B,A of |a-b| > T (A = 255 without alpha); the "
+      "images match when the "
       "fraction of differing pixels <= F. Prints one JSON line.");
   cmd->add_option("images", args->files, "the two images A.png B.png")->required()->expected(2);
   addNumber(*cmd, "--tol", args->tol, "per-pixel tolerance T (largest channel difference, of 255)",

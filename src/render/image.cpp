@@ -64,8 +64,11 @@ Image readPng(const std::string& path) {
                 (double(w) * h > kMaxImagePixels ? std::string("the 4 x 4096 x 4096 this reader takes")
                                                  : "its " + std::to_string(bytes.size()) + " bytes can hold"));
   }
-  // Asking for 3 channels makes stb convert grey / grey+alpha / RGBA to RGB for us.
-  unsigned char* data = stbi_load_from_memory(buf, len, &w, &h, &comp, 3);
+  // stb converts grey / grey+alpha / RGB / RGBA to the channels asked for: 4 when the file has
+  // alpha (stbi_info's comp 2 or 4), else 3.
+  const bool has_alpha = comp == 2 || comp == 4;
+  const int channels = has_alpha ? 4 : 3;
+  unsigned char* data = stbi_load_from_memory(buf, len, &w, &h, &comp, channels);
   if (!data) {
     // A file cut short (a copy or a download that stopped) is named as such: stb_image's reason
     // was a fragment of the chunk it stopped in ("IDA") or a wrong one ("1/2/4/8/16-bit only").
@@ -78,13 +81,27 @@ Image readPng(const std::string& path) {
   Image img;
   img.width = w;
   img.height = h;
-  img.rgb.assign(data, data + static_cast<size_t>(w) * h * 3);
+  const size_t n = static_cast<size_t>(w) * h;
+  if (!has_alpha) {
+    img.rgb.assign(data, data + n * 3);
+  } else {
+    img.rgb.resize(n * 3);
+    img.alpha.resize(n);
+    bool opaque = true;
+    for (size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 3; ++c) img.rgb[3 * i + size_t(c)] = data[4 * i + size_t(c)];
+      img.alpha[i] = data[4 * i + 3];
+      opaque = opaque && img.alpha[i] == 255;
+    }
+    if (opaque) img.alpha.clear();  // the same image as one without alpha
+  }
   stbi_image_free(data);
   return img;
 }
 
 void writePng(const std::string& path, const Image& image) {
-  if (image.empty() || image.rgb.size() != static_cast<size_t>(image.width) * image.height * 3)
+  const size_t n = image.empty() ? 0 : static_cast<size_t>(image.width) * image.height;
+  if (image.empty() || image.rgb.size() != n * 3 || (!image.alpha.empty() && image.alpha.size() != n))
     throw Error("writePng '" + path + "': image is empty or its buffer does not match " +
                 std::to_string(image.width) + "x" + std::to_string(image.height));
   // Encoded in memory, then written by writeFileAtomic (a temporary next to the target,
@@ -92,11 +109,21 @@ void writePng(const std::string& path, const Image& image) {
   // concurrent writers apart). stbi_write_png's own file output ignores fwrite's and
   // fclose's results: on a full disk it left a truncated PNG and reported success.
   std::string bytes;
+  std::vector<uint8_t> rgba;  // interleaved for stb when the image has alpha
+  if (!image.alpha.empty()) {
+    rgba.resize(n * 4);
+    for (size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 3; ++c) rgba[4 * i + size_t(c)] = image.rgb[3 * i + size_t(c)];
+      rgba[4 * i + 3] = image.alpha[i];
+    }
+  }
+  const int channels = image.alpha.empty() ? 3 : 4;
   const int ok = stbi_write_png_to_func(
       [](void* context, void* data, int size) {
         static_cast<std::string*>(context)->append(static_cast<const char*>(data), size_t(size));
       },
-      &bytes, image.width, image.height, 3, image.rgb.data(), image.width * 3);
+      &bytes, image.width, image.height, channels, channels == 3 ? image.rgb.data() : rgba.data(),
+      image.width * channels);
   if (!ok) throw OutputError("cannot encode image '" + path + "' as PNG (out of memory)");
   writeFileAtomic(path, bytes);
 }

@@ -38,7 +38,9 @@ CompareResult compareImages(const Image& a, const Image& b, const CompareOptions
   for (size_t i = 0; i < n; ++i) {
     const uint8_t* pa = &a.rgb[3 * i];
     const uint8_t* pb = &b.rgb[3 * i];
-    int d = 0;
+    // Alpha is a fourth channel (255 in an image without one): an opaque pixel and the same
+    // colour fully transparent differ by 255.
+    int d = std::abs(int(a.opacity(i)) - int(b.opacity(i)));
     for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(int(pa[c]) - int(pb[c])));
     sum += d;
     r.max_diff = std::max(r.max_diff, d);
@@ -74,8 +76,12 @@ Image diffImage(const Image& a, const Image& b, int gain) {
                 std::to_string(a.height) + " vs " + std::to_string(b.width) + "x" +
                 std::to_string(b.height) + ")");
   Image d(a.width, a.height);
-  for (size_t i = 0; i < a.rgb.size(); ++i)
-    d.rgb[i] = static_cast<uint8_t>(std::min(255, gain * std::abs(int(a.rgb[i]) - int(b.rgb[i]))));
+  const bool alpha = !a.alpha.empty() || !b.alpha.empty();
+  for (size_t i = 0; i < a.rgb.size(); ++i) {
+    // An opacity difference shows in all three channels (the diff image itself is opaque).
+    const int da = alpha ? std::abs(int(a.opacity(i / 3)) - int(b.opacity(i / 3))) : 0;
+    d.rgb[i] = static_cast<uint8_t>(std::min(255, gain * std::max(da, std::abs(int(a.rgb[i]) - int(b.rgb[i])))));
+  }
   return d;
 }
 

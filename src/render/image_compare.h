@@ -1,7 +1,8 @@
 // Per-pixel comparison of two images with a threshold and a tolerated fraction of
 // differing pixels, the scheme of Blender's render tests (`idiff -fail 0.016 -failpercent 1`).
 //
-// The per-pixel difference is the largest channel difference max_c |a_c - b_c| in 0..255.
+// The per-pixel difference is the largest channel difference max_c |a_c - b_c| in 0..255, over
+// R, G, B and alpha (255 for an image without an alpha channel).
 // A pixel differs when that difference is > tol; the images match when they have the same
 // size and the fraction of differing pixels is <= max_fraction. Defaults: tol = 8 (about
 // 3 % of full scale, which absorbs the last-bit noise of MSAA resolves and shading changes
@@ -41,8 +42,8 @@ struct CompareResult {
 /// outside [0, 1]).
 CompareResult compareImages(const Image& a, const Image& b, const CompareOptions& options = {});
 
-/// Amplified difference image: per channel min(255, gain * |a_c - b_c|). Throws Error when
-/// the sizes differ.
+/// Amplified difference image (opaque RGB): per channel min(255, gain * max(|a_c - b_c|,
+/// |a_alpha - b_alpha|)). Throws Error when the sizes differ.
 Image diffImage(const Image& a, const Image& b, int gain = 4);
 
 }  // namespace terracut

@@ -104,6 +104,25 @@ TEST_CASE("compare: the terracut compare command and its exit codes") {
   fs::remove_all(dir);
 }
 
+TEST_CASE("compare: an opaque PNG and the same colours fully transparent do not match (exit 1)") {
+  const fs::path dir = scratchDir("alpha");
+  const std::string a = (dir / "opaque.png").string(), b = (dir / "clear.png").string();
+  const Image opaque(6, 4, 200, 20, 20);
+  Image clear = opaque;
+  clear.alpha.assign(24, 0);
+  writePng(a, opaque);
+  writePng(b, clear);
+  std::string out;
+  CHECK(runTerracut("compare '" + a + "' '" + b + "'", &out) == 1);
+  const auto j = nlohmann::json::parse(out);
+  CHECK(j["max_diff"] == 255);
+  CHECK(j["differing_fraction"] == 1.0);
+  CHECK(j["match"] == false);
+  // Either against itself: a match.
+  CHECK(runTerracut("compare '" + b + "' '" + b + "'", &out) == 0);
+  fs::remove_all(dir);
+}
+
 TEST_CASE("compare: a folder or a device given as an image is named as such (exit 2)") {
   // A folder read as a stream has a huge size: the message was "larger than 1 GiB".
   const fs::path dir = scratchDir("not_a_file");

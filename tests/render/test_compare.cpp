@@ -108,6 +108,44 @@ TEST_CASE("compare: diff image is |a-b| x 4 per channel, clamped") {
   CHECK(diffImage(a, b, 1).pixel(1, 0)[2] == 190);
 }
 
+TEST_CASE("compare: alpha is a fourth channel, 255 in an image without one") {
+  // The same colours, opaque (no alpha channel) against fully transparent: the largest channel
+  // difference is the opacity's, 255 (until 2026-12-25 alpha was dropped: max_diff 0, a match).
+  const Image opaque(4, 2, 30, 40, 50);
+  Image clear = opaque;
+  clear.alpha.assign(8, 0);
+  CompareResult r = compareImages(opaque, clear);
+  CHECK(r.max_diff == 255);
+  CHECK(r.differing_pixels == 8);
+  CHECK_FALSE(r.match);
+  // Alpha 255 written out is the opaque image: no difference.
+  Image full = opaque;
+  full.alpha.assign(8, 255);
+  r = compareImages(opaque, full);
+  CHECK(r.max_diff == 0);
+  CHECK(r.match);
+  // One pixel half transparent (alpha 127): 128 in that pixel alone, 1 of 8 differs; the diff
+  // image shows it in every channel (x 4, clamped), and nothing elsewhere.
+  Image half = opaque;
+  half.alpha.assign(8, 255);
+  half.alpha[5] = 127;  // pixel (1, 1)
+  r = compareImages(opaque, half, CompareOptions{8, 0.2});
+  CHECK(r.max_diff == 128);
+  CHECK(r.differing_pixels == 1);
+  CHECK(r.mean_diff == 16.0);  // 128 / 8, exact in binary
+  CHECK(r.match);  // 1/8 <= 0.2
+  const Image d = diffImage(opaque, half, 1);
+  CHECK(d.alpha.empty());
+  for (int c = 0; c < 3; ++c) {
+    CHECK(d.pixel(1, 1)[c] == 128);
+    CHECK(d.pixel(0, 1)[c] == 0);
+  }
+  // A colour difference larger than the opacity's wins in its channel.
+  half.pixel(1, 1)[0] = 230;  // |30 - 230| = 200 > 128
+  CHECK(diffImage(opaque, half, 1).pixel(1, 1)[0] == 200);
+  CHECK(diffImage(opaque, half, 1).pixel(1, 1)[1] == 128);
+}
+
 TEST_CASE("compare: reference check writes candidate and diff, and updates on request") {
   const fs::path dir = scratchDir("refcheck");
   const std::string refs = (dir / "refs").string();

@@ -76,7 +76,7 @@ TEST_CASE("image: PNG round trip is byte-identical and leaves no temporary behin
   fs::remove_all(dir);
 }
 
-TEST_CASE("image: RGBA and grey PNGs are read as RGB") {
+TEST_CASE("image: RGBA and grey PNGs are read as RGB, with the alpha channel kept when it is not all 255") {
   const fs::path dir = scratchDir("channels");
   const unsigned char rgba[] = {255, 0, 0, 10, 0, 255, 0, 200};
   REQUIRE(stbi_write_png((dir / "rgba.png").c_str(), 2, 1, 4, rgba, 8));
@@ -85,10 +85,35 @@ TEST_CASE("image: RGBA and grey PNGs are read as RGB") {
   CHECK(a.pixel(0, 0)[0] == 255);
   CHECK(a.pixel(0, 0)[1] == 0);
   CHECK(a.pixel(1, 0)[1] == 255);
+  REQUIRE(a.alpha.size() == 2);
+  CHECK(a.alpha[0] == 10);
+  CHECK(a.alpha[1] == 200);
+  // Written back with its alpha, read back the same.
+  terracut::writePng((dir / "back.png").string(), a);
+  CHECK(terracut::readPng((dir / "back.png").string()) == a);
+  // Grey + alpha: the grey in every channel, the alpha kept.
+  const unsigned char grey_alpha[] = {128, 0, 64, 255};
+  REQUIRE(stbi_write_png((dir / "ga.png").c_str(), 2, 1, 2, grey_alpha, 4));
+  const Image ga = terracut::readPng((dir / "ga.png").string());
+  REQUIRE(ga.alpha.size() == 2);
+  CHECK(ga.alpha[0] == 0);
+  CHECK(ga.alpha[1] == 255);
+  for (int c = 0; c < 3; ++c) CHECK(ga.pixel(0, 0)[c] == 128);
+  // Alpha 255 throughout is the image without alpha: equal to the RGB one.
+  const unsigned char opaque[] = {1, 2, 3, 255, 4, 5, 6, 255};
+  REQUIRE(stbi_write_png((dir / "opaque.png").c_str(), 2, 1, 4, opaque, 8));
+  const Image o = terracut::readPng((dir / "opaque.png").string());
+  CHECK(o.alpha.empty());
+  Image rgb(2, 1, 1, 2, 3);
+  rgb.pixel(1, 0)[0] = 4;
+  rgb.pixel(1, 0)[1] = 5;
+  rgb.pixel(1, 0)[2] = 6;
+  CHECK(o == rgb);
   const unsigned char grey[] = {0, 128, 255};
   REQUIRE(stbi_write_png((dir / "grey.png").c_str(), 3, 1, 1, grey, 3));
   const Image g = terracut::readPng((dir / "grey.png").string());
   for (int c = 0; c < 3; ++c) CHECK(g.pixel(1, 0)[c] == 128);
+  CHECK(g.alpha.empty());
   fs::remove_all(dir);
 }
 
