@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <set>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "batch/manifest.h"
@@ -194,6 +195,10 @@ std::vector<json> expandCombos(const json& doc, const fs::path& path, int repeat
   if (doc.contains("product")) {
     const json& prod = doc["product"];
     if (!prod.is_object()) bad(path, "product", "must be an object of \"key.path\": [values]");
+    // An empty product is one combination, the empty one (the run of `set` alone), which a
+    // plan that writes {} for "no axes" does not mean beside its runs: refused either way.
+    if (prod.empty())
+      bad(path, "product", "has no axes: it would add one run of `set` alone; give at least one axis, or leave product out");
     std::vector<json> acc = {json::object()};
     for (auto it = prod.begin(); it != prod.end(); ++it) {
       if (!it.value().is_array()) bad(path, "product." + it.key(), "an axis must be a list, got " + it.value().dump());
@@ -252,6 +257,7 @@ void validateScenes(Plan& p, const fs::path& path) {
   } catch (const Error& e) {
     bad(path, "scene", e.what());
   }
+  std::unordered_map<std::string, const RunSpec*> hashes;  // scene hash # repeat -> its first run
   for (auto& r : p.runs) {
     std::vector<std::string> sets;
     for (auto it = r.overrides.begin(); it != r.overrides.end(); ++it) sets.push_back(setArgument(it.key(), it.value()));
@@ -263,6 +269,17 @@ void validateScenes(Plan& p, const fs::path& path) {
       r.valid = false;
       r.error = "run " + r.id + " " + r.overrides.dump() + ": " + e.what();
       continue;
+    }
+    // Two runs whose overrides differ only in their spelling (1 and 1.0, 1e3 and 1000, a key
+    // set to its default beside the run without it) resolve to the same scene: the plan is
+    // refused, as for two runs with the same overrides (the ids, formed from the overrides as
+    // written, must stay as they are). A study's reference-only run may repeat a run.
+    if (!r.reference_only) {
+      const auto [it, fresh] = hashes.emplace(r.scene_hash + "#" + std::to_string(r.repeat), &r);
+      if (!fresh)
+        bad(path, "runs", "two runs resolve to the same scene: " + it->second->overrides.dump() + " (run " +
+                              it->second->id + ") and " + r.overrides.dump() + " (run " + r.id +
+                              "); their values differ only in how they are written");
     }
     // The analytic reference judges every run: a run it does not apply to would only fail
     // after the whole batch had run, so the plan is refused before anything runs.

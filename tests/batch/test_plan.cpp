@@ -172,6 +172,41 @@ TEST_CASE("plan: a run with invalid overrides fails alone, its error names the r
   CHECK(p.runs[2].error.find("soil.phi_deg") != std::string::npos);
 }
 
+TEST_CASE("plan: two runs spelled differently that resolve to one scene are refused, naming both") {
+  // "duration": [1, 1.0] ran twice under two ids until 2026-12-25 (the duplicate check compared
+  // the overrides as written).
+  PlanDir d;
+  const std::string twice = errorOf(d, R"({"scene": "scene.json", "product": {"duration": [1, 1.0]}})");
+  CHECK_MESSAGE(twice.find("plan.runs") != std::string::npos, twice);
+  CHECK_MESSAGE(twice.find("resolve to the same scene") != std::string::npos, twice);
+  CHECK_MESSAGE(twice.find("{\"duration\":1}") != std::string::npos, twice);
+  CHECK_MESSAGE(twice.find("{\"duration\":1.0}") != std::string::npos, twice);
+  // The same through `runs`, an integer against a float.
+  CHECK(errorOf(d, R"({"scene": "scene.json", "runs": [{"soil.c": 1}, {"soil.c": 1.0}]})").find("resolve to the same scene") !=
+        std::string::npos);
+  // A key set to the base scene's own value, beside the run without it.
+  CHECK(errorOf(d, R"({"scene": "scene.json", "runs": [{}, {"cutting.slice_width": 0.1}]})").find("resolve to the same scene") !=
+        std::string::npos);
+  // Repeats of one run share their scene: not a duplicate. Nor is a reference-only run that
+  // repeats a run in another spelling (it is judged, not compared with itself).
+  CHECK(d.parse(R"({"scene": "scene.json", "repeats": 3})").runs.size() == 3);
+  CHECK(d.parse(R"({"scene": "scene.json", "product": {"soil.c": [1, 2]}, "reference": {"run": {"soil.c": 2.0}}})").runs.size() == 3);
+  // Distinct values stay distinct runs; without validating the scenes nothing is compared.
+  CHECK(d.parse(R"({"scene": "scene.json", "product": {"duration": [0.04, 0.05]}})").runs.size() == 2);
+  CHECK(d.parse(R"({"scene": "scene.json", "product": {"duration": [1, 1.0]}})", false).runs.size() == 2);
+}
+
+TEST_CASE("plan: an empty product is refused (it would add a run of set alone)") {
+  PlanDir d;
+  const std::string e = errorOf(d, R"({"scene": "scene.json", "product": {}, "runs": [{"soil.c": 1}]})");
+  CHECK_MESSAGE(e.find("plan.product") != std::string::npos, e);
+  CHECK_MESSAGE(e.find("no axes") != std::string::npos, e);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "product": {}})").find("no axes") != std::string::npos);
+  // Without product: the runs alone, or the one run of set.
+  CHECK(d.parse(R"({"scene": "scene.json", "runs": [{"soil.c": 1}]})").runs.size() == 1);
+  CHECK(d.parse(R"({"scene": "scene.json"})").runs.size() == 1);
+}
+
 TEST_CASE("plan: a study's reference run is added once, not duplicated") {
   PlanDir d;
   const Plan in = d.parse(R"({"scene": "scene.json", "product": {"grid.dx": [0.2, 0.1]}, "reference": {"run": {"grid.dx": 0.1}}})");
