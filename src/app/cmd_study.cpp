@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <unordered_map>
 
 #include <CLI/CLI.hpp>
 
@@ -25,6 +26,34 @@ struct StudyArgs {
   int jobs = 1;
   bool resume = false, quiet = false, no_figures = false, report_only = false;
 };
+
+/// --report-only judges the runs of DIR's batch.json: the plan's runs that DIR lacks, or holds
+/// for another resolved scene (its base scene, `set` or a default changed since), are named on
+/// stderr and counted (exit 1), since the study leaves them out or judges them as they are.
+/// They were left out without a word until 2026-12-25. Returns the count.
+int reportOnlyMissing(const batch::Plan& plan, const fs::path& dir) {
+  const json batch = batch::readBatchJson(dir);  // not a batch folder: exit 2, as buildStudy
+  std::unordered_map<std::string, std::string> hashes;  // DIR's run id -> its scene hash
+  for (const auto& br : batch["runs"]) hashes[br.value("id", "")] = br.value("scene_hash", "");
+  int missing = 0;
+  for (const auto& r : plan.runs) {
+    if (!r.valid) continue;  // named by the plan's own check as invalid
+    const auto it = hashes.find(r.id);
+    if (it == hashes.end()) {
+      std::fprintf(stderr, "study: plan run %s %s is not in %s/batch.json (never run there): left out of the study\n",
+                   r.id.c_str(), r.overrides.dump().c_str(), dir.string().c_str());
+      ++missing;
+    } else if (it->second != r.scene_hash) {
+      std::fprintf(stderr,
+                   "study: plan run %s %s: the run in %s was made from another resolved scene (the base scene, `set` "
+                   "or a default changed since): judged as it is; rerun the study with --resume to redo it\n",
+                   r.id.c_str(), r.overrides.dump().c_str(), dir.string().c_str());
+      ++missing;
+    }
+  }
+  return missing;
+}
+
 }  // namespace
 
 void addStudyCommand(CLI::App& root, int& exit_code) {
@@ -65,7 +94,12 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       }
       int failed = 0;
       std::optional<batch::FolderLock> lock;
-      if (a->report_only && fs::is_directory(dir)) lock.emplace(dir);  // judged while no batch writes there
+      if (a->report_only && fs::is_directory(dir)) {
+        // Judged while no batch or study writes there; a Slurm array's tasks may (a report of
+        // what has finished so far).
+        lock.emplace(dir, "--out", false);
+        failed = reportOnlyMissing(plan, dir);
+      }
       if (!a->report_only) {
         for (const auto& r : plan.runs)
           if (!r.valid) std::fprintf(stderr, "study: invalid run: %s\n", r.error.c_str());

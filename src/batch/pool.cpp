@@ -14,6 +14,7 @@
 
 #include "batch/process.h"
 #include "batch/run_id.h"
+#include "batch/slurm.h"
 #include "core/error.h"
 
 namespace fs = std::filesystem;
@@ -217,16 +218,26 @@ fs::path checkOutFolder(const std::string& out, const std::string& option) {
   return dir;
 }
 
-FolderLock::FolderLock(const fs::path& dir, const std::string& option) {
+FolderLock::FolderLock(const fs::path& dir, const std::string& option, bool slurm_check) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
   if (fd_ < 0) return;  // no folder: prepareBatch says why
-  if (::flock(fd_, LOCK_EX | LOCK_NB) == 0 || errno != EWOULDBLOCK) return;
-  ::close(fd_);
-  fd_ = -1;
-  throw PlanError(option + " " + dir.string() + " is in use by another terracut batch or study (or by a run of one that "
-                  "was killed and still runs): wait for it to end, or give another folder");
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
+    ::close(fd_);
+    fd_ = -1;
+    throw PlanError(option + " " + dir.string() + " is in use by another terracut batch or study (or by a run of one that "
+                    "was killed and still runs): wait for it to end, or give another folder");
+  }
+  // An array submitted by an earlier `batch --slurm` holds no lock: its tasks start later, on
+  // other nodes. Asked of squeue, under the lock (docs/batch.md, "The batch folder").
+  if (const std::string job = slurm_check ? activeSlurmJob(dir) : std::string(); !job.empty()) {
+    ::close(fd_);
+    fd_ = -1;
+    throw PlanError(option + " " + dir.string() + " is in use by Slurm job " + job +
+                    " (submitted by `terracut batch --slurm` there; squeue lists tasks of it still pending or running): "
+                    "wait for it to end, cancel it (scancel " + job + "), or give another folder");
+  }
 }
 
 FolderLock::~FolderLock() {

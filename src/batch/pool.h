@@ -42,9 +42,12 @@ std::filesystem::path checkOutFolder(const std::string& out, const std::string& 
 /// Throws PlanError (exit code 2) naming `option` and the path when another process holds it;
 /// a file system without locks (some network mounts) gives no lock and no error. The runs
 /// inherit the lock, so an orphan run of a killed batch keeps it until it ends.
+/// With `slurm_check`, a folder whose earlier `batch --slurm` array squeue still lists
+/// (activeSlurmJob, slurm.h) is refused the same way: its tasks hold no lock (study
+/// --report-only, which writes only its report, goes on).
 class FolderLock {
  public:
-  explicit FolderLock(const std::filesystem::path& dir, const std::string& option = "--out");
+  explicit FolderLock(const std::filesystem::path& dir, const std::string& option = "--out", bool slurm_check = true);
   ~FolderLock();
   FolderLock(const FolderLock&) = delete;
   FolderLock& operator=(const FolderLock&) = delete;

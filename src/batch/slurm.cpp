@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 #include <utility>
 
@@ -215,6 +216,19 @@ std::string submit(const fs::path& script, bool wait) {
   throw Error("sbatch failed (exit " + std::to_string(st) + "): " + out);
 }
 
+std::string activeSlurmJob(const fs::path& dir) {
+  std::ifstream in(dir / "slurm" / "job_id");
+  std::string job;
+  if (!in || !std::getline(in, job)) return "";
+  // Written by `batch --slurm` from sbatch's output: digits only (parseSubmitJobId). Anything
+  // else is not passed to a shell.
+  if (job.empty() || job.size() > 20 || !std::all_of(job.begin(), job.end(), isDigit)) return "";
+  std::string out;
+  const int st = capture("squeue -h -j " + job + " -t PENDING,RUNNING,SUSPENDED,COMPLETING,CONFIGURING -o %i 2>/dev/null", out);
+  if (st != 0) return "";  // no squeue (127), or a job it no longer knows (exit 1)
+  return std::any_of(out.begin(), out.end(), isDigit) ? job : "";
+}
+
 TaskResult runTask(const fs::path& dir, int task, bool resume, double timeout_s) {
   // A folder the Slurm path did not prepare, or a task index outside its array, is bad usage
   // (PlanError, exit 2): both exited 1, a runtime failure, the first as "cannot read .../layout.json".
@@ -251,6 +265,7 @@ TaskResult runTask(const fs::path& dir, int task, bool resume, double timeout_s)
     const std::string id = br["id"];
     if (!br["valid"].get<bool>()) {  // recorded as failed by collect from batch.json
       std::fprintf(stderr, "%sinvalid, not run: %s\n", who.c_str(), br.value("error", "").c_str());  // "run <id> ..."
+      ++res.bad;  // exit 1, as the local pool's for an invalid run (it exited 0 until 2026-12-25)
       continue;
     }
     if (resume && runComplete(dir, id, br["scene_hash"], batch["binary_hash"], batch.value("render", false))) {

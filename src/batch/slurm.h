@@ -72,8 +72,15 @@ std::string parseSubmitJobId(const std::string& sbatch_output);
 /// the run records say which runs failed.
 std::string submit(const std::filesystem::path& script, bool wait);
 
+/// The Slurm job of an earlier `batch --slurm` in `dir` (DIR/slurm/job_id) when squeue still
+/// lists tasks of it (pending, running, suspended, completing or configuring); "" when there is
+/// no such record, no squeue, or squeue does not list the job (ended, or unknown to it). A
+/// batch or study on that DIR then would rewrite batch.json under the array's tasks, which take
+/// no lock of their own (they run on other nodes, later): FolderLock refuses it.
+std::string activeSlurmJob(const std::filesystem::path& dir);
+
 struct TaskResult {
-  int bad = 0;           ///< runs that did not end ok
+  int bad = 0;           ///< runs that did not end ok, invalid runs (not run) included
   bool stopped = false;  ///< SIGINT/SIGTERM arrived: the running run was stopped, none started after
 };
 /// Body of one array task: run its runs one after the other (records carry the job ids).

@@ -428,6 +428,77 @@ TEST_CASE("batch and study: a second one on a DIR that a batch is running in is 
   removeScratch(dir);
 }
 
+TEST_CASE("batch and study: a DIR whose earlier --slurm array squeue still lists is refused with exit 2, touching nothing") {
+  // The array's tasks take no lock (they start later, on other nodes): a batch on their DIR
+  // rewrote batch.json under them until 2026-12-25. A stand-in squeue on PATH answers for job
+  // 4242 as a cluster would: its pending tasks, nothing once it has ended, exit 1 once it is
+  // unknown.
+  const fs::path dir = scratchDir("batch_slurm_lock");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "runs": [{"soil.c": 1}, {"soil.c": 2}]})");
+  writeText(dir / "short.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "runs": [{"soil.c": 1}],
+      "reference": {"run": {"soil.c": 2}}, "metrics": ["normal_rms"]})");
+  const fs::path sl = dir / "sl";
+  (void)slurmDryRun(dir, sl);
+  writeText(sl / "slurm" / "job_id", "4242\n");  // as `batch --slurm` records a submission
+  const std::string batch_json = readText(sl / "batch.json");
+  const fs::path bin = dir / "bin";
+  fs::create_directories(bin);
+  auto fakeSqueue = [&](const std::string& body) {
+    writeText(bin / "squeue", "#!/bin/sh\n" + body + "\n");
+    fs::permissions(bin / "squeue", fs::perms::owner_all);
+  };
+  const std::string old_path = std::getenv("PATH") ? std::getenv("PATH") : "";
+  ::setenv("PATH", (bin.string() + ":" + old_path).c_str(), 1);
+  fakeSqueue(R"(case "$*" in *"-j 4242 "*) echo "4242_[0-1]";; esac)");
+  const std::string o = " --out \"" + sl.string() + "\" --quiet";
+  for (const std::string& cmd : {"batch \"" + (dir / "plan.json").string() + "\"" + o + " --resume",
+                                 "batch \"" + (dir / "plan.json").string() + "\"" + o + " --slurm --dry-run",
+                                 "study \"" + (dir / "short.json").string() + "\"" + o}) {
+    const CommandResult r = runTerracut(cmd, dir);
+    CHECK_MESSAGE(r.code == 2, cmd << ": " << r.err);
+    CHECK_MESSAGE(r.err.find("is in use by Slurm job 4242") != std::string::npos, r.err);
+    CHECK_MESSAGE(r.err.find("scancel 4242") != std::string::npos, r.err);
+  }
+  CHECK(readText(sl / "batch.json") == batch_json);
+  // A report of what has finished so far is not refused by the lock.
+  const CommandResult report = runTerracut("study \"" + (dir / "short.json").string() + "\"" + o + " --report-only --no-figures", dir);
+  CHECK_MESSAGE(report.err.find("in use") == std::string::npos, report.err);
+  // The job ended (squeue lists nothing), or squeue no longer knows it (exit 1): the folder is free.
+  fakeSqueue("exit 0");
+  const CommandResult ended = runTerracut("batch \"" + (dir / "plan.json").string() + "\"" + o, dir);
+  CHECK_MESSAGE(ended.code == 0, ended.err);
+  writeText(sl / "slurm" / "job_id", "4242\n");
+  fakeSqueue("echo 'slurm_load_jobs error: Invalid job id specified' >&2; exit 1");
+  const CommandResult unknown = runTerracut("batch \"" + (dir / "plan.json").string() + "\"" + o + " --resume", dir);
+  CHECK_MESSAGE(unknown.code == 0, unknown.err);
+  ::setenv("PATH", old_path.c_str(), 1);
+  removeScratch(dir);
+}
+
+TEST_CASE("batch task: a task whose runs are all invalid exits 1, as the local pool does") {
+  // It exited 0 until 2026-12-25: Slurm marked the task COMPLETED although none of its runs ran.
+  const fs::path dir = scratchDir("batch_task_invalid");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "runs": [{"soil.no_such_key": 1}, {"duration": 0.04}]})");
+  const fs::path sl = dir / "sl";
+  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
+                                            "\" --slurm --dry-run --max-array-size 10 --quiet",
+                                        dir);
+  REQUIRE_MESSAGE(dry.code == 0, dry.err);  // a task per run
+  const json batch = readJson(sl / "batch.json");
+  REQUIRE(batch["runs"].size() == 2);
+  REQUIRE_FALSE(batch["runs"][0]["valid"].get<bool>());
+  const CommandResult bad = runTerracut("batch task \"" + sl.string() + "\" --task 0", dir);
+  CHECK_MESSAGE(bad.code == 1, bad.err);
+  CHECK_MESSAGE(bad.err.find("batch task 0: invalid, not run: run ") != std::string::npos, bad.err);
+  const CommandResult good = runTerracut("batch task \"" + sl.string() + "\" --task 1", dir);
+  CHECK_MESSAGE(good.code == 0, good.err);
+  // The local pool on the same plan: exit 1 for the invalid run.
+  CHECK(runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + (dir / "local").string() + "\" --quiet", dir).code == 1);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch task: SIGTERM to the task alone stops its running run too, leaving no orphan, staging or record") {
   // A Slurm time limit or scancel signals the task; where the cluster tracks a step's
   // processes by process group (proctrack/pgid), or a user kills the task's pid, the signal
@@ -1011,6 +1082,40 @@ TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier st
   CHECK(fs::exists(out / "study.json"));
   CHECK_FALSE(fs::exists(out / "convergence.png"));
   CHECK_FALSE(fs::exists(out / "pareto.png"));
+  removeScratch(dir);
+}
+
+TEST_CASE("study --report-only: a plan run that DIR lacks, or holds for another scene, is named and exits 1") {
+  // The study judged DIR's runs alone: a plan run never made there was left out without a word
+  // until 2026-12-25.
+  const fs::path dir = scratchDir("study_report_only_missing");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "two.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "runs": [{"cutting.slice_width": 0.2}], "reference": {"run": {"cutting.slice_width": 0.1}}, "metrics": ["normal_rms"]})");
+  writeText(dir / "three.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "runs": [{"cutting.slice_width": 0.2}, {"cutting.slice_width": 0.25}], "reference": {"run": {"cutting.slice_width": 0.1}},
+      "metrics": ["normal_rms"]})");
+  const fs::path out = dir / "out";
+  auto study = [&](const char* plan, const char* extra) {
+    return runTerracut("study \"" + (dir / plan).string() + "\" --quiet --no-figures --out \"" + out.string() + "\"" + extra, dir);
+  };
+  const CommandResult made = study("two.json", "");
+  REQUIRE_MESSAGE(made.code == 0, made.err);
+  const CommandResult same = study("two.json", " --report-only");
+  CHECK_MESSAGE(same.code == 0, same.err);
+  CHECK(same.err.find("study: plan run") == std::string::npos);
+  const CommandResult more = study("three.json", " --report-only");
+  CHECK_MESSAGE(more.code == 1, more.err);
+  CHECK_MESSAGE(more.err.find("\"cutting.slice_width\":0.25") != std::string::npos, more.err);
+  CHECK_MESSAGE(more.err.find("never run there") != std::string::npos, more.err);
+  CHECK(fs::exists(out / "study.json"));  // still written
+  // The base scene changed: the same ids (formed from the overrides), other resolved scenes.
+  json scene = tinyCutScene();
+  scene["dt"] = 0.01;
+  writeText(dir / "scene.json", scene.dump(2));
+  const CommandResult changed = study("two.json", " --report-only");
+  CHECK_MESSAGE(changed.code == 1, changed.err);
+  CHECK_MESSAGE(changed.err.find("another resolved scene") != std::string::npos, changed.err);
   removeScratch(dir);
 }
 
