@@ -123,7 +123,75 @@ TEST_CASE("compare: an opaque PNG and the same colours fully transparent do not 
   fs::remove_all(dir);
 }
 
-TEST_CASE("compare: a folder or a device given as an image is named as such (exit 2)") {
+TEST_CASE("compare: two folders compare their frames pair by pair by name (a run folder's frames/), one JSON line") {
+  const fs::path dir = scratchDir("folders");
+  const fs::path a = dir / "run_a", fa = a / "frames", b = dir / "ref_b";
+  fs::create_directories(fa);
+  fs::create_directories(b);
+  const Image grey(12, 8, 100, 100, 100);
+  Image moved = grey;
+  for (int x = 0; x < 12; ++x) moved.pixel(x, 0)[1] = 140;  // 12 of 96 pixels differ by 40
+  for (int i = 0; i < 3; ++i) writePng((fa / ("frame_0000" + std::to_string(i) + ".png")).string(), grey);
+  writePng((b / "frame_00000.png").string(), grey);
+  writePng((b / "frame_00001.png").string(), moved);
+  writePng((b / "frame_00003.png").string(), grey);
+  std::ofstream(b / "notes.txt") << "not a frame\n";  // only PNGs are compared
+  std::string out, err;
+  const fs::path diff = dir / "diff";
+  CHECK(runTerracut("compare '" + a.string() + "' '" + b.string() + "' --diff '" + diff.string() + "'", &out, &err) == 1);
+  const auto j = nlohmann::json::parse(out);
+  CHECK(j["frames_a"] == 3);
+  CHECK(j["frames_b"] == 3);
+  CHECK(j["compared"] == 2);
+  CHECK(j["matching"] == 1);
+  CHECK(j["max_diff"] == 40);
+  CHECK(j["max_diff_frame"] == "frame_00001.png");
+  CHECK(j["differing_fraction_max"].get<double>() == doctest::Approx(12.0 / 96.0).scale(0).epsilon(1e-12));
+  REQUIRE(j["mismatching"].size() == 1);
+  CHECK(j["mismatching"][0]["name"] == "frame_00001.png");
+  CHECK(j["only_in_a"] == nlohmann::json::array({"frame_00002.png"}));
+  CHECK(j["only_in_b"] == nlohmann::json::array({"frame_00003.png"}));
+  CHECK(j["match"] == false);
+  CHECK_MESSAGE(err.find("1 of 2 frame pairs match") != std::string::npos, err);
+  // The difference image of the differing pair only: |40| x 4 = 160 in the top row's green.
+  REQUIRE(fs::exists(diff / "frame_00001.png"));
+  CHECK_FALSE(fs::exists(diff / "frame_00000.png"));
+  CHECK(readPng((diff / "frame_00001.png").string()).pixel(3, 0)[1] == 160);
+  // A folder against itself, and the tolerance that takes the change: a match, exit 0.
+  CHECK(runTerracut("compare '" + a.string() + "' '" + a.string() + "'", &out) == 0);
+  CHECK(nlohmann::json::parse(out)["compared"] == 3);
+  fs::remove(b / "frame_00003.png");
+  writePng((b / "frame_00002.png").string(), grey);
+  CHECK(runTerracut("compare '" + fa.string() + "' '" + b.string() + "' --max-fraction 0.2", &out) == 0);
+  // The same --diff folder again: an earlier compare's, its old images replaced (none differ now).
+  CHECK(runTerracut("compare '" + a.string() + "' '" + b.string() + "' --tol 40 --diff '" + diff.string() + "'", &out) == 0);
+  CHECK_FALSE(fs::exists(diff / "frame_00001.png"));
+  // Bad usage, exit 2, nothing written: a folder and a file; --diff a compared folder, a file,
+  // or a folder of other files; two folders without a PNG.
+  CHECK(runTerracut("compare '" + a.string() + "' '" + (b / "frame_00000.png").string() + "'", &out, &err) == 2);
+  CHECK_MESSAGE(err.find("cannot compare a folder with a file") != std::string::npos, err);
+  CHECK(runTerracut("compare '" + a.string() + "' '" + b.string() + "' --diff '" + fa.string() + "'", &out, &err) == 2);
+  CHECK_MESSAGE(err.find("is a folder being compared") != std::string::npos, err);
+  CHECK(runTerracut("compare '" + a.string() + "' '" + b.string() + "' --diff '" + (b / "notes.txt").string() + "'", &out, &err) == 2);
+  CHECK(runTerracut("compare '" + a.string() + "' '" + b.string() + "' --diff '" + b.string() + "'", &out, &err) == 2);
+  const fs::path other = dir / "other";
+  fs::create_directories(other);
+  std::ofstream(other / "keep.png") << "x";
+  CHECK(runTerracut("compare '" + a.string() + "' '" + b.string() + "' --diff '" + other.string() + "'", &out, &err) == 2);
+  CHECK_MESSAGE(err.find("not written by terracut compare") != std::string::npos, err);
+  CHECK(fs::exists(other / "keep.png"));
+  const fs::path empty = dir / "empty";
+  fs::create_directories(empty);
+  CHECK(runTerracut("compare '" + empty.string() + "' '" + empty.string() + "'", &out, &err) == 2);
+  CHECK_MESSAGE(err.find("nothing to compare") != std::string::npos, err);
+  // A frame that cannot be read: exit 2 naming it.
+  std::ofstream(b / "frame_00000.png", std::ios::trunc) << "not a png";
+  CHECK(runTerracut("compare '" + a.string() + "' '" + b.string() + "'", &out, &err) == 2);
+  CHECK_MESSAGE(err.find("frame_00000.png") != std::string::npos, err);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("compare: a folder beside a file, or a device given as an image, is named as such (exit 2)") {
   // A folder read as a stream has a huge size: the message was "larger than 1 GiB".
   const fs::path dir = scratchDir("not_a_file");
   const std::string a = (dir / "a.png").string();
@@ -134,9 +202,10 @@ TEST_CASE("compare: a folder or a device given as an image is named as such (exi
     std::string args, needle;
   };
   const Case cases[] = {
-      {"'" + a + "' '" + adir + "'", "cannot read image '" + adir + "': is a folder, not a file"},
-      {"'" + adir + "' '" + a + "'", "cannot read image '" + adir + "': is a folder, not a file"},
-      {"'" + a + "' .", "cannot read image '.': is a folder, not a file"},
+      // A folder beside a file: two folders compare frame sequences, a folder and a file neither.
+      {"'" + a + "' '" + adir + "'", "cannot compare a folder with a file: '" + adir + "' is a folder"},
+      {"'" + adir + "' '" + a + "'", "cannot compare a folder with a file: '" + adir + "' is a folder"},
+      {"'" + a + "' .", "cannot compare a folder with a file: '.' is a folder"},
       {"/dev/null '" + a + "'", "cannot read image '/dev/null': is not a regular file (a device, pipe or socket)"},
       {"'" + a + "' '" + (dir / "missing.png").string() + "'", "cannot open the file (No such file or directory)"},
   };
