@@ -121,6 +121,18 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       so.figures = !a->no_figures;
       so.plan = plan.document;
       const json study = batch::buildStudy(dir, so);
+      if (a->report_only) {
+        // The runs of DIR that did not finish ok (pending: a Slurm array's tasks not yet run,
+        // failed, timed out) are not judged: named, exit 1, as the local study's failed runs.
+        // A report-only study of a half-finished array exited 0 until 2026-12-25.
+        for (const auto& r : study["runs"]) {
+          if (r.value("status", "") == "ok") continue;
+          std::fprintf(stderr, "study: run %s %s is %s in %s: not judged\n", r.value("id", "").c_str(),
+                       r.contains("overrides") ? r["overrides"].dump().c_str() : "{}", r.value("status", "").c_str(),
+                       dir.string().c_str());
+          ++failed;
+        }
+      }
       if (!a->quiet) {
         for (const auto& c : study["convergence"])
           std::fprintf(stderr, "study: %s order %s along %s (fixed %s)\n", c["metric"].get<std::string>().c_str(),

@@ -34,7 +34,7 @@ fs::path freshDir(const char* name) {
 
 }  // namespace
 
-TEST_CASE("staged files appear in DIR only on commit; a foreign folder needs overwrite and is replaced whole") {
+TEST_CASE("staged files appear in DIR only on commit, a foreign folder needs overwrite and is replaced whole") {
   const fs::path dir = freshDir("terracut_test_output_dir");
   fs::create_directories(dir / "frames");
   { std::ofstream(dir / "frames" / "frame_00099.png") << "old"; }
@@ -93,7 +93,7 @@ TEST_CASE("writeFileAtomic writes the bytes and no temporary remains") {
   fs::remove_all(dir);
 }
 
-TEST_CASE("writeFileAtomic: a write the file system refuses is an OutputError with the OS's reason; nothing is left") {
+TEST_CASE("writeFileAtomic: a write the file system refuses is an OutputError with the OS's reason, nothing is left") {
   // It threw terracut::Error (exit 2, bad input) "write failed (disk full?)" without the reason,
   // and left the temporary behind. A full disk, as the kernel reports it to write(2): the file
   // size limit (RLIMIT_FSIZE, SIGXFSZ ignored) gives EFBIG "File too large" at 1 kB, in this
@@ -188,7 +188,7 @@ TEST_CASE("a mount point as DIR is refused before the run: rename(2) cannot repl
   fs::remove_all(mnt);
 }
 
-TEST_CASE("a folder name up to the file systems' 255 bytes is taken, and its killed runs' staging found; a longer one is refused") {
+TEST_CASE("a folder name up to the file systems' 255 bytes is taken, and its killed runs' staging found, a longer one is refused") {
   // ".NAME.partial-PID" beside DIR was too long for a NAME within ~30 bytes of 255 (85 CJK
   // characters are 255 bytes): a valid --out failed with "File name too long" (exit 1).
   const fs::path base = freshDir("terracut_test_output_dir_long_name");

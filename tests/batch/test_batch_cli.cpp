@@ -351,7 +351,7 @@ TEST_CASE("batch: SIGINT stops cleanly: finished runs complete, none started aft
   removeScratch(dir);
 }
 
-TEST_CASE("batch: SIGHUP (the terminal closed) stops it as SIGTERM does, leaving no orphan run; under nohup it runs on") {
+TEST_CASE("batch: SIGHUP (the terminal closed) stops it as SIGTERM does, leaving no orphan run, under nohup it runs on") {
   // The batch died of the hang-up (exit 129, no manifest) and its runs, each in a process group
   // of its own that the hang-up does not reach, went on as orphans writing outputs without
   // records into runs/.
@@ -985,7 +985,7 @@ TEST_CASE("batch and study: an --out that is a file, cannot be made or is empty 
   removeScratch(dir);
 }
 
-TEST_CASE("batch and study: an existing --out must be empty or an earlier batch's folder; a run's or a user's folder is refused") {
+TEST_CASE("batch and study: an existing --out must be empty or an earlier batch's folder, a run's or a user's folder is refused") {
   // A user's folder with a manifest.json of its own got it replaced, and a `terracut run` folder
   // became a batch folder, which the next `run --out` there deleted whole (its marker).
   const fs::path dir = scratchDir("batch_out_folder");
@@ -1044,7 +1044,7 @@ TEST_CASE("batch and study: an existing --out must be empty or an earlier batch'
   removeScratch(dir);
 }
 
-TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier study; convergence.png only with a convergence") {
+TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier study, convergence.png only with a convergence") {
   // convergence.png of a study with a numeric axis stayed when a study without one (empty
   // convergence list) was run into the same folder, and --no-figures kept both old figures.
   // A stand-in for tools/plot_study.py (no matplotlib needed) that writes the figures as that
@@ -1116,6 +1116,49 @@ TEST_CASE("study --report-only: a plan run that DIR lacks, or holds for another 
   const CommandResult changed = study("two.json", " --report-only");
   CHECK_MESSAGE(changed.code == 1, changed.err);
   CHECK_MESSAGE(changed.err.find("another resolved scene") != std::string::npos, changed.err);
+  removeScratch(dir);
+}
+
+TEST_CASE("study on Slurm: a study plan's batch --slurm, its tasks, then study --report-only judge every run as the local study does") {
+  // The cluster path of a study, without a cluster: the array's tasks run by hand as
+  // batch.sbatch would run them.
+  const fs::path dir = scratchDir("study_on_slurm");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "product": {"cutting.slice_width": [0.25, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.1}},
+      "metrics": ["normal_rms", "removed_volume"]})");
+  const fs::path sl = dir / "sl", local = dir / "local";
+  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
+                                            "\" --slurm --dry-run --max-array-size 10 --quiet",
+                                        dir);
+  REQUIRE_MESSAGE(dry.code == 0, dry.err);
+  const json batch = readJson(sl / "batch.json");
+  REQUIRE(batch["runs"].size() == 3);  // two product runs and the reference
+  const std::string report = "study \"" + (dir / "plan.json").string() + "\" --quiet --no-figures --out \"";
+  // Before any task (the array pending): the report has no run to judge and says so, exit 1.
+  const CommandResult early = runTerracut(report + sl.string() + "\" --report-only", dir);
+  CHECK_MESSAGE(early.code == 1, early.err);
+  // The reference's task and one other: the third run pending is named, exit 1.
+  const std::string task = "batch task \"" + sl.string() + "\" --task ";
+  REQUIRE(runTerracut(task + "0", dir).code == 0);
+  REQUIRE(runTerracut(task + "2", dir).code == 0);
+  const CommandResult half = runTerracut(report + sl.string() + "\" --report-only", dir);
+  CHECK_MESSAGE(half.code == 1, half.err);
+  CHECK_MESSAGE(half.err.find("study: run " + batch["runs"][1]["id"].get<std::string>() + " ") != std::string::npos, half.err);
+  CHECK_MESSAGE(half.err.find(" is pending in ") != std::string::npos, half.err);
+  REQUIRE(runTerracut(task + "1", dir).code == 0);
+  const CommandResult r = runTerracut(report + sl.string() + "\" --report-only", dir);
+  REQUIRE_MESSAGE(r.code == 0, r.err);
+  const CommandResult l = runTerracut(report + local.string() + "\"", dir);
+  REQUIRE_MESSAGE(l.code == 0, l.err);
+  const json a = readJson(sl / "study.json"), b = readJson(local / "study.json");
+  REQUIRE(a["runs"].size() == 3);
+  REQUIRE(b["runs"].size() == 3);
+  for (size_t i = 0; i < 3; ++i) {
+    CHECK(a["runs"][i]["id"] == b["runs"][i]["id"]);
+    CHECK(a["runs"][i]["status"] == "ok");
+    CHECK(a["runs"][i]["errors"] == b["runs"][i]["errors"]);  // the same forces: the same errors
+  }
   removeScratch(dir);
 }
 

@@ -85,7 +85,7 @@ TEST_CASE("slice frame of a 60 deg plate: h, u, b and the tool line") {
   CHECK(std::abs(f.sCoordinate(back) - f.midS(k)) < 1e-12);
 }
 
-TEST_CASE("slice indices are floor(s / w_s) from the tool origin; widths clip to the submerged width") {
+TEST_CASE("slice indices are floor(s / w_s) from the tool origin, widths clip to the submerged width") {
   const Pose pose = platePose(deg(90), Vec3(0, 0, -0.5));
   const Vec3 n = pose.dirToWorld(Vec3::UnitZ());
   SUBCASE("blade sides on slice boundaries: 10 full slices, no round-off strip") {

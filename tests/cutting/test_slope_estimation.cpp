@@ -3,6 +3,8 @@
 // slope (src/cutting/slope_estimation.h).
 #include <doctest/doctest.h>
 
+#include <map>
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -154,58 +156,82 @@ TEST_CASE("inclined planes at 10, 20, 30 deg, cut up and down the slope: alpha w
   }
 }
 
-TEST_CASE("march: samples stay in their slice window, in front of and near the tool; cells are shared") {
+TEST_CASE("march: samples stay in their slice window, in front of and near the tool, cells are shared") {
   const double dx = 0.05;
-  auto terrain = makePlaneTerrain(0.013);
-  PlateCut cut(*terrain, Vec3(-1.6, -0.6, -1.0), Vec3(1.8, 0.6, 0.4), dx, 0.6, 1.2, 0.05);
-  cut.place(platePose(deg(60), Vec3(0, 0, -0.4)));
-  cut.move(Vec3(0.05, 0, 0), 5);
-  const Vec3 n = cut.pose.dirToWorld(Vec3::UnitZ());
-  const SlicingFrame f = makeSlicingFrame(cut.pose.position, n, cut.pose, Vec3(0, 0, -9.81), 0.1, cut.last.removed);
-  SlopeOptions opt;
-  opt.march = 1.0;
-  SlopeEstimator est(*cut.grid, f, opt);
-  est.seed(cut.last.removed);
-  CHECK(est.seedCount() > 0);
-  long used = 0;
-  for (int k = f.index_min; k <= f.index_max; ++k) {
-    std::vector<int> ids;
-    const SlopeLine l = est.estimate(k, &ids);
-    CAPTURE(k);
-    CHECK(l.samples == int(ids.size()));
-    CHECK(l.samples > 10);
-    CHECK(std::abs(l.alpha) < 1e-9);
-    CHECK(std::abs(f.to3D(k, l.point).z() - 0.013) < 1e-6);  // MC crossings of a plane are exact
-    for (int id : ids) {
-      const SurfaceSample& s = est.sample(id);
-      CHECK(std::abs(f.sCoordinate(s.position) - f.midS(k)) < 0.05 + 0.025 + 0.5 * dx);
-      CHECK(s.distance > 0.0);
-      CHECK(s.distance < opt.march + dx);
-      CHECK(std::abs(s.position.z() - 0.013) < 1e-6);
+  // The grid's y lattice with the slice boundaries (every 0.1 m from the plate's edge at
+  // y = -0.6) on its vertex planes (offset 0), or through its cell centres (offset dx / 2).
+  for (const double offset : {0.0, 0.5 * dx}) {
+    CAPTURE(offset);
+    auto terrain = makePlaneTerrain(0.013);
+    PlateCut cut(*terrain, Vec3(-1.6, -0.6 - offset, -1.0), Vec3(1.8, 0.6 + offset, 0.4), dx, 0.6, 1.2, 0.05);
+    cut.place(platePose(deg(60), Vec3(0, 0, -0.4)));
+    cut.move(Vec3(0.05, 0, 0), 5);
+    const Vec3 n = cut.pose.dirToWorld(Vec3::UnitZ());
+    const SlicingFrame f = makeSlicingFrame(cut.pose.position, n, cut.pose, Vec3(0, 0, -9.81), 0.1, cut.last.removed);
+    SlopeOptions opt;
+    opt.march = 1.0;
+    SlopeEstimator est(*cut.grid, f, opt);
+    est.seed(cut.last.removed);
+    CHECK(est.seedCount() > 0);
+    long used = 0;
+    std::map<int, int> slices_of;  // sample id -> the slices that used it
+    for (int k = f.index_min; k <= f.index_max; ++k) {
+      std::vector<int> ids;
+      const SlopeLine l = est.estimate(k, &ids);
+      for (int id : ids) ++slices_of[id];
+      CAPTURE(k);
+      CHECK(l.samples == int(ids.size()));
+      CHECK(l.samples > 10);
+      CHECK(std::abs(l.alpha) < 1e-9);
+      CHECK(std::abs(f.to3D(k, l.point).z() - 0.013) < 1e-6);  // MC crossings of a plane are exact
+      for (int id : ids) {
+        const SurfaceSample& s = est.sample(id);
+        CHECK(std::abs(f.sCoordinate(s.position) - f.midS(k)) < 0.05 + 0.025 + 0.5 * dx);
+        CHECK(s.distance > 0.0);
+        CHECK(s.distance < opt.march + dx);
+        CHECK(std::abs(s.position.z() - 0.013) < 1e-6);
+      }
+      // The fit weighs each sample exp(-distance / decay) (opt.decay, 0.5 m) times its edge
+      // factors (docs/slope_estimation.md section 5; the fixed window has no far fade): a ramp
+      // from 0 at the sample margin (0.5 dx |n|_1 + dx from the tool plane) to 1 one cell
+      // beyond, and the share of the cell's width (dx along w) inside the slice's strip, both
+      // taken at the cell's centre. Recomputed here from the visited samples themselves.
+      const double margin = 0.5 * dx * n.lpNorm<1>() + dx;
+      double w_sum = 0.0, wh_sum = 0.0;
+      for (int id : ids) {
+        const SurfaceSample& s = est.sample(id);
+        const Vec3 o = cut.grid->origin();
+        const Vec3 centre = o + dx * (((s.position - o) / dx).array().floor() + 0.5).matrix();
+        const double ramp = std::clamp((f.planeDistance(centre) - margin) / dx, 0.0, 1.0);
+        const double cs = f.sCoordinate(centre), half = 0.5 * f.slice_width;
+        const double share = std::max(0.0, std::min(cs + 0.5 * dx, f.midS(k) + half) -
+                                                std::max(cs - 0.5 * dx, f.midS(k) - half)) / dx;
+        const double w = std::exp(-s.distance / opt.decay) * ramp * share;
+        w_sum += w;
+        wh_sum += w * (s.position - f.midOrigin(k)).dot(f.h_axis);
+      }
+      CHECK(std::abs(l.weight_sum - w_sum) <= 1e-12 * w_sum);
+      CHECK(std::abs(l.point.x() - wh_sum / w_sum) <= 1e-9);
+      used += long(ids.size());
     }
-    // The fit weighs each sample exp(-distance / decay) (opt.decay, 0.5 m) times its edge
-    // factors (docs/slope_estimation.md section 5; the fixed window has no far fade): a ramp
-    // from 0 at the sample margin (0.5 dx |n|_1 + dx from the tool plane) to 1 one cell
-    // beyond, and the share of the cell's width (dx along w) inside the slice's strip, both
-    // taken at the cell's centre. Recomputed here from the visited samples themselves.
-    const double margin = 0.5 * dx * n.lpNorm<1>() + dx;
-    double w_sum = 0.0, wh_sum = 0.0;
-    for (int id : ids) {
-      const SurfaceSample& s = est.sample(id);
-      const Vec3 o = cut.grid->origin();
-      const Vec3 centre = o + dx * (((s.position - o) / dx).array().floor() + 0.5).matrix();
-      const double ramp = std::clamp((f.planeDistance(centre) - margin) / dx, 0.0, 1.0);
-      const double cs = f.sCoordinate(centre), half = 0.5 * f.slice_width;
-      const double share = std::max(0.0, std::min(cs + 0.5 * dx, f.midS(k) + half) -
-                                              std::max(cs - 0.5 * dx, f.midS(k) - half)) / dx;
-      const double w = std::exp(-s.distance / opt.decay) * ramp * share;
-      w_sum += w;
-      wh_sum += w * (s.position - f.midOrigin(k)).dot(f.h_axis);
+    // A sample used by two slices is computed once. A cell belongs to a slice's strip when its
+    // centre lies within w_s / 2 + dx / 2 of the slice's mid-plane, less 1e-9 dx (a cell half-way
+    // into the slice's width belongs to it; one that only touches the width with a face does
+    // not): with the boundaries on vertex planes every cell lies in one slice, with them through
+    // cell centres each boundary column lies in both slices beside it.
+    CHECK(est.samplesComputed() == long(slices_of.size()));
+    int shared = 0, most = 0;
+    for (const auto& [id, count] : slices_of) {
+      shared += count > 1;
+      most = std::max(most, count);
     }
-    CHECK(std::abs(l.weight_sum - w_sum) <= 1e-12 * w_sum);
-    CHECK(std::abs(l.point.x() - wh_sum / w_sum) <= 1e-9);
-    used += long(ids.size());
+    if (offset == 0.0) {
+      CHECK(most == 1);
+      CHECK(est.samplesComputed() == used);
+    } else {
+      CHECK(most == 2);
+      CHECK(shared > 0);
+      CHECK(est.samplesComputed() < used);
+    }
   }
-  // Neighbouring windows overlap by dx: a sample used twice is computed once.
-  CHECK(est.samplesComputed() < used);
 }

@@ -62,7 +62,7 @@ TEST_CASE("uniform surcharge pressure: Rankine F = (gamma d^2 / 2 + P d) Kp, bet
   }
 }
 
-TEST_CASE("a beta-independent Q flattens the wedge; a load lying on L does not") {
+TEST_CASE("a beta-independent Q flattens the wedge, a load lying on L does not") {
   // The defect of issue 12: with Q given per width, dN_Q/dbeta > 0 pulls beta down as Q
   // grows. With the same load spread uniformly on L, beta stays at the weight-only optimum.
   SoilParams soil;
@@ -76,7 +76,7 @@ TEST_CASE("a beta-independent Q flattens the wedge; a load lying on L does not")
   CHECK(std::abs(staticWedge(soil, q_on_l).beta - beta0) < 1e-7);
 }
 
-TEST_CASE("a load profile along L: a uniform profile equals the pressure; a strip only loads a wedge that reaches it") {
+TEST_CASE("a load profile along L: a uniform profile equals the pressure, a strip only loads a wedge that reaches it") {
   SoilParams soil;
   const double P = 8000.0, bin = 0.05;
   SurchargeProfile uniform;
@@ -260,7 +260,7 @@ TEST_CASE("velocity_beta static / previous / fixed_point: the 2D c1 check (rho 6
   }
 }
 
-TEST_CASE("velocity_beta names round-trip; anything else is an error naming the key") {
+TEST_CASE("velocity_beta names round-trip, anything else is an error naming the key") {
   for (VelocityBeta m : {VelocityBeta::Static, VelocityBeta::Previous, VelocityBeta::FixedPoint})
     CHECK(parseVelocityBeta(velocityBetaName(m), "k") == m);
   CHECK_THROWS_WITH(parseVelocityBeta("fixed", "cutting.velocity_beta"),
@@ -295,7 +295,7 @@ TEST_CASE("approach gate: no passive force when the slice does not push into the
   CHECK(t.passive_gate < 1e-2);
 }
 
-TEST_CASE("3D: a blade pulled straight back feels no passive force; with the gate off (dynamic tool) it does") {
+TEST_CASE("3D: a blade pulled straight back feels no passive force, with the gate off (dynamic tool) it does") {
   Flat f(deg(60), 0.4);
   SoilParams soil;
   CuttingModel model(soil, CuttingConfig{}, *f.cut.tool);

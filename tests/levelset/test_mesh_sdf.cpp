@@ -317,7 +317,7 @@ TEST_CASE("mesh sdf: concave edges of an L-shaped prism") {
   CHECK(max_err_out < 1e-12);
 }
 
-TEST_CASE("mesh sdf: open sheet signs by side; degenerate and bad input") {
+TEST_CASE("mesh sdf: open sheet signs by side, degenerate and bad input") {
   // Flat sheet z = 0 over [0, 2]^2, 2x2 quads, normals up.
   std::vector<Vec3> v;
   for (int j = 0; j < 3; ++j)

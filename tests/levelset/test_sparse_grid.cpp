@@ -30,7 +30,7 @@ TEST_CASE("sparse grid: dimensions follow ceil((max - min) / dx) + 1, the last v
   CHECK(SparseGrid::vertexCount(1.0 + 1e-12, 0.1) == 11.0);  // round-off is no extra cell
 }
 
-TEST_CASE("sparse grid: starts as air; out-of-grid reads are air") {
+TEST_CASE("sparse grid: starts as air, out-of-grid reads are air") {
   SparseGrid g(Vec3(0, 0, 0), Vec3(1, 1, 1), 0.1);
   const float fdx = float(g.dx());
   CHECK(g.get(0, 0, 0) == fdx);
@@ -188,7 +188,7 @@ TEST_CASE("sparse grid: memory scales with the dense block count, not the box") 
   CHECK(g.get(1, 0, 0) == float(g.dx()));
 }
 
-TEST_CASE("sparse grid: a full change log keeps its newer half; cursors before it report false") {
+TEST_CASE("sparse grid: a full change log keeps its newer half, cursors before it report false") {
   // Blocks 0 and 1 written in turn: every write logs an entry (the log merges only repeats of
   // the block just logged). A cursor taken just before the log fills must still be served
   // after it has overflowed; the first one must not.

@@ -92,7 +92,7 @@ void writeFile(const std::string& path, const std::string& bytes) {
 
 }  // namespace
 
-TEST_CASE("terrain: plane fill equals the dense brute force; dense blocks follow the surface") {
+TEST_CASE("terrain: plane fill equals the dense brute force, dense blocks follow the surface") {
   for (double h : {0.0, 0.0123, 0.2, -0.1749}) {
     CAPTURE(h);
     SparseGrid g(Vec3(-1, -0.5, -0.6), Vec3(1.3, 0.9, 0.5), 0.05);
@@ -157,7 +157,7 @@ TEST_CASE("terrain: dome fill against the analytic SDF and the brute force") {
   CHECK_THROWS_AS(makeDomeTerrain(0, c, 1.0, -1.0), Error);
 }
 
-TEST_CASE("terrain: fill is independent of the thread count; tilted planes match brute force") {
+TEST_CASE("terrain: fill is independent of the thread count, tilted planes match brute force") {
   for (double deg : {0.0, 10.0, 20.0, 30.0, 63.0}) {
     CAPTURE(deg);
     TiltedPlane t(0.07, deg * M_PI / 180.0);

@@ -85,7 +85,7 @@ TEST_CASE("polygonizeCell: single soil corner gives the corner triangle, wound t
   CHECK(cellMask(v) == 1);
 }
 
-TEST_CASE("polygonizeCell: zero counts as air; uniform cells are empty") {
+TEST_CASE("polygonizeCell: zero counts as air, uniform cells are empty") {
   std::array<float, 8> v;
   std::array<std::array<Vec3, 3>, 5> tri;
   v.fill(0.0f);
@@ -221,7 +221,7 @@ TEST_CASE("polygonizeCell: a random sign field gives a closed, consistently orie
   CHECK(volume < double((N - 1) * (N - 1) * (N - 1)));
 }
 
-TEST_CASE("cellMask: bit c set exactly when corner c is below zero, for all 256 masks; -0 and NaN are air") {
+TEST_CASE("cellMask: bit c set exactly when corner c is below zero, for all 256 masks, -0 and NaN are air") {
   for (int mask = 0; mask < 256; ++mask) {
     std::array<float, 8> v;
     for (int c = 0; c < 8; ++c) v[size_t(c)] = (mask >> c) & 1 ? -0.25f * float(c + 1) : 0.125f * float(c);

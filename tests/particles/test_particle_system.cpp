@@ -326,7 +326,7 @@ ToolState holdBucket(World& w, const ToolShape& bucket, const Vec3& position, co
 }
 }  // namespace
 
-TEST_CASE("particles: at rest in a bucket's cavity they are carried, with their exact volume and weight; beside it they merge") {
+TEST_CASE("particles: at rest in a bucket's cavity they are carried, with their exact volume and weight, beside it they merge") {
   // A bucket held above the ground with its cavity open upwards (tool frame = world frame):
   // the cavity is x in [-0.25, 0.65], y in [-0.3, 0.45], z in [0.3, 0.8].
   const ParticleConfig cfg = restingAfter(0.3);

@@ -71,7 +71,7 @@ TEST_CASE("no candidates for an inactive slice, a degenerate or a vertical line"
   CHECK(spawnCandidates(s, 0.1, 0.0, 1, Vec3(0, 0, 1)).size() == 2);
 }
 
-TEST_CASE("sampleGrid is the plane's signed distance in the band; clearOfSoil is its sign test") {
+TEST_CASE("sampleGrid is the plane's signed distance in the band, clearOfSoil is its sign test") {
   SparseGrid g(Vec3(-1, -1, -1), Vec3(1, 1, 1), 0.1);
   fillGrid(g, *makePlaneTerrain(0.0));
   // Trilinear interpolation of a linear function is exact (float storage aside).

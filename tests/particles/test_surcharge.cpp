@@ -101,7 +101,7 @@ TEST_CASE("surcharge: an edge slice collects over its clipped strip and divides 
   CHECK(p.at(3).total() == doctest::Approx(3.0 / 0.03).scale(0));
 }
 
-TEST_CASE("surcharge filter: an exponential average that conserves the impulse; tau = 0 passes through") {
+TEST_CASE("surcharge filter: an exponential average that conserves the impulse, tau = 0 passes through") {
   const double dt = 0.01, tau = 0.1;
   SurchargeFilter filter(tau);
   auto profile = [](double load) {

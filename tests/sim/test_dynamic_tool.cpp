@@ -222,7 +222,7 @@ TEST_CASE("dynamic tool: pulled backwards away from the soil it faces it acceler
   }
 }
 
-TEST_CASE("dynamic tool, unlocked, out of soil: drive torque / inertia; a force through the centre of mass turns nothing") {
+TEST_CASE("dynamic tool, unlocked, out of soil: drive torque / inertia, a force through the centre of mass turns nothing") {
   // The DynamicTool alone (no soil: every bound 0), the 1 m x 1 m x 0.05 m plate of the tiny
   // scene, 100 kg, rotation free. Its body is the plate's box: about the width axis (local x,
   // world +y here) I = m (L^2 + t^2) / 12, a principal axis (no gyroscopic coupling).

@@ -13,7 +13,7 @@ using namespace terracut;
 using namespace terracut::simtest;
 using nlohmann::json;
 
-TEST_CASE("particles.density defaults to soil.gamma / |g|; summary.json names both when set apart") {
+TEST_CASE("particles.density defaults to soil.gamma / |g|, summary.json names both when set apart") {
   json doc = tinyCutScene();
   doc["soil"] = {{"gamma", 15000.0}};
   doc["gravity"] = json::array({0.0, 0.0, -9.0});

@@ -80,7 +80,7 @@ TEST_CASE("a forces.json that cannot be written is an OutputError naming the fil
                        OutputError);
 }
 
-TEST_CASE("VolumeBudget: the terms close on the initial volume; discarded only without particles") {
+TEST_CASE("VolumeBudget: the terms close on the initial volume, discarded only without particles") {
   VolumeBudget b(10.0, false);
   b.addRemoved(0.25);
   b.setSoil(9.75);
