@@ -146,11 +146,13 @@ pid_t spawnBatch(const fs::path& plan, const fs::path& out, const std::vector<st
   std::_Exit(127);
 }
 
-// `terracut batch DIR/plan.json --out OUT --slurm --dry-run --max-array-size 1`: a Slurm
-// folder whose one task holds every run of the plan; returns its batch.json.
-json slurmDryRun(const fs::path& dir, const fs::path& out) {
+// `terracut batch DIR/plan.json --out OUT --slurm --dry-run --max-array-size N`: a Slurm
+// folder whose one task holds every run of the plan (N = 1), or a task per run (N at least
+// the run count); returns its batch.json.
+json slurmDryRun(const fs::path& dir, const fs::path& out, int max_array_size = 1) {
   const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() +
-                                            "\" --slurm --dry-run --max-array-size 1 --quiet",
+                                            "\" --slurm --dry-run --max-array-size " + std::to_string(max_array_size) +
+                                            " --quiet",
                                         dir);
   REQUIRE_MESSAGE(dry.code == 0, dry.err);
   return readJson(out / "batch.json");
@@ -482,11 +484,7 @@ TEST_CASE("batch task: a task whose runs are all invalid exits 1, as the local p
   writeText(dir / "scene.json", tinyCutScene().dump(2));
   writeText(dir / "plan.json", R"({"scene": "scene.json", "runs": [{"soil.no_such_key": 1}, {"duration": 0.04}]})");
   const fs::path sl = dir / "sl";
-  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
-                                            "\" --slurm --dry-run --max-array-size 10 --quiet",
-                                        dir);
-  REQUIRE_MESSAGE(dry.code == 0, dry.err);  // a task per run
-  const json batch = readJson(sl / "batch.json");
+  const json batch = slurmDryRun(dir, sl, 10);  // a task per run
   REQUIRE(batch["runs"].size() == 2);
   REQUIRE_FALSE(batch["runs"][0]["valid"].get<bool>());
   const CommandResult bad = runTerracut("batch task \"" + sl.string() + "\" --task 0", dir);
@@ -1128,11 +1126,7 @@ TEST_CASE("study on Slurm: a study plan's batch --slurm, its tasks, then study -
       "product": {"cutting.slice_width": [0.25, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.1}},
       "metrics": ["normal_rms", "removed_volume"]})");
   const fs::path sl = dir / "sl", local = dir / "local";
-  const CommandResult dry = runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + sl.string() +
-                                            "\" --slurm --dry-run --max-array-size 10 --quiet",
-                                        dir);
-  REQUIRE_MESSAGE(dry.code == 0, dry.err);
-  const json batch = readJson(sl / "batch.json");
+  const json batch = slurmDryRun(dir, sl, 10);  // a task per run
   REQUIRE(batch["runs"].size() == 3);  // two product runs and the reference
   const std::string report = "study \"" + (dir / "plan.json").string() + "\" --quiet --no-figures --out \"";
   // Before any task (the array pending): the report has no run to judge and says so, exit 1.
