@@ -411,8 +411,8 @@ if(TERRACUT_BUILD_TESTS)
   endif()
   # tools/plot_study.py with nothing to put on log axes (only the reference ran, every error 0,
   # a convergence axis at round-off) still writes its figures. With /usr/bin/python3, as
-  # `terracut study` runs it; skipped (77) where matplotlib is not installed (./run.sh
-  # installs it, ./test.sh does not).
+  # `terracut study` runs it; skipped (77) where matplotlib is not installed (./run.sh and
+  # ./test.sh install it).
   if(EXISTS /usr/bin/python3)
     add_test(NAME plot_study_without_positive_errors
       COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/data/plot_study_no_errors.py

@@ -10,7 +10,9 @@ if [ $# -gt 0 ]; then extra=0; fi
 # Each step prints its wall time, so that a slow CI run shows where its minutes went.
 step_start=$(date +%s)
 step_done() { echo "== test.sh: $1 took $(( $(date +%s) - step_start )) s"; step_start=$(date +%s); }
-TERRACUT_NEED_CLANG="${TERRACUT_FUZZ_STEP:-$extra}" TERRACUT_NEED_PYTHON=1 "$here/tools/setup.sh"
+# matplotlib: the CTest test of tools/plot_study.py (plot_study_without_positive_errors), skipped
+# without it (it was, in every CI run until 2026-12-25).
+TERRACUT_NEED_CLANG="${TERRACUT_FUZZ_STEP:-$extra}" TERRACUT_NEED_PYTHON=1 TERRACUT_WITH_PLOTS=1 "$here/tools/setup.sh"
 step_done "set-up and build"
 build="${TERRACUT_BUILD_DIR:-$here/build}"
 (cd "$build" && ctest --output-on-failure -j "${TERRACUT_JOBS:-$(nproc)}" "$@")
