@@ -163,7 +163,7 @@ int runCompareFolders(const CompareArgs& a) {
   std::vector<std::string> only_a, only_b, mismatching;
   nlohmann::ordered_json bad = nlohmann::ordered_json::array();
   int compared = 0, matching = 0, worst = 0, diffs = 0;
-  std::string worst_name;
+  std::string worst_name, write_error;
   double worst_fraction = 0.0;
   for (const auto& [name, path] : pa)
     if (!pb.count(name)) only_a.push_back(name);
@@ -187,12 +187,13 @@ int runCompareFolders(const CompareArgs& a) {
         j["size_b"] = {r.width_b, r.height_b};
       }
       bad.push_back(j);
-      if (!diff_dir.empty() && r.size_match) {
+      if (!diff_dir.empty() && r.size_match && write_error.empty()) {
         try {
           writePng((diff_dir / name).string(), diffImage(img_a, img_b));
           ++diffs;
         } catch (const OutputError& e) {
-          throw OutputError("--diff: " + std::string(e.what()));  // exit 1
+          // The comparison goes on and its JSON line is printed; then exit 1 (a full disk).
+          write_error = "--diff: " + std::string(e.what());
         }
       }
     }
@@ -228,6 +229,7 @@ int runCompareFolders(const CompareArgs& a) {
   if (!only_b.empty()) line += "; only in " + fb.string() + ": " + nameList(only_b);
   if (!diff_dir.empty()) line += "; " + std::to_string(diffs) + " difference images in " + diff_dir.string();
   std::fprintf(stderr, "%s\n", line.c_str());
+  if (!write_error.empty()) throw OutputError(write_error + " (no further difference image written)");  // exit 1
   return match ? 0 : 1;
 }
 

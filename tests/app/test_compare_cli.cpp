@@ -320,6 +320,24 @@ TEST_CASE("compare: a --diff image the file system does not take is a runtime fa
   int temporaries = 0;
   for (const auto& e : fs::directory_iterator(dir)) temporaries += e.path().filename().string().rfind("d.png.tmp", 0) == 0;
   CHECK(temporaries == 0);
+  // Two folders: the comparison still ends with its JSON line, then exit 1 naming the image.
+  const fs::path fa = dir / "fa", fb = dir / "fb", fd = dir / "fd";
+  fs::create_directories(fa);
+  fs::create_directories(fb);
+  writePng((fa / "frame_00000.png").string(), ia);
+  writePng((fb / "frame_00000.png").string(), ib);
+  const std::string out_file = (dir / "out.txt").string();
+  const std::string fcmd = "bash -c \"ulimit -f 1; trap '' XFSZ; exec '" + std::string(TERRACUT_BINARY) + "' compare '" +
+                           fa.string() + "' '" + fb.string() + "' --diff '" + fd.string() + "' >'" + out_file + "' 2>'" +
+                           err_file + "'\"";
+  const int fstatus = std::system(fcmd.c_str());
+  const std::string ferr = slurp(err_file);
+  CHECK_MESSAGE((WIFEXITED(fstatus) ? WEXITSTATUS(fstatus) : -1) == 1, ferr);
+  CHECK_MESSAGE(ferr.find("--diff: cannot write " + (fd / "frame_00000.png").string()) != std::string::npos, ferr);
+  const auto fj = nlohmann::json::parse(slurp(out_file));
+  CHECK(fj["compared"] == 1);
+  CHECK(fj["match"] == false);
+  CHECK_FALSE(fs::exists(fd / "frame_00000.png"));
   // Its JSON line on a full standard output: exit 1 with the reason (it exited 0, output lost).
   const int full = std::system(("'" + std::string(TERRACUT_BINARY) + "' compare '" + a + "' '" + a + "' >/dev/full 2>'" +
                                 err_file + "'").c_str());
