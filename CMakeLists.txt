@@ -288,6 +288,11 @@ if(TERRACUT_BUILD_TESTS)
   terracut_test(core
     SOURCES test_exp_no_errno.cpp test_lanes.cpp test_types.cpp
     LIBS terracut_core)
+  # The shared test main's guard (docs/testing.md, "How CTest runs the test cases"): a
+  # test-case filter that lets no test case through fails, with its message, instead of
+  # passing with no assertion (a name CTest cut at a ';' did).
+  add_test(NAME doctest_filter_matching_nothing_fails
+    COMMAND sh -c "out=$(\"$0\" --test-case='no test case has this name' 2>&1); st=$?; echo \"$out\"; test $st -eq 1 && echo \"$out\" | grep -q 'no test case matches the filter'" $<TARGET_FILE:test_core>)
 
   terracut_test(cutting USES_BINARY
     SOURCES test_cutting_model.cpp test_fee.cpp test_fee_properties.cpp
