@@ -12,6 +12,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <string>
@@ -654,19 +656,24 @@ TEST_CASE("batch: a run folder the file system refuses fails the batch without l
 TEST_CASE("batch: a second SIGINT kills the runs the first one is still waiting for") {
   // A run reaches its stop only at its next step (a large asset loading, a long step): the
   // batch waited for it whatever the user pressed; a second Ctrl-C kills `terracut run`
-  // itself, and now the batch's runs. `sh -c "trap '' TERM; exec sleep 8"` stands for a run
-  // that does not stop at SIGTERM.
+  // itself, and now the batch's runs. `sh -c "trap '' TERM; sleep 60; ..."` stands for a run
+  // that does not stop at SIGTERM (the ignored signal is inherited by its sleep). No clock
+  // decides: a batch that waited for the run's end leaves `finished` behind (after 60 s), and
+  // one that returned without killing it leaves the process alive.
   const fs::path dir = scratchDir("batch_second_sigint");
+  const fs::path finished = dir / "finished";
   json runs = json::array();
   runs.push_back({{"index", 0}, {"id", "rslow"}, {"valid", true}, {"scene_hash", "h"},
-                  {"args", {"-c", "trap '' TERM; exec sleep 8"}}});
+                  {"args", {"-c", "trap '' TERM; sleep 60; echo done > '" + finished.string() + "'"}}});
   writeText(dir / "batch.json", json({{"plan", json::object()}, {"plan_path", ""}, {"binary", "/bin/sh"},
                                       {"binary_hash", "b"}, {"timeout_s", 0}, {"runs", runs}})
                                     .dump());
   fs::create_directories(dir / "runs");
   const fs::path pidfile = dir / "runs" / "rslow" / "worker.pid";
+  std::atomic<long> run_pid{0};
   std::thread ctrl_c([&] {
-    if (!waitFor([&] { return fs::exists(pidfile); }, 20)) return;
+    if (!waitFor([&] { return fs::exists(pidfile) && !readText(pidfile).empty(); }, 20)) return;
+    run_pid = std::atol(readText(pidfile).c_str());  // written whole (writeTextAtomic)
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     ::kill(::getpid(), SIGINT);  // the pool's handler is installed: it only sets its flag
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -678,9 +685,13 @@ TEST_CASE("batch: a second SIGINT kills the runs the first one is still waiting 
   const terracut::batch::PoolResult r = terracut::batch::runLocal(dir, po);
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ctrl_c.join();
+  MESSAGE("the batch returned after " << took << " s");  // a figure for the log, not a check
   CHECK(r.stopped);
   CHECK(r.not_run == 1);
-  CHECK_MESSAGE(took < 5.0, "the batch waited " << took << " s for a run that ignores SIGTERM");
+  REQUIRE(run_pid.load() > 0);
+  errno = 0;
+  CHECK_MESSAGE((::kill(pid_t(run_pid.load()), 0) == -1 && errno == ESRCH), "the run " << run_pid.load() << " still lives");
+  CHECK_FALSE_MESSAGE(fs::exists(finished), "the batch waited for the run's end");
   CHECK_FALSE(fs::exists(pidfile));
   CHECK_FALSE(fs::exists(dir / "runs" / "rslow" / "batch_run.json"));
   removeScratch(dir);
