@@ -68,6 +68,15 @@ void checkDiffPath(const std::string& diff, const std::vector<std::string>& inpu
       throw Error("--diff " + diff + " is a folder, not a file; give a file path such as " +
                   (fs::path(diff) / "diff.png").string());
   }
+  // The image is written whole and renamed over the path (writeFileAtomic): that replaced a
+  // device, a pipe or a symbolic link with a regular file (`--diff /dev/null` as root).
+  const fs::file_status link = fs::symlink_status(diff, ec);
+  if (fs::is_symlink(link))
+    throw Error("--diff " + diff + " is a symbolic link: the difference image would replace the link, not write " +
+                "its target; give the target's path, or a new file");
+  if (fs::exists(link) && !fs::is_regular_file(link) && !fs::is_directory(link))
+    throw Error("--diff " + diff + " is not a regular file (a device, pipe or socket): the difference image would " +
+                "replace it; give a PNG file path");
   const fs::path abs = fs::absolute(diff, ec);
   const fs::path folder = ec ? fs::path() : abs.parent_path();
   if (folder.empty() || !fs::is_directory(folder, ec))

@@ -1,6 +1,7 @@
 // `terracut compare` (the command line; the comparison itself is tested in
 // tests/render/test_compare.cpp): exit codes 0 match, 1 mismatch, 2 bad input.
 #include <doctest/doctest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -249,7 +250,7 @@ TEST_CASE("compare: a PNG cut short is named truncated, with the chunk where it 
   fs::remove_all(dir);
 }
 
-TEST_CASE("compare: a --diff path that is an input, a folder or in a missing folder is refused before anything is written (exit 2)") {
+TEST_CASE("compare: a --diff path that is an input, a folder, a link, a pipe or in a missing folder is refused before anything is written (exit 2)") {
   // `compare A.png B.png --diff A.png` replaced A with the difference image.
   const fs::path dir = scratchDir("diff_path");
   const std::string a = (dir / "A.png").string(), b = (dir / "B.png").string();
@@ -261,6 +262,10 @@ TEST_CASE("compare: a --diff path that is an input, a folder or in a missing fol
   fs::create_directories(dir / "sub");
   fs::create_symlink(dir / "A.png", dir / "link_to_a.png");
   fs::create_directories(dir / "a_folder");
+  writePng((dir / "other.png").string(), Image(6, 4, 1, 2, 3));
+  fs::create_symlink(dir / "other.png", dir / "link_to_other.png");
+  fs::create_symlink(dir / "nowhere.png", dir / "dangling.png");
+  REQUIRE(::mkfifo((dir / "fifo.png").c_str(), 0644) == 0);
   struct Case {
     std::string diff, needle;
   };
@@ -273,6 +278,10 @@ TEST_CASE("compare: a --diff path that is an input, a folder or in a missing fol
       {(dir / "a_folder").string(), "is a folder, not a file; give a file path such as"},
       {(dir / "missing" / "d.png").string(), "does not exist; create it, or give another path"},
       {"", "--diff: empty path"},
+      // The rename over the path replaced the node itself (`--diff /dev/null` as root).
+      {(dir / "link_to_other.png").string(), "is a symbolic link: the difference image would replace the link"},
+      {(dir / "dangling.png").string(), "is a symbolic link"},
+      {(dir / "fifo.png").string(), "is not a regular file (a device, pipe or socket)"},
   };
   for (const Case& c : cases) {
     INFO("--diff '" << c.diff << "'");
@@ -288,6 +297,9 @@ TEST_CASE("compare: a --diff path that is an input, a folder or in a missing fol
   CHECK(runTerracut("compare '" + (dir / "link_to_a.png").string() + "' '" + b + "' --diff '" + a + "'", &out, &err) == 2);
   CHECK_MESSAGE(err.find("the first image") != std::string::npos, "stderr: " << err);
   CHECK(slurp(a) == bytes_a);
+  CHECK(fs::is_symlink(dir / "link_to_other.png"));
+  CHECK(fs::is_symlink(dir / "dangling.png"));
+  CHECK(fs::is_fifo(dir / "fifo.png"));
   // Another path is written (1 of 24 pixels differs: a mismatch).
   CHECK(runTerracut("compare '" + a + "' '" + b + "' --diff '" + (dir / "d.png").string() + "'", &out, &err) == 1);
   CHECK(readPng((dir / "d.png").string()).pixel(1, 1)[2] == 255);
