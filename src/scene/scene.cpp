@@ -229,6 +229,16 @@ void checkRepresentable(const Scene& s) {
                                               "particles.density > 0 (its default, soil.gamma / |gravity|, is 0 "
                                               "for weightless soil) or particles.enabled = false");
   }
+  // The derived default soil.gamma / |gravity| meets no range check of its own: a gravity of
+  // 1e-9 m/s^2 gave 1.8e13 kg/m^3, which scene.resolved.json then holds and its loading
+  // refuses (every number within 1e12).
+  if (s.particles.density > schema::kMaxMagnitude) {
+    throw SceneError("particles.density",
+                     schema::formatNumber(s.particles.density) + " kg/m^3 (soil.gamma / |gravity| = " +
+                         schema::formatNumber(s.soil.gamma) + " / " + schema::formatNumber(s.gravity.norm()) +
+                         ") exceeds " + schema::formatNumber(schema::kMaxMagnitude) +
+                         "; set particles.density, or a larger |gravity|");
+  }
   for (int a = 0; a < 3; ++a) {
     const double extent = s.grid.max[a] - s.grid.min[a];
     const double n = SparseGrid::vertexCount(extent, s.grid.dx);

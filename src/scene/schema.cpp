@@ -164,10 +164,6 @@ namespace {
   throw SceneError(concrete, unknownKeyMessage(schema_parent, name));
 }
 
-// Every number of a scene is within +-kMaxMagnitude: a product of two such numbers is still
-// finite, so no input can overflow a force, a volume or a pose into inf or null.
-constexpr double kMaxMagnitude = 1e12;
-
 void checkMagnitude(const std::string& path, const nlohmann::json& v, const std::string& what) {
   if (!(std::abs(v.get<double>()) <= kMaxMagnitude)) {
     throw SceneError(path, what + shortDump(v) + " exceeds 1e12 in magnitude, the limit of every scene number");

@@ -104,4 +104,9 @@ std::string plainText();
 /// Shortest decimal that reads back as x ("35", "0.05", "1e+06").
 std::string formatNumber(double x);
 
+/// Every number of a scene is within +-kMaxMagnitude (checked for each number read, and for
+/// derived defaults that could exceed it): a product of two such numbers is still finite, so
+/// no input can overflow a force, a volume or a pose into inf or null.
+inline constexpr double kMaxMagnitude = 1e12;
+
 }  // namespace terracut::schema

@@ -457,8 +457,11 @@ void motionKeys(std::vector<Key>& t) {
       .desc("Time from which this rate applies.");
   add("tool.motion.joints[].rates[].rate_deg_s", Kind::Number).unit("deg/s").required()
       .desc("Joint rate.");
-  add("tool.motion.mass", Kind::Number).unit("kg").field(TC_MEMBER(tool.motion.mass)).positive()
-      .when("tool.motion.type", {"dynamic"}).desc("Mass of the dynamic tool body.");
+  add("tool.motion.mass", Kind::Number).unit("kg").field(TC_MEMBER(tool.motion.mass)).range(1e-20, kInf, false, true)
+      .when("tool.motion.type", {"dynamic"})
+      .desc("Mass of the dynamic tool body. At least 1e-20 kg: Bullet holds the mass, its inverse "
+            "and the inertia in single precision (a tool of 1e-46 kg became massless, a static "
+            "body that never moved, and one of 1e-40 kg moved NaN m).");
   add("tool.motion.drive_force", Kind::Vec3).unit("N").field(TC_MEMBER(tool.motion.drive_force))
       .when("tool.motion.type", {"dynamic"})
       .desc("Constant driving force (world) applied at the tool's centre of mass; the soil "

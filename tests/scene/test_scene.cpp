@@ -544,6 +544,31 @@ TEST_CASE("weightless soil: the derived particle density 0 loads back without pa
   CHECK_NOTHROW(loadSceneJson(json::parse(R"({"soil": {"gamma": 0}, "particles": {"enabled": true, "density": 1}})"), ""));
 }
 
+TEST_CASE("a gravity so small that the derived particle density exceeds 1e12 is refused at load, naming both") {
+  // gamma / |g| = 17658 / 1e-9 = 1.77e13 kg/m^3 was accepted, written into scene.resolved.json,
+  // and that file was then refused (every number within 1e12).
+  checkError(json::parse(R"({"gravity": [0, 0, -1e-9]})"), "particles.density",
+             "soil.gamma / |gravity| = 17658 / 1e-09) exceeds 1e+12; set particles.density, or a larger |gravity|");
+  // Just inside: gamma / |g| = 1e12 exactly is accepted, and its resolved scene loads back.
+  const Scene a = loadSceneJson(json::parse(R"({"soil": {"gamma": 1000}, "gravity": [0, 0, -1e-9]})"), "");
+  CHECK(a.particles.density == doctest::Approx(1e12).epsilon(1e-15));
+  // An explicit density is the way out, particles or not.
+  const Scene b = loadSceneJson(json::parse(R"({"gravity": [0, 0, -1e-9], "particles": {"density": 1800}})"), "");
+  CHECK(b.particles.density == 1800.0);
+  Scene c;
+  REQUIRE_NOTHROW(c = loadSceneJson(json::parse(resolvedJson(b).dump()), ""));
+  requireSameScene(b, c);
+}
+
+TEST_CASE("a dynamic tool's mass below Bullet's single precision is refused (it became a static body)") {
+  checkError(json::parse(R"({"tool": {"motion": {"type": "dynamic", "mass": 1e-46}}})"), "tool.motion.mass",
+             "1e-46 is outside [1e-20, inf)");
+  checkError(json::parse(R"({"tool": {"motion": {"type": "dynamic", "mass": 1e-21}}})"), "tool.motion.mass",
+             "outside [1e-20, inf)");
+  CHECK(loadSceneJson(json::parse(R"({"tool": {"motion": {"type": "dynamic", "mass": 1e-20}}})"), "").tool.motion.mass ==
+        1e-20);
+}
+
 TEST_CASE("cross-field checks") {
   checkError(json::parse(R"({"grid": {"min": [0, 0, 0], "max": [1, 0, 1]}})"), "grid.max",
              "component 1 (0) must exceed grid.min's (0)");
