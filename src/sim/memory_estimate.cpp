@@ -85,7 +85,7 @@ MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
     e.terms.push_back({"particles", "particles.max_count", double(s.particles.max_count) * 1.5e3});
   }
   // forces.json is streamed to disk step by step (sim/step_log.h); what stays in memory per
-  // step is one timing row (PhaseTimings: a double per phase, about a dozen phases).
+  // step is its timings (PhaseTimings: a double per phase; kTimingBytesPerStep).
   const double steps = std::ceil(s.duration / s.dt);
   (void)log_slices;  // slice records are streamed with their step
   e.terms.push_back({"step timings", "dt, duration", steps * kTimingBytesPerStep});

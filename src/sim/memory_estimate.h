@@ -30,9 +30,12 @@ struct MemoryEstimate {
 /// from its header, an OBJ's vertices and triangles counted in one pass).
 MemoryEstimate estimateMemory(const Scene& scene, bool log_slices, bool render);
 
-/// Bytes per step kept in memory [B]: the step's timing row (a double per phase, about a dozen
-/// phases, in per-phase vectors), rounded up; forces.json itself is streamed to disk.
-constexpr double kTimingBytesPerStep = 256.0;
+/// Bytes per step kept in memory [B]: the step's timings (a double per phase in per-phase
+/// columns, at most 9 phases) and, at the end, timings.json's document and its text. Measured
+/// (peak RSS of 10^5 and 3 x 10^5 steps, 7 phases): 456 B per step, about 65 B per phase; 9
+/// phases, rounded up. Until 2026-12-25 the rows were maps (1.06 kB per step against the 256 B
+/// charged here). forces.json itself is streamed to disk.
+constexpr double kTimingBytesPerStep = 640.0;
 
 /// Physical memory of the machine [B] (0 when unknown).
 double physicalMemoryBytes();

@@ -4,54 +4,56 @@
 
 namespace terracut {
 
-void PhaseTimings::beginStep() { rows_.emplace_back(); }
+void PhaseTimings::beginStep() {
+  ++rows_;
+  for (auto& c : columns_) c.push_back(0.0);
+}
 
 void PhaseTimings::add(const std::string& phase, double ms) {
-  if (rows_.empty()) rows_.emplace_back();
-  if (std::find(names_.begin(), names_.end(), phase) == names_.end()) names_.push_back(phase);
-  rows_.back()[phase] += ms;
+  if (rows_ == 0) beginStep();
+  const auto it = std::find(names_.begin(), names_.end(), phase);
+  if (it == names_.end()) {
+    // A phase first timed in a later step took 0 in the earlier ones.
+    names_.push_back(phase);
+    columns_.emplace_back(rows_, 0.0);
+    columns_.back().back() += ms;
+    return;
+  }
+  columns_[size_t(it - names_.begin())].back() += ms;
 }
 
 nlohmann::json PhaseTimings::perStepJson() const {
   nlohmann::json steps = nlohmann::json::array();
-  for (const auto& row : rows_) {
-    nlohmann::json r = nlohmann::json::array();
-    for (const auto& n : names_) {
-      auto it = row.find(n);
-      r.push_back(it == row.end() ? 0.0 : it->second);
-    }
-    steps.push_back(std::move(r));
+  for (size_t r = 0; r < rows_; ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (const auto& c : columns_) row.push_back(c[r]);
+    steps.push_back(std::move(row));
   }
   return {{"unit", "ms"}, {"phases", names_}, {"steps", steps}};
 }
 
 nlohmann::json PhaseTimings::statsJson() const {
   nlohmann::json out = nlohmann::json::object();
-  for (const auto& n : names_) {
-    std::vector<double> v;
+  for (size_t p = 0; p < names_.size(); ++p) {
+    const std::vector<double>& v = columns_[p];
     double total = 0.0, mx = 0.0;
-    for (const auto& row : rows_) {
-      auto it = row.find(n);
-      const double x = it == row.end() ? 0.0 : it->second;
-      v.push_back(x);
+    for (const double x : v) {
       total += x;
       mx = std::max(mx, x);
     }
-    out[n] = {{"median_ms", median(v)}, {"max_ms", mx},
-              {"mean_ms", v.empty() ? 0.0 : total / double(v.size())}, {"total_ms", total}};
+    out[names_[p]] = {{"median_ms", median(v)}, {"max_ms", mx},
+                      {"mean_ms", v.empty() ? 0.0 : total / double(v.size())}, {"total_ms", total}};
   }
   return out;
 }
 
 double PhaseTimings::medianOfSum(const std::vector<std::string>& phases) const {
-  std::vector<double> v;
-  for (const auto& row : rows_) {
-    double s = 0.0;
-    for (const auto& p : phases) {
-      auto it = row.find(p);
-      if (it != row.end()) s += it->second;
-    }
-    v.push_back(s);
+  std::vector<double> v(rows_, 0.0);
+  for (const auto& p : phases) {
+    const auto it = std::find(names_.begin(), names_.end(), p);
+    if (it == names_.end()) continue;
+    const std::vector<double>& c = columns_[size_t(it - names_.begin())];
+    for (size_t r = 0; r < rows_; ++r) v[r] += c[r];
   }
   return median(v);
 }

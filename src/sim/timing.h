@@ -2,7 +2,6 @@
 // in the physics reads a clock (docs/model.md section 1, determinism).
 #pragma once
 
-#include <map>
 #include <string>
 #include <vector>
 
@@ -13,7 +12,9 @@
 namespace terracut {
 
 /// Per-step times of named phases [ms]. beginStep() opens a new row; add() accumulates
-/// into the current row.
+/// into the current row. One double per phase and step (a column per phase): rows of
+/// std::map took about 1 kB per step, four times what the memory estimate charged
+/// (kTimingBytesPerStep), so a long run outgrew --max-memory.
 class PhaseTimings {
  public:
   void beginStep();
@@ -27,7 +28,8 @@ class PhaseTimings {
 
  private:
   std::vector<std::string> names_;
-  std::vector<std::map<std::string, double>> rows_;
+  std::vector<std::vector<double>> columns_;  ///< columns_[phase][step] [ms]
+  size_t rows_ = 0;
 };
 
 }  // namespace terracut
