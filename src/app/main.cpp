@@ -3,6 +3,7 @@
 // to --help and exit 2. The standard output is an output too (fee's and compare's JSON,
 // keys' table, --help): one that cannot be written is a runtime failure, exit 1.
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <string>
 
@@ -27,6 +28,11 @@ int finishStdout(int code) {
 }
 
 int runMain(int argc, char** argv) {
+  // A closed reader of stderr or stdout (`terracut run ... 2>&1 | head -1`, a dropped ssh
+  // session) killed a run with SIGPIPE at its next progress line, leaving its staging folder
+  // behind. Ignored, such a write fails (EPIPE) and the command goes on to its end and its
+  // exit code. The batch's children get the default back (batch/process.cpp).
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App root("terracut: level set soil, FEE cutting forces, particles and rendering", "terracut");
   root.require_subcommand(1);
   root.footer("Run 'terracut COMMAND --help' for the options of a command. Exit codes: 0 ok, 1 runtime "

@@ -31,6 +31,7 @@ pid_t spawn(const std::filesystem::path& binary, const std::vector<std::string>&
     // Default dispositions: the batch's own SIGINT/SIGTERM handlers must not be inherited.
     ::signal(SIGINT, SIG_DFL);
     ::signal(SIGTERM, SIG_DFL);
+    ::signal(SIGPIPE, SIG_DFL);  // terracut ignores it (app/main.cpp); an exec keeps an ignored signal
     const int fd = ::open(log_s.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       ::dup2(fd, 1);

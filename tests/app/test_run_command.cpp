@@ -2,6 +2,10 @@
 // determinism, and bad input leaving nothing behind. Runs the built binary.
 #include <doctest/doctest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <set>
 #include <utility>
 
@@ -320,6 +324,38 @@ TEST_CASE("terracut run rejects bad input, names the key, and leaves no output b
   CHECK_MESSAGE(ok.code == 0, ok.err);
   CHECK(fs::is_regular_file(dir / "out" / "forces.json"));
   CHECK(countEntriesStartingWith(dir, ".out.partial-") == 0);
+  removeScratch(dir);
+}
+
+TEST_CASE("terracut run: a closed reader of its progress does not kill it (SIGPIPE), its outputs are whole") {
+  // `terracut run ... 2>&1 | head -1` died of SIGPIPE at the next progress line (status 141),
+  // its staging folder left behind. Here stdout and stderr are a pipe whose reading end is
+  // closed before the exec, so the first write fails (EPIPE) for certain.
+  const fs::path dir = scratchDir("run_closed_pipe");
+  const fs::path scene = writeScene(dir, "scene.json", {{"duration", 0.2}});
+  const std::string out = (dir / "out").string(), scene_s = scene.string();
+  int fds[2];
+  REQUIRE(::pipe(fds) == 0);
+  ::close(fds[0]);
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    ::dup2(fds[1], 1);
+    ::dup2(fds[1], 2);
+    ::signal(SIGPIPE, SIG_DFL);  // as a shell starts it
+    ::execl(TERRACUT_BINARY, TERRACUT_BINARY, "run", scene_s.c_str(), "--out", out.c_str(), "--no-render",
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  int status = 0;
+  REQUIRE(::waitpid(pid, &status, 0) == pid);
+  CHECK_MESSAGE(WIFEXITED(status), "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0));
+  if (WIFEXITED(status)) CHECK(WEXITSTATUS(status) == 0);
+  for (const char* f : {"forces.json", "summary.json", "timings.json", "scene.resolved.json"})
+    CHECK_MESSAGE(fs::exists(fs::path(out) / f), f);
+  for (const auto& e : fs::directory_iterator(dir))
+    CHECK_MESSAGE(e.path().filename().string().find(".partial-") == std::string::npos, e.path().string());
   removeScratch(dir);
 }
 
