@@ -51,7 +51,7 @@ endfunction()
 
 terracut_library(core
   SOURCES src/core/types.cpp src/core/stopwatch.cpp src/core/lanes.cpp src/core/exp_no_errno.cpp
-    src/core/file_write.cpp
+    src/core/file_write.cpp src/core/file_read.cpp
   PUBLIC_LIBS Eigen3::Eigen Threads::Threads
   PRIVATE_LIBS ${CMAKE_DL_LIBS})
 target_include_directories(terracut_core PUBLIC

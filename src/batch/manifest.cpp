@@ -1,11 +1,14 @@
 #include "batch/manifest.h"
 
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/file_read.h"
 #include "core/file_write.h"
+#include "scene/json_text_check.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -22,12 +25,18 @@ json readJsonFile(const fs::path& path) {
   // A folder opens as a stream and reads as nothing: "not valid JSON ... unexpected end of input".
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw Error(path.string() + " is a folder, not a JSON file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot read " + path.string());
-  std::stringstream ss;
-  ss << in.rdbuf();
+  // Not a device (a plan or scene of /dev/zero was read until std::bad_alloc) nor a FIFO
+  // (blocked until killed); forces.json of 10^7 steps is some 10 GB, so no smaller bound here.
+  const std::string text = readRegularFile(path, std::numeric_limits<std::uintmax_t>::max(), "JSON file");
+  // Nesting beyond kMaxJsonDepth: the parsed document's copies recurse (a plan nested 200,000
+  // deep crashed the batch with SIGSEGV; 20,000 deep wrote a 400 MB batch.json).
   try {
-    return json::parse(ss.str());
+    checkJsonText(text, path.string());
+  } catch (const SceneError& e) {
+    throw Error(e.what());  // names the file, the line and the column
+  }
+  try {
+    return json::parse(text);
   } catch (const std::exception& e) {
     throw Error(path.string() + ": not valid JSON: " + e.what());
   }

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/file_read.h"
 #include "levelset/sparse_grid.h"
 #include "scene/json_text_check.h"
 #include "scene/schema.h"
@@ -335,17 +336,18 @@ Scene loadSceneJson(const nlohmann::json& doc_in, const std::string& base_dir,
 Scene loadScene(const std::string& path, const std::vector<std::string>& overrides) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw SceneError("", "scene file " + path + " is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError("", "cannot open scene file " + path);
-  // A scene is a few kB; refuse to read a huge file (a device, a mistaken path) whole.
+  // A scene is a few kB; refuse to read a huge file (a mistaken path) whole, and anything that
+  // is not a regular file (/dev/zero read until std::bad_alloc, a FIFO blocked the run).
   constexpr std::uintmax_t kMaxSceneBytes = std::uintmax_t(64) << 20;
   const std::uintmax_t size = fs::file_size(path, ec);
   if (!ec && size > kMaxSceneBytes)
     throw SceneError("", "scene file " + path + " is " + std::to_string(size) + " bytes; the limit is 64 MiB");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  const std::string text = buf.str();
-  if (text.size() > kMaxSceneBytes) throw SceneError("", "scene file " + path + " is larger than 64 MiB");
+  std::string text;
+  try {
+    text = readRegularFile(path, kMaxSceneBytes, "scene file");
+  } catch (const Error& e) {
+    throw SceneError("", e.what());
+  }
   const fs::path abs = fs::absolute(fs::path(path)).lexically_normal();
   Scene s = loadSceneText(text, path, abs.parent_path().string(), overrides);
   s.source_path = abs.string();

@@ -864,6 +864,37 @@ TEST_CASE("batch --timeout and batch task --timeout: a finite number >= 0, else 
   removeScratch(dir);
 }
 
+TEST_CASE("batch: a plan or base scene nested too deep, or a device, is refused before anything runs (exit 2)") {
+  // A plan nested 200,000 deep crashed the batch (SIGSEGV in the document's recursive copies),
+  // 20,000 deep wrote a 400 MB batch.json; /dev/zero as the plan or its scene was read until
+  // std::bad_alloc, and a FIFO blocked until killed.
+  const fs::path dir = scratchDir("batch_deep_plan");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  const std::string deep = std::string(100, '[') + std::string(100, ']');
+  writeText(dir / "deep_plan.json", R"({"scene": "scene.json", "description": )" + deep + R"(, "runs": [{}]})");
+  json deep_scene = tinyCutScene();
+  writeText(dir / "deep_scene.json", deep_scene.dump().substr(0, deep_scene.dump().size() - 1) + R"(, "description": )" + deep + "}");
+  writeText(dir / "deep_base.json", R"({"scene": "deep_scene.json", "runs": [{}]})");
+  writeText(dir / "device_base.json", R"({"scene": "/dev/null", "runs": [{}]})");
+  struct Case {
+    std::string plan, needle;
+  };
+  const Case cases[] = {
+      {(dir / "deep_plan.json").string(), "nesting deeper than 64 levels"},
+      {(dir / "deep_base.json").string(), "nesting deeper than 64 levels"},
+      {(dir / "device_base.json").string(), "/dev/null is not a regular file (a device, pipe or socket)"},
+      {"/dev/null", "/dev/null is not a regular file (a device, pipe or socket)"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.plan);
+    const CommandResult r = runTerracut("batch \"" + c.plan + "\" --out \"" + (dir / "out").string() + "\" --quiet", dir);
+    CHECK(r.code == 2);
+    CHECK_MESSAGE(r.err.find(c.needle) != std::string::npos, r.err);
+    CHECK_FALSE(fs::exists(dir / "out"));
+  }
+  removeScratch(dir);
+}
+
 TEST_CASE("batch and study: --help, and a malformed plan (or a study reference unfit for a run) exits 2 before anything runs") {
   const fs::path dir = scratchDir("batch_help");
   CHECK(runTerracut("batch --help", dir).code == 0);

@@ -569,6 +569,17 @@ TEST_CASE("a dynamic tool's mass below Bullet's single precision is refused (it 
         1e-20);
 }
 
+TEST_CASE("a scene file that is a device is refused unread") {
+  // /dev/zero was read until std::bad_alloc; a FIFO blocked the run until a second signal.
+  try {
+    (void)loadScene("/dev/null");
+    FAIL("no error");
+  } catch (const SceneError& e) {
+    CHECK(std::string(e.what()).find("scene file /dev/null is not a regular file (a device, pipe or socket)") !=
+          std::string::npos);
+  }
+}
+
 TEST_CASE("cross-field checks") {
   checkError(json::parse(R"({"grid": {"min": [0, 0, 0], "max": [1, 0, 1]}})"), "grid.max",
              "component 1 (0) must exceed grid.min's (0)");
