@@ -2,6 +2,7 @@
 // A batch (src/batch/pool.h) whose report is speed against error (src/batch/study.h):
 // study.json, study.csv, study.md, pareto.png and convergence.png (docs/batch.md, study
 // section).
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -121,18 +122,21 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       so.figures = !a->no_figures;
       so.plan = plan.document;
       const json study = batch::buildStudy(dir, so);
-      if (a->report_only) {
-        // The runs of DIR that did not finish ok (pending: a Slurm array's tasks not yet run,
-        // failed, timed out) are not judged: named, exit 1, as the local study's failed runs.
-        // A report-only study of a half-finished array exited 0 until 2026-12-25.
-        for (const auto& r : study["runs"]) {
-          if (r.value("status", "") == "ok") continue;
+      // The runs of DIR that did not finish ok (pending: a Slurm array's tasks not yet run,
+      // failed, timed out, outputs unreadable) are not judged: exit 1. Report-only names them
+      // (it exited 0 for a half-finished array until 2026-12-25); a study that ran them counts
+      // them too, since a run the pool found complete may still fail in collect (its study
+      // exited 0 with a run "failed" in study.md).
+      int not_ok = 0;
+      for (const auto& r : study["runs"]) {
+        if (r.value("status", "") == "ok") continue;
+        if (a->report_only)
           std::fprintf(stderr, "study: run %s %s is %s in %s: not judged\n", r.value("id", "").c_str(),
                        r.contains("overrides") ? r["overrides"].dump().c_str() : "{}", r.value("status", "").c_str(),
                        dir.string().c_str());
-          ++failed;
-        }
+        ++not_ok;
       }
+      failed = a->report_only ? failed + not_ok : std::max(failed, not_ok);
       if (!a->quiet) {
         for (const auto& c : study["convergence"])
           std::fprintf(stderr, "study: %s order %s along %s (fixed %s)\n", c["metric"].get<std::string>().c_str(),

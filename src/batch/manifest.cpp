@@ -115,6 +115,33 @@ json readBatchJson(const fs::path& dir) {
   }
   if (!b.is_object() || !b.contains("runs") || !b["runs"].is_array())
     throw PlanError(p.string() + ": not a batch.json written by terracut batch (no \"runs\" list)");
+  // What the pool, the Slurm tasks, collect and the study read of it without further checks
+  // (a const operator[] of a missing key is undefined behaviour in nlohmann::json: a hand-edited
+  // file without "valid" read as null in one command and as a number in another).
+  auto need = [&](const json& obj, const char* key, bool (json::*is)() const noexcept, const char* type,
+                  const std::string& where) {
+    if (!obj.contains(key) || !(obj[key].*is)())
+      throw PlanError(p.string() + ": " + where + "\"" + key + "\" must be " + type +
+                      " (a batch.json written by terracut batch)");
+  };
+  need(b, "binary", &json::is_string, "a string", "");
+  need(b, "binary_hash", &json::is_string, "a string", "");
+  for (size_t i = 0; i < b["runs"].size(); ++i) {
+    const json& r = b["runs"][i];
+    const std::string where = "runs[" + std::to_string(i) + "].";
+    if (!r.is_object()) throw PlanError(p.string() + ": runs[" + std::to_string(i) + "] must be an object");
+    need(r, "id", &json::is_string, "a string", where);
+    need(r, "valid", &json::is_boolean, "true or false", where);
+    need(r, "index", &json::is_number_integer, "an integer", where);
+    if (r["index"].get<long long>() != (long long)i)
+      throw PlanError(p.string() + ": " + where + "\"index\" is " + r["index"].dump() + ", not its place " + std::to_string(i));
+    if (r["valid"].get<bool>()) {
+      need(r, "scene_hash", &json::is_string, "a string", where);
+      need(r, "args", &json::is_array, "an array", where);
+      for (const json& a : r["args"])
+        if (!a.is_string()) throw PlanError(p.string() + ": " + where + "\"args\" must hold strings");
+    }
+  }
   return b;
 }
 
@@ -128,12 +155,20 @@ bool runComplete(const fs::path& dir, const std::string& id, const std::string& 
   const fs::path d = runDir(dir, id);
   for (const char* f : {"forces.json", "summary.json", "scene.resolved.json", "timings.json"})
     if (!fs::exists(d / f)) return false;
+  // Outputs collect cannot read (cut short, a NaN written in by hand) are redone: counted
+  // complete, such a run stayed failed through every --resume.
+  try {
+    (void)runMetrics(d);
+  } catch (const std::exception&) {
+    return false;
+  }
   return true;
 }
 
 json runMetrics(const fs::path& run_dir) {
   json m = json::object();
   const json summary = readJsonFile(run_dir / "summary.json");
+  if (!summary.is_object()) throw Error((run_dir / "summary.json").string() + ": not a JSON object");
   m["steps"] = summary.value("steps", 0);
   m["paper_scope_ms_per_step"] = summary.value("paper_scope_median_ms", 0.0);
   double total = 0.0;
@@ -142,8 +177,15 @@ json runMetrics(const fs::path& run_dir) {
   m["total_ms_per_step"] = total;
   m["volume_budget_error"] = summary.contains("volume") ? summary["volume"].value("budget_max_relative_error", 0.0) : 0.0;
   const json forces = readJsonFile(run_dir / "forces.json");
+  if (!forces.is_object() || !forces.contains("steps") || !forces["steps"].is_array())
+    throw Error((run_dir / "forces.json").string() + ": no \"steps\" list");
   double peak = 0.0;
-  for (const auto& s : forces["steps"]) peak = std::max(peak, std::abs(s["fee"].value("normal", 0.0)));
+  for (const auto& s : forces["steps"]) {
+    if (!s.is_object() || !s.contains("fee") || !s["fee"].is_object() || !s["fee"].contains("normal") ||
+        !s["fee"]["normal"].is_number())
+      throw Error((run_dir / "forces.json").string() + ": a step without a number fee.normal");
+    peak = std::max(peak, std::abs(s["fee"]["normal"].get<double>()));
+  }
   m["normal_peak"] = peak;
   return m;
 }
@@ -178,10 +220,10 @@ json buildManifest(const fs::path& dir) {
   json runs = json::array();
   for (const auto& br : batch["runs"]) {
     const std::string id = br["id"];
-    json e = {{"id", id}, {"overrides", br["overrides"]}};
+    json e = {{"id", id}, {"overrides", br.value("overrides", json::object())}};
     if (br.value("reference_only", false)) e["reference_only"] = true;
     if (!br["valid"].get<bool>()) {
-      e.update({{"status", "failed"}, {"exit_code", 2}, {"error", br["error"]}, {"wall_s", 0.0},
+      e.update({{"status", "failed"}, {"exit_code", 2}, {"error", br.value("error", "")}, {"wall_s", 0.0},
                 {"peak_rss_mb", 0.0}, {"metrics", json::object()}});
     } else if (auto rec = readRecord(dir, id)) {
       e.update({{"status", rec->status}, {"exit_code", rec->exit_code}, {"error", rec->error},
@@ -201,8 +243,8 @@ json buildManifest(const fs::path& dir) {
     }
     runs.push_back(std::move(e));
   }
-  return {{"plan", batch["plan"]}, {"plan_path", batch["plan_path"]}, {"binary_hash", batch["binary_hash"]},
-          {"runs", runs}};
+  return {{"plan", batch.value("plan", json::object())}, {"plan_path", batch.value("plan_path", "")},
+          {"binary_hash", batch["binary_hash"]}, {"runs", runs}};
 }
 
 void writeManifest(const fs::path& dir, const json& manifest) {

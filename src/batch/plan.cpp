@@ -248,6 +248,18 @@ void addRun(Plan& p, const fs::path& path, const json& c, bool reference_only, s
   }
 }
 
+/// The run's scene hash: FNV-1a of its resolved scene and, after it, of the bytes of each file
+/// the scene reads (a heightmap or OBJ terrain, an OBJ tool). The resolved scene holds an
+/// asset's path only: a heightmap edited between a batch and its --resume was resumed as
+/// complete, its forces those of the old ground.
+std::string sceneHash(const Scene& sc) {
+  std::string text = resolvedJson(sc).dump();
+  auto asset = [&](const std::string& file) { text += "\n" + file + " " + fileHash(file); };
+  if (sc.terrain.type == TerrainType::Heightmap || sc.terrain.type == TerrainType::Mesh) asset(sc.terrain.path);
+  if (const MeshShape* m = sc.tool.shape.mesh()) asset(m->path);
+  return hex64(fnv1a64(text));
+}
+
 /// Resolve every run's scene: a bad override marks that run invalid instead of failing the plan.
 void validateScenes(Plan& p, const fs::path& path) {
   // Parse the base scene once; each run only re-applies its overrides.
@@ -264,7 +276,7 @@ void validateScenes(Plan& p, const fs::path& path) {
     Scene sc;
     try {
       sc = loadSceneJson(base, p.scene.parent_path().string(), sets);
-      r.scene_hash = hex64(fnv1a64(resolvedJson(sc).dump()));
+      r.scene_hash = sceneHash(sc);
     } catch (const std::exception& e) {
       r.valid = false;
       r.error = "run " + r.id + " " + r.overrides.dump() + ": " + e.what();

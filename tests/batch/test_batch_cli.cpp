@@ -240,6 +240,74 @@ TEST_CASE("batch --resume: a plan turned to \"render\": true reruns its runs, wh
   removeScratch(dir);
 }
 
+TEST_CASE("batch --resume redoes a run whose outputs cannot be read") {
+  // runComplete only checked that the four files existed: a forces.json cut short (or a NaN in
+  // summary.json) was "already complete" on every --resume, and failed in collect each time.
+  const fs::path dir = scratchDir("batch_resume_unreadable");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "product": {"soil.phi_deg": [30, 32, 34]}})");
+  const fs::path out = dir / "out";
+  const std::string cmd = "batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\" --resume";
+  REQUIRE_MESSAGE(runTerracut(cmd, dir).code == 0, "first batch");
+  const json batch = readJson(out / "batch.json");
+  const std::string cut = batch["runs"][1]["id"], nan = batch["runs"][2]["id"];
+  const std::string forces = readText(out / "runs" / cut / "forces.json");
+  writeText(out / "runs" / cut / "forces.json", forces.substr(0, 300));
+  std::string summary = readText(out / "runs" / nan / "summary.json");
+  const size_t at = summary.find("\"paper_scope_median_ms\": ");
+  REQUIRE(at != std::string::npos);
+  summary.replace(at, summary.find_first_of(",\n}", at) - at, "\"paper_scope_median_ms\": NaN");
+  writeText(out / "runs" / nan / "summary.json", summary);
+  const CommandResult collect = runTerracut("batch collect \"" + out.string() + "\"", dir);
+  CHECK(collect.code == 1);
+  const CommandResult r = runTerracut(cmd, dir);
+  CHECK_MESSAGE(r.code == 0, r.err);
+  CHECK_MESSAGE(r.err.find("batch: 1 runs already complete (resume), 2 to run") != std::string::npos, r.err);
+  CHECK(readText(out / "runs" / cut / "forces.json") == forces);  // redone: the same bytes
+  for (const auto& e : readJson(out / "manifest.json")["runs"]) CHECK_MESSAGE(e["status"] == "ok", e.dump());
+  // A batch.json edited by hand: a run entry without "valid" read as null in one command and
+  // as a number in another (undefined behaviour), with a raw type error and exit 1.
+  json edited = readJson(out / "batch.json");
+  edited["runs"][1].erase("valid");
+  writeText(out / "batch.json", edited.dump(1));
+  for (const std::string& sub : {"batch collect \"" + out.string() + "\"", cmd}) {
+    INFO(sub);
+    const CommandResult bad = runTerracut(sub, dir);
+    CHECK(bad.code == 2);
+    CHECK_MESSAGE(bad.err.find("batch.json: runs[1].\"valid\" must be true or false") != std::string::npos, bad.err);
+  }
+  removeScratch(dir);
+}
+
+TEST_CASE("batch --resume reruns a run whose heightmap changed (asset bytes are part of the scene hash)") {
+  // The resolved scene holds the heightmap's path only: a ground edited between a batch and
+  // its --resume was taken as complete, its forces those of the old ground.
+  const fs::path dir = scratchDir("batch_resume_asset");
+  json scene = tinyCutScene();
+  scene["grid"] = json::parse(R"({"dx": 0.1, "min": [0.5, 0.5, -1], "max": [5, 3.5, 0.6]})");
+  scene["terrain"] = json::parse(R"({"type": "heightmap", "path": "ground.pgm", "size": [6, 4], "height_range": [-0.5, 0.5]})");
+  scene["tool"]["pose"]["position"] = json::array({1.5, 2.0, -0.3});
+  writeText(dir / "scene.json", scene.dump(2));
+  auto ground = [&](unsigned char grey) { writeText(dir / "ground.pgm", "P5\n4 4\n255\n" + std::string(16, char(grey))); };
+  ground(128);
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "runs": [{}]})");
+  const fs::path out = dir / "out";
+  const std::string cmd = "batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\" --resume";
+  const CommandResult first = runTerracut(cmd, dir);
+  REQUIRE_MESSAGE(first.code == 0, first.err);
+  const std::string id = readJson(out / "batch.json")["runs"][0]["id"];
+  const std::string low = readText(out / "runs" / id / "forces.json");
+  const CommandResult same = runTerracut(cmd, dir);
+  CHECK_MESSAGE(same.err.find("1 runs already complete") != std::string::npos, same.err);
+  ground(200);  // the ground 0.28 m higher: a deeper cut
+  const CommandResult again = runTerracut(cmd, dir);
+  CHECK_MESSAGE(again.code == 0, again.err);
+  CHECK_MESSAGE(again.err.find("already complete") == std::string::npos, again.err);
+  CHECK(readText(out / "runs" / id / "forces.json") != low);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
   const fs::path dir = scratchDir("batch_kill");
   json scene = tinyCutScene();
