@@ -106,6 +106,7 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
           if (!r.valid) std::fprintf(stderr, "study: invalid run: %s\n", r.error.c_str());
         lock.emplace(dir);  // before batch.json: one batch or study in DIR at a time
         batch::prepareBatch(plan, dir);
+        batch::removeStudyOutputs(dir);  // the last study's report does not describe this plan
         batch::PoolOptions po;
         po.jobs = a->jobs;
         po.resume = a->resume;

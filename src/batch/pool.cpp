@@ -246,6 +246,23 @@ FolderLock::~FolderLock() {
 
 json prepareBatch(const Plan& plan, const fs::path& dir) {
   (void)checkOutFolder(dir.string());
+  // A run's folder is replaced whole when the run starts, and every run reads the base scene
+  // when it starts: a base scene inside DIR/runs (a run's scene.resolved.json, which loads back
+  // as a scene) was deleted by the first run that replaced its folder, and every run failed.
+  {
+    std::error_code e1, e2;
+    const fs::path runs = fs::weakly_canonical(fs::absolute(dir) / "runs", e1);
+    const fs::path scene = fs::weakly_canonical(fs::absolute(plan.scene), e2);
+    if (!e1 && !e2) {
+      auto r = runs.begin();
+      auto q = scene.begin();
+      for (; r != runs.end() && q != scene.end() && *r == *q; ++r, ++q) {
+      }
+      if (r == runs.end())
+        throw PlanError("plan.scene " + plan.scene.string() + " lies in " + runs.string() +
+                        ", whose run folders this batch replaces; copy it out of the batch folder first");
+    }
+  }
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {

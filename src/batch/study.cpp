@@ -451,8 +451,17 @@ void plotFigures(const fs::path& dir, const StudyOptions& opt) {
 
 }  // namespace
 
+void removeStudyOutputs(const fs::path& dir) {
+  for (const char* f : {"study.json", "study.csv", "study.md", "pareto.png", "convergence.png", "figures.log"}) {
+    std::error_code ec;
+    fs::remove(dir / f, ec);
+    if (ec) throw Error("study: cannot remove the earlier " + (dir / f).string() + ": " + ec.message());
+  }
+}
+
 json buildStudy(const fs::path& dir, const StudyOptions& opt) {
-  const json batch = readBatchJson(dir);
+  const json batch = readBatchJson(dir);  // a folder that is no batch folder keeps its files
+  removeStudyOutputs(dir);
   const json manifest = collect(dir);
   const json& plan = opt.plan.is_object() ? opt.plan : batch["plan"];
   std::vector<std::string> metrics;
@@ -471,14 +480,6 @@ json buildStudy(const fs::path& dir, const StudyOptions& opt) {
 
   json study = {{"reference", ref.desc}, {"metrics", metrics}, {"pareto_metric", metrics.front()}, {"pareto_time", pareto_time},
                 {"runs", runs}, {"convergence", conv}};
-  // An earlier study's figures go first: the script writes convergence.png only when there is
-  // a convergence to draw, and --no-figures writes none, so an old figure stayed beside a
-  // study.json it does not show (a rerun into the same folder, a plan without a numeric axis).
-  for (const char* f : {"pareto.png", "convergence.png", "figures.log"}) {
-    std::error_code ec;
-    fs::remove(dir / f, ec);
-    if (ec) throw Error("study: cannot remove the earlier " + (dir / f).string() + ": " + ec.message());
-  }
   writeTextAtomic(dir / "study.json", study.dump(1) + "\n");
   writeTables(dir, runs, conv, plan, metrics);
   if (opt.figures) plotFigures(dir, opt);

@@ -61,6 +61,13 @@ struct StudyOptions {
   nlohmann::json plan;
 };
 
+/// Remove an earlier study's report and figures from `dir` (study.json, study.csv, study.md,
+/// pareto.png, convergence.png, figures.log): a study that fails, or is stopped, must not
+/// leave the last one's report beside its own batch.json. The script writes convergence.png
+/// only when there is a convergence to draw and --no-figures writes none, so an old figure
+/// also stayed beside a study.json it does not show.
+void removeStudyOutputs(const std::filesystem::path& dir);
+
 /// Build DIR/study.json, study.csv, study.md (and the figures) from a finished batch folder.
 /// The figures of an earlier study in DIR are removed first; then the script writes
 /// pareto.png, and convergence.png when study.json's convergence list is not empty (see

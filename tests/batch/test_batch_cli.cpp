@@ -308,6 +308,29 @@ TEST_CASE("batch --resume reruns a run whose heightmap changed (asset bytes are 
   removeScratch(dir);
 }
 
+TEST_CASE("batch: a base scene inside the batch's own run folders is refused before anything is removed") {
+  // A run's scene.resolved.json loads back as a scene; as the base scene of a batch into the
+  // same folder it was deleted when its run's folder was replaced, and every run failed.
+  const fs::path dir = scratchDir("batch_scene_in_runs");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "product": {"soil.phi_deg": [30, 32]}})");
+  const fs::path out = dir / "out";
+  REQUIRE(runTerracut("batch \"" + (dir / "plan.json").string() + "\" --out \"" + out.string() + "\" --quiet", dir).code == 0);
+  const std::string id = readJson(out / "batch.json")["runs"][0]["id"];
+  const fs::path inner = out / "runs" / id / "scene.resolved.json";
+  const std::string bytes = readText(inner), batch_json = readText(out / "batch.json");
+  writeText(dir / "self.json", json({{"scene", inner.string()}, {"product", {{"soil.phi_deg", {30, 32}}}}}).dump());
+  const CommandResult r = runTerracut("batch \"" + (dir / "self.json").string() + "\" --out \"" + out.string() + "\"", dir);
+  CHECK(r.code == 2);
+  CHECK_MESSAGE(r.err.find("whose run folders this batch replaces; copy it out of the batch folder first") != std::string::npos, r.err);
+  CHECK(readText(inner) == bytes);
+  CHECK(readText(out / "batch.json") == batch_json);
+  // Into another folder the same scene is fine.
+  const CommandResult other = runTerracut("batch \"" + (dir / "self.json").string() + "\" --out \"" + (dir / "out2").string() + "\" --quiet", dir);
+  CHECK_MESSAGE(other.code == 0, other.err);
+  removeScratch(dir);
+}
+
 TEST_CASE("batch: a run killed by SIGKILL fails alone and --resume redoes it") {
   const fs::path dir = scratchDir("batch_kill");
   json scene = tinyCutScene();
@@ -1152,7 +1175,7 @@ TEST_CASE("batch and study: an existing --out must be empty or an earlier batch'
   removeScratch(dir);
 }
 
-TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier study, convergence.png only with a convergence") {
+TEST_CASE("study: a rerun into the same folder keeps no figure or report of the earlier study, convergence.png only with a convergence") {
   // convergence.png of a study with a numeric axis stayed when a study without one (empty
   // convergence list) was run into the same folder, and --no-figures kept both old figures.
   // A stand-in for tools/plot_study.py (no matplotlib needed) that writes the figures as that
@@ -1190,6 +1213,13 @@ TEST_CASE("study: a rerun into the same folder keeps no figure of the earlier st
   CHECK(fs::exists(out / "study.json"));
   CHECK_FALSE(fs::exists(out / "convergence.png"));
   CHECK_FALSE(fs::exists(out / "pareto.png"));
+  // A study that fails (here its reference's forces.json is gone) leaves no report: the last
+  // study's study.json, .csv and .md stayed, naming a reference the folder no longer had.
+  const std::string ref = readJson(out / "study.json")["reference"]["id"];
+  fs::remove(out / "runs" / ref / "forces.json");
+  const CommandResult e = study("axis.json", " --report-only --no-figures");
+  CHECK(e.code == 1);
+  for (const char* f : {"study.json", "study.csv", "study.md"}) CHECK_MESSAGE(!fs::exists(out / f), f);
   removeScratch(dir);
 }
 
