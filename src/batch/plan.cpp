@@ -278,6 +278,9 @@ void validateScenes(Plan& p, const fs::path& path) {
       sc = loadSceneJson(base, p.scene.parent_path().string(), sets);
       r.scene_hash = sceneHash(sc);
     } catch (const std::exception& e) {
+      // Every run is judged against the reference: one that cannot run refuses the plan
+      // before anything runs (the other runs used to run first, then the study failed).
+      if (r.reference_only) bad(path, "reference.run", std::string(e.what()));
       r.valid = false;
       r.error = "run " + r.id + " " + r.overrides.dump() + ": " + e.what();
       continue;

@@ -1046,6 +1046,14 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   CHECK(s.err.find("plan.reference.analytic") != std::string::npos);
   CHECK(s.err.find("tool.shape.type") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "out"));
+  // A reference run that cannot run (an unknown key): refused the same way (every other run
+  // ran first, then the study failed with exit 1).
+  writeText(dir / "study.json", R"({"scene": "scene.json", "reference": {"run": {"soil.bogus": 1}},
+      "runs": [{"grid.dx": 0.1}]})");
+  const CommandResult sr = runTerracut("study \"" + (dir / "study.json").string() + "\" --out \"" + (dir / "out").string() + "\"", dir);
+  CHECK(sr.code == 2);
+  CHECK_MESSAGE(sr.err.find("plan.reference.run: soil.bogus") != std::string::npos, sr.err);
+  CHECK_FALSE(fs::exists(dir / "out"));
   // A reference folder that is missing, or whose forces.json is cut short or is not a run's:
   // refused before any run (these failed the report with exit 1 after every run had finished).
   writeText(dir / "study.json", R"({"scene": "scene.json", "reference": {"path": "ref"}, "runs": [{"grid.dx": 0.1}]})");
