@@ -24,14 +24,31 @@ pid_t spawn(const std::filesystem::path& binary, const std::vector<std::string>&
   for (auto& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
   const std::string log_s = log.string();
+  // The stop signals are blocked from before the fork until the child has its default
+  // dispositions: a SIGTERM the batch sent right after the fork (a stop, a failure of the next
+  // run's folder) reached the child while it still had the batch's handler, which only set a
+  // flag in the child's copy, and the run went on to its end (a run of `sleep 60` held its
+  // batch for 60 s). Blocked, the signal waits and then takes its default action.
+  sigset_t stops, old_mask;
+  sigemptyset(&stops);
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stops, sig);
+  ::pthread_sigmask(SIG_BLOCK, &stops, &old_mask);
   const pid_t pid = ::fork();
-  if (pid < 0) throw Error(std::string("fork failed: ") + std::strerror(errno));
+  if (pid < 0) {
+    const int err = errno;
+    ::pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+    throw Error(std::string("fork failed: ") + std::strerror(err));
+  }
   if (pid == 0) {
     ::setpgid(0, 0);
-    // Default dispositions: the batch's own SIGINT/SIGTERM handlers must not be inherited.
+    // Default dispositions: the batch's own SIGINT/SIGTERM/SIGHUP handlers must not be
+    // inherited (an ignored SIGHUP, under nohup, stays ignored).
     ::signal(SIGINT, SIG_DFL);
     ::signal(SIGTERM, SIG_DFL);
+    struct sigaction hup{};
+    if (::sigaction(SIGHUP, nullptr, &hup) == 0 && hup.sa_handler != SIG_IGN) ::signal(SIGHUP, SIG_DFL);
     ::signal(SIGPIPE, SIG_DFL);  // terracut ignores it (app/main.cpp); an exec keeps an ignored signal
+    ::sigprocmask(SIG_SETMASK, &old_mask, nullptr);
     const int fd = ::open(log_s.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       ::dup2(fd, 1);
@@ -46,6 +63,7 @@ pid_t spawn(const std::filesystem::path& binary, const std::vector<std::string>&
     ::_exit(127);
   }
   ::setpgid(pid, pid);  // also from the parent: no race with an early signalGroup
+  ::pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
   return pid;
 }
 

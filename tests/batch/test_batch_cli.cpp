@@ -712,13 +712,17 @@ TEST_CASE("batch: a run folder the file system refuses fails the batch without l
   // On a full disk the pool threw at the next record, run folder or worker.pid it could not
   // write, and the runs it had started went on as orphans, writing into runs/ without records
   // (a run whose worker.pid failed too). Here a run id longer than a file name may be
-  // (ENAMETOOLONG) stands for the refused write, and `sh -c "exec sleep 60"` for a long run.
+  // (ENAMETOOLONG) stands for the refused write, and `sh -c "sleep 60; ..."` for a long run.
+  // The SIGTERM reaches the run right after its fork: until spawn() blocked the stop signals
+  // across the fork, the child could still hold the batch's handler then, lose the signal and
+  // sleep its 60 s (it did under ctest), leaving `finished` behind.
   const fs::path dir = scratchDir("batch_pool_throw");
+  const fs::path finished = dir / "finished";
   const std::string long_id = "r" + std::string(300, 'x');
   json runs = json::array();
   for (const std::string& id : {std::string("rsleep"), long_id})
     runs.push_back({{"index", runs.size()}, {"id", id}, {"valid", true}, {"scene_hash", "h"},
-                    {"args", {"-c", "exec sleep 60"}}});
+                    {"args", {"-c", "sleep 60; echo done > '" + finished.string() + "'"}}});
   const json batch = {{"plan", json::object()}, {"plan_path", ""}, {"binary", "/bin/sh"}, {"binary_hash", "b"},
                       {"timeout_s", 0}, {"runs", runs}};
   writeText(dir / "batch.json", batch.dump());
@@ -741,6 +745,7 @@ TEST_CASE("batch: a run folder the file system refuses fails the batch without l
     }
   }
   CHECK_FALSE(fs::exists(dir / "runs" / "rsleep" / "batch_run.json"));
+  CHECK_FALSE_MESSAGE(fs::exists(finished), "the run lost its SIGTERM and slept to its end");
   removeScratch(dir);
 }
 
