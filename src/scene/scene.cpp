@@ -119,6 +119,8 @@ void applyOverride(json& doc, const std::string& text) {
     if (ch == '[') ch = '.';
   }
   std::erase(path, ']');
+  // getline drops a last empty part: "dt." set dt (".dt" and "grid..dx" were refused).
+  if (path.empty() || path.back() == '.') throw SceneError(text.substr(0, eq), "--set: empty path component");
   std::vector<std::string> parts;
   {
     std::stringstream ss(path);

@@ -654,4 +654,10 @@ TEST_CASE("--set overrides go through the same validation") {
   checkError(base, "tool.motion.joints.3.pivot", "past the end", {"tool.motion.joints.3.pivot=[0,0,0]"});
   checkError(json::object(), "", "expects key.path=value", {"grid.dx"});
   checkError(json::object(), "", "expects key.path=value", {"=3"});
+  // A last empty component: "dt." set dt, while ".dt" and "grid..dx" were refused.
+  checkError(json::object(), "dt.", "--set: empty path component", {"dt.=0.1"});
+  checkError(json::object(), ".dt", "--set: empty path component", {".dt=0.1"});
+  checkError(json::object(), "grid..dx", "--set: empty path component", {"grid..dx=0.1"});
+  checkError(json::object(), "grid.min[]", "--set: empty path component", {"grid.min[]=1"});
+  checkError(json::object(), "]", "--set: empty path component", {"]=1"});
 }
