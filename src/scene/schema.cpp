@@ -146,7 +146,8 @@ std::string unknownKeyMessage(const std::string& schema_parent, const std::strin
       best = c->name();
     }
   }
-  std::string msg = "unknown key";
+  // An empty name has no path of its own to show ("error: unknown key" at the top level).
+  std::string msg = name.empty() ? "unknown key \"\" (an empty name)" : "unknown key";
   if (!best.empty()) {
     msg += " (did you mean '" + best + "'?)";
   } else {

@@ -332,6 +332,9 @@ TEST_CASE("unknown keys are rejected with the full key path and a suggestion") {
   checkError(json::parse(R"({"soil": {"phi": 30}})"), "soil.phi", "did you mean 'phi_deg'?");
   checkError(json::parse(R"({"sol": {}})"), "sol", "did you mean 'soil'?");
   checkError(json::parse(R"({"zzzzzzzzzz": 1})"), "zzzzzzzzzz", "valid here: name, description");
+  // An empty name: said so (at the top level the message had no key path to show).
+  checkError(json::parse(R"({"": 1})"), "", "unknown key \"\" (an empty name) (valid here: name, description");
+  checkError(json::parse(R"({"soil": {"": 1}})"), "soil.", "unknown key \"\" (an empty name)");
   checkError(json::parse(R"({"tool": {"motion": {"type": "joints", "joints": [
                {"pivot": [0, 0, 1], "rates": [{"t": 0, "rate_deg_s": 1}]},
                {"pivot": [0, 0, 1], "rates": [{"t": 0, "rate": 1}]}]}}})"),
