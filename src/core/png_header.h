@@ -51,4 +51,67 @@ inline std::string pngTruncation(const std::string& bytes) {
   }
 }
 
+/// CRC-32 as PNG computes it over a chunk's type and data (ISO 3309, reflected polynomial
+/// 0xEDB88320, initial and final XOR 0xFFFFFFFF; PNG specification 5.5). crc("123456789") is
+/// 0xCBF43926.
+inline std::uint32_t pngCrc(const char* data, std::size_t n) {
+  struct Table {
+    std::uint32_t v[256];
+    Table() {
+      for (std::uint32_t i = 0; i < 256; ++i) {
+        std::uint32_t c = i;
+        for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        v[i] = c;
+      }
+    }
+  };
+  static const Table table;
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < n; ++i) c = table.v[(c ^ static_cast<unsigned char>(data[i])) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+/// The first chunk before IEND whose stored CRC does not match its type and data: "" when
+/// there is none (or the chunks run past the file, which pngTruncation names), else e.g.
+/// "corrupt: its IHDR chunk at byte 8 fails its CRC check". stb_image checks no CRC: a byte
+/// flipped in a reference frame decoded as other pixels, a false mismatch, and one flipped in
+/// a heightmap as other ground.
+inline std::string pngCorruptChunk(const std::string& bytes) {
+  if (!hasPngSignature(bytes)) return "";
+  std::size_t at = 8;
+  while (bytes.size() - at >= 12) {
+    std::uint32_t length = 0, stored = 0;
+    for (int i = 0; i < 4; ++i) length = (length << 8) | static_cast<unsigned char>(bytes[at + i]);
+    if (length > 0x7fffffffu || bytes.size() - at - 12 < length) return "";
+    for (int i = 0; i < 4; ++i) stored = (stored << 8) | static_cast<unsigned char>(bytes[at + 8 + length + i]);
+    std::string type = bytes.substr(at + 4, 4);
+    if (pngCrc(bytes.data() + at + 4, 4 + std::size_t(length)) != stored) {
+      for (char& c : type)
+        if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'))) c = '?';
+      return "corrupt: its " + type + " chunk at byte " + std::to_string(at) + " fails its CRC check";
+    }
+    if (type == "IEND") return "";
+    at += 12 + std::size_t(length);
+  }
+  return "";
+}
+
+/// Whether a tRNS chunk comes before the image data: a key colour made transparent in a grey
+/// or RGB image, or the palette's alphas. stb_image's header query counts such an image's
+/// channels without it (grey 1, RGB 3), so its transparency was dropped by a reader asking for
+/// as many channels as that.
+inline bool pngHasTransparency(const std::string& bytes) {
+  if (!hasPngSignature(bytes)) return false;
+  std::size_t at = 8;
+  while (bytes.size() - at >= 12) {
+    std::uint32_t length = 0;
+    for (int i = 0; i < 4; ++i) length = (length << 8) | static_cast<unsigned char>(bytes[at + i]);
+    const std::string type = bytes.substr(at + 4, 4);
+    if (type == "tRNS") return true;
+    if (type == "IDAT" || type == "IEND" || length > 0x7fffffffu || bytes.size() - at - 12 < length) return false;
+    at += 12 + std::size_t(length);
+  }
+  return false;
+}
+
 }  // namespace terracut

@@ -210,6 +210,8 @@ GreyImage readGreyImage(const std::string& path) {
   // (P6, maxval 510; fuzz/regressions/pgm_loader/), and no other format is needed.
   if (!hasPngSignature(bytes))
     throw Error(path + ": unsupported heightmap image format (PGM P2/P5 or PNG)");
+  if (const std::string bad = pngCorruptChunk(bytes); !bad.empty()) throw Error(path + ": " + bad);
+  if (const std::string cut = pngTruncation(bytes); !cut.empty()) throw Error(path + ": " + cut);
   GreyImage img;
   int w = 0, h = 0, channels = 0;
   const auto* buf = reinterpret_cast<const stbi_uc*>(bytes.data());

@@ -52,6 +52,7 @@ Image readPng(const std::string& path) {
   // PNG only (core/png_header.h): `compare` read any format stb_image knows until 2026-12-24.
   if (!hasPngSignature(bytes))
     throw Error("cannot read image '" + path + "': not a PNG file");
+  if (const std::string bad = pngCorruptChunk(bytes); !bad.empty()) throw Error("cannot read image '" + path + "': " + bad);
   const auto* buf = reinterpret_cast<const stbi_uc*>(bytes.data());
   const int len = int(bytes.size());
   int w = 0, h = 0, comp = 0;
@@ -65,8 +66,8 @@ Image readPng(const std::string& path) {
                                                  : "its " + std::to_string(bytes.size()) + " bytes can hold"));
   }
   // stb converts grey / grey+alpha / RGB / RGBA to the channels asked for: 4 when the file has
-  // alpha (stbi_info's comp 2 or 4), else 3.
-  const bool has_alpha = comp == 2 || comp == 4;
+  // alpha (stbi_info's comp 2 or 4, or a tRNS chunk, which stbi_info does not count), else 3.
+  const bool has_alpha = comp == 2 || comp == 4 || pngHasTransparency(bytes);
   const int channels = has_alpha ? 4 : 3;
   unsigned char* data = stbi_load_from_memory(buf, len, &w, &h, &comp, channels);
   if (!data) {

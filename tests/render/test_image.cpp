@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/png_header.h"
 #include "render/image.h"
 
 namespace fs = std::filesystem;
@@ -114,6 +115,45 @@ TEST_CASE("image: RGBA and grey PNGs are read as RGB, with the alpha channel kep
   const Image g = terracut::readPng((dir / "grey.png").string());
   for (int c = 0; c < 3; ++c) CHECK(g.pixel(1, 0)[c] == 128);
   CHECK(g.alpha.empty());
+  fs::remove_all(dir);
+}
+
+TEST_CASE("image: a tRNS key colour is alpha 0, and a chunk whose CRC fails is refused as corrupt") {
+  // stbi_info counts a grey or RGB image with a tRNS chunk as 1 or 3 channels, so readPng
+  // asked for 3 and the transparency was dropped (a transparent frame matched an opaque one);
+  // stb_image checks no CRC, so a flipped byte decoded as other pixels.
+  CHECK(terracut::pngCrc("123456789", 9) == 0xCBF43926u);  // the CRC-32 check value
+  CHECK(terracut::pngCrc("IEND", 4) == 0xAE426082u);       // every PNG's last four bytes
+  const fs::path dir = scratchDir("trns_crc");
+  const unsigned char grey[] = {128, 64};
+  REQUIRE(stbi_write_png((dir / "grey.png").c_str(), 2, 1, 1, grey, 2));
+  std::ifstream in(dir / "grey.png", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  REQUIRE(bytes.substr(12, 4) == "IHDR");
+  auto be32 = [](std::uint32_t v) {
+    return std::string{char(v >> 24), char((v >> 16) & 255), char((v >> 8) & 255), char(v & 255)};
+  };
+  const std::string body = std::string("tRNS") + '\0' + char(128);  // grey 128 transparent
+  const std::string trns = be32(2) + body + be32(terracut::pngCrc(body.data(), body.size()));
+  const size_t after_ihdr = 8 + 12 + 13;
+  auto write = [&](const std::string& name, const std::string& b) {
+    std::ofstream(dir / name, std::ios::binary) << b;
+    return (dir / name).string();
+  };
+  const Image t = terracut::readPng(write("trns.png", bytes.substr(0, after_ihdr) + trns + bytes.substr(after_ihdr)));
+  REQUIRE(t.alpha.size() == 2);
+  CHECK(t.alpha[0] == 0);
+  CHECK(t.alpha[1] == 255);
+  for (int c = 0; c < 3; ++c) CHECK(t.pixel(1, 0)[c] == 64);
+  // One byte of the image data flipped: its IDAT chunk's CRC no longer matches.
+  std::string flipped = bytes;
+  const size_t idat = flipped.find("IDAT");
+  REQUIRE(idat != std::string::npos);
+  flipped[idat + 6] = char(flipped[idat + 6] ^ 0x10);
+  const std::string path = write("flipped.png", flipped);
+  const std::string want = "corrupt: its IDAT chunk at byte " + std::to_string(idat - 4) + " fails its CRC check";
+  CHECK_THROWS_WITH_AS(terracut::readPng(path), doctest::Contains(want.c_str()), terracut::Error);
   fs::remove_all(dir);
 }
 
