@@ -198,6 +198,9 @@ std::string withSize(std::string png, uint32_t w, uint32_t h) {
     png[size_t(16 + b)] = char((w >> (24 - 8 * b)) & 255);
     png[size_t(20 + b)] = char((h >> (24 - 8 * b)) & 255);
   }
+  // The IHDR's CRC over its new data: a claim that is only a claim, not a corrupt chunk.
+  const std::uint32_t crc = terracut::pngCrc(png.data() + 12, 4 + 13);
+  for (int b = 0; b < 4; ++b) png[size_t(29 + b)] = char((crc >> (24 - 8 * b)) & 255);
   return png;
 }
 std::string errorOf(const fs::path& p) {
