@@ -301,9 +301,15 @@ void markDefaults(json& runs, const json& plan, const json& batch) {
     if (!e.contains("errors")) continue;
     bool is_default = true;
     for (auto ax = plan["product"].begin(); ax != plan["product"].end() && is_default; ++ax) {
-      std::string ptr = "/" + ax.key();
-      for (auto& c : ptr)
-        if (c == '.') c = '/';
+      // A JSON pointer of the key's parts: '~' and '/' escaped (RFC 6901), or a key holding
+      // them (which no scene has: its runs are invalid) threw a raw parse error after the batch.
+      std::string ptr = "/";
+      for (const char c : ax.key()) {
+        if (c == '.') ptr += '/';
+        else if (c == '~') ptr += "~0";
+        else if (c == '/') ptr += "~1";
+        else ptr += c;
+      }
       const json::json_pointer jp(ptr);
       if (!base.contains(jp) || !e["overrides"].contains(ax.key())) {
         is_default = false;

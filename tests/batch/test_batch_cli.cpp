@@ -1335,6 +1335,23 @@ TEST_CASE("study: an undefined error (null) is neither fitted nor counted in a c
   removeScratch(dir);
 }
 
+TEST_CASE("study: a product axis whose key holds '~' gives invalid runs and a study, not a raw pointer error") {
+  // The default-settings mark built a JSON pointer from the key unescaped: "soil.~x" threw
+  // "[json.exception.parse_error.108] ... escape character '~'" after the batch, no study.
+  const fs::path dir = scratchDir("study_tilde_key");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "study.json", R"({"scene": "scene.json", "set": {"duration": 0.04},
+      "product": {"soil.~x": [1, 2]}, "reference": {"run": {}}, "metrics": ["normal_rms"]})");
+  const CommandResult r = runTerracut("study \"" + (dir / "study.json").string() + "\" --quiet --no-figures --out \"" +
+                                          (dir / "out").string() + "\"",
+                                      dir);
+  CHECK(r.code == 1);  // the two runs are invalid
+  CHECK_MESSAGE(r.err.find("json.exception") == std::string::npos, r.err);
+  CHECK_MESSAGE(r.err.find("soil.~x: --set: unknown key") != std::string::npos, r.err);
+  REQUIRE(fs::exists(dir / "out" / "study.json"));
+  removeScratch(dir);
+}
+
 TEST_CASE("study: the figure script gets the folder as one argument whatever its name, and a failing script is named with its last line") {
   // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
   // one writes how many arguments it got and the first into that folder, one raises.
