@@ -214,6 +214,7 @@ std::string fmt(double x, const char* f = "%.4g") {
 struct Reference {
   RunSeries series;      ///< empty when analytic (computed per run, on that run's times)
   std::string id;        ///< the batch run that is the reference; empty otherwise
+  json overrides;        ///< that run's overrides (its repeats share them)
   bool analytic = false;
   json desc;             ///< the plan's "reference", plus what it resolved to
 };
@@ -227,7 +228,12 @@ Reference resolveReference(const fs::path& dir, const json& batch, const json& m
     for (const auto& r : manifest["runs"]) {
       json o = plan.value("set", json::object());
       for (auto it = refspec["run"].begin(); it != refspec["run"].end(); ++it) o[it.key()] = it.value();
-      if (r["overrides"] == o) ref.id = r["id"];
+      // With repeats, the first of the runs of these overrides (repeat 0); the others are its
+      // repeats (scoreRuns keeps them off the Pareto front).
+      if (r["overrides"] == o && ref.id.empty()) {
+        ref.id = r["id"];
+        ref.overrides = o;
+      }
     }
     if (ref.id.empty()) throw Error("study: the reference run is not in the batch");
     for (const auto& r : manifest["runs"])
@@ -281,7 +287,12 @@ json scoreRuns(const fs::path& dir, const json& manifest, const std::vector<std:
     e["wall_s"] = r["wall_s"];
     const bool is_ref = !ref.id.empty() && r["id"] == ref.id;
     e["reference"] = is_ref;
-    if (!is_ref) {
+    // Another repeat of the reference run: judged (its errors are the repeats' spread, 0 for a
+    // deterministic run), but no candidate of the front, as the reference is not (it was
+    // marked Pareto "yes" at 0.00 %).
+    const bool ref_repeat = !is_ref && !ref.id.empty() && r["overrides"] == ref.overrides;
+    if (ref_repeat) e["reference_repeat"] = true;
+    if (!is_ref && !ref_repeat) {
       xs.push_back(r["metrics"][pareto_time == "total" ? "total_ms_per_step" : "paper_scope_ms_per_step"].get<double>());
       const json& y = errs[metrics.front()];
       ys.push_back(y.is_null() ? kNaN : y.get<double>());
@@ -331,7 +342,8 @@ json convergence(const json& runs, const json& plan, const std::vector<std::stri
     if (!numeric) continue;
     std::map<std::string, std::vector<size_t>> groups;  // other overrides -> rows
     for (size_t i = 0; i < runs.size(); ++i) {
-      if (!runs[i].contains("errors") || runs[i].value("reference", false)) continue;
+      if (!runs[i].contains("errors") || runs[i].value("reference", false) || runs[i].value("reference_repeat", false))
+        continue;
       if (!runs[i]["overrides"].contains(ax.key())) continue;
       json other = json::object();  // the other product axes' values (set's keys are common)
       for (auto k = plan["product"].begin(); k != plan["product"].end(); ++k)
@@ -412,7 +424,10 @@ void writeTables(const fs::path& dir, const json& runs, const json& conv, const 
     csv << ',' << fmt(ps, "%.6g") << ',' << fmt(tot, "%.6g") << ',' << (e["pareto"].get<bool>() ? "true" : "false")
         << ',' << (e["reference"].get<bool>() ? "true" : "false") << '\n';
     md << fmt(ps, "%.2f") << " | " << fmt(tot, "%.2f") << " | "
-       << (e["reference"].get<bool>() ? "reference" : e["pareto"].get<bool>() ? "yes" : "")
+       << (e["reference"].get<bool>()         ? "reference"
+           : e.value("reference_repeat", false) ? "reference (repeat)"
+           : e["pareto"].get<bool>()            ? "yes"
+                                                : "")
        << (e.value("default", false) ? " (default settings)" : "") << " |\n";
   }
   if (!conv.empty()) {

@@ -1352,6 +1352,43 @@ TEST_CASE("study: a product axis whose key holds '~' gives invalid runs and a st
   removeScratch(dir);
 }
 
+TEST_CASE("study with repeats: the reference is repeat 0, and its other repeats stay off the Pareto front and the fits") {
+  // With repeats 2 the reference was the last repeat; its twin was judged against it at
+  // 0.00 % and marked Pareto "yes", and counted in the convergence as a point at round-off.
+  const fs::path dir = scratchDir("study_repeats_reference");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "study.json", R"({"scene": "scene.json", "set": {"duration": 0.04}, "repeats": 2,
+      "product": {"cutting.slice_width": [0.1, 0.2]}, "reference": {"run": {"cutting.slice_width": 0.1}},
+      "metrics": ["normal_rms"]})");
+  const CommandResult r = runTerracut("study \"" + (dir / "study.json").string() + "\" --quiet --no-figures --out \"" +
+                                          (dir / "out").string() + "\"",
+                                      dir);
+  REQUIRE_MESSAGE(r.code == 0, r.err);
+  const json st = readJson(dir / "out" / "study.json");
+  REQUIRE(st["runs"].size() == 4);
+  int refs = 0, repeats = 0;
+  for (const auto& e : st["runs"]) {
+    const bool is_ref_setting = e["overrides"]["cutting.slice_width"] == 0.1;
+    if (e["reference"].get<bool>()) {
+      ++refs;
+      CHECK(e["id"].get<std::string>().ends_with("-0"));
+    }
+    if (e.value("reference_repeat", false)) {
+      ++repeats;
+      CHECK(is_ref_setting);
+      CHECK(e["id"].get<std::string>().ends_with("-1"));
+      CHECK_FALSE(e["pareto"].get<bool>());
+    }
+    if (!is_ref_setting) CHECK_FALSE(e.value("reference_repeat", false));
+  }
+  CHECK(refs == 1);
+  CHECK(repeats == 1);
+  REQUIRE(st["convergence"].size() == 1);
+  CHECK(st["convergence"][0]["points"].size() == 2);  // the two repeats of slice width 0.2
+  CHECK(readText(dir / "out" / "study.md").find("| reference (repeat)") != std::string::npos);
+  removeScratch(dir);
+}
+
 TEST_CASE("study: the figure script gets the folder as one argument whatever its name, and a failing script is named with its last line") {
   // Stand-ins for tools/plot_study.py (TERRACUT_PLOT_STUDY), so that no matplotlib is needed:
   // one writes how many arguments it got and the first into that folder, one raises.
