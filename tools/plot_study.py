@@ -41,7 +41,9 @@ def main():
 
     fig, ax = plt.subplots(figsize=(8, 5.5))
     tkey = study.get("pareto_time", "paper_scope")
-    pts = [(r["ms_per_step"][tkey], r["errors"].get(metric), r) for r in runs if not r.get("reference")]
+    # The reference and its other repeats ("reference_repeat") are not candidates of the front.
+    pts = [(r["ms_per_step"][tkey], r["errors"].get(metric), r) for r in runs
+           if not r.get("reference") and not r.get("reference_repeat")]
     pts = [(x, y, r) for x, y, r in pts if y is not None and y > 0]
     ax.scatter([p[0] for p in pts], [100 * p[1] for p in pts], c="#9aa", s=28, label="runs")
     front = sorted([p for p in pts if p[2]["pareto"]], key=lambda p: p[0])
