@@ -74,7 +74,10 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
   cmd->add_option("--out", a->out, "output folder: new, empty, or an earlier study's or batch's (rerun there; --resume)")->required();
   cmd->add_option("--jobs,-j", a->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
   cmd->add_flag("--resume", a->resume, "reuse runs complete for the same resolved scene and binary");
-  cmd->add_flag("--report-only", a->report_only, "run nothing: judge the runs already in DIR");
+  // --resume reruns what is missing, --report-only runs nothing: together they were accepted
+  // and --resume ignored.
+  CLI::Option* resume_opt = cmd->get_option("--resume");
+  cmd->add_flag("--report-only", a->report_only, "run nothing: judge the runs already in DIR")->excludes(resume_opt);
   cmd->add_flag("--no-figures", a->no_figures, "write no pareto.png and convergence.png (an earlier study's are removed)");
   cmd->add_flag("--quiet,-q", a->quiet, "no progress line");
   cmd->callback([a, &exit_code]() {

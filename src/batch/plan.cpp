@@ -141,12 +141,16 @@ void parseSlurm(const json& s, const fs::path& path, SlurmSettings& out) {
 void parseStudyKeys(const json& doc, const fs::path& path, Plan& p) {
   if (doc.contains("metrics")) {
     if (!doc["metrics"].is_array()) bad(path, "metrics", "must be a list");
+    // An empty list was silently the default four, and a repeated name a repeated column.
+    if (doc["metrics"].empty()) bad(path, "metrics", "is empty; leave it out for the default metrics, or name at least one");
     for (const auto& m : doc["metrics"]) {
       if (!m.is_string()) bad(path, "metrics", "entries must be strings");
       const std::string name = m.get<std::string>();
       bool known = false;
       for (const auto& k : knownMetrics()) known |= k == name;
       if (!known) bad(path, "metrics", "unknown metric '" + name + "'");
+      if (std::find(p.metrics.begin(), p.metrics.end(), name) != p.metrics.end())
+        bad(path, "metrics", "names '" + name + "' twice");
       p.metrics.push_back(name);
     }
   }

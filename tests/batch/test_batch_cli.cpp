@@ -1039,6 +1039,13 @@ TEST_CASE("batch and study: --help, and a malformed plan (or a study reference u
   const CommandResult no_out = runTerracut("batch \"" + (dir / "good.json").string() + "\"", dir);
   CHECK(no_out.code == 2);
   CHECK_MESSAGE(no_out.err.find("--out is required") != std::string::npos, no_out.err);
+  // --report-only runs nothing: with --resume too it was accepted, --resume ignored.
+  const CommandResult ro = runTerracut("study \"" + (dir / "good.json").string() + "\" --out \"" + (dir / "out").string() +
+                                           "\" --report-only --resume",
+                                       dir);
+  CHECK(ro.code == 2);
+  CHECK_MESSAGE(ro.err.find("--resume excludes --report-only") != std::string::npos, ro.err);
+  CHECK_FALSE(fs::exists(dir / "out"));
   const CommandResult unknown = runTerracut("bogus", dir);
   CHECK(unknown.code == 2);
   CHECK_MESSAGE(unknown.err.find("unknown command 'bogus'") != std::string::npos, unknown.err);

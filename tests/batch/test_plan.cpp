@@ -99,6 +99,10 @@ TEST_CASE("plan: a malformed plan is refused whole, naming the key") {
   CHECK(errorOf(d, R"({"scene": "scene.json", "render": "yes"})").find("plan.render") != std::string::npos);
   CHECK(errorOf(d, R"({"scene": "scene.json", "slurm": {"tiem": "1:00"}})").find("plan.slurm.tiem") != std::string::npos);
   CHECK(errorOf(d, R"({"scene": "scene.json", "metrics": ["normal_rms", "speed"]})").find("speed") != std::string::npos);
+  // An empty list was the default four without a word, a name twice a column twice.
+  CHECK(errorOf(d, R"({"scene": "scene.json", "metrics": []})").find("plan.metrics: is empty") != std::string::npos);
+  CHECK(errorOf(d, R"({"scene": "scene.json", "metrics": ["normal_rms", "normal_rms"]})")
+            .find("plan.metrics: names 'normal_rms' twice") != std::string::npos);
   CHECK(errorOf(d, R"({"scene": "scene.json", "reference": {"analytic": "dome"}})").find("plan.reference.analytic") != std::string::npos);
   CHECK(errorOf(d, R"({"scene": "scene.json", "runs": [{"soil.c": 1}, {"soil.c": 1}]})").find("same overrides") != std::string::npos);
 }
