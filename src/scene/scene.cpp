@@ -179,6 +179,11 @@ void applyOverride(json& doc, const std::string& text) {
   json value = json::parse(raw, nullptr, false);
   const bool string_key = key && (key->kind == schema::Kind::String ||
                                   key->kind == schema::Kind::Path || key->kind == schema::Kind::Enum);
+  // A JSON object or array for a string key is no name or path but a mistake (a plan's run
+  // {"name": {"a": 1}} named its scene '{"a":1}'; in a file it is "expected a string"). Quoted
+  // as a JSON string the text is still taken.
+  if (string_key && (value.is_object() || value.is_array()))
+    throw SceneError(shown, "--set: expected a string, got " + raw + " (give it as a JSON string to keep this text)");
   if (value.is_discarded() || (string_key && !value.is_string())) value = raw;
   *node = value;
 }

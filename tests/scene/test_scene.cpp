@@ -663,4 +663,10 @@ TEST_CASE("--set overrides go through the same validation") {
   checkError(json::object(), "grid..dx", "--set: empty path component", {"grid..dx=0.1"});
   checkError(json::object(), "grid.min[]", "--set: empty path component", {"grid.min[]=1"});
   checkError(json::object(), "]", "--set: empty path component", {"]=1"});
+  // A string key given an object or an array: refused (it became the text '{"a":1}'), while a
+  // number stays the text ("--set name=123" names the scene "123").
+  checkError(json::object(), "name", "--set: expected a string, got {\"a\":1}", {"name={\"a\":1}"});
+  checkError(json::object(), "terrain.type", "--set: expected a string, got [1]", {"terrain.type=[1]"});
+  CHECK(loadSceneJson(json::object(), "", {"name=123"}).name == "123");
+  CHECK(loadSceneJson(json::object(), "", {"name=\"{\\\"a\\\":1}\""}).name == "{\"a\":1}");
 }
