@@ -14,6 +14,7 @@
 #include "app/commands.h"
 #include "core/error.h"
 #include "cutting/fee.h"
+#include "scene/schema.h"
 
 namespace terracut::app {
 
@@ -134,9 +135,14 @@ int runFee(const FeeArgs& a, FeeVelocity velocity) {
   out["inputs"] = echo;
   const std::string bad = firstNonFinite(out);
   if (!bad.empty()) {
-    throw Error(bad + " is not finite for --depth " + std::to_string(a.depth) + ", --gamma " + std::to_string(a.gamma) +
-                ", --c " + std::to_string(a.c) + ", --ca " + std::to_string(a.ca) + ", --Q " + std::to_string(a.Q) +
-                ", --k_sing " + std::to_string(a.k_sing) + ": an input is too large");
+    // Every input that scales the force, in the shortest form that reads back (std::to_string
+    // printed 5e-324 as 0.000000), --nominal_depth among them: the singular cap k_sing d /
+    // d_nom overflows for a tiny one, and the message named every flag but that one.
+    auto g = [](double x) { return schema::formatNumber(x); };
+    throw Error(bad + " is not finite for --depth " + g(a.depth) + ", --gamma " + g(a.gamma) + ", --c " + g(a.c) +
+                ", --ca " + g(a.ca) + ", --Q " + g(a.Q) + ", --q_pressure " + g(a.q_pressure) + ", --c1 " + g(a.c1) +
+                ", --k_sing " + g(a.k_sing) + ", --nominal_depth " + g(a.nominal_depth) +
+                ": an input is too large (or --nominal_depth too small)");
   }
   writeStdout(out.dump(2) + "\n");
   return 0;
