@@ -3,6 +3,8 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -152,8 +154,12 @@ ObjCounts countObj(const std::string& path) {
 }
 
 ObjMesh loadObj(const std::string& path) {
+  errno = 0;
   std::ifstream f(path);
-  if (!f) throw Error(path + ": cannot open OBJ file");
+  if (!f) {
+    const int err = errno;  // the OS's reason ("Permission denied"), as the scene loader gives it
+    throw Error(path + ": cannot open OBJ file" + (err ? std::string(": ") + std::strerror(err) : std::string()));
+  }
   return parseObj(f, path);
 }
 

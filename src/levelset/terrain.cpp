@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cctype>
+#include <cerrno>
 #include <cstring>
 #include <exception>
 #include <fstream>
@@ -196,8 +197,12 @@ GreyImage readPgm(const std::string& path, const std::string& bytes) {
 }
 
 GreyImage readGreyImage(const std::string& path) {
+  errno = 0;
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path + ": cannot open heightmap image");
+  if (!f) {
+    const int err = errno;  // the OS's reason ("Permission denied"), as the scene loader gives it
+    throw Error(path + ": cannot open heightmap image" + (err ? std::string(": ") + std::strerror(err) : std::string()));
+  }
   f.seekg(0, std::ios::end);
   const std::streamoff file_bytes = f.tellg();
   f.seekg(0, std::ios::beg);
