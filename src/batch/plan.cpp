@@ -310,6 +310,16 @@ void validateScenes(Plan& p, const fs::path& path) {
       }
     }
   }
+  // Every run invalid, and the base scene invalid by itself: the fault is the base scene's, not
+  // the runs' (an unknown key in it made each run "invalid" and the batch exit 1, the file
+  // never named). Overrides may mend a base scene, so this is checked only when none did.
+  if (!p.runs.empty() && std::none_of(p.runs.begin(), p.runs.end(), [](const RunSpec& r) { return r.valid; })) {
+    try {
+      (void)loadSceneJson(base, p.scene.parent_path().string(), {});
+    } catch (const std::exception& e) {
+      bad(path, "scene", p.scene.string() + ": " + e.what() + " (no run's overrides make it valid)");
+    }
+  }
 }
 
 }  // namespace

@@ -176,6 +176,30 @@ TEST_CASE("plan: a run with invalid overrides fails alone, its error names the r
   CHECK(p.runs[2].error.find("soil.phi_deg") != std::string::npos);
 }
 
+TEST_CASE("plan: a base scene that no run's overrides make valid refuses the plan, naming the scene file") {
+  // Each run was "invalid" with the base scene's own error and the batch exited 1, the file
+  // never named; with one run that mends it, only the others are invalid.
+  const fs::path dir = fs::temp_directory_path() / ("terracut_test_plan_badbase_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "scene.json") << R"({"terrain": {"type": "plane", "radius": 3}})";  // radius: dome only
+  std::ofstream(dir / "all.json") << R"({"scene": "scene.json", "runs": [{"dt": 0.01}, {"dt": 0.02}]})";
+  std::ofstream(dir / "one.json") << R"({"scene": "scene.json", "runs": [{"dt": 0.01}, {"terrain.type": "dome"}]})";
+  try {
+    (void)loadPlan(dir / "all.json", true);
+    FAIL("no error");
+  } catch (const PlanError& e) {
+    const std::string m = e.what();
+    CHECK_MESSAGE(m.find("plan.scene: " + (dir / "scene.json").string() + ": terrain.radius") != std::string::npos, m);
+    CHECK_MESSAGE(m.find("(no run's overrides make it valid)") != std::string::npos, m);
+  }
+  const Plan p = loadPlan(dir / "one.json", true);
+  REQUIRE(p.runs.size() == 2);
+  CHECK_FALSE(p.runs[0].valid);
+  CHECK(p.runs[1].valid);
+  fs::remove_all(dir);
+}
+
 TEST_CASE("plan: two runs spelled differently that resolve to one scene are refused, naming both") {
   // "duration": [1, 1.0] ran twice under two ids until 2026-12-25 (the duplicate check compared
   // the overrides as written).
