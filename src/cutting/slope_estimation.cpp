@@ -678,6 +678,7 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
   const int n = frame_->count();
   const double ws = frame_->slice_width, reach = half_window_ + grid_->dx();
   const int spread = int(std::ceil(reach / ws)) + 1;
+  const double cell_half_t = 0.5 * grid_->dx() * frame_->tool_up.lpNorm<1>();  // [m]
   seed_floor_.assign(size_t(n), std::numeric_limits<double>::infinity());
   for (int q = 0; q < n; ++q) {
     const int k = frame_->index_min + q;
@@ -688,7 +689,13 @@ void SlopeEstimator::seed(const std::vector<RemovedSample>& removed, int k_lo, i
                                     ? windows[size_t(m - frame_->index_min)].face_floor
                                     : -std::numeric_limits<double>::infinity());
     }
-    seed_floor_[size_t(q)] = lowest;
+    // Compared with a cell's centre below, the floor is lowered by the cell's half extent
+    // along the tool line b: a removed vertex up to a cell above the ground puts the highest
+    // P_t up to dx / sin(angle) above the lip (faceFloor), the floor then at the lip itself,
+    // and the centres of the lip's own cells lie below it. Then every lip cell too near the
+    // tool plane to be sampled was dropped, no march reached the ground, and the slices had no
+    // samples and no force (flat_cut at dt 0.03 s, 0.6 dx per step: every fifth step).
+    seed_floor_[size_t(q)] = lowest - cell_half_t;
   }
   seedCells(removed, k_lo, k_hi);
 }

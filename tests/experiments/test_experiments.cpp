@@ -97,6 +97,33 @@ bool flatAhead(double x0, double x1, double y) {
 }  // namespace
 
 
+TEST_CASE("flat_cut at 0.6 to 3 cells of travel per step: every step keeps every slice and the whole force") {
+  // At dx 0.05 with dt 0.03 s (0.6 dx per step) the force fell to 0 in every fifth step, and
+  // to half in others: a vertex above the ground lost volume, the highest tool point lay a
+  // cell above the lip, the seeds' floor at the lip, and the lip's cells (their centres below
+  // it) were no seeds, so no slice had samples. The floor now allows for a cell's half extent
+  // along the tool line (docs/slope_estimation.md section 2, "The face below the lip").
+  struct Case {
+    const char* args;
+    const char* tag;
+  };
+  for (const Case& c : {Case{"--set dt=0.03 --set duration=0.45", "dt03"}, Case{"--set dt=0.04 --set duration=0.6", "dt04"},
+                        Case{"--set dt=0.01 --set duration=0.2 --set tool.motion.velocity=[3,0,0]", "v3"}}) {
+    CAPTURE(c.args);
+    const json f = runScene("flat_cut", std::string("--set grid.dx=0.05 --set particles.enabled=false ") + c.args, c.tag);
+    const json& steps = f["steps"];
+    REQUIRE(steps.size() >= 10);
+    const double first = steps[0]["fee"]["normal"].get<double>();
+    const int slices = steps[0]["fee"]["slices_active"].get<int>();
+    REQUIRE(first > 0.0);
+    for (const auto& s : steps) {
+      CAPTURE(s["step"].get<int>());
+      CHECK(s["fee"]["slices_active"].get<int>() == slices);
+      CHECK(std::abs(s["fee"]["normal"].get<double>() - first) <= 0.01 * first);
+    }
+  }
+}
+
 TEST_CASE("excavator_cut: the tangential FEE force changes sign with delta'") {
   // Shortened to 4.0 s (of 4.8): the windows end at 3.8 s.
   const json f = runScene("excavator_cut", "--set duration=4.0", "excavator");
