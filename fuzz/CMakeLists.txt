@@ -9,6 +9,7 @@ set(TERRACUT_FUZZ_FLAGS -g -O1 -fno-omit-frame-pointer -fsanitize=address,undefi
 add_library(terracut_fuzz_loaders STATIC
   ${PROJECT_SOURCE_DIR}/src/core/types.cpp
   ${PROJECT_SOURCE_DIR}/src/core/file_write.cpp
+  ${PROJECT_SOURCE_DIR}/src/core/file_read.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/scene.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/schema.cpp
   ${PROJECT_SOURCE_DIR}/src/scene/schema_table.cpp
