@@ -21,6 +21,7 @@
 #include "app/frame_writer.h"
 #include "app/output_dir.h"
 #include "core/error.h"
+#include "core/file_read.h"
 #include "scene/scene.h"
 #include "sim/memory_estimate.h"
 #include "sim/simulation.h"
@@ -101,25 +102,10 @@ class Progress {
 /// The run replaces DIR whole when it ends: a scene file or an asset inside DIR (a scene kept
 /// beside the outputs of its last run) would be deleted by it. Refused, naming the file.
 void checkInputsOutside(const Scene& scene, const std::string& out_dir) {
-  namespace fs = std::filesystem;
-  // Only the non-throwing overloads: fs::absolute("") threw "filesystem error: cannot make
-  // absolute path" (exit 1) before OutputDir could refuse the empty --out (exit 2).
+  // liesInside uses the non-throwing overloads only: fs::absolute("") threw "filesystem error:
+  // cannot make absolute path" (exit 1) before OutputDir could refuse the empty --out (exit 2).
   if (out_dir.empty()) return;  // OutputDir refuses it, naming --out
-  std::error_code ec;
-  const fs::path abs_dir = fs::absolute(out_dir, ec);
-  if (ec) return;  // OutputDir reports an unusable folder
-  const fs::path dir = fs::weakly_canonical(abs_dir, ec);
-  if (ec) return;
-  auto inside = [&](const std::string& p) {
-    if (p.empty()) return false;
-    std::error_code e;
-    const fs::path abs_p = fs::absolute(p, e);
-    if (e) return false;
-    const fs::path q = fs::weakly_canonical(abs_p, e);
-    if (e) return false;
-    auto [a, b] = std::mismatch(dir.begin(), dir.end(), q.begin(), q.end());
-    return a == dir.end() && b != q.end();  // dir is a proper prefix of q
-  };
+  auto inside = [&](const std::string& p) { return liesInside(out_dir, p); };
   static const std::string none;
   const std::pair<const char*, const std::string*> inputs[] = {
       {"the scene file", &scene.source_path},

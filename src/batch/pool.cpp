@@ -16,6 +16,8 @@
 #include "batch/run_id.h"
 #include "batch/slurm.h"
 #include "core/error.h"
+#include "core/file_read.h"
+#include "scene/scene.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -247,21 +249,23 @@ FolderLock::~FolderLock() {
 json prepareBatch(const Plan& plan, const fs::path& dir) {
   (void)checkOutFolder(dir.string());
   // A run's folder is replaced whole when the run starts, and every run reads the base scene
-  // when it starts: a base scene inside DIR/runs (a run's scene.resolved.json, which loads back
-  // as a scene) was deleted by the first run that replaced its folder, and every run failed.
-  {
-    std::error_code e1, e2;
-    const fs::path runs = fs::weakly_canonical(fs::absolute(dir) / "runs", e1);
-    const fs::path scene = fs::weakly_canonical(fs::absolute(plan.scene), e2);
-    if (!e1 && !e2) {
-      auto r = runs.begin();
-      auto q = scene.begin();
-      for (; r != runs.end() && q != scene.end() && *r == *q; ++r, ++q) {
-      }
-      if (r == runs.end())
-        throw PlanError("plan.scene " + plan.scene.string() + " lies in " + runs.string() +
-                        ", whose run folders this batch replaces; copy it out of the batch folder first");
-    }
+  // (and its assets) when it starts: a base scene inside DIR/runs (a run's scene.resolved.json,
+  // which loads back as a scene) was deleted by the first run that replaced its folder, and
+  // every run failed. The same test as `terracut run`'s for its --out (core/file_read.h).
+  const fs::path runs = dir / "runs";
+  auto refuse = [&](const std::string& what, const std::string& path) {
+    if (liesInside(runs, path))
+      throw PlanError(what + " " + path + " lies in " + runs.string() +
+                      ", whose run folders this batch replaces; copy it out of the batch folder first");
+  };
+  refuse("plan.scene", plan.scene.string());
+  try {
+    const Scene base = loadScene(plan.scene.string());  // its assets; a run may still mend a base that fails
+    refuse("the base scene's terrain.path", base.terrain.path);
+    if (const MeshShape* m = base.tool.shape.mesh()) refuse("the base scene's tool.shape.path", m->path);
+  } catch (const PlanError&) {
+    throw;
+  } catch (const Error&) {
   }
   std::error_code ec;
   fs::create_directories(dir, ec);

@@ -1,5 +1,6 @@
 #include "core/file_read.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -33,6 +34,18 @@ std::string readRegularFile(const fs::path& path, std::uintmax_t max_bytes, cons
   }
   if (in.bad()) throw Error("cannot read " + name);
   return text;
+}
+
+bool liesInside(const fs::path& folder, const fs::path& path) {
+  // Only the non-throwing overloads: fs::absolute("") throws.
+  if (folder.empty() || path.empty()) return false;
+  std::error_code ec;
+  const fs::path d = fs::weakly_canonical(fs::absolute(folder, ec), ec);
+  if (ec) return false;
+  const fs::path q = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  if (ec) return false;
+  const auto [a, b] = std::mismatch(d.begin(), d.end(), q.begin(), q.end());
+  return a == d.end() && b != q.end();  // d is a proper prefix of q
 }
 
 }  // namespace terracut

@@ -15,4 +15,10 @@ namespace terracut {
 /// opened (with the OS's reason), and a file longer than `max_bytes`.
 std::string readRegularFile(const std::filesystem::path& path, std::uintmax_t max_bytes, const std::string& what);
 
+/// Whether `path` lies strictly inside `folder`, both made absolute and resolved as far as
+/// they exist (std::filesystem::weakly_canonical: links and ".." followed): an input that an
+/// output folder's replacement would delete (`terracut run`'s --out, a batch's run folders).
+/// False when either cannot be resolved, or `path` is empty.
+bool liesInside(const std::filesystem::path& folder, const std::filesystem::path& path);
+
 }  // namespace terracut

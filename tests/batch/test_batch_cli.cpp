@@ -328,6 +328,17 @@ TEST_CASE("batch: a base scene inside the batch's own run folders is refused bef
   // Into another folder the same scene is fine.
   const CommandResult other = runTerracut("batch \"" + (dir / "self.json").string() + "\" --out \"" + (dir / "out2").string() + "\" --quiet", dir);
   CHECK_MESSAGE(other.code == 0, other.err);
+  // A base scene outside whose heightmap lies in a run folder: the same (its run reads it).
+  const fs::path ground = out / "runs" / id / "ground.pgm";
+  writeText(ground, "P5\n4 4\n255\n" + std::string(16, char(128)));
+  json hm = tinyCutScene();
+  hm["terrain"] = {{"type", "heightmap"}, {"path", ground.string()}, {"size", {6, 4}}, {"height_range", {-0.5, 0.5}}};
+  writeText(dir / "hm_scene.json", hm.dump(2));
+  writeText(dir / "hm.json", R"({"scene": "hm_scene.json", "runs": [{}]})");
+  const CommandResult a = runTerracut("batch \"" + (dir / "hm.json").string() + "\" --out \"" + out.string() + "\"", dir);
+  CHECK(a.code == 2);
+  CHECK_MESSAGE(a.err.find("the base scene's terrain.path " + ground.string() + " lies in") != std::string::npos, a.err);
+  CHECK(fs::exists(ground));
   removeScratch(dir);
 }
 
