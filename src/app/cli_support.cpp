@@ -1,6 +1,7 @@
 #include "app/cli_support.h"
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -52,6 +53,20 @@ CLI::Option* addNumber(CLI::App& app, const std::string& name, double& target, c
   opt->type_name(range.integer ? "INT" : "NUMBER");
   if (!def.empty()) opt->default_str(def);
   return opt;
+}
+
+CLI::Validator integerIn(long long lo, long long hi) {
+  const std::string text = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, text](std::string& value) {
+        long long v = 0;
+        const char* end = value.data() + value.size();
+        const auto [ptr, ec] = std::from_chars(value.data(), end, v);
+        if (value.empty() || ec != std::errc() || ptr != end || v < lo || v > hi)
+          return "'" + value + "' is not an integer in " + text;
+        return std::string();
+      },
+      "INT in " + text);
 }
 
 void writeStdout(const std::string& text) {

@@ -27,6 +27,11 @@ struct NumberRange {
 CLI::Option* addNumber(CLI::App& app, const std::string& name, double& target, const std::string& description,
                        const NumberRange& range);
 
+/// A CLI11 check of an integer flag: the whole value a decimal integer in [lo, hi], else
+/// "'VALUE' is not an integer in [LO, HI]" (CLI11 puts the flag's name before it). CLI11's own
+/// Range said "abc not in range 1 to 1024" for a value that is no number at all.
+CLI::Validator integerIn(long long lo, long long hi);
+
 /// Run `body` and store its exit code; terracut::Error (bad input) prints
 /// "terracut CMD: error: ..." and stores 2; OutputError (an output the file system did not
 /// take: a full disk, with the OS's reason) and any other exception print the same way and

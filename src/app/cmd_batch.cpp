@@ -159,7 +159,7 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
       "Plans, the folder, the local pool and Slurm: docs/batch.md.");
   cmd->add_option("plan", args->plan, "plan file (JSON)");
   cmd->add_option("--out", args->out, "output folder: new, empty, or an earlier batch's or study's (rerun there; --resume)");
-  cmd->add_option("--jobs,-j", args->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
+  cmd->add_option("--jobs,-j", args->jobs, "worker processes of the local pool")->check(integerIn(1, 1024));
   cmd->add_flag("--resume", args->resume, "skip runs complete for the same resolved scene and binary");
   // Checked as the plan's timeout_s is (a finite number >= 0): CLI11's own parse took -5, nan
   // and inf, and a negative or NaN limit was silently no limit.
@@ -175,11 +175,11 @@ void addBatchCommand(CLI::App& root, int& exit_code) {
   cmd->add_option("--partition", args->partition, "with --slurm: partition");
   // Ranges checked by CLI11 (exit 2): a negative --max-parallel used to be ignored without a word.
   cmd->add_option("--max-parallel", args->max_parallel, "with --slurm: K in --array=0-(n-1)%K (0: no limit)")
-      ->check(CLI::Range(0, batch::kMaxSlurmArray));
+      ->check(integerIn(0, batch::kMaxSlurmArray));
   cmd->add_option("--sbatch", args->sbatch_lines, "with --slurm: extra #SBATCH line (repeatable)")->allow_extra_args(false);
   cmd->add_option("--max-array-size", args->max_array_size,
                   "with --slurm: the cluster's MaxArraySize (default: scontrol show config, else 1001)")
-      ->check(CLI::Range(1, batch::kMaxSlurmArray));
+      ->check(integerIn(1, batch::kMaxSlurmArray));
 
   CLI::App* col = cmd->add_subcommand("collect", "build DIR/manifest.json and .csv from whatever has finished");
   col->add_option("dir", args->collect_dir, "batch folder")->required();

@@ -242,7 +242,7 @@ void addRunCommand(CLI::App& root, int& exit_code) {
   cmd->add_option("--threads", args->threads,
                   "threads for a step's parallel parts, 1 or 2 (default: 2 where the machine has 2 hardware "
                   "threads); results do not depend on it (docs/performance.md)")
-      ->check(CLI::Range(1, 2))
+      ->check(integerIn(1, 2))
       ->type_name("N");
   cmd->footer("Exit 0 ok, 2 bad input (the message names the key, flag or file; nothing is written), 1 runtime "
               "failure (e.g. an output that cannot be written: a full disk; the OS's reason is named, nothing is "

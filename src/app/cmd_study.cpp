@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/cli_support.h"
 #include "app/commands.h"
 #include "batch/manifest.h"
 #include "batch/plan.h"
@@ -72,7 +73,7 @@ void addStudyCommand(CLI::App& root, int& exit_code) {
       "study is still written), 2 a malformed plan, an --out refused or bad usage, 130 stopped by SIGINT/SIGTERM/SIGHUP.");
   cmd->add_option("plan", a->plan, "plan file (JSON)")->required();
   cmd->add_option("--out", a->out, "output folder: new, empty, or an earlier study's or batch's (rerun there; --resume)")->required();
-  cmd->add_option("--jobs,-j", a->jobs, "worker processes of the local pool")->check(CLI::Range(1, 1024));
+  cmd->add_option("--jobs,-j", a->jobs, "worker processes of the local pool")->check(integerIn(1, 1024));
   cmd->add_flag("--resume", a->resume, "reuse runs complete for the same resolved scene and binary");
   // --resume reruns what is missing, --report-only runs nothing: together they were accepted
   // and --resume ignored.

@@ -950,6 +950,29 @@ TEST_CASE("batch --slurm: --max-parallel and --max-array-size outside [0 or 1, 4
   removeScratch(dir);
 }
 
+TEST_CASE("integer flags (--jobs, --threads): a value that is no integer is named as such, exit 2") {
+  // CLI11's Range said "--jobs: Value abc not in range 1 to 1024" for a value that is no number.
+  const fs::path dir = scratchDir("integer_flags");
+  writeText(dir / "scene.json", tinyCutScene().dump(2));
+  writeText(dir / "plan.json", R"({"scene": "scene.json", "runs": [{"soil.phi_deg": 30}]})");
+  const std::string plan = "\"" + (dir / "plan.json").string() + "\" --out \"" + (dir / "o").string() + "\" --quiet ";
+  const std::string scene = "\"" + (dir / "scene.json").string() + "\" --out \"" + (dir / "o").string() + "\" --quiet ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"batch " + plan + "--jobs abc", "--jobs: 'abc' is not an integer in [1, 1024]"},
+      {"batch " + plan + "--jobs 1.5", "--jobs: '1.5' is not an integer in [1, 1024]"},
+      {"batch " + plan + "--jobs 0", "--jobs: '0' is not an integer in [1, 1024]"},
+      {"study " + plan + "--jobs 2x", "--jobs: '2x' is not an integer in [1, 1024]"},
+      {"run " + scene + "--threads two", "--threads: 'two' is not an integer in [1, 2]"},
+  };
+  for (const auto& [args, message] : cases) {
+    const CommandResult r = runTerracut(args, dir);
+    CHECK_MESSAGE(r.code == 2, args << ": " << r.err);
+    CHECK_MESSAGE(r.err.find(message) != std::string::npos, r.err);
+    CHECK_FALSE(fs::exists(dir / "o"));
+  }
+  removeScratch(dir);
+}
+
 TEST_CASE("batch --timeout and batch task --timeout: a finite number >= 0, else exit 2 naming the flag") {
   // CLI11's own parse took -5, nan and inf: a negative or NaN limit was no limit, without a word.
   const fs::path dir = scratchDir("batch_timeout_flag");
