@@ -1,5 +1,6 @@
 #include "app/cli_support.h"
 
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -16,8 +17,13 @@ namespace terracut::app {
 double parseFiniteNumber(const std::string& text, const std::string& flag) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
-  // strtod accepts "inf", "nan" and overflows to inf: none of them is a usable input.
-  if (text.empty() || end == text.c_str() || *end != '\0' || !std::isfinite(v))
+  // strtod accepts "inf", "nan" and overflows to inf: none of them is a usable input. It also
+  // reads hexadecimal ("0x10" was 16) and skips leading blanks: decimals only, as in a scene
+  // file (JSON numbers).
+  const bool decimal = !text.empty() && (std::isdigit(static_cast<unsigned char>(text[0])) || text[0] == '-' ||
+                                         text[0] == '+' || text[0] == '.') &&
+                       text.find_first_of("xX") == std::string::npos;
+  if (!decimal || end == text.c_str() || *end != '\0' || !std::isfinite(v))
     throw Error(flag + ": '" + text + "' is not a finite number");
   return v;
 }

@@ -11,7 +11,8 @@
 
 namespace terracut::app {
 
-/// The whole of `text` as a finite double (strtod syntax, nothing after it); throws
+/// The whole of `text` as a finite double in decimal notation (strtod's decimal syntax: no
+/// hexadecimal, no leading blanks, nothing after it); throws
 /// terracut::Error "FLAG: 'TEXT' is not a finite number" otherwise.
 double parseFiniteNumber(const std::string& text, const std::string& flag);
 

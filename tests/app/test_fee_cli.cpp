@@ -166,6 +166,9 @@ TEST_CASE("terracut fee rejects bad flags with exit code 2 and names them") {
                        Bad{"--rho_deg 60 --depth 1 --gama 3", "--gama"}, Bad{"--depth 1", "--rho_deg"},
                        Bad{"--rho_deg 60 --depth 1 --c 1e999", "--c"}, Bad{"--rho_deg 60 --depth 1x", "--depth"},
                        Bad{"--rho_deg 60 --depth 1 --v_bw 1 --v_h 1", "--v_bw"},
+                       // strtod read hexadecimal: --depth 0x10 was a 16 m wedge.
+                       Bad{"--rho_deg 60 --depth 0x10", "--depth: '0x10' is not a finite number"},
+                       Bad{"--rho_deg 0X1p6 --depth 1", "--rho_deg: '0X1p6' is not a finite number"},
                        // The singular cap k_sing d / d_nom overflows: the message named every
                        // flag but --nominal_depth, and printed 5e-324 as 0.000000.
                        Bad{"--rho_deg 179 --depth 1 --nominal_depth 5e-324", "--nominal_depth 5e-324"}}) {
