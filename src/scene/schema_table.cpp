@@ -333,7 +333,10 @@ void soilKeys(std::vector<Key>& t) {
       .desc("Tool/soil adhesion c_a (before the velocity effect of Eq. 3).");
   add("soil.c1", Kind::Number).unit("s/m").field(TC_MEMBER(soil.c1)).positive()
       .desc("Velocity smoothing c_1 of Eq. 3: delta' = tanh(-c1 v_bw) delta (bounded to [-phi, phi]). Positive: at 0 the "
-            "approach gate tanh(c1 v) of a kinematic tool is 0 too, and every force with it.");
+            "approach gate tanh(c1 v) of a kinematic tool is 0 too, and every force with it. Both smoothings act below "
+            "c1 v of about 3 (3 cm/s at the default): a kinematic cut slower than that loses force with speed "
+            "(experiments/flat_cut.json at 1 cm/s: 58 % of its normal force), so slow scenes (soil bins) raise c1 to "
+            "at least 3 / v (docs/wedge_physics.md, \"Retreating and sliding slices\").");
   add("soil.k_sing", Kind::Number).unit("N/m").field(TC_MEMBER(soil.k_sing)).positive()
       .desc("Singular resistance per unit width at the nominal depth: the cap "
             "F_sing = k_sing d / nominal_depth used near singular wedges.");
