@@ -19,9 +19,9 @@
 // at rest meets the resistance of the direction its drive pushes it, not Eq. 3 at v = 0.
 // The bounds come from the FEE result of the last step in which the tool cut (a halted tool
 // carves nothing, but the soil in front of it is still there and still needs the same force
-// to fail); they drop to zero when the tool moves without touching soil. At the very start
-// the bounds are zero, so the first step moves freely by drive/mass * dt^2 at most before the
-// first FEE force is known (documented one-step latency).
+// to fail); they drop to zero when the tool moves without touching soil. A tool that starts in
+// the soil has the bounds of its initial placement from the first step (sim/simulation.cpp;
+// docs/model.md section 8).
 #pragma once
 
 #include <memory>

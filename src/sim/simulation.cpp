@@ -55,6 +55,19 @@ Simulation::Simulation(const Scene& scene, const SimulationOptions& options)
     mesher_ = std::make_unique<ChunkedMesher>();
     mesher_->update(*grid_);
   }
+  // A dynamic tool that starts in the soil meets its failure bound from its first step: the
+  // FEE of the initial placement, for the motion it attempts (the bounds of later steps
+  // come from the step before, cuttingPhase). Without it the first step was free: a plate
+  // driven at 0.9 of its bound travelled D^2 dt^2 / (2 m (|F| - D)) before halting, 1.29 m
+  // at dt 0.1 s, and one driven at its bound coasted on at D dt / m.
+  if (dynamic_ && cutting_model_) {
+    const CuttingResult initial = cutting_model_->evaluate(*grid_, carve_, cuttingInput());
+    if (initial.slices_active > 0) {
+      resist_force_ = initial.force;
+      resist_torque_ = initial.torque;
+      resist_set_ = true;
+    }
+  }
   if (scene_.particles.enabled) {
     particles_ = std::make_unique<ParticleSystem>(scene_.particles, scene_.gravity, *grid_, scene_.grid.volume);
     // The tool's initial footprint is soil too: it waits in the reservoirs for a wedge.
@@ -127,25 +140,29 @@ void Simulation::carvePhase(const ToolState& next) {
   timings_.add("carve", sw.ms());
 }
 
+CuttingStepInput Simulation::cuttingInput() const {
+  CuttingStepInput in;
+  in.pose = tool_state_.pose;
+  in.velocity = tool_state_.velocity;
+  in.angular_velocity = tool_state_.angular_velocity;
+  in.gravity = scene_.gravity;
+  in.surcharge_profile = surcharge_profiles_.empty() ? nullptr : &surcharge_profiles_;
+  in.gate_approach = !dynamic_;  // issue 12: a dynamic tool at rest keeps its resistance
+  if (dynamic_) {
+    // Issue 12 item 5: the bound of the next step is the FEE of the motion the tool
+    // attempts in it (docs/wedge_physics.md "A dynamic tool at rest"). The external load
+    // in it is the last one set (the particles' of the previous step: they are stepped
+    // after this phase).
+    in.attempted = true;
+    in.attempted_velocity = dynamic_->attemptedVelocity(scene_.dt);
+    in.attempted_angular_velocity = dynamic_->attemptedAngularVelocity(scene_.dt);
+  }
+  return in;
+}
+
 void Simulation::cuttingPhase(const Pose& previous) {
   if (cutting_model_) {
-    CuttingStepInput in;
-    in.pose = tool_state_.pose;
-    in.velocity = tool_state_.velocity;
-    in.angular_velocity = tool_state_.angular_velocity;
-    in.gravity = scene_.gravity;
-    in.surcharge_profile = surcharge_profiles_.empty() ? nullptr : &surcharge_profiles_;
-    in.gate_approach = !dynamic_;  // issue 12: a dynamic tool at rest keeps its resistance
-    if (dynamic_) {
-      // Issue 12 item 5: the bound of the next step is the FEE of the motion the tool
-      // attempts in it (docs/wedge_physics.md "A dynamic tool at rest"). The external load
-      // in it is the last one set (the particles' of the previous step: they are stepped
-      // after this phase).
-      in.attempted = true;
-      in.attempted_velocity = dynamic_->attemptedVelocity(scene_.dt);
-      in.attempted_angular_velocity = dynamic_->attemptedAngularVelocity(scene_.dt);
-    }
-    cutting_ = cutting_model_->evaluate(*grid_, carve_, in);
+    cutting_ = cutting_model_->evaluate(*grid_, carve_, cuttingInput());
     timings_.add("overlap", cutting_.ms_overlap);
     timings_.add("slope", cutting_.ms_slope);
     timings_.add("fee", cutting_.ms_fee);
@@ -158,15 +175,22 @@ void Simulation::cuttingPhase(const Pose& previous) {
   // which changes a handful of vertices by float noise; the overlap analysis then sees a
   // sliver of the wedge (2 of 10 slices) and a fraction of the force, and taking that as
   // the bound let a halted tool lurch forward every other step.
+  // Without a bound yet (the run's start, or after moving through air), the first FEE that
+  // cuts is taken whatever the move: a tool that starts slowly (a heavy body, a small dt: a
+  // 2000 kg plate driven at 0.9 of its bound at dt 1e-4 moved 1.3e-8 m in its first step)
+  // otherwise kept the zero bound, and ran free against a drive below the soil's, until its
+  // step exceeded 1e-3 dx (3,830 steps, 0.5 m/s).
   const double moved = (tool_state_.pose.position - previous.position).norm() +
                        previous.rotation.angularDistance(tool_state_.pose.rotation) * tool_reach_;
-  if (moved > 1e-3 * scene_.grid.dx) {
+  if (moved > 1e-3 * scene_.grid.dx || !resist_set_) {
     if (cutting_.slices_active > 0) {
       resist_force_ = cutting_.force;
       resist_torque_ = cutting_.torque;
+      resist_set_ = true;
     } else {
       resist_force_.setZero();
       resist_torque_.setZero();
+      resist_set_ = false;
     }
   }
 }

@@ -95,6 +95,7 @@ class Simulation {
   // The phases of step(), in order.
   ToolState advanceTool();
   void carvePhase(const ToolState& next);
+  CuttingStepInput cuttingInput() const;  ///< the cutting model's input at the present tool state
   void cuttingPhase(const Pose& previous);
   void meshPhase();
   void particlePhase();
@@ -111,6 +112,7 @@ class Simulation {
   std::unique_ptr<DynamicTool> dynamic_;     ///< motion type "dynamic" (docs/model.md section 8)
   Vec3 resist_force_ = Vec3::Zero();          ///< soil failure bound for the next step [N]
   Vec3 resist_torque_ = Vec3::Zero();         ///< [N m] about the tool origin
+  bool resist_set_ = false;                   ///< the bound is the FEE of a step that cut (else zero)
   double tool_reach_ = 0.0;                   ///< farthest tool point from its origin [m]
   std::unique_ptr<VolumeTracker> volume_;
   std::unique_ptr<Lanes> lanes_;              ///< options.threads (before the models that use it)

@@ -98,8 +98,9 @@ TEST_CASE("dynamic tool: a drive well below the FEE resistance halts the plate")
   const Track t = runDynamic(dynamicScene(drive, 0.5));
   const size_t n = t.position.size();
   REQUIRE(n == 51);
-  // The first step has no FEE bound yet (documented one-step latency): it moves at most
-  // drive / mass * dt^2 = 0.7 mm. After a transient of 3 steps the tool stands still.
+  // The first step meets the bound of the initial placement; it moves at most
+  // drive / mass * dt^2 = 0.7 mm (the one-step latency's bound, before 2026-12-25 when the
+  // first step was free). After a transient of 3 steps the tool stands still.
   const Vec3 settled = t.position[3];
   CHECK((settled - t.position[0]).norm() < 2.0 * drive / kMass * kDt * kDt);
   double max_speed = 0.0, max_wander = 0.0;
@@ -116,6 +117,44 @@ TEST_CASE("dynamic tool: a drive well below the FEE resistance halts the plate")
   CHECK(halted == int(n - 3));
 }
 
+TEST_CASE("dynamic tool: a heavy plate reaching a soil face slowly meets its bound at the first contact") {
+  // A 10^6 kg plate driven at 2600 N (0.9 of the face's FEE bound) from rest, its edge 1 cm
+  // from the vertical face of a soil block (experiments/hard/assets/vertical_face.obj, the face
+  // at x = 1 m), dt 1 ms: it meets the face at 7 mm/s, 7 um per step, under 1e-3 dx (0.1 mm),
+  // the move below which a halted tool's bound is kept. Before 2026-12-25 a tool that had no
+  // bound yet kept the zero one at such moves, and this plate ran into the block freely
+  // (10.4 mm/s at 4 s and rising); now the first step that cuts sets the bound, and the plate
+  // decelerates at (|F| - D) / m.
+  json doc = tinyCutScene();
+  doc["dt"] = 0.001;
+  doc["duration"] = 4.0;
+  doc["terrain"] = {{"type", "mesh"}, {"path", "assets/vertical_face.obj"}};
+  doc["tool"]["pose"]["position"] = json::array({0.99, 0.0, -0.3});
+  doc["tool"]["motion"] = {{"type", "dynamic"}, {"mass", 1e6}, {"drive_force", json::array({2600.0, 0, 0})}};
+  const Scene scene = loadSceneJson(doc, std::string(TERRACUT_SOURCE_DIR) + "/experiments/hard");
+  Simulation sim(scene);
+  long contact = -1;
+  double v_contact = 0.0, bound_at_contact = 0.0;
+  while (!sim.done()) {
+    sim.step();
+    const json& r = sim.lastRecord();
+    if (contact < 0 && r["carve"]["vertices_removed"].get<long>() > 0) {
+      contact = r["step"].get<long>();
+      v_contact = sim.toolState().velocity.x();
+      const json& b = r["dynamics"]["resistance_force"];
+      bound_at_contact = Vec3(b[0].get<double>(), b[1].get<double>(), b[2].get<double>()).norm();
+    }
+  }
+  REQUIRE(contact > 0);
+  const double v_end = sim.toolState().velocity.x();
+  MESSAGE("contact at step " << contact << " at " << v_contact << " m/s, bound " << bound_at_contact
+                             << " N; at the end " << v_end << " m/s");
+  CHECK(v_contact * scene.dt < 1e-3 * scene.grid.dx);  // the slow contact this case is about
+  CHECK(bound_at_contact > 2600.0);
+  CHECK(v_end < v_contact);
+  CHECK(v_end > 0.0);  // 10^6 kg at (|F| - D) / m ~ 2.5e-4 m/s^2: still slowing down
+}
+
 TEST_CASE("dynamic tool: a drive well above the resistance accelerates with (drive - resistance) / mass") {
   const SoilParams soil = loadSceneJson(tinyCutScene(), TERRACUT_TEST_DATA).soil;
   const double R = analyticResistance(soil);
@@ -125,8 +164,10 @@ TEST_CASE("dynamic tool: a drive well above the resistance accelerates with (dri
   const Track t = runDynamic(dynamicScene(drive, 0.1));
   const size_t n = t.position.size();
   REQUIRE(n == 11);
-  // Step 1 has no bound yet: free acceleration drive / mass.
-  CHECK(t.velocity[1].x() == doctest::Approx(drive / kMass * kDt).scale(0).epsilon(1e-4));
+  // Step 1 meets the bound of the initial placement (the FEE of the wedge the plate starts
+  // in, 0.3 m deep at 60 deg: R within 3%, the flat-ground accuracy of the 3D model). Until
+  // 2026-12-25 it had none: free acceleration drive / mass, 4/3 of this.
+  CHECK(std::abs(t.velocity[1].x() - (drive - R) / kMass * kDt) <= 0.03 * R / kMass * kDt);
   // Every later step: the soil's motor along the motion (+x: the drive is along x and the
   // motor only opposes the motion) is at its bound, the magnitude of the previous step's
   // FEE force, so dv_x = (drive - |F(previous)|) / mass * dt. (Before issue 12 the bound
@@ -185,8 +226,10 @@ TEST_CASE("dynamic tool: an oblique drive (30 and 45 deg to the cutting directio
     const size_t n = t.position.size();
     REQUIRE(n == 11);
     const Vec3 drive(D * std::cos(th), D * std::sin(th), 0.0);
-    // Step 1 (no bound yet): free, along the drive.
-    CHECK((t.velocity[1] - drive / kMass * kDt).norm() <= 1e-4 * D / kMass * kDt);
+    // Step 1, from rest: v_free = D dt / m along the drive, cut to the initial placement's
+    // bound |F_0| against it (the FEE of the attempted motion, whose slice velocities are
+    // projected onto the slicing planes: R within 3%). Until 2026-12-25 step 1 was free.
+    CHECK((t.velocity[1] - (D - R) / kMass * kDt * drive.normalized()).norm() <= 0.03 * R / kMass * kDt);
     for (size_t k = 2; k < n; ++k) {
       INFO("step " << k);
       REQUIRE(t.active[k - 1] > 0);
@@ -456,8 +499,9 @@ BoundTrack runBound(const json& doc) {
 }  // namespace
 
 TEST_CASE("dynamic tool at rest: a drive of 0.9 of the FEE force along it halts the plate and keeps it halted") {
-  // From rest, the plate's first step is free (documented one-step latency), then the soil's
-  // motor decelerates it at (|F| - D) / m until it stops, and it must stay stopped. The bound
+  // From rest, the plate meets the bound of its initial placement in its first step, so it
+  // never moves, and it must stay stopped. (Until 2026-12-25 its first step was free and the
+  // soil's motor then decelerated it at (|F| - D) / m: 13 mm and 0.65 mm of travel.) The bound
   // is the FEE of the motion the tool attempts, v* = v + dt D / m: with 2000 kg, dt D / m is
   // 0.9 cm/s, below the incipient speed (0.1 m/s): Eq. 3 along +x at that speed, delta' = delta.
   // (Evaluated with the tool's own velocity, as before, the last steps before the halt saw
@@ -482,15 +526,19 @@ TEST_CASE("dynamic tool at rest: a drive of 0.9 of the FEE force along it halts 
       CHECK(t.speed[k] < 1e-4);
       CHECK(t.moved[k] < 1e-6);
     }
-    // The bound that holds it: the FEE along the drive of the wedge it last cut (2D, 3%), above D.
+    CHECK(halt == 0);  // held from the first step
+    CHECK(travel < 1e-6);
+    // The bound that holds it: the FEE along the drive of the wedge it last cut (2D, 3%), above
+    // D; a plate that never moved cut only its initial placement (flat ground, 60 deg, 0.3 m).
     size_t last_cut = halt;
     while (last_cut > 0 && t.depth[last_cut - 1] == 0.0) --last_cut;
-    REQUIRE(last_cut > 0);
-    const size_t c = last_cut - 1;
-    const double F2d = feeAlongDrive(soil, t.alpha[c], t.rho[c], t.depth[c]);
+    const size_t c = last_cut > 0 ? last_cut - 1 : 0;
+    const double alpha = last_cut > 0 ? t.alpha[c] : 0.0, rho = last_cut > 0 ? t.rho[c] : M_PI / 3.0,
+                 depth = last_cut > 0 ? t.depth[c] : 0.3;
+    const double F2d = feeAlongDrive(soil, alpha, rho, depth);
     MESSAGE(mass << " kg: halted after step " << halt << " (" << travel << " m), held " << n - halt
                  << " steps; bound " << t.bound.back() << " N, 2D FEE along the drive " << F2d << " N (rho "
-                 << t.rho[c] * 180 / M_PI << " deg, depth " << t.depth[c] << " m), drive " << D << " N");
+                 << rho * 180 / M_PI << " deg, depth " << depth << " m), drive " << D << " N");
     CHECK(std::abs(t.bound.back() - F2d) <= 0.03 * F2d);
     CHECK(t.bound.back() > D);
   }
