@@ -16,12 +16,21 @@ std::vector<Vec3> spawnCandidates(const SliceRecord& slice, double radius, doubl
   Vec3 n = up - e * e.dot(up);
   if (n.norm() < 1e-9) return out;  // L vertical: no "on top"
   n.normalize();
+  // An edge slice's footprint is its clipped strip, strip_offset +- width / 2 about the
+  // mid-plane along w = u x h (docs/model.md section 6): its spots sit over that strip's
+  // centre. On the mid-plane they lay up to w_s / 2 beside the blade's side (a 1.02 m blade
+  // in slices of 0.5 m: 70 of 158 particles spawned outside the grid's +-0.6 m).
+  Vec3 lateral = Vec3::Zero();
+  if (slice.width > 0.0 && slice.strip_offset != 0.0) {
+    const Vec3 w = slice.u_axis.cross(slice.h_axis);
+    if (w.norm() > 0.5) lateral = w.normalized() * slice.strip_offset;
+  }
   const double reach = std::max(len, 2.0 * radius);
   for (int k = 0; k < layers; ++k) {
     const double height = radius + gap + k * (2.0 * radius + gap);
     for (double t = radius; t <= reach + 1e-12; t += radius) {
       if (out.size() >= kMaxSpawnCandidates) return out;
-      out.push_back(slice.line_a + e * t + n * height);
+      out.push_back(slice.line_a + lateral + e * t + n * height);
     }
   }
   return out;

@@ -239,7 +239,16 @@ std::map<int, double> removedVolumePerSlice(const CarveResult& carve, const Vec3
     const Vec3 c = slices.front().u_axis.cross(slices.front().h_axis);
     if (c.norm() > 0.5) w = c.normalized();
   }
-  return removedVolumePerSlice(carve, tool_origin, w, slice_width);
+  std::map<int, double> v = removedVolumePerSlice(carve, tool_origin, w, slice_width);
+  if (slices.empty()) return v;
+  int lo = slices.front().index, hi = lo;
+  for (const SliceRecord& s : slices) {
+    lo = std::min(lo, s.index);
+    hi = std::max(hi, s.index);
+  }
+  std::map<int, double> inside;
+  for (const auto& [index, volume] : v) inside[std::clamp(index, lo, hi)] += volume;
+  return inside;
 }
 
 }  // namespace terracut

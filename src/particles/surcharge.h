@@ -120,7 +120,11 @@ void boundByColumnWeight(std::map<int, SurchargeProfile>* profiles,
 std::map<int, double> removedVolumePerSlice(const CarveResult& carve, const Vec3& tool_origin,
                                             const Vec3& width_axis, double slice_width);
 /// Same, with w taken from the step's slice records (u_axis x h_axis of the first one), or
-/// `fallback_width_axis` when there are none.
+/// `fallback_width_axis` when there are none. With records, an index outside the step's
+/// slices goes to the nearest of them: a tool point on the +w side face (s = +w/2, the
+/// frame's end) has index floor(s / w_s) = index_max + 1 when w/2 is a multiple of w_s, a
+/// slice the frame does not make (no width), whose reservoir no wedge ever spawned (docs/model.md
+/// section 6: removed soil is never dropped).
 std::map<int, double> removedVolumePerSlice(const CarveResult& carve, const Vec3& tool_origin,
                                             const std::vector<SliceRecord>& slices,
                                             const Vec3& fallback_width_axis, double slice_width);

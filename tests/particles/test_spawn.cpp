@@ -56,6 +56,26 @@ TEST_CASE("a sloping line: the layer offset is along the line's upward normal") 
   CHECK((c[0] - (0.2 * Vec3(std::cos(a), 0, std::sin(a)) + 0.2 * n)).norm() < 1e-12);
 }
 
+TEST_CASE("an edge slice's candidates sit over its clipped strip, strip_offset along w from the mid-plane") {
+  // The slice's mid-plane is y = 0.75 (the unclipped strip [0.5, 1.0]); the blade's side is at
+  // y = 0.51, so the strip is [0.5, 0.51]: width 0.01, offset -0.245 along w = u x h = +y.
+  SliceRecord s;
+  s.active = true;
+  s.line_a = Vec3(1, 0.75, 0);
+  s.line_b = Vec3(2, 0.75, 0);
+  s.h_axis = Vec3(1, 0, 0);
+  s.u_axis = Vec3(0, 0, 1);
+  s.width = 0.01;
+  s.strip_offset = -0.245;
+  const auto c = spawnCandidates(s, 0.1, 0.0, 2, Vec3(0, 0, 1));
+  REQUIRE(!c.empty());
+  for (const Vec3& p : c) CHECK(std::abs(p.y() - 0.505) < 1e-12);
+  // An interior slice (offset 0) keeps its mid-plane.
+  s.width = 0.5;
+  s.strip_offset = 0.0;
+  for (const Vec3& p : spawnCandidates(s, 0.1, 0.0, 1, Vec3(0, 0, 1))) CHECK(p.y() == 0.75);
+}
+
 TEST_CASE("no candidates for an inactive slice, a degenerate or a vertical line") {
   SliceRecord s;
   s.line_a = Vec3(0, 0, 0);

@@ -57,9 +57,41 @@ TEST_CASE("surcharge: removed volume per slice uses floor(s / w_s) at the tool p
   CHECK(v.at(-1) == 4.0);
   CHECK(v.at(2) == 8.0);
   CHECK(v.size() == 3);
-  // w from the slice records: u x h, with h = +x and u = +z, is +y.
-  const std::vector<SliceRecord> slices = {test::sliceAlong(0, Vec3(0, 0, 0), Vec3(1, 0, 0))};
+  // w from the slice records: u x h, with h = +x and u = +z, is +y (the fallback -y unused).
+  const std::vector<SliceRecord> slices = {test::sliceAlong(-1, Vec3(0, -0.05, 0), Vec3(1, -0.05, 0)),
+                                           test::sliceAlong(0, Vec3(0, 0.05, 0), Vec3(1, 0.05, 0)),
+                                           test::sliceAlong(1, Vec3(0, 0.15, 0), Vec3(1, 0.15, 0)),
+                                           test::sliceAlong(2, Vec3(0, 0.25, 0), Vec3(1, 0.25, 0))};
   CHECK(removedVolumePerSlice(carve, Vec3(0, 0, 0), slices, Vec3(0, -1, 0), 0.1) == v);
+}
+
+TEST_CASE("surcharge: with the step's slices, removed volume outside them goes to the nearest one") {
+  // A 1 m blade in slices of 0.1 m spans indices -5..4; a tool point on its +w side face has
+  // s = +0.5 and floor(s / w_s) = 5, a slice the frame does not make (zero width): its volume
+  // waited in a reservoir no wedge spawned from (5.4 % of the removed soil at 0.4 s).
+  CarveResult carve;
+  auto add = [&](double y, double v) {
+    RemovedSample r;
+    r.vertex = Vec3i::Zero();
+    r.position = Vec3::Zero();
+    r.tool_point = Vec3(1.0, y, 0.0);
+    r.volume = v;
+    carve.removed.push_back(r);
+  };
+  add(0.5, 1.0);    // the +w side face: index 5
+  add(0.45, 2.0);   // index 4
+  add(-0.5, 4.0);   // the -w side face: index -5, a slice
+  add(-0.51, 8.0);  // index -6 (a point just past the side): the nearest slice, -5
+  std::vector<SliceRecord> slices;
+  for (int k = -5; k <= 4; ++k) slices.push_back(test::sliceAlong(k, Vec3(0, 0.1 * k + 0.05, 0), Vec3(1, 0.1 * k + 0.05, 0)));
+  const auto v = removedVolumePerSlice(carve, Vec3(0, 0, 0), slices, Vec3(0, 1, 0), 0.1);
+  CHECK(v.size() == 2);
+  CHECK(v.at(4) == 3.0);
+  CHECK(v.at(-5) == 12.0);
+  // Without records (no frame) the indices stay as they are.
+  const auto raw = removedVolumePerSlice(carve, Vec3(0, 0, 0), Vec3(0, 1, 0), 0.1);
+  CHECK(raw.at(5) == 1.0);
+  CHECK(raw.at(-6) == 8.0);
 }
 
 // ---- issue 12: load profiles along L, the filter, the column-weight bound, edge strips ----
