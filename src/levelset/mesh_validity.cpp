@@ -4,12 +4,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdint>
+#include <memory>
 #include <numbers>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
 #include "core/error.h"
+#include "levelset/mesh_sdf.h"
 
 namespace terracut {
 
@@ -124,6 +126,88 @@ MeshTopology analyseMesh(const std::vector<Vec3>& v, const std::vector<Eigen::Ve
     }
   }
   return t;
+}
+
+std::string overlappingParts(const std::vector<Vec3>& v, const std::vector<Eigen::Vector3i>& tris) {
+  Parts parts(v.size());
+  for (const Eigen::Vector3i& f : tris) {
+    parts.join(f[0], f[1]);
+    parts.join(f[1], f[2]);
+  }
+  // Per part (numbered in order of first appearance): its triangles, re-indexed.
+  std::unordered_map<int, int> index;
+  std::vector<std::vector<Eigen::Vector3i>> part_tris;
+  std::vector<std::vector<Vec3>> part_vertices;
+  std::vector<std::unordered_map<int, int>> local;
+  for (const Eigen::Vector3i& f : tris) {
+    const int p = index.emplace(parts.find(f[0]), int(index.size())).first->second;
+    if (size_t(p) == part_tris.size()) {
+      part_tris.emplace_back();
+      part_vertices.emplace_back();
+      local.emplace_back();
+    }
+    Eigen::Vector3i g;
+    for (int k = 0; k < 3; ++k) {
+      auto [it, fresh] = local[size_t(p)].emplace(f[k], int(part_vertices[size_t(p)].size()));
+      if (fresh) part_vertices[size_t(p)].push_back(v[size_t(f[k])]);
+      g[k] = it->second;
+    }
+    part_tris[size_t(p)].push_back(g);
+  }
+  if (part_tris.size() < 2) return "";
+  // The outward closed parts, each with its signed distance (exact in sign: closed).
+  std::vector<std::unique_ptr<MeshSdf>> sdf(part_tris.size());
+  for (size_t p = 0; p < part_tris.size(); ++p) {
+    double volume = 0.0;
+    for (const Eigen::Vector3i& f : part_tris[p]) {
+      const Vec3 &a = part_vertices[p][size_t(f[0])], &b = part_vertices[p][size_t(f[1])], &c = part_vertices[p][size_t(f[2])];
+      volume += a.dot(b.cross(c)) / 6.0;
+    }
+    if (!(volume > 0.0)) continue;
+    try {
+      auto m = std::make_unique<MeshSdf>(part_vertices[p], part_tris[p]);
+      if (m->isClosed()) sdf[p] = std::move(m);
+    } catch (const Error&) {
+      // No triangle with an area: not a part that can hold anything.
+    }
+  }
+  for (size_t q = 0; q < sdf.size(); ++q) {
+    if (!sdf[q]) continue;
+    const Aabb bq = sdf[q]->bounds();
+    // Strictly inside: beyond round-off of the part's size.
+    const double tol = 1e-9 * (bq.hi - bq.lo).norm();
+    for (size_t p = 0; p < sdf.size(); ++p) {
+      if (p == q || !sdf[p]) continue;
+      const Aabb bp = sdf[p]->bounds();
+      if ((bp.lo.array() > bq.hi.array()).any() || (bq.lo.array() > bp.hi.array()).any()) continue;
+      const std::string pair = "parts " + std::to_string(q + 1) + " and " + std::to_string(p + 1);
+      const std::vector<Vec3>& pv = part_vertices[p];
+      auto inside = [&](const Vec3& x) { return sdf[q]->signedDistance(x) < -tol; };
+      for (const Vec3& x : pv) {
+        if (inside(x)) return pair + " overlap (a vertex of part " + std::to_string(p + 1) + " lies inside part " +
+                              std::to_string(q + 1) + ")";
+      }
+      for (const Eigen::Vector3i& f : part_tris[p]) {
+        const Vec3 &a = pv[size_t(f[0])], &b = pv[size_t(f[1])], &c = pv[size_t(f[2])];
+        // A face inside the other part whose corners all lie on its surface (two boxes that
+        // share their extents along two axes); its edges' midpoints likewise.
+        if (inside((a + b + c) / 3.0) || inside(0.5 * (a + b)) || inside(0.5 * (b + c)) || inside(0.5 * (c + a)))
+          return pair + " overlap (a face of part " + std::to_string(p + 1) + " lies inside part " +
+                 std::to_string(q + 1) + ")";
+        // An edge through the other part's surface (parts crossing without a vertex inside).
+        for (int k = 0; k < 3; ++k) {
+          const Vec3& e0 = pv[size_t(f[k])];
+          const Vec3 d = pv[size_t(f[(k + 1) % 3])] - e0;
+          const double len = d.norm();
+          if (!(len > 2.0 * tol)) continue;
+          if (std::isfinite(sdf[q]->rayHit(e0, d / len, tol, len - tol)))
+            return pair + " overlap (an edge of part " + std::to_string(p + 1) + " crosses the surface of part " +
+                   std::to_string(q + 1) + ")";
+        }
+      }
+    }
+  }
+  return "";
 }
 
 void checkToolMesh(const MeshTopology& t, const std::string& name) {

@@ -33,6 +33,14 @@ MeshTopology analyseMesh(const std::vector<Vec3>& vertices, const std::vector<Ei
 /// A tool: closed, consistently oriented, positive signed volume. Throws Error naming `name`.
 void checkToolMesh(const MeshTopology& t, const std::string& name);
 
+/// Outward closed parts of a mesh that overlap, or one of which lies inside another: "" when
+/// there are none, else e.g. "parts 1 and 2 overlap (a point of part 2 lies inside part 1)".
+/// The signed distance of such a mesh takes its sign from the faces inside the union, so a
+/// tool carved soil it should not keep (two boxes overlapping by 0.2 m: 6 % of the removed
+/// volume left in place). Points of one part on another's surface (abutting parts, a
+/// coincident copy) do not count; a cavity (an inward part) is not an outward part.
+std::string overlappingParts(const std::vector<Vec3>& vertices, const std::vector<Eigen::Vector3i>& triangles);
+
 /// A terrain: a closed outward solid, or an open, consistently oriented sheet facing up
 /// (positive up_area) that, when `grid` is given, covers its x-y extent (bounds and net
 /// projected area). Throws Error naming `name` and the reason.

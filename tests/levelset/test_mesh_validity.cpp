@@ -112,6 +112,44 @@ TEST_CASE("mesh validity: every closed part outward, unless it is a cavity insid
   CHECK(analyseMesh(two.v, two.t).inverted_components == 0);
 }
 
+namespace {
+/// A box [lo, hi] as a closed outward part (the unit cube's corners moved there).
+Mesh boxPart(Mesh m, const Vec3& lo, const Vec3& hi) {
+  const Mesh c = cube();
+  const int base = int(m.v.size());
+  for (const Vec3& p : c.v) m.v.push_back(lo + p.cwiseProduct(hi - lo));
+  for (const Eigen::Vector3i& f : c.t) m.t.push_back(f + Eigen::Vector3i::Constant(base));
+  return m;
+}
+}  // namespace
+
+TEST_CASE("mesh validity: outward parts that overlap or nest are named, touching or coincident ones are not") {
+  // The pseudonormal sign of such a union comes from its inner faces: two boxes overlapping by
+  // 0.2 m carved 6 % less than the one box they make, a box nested in another 5 % less.
+  const Mesh one = boxPart(Mesh{}, Vec3(0, 0, 0), Vec3(1, 0.8, 0.2));
+  CHECK(overlappingParts(one.v, one.t) == "");
+  // Nested: the inner box's vertices lie inside the outer one.
+  const Mesh nested = boxPart(one, Vec3(0.3, 0.2, 0.05), Vec3(0.7, 0.6, 0.15));
+  CHECK(overlappingParts(nested.v, nested.t).find("parts 1 and 2 overlap (a vertex of part 2 lies inside part 1)") == 0);
+  // Overlapping along x with the same y and z extents: every vertex of each lies on the other's
+  // surface, and their inner faces lie inside the other (their centres are strictly inside).
+  const Mesh along = boxPart(boxPart(Mesh{}, Vec3(0, 0, 0), Vec3(0.6, 0.8, 0.2)), Vec3(0.4, 0, 0), Vec3(1, 0.8, 0.2));
+  CHECK(overlappingParts(along.v, along.t).find("overlap") != std::string::npos);
+  // Crossing like a plus sign: no vertex of either inside the other.
+  const Mesh cross = boxPart(boxPart(Mesh{}, Vec3(0, 0.3, 0), Vec3(1, 0.5, 0.2)), Vec3(0.4, 0, -0.1), Vec3(0.6, 0.8, 0.3));
+  CHECK(overlappingParts(cross.v, cross.t).find("overlap") != std::string::npos);
+  // Abutting (sharing the face x = 0.5), apart, and a coincident copy: no overlap.
+  const Mesh abut = boxPart(boxPart(Mesh{}, Vec3(0, 0, 0), Vec3(0.5, 0.8, 0.2)), Vec3(0.5, 0, 0), Vec3(1, 0.8, 0.2));
+  CHECK(overlappingParts(abut.v, abut.t) == "");
+  const Mesh apart = boxPart(boxPart(Mesh{}, Vec3(0, 0, 0), Vec3(0.4, 0.8, 0.2)), Vec3(0.6, 0, 0), Vec3(1, 0.8, 0.2));
+  CHECK(overlappingParts(apart.v, apart.t) == "");
+  const Mesh copy = boxPart(one, Vec3(0, 0, 0), Vec3(1, 0.8, 0.2));
+  CHECK(overlappingParts(copy.v, copy.t) == "");
+  // A cavity (an inward part inside an outward one) is no outward part.
+  const Mesh hollow = withPart(withPart(Mesh{}, cube(), 3.0, Vec3(0, 0, 0)), cube(true, true), 1.0, Vec3(0, 0, 0));
+  CHECK(overlappingParts(hollow.v, hollow.t) == "");
+}
+
 TEST_CASE("mesh validity: a box without its top is neither a solid nor a sheet") {
   const Mesh open = cube(false);
   const MeshTopology t = analyseMesh(open.v, open.t);

@@ -185,3 +185,25 @@ TEST_CASE("bucket: floor, back and side walls of docs/model.md section 10, its s
   CHECK_THROWS_AS(makeBucketTool(1.0, 0.8, 0.0, 0.05), Error);
   CHECK_THROWS_AS(makeBucketTool(1.0, 0.8, 0.5, std::nan("")), Error);
 }
+
+TEST_CASE("mesh tool: overlapping closed parts are refused, naming the parts and the remedy") {
+  // Two unit cubes, the second shifted by 0.5 m along x: a union of overlapping parts, whose
+  // signed distance takes its sign from the inner faces (soil was left inside the tool).
+  const std::string path = "/tmp/terracut_test_tool_overlap.obj";
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  REQUIRE(f != nullptr);
+  std::fputs(testing::kUnitCubeObj, f);
+  std::fputs("v 0.5 0 0\nv 1.5 0 0\nv 0.5 1 0\nv 1.5 1 0\nv 0.5 0 1\nv 1.5 0 1\nv 0.5 1 1\nv 1.5 1 1\n"
+             "f 9 13 15 11\nf 10 12 16 14\nf 9 10 14 13\nf 11 15 16 12\nf 9 11 12 10\nf 13 14 16 15\n",
+             f);
+  std::fclose(f);
+  std::string message;
+  try {
+    makeMeshTool(path);
+  } catch (const Error& e) {
+    message = e.what();
+  }
+  std::remove(path.c_str());
+  CHECK(message.find("parts 1 and 2 overlap") != std::string::npos);
+  CHECK(message.find("boolean union") != std::string::npos);
+}
