@@ -27,12 +27,19 @@ std::vector<std::string> tokens(const std::string& s) {
   return out;
 }
 
+/// The largest vertex coordinate [m]: the bound every number of a scene keeps (scene/schema.h
+/// kMaxMagnitude, docs/hostile_input.md), so that no product of two of them overflows. A
+/// plate's top moved to 1e15 m carved 1.9x the volume of the 0.76 m plate (its distances lost
+/// their digits), and at 1e160 the carve read a NaN motion.
+constexpr double kMaxObjCoordinate = 1e12;
+
 double parseDouble(const std::string& t, const std::string& name, long line) {
   // strtod accepts what exporters write (1e-3, -0, inf is rejected below).
   const char* b = t.c_str();
   char* e = nullptr;
   const double v = std::strtod(b, &e);
   if (e == b || *e != '\0' || !std::isfinite(v)) fail(name, line, "bad number '" + t + "'");
+  if (std::abs(v) > kMaxObjCoordinate) fail(name, line, "coordinate '" + t + "' is beyond +-1e12 m");
   return v;
 }
 

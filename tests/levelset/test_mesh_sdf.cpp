@@ -376,6 +376,11 @@ TEST_CASE("obj: errors name the file and the line") {
   CHECK(message("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n").find("bad.obj:4:") == 0);
   CHECK(message("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n").find("bad.obj:4: face index 0") == 0);
   CHECK(message("v 0 0 0\nv 1 x 0\n").find("bad.obj:2: bad number") == 0);
+  // Beyond the scene's bound on every number: a vertex at 1e15 m was read (a plate carved
+  // 1.9x its volume), one at 1e160 m gave a NaN motion in the carve.
+  CHECK(message("v 0 0 0\nv 1 1e15 0\n").find("bad.obj:2: coordinate '1e15' is beyond +-1e12 m") == 0);
+  CHECK(message("v 0 0 -1e160\n").find("bad.obj:1: coordinate '-1e160'") == 0);
+  CHECK(message("v 0 0 1e12\nv 1 0 0\nv 0 1 0\nf 1 2 3\n") == "");  // at the bound: read
   CHECK(message("v 0 0 0\nv 1 0 0\n\nf 1 2\n").find("bad.obj:4: face needs") == 0);
   CHECK(message("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 -4 2\n").find("bad.obj:4:") == 0);
   CHECK(message("v 0 0 0\n").find("no faces") != std::string::npos);
