@@ -9,6 +9,18 @@
 
 using namespace terracut;
 
+namespace {
+/// A removed vertex of volume v [m^3] whose tool point lies at (1, y, 0) [m].
+void addRemoved(CarveResult& carve, double y, double v) {
+  RemovedSample r;
+  r.vertex = Vec3i::Zero();
+  r.position = Vec3::Zero();
+  r.tool_point = Vec3(1.0, y, 0.0);
+  r.volume = v;
+  carve.removed.push_back(r);
+}
+}  // namespace
+
 TEST_CASE("surcharge: footprint is the plan-view strip of width w_s along the wedge segment") {
   const SliceRecord s = test::sliceAlong(2, Vec3(0, 0, 0), Vec3(1, 0, 0.5));  // rising slope
   const Vec3 up(0, 0, 1);
@@ -40,14 +52,7 @@ TEST_CASE("surcharge: Q sums the downward force per slice width, each contact on
 
 TEST_CASE("surcharge: removed volume per slice uses floor(s / w_s) at the tool points") {
   CarveResult carve;
-  auto add = [&](double y, double v) {
-    RemovedSample r;
-    r.vertex = Vec3i::Zero();
-    r.position = Vec3::Zero();
-    r.tool_point = Vec3(1.0, y, 0.0);
-    r.volume = v;
-    carve.removed.push_back(r);
-  };
+  auto add = [&](double y, double v) { addRemoved(carve, y, v); };
   add(0.05, 1.0);
   add(0.09, 2.0);
   add(-0.01, 4.0);
@@ -70,14 +75,7 @@ TEST_CASE("surcharge: with the step's slices, removed volume outside them goes t
   // s = +0.5 and floor(s / w_s) = 5, a slice the frame does not make (zero width): its volume
   // waited in a reservoir no wedge spawned from (5.4 % of the removed soil at 0.4 s).
   CarveResult carve;
-  auto add = [&](double y, double v) {
-    RemovedSample r;
-    r.vertex = Vec3i::Zero();
-    r.position = Vec3::Zero();
-    r.tool_point = Vec3(1.0, y, 0.0);
-    r.volume = v;
-    carve.removed.push_back(r);
-  };
+  auto add = [&](double y, double v) { addRemoved(carve, y, v); };
   add(0.5, 1.0);    // the +w side face: index 5
   add(0.45, 2.0);   // index 4
   add(-0.5, 4.0);   // the -w side face: index -5, a slice
