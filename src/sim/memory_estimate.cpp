@@ -81,8 +81,9 @@ MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
   if (s.terrain.type == TerrainType::Mesh) mesh("terrain mesh", "terrain.path", s.terrain.path);
   if (const MeshShape* m = s.tool.shape.mesh()) mesh("tool mesh", "tool.shape.path", m->path);
   if (s.particles.enabled) {
-    // btRigidBody, its motion state and broadphase proxy, the sphere shape: ~1.5 kB.
-    e.terms.push_back({"particles", "particles.max_count", double(s.particles.max_count) * 1.5e3});
+    // The Bullet body and, measured, far more that grows as the radius shrinks (particleBytes).
+    e.terms.push_back({"particles", "particles.max_count, particles.radius",
+                       double(s.particles.max_count) * particleBytes(s.particles.radius)});
   }
   // forces.json is streamed to disk step by step (sim/step_log.h); what stays in memory per
   // step is its timings (PhaseTimings: a double per phase; kTimingBytesPerStep).
@@ -95,6 +96,11 @@ MemoryEstimate estimateMemory(const Scene& s, bool log_slices, bool render) {
                        double(s.render.width) * s.render.height * (4.0 + 4.0 * 8.0 + 4.0)});
   }
   return e;
+}
+
+double particleBytes(double radius) {
+  return radius > 0.0 ? std::clamp(kParticleByteMetres / radius, kMinParticleBytes, kMaxParticleBytes)
+                      : kMaxParticleBytes;
 }
 
 double physicalMemoryBytes() {

@@ -25,7 +25,7 @@ struct MemoryEstimate {
 
 /// Upper-end estimate of the peak resident memory of `terracut run` for this scene [B]:
 /// grid block tables and the dense blocks of one surface layer (two blocks per column, times
-/// 2 for carving and meshing), Bullet bodies of particles.max_count particles, the timing rows
+/// 2 for carving and meshing), particles.max_count particles (particleBytes), the timing rows
 /// kept in memory (kTimingBytesPerStep per step; forces.json is streamed), the renderer's buffers, and the terrain's and tool's assets (a heightmap's pixels
 /// from its header, an OBJ's vertices and triangles counted in one pass).
 MemoryEstimate estimateMemory(const Scene& scene, bool log_slices, bool render);
@@ -36,6 +36,20 @@ MemoryEstimate estimateMemory(const Scene& scene, bool log_slices, bool render);
 /// phases, rounded up. Until 2026-12-25 the rows were maps (1.06 kB per step against the 256 B
 /// charged here). forces.json itself is streamed to disk.
 constexpr double kTimingBytesPerStep = 640.0;
+
+/// Bytes per particle of particles.max_count: kParticleByteMetres / r (r = particles.radius
+/// [m]), within [kMinParticleBytes, kMaxParticleBytes]. Measured on 2026-12-25 (peak RSS of
+/// experiments/flat_cut.json with particles, over the run without them, per particle
+/// spawned): 22-29 kB at r = 0.1 m, 47-51 kB at 0.05, 141 kB at 0.02, 267 kB at 0.01 (at dx
+/// 0.05 and 0.1 m alike: it follows r, not dx), and 208-330 kB at 0.002 m, where it no longer
+/// grows; 3000 / r up to 400 kB covers each. Until then 1.5 kB was charged whatever the
+/// radius, so a run of 2 x 10^5 particles of 2 mm was estimated at 288 MiB, accepted, and
+/// killed by the kernel at 24 GB.
+constexpr double kParticleByteMetres = 3.0e3;  ///< [B m]
+constexpr double kMinParticleBytes = 1.5e3;     ///< the Bullet body alone [B]
+constexpr double kMaxParticleBytes = 4.0e5;     ///< [B]
+/// The charge per particle [B] for a radius r [m].
+double particleBytes(double radius);
 
 /// Physical memory of the machine [B] (0 when unknown).
 double physicalMemoryBytes();

@@ -154,6 +154,19 @@ TEST_CASE("hostile scenes: step counts, grid size, memory budget") {
     const fs::path s = sceneWith(dir, "long.json", {{"dt", 1e-5}, {"duration", 100.0}});
     expectRefused(runLimited("run " + q(s) + out + " --max-memory 1G", dir), {"--max-memory", "step timings", "dt, duration"}, dir);
   }
+  {  // 2 x 10^5 particles of 2 mm: estimated at 288 MiB (1.5 kB each), accepted, and killed by
+     // the kernel at 24 GB of resident memory. Measured per particle: 22-29 kB at r = 0.1 m,
+     // 267 kB at 0.01 m, 208-330 kB at 2 mm; charged 3000 B m / r, at most 400 kB
+     // (particleBytes).
+    const fs::path s = sceneWith(dir, "tiny_particles.json",
+                                 {{"particles", {{"enabled", true}, {"radius", 0.002}, {"max_count", 200000}}}});
+    expectRefused(runLimited("run " + q(s) + out + " --max-memory 8G", dir),
+                  {"--max-memory", "particles.max_count, particles.radius"}, dir);
+    CHECK(terracut::particleBytes(0.1) == doctest::Approx(3.0e4));
+    CHECK(terracut::particleBytes(0.01) == doctest::Approx(3.0e5));
+    CHECK(terracut::particleBytes(0.002) == terracut::kMaxParticleBytes);
+    CHECK(terracut::particleBytes(10.0) == terracut::kMinParticleBytes);  // a 10 m sphere: the body itself
+  }
   {  // dx 0.001 over 100 m x 100 m: 10^10 vertices passed the block guard, then std::bad_alloc
     const fs::path s = sceneWith(dir, "huge_grid.json", {{"grid", {{"dx", 0.001}, {"min", {-50, -50, -1}}, {"max", {50, 50, 0.5}}}}});
     expectRefused(runLimited("run " + q(s) + out + " --max-memory 1G", dir), {"grid.dx", "grid (", "TiB", "more than --max-memory 1 GiB"}, dir);
