@@ -39,11 +39,15 @@ std::string readRegularFile(const fs::path& path, std::uintmax_t max_bytes, cons
 bool liesInside(const fs::path& folder, const fs::path& path) {
   // Only the non-throwing overloads: fs::absolute("") throws.
   if (folder.empty() || path.empty()) return false;
-  std::error_code ec;
-  const fs::path d = fs::weakly_canonical(fs::absolute(folder, ec), ec);
-  if (ec) return false;
-  const fs::path q = fs::weakly_canonical(fs::absolute(path, ec), ec);
-  if (ec) return false;
+  auto resolved = [](const fs::path& p, fs::path& out) {
+    std::error_code ec;
+    const fs::path a = fs::absolute(p, ec);
+    if (ec) return false;  // checked before weakly_canonical, which would clear ec
+    out = fs::weakly_canonical(a, ec);
+    return !ec;
+  };
+  fs::path d, q;
+  if (!resolved(folder, d) || !resolved(path, q)) return false;
   const auto [a, b] = std::mismatch(d.begin(), d.end(), q.begin(), q.end());
   return a == d.end() && b != q.end();  // d is a proper prefix of q
 }

@@ -27,6 +27,12 @@ struct SliceRecord {
   Vec3 centre = Vec3::Zero();    ///< centre of the slice on the tool line, world [m]
   Vec3 h_axis = Vec3::Zero();    ///< slice frame: horizontal, from the tool into the soil
   Vec3 u_axis = Vec3::Zero();    ///< slice frame: up (against gravity)
+  /// The slicing frame's w = u x h (SlicingFrame::width_axis), normalised; zero when the
+  /// axes are unset.
+  Vec3 widthAxis() const {
+    const Vec3 w = u_axis.cross(h_axis);
+    return w.norm() > 0.5 ? Vec3(w.normalized()) : Vec3(Vec3::Zero());
+  }
   double alpha = 0.0;            ///< slope inclination [rad]
   double rho = 0.0;              ///< tool/soil angle [rad]
   double depth = 0.0;            ///< d, perpendicular to the slope line [m]

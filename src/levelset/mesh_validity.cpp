@@ -36,6 +36,32 @@ struct Parts {
   void join(int a, int b) { parent[size_t(find(a))] = find(b); }
 };
 
+/// The mesh's parts (triangles connected through shared vertices), numbered by first
+/// appearance: per triangle, per vertex (-1 for a vertex no triangle uses), and their count.
+struct MeshParts {
+  std::vector<int> of_triangle, of_vertex;
+  size_t count = 0;
+};
+
+MeshParts meshParts(size_t vertices, const std::vector<Eigen::Vector3i>& tris) {
+  Parts parts(vertices);
+  for (const Eigen::Vector3i& f : tris) {
+    parts.join(f[0], f[1]);
+    parts.join(f[1], f[2]);
+  }
+  std::unordered_map<int, int> index;  // root vertex -> part number
+  MeshParts m;
+  m.of_triangle.resize(tris.size());
+  m.of_vertex.assign(vertices, -1);
+  for (size_t n = 0; n < tris.size(); ++n) {
+    const int p = index.emplace(parts.find(tris[n][0]), int(index.size())).first->second;
+    m.of_triangle[n] = p;
+    for (int k = 0; k < 3; ++k) m.of_vertex[size_t(tris[n][k])] = p;
+  }
+  m.count = index.size();
+  return m;
+}
+
 /// Winding number of the triangles `tris` (those with part[] == `part`) about x: the sum of
 /// their solid angles over 4 pi (Van Oosterom & Strackee 1983), 1 inside an outward closed
 /// surface, 0 outside.
@@ -82,20 +108,11 @@ MeshTopology analyseMesh(const std::vector<Vec3>& v, const std::vector<Eigen::Ve
   }
   for (const Vec3& p : v) t.bounds.extend(p);
   // Parts: per connected part its signed volume and whether it is closed.
-  Parts parts(v.size());
-  for (const Eigen::Vector3i& f : tris) {
-    parts.join(f[0], f[1]);
-    parts.join(f[1], f[2]);
-  }
-  std::unordered_map<int, int> index;  // root vertex -> part number
-  std::vector<int> part(tris.size());
-  for (size_t n = 0; n < tris.size(); ++n) {
-    const int root = parts.find(tris[n][0]);
-    part[n] = index.emplace(root, int(index.size())).first->second;
-  }
-  t.components = long(index.size());
-  std::vector<double> volume(index.size(), 0.0);
-  std::vector<char> open(index.size(), 0);
+  const MeshParts mp = meshParts(v.size(), tris);
+  const std::vector<int>& part = mp.of_triangle;
+  t.components = long(mp.count);
+  std::vector<double> volume(mp.count, 0.0);
+  std::vector<char> open(mp.count, 0);
   for (size_t n = 0; n < tris.size(); ++n) {
     const Vec3 &a = v[size_t(tris[n][0])], &b = v[size_t(tris[n][1])], &c = v[size_t(tris[n][2])];
     volume[size_t(part[n])] += a.dot(b.cross(c)) / 6.0;
@@ -105,20 +122,20 @@ MeshTopology analyseMesh(const std::vector<Vec3>& v, const std::vector<Eigen::Ve
     if (uses == 1) ++t.boundary_edges;
     if (uses > 2) ++t.nonmanifold_edges;
     if (uses == 2 && e.first != 1) ++t.misoriented_edges;
-    if (uses != 2 || e.first != 1) open[size_t(index.at(parts.find(int(key >> 32))))] = 1;
+    if (uses != 2 || e.first != 1) open[size_t(mp.of_vertex[size_t(key >> 32)])] = 1;
   }
   // A closed part of volume <= 0 is allowed only as a cavity: one of its vertices inside an
   // outward closed part (winding number about 1; a vertex on that part's surface, as of a
   // coincident copy, gives at most 1/2 and does not count).
   if (t.components > 1 || (t.components == 1 && !open[0] && !(volume[0] > 0.0))) {
-    std::vector<char> seen(index.size(), 0);
+    std::vector<char> seen(mp.count, 0);
     for (size_t n = 0; n < tris.size(); ++n) {
       const int p = part[n];
       if (open[size_t(p)] || volume[size_t(p)] > 0.0 || seen[size_t(p)]) continue;
       seen[size_t(p)] = 1;  // one vertex per part is tested
       const Vec3& x = v[size_t(tris[n][0])];
       bool enclosed = false;
-      for (size_t q = 0; q < index.size() && !enclosed; ++q) {
+      for (size_t q = 0; q < mp.count && !enclosed; ++q) {
         if (int(q) == p || open[q] || !(volume[q] > 0.0)) continue;
         enclosed = windingNumber(v, tris, part, int(q), x) > 0.75;
       }
@@ -129,23 +146,14 @@ MeshTopology analyseMesh(const std::vector<Vec3>& v, const std::vector<Eigen::Ve
 }
 
 std::string overlappingParts(const std::vector<Vec3>& v, const std::vector<Eigen::Vector3i>& tris) {
-  Parts parts(v.size());
-  for (const Eigen::Vector3i& f : tris) {
-    parts.join(f[0], f[1]);
-    parts.join(f[1], f[2]);
-  }
-  // Per part (numbered in order of first appearance): its triangles, re-indexed.
-  std::unordered_map<int, int> index;
-  std::vector<std::vector<Eigen::Vector3i>> part_tris;
-  std::vector<std::vector<Vec3>> part_vertices;
-  std::vector<std::unordered_map<int, int>> local;
-  for (const Eigen::Vector3i& f : tris) {
-    const int p = index.emplace(parts.find(f[0]), int(index.size())).first->second;
-    if (size_t(p) == part_tris.size()) {
-      part_tris.emplace_back();
-      part_vertices.emplace_back();
-      local.emplace_back();
-    }
+  // Per part (meshParts): its triangles, re-indexed.
+  const MeshParts mp = meshParts(v.size(), tris);
+  std::vector<std::vector<Eigen::Vector3i>> part_tris(mp.count);
+  std::vector<std::vector<Vec3>> part_vertices(mp.count);
+  std::vector<std::unordered_map<int, int>> local(mp.count);
+  for (size_t n = 0; n < tris.size(); ++n) {
+    const Eigen::Vector3i& f = tris[n];
+    const int p = mp.of_triangle[n];
     Eigen::Vector3i g;
     for (int k = 0; k < 3; ++k) {
       auto [it, fresh] = local[size_t(p)].emplace(f[k], int(part_vertices[size_t(p)].size()));

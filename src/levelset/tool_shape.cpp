@@ -146,6 +146,7 @@ class MeshTool final : public ToolShape {
   }
   bool closed() const { return sdf_.isClosed(); }
   MeshTopology topology() const { return analyseMesh(sdf_.vertices(), sdf_.triangles()); }
+  std::string overlaps() const { return overlappingParts(sdf_.vertices(), sdf_.triangles()); }
 
  private:
   MeshSdf sdf_;
@@ -190,12 +191,7 @@ std::unique_ptr<ToolShape> makeMeshTool(const std::string& obj_path) {
   // triangles it keeps.
   auto tool = std::make_unique<MeshTool>(std::move(m.vertices), std::move(m.triangles));
   checkToolMesh(tool->topology(), obj_path);
-  std::vector<Vec3> vertices;
-  std::vector<int> indices;
-  tool->triangles(vertices, indices);
-  std::vector<Eigen::Vector3i> tris;
-  for (size_t n = 0; n + 2 < indices.size(); n += 3) tris.emplace_back(indices[n], indices[n + 1], indices[n + 2]);
-  if (const std::string bad = overlappingParts(vertices, tris); !bad.empty()) {
+  if (const std::string bad = tool->overlaps(); !bad.empty()) {
     throw Error("mesh tool " + obj_path + ": its " + bad +
                 ": the signed distance then takes its sign from the faces inside the union and leaves soil inside "
                 "the tool; join the parts into one closed surface (a boolean union)");

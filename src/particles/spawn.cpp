@@ -20,11 +20,7 @@ std::vector<Vec3> spawnCandidates(const SliceRecord& slice, double radius, doubl
   // mid-plane along w = u x h (docs/model.md section 6): its spots sit over that strip's
   // centre. On the mid-plane they lay up to w_s / 2 beside the blade's side (a 1.02 m blade
   // in slices of 0.5 m: 70 of 158 particles spawned outside the grid's +-0.6 m).
-  Vec3 lateral = Vec3::Zero();
-  if (slice.width > 0.0 && slice.strip_offset != 0.0) {
-    const Vec3 w = slice.u_axis.cross(slice.h_axis);
-    if (w.norm() > 0.5) lateral = w.normalized() * slice.strip_offset;
-  }
+  const Vec3 lateral = slice.width > 0.0 ? Vec3(slice.widthAxis() * slice.strip_offset) : Vec3(Vec3::Zero());
   const double reach = std::max(len, 2.0 * radius);
   for (int k = 0; k < layers; ++k) {
     const double height = radius + gap + k * (2.0 * radius + gap);

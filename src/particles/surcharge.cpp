@@ -235,10 +235,7 @@ std::map<int, double> removedVolumePerSlice(const CarveResult& carve, const Vec3
                                             const std::vector<SliceRecord>& slices,
                                             const Vec3& fallback_width_axis, double slice_width) {
   Vec3 w = fallback_width_axis;
-  if (!slices.empty()) {
-    const Vec3 c = slices.front().u_axis.cross(slices.front().h_axis);
-    if (c.norm() > 0.5) w = c.normalized();
-  }
+  if (!slices.empty() && slices.front().widthAxis() != Vec3::Zero()) w = slices.front().widthAxis();
   std::map<int, double> v = removedVolumePerSlice(carve, tool_origin, w, slice_width);
   if (slices.empty()) return v;
   int lo = slices.front().index, hi = lo;
