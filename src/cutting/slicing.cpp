@@ -195,16 +195,34 @@ std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
       std::none_of(strip.begin(), strip.end(), [](const SliceToolPoints& p) { return p.count == 0; })) {
     return strip;
   }
-  for (const RemovedSample& r : removed) {
-    const auto [s, t] = st(r);
-    const int k0 = std::max(frame.index_min, frame.sliceIndex(s - window_half_width));
-    const int k1 = std::min(frame.index_max, frame.sliceIndex(s + window_half_width));
-    for (int q = k0; q <= k1; ++q) {
-      if (std::abs(s - frame.midS(q)) < window_half_width) add(window[size_t(q - frame.index_min)], r, t);
+  // The window is the slice's own overlap with the tool's width, [lo, hi], widened on each side
+  // by half a cell (window_half_width - w_s / 2, with the strip's tie): for an interior slice
+  // that is |s - midS| < window_half_width, and it always holds a vertex column. An edge slice
+  // narrower than w_s (the tool's side snapped into it, snapToToolSides) keeps its window
+  // beside the tool; but there the column beyond the side loses volume only in some steps, and
+  // the column inside the tool may lie up to a cell from the overlap, so a window still empty
+  // is widened to a whole cell, which holds that inside column. Centred on midS, as before,
+  // the window of an edge slice a quarter cell wide reached no column in two steps of five: no
+  // P_t, no seed, no force (a 0.25 m tine at dx 0.1 m lost a tenth of its force in those steps).
+  const double half_cell = window_half_width - 0.5 * frame.slice_width;
+  for (const double widen : {half_cell + tie, 2.0 * half_cell + tie}) {
+    for (const RemovedSample& r : removed) {
+      const auto [s, t] = st(r);
+      const int k0 = std::max(frame.index_min, frame.sliceIndex(s - widen));
+      const int k1 = std::min(frame.index_max, frame.sliceIndex(s + widen));
+      for (int q = k0; q <= k1; ++q) {
+        if (strip[size_t(q - frame.index_min)].count > 0) continue;
+        const double lo = std::max(q * frame.slice_width, frame.width_min);
+        const double hi = std::min((q + 1) * frame.slice_width, frame.width_max);
+        if (s > lo - widen && s < hi + widen) add(window[size_t(q - frame.index_min)], r, t);
+      }
     }
-  }
-  for (size_t q = 0; q < n; ++q) {
-    if (strip[q].count == 0) strip[q] = window[q];
+    bool empty = false;
+    for (size_t q = 0; q < n; ++q) {
+      if (strip[q].count == 0) strip[q] = window[q];
+      empty |= strip[q].count == 0;
+    }
+    if (!empty) break;
   }
   return strip;
 }

@@ -178,6 +178,44 @@ TEST_CASE("an edge slice clipped to the tool: its force acts, and its velocity i
   }
 }
 
+TEST_CASE("a vertical tine whose sides lie a quarter cell past a vertex column: its edge slices cut in every step") {
+  // A 0.25 m plate at rake 90 deg, 0.4 m deep, its sides at y = -0.075 and 0.175 m on a grid
+  // of dx = w_s = 0.1 m (columns at y = -0.1, 0, 0.1, 0.2): the edge slices [-0.075, -0.05)
+  // and [0.15, 0.175) hold no vertex column. Pushed 0.02 m per step (a fifth of a cell), the
+  // columns just beyond the sides lose volume only in some steps; in the others an edge slice
+  // has no P_t of its own and must take those of the column within dx / 2 of its overlap.
+  // Before, its fallback window was centred on the unclipped mid-plane (y = -0.1 or 0.2),
+  // reached no column, and the slice had no seed, no line and no force in 2 steps of 5: the
+  // step's normal force was 0.9 of the others'. Hand values: the force of every step is the
+  // width times the 2D FEE's for rho 90 deg, alpha 0, d 0.4 m.
+  // Other sideways placements as well: 1e-6 m off moved the loss to the other side, and at
+  // 0, 0.03 and 0.075 m the sides lie elsewhere between the columns.
+  const SoilParams soil;
+  const double dx = 0.1, width = 0.25, ground = 0.037, depth = 0.4;
+  const WedgeInput in{0.0, deg(90), depth, 0.0};
+  const FeeResult ref = solveFeeWithVelocity(soil, in, Vec2(1, 0), -1.0);
+  for (const double y : {0.05, 0.05 + 1e-6, 0.0, 0.03, 0.075}) {
+    CAPTURE(y);
+    PlateCut cut(*makePlaneTerrain(ground), Vec3(-1, -1, -1), Vec3(3, 1, 0.6), dx, width, 0.8, 0.05);
+    cut.place(platePose(deg(90), Vec3(0.013, y, ground - depth)));
+    CuttingConfig cfg;
+    cfg.slice_width = 0.1;
+    CuttingModel model(soil, cfg, *cut.tool);
+    for (int step = 1; step <= 10; ++step) {
+      CAPTURE(step);
+      cut.move(Vec3(0.02, 0, 0), 1);
+      const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+      checkFinite(r);
+      for (const SliceRecord& sl : r.slices) {
+        CAPTURE(sl.index);
+        CHECK(sl.active);
+        CHECK(std::abs(sl.depth - depth) < dx / 4);
+      }
+      CHECK(r.normal == doctest::Approx(width * ref.normal_per_width).scale(0).epsilon(0.03));
+    }
+  }
+}
+
 TEST_CASE("against `terracut fee` (the command's force_per_width for the same wedge)") {
   FlatCut f(deg(60), 0.5);
   const CuttingResult r = evaluateFlat(f);
