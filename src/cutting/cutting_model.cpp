@@ -40,6 +40,7 @@
 #include "cutting/cutting_model.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -149,6 +150,33 @@ double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, con
   // cell of the surface, where a cell's values do not resolve it), the walk stands.
   if (grid && lo > 0.0 && !soil(lo) && soil(0.0)) lo = lastTrue(0.0, lo, soil);
   return lo;
+}
+
+// Where `start` is not inside the tool (edgeBelow's test, a tenth of a cell or the thin inset
+// behind the plane through it), how far up along `up` the tool begins, to 1e-6 of a cell: the
+// first inside point of a walk in eighths of a cell, bisected back; 0 where the start is
+// inside or within 1e-6 of a cell below the tool, or where the walk finds no inside point
+// within `limit` [m].
+double edgeAbove(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& up, const Vec3& normal,
+                 double dx, bool thin, double limit) {
+  auto inside = [&](double t) {
+    const Vec3 p = start + t * up;
+    const double inset = thin ? thinInset(tool, pose, p, normal, dx) : 0.1 * dx;
+    return tool.sdf(pose.toLocal(p - inset * normal), nullptr) < 0.0;
+  };
+  // A start on the tool's lower face, to round-off, is at the edge (the common case: the lowest
+  // P_t on a plate's tip face); only one clearly below the tool walks.
+  if (!(limit > 0.0) || inside(0.0) || inside(1e-6 * dx)) return 0.0;
+  const double step = 0.125 * dx;
+  double hi = step;
+  while (hi <= limit && !inside(hi)) hi += step;
+  if (hi > limit) return 0.0;
+  double lo = hi - step;  // outside at lo, inside at hi
+  for (int i = 0; i < 20; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (inside(mid) ? hi : lo) = mid;
+  }
+  return hi;
 }
 
 // The surcharge of slice `index` (issue 12): its load profile along L when the step has one
@@ -272,7 +300,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                 if (!refined) return;
                 st.frame = makeSlicingFrame(refined_point, refined_normal, input.pose, input.gravity,
                                             config_.slice_width, carve.removed);
-                snapToToolSides(st.frame, input.pose, grid.dx());
+                snapToToolSides(st.frame, input.pose, grid.dx(), carve.removed);
                 st.tool_points = sliceToolPoints(st.frame, carve.removed, tool_point_window);
               });
   if (refined) {
@@ -321,7 +349,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                                                  -st.frame.tool_up, grid.dx(), false)) *
                               st.frame.plane_normal;
   }
-  snapToToolSides(st.frame, input.pose, grid.dx());
+  snapToToolSides(st.frame, input.pose, grid.dx(), carve.removed);
   const SlicingFrame& frame = st.frame;
   res.plane_point = frame.plane_point;
   res.plane_normal = frame.plane_normal;
@@ -332,21 +360,54 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
   return st;
 }
 
-// The tool's extent along w from the 8 corners of its local bounds at the pose (s coordinates),
-// and the P_t extent moved to it where it lies within a cell and a half (snapWidthToTool): the
-// vertex columns are dx apart along each axis, so along a w at any angle to the grid a column
-// lies within sqrt(2) dx of the side.
-void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, double dx) const {
+// The tool's side at each end of the P_t extent, and that end moved to it where it lies within
+// a cell and a half (snapWidthToTool): the vertex columns are dx apart along each axis, so along
+// a w at any angle to the grid a column lies within sqrt(2) dx of the side.
+// The side is that of the tool's local bounds (a plate's box) below the highest P_t near that
+// end (within the reach), along the tool line: the box clipped by the plane t = t_top, which
+// contains w, its extent along w from its corners below the plane and its edges' crossings of
+// it. The 8 corners alone are not the side in the soil where a side is not perpendicular to w:
+// a plate rolled 10 deg about the direction of travel, its length direction then leaning
+// 0.15 m sideways per metre, has its top corners, out of the soil, 0.15 m beyond the side at the
+// ground, and the snap to them made two slices of air beside the blade, with forces (8 % of
+// the step's).
+void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, double dx,
+                                   const std::vector<RemovedSample>& removed) const {
   const Aabb b = tool_->localBounds();
-  if (b.empty()) return;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  if (b.empty() || frame.count() == 0 || removed.empty()) return;
+  std::array<double, 8> cs{}, ct{};
   for (int c = 0; c < 8; ++c) {
     const Vec3 corner((c & 1) ? b.hi.x() : b.lo.x(), (c & 2) ? b.hi.y() : b.lo.y(), (c & 4) ? b.hi.z() : b.lo.z());
-    const double s = frame.sCoordinate(pose.toWorld(corner));
-    lo = std::min(lo, s);
-    hi = std::max(hi, s);
+    const Vec3 x = pose.toWorld(corner);
+    cs[size_t(c)] = frame.sCoordinate(x);
+    ct[size_t(c)] = (x - frame.plane_point).dot(frame.tool_up);
   }
-  snapWidthToTool(frame, lo, hi, 1.5 * dx);
+  const double reach = 1.5 * dx;
+  double t_top[2] = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (const RemovedSample& r : removed) {
+    const double s = frame.sCoordinate(r.tool_point);
+    const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
+    if (s <= frame.width_min + reach) t_top[0] = std::max(t_top[0], t);
+    if (s >= frame.width_max - reach) t_top[1] = std::max(t_top[1], t);
+  }
+  double side[2] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (int e = 0; e < 2; ++e) {
+    const double top = t_top[e];
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    auto take = [&](double s) { lo = std::min(lo, s), hi = std::max(hi, s); };
+    for (int c = 0; c < 8; ++c) {
+      if (ct[size_t(c)] <= top) take(cs[size_t(c)]);
+      for (int axis = 0; axis < 3; ++axis) {  // the box's 12 edges: corner pairs differing in one bit
+        const int d = c | (1 << axis);
+        if (d == c) continue;
+        const double ta = ct[size_t(c)], tb = ct[size_t(d)];
+        if ((ta - top) * (tb - top) < 0.0) take(cs[size_t(c)] + (top - ta) / (tb - ta) * (cs[size_t(d)] - cs[size_t(c)]));
+      }
+    }
+    side[e] = e == 0 ? lo : hi;
+  }
+  if (!(side[0] <= side[1])) return;  // no part of the box below a top (cannot happen with P_t on it)
+  snapWidthToTool(frame, side[0], side[1], 1.5 * dx);
 }
 
 // Per slice: index, axes, width, and the tip walked down to the tool's edge (edgeBelow).
@@ -382,7 +443,14 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
       const Vec3 start = on_plane + (0.5 * (s_lo + s_hi) - frame.sCoordinate(on_plane)) * frame.width_axis;
       // Where the burial test's walk up the tool starts (slopePhase, soilAlongTool).
       st.top_walk_start[size_t(q)] = start + (tp.top_t - tp.tip_t) * frame.tool_up;
-      tp.tip_t -= edgeBelow(*tool_, input.pose, start, -frame.tool_up, frame.plane_normal, grid.dx(), thin, &grid);
+      // A start below the tool at the mid-plane (the lowest P_t of an edge slice lies where the
+      // tool reaches deepest in the slice, and a side that is not perpendicular to w rises
+      // across it): the tip is the tool's lowest point in the mid-plane, the slice's own.
+      const double up = edgeAbove(*tool_, input.pose, start, frame.tool_up, frame.plane_normal, grid.dx(), thin,
+                                  tp.top_t - tp.tip_t + grid.dx());
+      tp.tip_t += up;
+      tp.tip_t -= edgeBelow(*tool_, input.pose, start + up * frame.tool_up, -frame.tool_up, frame.plane_normal,
+                            grid.dx(), thin, &grid);
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);
     rec.centre = rec.tip;

@@ -203,7 +203,9 @@ class CuttingModel {
   int splitIndex(const StepSlices& st, double dx);  ///< first slice of the second half march
   void feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res);
   void footprint(const StepSlices& st, const FeeResult& fr, int q, SliceRecord& rec);
-  void snapToToolSides(SlicingFrame& frame, const Pose& pose, double dx) const;  ///< snapWidthToTool with the tool's bounds
+  /// snapWidthToTool with the tool's sides walked from the P_t extent's ends
+  void snapToToolSides(SlicingFrame& frame, const Pose& pose, double dx,
+                       const std::vector<RemovedSample>& removed) const;
 
   SoilParams soil_;
   CuttingConfig config_;

@@ -216,6 +216,70 @@ TEST_CASE("a vertical tine whose sides lie a quarter cell past a vertex column: 
   }
 }
 
+TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut): the force is the integral of the 2D FEE over the wetted width") {
+  // A 1 m x 1 m plate at rake 60 deg, its edge centre 0.3 m below flat ground, its width axis
+  // turned within the plate's plane (the scene's width_axis made orthogonal to the normal, as
+  // toolFrame does): rolled 10 and 20 deg about the direction of travel, and the hard case
+  // "yawed" (width_axis (0.5, 0.866, 0)). The slicing planes are y = const (w = n_t x g), each
+  // cuts the plate in a line at rho = 60 deg, and the velocity (1, 0, 0) lies in them, so each
+  // plane's wedge is the 2D one at the depth d(y) of the plate's lowest point in it, and the
+  // force is the integral of the 2D FEE's normal force over y. Hand computation here: d(y)
+  // from the front face sampled on a 601 x 601 grid, N(d) from solveFeeWithVelocity, the
+  // integral by the midpoint rule over 1 mm bins. Before, the tool's sides were taken from the
+  // corners of its box, whose top corners (out of the soil) lie up to 0.15 m beyond the side at
+  // the ground: air slices beside the blade with forces, the step's force 7-9 % high (10 deg)
+  // and varying by 2-4 % from step to step; and an edge slice's tip was its deepest P_t, not
+  // the plate's lowest point in its mid-plane.
+  const SoilParams soil;
+  const double dx = 0.1, depth = 0.3;
+  const Vec3 n(std::sin(deg(60)), 0.0, std::cos(deg(60)));
+  auto normalPerWidth = [&](double d) {
+    if (d <= 1e-9) return 0.0;
+    return solveFeeWithVelocity(soil, WedgeInput{0.0, deg(60), d, 0.0}, Vec2(1, 0), -1.0).normal_per_width;
+  };
+  for (const Vec3& w_in : {Vec3(0, std::cos(deg(10)), std::sin(deg(10))), Vec3(0, std::cos(deg(20)), std::sin(deg(20))),
+                           Vec3(0.5, 0.866, 0.0)}) {
+    CAPTURE(w_in.transpose());
+    const Vec3 x = (w_in - w_in.dot(n) * n).normalized(), y = n.cross(x);
+    const Vec3 tip(0, 0, -depth);
+    // lowest z of the front face per 1 mm bin of world y over [-1, 1]
+    std::vector<double> zmin(2000, 1e9);
+    for (int i = 0; i <= 600; ++i) {
+      for (int j = 0; j <= 600; ++j) {
+        const Vec3 p = tip + (-0.5 + i / 600.0) * x + (j / 600.0) * y;
+        const int bin = int(std::floor((p.y() + 1.0) * 1000.0));
+        if (bin >= 0 && bin < 2000) zmin[size_t(bin)] = std::min(zmin[size_t(bin)], p.z());
+      }
+    }
+    double expected = 0.0;
+    for (double z : zmin)
+      if (z < 0.0) expected += 1e-3 * normalPerWidth(-z);
+    Pose pose;
+    pose.position = tip;
+    pose.rotation = toolFrame(n, w_in);
+    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1, -1, -1), Vec3(3.5, 1, 0.6), dx, 1.0, 1.0, 0.05);
+    cut.place(pose);
+    CuttingModel model(soil, CuttingConfig{}, *cut.tool);
+    for (int step = 1; step <= 10; ++step) {
+      CAPTURE(step);
+      cut.move(Vec3(0.02, 0, 0), 1);
+      const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
+      checkFinite(r);
+      CHECK(r.normal == doctest::Approx(expected).scale(0).epsilon(0.02));
+      // no slice beyond the wetted width (the lowest point's bins), to a cell's round-off
+      double y_lo = 1e9, y_hi = -1e9;
+      for (size_t b = 0; b < zmin.size(); ++b) {
+        if (zmin[b] < 0.0) y_lo = std::min(y_lo, -1.0 + 1e-3 * double(b)), y_hi = std::max(y_hi, -1.0 + 1e-3 * double(b + 1));
+      }
+      for (const SliceRecord& sl : r.slices) {
+        CAPTURE(sl.index);
+        CHECK(sl.centre.y() > y_lo - 1e-3);
+        CHECK(sl.centre.y() < y_hi + 1e-3);
+      }
+    }
+  }
+}
+
 TEST_CASE("against `terracut fee` (the command's force_per_width for the same wedge)") {
   FlatCut f(deg(60), 0.5);
   const CuttingResult r = evaluateFlat(f);
