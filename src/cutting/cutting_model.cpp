@@ -153,30 +153,38 @@ double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 }
 
 // Where `start` is not inside the tool (edgeBelow's test, a tenth of a cell or the thin inset
-// behind the plane through it), how far up along `up` the tool begins, to 1e-6 of a cell: the
-// first inside point of a walk in eighths of a cell, bisected back; 0 where the start is
-// inside or within 1e-6 of a cell below the tool, or where the walk finds no inside point
-// within `limit` [m].
-double edgeAbove(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& up, const Vec3& normal,
-                 double dx, bool thin, double limit) {
+// behind the plane through it), the offset along `up` [m] to the nearest part of the tool on
+// the tool line, to 1e-6 of a cell: below it first (within `down_limit`: a start beside the
+// tool above a side that leans across the plane), else above it (within `up_limit`: a start
+// below the tool's lower boundary where that rises across the slice); each a walk in eighths
+// of a cell to the first inside point, bisected back. 0 where the start is inside, or within
+// 1e-6 of a cell below the tool (on a lower face: at the edge already), or where neither walk
+// finds the tool; -1e-6 dx where it is that close above it.
+double enterTool(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& up, const Vec3& normal,
+                 double dx, bool thin, double up_limit, double down_limit) {
   auto inside = [&](double t) {
     const Vec3 p = start + t * up;
     const double inset = thin ? thinInset(tool, pose, p, normal, dx) : 0.1 * dx;
     return tool.sdf(pose.toLocal(p - inset * normal), nullptr) < 0.0;
   };
-  // A start on the tool's lower face, to round-off, is at the edge (the common case: the lowest
-  // P_t on a plate's tip face); only one clearly below the tool walks.
-  if (!(limit > 0.0) || inside(0.0) || inside(1e-6 * dx)) return 0.0;
+  const double eps = 1e-6 * dx;
+  if (inside(0.0) || inside(eps)) return 0.0;
+  if (inside(-eps)) return -eps;
   const double step = 0.125 * dx;
-  double hi = step;
-  while (hi <= limit && !inside(hi)) hi += step;
-  if (hi > limit) return 0.0;
-  double lo = hi - step;  // outside at lo, inside at hi
-  for (int i = 0; i < 20; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (inside(mid) ? hi : lo) = mid;
-  }
-  return hi;
+  // The first inside point of the walk t = sign * (step, 2 step, ...) within `limit`, or 0.
+  auto walk = [&](double sign, double limit) {
+    double hi = step;
+    while (hi <= limit && !inside(sign * hi)) hi += step;
+    if (hi > limit) return 0.0;
+    double lo = hi - step;  // outside at lo, inside at hi
+    for (int i = 0; i < 20; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (inside(sign * mid) ? hi : lo) = mid;
+    }
+    return sign * hi;
+  };
+  const double down = walk(-1.0, down_limit);
+  return down != 0.0 ? down : walk(1.0, up_limit);
 }
 
 // The surcharge of slice `index` (issue 12): its load profile along L when the step has one
@@ -443,13 +451,16 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
       const Vec3 start = on_plane + (0.5 * (s_lo + s_hi) - frame.sCoordinate(on_plane)) * frame.width_axis;
       // Where the burial test's walk up the tool starts (slopePhase, soilAlongTool).
       st.top_walk_start[size_t(q)] = start + (tp.top_t - tp.tip_t) * frame.tool_up;
-      // A start below the tool at the mid-plane (the lowest P_t of an edge slice lies where the
-      // tool reaches deepest in the slice, and a side that is not perpendicular to w rises
-      // across it): the tip is the tool's lowest point in the mid-plane, the slice's own.
-      const double up = edgeAbove(*tool_, input.pose, start, frame.tool_up, frame.plane_normal, grid.dx(), thin,
-                                  tp.top_t - tp.tip_t + grid.dx());
-      tp.tip_t += up;
-      tp.tip_t -= edgeBelow(*tool_, input.pose, start + up * frame.tool_up, -frame.tool_up, frame.plane_normal,
+      // A start outside the tool at the mid-plane (the lowest P_t of a strip lies where the tool
+      // reaches deepest in it, and where the tool's lower boundary or a side crosses the slice
+      // that point's place on the mid-plane can lie below the tool or beside it): the tip is the
+      // tool's lowest point in the mid-plane, the slice's own. From the nearest part of the tool
+      // on the tool line (enterTool: below within two cells, else above within the slice's P_t
+      // extent and a cell) the walk goes down to the edge as before.
+      const double shift = enterTool(*tool_, input.pose, start, frame.tool_up, frame.plane_normal, grid.dx(), thin,
+                                     tp.top_t - tp.tip_t + grid.dx(), 2.0 * grid.dx());
+      tp.tip_t += shift;
+      tp.tip_t -= edgeBelow(*tool_, input.pose, start + shift * frame.tool_up, -frame.tool_up, frame.plane_normal,
                             grid.dx(), thin, &grid);
     }
     rec.tip = frame.to3D(k, frame.to2D(k, frame.plane_point) + tp.tip_t * st.tool_up2);

@@ -217,47 +217,70 @@ TEST_CASE("a vertical tine whose sides lie a quarter cell past a vertex column: 
 }
 
 TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut): the force is the integral of the 2D FEE over the wetted width") {
-  // A 1 m x 1 m plate at rake 60 deg, its edge centre 0.3 m below flat ground, its width axis
-  // turned within the plate's plane (the scene's width_axis made orthogonal to the normal, as
-  // toolFrame does): rolled 10 and 20 deg about the direction of travel, and the hard case
-  // "yawed" (width_axis (0.5, 0.866, 0)). The slicing planes are y = const (w = n_t x g), each
-  // cuts the plate in a line at rho = 60 deg, and the velocity (1, 0, 0) lies in them, so each
-  // plane's wedge is the 2D one at the depth d(y) of the plate's lowest point in it, and the
-  // force is the integral of the 2D FEE's normal force over y. Hand computation here: d(y)
-  // from the front face sampled on a 601 x 601 grid, N(d) from solveFeeWithVelocity, the
-  // integral by the midpoint rule over 1 mm bins. Before, the tool's sides were taken from the
-  // corners of its box, whose top corners (out of the soil) lie up to 0.15 m beyond the side at
-  // the ground: air slices beside the blade with forces, the step's force 7-9 % high (10 deg)
-  // and varying by 2-4 % from step to step; and an edge slice's tip was its deepest P_t, not
-  // the plate's lowest point in its mid-plane.
-  const SoilParams soil;
-  const double dx = 0.1, depth = 0.3;
-  const Vec3 n(std::sin(deg(60)), 0.0, std::cos(deg(60)));
-  auto normalPerWidth = [&](double d) {
-    if (d <= 1e-9) return 0.0;
-    return solveFeeWithVelocity(soil, WedgeInput{0.0, deg(60), d, 0.0}, Vec2(1, 0), -1.0).normal_per_width;
+  // A plate at rake `rake`, its edge centre `depth` below flat ground at y = `y`, its width
+  // axis turned within the plate's plane (the scene's width_axis made orthogonal to the normal,
+  // as toolFrame does): 1 m plates at rake 60 deg, 0.3 m deep, rolled 10 and 20 deg about the
+  // direction of travel and turned as the hard case "yawed" (width_axis (0.5, 0.866, 0)); a
+  // 0.25 m plate rolled -12 deg, 0.2 m deep, a quarter cell off the columns. The slicing planes
+  // are y = const (w = n_t x g), each cuts the plate in a line at rho = rake, and the velocity
+  // (1, 0, 0) lies in them, so each plane's wedge is the 2D one at the depth d(y) of the
+  // plate's lowest point in it, and the force is the integral of the 2D FEE's normal force over
+  // y. Hand computation here: d(y) from the front face sampled on a 601 x 601 grid, N(d) from
+  // solveFeeWithVelocity, the integral by the midpoint rule over 1 mm bins; each slice's depth
+  // is d at its centre (the mid-plane of its clipped strip). Before, the tool's sides were
+  // taken from the corners of its box, whose top corners (out of the soil) lie up to 0.15 m
+  // beyond the side at the ground: air slices beside the blade with forces, the step's force
+  // 7-9 % high (10 deg) and varying by 2-4 % from step to step; an edge slice's tip was its
+  // deepest P_t, not the plate's lowest point in its mid-plane; and the 0.25 m plate's edge
+  // slice, whose tip walk started beside the plate's side, was 0.102 m deep for 0.182 m in one
+  // step of five (the force 6 % low).
+  // The integral is checked for the 1 m plates; the 0.25 m plate's four slices of 0.1 m are too
+  // coarse for it (the edge slices' mid-plane depths stand for strips over which the depth falls
+  // to 0: 3.2 % above the integral, a discretisation error of O(w_s), not of the depths). For
+  // every plate the force is also checked against the same midpoint rule on the model's own
+  // slices: the sum of each slice's width times N at the hand depth at its centre.
+  struct Case {
+    double rake_deg, width, y, depth;
+    Vec3 w_in;
+    bool integral;
   };
-  for (const Vec3& w_in : {Vec3(0, std::cos(deg(10)), std::sin(deg(10))), Vec3(0, std::cos(deg(20)), std::sin(deg(20))),
-                           Vec3(0.5, 0.866, 0.0)}) {
-    CAPTURE(w_in.transpose());
-    const Vec3 x = (w_in - w_in.dot(n) * n).normalized(), y = n.cross(x);
-    const Vec3 tip(0, 0, -depth);
+  const SoilParams soil;
+  const double dx = 0.1;
+  for (const Case& c : {Case{60, 1.0, 0.0, 0.3, Vec3(0, std::cos(deg(10)), std::sin(deg(10))), true},
+                        Case{60, 1.0, 0.0, 0.3, Vec3(0, std::cos(deg(20)), std::sin(deg(20))), true},
+                        Case{60, 1.0, 0.0, 0.3, Vec3(0.5, 0.866, 0.0), true},
+                        Case{60, 0.25, 0.05, 0.2, Vec3(0, std::cos(deg(-12)), std::sin(deg(-12))), false}}) {
+    CAPTURE(c.w_in.transpose());
+    CAPTURE(c.width);
+    const Vec3 n(std::sin(deg(c.rake_deg)), 0.0, std::cos(deg(c.rake_deg)));
+    auto normalPerWidth = [&](double d) {
+      if (d <= 1e-9) return 0.0;
+      return solveFeeWithVelocity(soil, WedgeInput{0.0, deg(c.rake_deg), d, 0.0}, Vec2(1, 0), -1.0).normal_per_width;
+    };
+    const Vec3 x = (c.w_in - c.w_in.dot(n) * n).normalized(), y = n.cross(x);
+    const Vec3 tip(0, c.y, -c.depth);
+    const double length = 1.0;
     // lowest z of the front face per 1 mm bin of world y over [-1, 1]
     std::vector<double> zmin(2000, 1e9);
     for (int i = 0; i <= 600; ++i) {
       for (int j = 0; j <= 600; ++j) {
-        const Vec3 p = tip + (-0.5 + i / 600.0) * x + (j / 600.0) * y;
+        const Vec3 p = tip + c.width * (-0.5 + i / 600.0) * x + length * (j / 600.0) * y;
         const int bin = int(std::floor((p.y() + 1.0) * 1000.0));
         if (bin >= 0 && bin < 2000) zmin[size_t(bin)] = std::min(zmin[size_t(bin)], p.z());
       }
     }
-    double expected = 0.0;
-    for (double z : zmin)
-      if (z < 0.0) expected += 1e-3 * normalPerWidth(-z);
+    double expected = 0.0, y_lo = 1e9, y_hi = -1e9;
+    for (size_t b = 0; b < zmin.size(); ++b) {
+      if (!(zmin[b] < 0.0)) continue;
+      expected += 1e-3 * normalPerWidth(-zmin[b]);
+      y_lo = std::min(y_lo, -1.0 + 1e-3 * double(b));
+      y_hi = std::max(y_hi, -1.0 + 1e-3 * double(b + 1));
+    }
+    auto depthAt = [&](double yq) { return -zmin[size_t(std::clamp(int(std::floor((yq + 1.0) * 1000.0)), 0, 1999))]; };
     Pose pose;
     pose.position = tip;
-    pose.rotation = toolFrame(n, w_in);
-    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1, -1, -1), Vec3(3.5, 1, 0.6), dx, 1.0, 1.0, 0.05);
+    pose.rotation = toolFrame(n, c.w_in);
+    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1, -1, -1), Vec3(3.5, 1, 0.6), dx, c.width, length, 0.05);
     cut.place(pose);
     CuttingModel model(soil, CuttingConfig{}, *cut.tool);
     for (int step = 1; step <= 10; ++step) {
@@ -265,16 +288,16 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
       cut.move(Vec3(0.02, 0, 0), 1);
       const CuttingResult r = model.evaluate(*cut.grid, cut.last, cut.input(Vec3(1, 0, 0)));
       checkFinite(r);
-      CHECK(r.normal == doctest::Approx(expected).scale(0).epsilon(0.02));
-      // no slice beyond the wetted width (the lowest point's bins), to a cell's round-off
-      double y_lo = 1e9, y_hi = -1e9;
-      for (size_t b = 0; b < zmin.size(); ++b) {
-        if (zmin[b] < 0.0) y_lo = std::min(y_lo, -1.0 + 1e-3 * double(b)), y_hi = std::max(y_hi, -1.0 + 1e-3 * double(b + 1));
-      }
+      if (c.integral) CHECK(r.normal == doctest::Approx(expected).scale(0).epsilon(0.02));
+      double midpoint = 0.0;
+      for (const SliceRecord& sl : r.slices) midpoint += sl.width * normalPerWidth(depthAt(sl.centre.y()));
+      CHECK(r.normal == doctest::Approx(midpoint).scale(0).epsilon(0.02));
       for (const SliceRecord& sl : r.slices) {
         CAPTURE(sl.index);
+        // no slice beyond the wetted width (to the bins' millimetre)
         CHECK(sl.centre.y() > y_lo - 1e-3);
         CHECK(sl.centre.y() < y_hi + 1e-3);
+        CHECK(std::abs(sl.depth - depthAt(sl.centre.y())) < dx / 4);
       }
     }
   }
