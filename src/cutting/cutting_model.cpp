@@ -308,7 +308,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                 if (!refined) return;
                 st.frame = makeSlicingFrame(refined_point, refined_normal, input.pose, input.gravity,
                                             config_.slice_width, carve.removed);
-                snapToToolSides(st.frame, input.pose, grid.dx(), carve.removed);
+                snapToToolSides(st.frame, input.pose, grid, carve.removed);
                 st.tool_points = sliceToolPoints(st.frame, carve.removed, tool_point_window);
               });
   if (refined) {
@@ -357,7 +357,7 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
                                                  -st.frame.tool_up, grid.dx(), false)) *
                               st.frame.plane_normal;
   }
-  snapToToolSides(st.frame, input.pose, grid.dx(), carve.removed);
+  snapToToolSides(st.frame, input.pose, grid, carve.removed);
   const SlicingFrame& frame = st.frame;
   res.plane_point = frame.plane_point;
   res.plane_normal = frame.plane_normal;
@@ -379,8 +379,9 @@ CuttingModel::StepSlices CuttingModel::overlapPhase(const SparseGrid& grid, cons
 // 0.15 m sideways per metre, has its top corners, out of the soil, 0.15 m beyond the side at the
 // ground, and the snap to them made two slices of air beside the blade, with forces (8 % of
 // the step's).
-void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, double dx,
+void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, const SparseGrid& grid,
                                    const std::vector<RemovedSample>& removed) const {
+  const double dx = grid.dx();
   const Aabb b = tool_->localBounds();
   if (b.empty() || frame.count() == 0 || removed.empty()) return;
   std::array<double, 8> cs{}, ct{};
@@ -392,11 +393,52 @@ void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, double
   }
   const double reach = 1.5 * dx;
   double t_top[2] = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  const RemovedSample* top_point[2] = {nullptr, nullptr};
   for (const RemovedSample& r : removed) {
     const double s = frame.sCoordinate(r.tool_point);
     const double t = (r.tool_point - frame.plane_point).dot(frame.tool_up);
-    if (s <= frame.width_min + reach) t_top[0] = std::max(t_top[0], t);
-    if (s >= frame.width_max - reach) t_top[1] = std::max(t_top[1], t);
+    if (s <= frame.width_min + reach && t > t_top[0]) t_top[0] = t, top_point[0] = &r;
+    if (s >= frame.width_max - reach && t > t_top[1]) t_top[1] = t, top_point[1] = &r;
+  }
+  // The highest P_t lies up to a cell below or above the ground (which vertices near the
+  // surface lose volume follows the tool's place among them, step by step): the top is moved
+  // to the ground two cells in front of the tool plane (clear of the values the carve
+  // re-distanced next to the tool; one cell in front moved the top by a few millimetres from
+  // step to step), on the tool line through that point, where the grid's trilinear value changes
+  // sign within two cells of it (bisected; kept where it does not, or off the grid). Without it a
+  // plate rolled 15 deg at dx 0.05 m had its edge slice 0.013 m (a cell times tan 15 deg)
+  // narrower in one step of five, the step's force 2.4 % higher.
+  const Vec3 hi_index = (grid.dims() - Vec3i::Ones()).cast<double>();
+  auto value = [&](const Vec3& q, double* v) {
+    const Vec3 g = (q - grid.origin()) / dx;
+    if (!(g.array() >= 0.0).all() || !(g.array() <= hi_index.array()).all()) return false;
+    *v = gridValueTrilinear(grid, q);
+    return true;
+  };
+  for (int e = 0; e < 2; ++e) {
+    if (!top_point[e]) continue;
+    const Vec3& p = top_point[e]->tool_point;
+    const Vec3 q0 = p - frame.planeDistance(p) * frame.plane_normal + 2.0 * dx * frame.plane_normal;
+    double v0;
+    if (!value(q0, &v0) || v0 == 0.0) continue;
+    const double dir = v0 < 0.0 ? 1.0 : -1.0;  // soil: up to the ground; air: down to it
+    const double step = 0.25 * dx;
+    double lo = 0.0, hi = 0.0, v = v0;
+    bool found = false;
+    for (int m = 1; m <= 8; ++m) {
+      hi = m * step;
+      if (!value(q0 + dir * hi * frame.tool_up, &v)) break;
+      if ((v < 0.0) != (v0 < 0.0)) { found = true; break; }
+      lo = hi;
+    }
+    if (!found) continue;
+    for (int i = 0; i < 30; ++i) {  // lo on the start's side, hi past the crossing
+      const double mid = 0.5 * (lo + hi);
+      double vm;
+      value(q0 + dir * mid * frame.tool_up, &vm);
+      ((vm < 0.0) == (v0 < 0.0) ? lo : hi) = mid;
+    }
+    t_top[e] += dir * 0.5 * (lo + hi);
   }
   double side[2] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
   for (int e = 0; e < 2; ++e) {

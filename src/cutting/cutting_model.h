@@ -204,7 +204,7 @@ class CuttingModel {
   void feePhase(const CuttingStepInput& input, const StepSlices& st, CuttingResult& res);
   void footprint(const StepSlices& st, const FeeResult& fr, int q, SliceRecord& rec);
   /// snapWidthToTool with the tool's sides walked from the P_t extent's ends
-  void snapToToolSides(SlicingFrame& frame, const Pose& pose, double dx,
+  void snapToToolSides(SlicingFrame& frame, const Pose& pose, const SparseGrid& grid,
                        const std::vector<RemovedSample>& removed) const;
 
   SoilParams soil_;
