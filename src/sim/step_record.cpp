@@ -70,6 +70,7 @@ nlohmann::json StepRecordBuilder::slices(const CuttingResult& c) {
                   {"alpha_deg", finite(s.alpha * kRadToDeg)},
                   {"rho_deg", finite(s.rho * kRadToDeg)},
                   {"depth", finite(s.depth)},
+                  {"width", finite(s.width)},
                   {"submerged_length", finite(s.submerged_length)},
                   {"beta_deg", finite(s.beta * kRadToDeg)},
                   {"delta_eff_deg", finite(s.delta_eff * kRadToDeg)},
