@@ -157,11 +157,14 @@ double edgeBelow(const ToolShape& tool, const Pose& pose, const Vec3& start, con
 // the tool line, to 1e-6 of a cell: below it first (within `down_limit`: a start beside the
 // tool above a side that leans across the plane), else above it (within `up_limit`: a start
 // below the tool's lower boundary where that rises across the slice); each a walk in eighths
-// of a cell to the first inside point, bisected back. 0 where the start is inside, or within
-// 1e-6 of a cell below the tool (on a lower face: at the edge already), or where neither walk
-// finds the tool; -1e-6 dx where it is that close above it.
+// of a cell to the first inside point, bisected back; where neither finds it, below again as
+// far as `far_down_limit` (a start above a short stretch of the tool near its lowest corner:
+// beside a rolled plate's deep corner, whose side leans inwards as it rises, the tool crosses
+// an edge slice's mid-plane only within a few centimetres of the corner). 0 where the start is
+// inside, or within 1e-6 of a cell below the tool (on a lower face: at the edge already), or
+// where no walk finds the tool; -1e-6 dx where it is that close above it.
 double enterTool(const ToolShape& tool, const Pose& pose, const Vec3& start, const Vec3& up, const Vec3& normal,
-                 double dx, bool thin, double up_limit, double down_limit) {
+                 double dx, bool thin, double up_limit, double down_limit, double far_down_limit) {
   auto inside = [&](double t) {
     const Vec3 p = start + t * up;
     const double inset = thin ? thinInset(tool, pose, p, normal, dx) : 0.1 * dx;
@@ -184,7 +187,10 @@ double enterTool(const ToolShape& tool, const Pose& pose, const Vec3& start, con
     return sign * hi;
   };
   const double down = walk(-1.0, down_limit);
-  return down != 0.0 ? down : walk(1.0, up_limit);
+  if (down != 0.0) return down;
+  const double above = walk(1.0, up_limit);
+  if (above != 0.0 || !(far_down_limit > down_limit)) return above;
+  return walk(-1.0, far_down_limit);
 }
 
 // The surcharge of slice `index` (issue 12): its load profile along L when the step has one
@@ -402,12 +408,24 @@ void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, const 
   }
   // The highest P_t lies up to a cell below or above the ground (which vertices near the
   // surface lose volume follows the tool's place among them, step by step): the top is moved
-  // to the ground two cells in front of the tool plane (clear of the values the carve
+  // to the ground's height two cells in front of the tool plane (clear of the values the carve
   // re-distanced next to the tool; one cell in front moved the top by a few millimetres from
-  // step to step), on the tool line through that point, where the grid's trilinear value changes
-  // sign within two cells of it (bisected; kept where it does not, or off the grid). Without it a
-  // plate rolled 15 deg at dx 0.05 m had its edge slice 0.013 m (a cell times tan 15 deg)
-  // narrower in one step of five, the step's force 2.4 % higher.
+  // step to step). On the line along b through q0, two cells along the normal from the top
+  // P_t's place on the plane, the grid's trilinear value changes sign at t_p + z (searched
+  // within 2 dx + lift / (b . up), bisected; the top kept where it does not, or off the grid),
+  // and the top is the point of the tool line at that height: t_top = t_p + z + lift / (b . up),
+  // lift = 2 dx (n . up) the height of q0 above the top's place on the plane. The ground is taken
+  // as level over those two cells. Without it a plate rolled 15 deg at dx 0.05 m had its edge
+  // slice 0.013 m (a cell times tan 15 deg) narrower in one step of five, the step's force 2.4 %
+  // higher. The crossing's t on the line through q0 was first taken for the tool plane's, but
+  // that line is `lift` higher, so the ground lies lift / (b . up) lower on it (1.15 dx at rake
+  // 60 deg, 2.4 dx at 40): the box was clipped below the ground and a rolled plate's lower
+  // corner cut off. A 1.42 m plate at rake 40.6 deg rolled 20.5 deg then had its side 0.16 m
+  // inside the wetted width, the edge slice's extent that of its P_t alone, and the force 3 %
+  // low in one step of five. (A search straight down from q0 instead comes within a cell of the
+  // plane at the ground on such a plate, among the values of vertices inside the tool, and
+  // missed the ground.) A tool line rising less than 0.1 per unit length (a plate lying within
+  // 6 deg of level) maps a height to a t ten times as uncertain: the top is not moved.
   const Vec3 hi_index = (grid.dims() - Vec3i::Ones()).cast<double>();
   auto value = [&](const Vec3& q, double* v) {
     const Vec3 g = (q - grid.origin()) / dx;
@@ -415,7 +433,9 @@ void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, const 
     *v = gridValueTrilinear(grid, q);
     return true;
   };
-  for (int e = 0; e < 2; ++e) {
+  const double rise = frame.tool_up.dot(frame.up);                 // b . up
+  const double lift = 2.0 * dx * frame.plane_normal.dot(frame.up);  // height(q0) - height(p on the plane) [m]
+  for (int e = 0; e < 2 && rise >= 0.1; ++e) {
     if (!top_point[e]) continue;
     const Vec3& p = top_point[e]->tool_point;
     const Vec3 q0 = p - frame.planeDistance(p) * frame.plane_normal + 2.0 * dx * frame.plane_normal;
@@ -423,9 +443,10 @@ void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, const 
     if (!value(q0, &v0) || v0 == 0.0) continue;
     const double dir = v0 < 0.0 ? 1.0 : -1.0;  // soil: up to the ground; air: down to it
     const double step = 0.25 * dx;
+    const int steps = int(std::ceil((2.0 * dx + std::abs(lift) / rise) / step));
     double lo = 0.0, hi = 0.0, v = v0;
     bool found = false;
-    for (int m = 1; m <= 8; ++m) {
+    for (int m = 1; m <= steps; ++m) {
       hi = m * step;
       if (!value(q0 + dir * hi * frame.tool_up, &v)) break;
       if ((v < 0.0) != (v0 < 0.0)) { found = true; break; }
@@ -438,7 +459,7 @@ void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, const 
       value(q0 + dir * mid * frame.tool_up, &vm);
       ((vm < 0.0) == (v0 < 0.0) ? lo : hi) = mid;
     }
-    t_top[e] += dir * 0.5 * (lo + hi);
+    t_top[e] += dir * 0.5 * (lo + hi) + lift / rise;
   }
   double side[2] = {std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
   for (int e = 0; e < 2; ++e) {
@@ -472,6 +493,19 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
   const bool thin = thinTool(*tool_, grid.dx());
   st.pose = input.pose;
   st.top_walk_start.assign(size_t(n), Vec3::Zero());
+  // The highest t any part of the tool reaches along the tool line (its local bounds' corners)
+  // [m], and the lowest: how far up, and at last down, a slice's tip walk may look for the tool
+  // (enterTool below).
+  double tool_t_max = -std::numeric_limits<double>::infinity(), tool_t_min = std::numeric_limits<double>::infinity();
+  const Aabb bounds = tool_->localBounds();
+  if (!bounds.empty()) {
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner((c & 1) ? bounds.hi.x() : bounds.lo.x(), (c & 2) ? bounds.hi.y() : bounds.lo.y(),
+                        (c & 4) ? bounds.hi.z() : bounds.lo.z());
+      const double t = frame.lineCoordinate(input.pose.toWorld(corner));
+      tool_t_max = std::max(tool_t_max, t), tool_t_min = std::min(tool_t_min, t);
+    }
+  }
   lanes().forRanges(n, n / 2, [&](int q) {
     const int k = frame.index_min + q;
     SliceRecord& rec = res.slices[size_t(q)];
@@ -497,10 +531,19 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
       // reaches deepest in it, and where the tool's lower boundary or a side crosses the slice
       // that point's place on the mid-plane can lie below the tool or beside it): the tip is the
       // tool's lowest point in the mid-plane, the slice's own. From the nearest part of the tool
-      // on the tool line (enterTool: below within two cells, else above within the slice's P_t
-      // extent and a cell) the walk goes down to the edge as before.
+      // on the tool line (enterTool: below within two cells, else above, as far as the tool
+      // reaches along the line, at least the slice's P_t extent and a cell) the walk goes down to
+      // the edge as before. The search above reaches the tool's top: in an edge slice beside a
+      // rolled plate's leaning side the tool may first appear in its mid-plane near the ground,
+      // above every P_t of the strip (those of its neighbours' vertices, deep), and a search
+      // within their extent left the tip at the deepest of them, 0.31 m deep for the plate's
+      // 0.004 m there. A tip found above the ground makes the slice inactive (no soil in it).
+      // Where neither finds it, below again as far as the tool's lowest corner: the start above
+      // the short stretch of the tool beside a rolled plate's deep corner (an edge slice 0.021 m
+      // wide there lost its force, 4 % of the step's, in one step of five).
+      const double up_limit = std::max(tp.top_t - tp.tip_t + grid.dx(), tool_t_max - tp.tip_t);
       const double shift = enterTool(*tool_, input.pose, start, frame.tool_up, frame.plane_normal, grid.dx(), thin,
-                                     tp.top_t - tp.tip_t + grid.dx(), 2.0 * grid.dx());
+                                     up_limit, 2.0 * grid.dx(), tp.tip_t - tool_t_min);
       tp.tip_t += shift;
       tp.tip_t -= edgeBelow(*tool_, input.pose, start + shift * frame.tool_up, -frame.tool_up, frame.plane_normal,
                             grid.dx(), thin, &grid);

@@ -225,8 +225,9 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
   // are y = const (w = n_t x g), each cuts the plate in a line at rho = rake, and the velocity
   // (1, 0, 0) lies in them, so each plane's wedge is the 2D one at the depth d(y) of the
   // plate's lowest point in it, and the force is the integral of the 2D FEE's normal force over
-  // y. Hand computation here: d(y) from the front face sampled on a 601 x 601 grid, N(d) from
-  // solveFeeWithVelocity, the integral by the midpoint rule over 1 mm bins; each slice's depth
+  // y. Hand computation here: d(y) from the front face sampled on a grid (0.4 mm across, 601
+  // points along), N(d) from solveFeeWithVelocity, the integral by the midpoint rule over 1 mm
+  // bins; each slice's depth
   // is d at its centre (the mid-plane of its clipped strip). Before, the tool's sides were
   // taken from the corners of its box, whose top corners (out of the soil) lie up to 0.15 m
   // beyond the side at the ground: air slices beside the blade with forces, the step's force
@@ -234,6 +235,14 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
   // deepest P_t, not the plate's lowest point in its mid-plane; and the 0.25 m plate's edge
   // slice, whose tip walk started beside the plate's side, was 0.102 m deep for 0.182 m in one
   // step of five (the force 6 % low).
+  // Two plates from a random sweep of rolled plates (2026-12-25): a 1.422 m plate at rake 40.6
+  // deg rolled 20.5 deg, whose shallow end's lower corner lies 0.13 m deep, had its side clipped
+  // 0.2 m below the ground (the ground searched two cells in front of the plane, its t taken for
+  // the plane's), so the side was taken 0.16 m inside the wetted width and the width was its
+  // P_t's alone: 2.9 % below the integral in one step of five, 0.7-0.8 % below in the others. A
+  // 0.422 m plate at rake 43.8 deg rolled 16 deg had an edge slice 7 mm wide beside its deep
+  // corner whose tip walk found no tool within two cells below or the P_t's extent above: 0.046
+  // m deep for 0.192 m.
   // The integral is checked for the 1 m plates; the 0.25 m plate's four slices of 0.1 m are too
   // coarse for it (the edge slices' mid-plane depths stand for strips over which the depth falls
   // to 0: 3.2 % above the integral, a discretisation error of O(w_s), not of the depths). For
@@ -249,7 +258,9 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
   for (const Case& c : {Case{60, 1.0, 0.0, 0.3, Vec3(0, std::cos(deg(10)), std::sin(deg(10))), true},
                         Case{60, 1.0, 0.0, 0.3, Vec3(0, std::cos(deg(20)), std::sin(deg(20))), true},
                         Case{60, 1.0, 0.0, 0.3, Vec3(0.5, 0.866, 0.0), true},
-                        Case{60, 0.25, 0.05, 0.2, Vec3(0, std::cos(deg(-12)), std::sin(deg(-12))), false}}) {
+                        Case{60, 0.25, 0.05, 0.2, Vec3(0, std::cos(deg(-12)), std::sin(deg(-12))), false},
+                        Case{40.6, 1.422, -0.082, 0.237, Vec3(0, std::cos(deg(20.5)), std::sin(deg(20.5))), true},
+                        Case{43.8, 0.422, 0.052, 0.22, Vec3(0, std::cos(deg(16)), std::sin(deg(16))), false}}) {
     CAPTURE(c.w_in.transpose());
     CAPTURE(c.width);
     const Vec3 n(std::sin(deg(c.rake_deg)), 0.0, std::cos(deg(c.rake_deg)));
@@ -262,9 +273,12 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
     const double length = 1.0;
     // lowest z of the front face per 1 mm bin of world y over [-1, 1]
     std::vector<double> zmin(2000, 1e9);
-    for (int i = 0; i <= 600; ++i) {
+    // 0.4 mm apart across the width, under the bins' 1 mm, so that every bin the lower edge
+    // crosses holds a point of it (at 600 points a 1.4 m plate left bins with only points above)
+    const int across = int(std::ceil(c.width / 4e-4));
+    for (int i = 0; i <= across; ++i) {
       for (int j = 0; j <= 600; ++j) {
-        const Vec3 p = tip + c.width * (-0.5 + i / 600.0) * x + length * (j / 600.0) * y;
+        const Vec3 p = tip + c.width * (-0.5 + double(i) / across) * x + length * (j / 600.0) * y;
         const int bin = int(std::floor((p.y() + 1.0) * 1000.0));
         if (bin >= 0 && bin < 2000) zmin[size_t(bin)] = std::min(zmin[size_t(bin)], p.z());
       }
