@@ -204,8 +204,14 @@ std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
   // is widened to a whole cell, which holds that inside column. Centred on midS, as before,
   // the window of an edge slice a quarter cell wide reached no column in two steps of five: no
   // P_t, no seed, no force (a 0.25 m tine at dx 0.1 m lost a tenth of its force in those steps).
+  // Where the inside column itself lost no volume in the step (slices as wide as a cell, one
+  // column each, and a column's vertices crossed by the face in four steps of five), a window
+  // still empty is widened to two cells: the next column's P_t give the tip walk its start
+  // (which then finds the tool's lowest point in the slice's own mid-plane) and the top. A
+  // 0.45 m plate rolled -14.6 deg at dx 0.1 m had its deep-corner edge slice without P_t in one
+  // step of five, 4 % of the step's force lost.
   const double half_cell = window_half_width - 0.5 * frame.slice_width;
-  for (const double widen : {half_cell + tie, 2.0 * half_cell + tie}) {
+  for (const double widen : {half_cell + tie, 2.0 * half_cell + tie, 4.0 * half_cell + tie}) {
     for (const RemovedSample& r : removed) {
       const auto [s, t] = st(r);
       const int k0 = std::max(frame.index_min, frame.sliceIndex(s - widen));

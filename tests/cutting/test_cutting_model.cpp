@@ -242,7 +242,10 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
   // P_t's alone: 2.9 % below the integral in one step of five, 0.7-0.8 % below in the others. A
   // 0.422 m plate at rake 43.8 deg rolled 16 deg had an edge slice 7 mm wide beside its deep
   // corner whose tip walk found no tool within two cells below or the P_t's extent above: 0.046
-  // m deep for 0.192 m.
+  // m deep for 0.192 m. A 0.45 m plate at rake 43.8 deg rolled -14.6 deg, 0.353 m deep, had its
+  // deep-corner edge slice (0.021 m) without P_t in one step of five (the one vertex column
+  // within a cell of it lost no volume in that step): inactive, the step's force 4.8 % below
+  // the integral against 1.1 % in the others (sliceToolPoints' window of two cells).
   // The integral is checked for the 1 m plates; the 0.25 m plate's four slices of 0.1 m are too
   // coarse for it (the edge slices' mid-plane depths stand for strips over which the depth falls
   // to 0: 3.2 % above the integral, a discretisation error of O(w_s), not of the depths). For
@@ -260,7 +263,8 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
                         Case{60, 1.0, 0.0, 0.3, Vec3(0.5, 0.866, 0.0), true},
                         Case{60, 0.25, 0.05, 0.2, Vec3(0, std::cos(deg(-12)), std::sin(deg(-12))), false},
                         Case{40.6, 1.422, -0.082, 0.237, Vec3(0, std::cos(deg(20.5)), std::sin(deg(20.5))), true},
-                        Case{43.8, 0.422, 0.052, 0.22, Vec3(0, std::cos(deg(16)), std::sin(deg(16))), false}}) {
+                        Case{43.8, 0.422, 0.052, 0.22, Vec3(0, std::cos(deg(16)), std::sin(deg(16))), false},
+                        Case{43.8, 0.45, 0.089, 0.353, Vec3(0, std::cos(deg(-14.6)), std::sin(deg(-14.6))), true}}) {
     CAPTURE(c.w_in.transpose());
     CAPTURE(c.width);
     const Vec3 n(std::sin(deg(c.rake_deg)), 0.0, std::cos(deg(c.rake_deg)));
