@@ -12,8 +12,9 @@
 //     at the step's pose sampled 0.4 mm across its width into 1 mm bins of y; midpoint rule), and
 //   - the midpoint rule on the model's own slices: sum of w_s N(d(centre)), which isolates the
 //     slices' depths and widths from the discretisation of a slanted side by slices of w_s,
-// and each slice's depth with d at its centre (in cells). Per case it prints the range of the
-// ratios over the 10 steps, the spread (max - min) of the first, and the largest depth error.
+// and each slice's depth with d at its centre (in cells). Prints JSON lines (as the other
+// benches, tools/run_benchmarks.sh): per case the range of the ratios over the 10 steps, the
+// spread (max - min) of the first and the largest depth error; then the worst of each.
 // Nothing is asserted. Usage: bench_rolled_plates [SEED [CASES [DX [ALPHA]]]] (defaults 2 25 0.1 0)
 #include <algorithm>
 #include <cmath>
@@ -103,11 +104,15 @@ int main(int argc, char** argv) {
     worst_spread = std::max(worst_spread, int_hi - int_lo);
     worst_midpoint = std::max({worst_midpoint, std::abs(mid_lo - 1.0), std::abs(mid_hi - 1.0)});
     worst_depth = std::max(worst_depth, depth_err);
-    std::printf("%2d rake %5.1f w %.3f d %.3f roll %6.1f yaw %6.1f y0 %+.3f | / integral %.4f-%.4f spread %.3f"
-                " | / midpoint %.4f-%.4f | depth err %.2f dx\n",
-                run, rake, width, depth, roll, yaw, y0, int_lo, int_hi, int_hi - int_lo, mid_lo, mid_hi, depth_err);
+    std::printf("{\"case\": %d, \"seed\": %u, \"dx\": %g, \"alpha_deg\": %g, \"rake_deg\": %.2f, \"width\": %.4f, "
+                "\"depth\": %.4f, \"roll_deg\": %.2f, \"yaw_deg\": %.2f, \"y0\": %.4f, \"integral_ratio_min\": %.5f, "
+                "\"integral_ratio_max\": %.5f, \"integral_ratio_spread\": %.5f, \"midpoint_ratio_min\": %.5f, "
+                "\"midpoint_ratio_max\": %.5f, \"depth_error_cells\": %.3f}\n",
+                run, seed, dx, alpha, rake, width, depth, roll, yaw, y0, int_lo, int_hi, int_hi - int_lo, mid_lo, mid_hi,
+                depth_err);
   }
-  std::printf("worst: spread of / integral %.3f, |/ midpoint - 1| %.4f, depth err %.2f dx\n", worst_spread,
-              worst_midpoint, worst_depth);
+  std::printf("{\"case\": \"worst\", \"seed\": %u, \"cases\": %d, \"dx\": %g, \"alpha_deg\": %g, "
+              "\"integral_ratio_spread\": %.5f, \"midpoint_ratio_deviation\": %.5f, \"depth_error_cells\": %.3f}\n",
+              seed, cases, dx, alpha, worst_spread, worst_midpoint, worst_depth);
   return 0;
 }
