@@ -235,7 +235,9 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
   // deepest P_t, not the plate's lowest point in its mid-plane; and the 0.25 m plate's edge
   // slice, whose tip walk started beside the plate's side, was 0.102 m deep for 0.182 m in one
   // step of five (the force 6 % low).
-  // Two plates from a random sweep of rolled plates (2026-12-25): a 1.422 m plate at rake 40.6
+  // Three plates of bench_rolled_plates' sweep (2026-12-25), in its grid box, with its 1.2 m
+  // plate length and its parameters to the last digit (the faults below depend on where the
+  // vertices fall): a 1.422 m plate at rake 40.6
   // deg rolled 20.5 deg, whose shallow end's lower corner lies 0.13 m deep, had its side clipped
   // 0.2 m below the ground (the ground searched two cells in front of the plane, its t taken for
   // the plane's), so the side was taken 0.16 m inside the wetted width and the width was its
@@ -255,6 +257,7 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
     double rake_deg, width, y, depth;
     Vec3 w_in;
     bool integral;
+    bool sweep = false;  // bench_rolled_plates' grid box and 1.2 m plate length (its cases at full precision)
   };
   const SoilParams soil;
   const double dx = 0.1;
@@ -262,9 +265,15 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
                         Case{60, 1.0, 0.0, 0.3, Vec3(0, std::cos(deg(20)), std::sin(deg(20))), true},
                         Case{60, 1.0, 0.0, 0.3, Vec3(0.5, 0.866, 0.0), true},
                         Case{60, 0.25, 0.05, 0.2, Vec3(0, std::cos(deg(-12)), std::sin(deg(-12))), false},
-                        Case{40.6, 1.422, -0.082, 0.237, Vec3(0, std::cos(deg(20.5)), std::sin(deg(20.5))), true},
-                        Case{43.8, 0.422, 0.052, 0.22, Vec3(0, std::cos(deg(16)), std::sin(deg(16))), false},
-                        Case{43.8, 0.45, 0.089, 0.353, Vec3(0, std::cos(deg(-14.6)), std::sin(deg(-14.6))), true}}) {
+                        // bench_rolled_plates 2 25 0.1, case 24
+                        Case{40.644410607289174, 1.4220428735103243, -0.081925924398672606, 0.23670498803839954,
+                             Vec3(0, std::cos(deg(20.532775851778936)), std::sin(deg(20.532775851778936))), true, true},
+                        // bench_rolled_plates 5 23 0.1, case 22
+                        Case{43.840994072007675, 0.42238619154536466, 0.051630454594748354, 0.22039003949835606,
+                             Vec3(0, std::cos(deg(16.000062893090586)), std::sin(deg(16.000062893090586))), false, true},
+                        // bench_rolled_plates 5 27 0.1, case 26
+                        Case{43.812557751865548, 0.44980484426542766, 0.088951752790669442, 0.3532512283584841,
+                             Vec3(0, std::cos(deg(-14.611043611923478)), std::sin(deg(-14.611043611923478))), true, true}}) {
     CAPTURE(c.w_in.transpose());
     CAPTURE(c.width);
     const Vec3 n(std::sin(deg(c.rake_deg)), 0.0, std::cos(deg(c.rake_deg)));
@@ -274,7 +283,7 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
     };
     const Vec3 x = (c.w_in - c.w_in.dot(n) * n).normalized(), y = n.cross(x);
     const Vec3 tip(0, c.y, -c.depth);
-    const double length = 1.0;
+    const double length = c.sweep ? 1.2 : 1.0;
     // lowest z of the front face per 1 mm bin of world y over [-1, 1]
     std::vector<double> zmin(2000, 1e9);
     // 0.4 mm apart across the width, under the bins' 1 mm, so that every bin the lower edge
@@ -298,7 +307,8 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
     Pose pose;
     pose.position = tip;
     pose.rotation = toolFrame(n, c.w_in);
-    PlateCut cut(*makePlaneTerrain(0.0), Vec3(-1, -1, -1), Vec3(3.5, 1, 0.6), dx, c.width, length, 0.05);
+    PlateCut cut(*makePlaneTerrain(0.0), c.sweep ? Vec3(-1.5, -1.5, -1.2) : Vec3(-1, -1, -1),
+                 c.sweep ? Vec3(4.0, 1.5, 0.8) : Vec3(3.5, 1, 0.6), dx, c.width, length, 0.05);
     cut.place(pose);
     CuttingModel model(soil, CuttingConfig{}, *cut.tool);
     for (int step = 1; step <= 10; ++step) {
