@@ -30,6 +30,8 @@ struct Aabb {
   void extend(const Vec3& p) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
   void grow(double r) { lo.array() -= r; hi.array() += r; }
   bool empty() const { return (lo.array() > hi.array()).any(); }
+  /// Corner c = 0..7 of the box: bit 0 of c picks hi.x, bit 1 hi.y, bit 2 hi.z.
+  Vec3 corner(int c) const { return Vec3(c & 1 ? hi.x() : lo.x(), c & 2 ? hi.y() : lo.y(), c & 4 ? hi.z() : lo.z()); }
 };
 
 /// Sums of outer products u v^T over a point set, element by element: m(a, b) += u_a v_b,

@@ -392,8 +392,7 @@ void CuttingModel::snapToToolSides(SlicingFrame& frame, const Pose& pose, const 
   if (b.empty() || frame.count() == 0 || removed.empty()) return;
   std::array<double, 8> cs{}, ct{};
   for (int c = 0; c < 8; ++c) {
-    const Vec3 corner((c & 1) ? b.hi.x() : b.lo.x(), (c & 2) ? b.hi.y() : b.lo.y(), (c & 4) ? b.hi.z() : b.lo.z());
-    const Vec3 x = pose.toWorld(corner);
+    const Vec3 x = pose.toWorld(b.corner(c));
     cs[size_t(c)] = frame.sCoordinate(x);
     ct[size_t(c)] = (x - frame.plane_point).dot(frame.tool_up);
   }
@@ -500,9 +499,7 @@ void CuttingModel::toolPointsPhase(const SparseGrid& grid, const CuttingStepInpu
   const Aabb bounds = tool_->localBounds();
   if (!bounds.empty()) {
     for (int c = 0; c < 8; ++c) {
-      const Vec3 corner((c & 1) ? bounds.hi.x() : bounds.lo.x(), (c & 2) ? bounds.hi.y() : bounds.lo.y(),
-                        (c & 4) ? bounds.hi.z() : bounds.lo.z());
-      const double t = frame.lineCoordinate(input.pose.toWorld(corner));
+      const double t = frame.lineCoordinate(input.pose.toWorld(bounds.corner(c)));
       tool_t_max = std::max(tool_t_max, t), tool_t_min = std::min(tool_t_min, t);
     }
   }

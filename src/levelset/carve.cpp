@@ -89,10 +89,7 @@ int substepCount(const ToolShape& tool, const Pose& from, const Pose& to, double
                 std::to_string(options.max_substep_fraction));
   const Aabb b = tool.localBounds();
   double r = 0.0;
-  for (int c = 0; c < 8; ++c) {
-    const Vec3 p(c & 1 ? b.hi.x() : b.lo.x(), c & 2 ? b.hi.y() : b.lo.y(), c & 4 ? b.hi.z() : b.lo.z());
-    r = std::max(r, p.norm());
-  }
+  for (int c = 0; c < 8; ++c) r = std::max(r, b.corner(c).norm());
   const double dot = std::min(1.0, std::abs(from.rotation.normalized().dot(to.rotation.normalized())));
   const double theta = 2.0 * std::acos(dot);  // rotation angle between the poses [rad]
   const double path = theta * r + (to.position - from.position).norm();

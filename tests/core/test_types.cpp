@@ -1,4 +1,4 @@
-// core/types.h: OuterSum gives the bits of the matrix expression it replaces.
+// core/types.h: OuterSum gives the bits of the matrix expression it replaces; Aabb::corner.
 #include <doctest/doctest.h>
 
 #include <cstring>
@@ -45,4 +45,20 @@ TEST_CASE("OuterSum: element (a, b) is the sum of u_a v_b") {
   sum.add(Vec3(0, 1, 0), Vec3(1, 0, 0));  // adds 1 at (1, 0) only
   CHECK(sum.matrix()(1, 0) == 21.0);
   CHECK(sum.matrix()(0, 1) == 20.0);
+}
+
+TEST_CASE("Aabb::corner: bit 0 of the index picks hi.x, bit 1 hi.y, bit 2 hi.z") {
+  Aabb b;
+  b.extend(Vec3(-1, 2, -3));
+  b.extend(Vec3(4, 5, 6));
+  CHECK(b.corner(0) == Vec3(-1, 2, -3));
+  CHECK(b.corner(1) == Vec3(4, 2, -3));
+  CHECK(b.corner(2) == Vec3(-1, 5, -3));
+  CHECK(b.corner(4) == Vec3(-1, 2, 6));
+  CHECK(b.corner(7) == Vec3(4, 5, 6));
+  // the eight corners span the box
+  Aabb back;
+  for (int c = 0; c < 8; ++c) back.extend(b.corner(c));
+  CHECK(back.lo == b.lo);
+  CHECK(back.hi == b.hi);
 }
