@@ -133,7 +133,8 @@ struct SliceToolPoints {
 /// between them by round-off). A strip with
 /// no point (w_s below the vertex spacing, or an edge slice narrower than a cell) takes those of
 /// the points within `window_half_width - w_s/2` (+ the tie) of its overlap with the tool's width
-/// [max(k w_s, width_min), min((k+1) w_s, width_max)], and if there is none, within twice that;
+/// [max(k w_s, width_min), min((k+1) w_s, width_max)], and if there is none, within twice that
+/// (a cell), then four times (two cells);
 /// for an interior slice the first is within `window_half_width` of its mid-plane (the slope
 /// march's window, w_s/2 + dx/2; <= w_s/2 disables the fallback).
 std::vector<SliceToolPoints> sliceToolPoints(const SlicingFrame& frame,
