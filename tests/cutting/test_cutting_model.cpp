@@ -227,8 +227,8 @@ TEST_CASE("a plate turned within its own plane (rolled, or yawed across the cut)
   // plate's lowest point in it, and the force is the integral of the 2D FEE's normal force over
   // y. Hand computation here: d(y) from the front face sampled on a grid (0.4 mm across, 601
   // points along), N(d) from solveFeeWithVelocity, the integral by the midpoint rule over 1 mm
-  // bins; each slice's depth
-  // is d at its centre (the mid-plane of its clipped strip). Before, the tool's sides were
+  // bins; each slice's depth is d at its centre (the mid-plane of its clipped strip). Before,
+  // the tool's sides were
   // taken from the corners of its box, whose top corners (out of the soil) lie up to 0.15 m
   // beyond the side at the ground: air slices beside the blade with forces, the step's force
   // 7-9 % high (10 deg) and varying by 2-4 % from step to step; an edge slice's tip was its
